@@ -1,0 +1,32 @@
+// Thruster model: command limiting, first-order lag, failures.
+#pragma once
+
+#include <array>
+#include <limits>
+
+#include "tturt/types.hpp"
+
+namespace tturt {
+
+struct ThrusterParams {
+  /// f_max, per-thruster thrust limit, N. Infinity (default) = ideal thrusters.
+  double max_thrust = std::numeric_limits<double>::infinity();
+  /// tau_thr, first-order thrust lag time constant, s. 0 (default) = no lag.
+  double time_constant = 0.0;
+  /// Failed thrusters produce no thrust whatever they are commanded.
+  std::array<bool, 4> failed{{false, false, false, false}};
+
+  void Validate() const;
+};
+
+/// Scales the whole vector so that max |f_i| <= f_max: keeps the direction of the
+/// commanded wrench (clipping each thruster on its own would not).
+Vector4 SaturateThrust(const Vector4& f, double max_thrust);
+
+/// df/dt of the actual thrust: (f_cmd - f) / tau_thr. Requires time_constant > 0.
+Vector4 ThrustRate(const ThrusterParams& params, const Vector4& command, const Vector4& actual);
+
+/// The thrust the thrusters really produce: failed ones give zero.
+Vector4 ApplyFailures(const ThrusterParams& params, const Vector4& thrust);
+
+}  // namespace tturt

@@ -1,0 +1,184 @@
+// tturt._core: thin pybind11 bindings of the C++ core. No logic here: names and
+// arguments are the C++ ones in snake_case; std::invalid_argument -> ValueError.
+#include <pybind11/eigen.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "tturt/controller.hpp"
+#include "tturt/plant.hpp"
+#include "tturt/simulator.hpp"
+#include "tturt/thrusters.hpp"
+#include "tturt/tilt_servo.hpp"
+#include "tturt/vehicle.hpp"
+
+namespace py = pybind11;
+using namespace tturt;
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "TTURT C++ core: dynamics, tilt servo, thrusters, switching PD / PD-SMC, simulator";
+
+  py::enum_<Configuration>(m, "Configuration", "Thruster configuration (alpha = 0 or 90 deg).")
+      .value("HORIZONTAL", Configuration::kHorizontal)
+      .value("VERTICAL", Configuration::kVertical);
+  py::enum_<ControlLaw>(m, "ControlLaw").value("PD", ControlLaw::kPD).value("PDSMC", ControlLaw::kPDSMC);
+  py::enum_<SwitchingFunction>(m, "SwitchingFunction", "Replaces sign(s) in the sliding term.")
+      .value("SIGMOID", SwitchingFunction::kSigmoid)
+      .value("SIGN", SwitchingFunction::kSign)
+      .value("SATURATION", SwitchingFunction::kSaturation);
+  m.def("configuration_angle", &ConfigurationAngle, py::arg("configuration"), "Tilt angle of a configuration, rad.");
+
+  // --- vehicle --------------------------------------------------------------
+  py::class_<VehicleParams>(m, "VehicleParams", "Vehicle parameters (MODEL.md defaults, SI units).")
+      .def(py::init<>())
+      .def_readwrite("mass", &VehicleParams::mass, "diag(M), kg and kg m^2 (A.2)")
+      .def_readwrite("quadratic_damping", &VehicleParams::quadratic_damping, "D(nu) = diag(d_i |nu_i|) (A.4)")
+      .def_readwrite("width", &VehicleParams::width, "W, m")
+      .def_readwrite("length", &VehicleParams::length, "L, m")
+      .def_readwrite("dry_mass", &VehicleParams::dry_mass, "kg")
+      .def_readwrite("gravity", &VehicleParams::gravity, "m/s^2")
+      .def_readwrite("cg_offset", &VehicleParams::cg_offset, "r_g, CG relative to CB, body frame, m")
+      .def("validate", &VehicleParams::Validate);
+  py::class_<Disturbance>(m, "Disturbance", "Plant disturbance: body wrench and earth-frame current.")
+      .def(py::init<>())
+      .def_readwrite("body_wrench", &Disturbance::body_wrench, "N, N m, body frame")
+      .def_readwrite("current_ned", &Disturbance::current_ned, "m/s, earth frame")
+      .def("validate", &Disturbance::Validate);
+  m.def("rotation", &Rotation, py::arg("eta"), "R_zyx(phi, theta, psi), body -> earth.");
+  m.def("angular_transform", &AngularTransform, py::arg("eta"), "T(phi, theta): body rates -> Euler rates.");
+  m.def("jacobian", &Jacobian, py::arg("eta"), "J(eta) = blockdiag(R, T).");
+  m.def("eta_dot", &EtaDot, py::arg("eta"), py::arg("nu"), "J(eta) nu.");
+  m.def("thrust_matrix", &ThrustMatrix, py::arg("alpha"), py::arg("width") = 0.326, py::arg("length") = 0.755,
+        "B(alpha), 6x4 (paper eq. 5).");
+  m.def("coriolis_matrix", &CoriolisMatrix, py::arg("params"), py::arg("nu"), "C(nu) (A.3).");
+  m.def("damping_matrix", &DampingMatrix, py::arg("params"), py::arg("nu"), "D(nu) (A.4).");
+  m.def("restoring", &Restoring, py::arg("params"), py::arg("eta"), "g(eta) of the CG offset.");
+  m.def("acceleration", &Acceleration, py::arg("params"), py::arg("disturbance"), py::arg("eta"), py::arg("nu"),
+        py::arg("tau"), "nu_dot of the full 6-DOF model for body wrench tau.");
+  m.def("kinetic_energy", &KineticEnergy, py::arg("params"), py::arg("nu"), "0.5 nu^T M nu, J.");
+
+  // --- tilt servo -----------------------------------------------------------
+  py::class_<TiltServoParams>(m, "TiltServoParams", "Trapezoidal tilt profile.")
+      .def(py::init<>())
+      .def_readwrite("tilt_duration", &TiltServoParams::tilt_duration, "T_tilt for 90 deg, s")
+      .def_readwrite("accel_fraction", &TiltServoParams::accel_fraction, "accel (= decel) share of T_tilt")
+      .def("validate", &TiltServoParams::Validate);
+  py::class_<TiltServoState>(m, "TiltServoState")
+      .def(py::init<>())
+      .def_readwrite("alpha_start", &TiltServoState::alpha_start)
+      .def_readwrite("alpha_end", &TiltServoState::alpha_end)
+      .def_readwrite("t_start", &TiltServoState::t_start);
+  py::class_<TiltServo>(m, "TiltServo", "The servo's motion as a pure function of time.")
+      .def(py::init<const TiltServoParams&>(), py::arg("params"))
+      .def("command", &TiltServo::Command, py::arg("state"), py::arg("alpha_target"), py::arg("t"))
+      .def("angle", &TiltServo::Angle, py::arg("state"), py::arg("t"))
+      .def("rate", &TiltServo::Rate, py::arg("state"), py::arg("t"))
+      .def("moving", &TiltServo::Moving, py::arg("state"), py::arg("t"))
+      .def("move_duration", &TiltServo::MoveDuration, py::arg("delta"))
+      .def("peak_rate", &TiltServo::PeakRate)
+      .def_property_readonly("params", &TiltServo::params);
+
+  // --- thrusters ------------------------------------------------------------
+  py::class_<ThrusterParams>(m, "ThrusterParams", "Thruster limits, lag and failures.")
+      .def(py::init<>())
+      .def_readwrite("max_thrust", &ThrusterParams::max_thrust, "f_max per thruster, N (inf: none)")
+      .def_readwrite("time_constant", &ThrusterParams::time_constant, "first-order lag, s (0: none)")
+      .def_readwrite("failed", &ThrusterParams::failed, "4 bools: failed thrusters give no thrust")
+      .def("validate", &ThrusterParams::Validate);
+  m.def("saturate_thrust", &SaturateThrust, py::arg("f"), py::arg("max_thrust"),
+        "Scales f so max|f_i| <= max_thrust, keeping its direction.");
+  m.def("apply_failures", &ApplyFailures, py::arg("params"), py::arg("thrust"));
+
+  // --- controller -----------------------------------------------------------
+  py::class_<Gains>(m, "Gains", "Per-DOF gains in eta order [x, y, z, roll, pitch, yaw].")
+      .def(py::init(&Gains::Table1), "Table 1 of the paper.")
+      .def_static("table1", &Gains::Table1)
+      .def_readwrite("kp", &Gains::kp)
+      .def_readwrite("kd", &Gains::kd)
+      .def_readwrite("p", &Gains::p)
+      .def_readwrite("lambda_", &Gains::lambda)
+      .def_readwrite("a", &Gains::a);
+  py::class_<ControllerParams>(m, "ControllerParams")
+      .def(py::init<>())
+      .def_readwrite("law", &ControllerParams::law)
+      .def_readwrite("switching_function", &ControllerParams::switching_function)
+      .def_readwrite("gains", &ControllerParams::gains)
+      .def_readwrite("tilt_duration", &ControllerParams::tilt_duration, "s")
+      .def_readwrite("control_period", &ControllerParams::control_period, "s")
+      .def_readwrite("position_reference", &ControllerParams::position_reference, "m")
+      .def_readwrite("angle_reference", &ControllerParams::angle_reference, "rad")
+      .def("validate", &ControllerParams::Validate, py::arg("model"));
+  py::class_<ControllerState>(m, "ControllerState")
+      .def(py::init<>())
+      .def_readwrite("configuration", &ControllerState::configuration)
+      .def_readwrite("tilting", &ControllerState::tilting)
+      .def_readwrite("tilt_end_tick", &ControllerState::tilt_end_tick)
+      .def_readwrite("switches", &ControllerState::switches);
+  py::class_<ControllerOutput>(m, "ControllerOutput")
+      .def_readonly("thrust", &ControllerOutput::thrust)
+      .def_readonly("configuration", &ControllerOutput::configuration)
+      .def_readonly("tilting", &ControllerOutput::tilting)
+      .def_readonly("alpha_command", &ControllerOutput::alpha_command)
+      .def_readonly("error", &ControllerOutput::error)
+      .def_readonly("dimless", &ControllerOutput::dimless)
+      .def_readonly("tau_eta", &ControllerOutput::tau_eta);
+  py::class_<SwitchingController>(m, "SwitchingController", "Switching PD / PD-SMC (validated at construction).")
+      .def(py::init<const ControllerParams&, const VehicleParams&>(), py::arg("params"), py::arg("model"))
+      .def("step", &SwitchingController::Step, py::arg("state"), py::arg("tick"), py::arg("eta"), py::arg("nu"),
+           py::arg("eta_d"), "One control tick; updates state.")
+      .def_property_readonly("tilt_ticks", &SwitchingController::tilt_ticks)
+      .def_property_readonly("params", &SwitchingController::params)
+      .def_static("error", &SwitchingController::Error, py::arg("eta"), py::arg("eta_d"))
+      .def("dimensionless", &SwitchingController::Dimensionless, py::arg("error"))
+      .def_static("wanted_configuration", &SwitchingController::WantedConfiguration, py::arg("dimless"))
+      .def("control_force", &SwitchingController::ControlForce, py::arg("configuration"), py::arg("e"),
+           py::arg("e_dot"))
+      .def("allocate", &SwitchingController::Allocate, py::arg("configuration"), py::arg("eta"), py::arg("tau_eta"));
+  m.def("switching_function_value", &SwitchingFunctionValue, py::arg("kind"), py::arg("s"), py::arg("a"));
+  m.def("wrap_angle", &WrapAngle, py::arg("angle"), "Wraps to (-pi, pi].");
+
+  // --- plant and simulator --------------------------------------------------
+  py::class_<PlantParams>(m, "PlantParams")
+      .def(py::init<>())
+      .def_readwrite("vehicle", &PlantParams::vehicle)
+      .def_readwrite("thrusters", &PlantParams::thrusters)
+      .def_readwrite("servo", &PlantParams::servo)
+      .def_readwrite("disturbance", &PlantParams::disturbance)
+      .def("validate", &PlantParams::Validate);
+  py::class_<PlantState>(m, "PlantState")
+      .def(py::init<>())
+      .def_readwrite("eta", &PlantState::eta)
+      .def_readwrite("nu", &PlantState::nu)
+      .def_readwrite("thrust", &PlantState::thrust)
+      .def_readwrite("servo", &PlantState::servo);
+  py::class_<Plant>(m, "Plant", "Dynamics + servo + thrusters, fixed-step RK4.")
+      .def(py::init<const PlantParams&>(), py::arg("params"))
+      .def("command_tilt", &Plant::CommandTilt, py::arg("state"), py::arg("alpha"), py::arg("t"))
+      .def("step", &Plant::Step, py::arg("state"), py::arg("f_cmd"), py::arg("t"), py::arg("h"))
+      .def("tilt_angle", &Plant::TiltAngle, py::arg("state"), py::arg("t"))
+      .def_static("healthy", &Plant::Healthy, py::arg("state"));
+  py::class_<SensorNoise>(m, "SensorNoise")
+      .def(py::init<>())
+      .def_readwrite("eta_std", &SensorNoise::eta_std)
+      .def_readwrite("nu_std", &SensorNoise::nu_std)
+      .def_readwrite("seed", &SensorNoise::seed);
+  py::class_<SimulationParams>(m, "SimulationParams")
+      .def(py::init<>())
+      .def_readwrite("t_end", &SimulationParams::t_end, "s")
+      .def_readwrite("step", &SimulationParams::step, "RK4 step, s")
+      .def_readwrite("noise", &SimulationParams::noise);
+  py::class_<SimulationLog>(m, "SimulationLog", "One row per control tick (MODEL.md, Timing).")
+      .def_readonly("t", &SimulationLog::t)
+      .def_readonly("eta", &SimulationLog::eta)
+      .def_readonly("nu", &SimulationLog::nu)
+      .def_readonly("alpha", &SimulationLog::alpha)
+      .def_readonly("thrust", &SimulationLog::thrust)
+      .def_readonly("configuration", &SimulationLog::configuration)
+      .def_readonly("tilting", &SimulationLog::tilting)
+      .def_readonly("dimless", &SimulationLog::dimless)
+      .def_readonly("switches", &SimulationLog::switches)
+      .def_readonly("diverged_tick", &SimulationLog::diverged_tick)
+      .def_readonly("rk4_steps", &SimulationLog::rk4_steps);
+  m.def("simulate", &Simulate, py::arg("plant"), py::arg("controller"), py::arg("eta0"), py::arg("eta_d"),
+        py::arg("sim"), py::call_guard<py::gil_scoped_release>(),
+        "Closed loop from rest at eta0 to eta_d; the whole run in one call, GIL released.");
+}

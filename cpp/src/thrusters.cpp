@@ -1,0 +1,32 @@
+#include "tturt/thrusters.hpp"
+
+#include <cmath>
+
+#include "validate.hpp"
+
+namespace tturt {
+
+void ThrusterParams::Validate() const {
+  if (std::isnan(max_thrust) || !(max_thrust > 0.0))
+    detail::Fail("max_thrust", "must be > 0 (inf for no limit), got " + std::to_string(max_thrust));
+  detail::RequireNonNegative("time_constant", time_constant);
+}
+
+Vector4 SaturateThrust(const Vector4& f, double max_thrust) {
+  const double peak = f.cwiseAbs().maxCoeff();
+  if (!(peak > max_thrust)) return f;
+  return f * (max_thrust / peak);
+}
+
+Vector4 ThrustRate(const ThrusterParams& params, const Vector4& command, const Vector4& actual) {
+  return (command - actual) / params.time_constant;
+}
+
+Vector4 ApplyFailures(const ThrusterParams& params, const Vector4& thrust) {
+  Vector4 f = thrust;
+  for (int i = 0; i < 4; ++i)
+    if (params.failed[static_cast<std::size_t>(i)]) f(i) = 0.0;
+  return f;
+}
+
+}  // namespace tturt

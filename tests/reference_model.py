@@ -1,0 +1,542 @@
+"""Independent pure-NumPy reference model of the TTURT and its switching PD / PD-SMC.
+
+This module is a *test oracle*: it re-implements, from ``MODEL.md`` (the binding
+spec) and the paper's eq. (5) only, the 6-DOF plant, the tilting-thruster servo,
+the switching logic and the PD / PD-SMC control laws, so that the C++ core can be
+cross-checked against it.  Clarity is preferred over speed.
+
+Conventions (Fossen's notation):
+
+* ``eta = [x, y, z, phi, theta, psi]``  earth-fixed (NED) position (m) and ZYX
+  Euler angles (rad).
+* ``nu = [u, v, w, p, q, r]``  body-frame linear (m/s) and angular (rad/s) velocity.
+* Every per-DOF vector (gains, errors, ``tau_eta``) is in eta order
+  ``[x, y, z, roll, pitch, yaw]``.
+* Configuration 0 = horizontal (alpha = 0, controls x, y, yaw),
+  configuration 1 = vertical (alpha = pi/2, controls z, roll, pitch).
+
+Only ``numpy`` and the standard library are used.
+"""
+
+import math
+
+import numpy as np
+
+# --------------------------------------------------------------------------
+# Model constants (MODEL.md, paper appendix A)
+# --------------------------------------------------------------------------
+
+#: Diagonal of the inertia matrix M = rigid body + added mass (kg, kg m^2), (A.2).
+MASS = np.array([96.3, 133.04, 168.57, 4.47, 9.26, 8.1])
+#: Translational part M1 = diag(MASS[:3]) (kg).
+M1 = np.diag(MASS[:3])
+#: Rotational part M2 = diag(MASS[3:]) (kg m^2).
+M2 = np.diag(MASS[3:])
+#: Full 6x6 inertia matrix (kg, kg m^2).
+M = np.diag(MASS)
+
+#: Quadratic damping coefficients, D(nu) = diag(DAMPING * |nu|), (A.4)
+#: (N s^2/m^2 for the linear DOFs, N m s^2/rad^2 for the angular ones).
+DAMPING = np.array([34.55, 104.4, 146.5, 0.68, 5.34, 3.07])
+
+#: Vehicle mass (kg), width W and length L (m) of the thruster layout.
+VEHICLE_MASS = 57.1
+GRAVITY = 9.81
+WIDTH = 0.326
+LENGTH = 0.755
+#: Weight (= buoyancy, neutrally buoyant) used for the restoring forces (N).
+W_G = VEHICLE_MASS * GRAVITY
+
+#: Servo angles of the two configurations (rad).
+ALPHA_HORIZONTAL = 0.0
+ALPHA_VERTICAL = np.pi / 2
+HORIZONTAL = 0
+VERTICAL = 1
+ALPHA_OF_CONFIG = (ALPHA_HORIZONTAL, ALPHA_VERTICAL)
+
+#: Active DOFs (eta order) of each configuration, as boolean masks.
+ACTIVE_DOFS = (
+    np.array([True, True, False, False, False, True]),   # horizontal: x, y, yaw
+    np.array([False, False, True, True, True, False]),   # vertical: z, roll, pitch
+)
+
+#: Reference magnitudes for the dimensionless errors: 0.1 m, 10 deg (in rad).
+DIMLESS_REF = np.array([0.1, 0.1, 0.1, np.deg2rad(10.0), np.deg2rad(10.0),
+                        np.deg2rad(10.0)])
+
+#: Fraction of T_tilt spent accelerating (and, equally, decelerating).
+TILT_ACCEL_FRACTION = 0.25
+
+
+def _table1_to_eta_order(values):
+    """Re-order a Table 1 row (x, y, yaw | z, roll, pitch) to eta order."""
+    x, y, yaw, z, roll, pitch = values
+    return np.array([x, y, z, roll, pitch, yaw], dtype=float)
+
+
+#: Table 1 gains of the paper, each a (6,) array in eta order [x, y, z, roll, pitch, yaw].
+TABLE1 = {
+    "Kp": _table1_to_eta_order([44.46, 150.35, 11.40, 40.39, 5.16, 43.43]),
+    "Kd": _table1_to_eta_order([439.86, 996.01, 60.85, 103.06, 3.14, 41.11]),
+    "P": _table1_to_eta_order([41.63, 40.94, 7.91, 58.45, 2.78, 3.62]),
+    "Lambda": _table1_to_eta_order([0.95, 0.95, 0.94, 0.44, 0.47, 0.30]),
+    "a": _table1_to_eta_order([15.49, 13.28, 1.95, 1.87, 5.49, 3.04]),
+}
+
+
+# --------------------------------------------------------------------------
+# Kinematics
+# --------------------------------------------------------------------------
+
+def rotation_zyx(eta):
+    """Body-to-earth rotation R = Rz(psi) Ry(theta) Rx(phi) (3x3, dimensionless).
+
+    eta: (6,) pose, only the angles eta[3:6] (rad) are used.
+    """
+    phi, theta, psi = eta[3], eta[4], eta[5]
+    cf, sf = np.cos(phi), np.sin(phi)
+    ct, st = np.cos(theta), np.sin(theta)
+    cp, sp = np.cos(psi), np.sin(psi)
+    return np.array([
+        [cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st],
+        [sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf],
+        [-st, ct * sf, ct * cf],
+    ])
+
+
+def transform_T(eta):
+    """Euler-angle rate matrix T(phi, theta): [phi, theta, psi]_dot = T [p, q, r] (3x3).
+
+    eta: (6,) pose (rad in eta[3:6]). Singular at theta = +-90 deg.
+    """
+    phi, theta = eta[3], eta[4]
+    cf, sf = np.cos(phi), np.sin(phi)
+    ct, tt = np.cos(theta), np.tan(theta)
+    return np.array([
+        [1.0, sf * tt, cf * tt],
+        [0.0, cf, -sf],
+        [0.0, sf / ct, cf / ct],
+    ])
+
+
+def jacobian(eta):
+    """Kinematic Jacobian J(eta) = blockdiag(R_zyx, T), eta_dot = J nu (6x6)."""
+    J = np.zeros((6, 6))
+    J[:3, :3] = rotation_zyx(eta)
+    J[3:, 3:] = transform_T(eta)
+    return J
+
+
+# --------------------------------------------------------------------------
+# Dynamics
+# --------------------------------------------------------------------------
+
+def skew(a):
+    """Skew-symmetric cross-product matrix S(a), S(a) b = a x b (3x3)."""
+    return np.array([
+        [0.0, -a[2], a[1]],
+        [a[2], 0.0, -a[0]],
+        [-a[1], a[0], 0.0],
+    ])
+
+
+def coriolis(nu):
+    """Coriolis-centripetal matrix C(nu) (6x6, kg/s and kg m^2/s), reproduces (A.3).
+
+    C = [[0, -S(M1 nu1)], [-S(M1 nu1), -S(M2 nu2)]] with nu1 = [u, v, w],
+    nu2 = [p, q, r].  Skew-symmetric, so nu^T C(nu) nu = 0.
+    """
+    S1 = skew(M1 @ nu[:3])
+    S2 = skew(M2 @ nu[3:])
+    C = np.zeros((6, 6))
+    C[:3, 3:] = -S1
+    C[3:, :3] = -S1
+    C[3:, 3:] = -S2
+    return C
+
+
+def damping(nu):
+    """Quadratic hydrodynamic damping matrix D(nu) = diag(DAMPING * |nu|) (6x6), (A.4)."""
+    return np.diag(DAMPING * np.abs(nu))
+
+
+def restoring(eta, r_g=None):
+    """Restoring forces/moments g(eta) (6,) in N and N m, for a CG offset r_g (m).
+
+    Weight = buoyancy = W_G, centre of buoyancy at the body origin, CG at
+    r_g = [x_g, y_g, z_g] (body frame).  r_g None -> g = 0 (neutral, CG = CB).
+    """
+    if r_g is None:
+        return np.zeros(6)
+    xg, yg, zg = np.asarray(r_g, dtype=float)
+    phi, theta = eta[3], eta[4]
+    cf, sf = np.cos(phi), np.sin(phi)
+    ct, st = np.cos(theta), np.sin(theta)
+    return np.array([
+        0.0,
+        0.0,
+        0.0,
+        -yg * W_G * ct * cf + zg * W_G * ct * sf,
+        zg * W_G * st + xg * W_G * ct * cf,
+        -xg * W_G * ct * sf - yg * W_G * st,
+    ])
+
+
+def thrust_matrix(alpha):
+    """Thrust vectoring matrix B(alpha) (6x4), paper eq. (5).
+
+    Rows x, y, z, roll, pitch, yaw (N per N, m per N for moments); columns
+    thrusters 1..4; alpha (rad) the common tilt angle.
+    """
+    c, s = np.cos(alpha), np.sin(alpha)
+    r2 = np.sqrt(2.0)
+    W, L = WIDTH, LENGTH
+    return np.array([
+        [c / r2, c / r2, c / r2, c / r2],
+        [c / r2, -c / r2, c / r2, -c / r2],
+        [-s, -s, -s, -s],
+        [W * s / 2, -W * s / 2, -W * s / 2, W * s / 2],
+        [L * s / 2, L * s / 2, -L * s / 2, -L * s / 2],
+        [(W + L) * c / (2 * r2), -(W + L) * c / (2 * r2),
+         -(W + L) * c / (2 * r2), (W + L) * c / (2 * r2)],
+    ])
+
+
+def current_body(eta, v_c):
+    """Earth-frame current v_c (3,) in m/s expressed in the body frame: R^T v_c."""
+    return rotation_zyx(eta).T @ np.asarray(v_c, dtype=float)
+
+
+def nu_dot(eta, nu, tau_body, r_g=None, tau_dist=None, v_c=None):
+    """Body-frame acceleration nu_dot (6,) in m/s^2 and rad/s^2.
+
+    tau_body: (6,) body-frame force/moment from the thrusters, B(alpha) f (N, N m).
+    tau_dist: optional (6,) constant body-frame disturbance (N, N m), added to tau.
+    v_c: optional (3,) constant earth-frame current (m/s).  The rigid-body +
+    hydrodynamic model is evaluated at the relative velocity
+    nu_r = nu - [R^T v_c; 0]:
+        nu_r_dot = M^-1 (tau - C(nu_r) nu_r - D(nu_r) nu_r - g(eta)),
+        nu_dot = nu_r_dot + [ (R^T v_c) x omega ; 0 ],
+    the second term being d/dt (R^T v_c) for constant v_c.
+    """
+    tau = np.asarray(tau_body, dtype=float).copy()
+    if tau_dist is not None:
+        tau = tau + np.asarray(tau_dist, dtype=float)
+    nu = np.asarray(nu, dtype=float)
+    if v_c is None:
+        nu_r = nu
+        current_term = np.zeros(6)
+    else:
+        vcb = current_body(eta, v_c)
+        nu_r = nu - np.concatenate([vcb, np.zeros(3)])
+        current_term = np.concatenate([skew(vcb) @ nu[3:], np.zeros(3)])
+    rhs = tau - coriolis(nu_r) @ nu_r - damping(nu_r) @ nu_r - restoring(eta, r_g)
+    nu_r_dot = rhs / MASS  # M is diagonal
+    return nu_r_dot + current_term
+
+
+def kinetic_energy(nu):
+    """Kinetic energy 0.5 nu^T M nu (J) of the body + added mass."""
+    nu = np.asarray(nu, dtype=float)
+    return 0.5 * nu @ (MASS * nu)
+
+
+# --------------------------------------------------------------------------
+# Tilt servo
+# --------------------------------------------------------------------------
+
+def tilt_angle(t_since_start, T_tilt, alpha_start, alpha_end,
+               accel_fraction=TILT_ACCEL_FRACTION):
+    """Servo angle (rad) t_since_start seconds after a tilt began.
+
+    Trapezoidal velocity profile from alpha_start to alpha_end over T_tilt (s):
+    constant acceleration for accel_fraction*T_tilt, cruise, then constant
+    deceleration for accel_fraction*T_tilt.  Before the start the angle is
+    alpha_start, after T_tilt it is alpha_end.  T_tilt <= 0: instantaneous
+    (alpha_end for t_since_start >= 0).  Accepts scalars or arrays.
+    """
+    t = np.asarray(t_since_start, dtype=float)
+    if T_tilt <= 0.0:
+        out = np.where(t >= 0.0, alpha_end, alpha_start).astype(float)
+    else:
+        T = float(T_tilt)
+        ta = accel_fraction * T                     # accel (= decel) time
+        dist = alpha_end - alpha_start
+        v_max = dist / (T - ta)                     # area of the trapezoid = dist
+        acc = v_max / ta
+        travelled = np.select(
+            [t <= 0.0, t < ta, t < T - ta, t < T],
+            [0.0,
+             0.5 * acc * t**2,
+             0.5 * acc * ta**2 + v_max * (t - ta),
+             dist - 0.5 * acc * (T - t)**2],
+            default=dist,
+        )
+        out = np.where(t >= T, alpha_end, alpha_start + travelled)
+    return float(out) if out.ndim == 0 else out
+
+
+# --------------------------------------------------------------------------
+# Controller
+# --------------------------------------------------------------------------
+
+def wrap_angle(a):
+    """Wrap angle(s) a (rad) to (-pi, pi]."""
+    return np.pi - np.mod(np.pi - np.asarray(a, dtype=float), 2.0 * np.pi)
+
+
+def tracking_error(eta, eta_d):
+    """e = eta_d - eta (6,), angle errors (indices 3..5) wrapped to (-pi, pi]."""
+    e = np.asarray(eta_d, dtype=float) - np.asarray(eta, dtype=float)
+    e[3:] = wrap_angle(e[3:])
+    return e
+
+
+def tracking_error_rate(eta, nu):
+    """e_dot = -J(eta) nu (6,) for a constant set point (m/s, rad/s)."""
+    return -jacobian(eta) @ np.asarray(nu, dtype=float)
+
+
+def dimensionless_error(e):
+    """d_i = |e_i| / ref_i (6,), ref 0.1 m for positions and 10 deg for angles."""
+    return np.abs(e) / DIMLESS_REF
+
+
+def wanted_configuration(d):
+    """Configuration the switching logic wants for dimensionless errors d (6,).
+
+    h = max(d_x, d_y, d_psi), v = max(d_z, d_phi, d_theta);
+    HORIZONTAL (0) if h >= v else VERTICAL (1).
+    """
+    h = max(d[0], d[1], d[5])
+    v = max(d[2], d[3], d[4])
+    return HORIZONTAL if h >= v else VERTICAL
+
+
+def sigmoid(s, a):
+    """Sigmoid switching function 2 / (1 + exp(-a s)) - 1, paper eq. (15) (dimensionless)."""
+    with np.errstate(over="ignore"):
+        return 2.0 / (1.0 + np.exp(-np.asarray(a) * np.asarray(s))) - 1.0
+
+
+def sign_function(s, a=None):
+    """Discontinuous switching function sign(s) (a unused; sign(0) = 0)."""
+    return np.sign(s)
+
+
+def saturation(s, a):
+    """Boundary-layer switching function clip(a s, -1, 1)."""
+    return np.clip(np.asarray(a) * np.asarray(s), -1.0, 1.0)
+
+
+SWITCHING_FUNCTIONS = {
+    "sigmoid": sigmoid,
+    "sign": sign_function,
+    "saturation": saturation,
+}
+
+
+def sliding_surface(e, e_dot, Lambda):
+    """Sliding variable s = e_dot + Lambda e (6,)."""
+    return e_dot + Lambda * e
+
+
+def control_law(e, e_dot, config, gains, switching_function="sigmoid"):
+    """Earth-frame generalised force tau_eta (6,) of the PD-SMC law (N, N m).
+
+    tau_eta_i = Kp_i e_i + Kd_i e_dot_i + P_i phi(s_i, a_i) on the three active
+    DOFs of `config`, zero on the others.  PD law: pass gains with P = 0.
+    """
+    phi = SWITCHING_FUNCTIONS[switching_function]
+    s = sliding_surface(e, e_dot, gains["Lambda"])
+    tau = gains["Kp"] * e + gains["Kd"] * e_dot + gains["P"] * phi(s, gains["a"])
+    return np.where(ACTIVE_DOFS[config], tau, 0.0)
+
+
+def allocate_thrust(eta, tau_eta, config):
+    """Thruster command f = pinv(B(alpha_cfg)) J(eta)^T tau_eta (4,) in N.
+
+    alpha_cfg is exactly 0 (horizontal) or pi/2 (vertical).  np.linalg.pinv's
+    default cut-off drops the ~1e-16 singular values left by cos(pi/2) != 0.
+    """
+    B_pinv = np.linalg.pinv(thrust_matrix(ALPHA_OF_CONFIG[config]))
+    return B_pinv @ (jacobian(eta).T @ tau_eta)
+
+
+def saturate_thrust(f, f_max=None):
+    """Scale the whole command f (4,) by f_max / max|f_i| if max|f_i| > f_max (N)."""
+    f = np.asarray(f, dtype=float)
+    if f_max is None:
+        return f
+    peak = np.max(np.abs(f))
+    if peak > f_max:
+        return f * (f_max / peak)
+    return f
+
+
+def stability_condition(gains=None):
+    """Paper eq. (18) per DOF (eta order), worst case D = 0: (6,) bool.
+
+    Kd_i - Lambda_i M_i > 0 and Lambda_i Kp_i > 0.
+    """
+    g = resolve_gains(gains)
+    return (g["Kd"] - g["Lambda"] * MASS > 0) & (g["Lambda"] * g["Kp"] > 0)
+
+
+def resolve_gains(gains=None, controller="pdsmc"):
+    """Gains dict in eta order: TABLE1 overridden by `gains`; P = 0 for 'pd'."""
+    g = {k: v.copy() for k, v in TABLE1.items()}
+    if gains is not None:
+        for k, v in gains.items():
+            if k not in g:
+                raise KeyError(f"unknown gain {k!r}")
+            g[k] = np.broadcast_to(np.asarray(v, dtype=float), (6,)).copy()
+    if controller == "pd":
+        g["P"] = np.zeros(6)
+    elif controller != "pdsmc":
+        raise ValueError(f"unknown controller {controller!r}")
+    return g
+
+
+# --------------------------------------------------------------------------
+# Integration
+# --------------------------------------------------------------------------
+
+def rk4_step(f, x, t, h):
+    """One classical RK4 step of x_dot = f(t, x); stage times t, t+h/2, t+h/2, t+h."""
+    k1 = f(t, x)
+    k2 = f(t + h / 2, x + h / 2 * k1)
+    k3 = f(t + h / 2, x + h / 2 * k2)
+    k4 = f(t + h, x + h * k3)
+    return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+def plant_derivative(x, f_cmd, alpha, *, tau_thr=0.0, failed=None, r_g=None,
+                     tau_dist=None, v_c=None):
+    """Time derivative of the plant state x = [eta(6), nu(6), (f_act(4) if tau_thr > 0)].
+
+    f_cmd: (4,) held thruster command (N); alpha: servo angle (rad) at this
+    stage time.  Failed thrusters (bool mask) produce zero actual thrust; with
+    a lag their actual-thrust state is driven towards 0.
+    """
+    eta, nu = x[:6], x[6:12]
+    healthy = np.ones(4) if failed is None else (~np.asarray(failed, bool)).astype(float)
+    target = f_cmd * healthy
+    if tau_thr > 0.0:
+        f_act = x[12:16]
+        f_act_dot = (target - f_act) / tau_thr
+    else:
+        f_act = target
+        f_act_dot = np.zeros(0)
+    tau_body = thrust_matrix(alpha) @ f_act
+    eta_dot = jacobian(eta) @ nu
+    return np.concatenate([eta_dot,
+                           nu_dot(eta, nu, tau_body, r_g, tau_dist, v_c),
+                           f_act_dot])
+
+
+def _whole_ratio(a, b, what):
+    """round(a / b), checking that it is a whole number (tolerance 1e-9)."""
+    ratio = a / b
+    n = int(round(ratio))
+    if abs(ratio - n) > 1e-9 or n < 1:
+        raise ValueError(f"{what} must be a positive whole multiple ({a} / {b} = {ratio})")
+    return n
+
+
+def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
+                       t_end=60.0, control_period=0.01, step=0.001,
+                       switching_function="sigmoid", f_max=None, tau_thr=0.0,
+                       failed=None, r_g=None, tau_dist=None, v_c=None, gains=None):
+    """Closed-loop simulation of the switching PD / PD-SMC, starting at rest.
+
+    eta0, eta_d: (6,) initial and desired pose (m, rad).  controller: 'pdsmc' or
+    'pd'.  tilt_duration T_tilt (s), t_end (s), control_period dt_c (s), RK4
+    step h (s).  Returns a dict of arrays, one row per control tick
+    k = 0..N-1, N = round(t_end / dt_c):
+        t (N,) s, eta (N,6), nu (N,6)  state at the tick before integrating it,
+        alpha (N,) servo angle at the tick (rad), thrust (N,4) command over the
+        tick after saturation (N), configuration (N,) int 0/1 (during a tilt
+        the target one), tilting (N,) bool, dimless (N,6).
+    """
+    eta0 = np.asarray(eta0, dtype=float)
+    eta_d = np.asarray(eta_d, dtype=float)
+    g = resolve_gains(gains, controller)
+    if switching_function not in SWITCHING_FUNCTIONS:
+        raise ValueError(f"unknown switching function {switching_function!r}")
+    dt_c, h = float(control_period), float(step)
+    steps_per_tick = _whole_ratio(dt_c, h, "control_period / step")
+    n_ticks = int(round(t_end / dt_c))
+    T_tilt = float(tilt_duration)
+    tilt_ticks = math.ceil(T_tilt / dt_c - 1e-9) if T_tilt > 0 else 0
+    lag = tau_thr is not None and tau_thr > 0.0
+    plant_kw = dict(tau_thr=tau_thr if lag else 0.0, failed=failed, r_g=r_g,
+                    tau_dist=tau_dist, v_c=v_c)
+
+    x = np.concatenate([eta0, np.zeros(6), np.zeros(4 if lag else 0)])
+    config = HORIZONTAL
+    tilting = False
+    resume_tick = 0
+    # Servo: last tilt's start tick and end points; angle = tilt_angle(...).
+    servo_k0, servo_a0, servo_a1 = 0, ALPHA_HORIZONTAL, ALPHA_HORIZONTAL
+
+    def servo_angle(k, offset):
+        """Servo angle at time k*dt_c + offset (offset in s, within tick k)."""
+        t_since = (k - servo_k0) * dt_c + offset
+        if t_since >= T_tilt:          # settled (same value tilt_angle returns)
+            return servo_a1
+        return tilt_angle(t_since, T_tilt, servo_a0, servo_a1)
+
+    out = {
+        "t": np.arange(n_ticks) * dt_c,
+        "eta": np.zeros((n_ticks, 6)),
+        "nu": np.zeros((n_ticks, 6)),
+        "alpha": np.zeros(n_ticks),
+        "thrust": np.zeros((n_ticks, 4)),
+        "configuration": np.zeros(n_ticks, dtype=int),
+        "tilting": np.zeros(n_ticks, dtype=bool),
+        "dimless": np.zeros((n_ticks, 6)),
+    }
+
+    for k in range(n_ticks):
+        eta, nu = x[:6].copy(), x[6:12].copy()
+        e = tracking_error(eta, eta_d)
+        e_dot = tracking_error_rate(eta, nu)
+        d = dimensionless_error(e)
+
+        # Switching logic.
+        if tilting and k >= resume_tick:
+            tilting = False                      # tilt over, config already the new one
+        if not tilting:
+            wanted = wanted_configuration(d)
+            if wanted != config:
+                servo_k0 = k
+                servo_a0, servo_a1 = ALPHA_OF_CONFIG[config], ALPHA_OF_CONFIG[wanted]
+                config = wanted
+                if tilt_ticks > 0:
+                    tilting = True
+                    resume_tick = k + tilt_ticks
+
+        # Control law (zero thrust while tilting).
+        if tilting:
+            f_cmd = np.zeros(4)
+        else:
+            tau_eta = control_law(e, e_dot, config, g, switching_function)
+            f_cmd = saturate_thrust(allocate_thrust(eta, tau_eta, config), f_max)
+
+        out["eta"][k] = eta
+        out["nu"][k] = nu
+        out["alpha"][k] = servo_angle(k, 0.0)
+        out["thrust"][k] = f_cmd
+        out["configuration"][k] = config
+        out["tilting"][k] = tilting
+        out["dimless"][k] = d
+
+        # Plant integration over the tick, command held.
+        for j in range(steps_per_tick):
+            def rhs(offset, xs, f_cmd=f_cmd):
+                return plant_derivative(xs, f_cmd, servo_angle(k, offset), **plant_kw)
+            # "time" passed to the RK4 is the offset within tick k: j*h + stage.
+            x = rk4_step(rhs, x, j * h, h)
+
+    return out
