@@ -532,11 +532,13 @@ def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
         out["tilting"][k] = tilting
         out["dimless"][k] = d
 
-        # Plant integration over the tick, command held.
+        # Plant integration over the tick, command held (zero-order hold).
+        # The RK4 "time" is the offset within tick k (j*h + stage offset), so the
+        # servo sees k*dt_c + j*h + {0, h/2, h/2, h} without summing floats.
+        def rhs(offset, xs, k=k, f_cmd=f_cmd):
+            return plant_derivative(xs, f_cmd, servo_angle(k, offset), **plant_kw)
+
         for j in range(steps_per_tick):
-            def rhs(offset, xs, f_cmd=f_cmd):
-                return plant_derivative(xs, f_cmd, servo_angle(k, offset), **plant_kw)
-            # "time" passed to the RK4 is the offset within tick k: j*h + stage.
             x = rk4_step(rhs, x, j * h, h)
 
     return out

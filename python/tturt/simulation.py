@@ -1,0 +1,237 @@
+"""Closed-loop simulation: the C++ switching controller against the C++ plant.
+
+`simulate` turns keyword options into the core's parameter structs and runs the
+whole closed loop in one C++ call (GIL released); this module only validates
+arguments and computes run metrics from the returned arrays.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from . import _core
+
+CONTROLLERS = {"pd": _core.ControlLaw.PD, "pdsmc": _core.ControlLaw.PDSMC}
+SWITCHING_FUNCTIONS = {
+    "sigmoid": _core.SwitchingFunction.SIGMOID,
+    "sign": _core.SwitchingFunction.SIGN,
+    "saturation": _core.SwitchingFunction.SATURATION,
+}
+#: A run has converged when every dimensionless error stays below this ...
+ALLOWABLE_DIMLESS = 1.0
+#: ... over the last this many seconds of the run (or the whole run if shorter).
+CONVERGENCE_WINDOW = 10.0
+
+
+def as_vector(name: str, value: Any, size: int = 6) -> np.ndarray:
+    """`value` as a finite float64 vector of `size`, else ValueError naming `name`."""
+    try:
+        array = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be {size} numbers, got {value!r}") from exc
+    if array.shape != (size,):
+        raise ValueError(f"{name} must have shape ({size},), got {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} must be finite, got {array.tolist()}")
+    return array
+
+
+def as_duration(name: str, value: Any, *, positive: bool = False) -> float:
+    """`value` as a finite, non-negative (or positive) float, else ValueError."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a number of seconds, got {value!r}") from exc
+    if not math.isfinite(number) or number < 0.0 or (positive and number == 0.0):
+        bound = "> 0" if positive else ">= 0"
+        raise ValueError(f"{name} must be finite and {bound}, got {value!r}")
+    return number
+
+
+def choice(name: str, value: str, options: Mapping[str, Any]) -> Any:
+    if value not in options:
+        raise ValueError(f"unknown {name} {value!r}; choose one of {sorted(options)}")
+    return options[value]
+
+
+def make_gains(gains: Mapping[str, Sequence[float]] | _core.Gains | None) -> _core.Gains:
+    """Gains from a mapping of kp, kd, p, lambda, a (each 6 values, eta order
+    [x, y, z, roll, pitch, yaw]); missing entries keep Table 1's values."""
+    if gains is None:
+        return _core.Gains.table1()
+    if isinstance(gains, _core.Gains):
+        return gains
+    result = _core.Gains.table1()
+    for key, value in gains.items():
+        attribute = {"lambda": "lambda_"}.get(key, key)
+        if attribute not in ("kp", "kd", "p", "lambda_", "a"):
+            raise ValueError(f"unknown gain {key!r}; use kp, kd, p, lambda, a")
+        setattr(result, attribute, as_vector(f"gains[{key!r}]", value))
+    return result
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """One row per control tick (see MODEL.md, Timing). Angles in rad, SI units."""
+
+    t: np.ndarray  #: (N,) s
+    eta: np.ndarray  #: (N, 6) earth-frame pose, m and rad
+    nu: np.ndarray  #: (N, 6) body velocity, m/s and rad/s
+    alpha: np.ndarray  #: (N,) servo tilt angle, rad
+    thrust: np.ndarray  #: (N, 4) commanded thrust held over the tick, N
+    configuration: np.ndarray  #: (N,) 0 horizontal, 1 vertical (the target while tilting)
+    tilting: np.ndarray  #: (N,) bool
+    dimless: np.ndarray  #: (N, 6) |e_i| / ref_i
+    switches: int  #: configuration changes (tilts started)
+    diverged_at: float | None  #: time the state left the model's domain, or None
+    rk4_steps: int
+    options: dict = field(default_factory=dict)  #: the arguments of the run
+
+    @property
+    def diverged(self) -> bool:
+        return self.diverged_at is not None
+
+    @property
+    def converged(self) -> bool:
+        """Every dimensionless error < 1 over the last CONVERGENCE_WINDOW seconds."""
+        if self.diverged or len(self.t) == 0:
+            return False
+        window = self.t >= self.t[-1] - CONVERGENCE_WINDOW + 1e-12
+        return bool(np.max(self.dimless[window]) < ALLOWABLE_DIMLESS)
+
+    @property
+    def final_max_dimless(self) -> float:
+        """Largest dimensionless error at the last tick (inf after a divergence)."""
+        return math.inf if self.diverged else float(np.max(self.dimless[-1]))
+
+    @property
+    def error_norm(self) -> np.ndarray:
+        """(N,) 2-norm of the dimensionless error vector per tick."""
+        return np.linalg.norm(self.dimless, axis=1)
+
+    @property
+    def mean_error_norm(self) -> float:
+        """Mean over all ticks of the 2-norm of the dimensionless error (inf after a divergence)."""
+        return math.inf if self.diverged else float(np.mean(self.error_norm))
+
+    def metrics(self) -> dict:
+        return {
+            "converged": self.converged,
+            "final_max_dimless": self.final_max_dimless,
+            "mean_error_norm": self.mean_error_norm,
+            "switches": self.switches,
+            "diverged": self.diverged,
+            "diverged_at": self.diverged_at,
+        }
+
+
+def simulate(
+    eta0: Sequence[float],
+    eta_d: Sequence[float],
+    *,
+    controller: str = "pdsmc",
+    tilt_duration: float = 0.6,
+    t_end: float = 60.0,
+    control_period: float = 0.01,
+    step: float = 0.001,
+    switching_function: str = "sigmoid",
+    gains: Mapping[str, Sequence[float]] | _core.Gains | None = None,
+    accel_fraction: float = 0.25,
+    servo_tilt_duration: float | None = None,
+    max_thrust: float = math.inf,
+    thrust_time_constant: float = 0.0,
+    failed_thrusters: Sequence[int] = (),
+    cg_offset: Sequence[float] | None = None,
+    body_wrench: Sequence[float] | None = None,
+    current: Sequence[float] | None = None,
+    eta_noise_std: float | Sequence[float] = 0.0,
+    nu_noise_std: float | Sequence[float] = 0.0,
+    seed: int = 0,
+) -> SimulationResult:
+    """Simulate the switching controller from rest at `eta0` to the set point `eta_d`.
+
+    eta0, eta_d: [x, y, z, phi, theta, psi] in m and rad (earth frame, NED).
+    controller: "pd" or "pdsmc". tilt_duration: T_tilt, s, the time of a full tilt
+    (thrust off meanwhile). t_end: s, a whole number of control periods.
+    control_period: s. step: RK4 step, s, dividing control_period.
+    switching_function: "sigmoid" (paper), "sign" or "saturation".
+    gains: kp, kd, p, lambda, a per DOF in eta order (Table 1 by default).
+    accel_fraction: share of T_tilt spent accelerating (and decelerating).
+    servo_tilt_duration: the plant servo's T_tilt if it differs from what the
+    controller assumes (default: tilt_duration).
+    max_thrust: N per thruster (direction-keeping scaling). thrust_time_constant:
+    first-order lag, s. failed_thrusters: indices 0..3 giving no thrust.
+    cg_offset: r_g, m (restoring moments). body_wrench: constant body-frame
+    disturbance, N and N m. current: constant earth-frame current, m/s.
+    eta_noise_std, nu_noise_std: Gaussian sensor noise seen by the controller.
+
+    Raises ValueError for any bad argument, naming it.
+    """
+    eta0_v = as_vector("eta0", eta0)
+    eta_d_v = as_vector("eta_d", eta_d)
+    law = choice("controller", controller, CONTROLLERS)
+    kind = choice("switching_function", switching_function, SWITCHING_FUNCTIONS)
+    tilt_duration = as_duration("tilt_duration", tilt_duration)
+    t_end = as_duration("t_end", t_end, positive=True)
+    control_period = as_duration("control_period", control_period, positive=True)
+    step = as_duration("step", step, positive=True)
+    servo_tilt = tilt_duration if servo_tilt_duration is None else as_duration(
+        "servo_tilt_duration", servo_tilt_duration)
+
+    vehicle = _core.VehicleParams()
+    if cg_offset is not None:
+        vehicle.cg_offset = as_vector("cg_offset", cg_offset, 3)
+
+    params = _core.ControllerParams()
+    params.law = law
+    params.switching_function = kind
+    params.gains = make_gains(gains)
+    params.tilt_duration = tilt_duration
+    params.control_period = control_period
+    control = _core.SwitchingController(params, vehicle)  # the controller's model = the plant's
+
+    plant = _core.PlantParams()
+    plant.vehicle = vehicle
+    plant.servo.tilt_duration = servo_tilt
+    plant.servo.accel_fraction = float(accel_fraction)
+    plant.thrusters.max_thrust = float(max_thrust)
+    plant.thrusters.time_constant = float(thrust_time_constant)
+    failed = [False] * 4
+    for index in failed_thrusters:
+        if not isinstance(index, (int, np.integer)) or not 0 <= index < 4:
+            raise ValueError(f"failed_thrusters must hold indices 0..3, got {index!r}")
+        failed[int(index)] = True
+    plant.thrusters.failed = failed
+    if body_wrench is not None:
+        plant.disturbance.body_wrench = as_vector("body_wrench", body_wrench)
+    if current is not None:
+        plant.disturbance.current_ned = as_vector("current", current, 3)
+
+    sim = _core.SimulationParams()
+    sim.t_end = t_end
+    sim.step = step
+    sim.noise.eta_std = as_vector("eta_noise_std", np.broadcast_to(eta_noise_std, 6))
+    sim.noise.nu_std = as_vector("nu_noise_std", np.broadcast_to(nu_noise_std, 6))
+    sim.noise.seed = int(seed)
+
+    log = _core.simulate(plant, control, eta0_v, eta_d_v, sim)
+    options = dict(eta0=eta0_v.tolist(), eta_d=eta_d_v.tolist(), controller=controller,
+                   tilt_duration=tilt_duration, t_end=t_end, control_period=control_period,
+                   step=step, switching_function=switching_function)
+    return SimulationResult(
+        t=np.array(log.t),
+        eta=np.array(log.eta),
+        nu=np.array(log.nu),
+        alpha=np.array(log.alpha),
+        thrust=np.array(log.thrust),
+        configuration=np.array(log.configuration, dtype=np.int8),
+        tilting=np.array(log.tilting, dtype=bool),
+        dimless=np.array(log.dimless),
+        switches=int(log.switches),
+        diverged_at=None if log.diverged_tick < 0 else float(log.diverged_tick * control_period),
+        rk4_steps=int(log.rk4_steps),
+        options=options,
+    )
