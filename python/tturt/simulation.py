@@ -213,8 +213,14 @@ def simulate(
     sim = _core.SimulationParams()
     sim.t_end = t_end
     sim.step = step
-    sim.noise.eta_std = as_vector("eta_noise_std", np.broadcast_to(eta_noise_std, 6))
-    sim.noise.nu_std = as_vector("nu_noise_std", np.broadcast_to(nu_noise_std, 6))
+    for name, value in (("eta_noise_std", eta_noise_std), ("nu_noise_std", nu_noise_std)):
+        try:
+            std = as_vector(name, np.broadcast_to(np.asarray(value, dtype=float), 6))
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{name} must be finite: one number or 6, got {value!r}") from exc
+        if np.any(std < 0.0):
+            raise ValueError(f"{name} must be >= 0, got {np.asarray(value).tolist()}")
+        setattr(sim.noise, name.split("_noise")[0] + "_std", std)
     sim.noise.seed = int(seed)
 
     log = _core.simulate(plant, control, eta0_v, eta_d_v, sim)

@@ -1,0 +1,216 @@
+"""The `tturt` command line: the paper's sweep, single runs, and their figures."""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .scenarios import DEG, PAPER_TILT_DURATIONS, SCENARIOS
+from .simulation import CONTROLLERS, CONVERGENCE_WINDOW, SWITCHING_FUNCTIONS, simulate
+from .sweep import DEFAULT_CONTROLLERS, sweep
+
+TABLE_COLUMNS = ("controller", "T_tilt [ms]", "converged", "final max |d|", "mean |d| norm", "switches", "paper")
+
+
+def _json_value(value):
+    """JSON has no inf/nan: write them as null."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def format_table(records: list[dict]) -> str:
+    rows = [TABLE_COLUMNS]
+    for r in records:
+        rows.append((
+            {"pd": "PD", "pdsmc": "PD-SMC"}.get(r["controller"], r["controller"]),
+            f"{r['tilt_duration'] * 1000:.0f}",
+            "yes" if r["converged"] else ("DIVERGED" if r["diverged"] else "no"),
+            f"{r['final_max_dimless']:.3f}",
+            f"{r['mean_error_norm']:.3f}",
+            str(r["switches"]),
+            r["paper_claim"],
+        ))
+    widths = [max(len(row[i]) for row in rows) for i in range(len(TABLE_COLUMNS))]
+    lines = ["  ".join(cell.ljust(w) for cell, w in zip(row, widths)).rstrip() for row in rows]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def format_comparison(records: list[dict]) -> str:
+    """PD-SMC's mean error norm relative to PD per tilting duration (the paper's Fig 9 claim)."""
+    by_key = {(r["controller"], r["tilt_duration"]): r for r in records}
+    lines = []
+    for duration in sorted({r["tilt_duration"] for r in records}):
+        pd, smc = by_key.get(("pd", duration)), by_key.get(("pdsmc", duration))
+        if pd and smc and math.isfinite(pd["mean_error_norm"]) and math.isfinite(smc["mean_error_norm"]):
+            change = 100.0 * (smc["mean_error_norm"] / pd["mean_error_norm"] - 1.0)
+            lines.append(f"  {duration * 1000:5.0f} ms: PD-SMC error norm {change:+.0f}% vs PD")
+    return "\n".join(lines)
+
+
+def write_sweep_outputs(out: Path, scenario: str, results) -> list[Path]:
+    from . import plots  # matplotlib only when figures are wanted
+
+    out.mkdir(parents=True, exist_ok=True)
+    records = [r.record() for r in results]
+    written = [out / "results.json", out / "results.csv", out / "runs.npz"]
+    with open(written[0], "w") as f:
+        json.dump([{k: _json_value(v) for k, v in rec.items()} for rec in records], f, indent=2)
+    with open(written[1], "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(records[0]))
+        writer.writeheader()
+        writer.writerows(records)
+    arrays = {}
+    for r in results:  # every trajectory, so nothing computed is lost
+        key = f"{r.case.controller}_{r.case.tilt_duration * 1000:.0f}ms"
+        for name in ("t", "eta", "nu", "alpha", "thrust", "configuration", "tilting", "dimless"):
+            arrays[f"{key}/{name}"] = getattr(r.result, name)
+    np.savez_compressed(written[2], **arrays)
+
+    spec = SCENARIOS[scenario]
+    figures = {}
+    for controller in sorted({r.case.controller for r in results}):
+        runs = {r.case.tilt_duration: r.result for r in results if r.case.controller == controller}
+        figures[f"fig5_phase_{controller}.png"] = plots.phase_plot(
+            runs, f"{plots.LABELS.get(controller, controller)}: dimensionless errors ({scenario} scenario)")
+    figures["fig9_error_norm.png"] = plots.error_norm_plot(records, f"Error norm vs tilting duration ({scenario})")
+    for duration in sorted({r.case.tilt_duration for r in results}):
+        runs = {r.case.controller: r.result for r in results if r.case.tilt_duration == duration}
+        figures[f"timeseries_{duration * 1000:.0f}ms.png"] = plots.time_series_plot(
+            runs, f"Tilting duration {duration * 1000:.0f} ms ({scenario})", spec.eta_d)
+    for name, fig in figures.items():
+        fig.savefig(out / name, dpi=110)
+        plots.plt.close(fig)
+        written.append(out / name)
+    return written
+
+
+def cmd_sweep(args) -> int:
+    from tqdm import tqdm
+
+    options = {"t_end": args.t_end}
+    total = len(args.controllers) * len(args.durations)
+    start = time.perf_counter()
+    with tqdm(total=total, desc=f"sweep ({args.scenario})", unit="run", disable=args.quiet, file=sys.stderr) as bar:
+        results = sweep(args.scenario, controllers=args.controllers, tilt_durations=args.durations,
+                        workers=args.workers, on_done=lambda _: bar.update(), **options)
+    wall = time.perf_counter() - start
+    records = [r.record() for r in results]
+    steps = sum(r.result.rk4_steps for r in results)
+    print(f"Scenario '{args.scenario}': {SCENARIOS[args.scenario].description}")
+    print(f"converged = every dimensionless error < 1 over the last {CONVERGENCE_WINDOW:g} s of {args.t_end:g} s\n")
+    print(format_table(records))
+    comparison = format_comparison(records)
+    if comparison:
+        print("\nMean error norm, PD-SMC relative to PD (paper, experiments: -25%):")
+        print(comparison)
+    print(f"\n{len(results)} runs, {steps:,} RK4 steps in {wall:.2f} s wall ({args.workers} workers)")
+    if args.out:
+        written = write_sweep_outputs(Path(args.out), args.scenario, results)
+        print(f"wrote {len(written)} files to {args.out}/: " + ", ".join(p.name for p in written))
+    return 0
+
+
+def _angles_from_degrees(values):
+    return [v * DEG if i >= 3 else v for i, v in enumerate(values)]
+
+
+def cmd_simulate(args) -> int:
+    from . import plots
+
+    spec = SCENARIOS[args.scenario]
+    eta0 = spec.eta0 if args.eta0 is None else _angles_from_degrees(args.eta0)
+    eta_d = spec.eta_d if args.eta_d is None else _angles_from_degrees(args.eta_d)
+    options = dict(spec.options)
+    if args.cg_offset is not None:
+        options["cg_offset"] = args.cg_offset
+    if args.current is not None:
+        options["current"] = args.current
+    result = simulate(eta0, eta_d, controller=args.controller, tilt_duration=args.tilt_duration,
+                      t_end=args.t_end, control_period=args.control_period, step=args.step,
+                      switching_function=args.switching_function, max_thrust=args.max_thrust,
+                      thrust_time_constant=args.thrust_lag, failed_thrusters=args.failed,
+                      eta_noise_std=args.eta_noise, nu_noise_std=args.nu_noise, seed=args.seed, **options)
+    metrics = result.metrics()
+    print(json.dumps({k: _json_value(v) for k, v in metrics.items()}, indent=2))
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({**result.options, **{k: _json_value(v) for k, v in metrics.items()}}, f, indent=2)
+    if args.plot:
+        title = (f"{plots.LABELS[args.controller]}, tilting duration {args.tilt_duration * 1000:.0f} ms "
+                 f"({'converged' if result.converged else 'not converged'})")
+        fig = plots.run_plot(result, title, eta_d)
+        fig.savefig(args.plot, dpi=110)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="tturt", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("sweep", help="PD vs PD-SMC over tilting durations (the paper's Figs 5 and 9)")
+    p.add_argument("--scenario", choices=sorted(SCENARIOS), default="simulation")
+    p.add_argument("--durations", type=float, nargs="+", default=list(PAPER_TILT_DURATIONS),
+                   metavar="SECONDS", help="tilting durations, s (default: %(default)s)")
+    p.add_argument("--controllers", nargs="+", choices=sorted(CONTROLLERS), default=list(DEFAULT_CONTROLLERS))
+    p.add_argument("--t-end", type=float, default=60.0, help="simulated time per run, s (default: 60)")
+    p.add_argument("--workers", type=_positive_int, default=min(4, os.cpu_count() or 1),
+                   help="parallel runs (default: %(default)s)")
+    p.add_argument("--out", metavar="DIR", help="write results.json, results.csv, runs.npz and figures here")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("simulate", help="one closed-loop run, with a figure")
+    p.add_argument("--scenario", choices=sorted(SCENARIOS), default="simulation",
+                   help="start and set point (and CG offset) of one of the paper's scenarios")
+    p.add_argument("--eta0", type=float, nargs=6, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
+                   help="start pose: m and DEGREES (overrides the scenario)")
+    p.add_argument("--eta-d", type=float, nargs=6, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
+                   help="set point: m and DEGREES (overrides the scenario)")
+    p.add_argument("--controller", choices=sorted(CONTROLLERS), default="pdsmc")
+    p.add_argument("--tilt-duration", type=float, default=0.6, help="s (default: 0.6)")
+    p.add_argument("--t-end", type=float, default=60.0, help="s (default: 60)")
+    p.add_argument("--control-period", type=float, default=0.01, help="s (default: 0.01)")
+    p.add_argument("--step", type=float, default=0.001, help="RK4 step, s (default: 0.001)")
+    p.add_argument("--switching-function", choices=sorted(SWITCHING_FUNCTIONS), default="sigmoid")
+    p.add_argument("--max-thrust", type=float, default=math.inf, help="N per thruster (default: none)")
+    p.add_argument("--thrust-lag", type=float, default=0.0, help="first-order thrust time constant, s")
+    p.add_argument("--failed", type=int, nargs="*", default=[], metavar="I", help="failed thrusters, 0..3")
+    p.add_argument("--cg-offset", type=float, nargs=3, metavar=("XG", "YG", "ZG"), help="m")
+    p.add_argument("--current", type=float, nargs=3, metavar=("N", "E", "D"), help="earth-frame current, m/s")
+    p.add_argument("--eta-noise", type=float, default=0.0, help="sensor noise std on eta (m, rad)")
+    p.add_argument("--nu-noise", type=float, default=0.0, help="sensor noise std on nu (m/s, rad/s)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--plot", default="tturt_simulate.png", metavar="FILE", help="figure (default: %(default)s; '' for none)")
+    p.add_argument("--json", metavar="FILE", help="write the run's options and metrics")
+    p.set_defaults(func=cmd_simulate)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except ValueError as exc:
+        parser.exit(2, f"tturt: error: {exc}\n")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,92 @@
+"""Every bad input gets a ValueError naming the parameter: never a crash or a NaN run."""
+import math
+
+import numpy as np
+import pytest
+
+import tturt
+
+SIM = tturt.SCENARIOS["simulation"]
+
+
+def run(**overrides):
+    kwargs = dict(eta0=SIM.eta0, eta_d=SIM.eta_d, t_end=1.0)
+    kwargs.update(overrides)
+    return tturt.simulate(kwargs.pop("eta0"), kwargs.pop("eta_d"), **kwargs)
+
+
+@pytest.mark.parametrize("overrides, name", [
+    (dict(eta0=[0, 0, 0, 0, 0]), "eta0"),
+    (dict(eta0=np.zeros((2, 6))), "eta0"),
+    (dict(eta0=[0, 0, math.nan, 0, 0, 0]), "eta0"),
+    (dict(eta0=[0, 0, 0, 0, 0, math.inf]), "eta0"),
+    (dict(eta0="abcdef"), "eta0"),
+    (dict(eta0=[0, 0, 0, 0, 1.5, 0]), "eta0"),  # pitch at the Euler singularity
+    (dict(eta_d=[0, 0, 0]), "eta_d"),
+    (dict(eta_d=[0, 0, 0, 0, 0, -math.inf]), "eta_d"),
+    (dict(tilt_duration=-0.1), "tilt_duration"),
+    (dict(tilt_duration=math.nan), "tilt_duration"),
+    (dict(t_end=0.0), "t_end"),
+    (dict(t_end=-5.0), "t_end"),
+    (dict(t_end=math.inf), "t_end"),
+    (dict(t_end=1.005), "t_end"),  # not a whole number of control periods
+    (dict(control_period=0.0), "control_period"),
+    (dict(control_period=-0.01), "control_period"),
+    (dict(step=0.0), "step"),
+    (dict(step=0.003), "step"),  # does not divide 0.01
+    (dict(step=0.02), "step"),   # longer than the control period
+    (dict(step=math.nan), "step"),
+    (dict(controller="pid"), "controller"),
+    (dict(switching_function="tanh"), "switching_function"),
+    (dict(gains={"kd": [439.86, 996.01, 50.0, 3.14, 41.11, 60.85]}), "kd[z]"),  # Kd < Lambda M on z
+    (dict(gains={"kp": [44.46, 150.35, 40.39, 5.16, -1.0, 11.40]}), "kp[pitch]"),
+    (dict(gains={"lambda": [0.95, 0.95, 0.44, 0.47, 0.0, 0.94]}), "lambda[pitch]"),
+    (dict(gains={"a": [15.49, 13.28, 1.87, 5.49, 3.04, math.nan]}), "gains['a']"),
+    (dict(gains={"a": [15.49, 13.28, 1.87, 5.49, 3.04, 0.0]}), "a[yaw]"),
+    (dict(gains={"p": [1, 1, 1, 1, 1, -1]}), "p[yaw]"),
+    (dict(gains={"kq": [1] * 6}), "kq"),
+    (dict(max_thrust=0.0), "max_thrust"),
+    (dict(max_thrust=math.nan), "max_thrust"),
+    (dict(thrust_time_constant=-1.0), "time_constant"),
+    (dict(failed_thrusters=[4]), "failed_thrusters"),
+    (dict(cg_offset=[0, 0]), "cg_offset"),
+    (dict(current=[0, math.nan, 0]), "current"),
+    (dict(body_wrench=[1, 2, 3]), "body_wrench"),
+    (dict(eta_noise_std=-0.1), "eta_noise_std"),
+    (dict(nu_noise_std=[0, 0, 0, 0, 0, -1]), "nu_noise_std"),
+    (dict(accel_fraction=0.7), "accel_fraction"),
+])
+def test_bad_input_raises_value_error_naming_it(overrides, name):
+    with pytest.raises(ValueError, match=name.replace("[", r"\[").replace("]", r"\]")):
+        run(**overrides)
+
+
+def test_unstable_gains_are_rejected_by_the_controller_itself():
+    params = tturt.ControllerParams()
+    gains = tturt.Gains.table1()
+    kd = gains.kd.copy()
+    kd[3] = 2.0  # roll: Lambda * M = 0.47 * 4.47 = 2.10 > 2.0
+    gains.kd = kd
+    params.gains = gains
+    with pytest.raises(ValueError, match=r"gains\.kd\[roll\].*stability"):
+        tturt.SwitchingController(params, tturt.VehicleParams())
+
+
+def test_bad_vehicle_params_name_the_field():
+    vehicle = tturt.VehicleParams()
+    mass = vehicle.mass.copy()
+    mass[4] = 0.0
+    vehicle.mass = mass
+    with pytest.raises(ValueError, match=r"mass\[4\]"):
+        tturt.SwitchingController(tturt.ControllerParams(), vehicle)
+
+
+def test_bad_sweep_arguments():
+    with pytest.raises(ValueError, match="scenario"):
+        tturt.sweep("tank")
+    with pytest.raises(ValueError, match="controller"):
+        tturt.sweep(controllers=["pid"])
+    with pytest.raises(ValueError, match="tilt_duration"):
+        tturt.sweep(tilt_durations=[0.3, -1.0])
+    with pytest.raises(ValueError, match="workers"):
+        tturt.sweep(workers=0)

@@ -1,0 +1,75 @@
+"""The `tturt` command line, run as a user would (a subprocess of the installed command)."""
+import csv
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+REQUIRED = {"controller", "tilt_duration", "converged", "final_max_dimless", "mean_error_norm", "switches"}
+
+
+def tturt_cli(*args, timeout=300):
+    return subprocess.run([sys.executable, "-m", "tturt.cli", *args], capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def test_sweep_writes_results_and_figures(tmp_path):
+    out = tmp_path / "results"
+    proc = tturt_cli("sweep", "--durations", "0.3", "0.9", "--t-end", "20", "--out", str(out), "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    assert "PD-SMC" in proc.stdout and "paper" in proc.stdout
+    records = json.loads((out / "results.json").read_text())
+    assert len(records) == 4
+    assert {(r["controller"], r["tilt_duration"]) for r in records} == {
+        ("pd", 0.3), ("pd", 0.9), ("pdsmc", 0.3), ("pdsmc", 0.9)}
+    for record in records:
+        assert REQUIRED <= set(record)
+        assert isinstance(record["converged"], bool) and record["switches"] >= 1
+    with open(out / "results.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 4 and REQUIRED <= set(rows[0])
+    runs = np.load(out / "runs.npz")
+    assert runs["pdsmc_300ms/eta"].shape == (2000, 6)
+    for name in ("fig5_phase_pd.png", "fig5_phase_pdsmc.png", "fig9_error_norm.png",
+                 "timeseries_300ms.png", "timeseries_900ms.png"):
+        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+
+
+def test_sweep_records_agree_with_the_library(tmp_path):
+    import tturt
+
+    out = tmp_path / "r"
+    proc = tturt_cli("sweep", "--scenario", "experiment", "--durations", "0.6", "--controllers", "pdsmc",
+                     "--t-end", "10", "--out", str(out), "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    [record] = json.loads((out / "results.json").read_text())
+    spec = tturt.SCENARIOS["experiment"]
+    direct = tturt.simulate(spec.eta0, spec.eta_d, controller="pdsmc", tilt_duration=0.6, t_end=10.0, **spec.options)
+    assert record["mean_error_norm"] == pytest.approx(direct.mean_error_norm, rel=1e-12)
+    assert record["switches"] == direct.switches
+
+
+def test_simulate_command_plots_one_run(tmp_path):
+    plot, report = tmp_path / "run.png", tmp_path / "run.json"
+    proc = tturt_cli("simulate", "--controller", "pd", "--tilt-duration", "0.3", "--t-end", "5",
+                     "--plot", str(plot), "--json", str(report))
+    assert proc.returncode == 0, proc.stderr
+    assert plot.read_bytes()[:4] == b"\x89PNG"
+    data = json.loads(report.read_text())
+    assert data["controller"] == "pd" and data["tilt_duration"] == 0.3 and "converged" in data
+
+
+@pytest.mark.parametrize("args, message", [
+    (("sweep", "--durations", "-0.3"), "tilt_duration"),
+    (("sweep", "--t-end", "0"), "t_end"),
+    (("sweep", "--workers", "0"), "workers"),
+    (("simulate", "--step", "0.003", "--plot", ""), "step"),
+    (("simulate", "--controller", "pid"), "controller"),
+])
+def test_bad_cli_input_exits_2_with_a_message(args, message):
+    proc = tturt_cli(*args)
+    assert proc.returncode == 2
+    assert message in proc.stderr
+    assert "Traceback" not in proc.stderr
