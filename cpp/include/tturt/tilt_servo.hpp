@@ -36,6 +36,7 @@ class TiltServo {
 
   double Angle(const TiltServoState& state, double t) const;  ///< rad
   double Rate(const TiltServoState& state, double t) const;   ///< rad/s
+  /// True until the move has ended (also before t_start: the servo has not arrived).
   bool Moving(const TiltServoState& state, double t) const;
   double MoveDuration(double delta) const;  ///< s, for a move of |delta| rad
   double PeakRate() const;                  ///< rad/s, of any move

@@ -1,0 +1,93 @@
+"""Closed loop: tturt.simulate (C++) against reference_model.simulate_reference (NumPy),
+tick by tick, for option sets covering every switching function, both laws, the
+thruster options, disturbances and the timing corner cases."""
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose, assert_array_equal
+
+import reference_model as rm
+import tturt
+
+DEG = math.pi / 180
+PAPER = dict(eta0=[0.3, -0.3, 0.0, 30 * DEG, -30 * DEG, 30 * DEG], eta_d=[0.0, 0.0, 0.3, 0.0, 0.0, 0.0])
+EXPERIMENT = dict(eta0=[0.0] * 6, eta_d=[0.3, 0.0, 0.7, 0.0, -30 * DEG, 0.0])
+
+CASES = {
+    "pdsmc-0.3-sigmoid": (PAPER, dict(controller="pdsmc", tilt_duration=0.3, t_end=4.0)),
+    "pd-0.9-cg": (EXPERIMENT, dict(controller="pd", tilt_duration=0.9, t_end=4.0, cg_offset=[0.0, 0.0, 0.01])),
+    "pdsmc-0.6-sign": (PAPER, dict(controller="pdsmc", tilt_duration=0.6, switching_function="sign", t_end=3.0)),
+    "pdsmc-thrusters-disturbances": (PAPER, dict(
+        controller="pdsmc", tilt_duration=0.6, switching_function="saturation", t_end=3.0,
+        max_thrust=20.0, thrust_time_constant=0.05, failed_thrusters=[2],
+        current=[0.1, -0.05, 0.02], body_wrench=[1.0, -2.0, 3.0, 0.1, -0.2, 0.3])),
+    "instant-tilt": (PAPER, dict(controller="pdsmc", tilt_duration=0.0, t_end=3.0)),
+    "tilt-0.305": (PAPER, dict(controller="pdsmc", tilt_duration=0.305, t_end=3.0)),
+    "period-0.02-step-0.002": (PAPER, dict(controller="pdsmc", tilt_duration=0.6, t_end=4.0,
+                                           control_period=0.02, step=0.002)),
+}
+
+#: tturt.simulate keyword -> simulate_reference keyword.
+RENAMED = {"cg_offset": "r_g", "max_thrust": "f_max", "thrust_time_constant": "tau_thr",
+           "current": "v_c", "body_wrench": "tau_dist"}
+ARRAYS = ("t", "eta", "nu", "alpha", "thrust", "dimless")
+
+
+def reference_options(options):
+    out = {RENAMED.get(k, k): v for k, v in options.items() if k != "failed_thrusters"}
+    if "failed_thrusters" in options:
+        out["failed"] = [i in options["failed_thrusters"] for i in range(4)]
+    return out
+
+
+@pytest.fixture(scope="module", params=sorted(CASES))
+def runs(request):
+    scenario, options = CASES[request.param]
+    ours = tturt.simulate(scenario["eta0"], scenario["eta_d"], **options)
+    theirs = rm.simulate_reference(scenario["eta0"], scenario["eta_d"], **reference_options(options))
+    return request.param, options, ours, theirs
+
+
+def test_same_ticks_and_no_divergence(runs):
+    _, options, ours, theirs = runs
+    n = round(options["t_end"] / options.get("control_period", 0.01))
+    assert len(ours.t) == n == len(theirs["t"])
+    assert not ours.diverged
+    steps_per_tick = round(options.get("control_period", 0.01) / options.get("step", 0.001))
+    assert ours.rk4_steps == n * steps_per_tick
+
+
+@pytest.mark.parametrize("name", ARRAYS)
+def test_recorded_arrays_match(runs, name):
+    _, _, ours, theirs = runs
+    got, expected = getattr(ours, name), theirs[name]
+    assert got.shape == expected.shape
+    assert np.all(np.isfinite(got))
+    assert_allclose(got, expected, rtol=0, atol=1e-9, err_msg=name)
+
+
+def test_configuration_and_tilting_identical(runs):
+    case, options, ours, theirs = runs
+    assert_array_equal(ours.configuration, theirs["configuration"])
+    assert_array_equal(ours.tilting, theirs["tilting"])
+    changes = np.count_nonzero(np.diff(np.concatenate([[rm.HORIZONTAL], theirs["configuration"]])))
+    assert ours.switches == changes
+    assert changes >= 1  # the run exercised at least one tilt
+    tilt_ticks = math.ceil(options["tilt_duration"] / options.get("control_period", 0.01) - 1e-9)
+    assert np.count_nonzero(ours.tilting) <= changes * tilt_ticks
+    if tilt_ticks > 0:
+        assert np.any(ours.tilting)
+        assert_array_equal(ours.thrust[ours.tilting], 0.0)  # thrust off while tilting
+    else:
+        assert not np.any(ours.tilting)
+
+
+def test_thruster_options_took_effect(runs):
+    case, options, ours, _ = runs
+    if "max_thrust" in options:
+        peak = np.max(np.abs(ours.thrust), axis=1)
+        assert np.all(peak <= options["max_thrust"] * (1 + 1e-12))
+        assert np.any(peak >= options["max_thrust"] * (1 - 1e-12))  # the limit did bind
+    else:
+        assert np.max(np.abs(ours.thrust)) > 1.0
