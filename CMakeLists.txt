@@ -33,7 +33,12 @@ add_library(tturt_core STATIC
 target_include_directories(tturt_core PUBLIC cpp/include)
 target_link_libraries(tturt_core PUBLIC Eigen3::Eigen)
 set_target_properties(tturt_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
-target_compile_options(tturt_core PRIVATE -Wall -Wextra -Wpedantic)
+target_compile_options(tturt_core PRIVATE -Wall -Wextra -Wpedantic
+  # -fPIC (the core goes into a Python module) makes GCC treat every exported function
+  # as interposable and so never inline it within its own file, e.g. the RK4 stage
+  # evaluation into Plant::Step. The core is never interposed: let GCC inline. No
+  # -march=native, no -ffast-math: the build stays portable with IEEE semantics.
+  $<$<CXX_COMPILER_ID:GNU>:-fno-semantic-interposition>)
 
 pybind11_add_module(_core cpp/src/bindings.cpp)
 target_link_libraries(_core PRIVATE tturt_core)

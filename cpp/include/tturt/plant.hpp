@@ -53,12 +53,18 @@ class Plant {
     Vector6 eta_dot, nu_dot;
     Vector4 thrust_dot;
   };
-  Derivative Evaluate(const Vector6& eta, const Vector6& nu, const Vector4& thrust,
-                      const Vector4& f_cmd, const Matrix64& b) const;
+  /// One RK4 stage. With a lag, tau from the lagged thrust through b; without one,
+  /// tau_held = B f + body wrench, computed once per step by the caller.
+  Derivative Evaluate(const Vector6& eta, const Vector6& nu, const Vector4& thrust, const Vector4& f_cmd,
+                      const Matrix64& b, const Vector6& tau_held) const;
+  /// B(alpha) of a servo at rest at alpha: the cached one of a configuration, else
+  /// computed into scratch.
+  const Matrix64& RestingThrustMatrix(double alpha, Matrix64& scratch) const;
 
   PlantParams params_;
   TiltServo servo_;
   bool lag_;
+  Matrix64 b_horizontal_, b_vertical_;  ///< B(0), B(pi/2), computed once
 };
 
 }  // namespace tturt

@@ -78,4 +78,15 @@ Vector6 Acceleration(const VehicleParams& params, const Disturbance& disturbance
 /// Kinetic energy 0.5 nu^T M nu, J.
 double KineticEnergy(const VehicleParams& params, const Vector6& nu);
 
+namespace detail {
+
+/// The plant's right-hand side at one RK4 stage: eta_dot = J(eta) nu and nu_dot as
+/// Acceleration with tau_ext = B f + the disturbance's body wrench. Evaluates the
+/// sin/cos of the Euler angles once for the kinematics, g(eta) and the current; the
+/// same pieces and arithmetic as EtaDot, Restoring and Acceleration.
+void VehicleRates(const VehicleParams& params, const Vector3& current_ned, const Vector6& eta,
+                  const Vector6& nu, const Vector6& tau_ext, Vector6& eta_dot, Vector6& nu_dot);
+
+}  // namespace detail
+
 }  // namespace tturt

@@ -1,0 +1,188 @@
+#!/usr/bin/env python3
+"""Performance report of the tturt simulator against its targets.
+
+Measures, in one run:
+  1. RK4 steps per second of the C++ closed-loop simulator on one core
+     (tturt.simulate, paper scenario, PD-SMC, T_tilt = 0.6 s, 60 s simulated, best of
+     --repeats), and, for information, the plant stepped alone through the Python
+     bindings (dominated by per-call overhead, so no target);
+  2. RK4 steps per second of the tests' pure-NumPy reference model
+     (tests/reference_model.py, same arguments, a short t_end) and the C++/NumPy ratio;
+  3. wall time of the default sweep, tturt.sweep("simulation") (10 runs of 60 s
+     simulated), with workers=2 and workers=1, best of --sweep-repeats.
+
+Each figure is printed against its target. This is a report, not a test: the exit
+status is 0 whatever the figures are. --json FILE also writes them as JSON.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import tturt
+
+# The independent NumPy reference model lives with the tests.
+TESTS_DIR = Path(__file__).resolve().parent.parent / "tests"
+sys.path.insert(0, str(TESTS_DIR))
+import reference_model  # noqa: E402
+
+TARGET_CPP_STEPS_PER_S = 2_000_000
+TARGET_RATIO_VS_NUMPY = 500.0
+TARGET_SWEEP_WALL_S = 2.0
+
+CONTROLLER = "pdsmc"
+TILT_DURATION = 0.6
+T_END = 60.0
+
+
+def best_of(repeats: int, fn):
+    """(best wall time in s, last return value) over `repeats` calls of fn()."""
+    best, value = float("inf"), None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        value = fn()
+        best = min(best, time.perf_counter() - start)
+    return best, value
+
+
+def bench_cpp(repeats: int) -> dict:
+    scenario = tturt.SCENARIOS["simulation"]
+
+    def run():
+        return tturt.simulate(scenario.eta0, scenario.eta_d, controller=CONTROLLER,
+                              tilt_duration=TILT_DURATION, t_end=T_END, **scenario.options)
+
+    run()  # warm-up (page faults, caches)
+    wall, result = best_of(repeats, run)
+    return {"t_end_s": T_END, "rk4_steps": result.rk4_steps, "best_wall_s": wall,
+            "steps_per_s": result.rk4_steps / wall, "diverged": result.diverged,
+            "converged": result.converged}
+
+
+def bench_plant_via_python(steps: int, repeats: int) -> dict:
+    """The plant alone, one Python call per RK4 step: measures the bindings more than
+    the plant. Servo at rest (horizontal), a constant thrust command."""
+    scenario = tturt.SCENARIOS["simulation"]
+    plant = tturt.Plant(tturt.PlantParams())
+    f_cmd = np.array([10.0, -5.0, 8.0, -3.0])
+    h = 0.001
+
+    def run():
+        state = tturt.PlantState()
+        state.eta = np.asarray(scenario.eta0, dtype=float)
+        step = plant.step
+        for j in range(steps):
+            step(state, f_cmd, j * h, h)
+        return state
+
+    wall, _ = best_of(repeats, run)
+    return {"rk4_steps": steps, "best_wall_s": wall, "steps_per_s": steps / wall}
+
+
+def bench_numpy(t_end: float, repeats: int) -> dict:
+    scenario = tturt.SCENARIOS["simulation"]
+    control_period, step = 0.01, 0.001
+    steps = round(t_end / control_period) * round(control_period / step)
+
+    def run():
+        return reference_model.simulate_reference(
+            scenario.eta0, scenario.eta_d, controller=CONTROLLER, tilt_duration=TILT_DURATION,
+            t_end=t_end, control_period=control_period, step=step)
+
+    wall, _ = best_of(repeats, run)
+    return {"t_end_s": t_end, "rk4_steps": steps, "best_wall_s": wall, "steps_per_s": steps / wall}
+
+
+def bench_sweep(workers: int, repeats: int) -> dict:
+    wall, results = best_of(repeats, lambda: tturt.sweep("simulation", workers=workers))
+    steps = sum(r.result.rk4_steps for r in results)
+    return {"workers": workers, "runs": len(results), "rk4_steps": steps, "best_wall_s": wall,
+            "steps_per_s": steps / wall}
+
+
+def verdict(ok: bool) -> str:
+    return "PASS" if ok else "MISS"
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--repeats", type=int, default=5,
+                        help="runs per single-simulation figure; the best is kept (default 5)")
+    parser.add_argument("--sweep-repeats", type=int, default=3,
+                        help="runs per sweep figure; the best is kept (default 3)")
+    parser.add_argument("--numpy-t-end", type=float, default=2.0,
+                        help="simulated seconds for the NumPy reference model (default 2)")
+    parser.add_argument("--plant-steps", type=int, default=20000,
+                        help="RK4 steps for the plant-through-Python figure (0 skips it)")
+    parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    args = parser.parse_args(argv)
+    repeats = max(1, args.repeats)
+    sweep_repeats = max(1, args.sweep_repeats)
+
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:
+        cores = os.cpu_count()
+    print(f"tturt {tturt.__version__} ({tturt._core.__file__})")
+    print(f"Python {platform.python_version()}, NumPy {np.__version__}, {platform.machine()}, "
+          f"{cores} usable cores")
+    print(f"scenario 'simulation', controller {CONTROLLER}, T_tilt {TILT_DURATION} s\n")
+
+    report: dict = {"cores": cores, "targets": {
+        "cpp_steps_per_s": TARGET_CPP_STEPS_PER_S, "ratio_vs_numpy": TARGET_RATIO_VS_NUMPY,
+        "sweep_wall_s": TARGET_SWEEP_WALL_S}}
+
+    cpp = bench_cpp(repeats)
+    report["cpp_simulate"] = cpp
+    ok = cpp["steps_per_s"] >= TARGET_CPP_STEPS_PER_S
+    print(f"1. C++ closed loop, {T_END:g} s simulated, best of {repeats}:")
+    print(f"   {cpp['rk4_steps']:,} RK4 steps in {cpp['best_wall_s'] * 1e3:.1f} ms = "
+          f"{cpp['steps_per_s']:,.0f} steps/s   target >= {TARGET_CPP_STEPS_PER_S:,}  "
+          f"[{verdict(ok)}]")
+    if args.plant_steps > 0:
+        plant = bench_plant_via_python(args.plant_steps, repeats)
+        report["plant_via_python"] = plant
+        print(f"   plant alone via Python calls (binding overhead dominates, no target): "
+              f"{plant['steps_per_s']:,.0f} steps/s")
+
+    ref = bench_numpy(args.numpy_t_end, repeats)
+    report["numpy_reference"] = ref
+    ratio = cpp["steps_per_s"] / ref["steps_per_s"]
+    report["ratio_cpp_vs_numpy"] = ratio
+    ok = ratio >= TARGET_RATIO_VS_NUMPY
+    print(f"2. NumPy reference model, {args.numpy_t_end:g} s simulated, best of {repeats}:")
+    print(f"   {ref['rk4_steps']:,} RK4 steps in {ref['best_wall_s']:.3f} s = "
+          f"{ref['steps_per_s']:,.0f} steps/s")
+    print(f"   C++ / NumPy = {ratio:,.0f}x   target >= {TARGET_RATIO_VS_NUMPY:,.0f}x  [{verdict(ok)}]")
+
+    print(f"3. Default sweep (tturt.sweep('simulation')), best of {sweep_repeats}:")
+    report["sweep"] = []
+    for workers in (2, 1):
+        sw = bench_sweep(workers, sweep_repeats)
+        report["sweep"].append(sw)
+        ok = sw["best_wall_s"] < TARGET_SWEEP_WALL_S
+        print(f"   workers={workers}: {sw['runs']} runs, {sw['rk4_steps']:,} RK4 steps in "
+              f"{sw['best_wall_s']:.3f} s wall ({sw['steps_per_s']:,.0f} steps/s)   "
+              f"target < {TARGET_SWEEP_WALL_S:g} s  [{verdict(ok)}]")
+    if cores < 2:
+        print("   (only one usable core: workers=2 cannot run in parallel here)")
+
+    if args.json:
+        Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
+        print(f"\nwrote {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    try:
+        main()
+    except Exception as exc:  # a report: say what went wrong, never fail the caller
+        print(f"benchmark error: {exc!r}", file=sys.stderr)
+    sys.exit(0)
