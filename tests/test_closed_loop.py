@@ -136,3 +136,23 @@ def test_failed_thruster_never_pushes():
     r = tturt.simulate(np.zeros(6), [0.3, 0, 0, 0, 0, 0], tilt_duration=0.0, t_end=2.0, failed_thrusters=[0, 1, 2, 3])
     np.testing.assert_array_equal(r.eta, np.zeros_like(r.eta))  # no thrust at all: nothing moves
     assert np.any(r.thrust != 0.0)  # while the controller still asks for some
+
+
+def test_paper_simplification_holds_x_and_y_while_vertical():
+    r = tturt.simulate(SIM.eta0, SIM.eta_d, tilt_duration=0.6, t_end=20.0, restrict_xy_in_vertical=True)
+    vertical = np.flatnonzero(r.configuration == 1)
+    vertical = vertical[vertical + 1 < len(r.t)]
+    vertical = vertical[r.configuration[vertical + 1] == 1]  # ticks whose whole interval is vertical
+    assert len(vertical) > 100
+    np.testing.assert_array_equal(r.eta[vertical + 1, :2], r.eta[vertical, :2])
+    np.testing.assert_array_equal(r.nu[vertical + 1, :2], 0.0)
+    full = tturt.simulate(SIM.eta0, SIM.eta_d, tilt_duration=0.6, t_end=20.0)
+    assert np.any(full.eta[vertical + 1, :2] != full.eta[vertical, :2])
+
+
+def test_paper_simplification_reproduces_pd_failing_from_900_ms():
+    """With the paper's own plant simplification, its PD claim holds in this model."""
+    results = tturt.sweep("simulation", controllers=["pd", "pdsmc"], tilt_durations=[0.6, 0.9],
+                          workers=2, restrict_xy_in_vertical=True)
+    outcome = {(r.case.controller, r.case.tilt_duration): r.result.converged for r in results}
+    assert outcome == {("pd", 0.6): True, ("pd", 0.9): False, ("pdsmc", 0.6): True, ("pdsmc", 0.9): True}

@@ -143,6 +143,8 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("thrusters", &PlantParams::thrusters)
       .def_readwrite("servo", &PlantParams::servo)
       .def_readwrite("disturbance", &PlantParams::disturbance)
+      .def_readwrite("restrict_xy_in_vertical", &PlantParams::restrict_xy_in_vertical,
+                     "the paper's simplification: u = v = 0, x, y held while commanded vertical")
       .def("validate", &PlantParams::Validate);
   py::class_<PlantState>(m, "PlantState")
       .def(py::init<>())

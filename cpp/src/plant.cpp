@@ -46,6 +46,10 @@ Plant::Derivative Plant::Evaluate(const Vector6& eta, const Vector6& nu, const V
 void Plant::Step(PlantState& s, const Vector4& f_cmd_raw, double t, double h) const {
   const Vector4 f_cmd = SaturateThrust(f_cmd_raw, params_.thrusters.max_thrust);
   const VehicleParams& v = params_.vehicle;
+  const bool restricted =
+      params_.restrict_xy_in_vertical && s.servo.alpha_end == ConfigurationAngle(Configuration::kVertical);
+  const double x_held = s.eta(kX), y_held = s.eta(kY);
+  if (restricted) s.nu(0) = s.nu(1) = 0.0;
   // B(alpha) at the stage times t, t + h/2, t + h. At rest the servo sits exactly at
   // its commanded angle (TiltServo::Angle), whose B is cached for both configurations.
   const bool moving = servo_.Moving(s.servo, t);
@@ -81,6 +85,11 @@ void Plant::Step(PlantState& s, const Vector4& f_cmd_raw, double t, double h) co
   s.nu += w * (k1.nu_dot + 2.0 * k2.nu_dot + 2.0 * k3.nu_dot + k4.nu_dot);
   if (lag_) s.thrust += w * (k1.thrust_dot + 2.0 * k2.thrust_dot + 2.0 * k3.thrust_dot + k4.thrust_dot);
   else s.thrust = f_cmd;
+  if (restricted) {
+    s.eta(kX) = x_held;
+    s.eta(kY) = y_held;
+    s.nu(0) = s.nu(1) = 0.0;
+  }
 }
 
 bool Plant::Healthy(const PlantState& s) {

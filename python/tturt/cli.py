@@ -96,7 +96,7 @@ def write_sweep_outputs(out: Path, scenario: str, results) -> list[Path]:
 def cmd_sweep(args) -> int:
     from tqdm import tqdm
 
-    options = {"t_end": args.t_end}
+    options = {"t_end": args.t_end, "restrict_xy_in_vertical": args.restrict_xy_in_vertical}
     total = len(args.controllers) * len(args.durations)
     start = time.perf_counter()
     with tqdm(total=total, desc=f"sweep ({args.scenario})", unit="run", disable=args.quiet, file=sys.stderr) as bar:
@@ -106,6 +106,8 @@ def cmd_sweep(args) -> int:
     records = [r.record() for r in results]
     steps = sum(r.result.rk4_steps for r in results)
     print(f"Scenario '{args.scenario}': {SCENARIOS[args.scenario].description}")
+    if args.restrict_xy_in_vertical:
+        print("Plant: the paper's simplification, x and y held while the thrusters are vertical")
     print(f"converged = every dimensionless error < 1 over the last {CONVERGENCE_WINDOW:g} s of {args.t_end:g} s\n")
     print(format_table(records))
     comparison = format_comparison(records)
@@ -138,7 +140,8 @@ def cmd_simulate(args) -> int:
                       t_end=args.t_end, control_period=args.control_period, step=args.step,
                       switching_function=args.switching_function, max_thrust=args.max_thrust,
                       thrust_time_constant=args.thrust_lag, failed_thrusters=args.failed,
-                      eta_noise_std=args.eta_noise, nu_noise_std=args.nu_noise, seed=args.seed, **options)
+                      eta_noise_std=args.eta_noise, nu_noise_std=args.nu_noise, seed=args.seed,
+                      restrict_xy_in_vertical=args.restrict_xy_in_vertical, **options)
     metrics = result.metrics()
     print(json.dumps({k: _json_value(v) for k, v in metrics.items()}, indent=2))
     if args.json:
@@ -160,6 +163,12 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def add_restrict_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--restrict-xy-in-vertical", action="store_true",
+                        help="the paper's simplification: x, y held while the thrusters are vertical "
+                             "(default: the full coupled 6-DOF model)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="tturt", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -174,6 +183,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="parallel runs (default: %(default)s)")
     p.add_argument("--out", metavar="DIR", help="write results.json, results.csv, runs.npz and figures here")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_restrict_option(p)
     p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("simulate", help="one closed-loop run, with a figure")
@@ -199,6 +209,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--plot", default="tturt_simulate.png", metavar="FILE", help="figure (default: %(default)s; '' for none)")
     p.add_argument("--json", metavar="FILE", help="write the run's options and metrics")
+    add_restrict_option(p)
     p.set_defaults(func=cmd_simulate)
     return parser
 

@@ -150,6 +150,7 @@ def simulate(
     eta_noise_std: float | Sequence[float] = 0.0,
     nu_noise_std: float | Sequence[float] = 0.0,
     seed: int = 0,
+    restrict_xy_in_vertical: bool = False,
 ) -> SimulationResult:
     """Simulate the switching controller from rest at `eta0` to the set point `eta_d`.
 
@@ -167,6 +168,8 @@ def simulate(
     cg_offset: r_g, m (restoring moments). body_wrench: constant body-frame
     disturbance, N and N m. current: constant earth-frame current, m/s.
     eta_noise_std, nu_noise_std: Gaussian sensor noise seen by the controller.
+    restrict_xy_in_vertical: the paper's simplification, x and y frozen (u = v = 0)
+    while the thrusters are commanded vertical; off by default (full 6-DOF model).
 
     Raises ValueError for any bad argument, naming it.
     """
@@ -195,6 +198,7 @@ def simulate(
 
     plant = _core.PlantParams()
     plant.vehicle = vehicle
+    plant.restrict_xy_in_vertical = bool(restrict_xy_in_vertical)
     plant.servo.tilt_duration = servo_tilt
     plant.servo.accel_fraction = float(accel_fraction)
     plant.thrusters.max_thrust = float(max_thrust)
@@ -226,7 +230,8 @@ def simulate(
     log = _core.simulate(plant, control, eta0_v, eta_d_v, sim)
     options = dict(eta0=eta0_v.tolist(), eta_d=eta_d_v.tolist(), controller=controller,
                    tilt_duration=tilt_duration, t_end=t_end, control_period=control_period,
-                   step=step, switching_function=switching_function)
+                   step=step, switching_function=switching_function,
+                   restrict_xy_in_vertical=bool(restrict_xy_in_vertical))
     return SimulationResult(
         t=np.array(log.t),
         eta=np.array(log.eta),

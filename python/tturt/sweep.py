@@ -40,6 +40,7 @@ class CaseResult:
             "paper_claim": SCENARIOS[self.case.scenario].claim(self.case.controller, self.case.tilt_duration),
             "paper_converged": expected,
             "t_end": self.result.options["t_end"],
+            "restrict_xy_in_vertical": self.result.options["restrict_xy_in_vertical"],
             "wall_time_s": self.wall_time,
         }
 

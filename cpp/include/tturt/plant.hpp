@@ -14,6 +14,10 @@ struct PlantParams {
   ThrusterParams thrusters;
   TiltServoParams servo;
   Disturbance disturbance;
+  /// The paper's simplification (not the default): "x- and y-directional motions are
+  /// restricted in the vertical mode". While the servo is commanded vertical, u = v = 0
+  /// and x, y are held.
+  bool restrict_xy_in_vertical = false;
 
   void Validate() const;
 };
