@@ -21,6 +21,9 @@ foreach(_prefix IN LISTS CMAKE_PREFIX_PATH _tturt_purelib)
 endforeach()
 find_package(Eigen3 3.4 REQUIRED CONFIG)
 find_package(pybind11 CONFIG REQUIRED)
+# The lcm wheel ships liblcm, lcm-gen and this config; its targets have no namespace.
+find_package(lcm 1.5.3 REQUIRED CONFIG)
+include(${LCM_USE_FILE})  # lcm_wrap_types
 
 # Core: math only, no I/O, no clocks, no LCM.
 add_library(tturt_core STATIC
@@ -43,3 +46,52 @@ target_compile_options(tturt_core PRIVATE -Wall -Wextra -Wpedantic
 pybind11_add_module(_core cpp/src/bindings.cpp)
 target_link_libraries(_core PRIVATE tturt_core)
 install(TARGETS _core LIBRARY DESTINATION tturt)
+
+# --- LCM message types: generated at build time, never committed --------------
+# Package `msgs` with prefix `tturt`: C++ tturt::msgs::*, Python tturt.msgs.*.
+set(TTURT_LCM_TYPES
+  lcmtypes/vehicle_state_t.lcm
+  lcmtypes/setpoint_t.lcm
+  lcmtypes/thrust_command_t.lcm
+  lcmtypes/controller_status_t.lcm)
+set(TTURT_LCM_OUT ${CMAKE_CURRENT_BINARY_DIR}/lcmtypes)
+lcm_wrap_types(
+  CPP_HEADERS TTURT_LCM_CPP_HEADERS
+  CPP11
+  PYTHON_SOURCES TTURT_LCM_PY_SOURCES
+  PACKAGE_PREFIX tturt
+  DESTINATION ${TTURT_LCM_OUT}
+  ${TTURT_LCM_TYPES})
+lcm_add_library(tturt_msgs CPP ${TTURT_LCM_CPP_HEADERS})
+target_include_directories(tturt_msgs INTERFACE ${TTURT_LCM_OUT})
+add_custom_target(tturt_msgs_python ALL DEPENDS ${TTURT_LCM_PY_SOURCES})
+install(DIRECTORY ${TTURT_LCM_OUT}/tturt/msgs/ DESTINATION tturt/msgs FILES_MATCHING PATTERN "*.py")
+install(DIRECTORY ${TTURT_LCM_OUT}/tturt/msgs/ DESTINATION tturt/include/tturt/msgs FILES_MATCHING PATTERN "*.hpp")
+install(DIRECTORY lcmtypes/ DESTINATION tturt/lcmtypes FILES_MATCHING PATTERN "*.lcm")
+
+# --- The daemons' logic: the core plus messages, still no clock and no socket --
+add_library(tturt_node STATIC
+  cpp/src/node/config.cpp
+  cpp/src/node/translators.cpp
+  cpp/src/node/loop_stats.cpp
+  cpp/src/node/controller_node.cpp
+  cpp/src/node/sim_node.cpp)
+target_link_libraries(tturt_node PUBLIC tturt_core tturt_msgs)
+target_include_directories(tturt_node PRIVATE cpp/src)
+set_target_properties(tturt_node PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_compile_options(tturt_node PRIVATE -Wall -Wextra -Wpedantic)
+
+pybind11_add_module(_node cpp/src/node_bindings.cpp)
+target_link_libraries(_node PRIVATE tturt_node)
+install(TARGETS _node LIBRARY DESTINATION tturt)
+
+# --- The executables: thin shells (LCM loop, clock, signals) around the nodes ---
+# Installed in <site-packages>/tturt/bin; liblcm is in <site-packages>/lib (lcm wheel).
+foreach(_app tturt-controller tturt-sim)
+  string(REPLACE "-" "_" _source ${_app})
+  add_executable(${_app} cpp/src/apps/${_source}.cpp)
+  target_link_libraries(${_app} PRIVATE tturt_node lcm)
+  target_compile_options(${_app} PRIVATE -Wall -Wextra -Wpedantic)
+  set_target_properties(${_app} PROPERTIES INSTALL_RPATH "$ORIGIN/../../lib")
+  install(TARGETS ${_app} RUNTIME DESTINATION tturt/bin)
+endforeach()

@@ -156,6 +156,55 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def cmd_sil(args) -> int:
+    from tqdm import tqdm
+
+    from .sil import SilError, SilOptions, json_safe, run_sil
+
+    options = SilOptions(duration=args.duration, tilt_duration=args.tilt_duration, rate=args.rate,
+                         controller=args.controller, scenario=args.scenario, lcm_url=args.lcm_url,
+                         log=args.log, realtime=not args.no_realtime)
+    options.validate()
+    with tqdm(total=round(args.duration, 1), desc="sil", unit="s", disable=args.quiet, file=sys.stderr,
+              bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s") as bar:
+        def progress(elapsed):
+            bar.update(round(elapsed, 1) - bar.n)
+        try:
+            report = run_sil(options, progress)
+        except SilError as exc:
+            print(f"tturt sil: {exc}", file=sys.stderr)
+            return 1
+    report = json_safe(report)
+    print(json.dumps(report, indent=2))
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(report, f, indent=2)
+    if args.plot and args.log:
+        _plot_log(args.log, args.plot)
+    return 0 if report["converged"] else 3
+
+
+def _plot_log(path, out) -> None:
+    from . import plots
+    from .lcmlog import read_log
+
+    log = read_log(path)
+    try:
+        result = log.as_result()
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from exc
+    title = f"{Path(path).name}: {len(log.state_t)} states, {len(log.thrust_t)} thrust commands"
+    fig = plots.run_plot(result, title, log.eta_d[-1])
+    fig.savefig(out, dpi=110)
+    print(f"wrote {out}")
+
+
+def cmd_log_plot(args) -> int:
+    out = args.out or str(Path(args.file).with_suffix(".png"))
+    _plot_log(args.file, out)
+    return 0
+
+
 def _positive_int(text: str) -> int:
     value = int(text)
     if value < 1:
@@ -211,6 +260,29 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", metavar="FILE", help="write the run's options and metrics")
     add_restrict_option(p)
     p.set_defaults(func=cmd_simulate)
+
+    from .daemons import DEFAULT_LCM_URL
+
+    p = sub.add_parser("sil", help="software in the loop: tturt-sim + tturt-controller over LCM")
+    p.add_argument("--duration", type=float, default=30.0, help="s of closed loop (default: 30)")
+    p.add_argument("--tilt-duration", type=float, default=0.6, help="s (default: 0.6)")
+    p.add_argument("--rate", type=float, default=100.0, help="controller rate, Hz (default: 100)")
+    p.add_argument("--controller", choices=sorted(CONTROLLERS), default="pdsmc")
+    p.add_argument("--scenario", choices=sorted(SCENARIOS), default="simulation")
+    p.add_argument("--lcm-url", default=DEFAULT_LCM_URL, help="default: %(default)s")
+    p.add_argument("--log", metavar="FILE", help="record every channel with lcm-logger")
+    p.add_argument("--json", metavar="FILE", help="write the run's report")
+    p.add_argument("--plot", metavar="FILE", help="with --log: plot the logged run")
+    p.add_argument("--no-realtime", action="store_true", help="controller at normal priority")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_sil)
+
+    p = sub.add_parser("log", help="LCM logs of TTURT runs")
+    log_sub = p.add_subparsers(dest="log_command", required=True)
+    q = log_sub.add_parser("plot", help="the simulator's time-series figure from an lcm-logger file")
+    q.add_argument("file")
+    q.add_argument("--out", metavar="PNG", help="default: the log's name with .png")
+    q.set_defaults(func=cmd_log_plot)
     return parser
 
 

@@ -1,0 +1,78 @@
+// Configuration of the tturt-controller daemon: defaults, a TOML file, validation.
+// No LCM and no I/O beyond reading the file: the daemon and the tests share it.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+#include "tturt/controller.hpp"
+#include "tturt/types.hpp"
+#include "tturt/vehicle.hpp"
+
+namespace tturt::node {
+
+/// A bad configuration: the message names the file, the line where known, and the field
+/// ("gains.kd[z]", "loop.rate", ...). Derived from std::invalid_argument so that the
+/// bindings turn it into a Python ValueError.
+class ConfigError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
+struct Channels {
+  std::string state = "TTURT_STATE";
+  std::string setpoint = "TTURT_SETPOINT";
+  std::string thrust = "TTURT_THRUST";
+  std::string status = "TTURT_STATUS";
+};
+
+/// Limits on what the controller accepts and commands (section [limits]).
+struct Limits {
+  double max_thrust = 60.0;     ///< N per thruster; commands are scaled to keep direction
+  double state_timeout = 0.1;   ///< s: an older state means zero thrust from the next tick
+  /// Set points outside this box (earth frame, m) are rejected.
+  Vector3 workspace_min = Vector3(-10.0, -10.0, -1.0);
+  Vector3 workspace_max = Vector3(10.0, 10.0, 50.0);
+  double max_setpoint_tilt = 60.0 * kDegree;  ///< rad: |roll|, |pitch| of a set point
+  /// States outside these bounds are rejected (a navigation fault, not a pose to fight).
+  double max_state_distance = 1000.0;         ///< m, |x|, |y|, |z|
+  double max_state_tilt = 85.0 * kDegree;     ///< rad, |roll| and |pitch| (Euler singularity)
+  double max_state_speed = 10.0;              ///< m/s, |u|, |v|, |w|
+  double max_state_rate = 10.0;               ///< rad/s, |p|, |q|, |r|
+};
+
+struct ControllerNodeConfig {
+  /// law, switching function, gains, tilt duration. control_period is 1 / rate.
+  ControllerParams controller;
+  /// The controller's model of the vehicle (mass for the stability check, W and L for B).
+  /// The paper's TTURT; not in the file (a different vehicle is a code change, not a setting).
+  VehicleParams model;
+  double rate = 100.0;          ///< Hz, control loop rate ([loop] rate), 1 to 2000
+  double status_rate = 10.0;    ///< Hz, status messages ([loop] status_rate), <= rate
+  bool realtime = true;         ///< try SCHED_FIFO + mlockall ([loop] realtime)
+  int priority = 50;            ///< SCHED_FIFO priority 1..99 ([loop] priority)
+  std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";  ///< [lcm] url
+  Channels channels;            ///< [channels]
+  Limits limits;                ///< [limits]
+
+  /// Checks every field and the controller's params (Q condition included); sets
+  /// controller.control_period = 1 / rate (so calling it again after changing the rate
+  /// is right). Throws ConfigError naming the field.
+  void Validate();
+};
+
+/// Parses the TOML subset this project uses (tables, bare `key = value` with numbers,
+/// booleans, double-quoted strings with only the \" and \\ escapes, and arrays of
+/// numbers; `#` comments; no dotted keys) over the defaults. Unknown
+/// tables or keys, wrong types and duplicate keys are errors. `source` names the text
+/// in messages (a file name). Validates the result. Throws ConfigError.
+ControllerNodeConfig ParseControllerConfig(const std::string& text, const std::string& source = "<config>");
+
+/// Reads and parses a file. Throws ConfigError (also when it cannot be read).
+ControllerNodeConfig LoadControllerConfig(const std::string& path);
+
+/// The configuration as TOML, every field written (a template for users; parses back
+/// to an equal configuration).
+std::string FormatControllerConfig(const ControllerNodeConfig& config);
+
+}  // namespace tturt::node

@@ -1,0 +1,74 @@
+// The vehicle controller daemon's logic without its shell: packets and monotonic
+// time in, thrust and status messages out. tturt-controller wraps it in a fixed-rate
+// LCM loop; the tests drive it directly (no sockets, no sleeping).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "tturt/controller.hpp"
+#include "tturt/node/config.hpp"
+#include "tturt/node/loop_stats.hpp"
+#include "tturt/node/translators.hpp"
+
+namespace tturt::node {
+
+class ControllerNode {
+ public:
+  /// Validates a copy of `config` (throws ConfigError).
+  explicit ControllerNode(ControllerNodeConfig config);
+
+  /// A packet from the state channel, received at monotonic time now_us. Undecodable
+  /// packets and states that are non-finite or out of the configured range are
+  /// rejected and counted; they never reach the controller.
+  void OnStatePacket(const void* data, std::size_t size, std::int64_t now_us);
+  /// A packet from the set point channel; set points outside the workspace are rejected.
+  void OnSetpointPacket(const void* data, std::size_t size, std::int64_t now_us);
+
+  /// One control tick at monotonic time now_us: zero thrust unless a set point and a
+  /// state younger than limits.state_timeout are at hand; otherwise the switching
+  /// controller's thrust, scaled to limits.max_thrust.
+  const msgs::thrust_command_t& Tick(std::int64_t now_us);
+
+  /// Timing of the tick just run, measured by the shell.
+  void RecordTiming(double period_error_us, double compute_us, std::int64_t missed_deadlines);
+
+  /// True when the tick just run should be followed by a status message.
+  bool StatusDue() const;
+  /// The status now; clears the "since the last status" fault flags.
+  msgs::controller_status_t Status(std::int64_t now_us);
+
+  /// The all-zero command sent before exiting, and the matching last status.
+  msgs::thrust_command_t StopCommand(std::int64_t now_us);
+
+  const ControllerNodeConfig& config() const { return config_; }
+  const LoopStats& stats() const { return stats_; }
+
+ private:
+  bool StateAcceptable(const VehicleState& s) const;
+  bool SetpointAcceptable(const Setpoint& s) const;
+  std::int32_t Faults(std::int64_t now_us) const;
+
+  ControllerNodeConfig config_;
+  SwitchingController controller_;
+  ControllerState controller_state_;
+  std::int64_t status_every_;  // ticks between status messages
+
+  VehicleState state_;
+  std::int64_t state_received_us_ = -1;
+  Setpoint setpoint_;
+  std::int64_t setpoint_received_us_ = -1;
+
+  std::int64_t ticks_ = 0;
+  bool active_ = false;
+  bool stopped_ = false;
+  Vector6 dimless_ = Vector6::Zero();
+  msgs::thrust_command_t command_{};
+
+  std::int64_t states_received_ = 0, setpoints_received_ = 0;
+  std::int64_t rejected_packets_ = 0, rejected_states_ = 0, rejected_setpoints_ = 0;
+  bool bad_input_since_status_ = false;
+  LoopStats stats_;
+};
+
+}  // namespace tturt::node

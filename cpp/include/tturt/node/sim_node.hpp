@@ -1,0 +1,73 @@
+// The simulated vehicle daemon's logic without its shell: the core's Plant stepped
+// in fixed steps, fed with thrust commands, sampled into state messages with optional
+// noise and delay. tturt-sim paces it against the wall clock.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <deque>
+#include <random>
+#include <vector>
+
+#include "tturt/plant.hpp"
+#include "tturt/simulator.hpp"
+#include "tturt/node/translators.hpp"
+
+namespace tturt::node {
+
+struct SimNodeConfig {
+  PlantParams plant;                  ///< vehicle, thrusters, servo (tilt duration), disturbance
+  Vector6 eta0 = Vector6::Zero();     ///< start pose at rest, m and rad
+  double step = 0.001;                ///< physics (RK4) step, s
+  double sensor_rate = 100.0;         ///< Hz, state messages; step must divide its period
+  double sensor_delay = 0.0;          ///< s, transport delay of the state messages
+  SensorNoise noise;                  ///< Gaussian noise on the published eta and nu
+  double command_timeout = 0.5;       ///< s without a thrust command -> zero thrust
+
+  /// Throws std::invalid_argument naming the field.
+  void Validate() const;
+};
+
+class SimNode {
+ public:
+  explicit SimNode(const SimNodeConfig& config);
+
+  /// A thrust_command_t packet; undecodable or non-finite ones are counted and ignored.
+  /// The tilt command goes to the servo at once, the thrust from the next step on.
+  void OnThrustPacket(const void* data, std::size_t size);
+
+  /// Samples the state if a sensor sample is due at the present step (each step is
+  /// sampled at most once) and returns the messages due for publication now: utime =
+  /// now_us at sampling, released sensor_delay later. Call before Advance.
+  std::vector<msgs::vehicle_state_t> Sample(std::int64_t now_us);
+
+  /// Integrates one step with the thrust last commanded (zero once it is older than
+  /// command_timeout). Throws std::runtime_error if the state leaves the model's domain.
+  void Advance();
+
+  double time() const { return static_cast<double>(steps_) * config_.step; }  ///< s
+  const PlantState& state() const { return state_; }
+  const Plant& plant() const { return plant_; }
+  std::int64_t commands_received() const { return commands_received_; }
+  std::int64_t rejected_packets() const { return rejected_packets_; }
+
+ private:
+  SimNodeConfig config_;
+  Plant plant_;
+  PlantState state_;
+  std::int64_t steps_ = 0;
+  std::int64_t sampled_step_ = -1;
+  std::int64_t steps_per_sample_;
+  Vector4 thrust_ = Vector4::Zero();
+  double command_time_ = -1.0;  // sim time of the last accepted command
+  std::int64_t commands_received_ = 0, rejected_packets_ = 0;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> normal_{0.0, 1.0};
+  struct Pending {
+    double release_time;
+    msgs::vehicle_state_t msg;
+  };
+  std::deque<Pending> delayed_;
+};
+
+}  // namespace tturt::node

@@ -1,0 +1,55 @@
+// A small command-line reader for the daemons: `--name value...` and `--flag`.
+#pragma once
+
+#include <cmath>
+#include <cstdlib>
+#include <map>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace tturt::apps {
+
+class Args {
+ public:
+  /// `spec`: option name -> number of values (0 for a flag). Throws std::invalid_argument.
+  Args(int argc, char** argv, const std::map<std::string, int>& spec) {
+    for (int i = 1; i < argc; ++i) {
+      std::string name = argv[i];
+      if (name.rfind("--", 0) != 0) throw std::invalid_argument("unexpected argument '" + name + "'");
+      name = name.substr(2);
+      const auto it = spec.find(name);
+      if (it == spec.end()) throw std::invalid_argument("unknown option '--" + name + "'");
+      std::vector<std::string> values;
+      for (int k = 0; k < it->second; ++k) {
+        if (++i >= argc) throw std::invalid_argument("--" + name + " needs " + std::to_string(it->second) + " value(s)");
+        values.emplace_back(argv[i]);
+      }
+      values_[name] = values;
+    }
+  }
+
+  bool has(const std::string& name) const { return values_.count(name) > 0; }
+  std::string str(const std::string& name, std::size_t i = 0) const { return values_.at(name).at(i); }
+
+  double number(const std::string& name, std::size_t i = 0) const {
+    const std::string text = str(name, i);
+    char* end = nullptr;
+    const double value = std::strtod(text.c_str(), &end);
+    if (end == text.c_str() || *end != '\0' || !std::isfinite(value))
+      throw std::invalid_argument("--" + name + ": expected a finite number, got '" + text + "'");
+    return value;
+  }
+
+  template <typename Vector>
+  Vector vector(const std::string& name) const {
+    Vector v;
+    for (int i = 0; i < v.size(); ++i) v(i) = number(name, static_cast<std::size_t>(i));
+    return v;
+  }
+
+ private:
+  std::map<std::string, std::vector<std::string>> values_;
+};
+
+}  // namespace tturt::apps

@@ -1,0 +1,108 @@
+// The daemons' shell: monotonic time, stop signals, real-time setup and a fixed-rate
+// loop sleeping to absolute deadlines while it dispatches LCM messages. Only the
+// executables include this; the core and the nodes never read a clock.
+#pragma once
+
+#include <poll.h>
+#include <sched.h>
+#include <sys/mman.h>
+#include <sys/prctl.h>
+
+#include <cerrno>
+#include <csignal>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <lcm/lcm-cpp.hpp>
+#include <string>
+
+namespace tturt::apps {
+
+inline std::int64_t MonotonicNanos() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
+}
+
+inline std::int64_t MonotonicMicros() { return MonotonicNanos() / 1000; }
+
+/// Set by SIGINT / SIGTERM.
+inline volatile std::sig_atomic_t g_stop = 0;
+
+inline void InstallStopHandlers() {
+  struct sigaction action {};
+  action.sa_handler = [](int) { g_stop = 1; };
+  sigemptyset(&action.sa_mask);
+  action.sa_flags = 0;  // no SA_RESTART: a signal ends the wait at once
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+}
+
+/// Asks for SCHED_FIFO and locked memory; says once what it got and runs anyway.
+inline void SetUpRealtime(const char* name, bool wanted, int priority, bool quiet) {
+  prctl(PR_SET_TIMERSLACK, 1UL);  // wake at the deadline, not up to 50 us after it
+  if (!wanted) return;
+  sched_param param{};
+  param.sched_priority = priority;
+  const bool fifo = sched_setscheduler(0, SCHED_FIFO, &param) == 0;
+  const int fifo_errno = errno;
+  const bool locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
+  const int lock_errno = errno;
+  if (quiet && fifo && locked) return;
+  std::fprintf(stderr, "%s: %s; %s\n", name,
+               fifo ? ("SCHED_FIFO priority " + std::to_string(priority)).c_str()
+                    : ("real-time scheduling not permitted (" + std::string(std::strerror(fifo_errno)) +
+                       "), running at normal priority").c_str(),
+               locked ? "memory locked"
+                      : ("memory locking not permitted (" + std::string(std::strerror(lock_errno)) + ")").c_str());
+}
+
+/// Opens LCM or explains why not (a malformed URL, or udpm without a multicast route).
+inline bool OpenLcm(lcm::LCM& lc, const char* name, const std::string& url) {
+  if (lc.good()) return true;
+  std::fprintf(stderr,
+               "%s: cannot open LCM at '%s' (see LCM's message above). Check the URL; for udpm:// the "
+               "host needs a multicast route, e.g. as root: ip route add 224.0.0.0/4 dev lo\n",
+               name, url.c_str());
+  return false;
+}
+
+/// What the loop measured for the tick it is about to run.
+struct TickTiming {
+  std::int64_t now_us;           ///< wake-up time, monotonic
+  double period_error_us;        ///< |wake-up - deadline|
+  std::int64_t missed_deadlines; ///< deadlines skipped since the previous tick
+};
+
+/// Runs tick(TickTiming) at absolute deadlines k * period from the start until
+/// g_stop, handling every LCM message that arrives in between. A tick that overruns
+/// skips the deadlines already past (they are counted, not run late in a burst).
+template <typename Tick>
+void RunFixedRate(lcm::LCM& lc, double rate_hz, Tick&& tick) {
+  const std::int64_t period = static_cast<std::int64_t>(1e9 / rate_hz + 0.5);
+  const int fd = lc.getFileno();
+  std::int64_t deadline = MonotonicNanos() + period;
+  std::int64_t missed = 0;
+  while (!g_stop) {
+    std::int64_t now = MonotonicNanos();
+    while (now < deadline && !g_stop) {
+      const std::int64_t wait = deadline - now;
+      timespec ts{static_cast<time_t>(wait / 1000000000LL), static_cast<long>(wait % 1000000000LL)};
+      pollfd p{fd, POLLIN, 0};
+      if (ppoll(&p, 1, &ts, nullptr) > 0 && (p.revents & POLLIN)) lc.handleTimeout(0);
+      now = MonotonicNanos();
+    }
+    if (g_stop) break;
+    tick(TickTiming{now / 1000, static_cast<double>(now - deadline) / 1e3, missed});
+    deadline += period;
+    missed = 0;
+    const std::int64_t after = MonotonicNanos();
+    while (deadline <= after) {
+      deadline += period;
+      ++missed;
+    }
+  }
+}
+
+}  // namespace tturt::apps

@@ -1,0 +1,117 @@
+// tturt-sim: the TTURT plant from the core, stepped against the wall clock.
+// Subscribes to thrust commands, publishes the vehicle state at the sensor rate.
+#include <cstdio>
+#include <exception>
+#include <string>
+
+#include "args.hpp"
+#include "realtime_loop.hpp"
+#include "tturt/node/sim_node.hpp"
+
+namespace {
+
+constexpr const char* kName = "tturt-sim";
+
+constexpr const char* kUsage =
+    "usage: tturt-sim [options]\n"
+    "  --lcm-url URL             default udpm://239.255.76.67:7667?ttl=0\n"
+    "  --state-channel NAME      default TTURT_STATE\n"
+    "  --thrust-channel NAME     default TTURT_THRUST\n"
+    "  --eta0 X Y Z PHI THETA PSI  start pose at rest, m and rad (default 0)\n"
+    "  --tilt-duration S         servo T_tilt (default 0.6)\n"
+    "  --step S                  RK4 step (default 0.001)\n"
+    "  --sensor-rate HZ          state messages (default 100)\n"
+    "  --sensor-delay S          state transport delay (default 0)\n"
+    "  --eta-noise STD --nu-noise STD --seed N   Gaussian sensor noise (default none)\n"
+    "  --thrust-lag S --max-thrust N             thruster model (default ideal)\n"
+    "  --cg-offset X Y Z         m (default 0)\n"
+    "  --current N E D           earth-frame current, m/s (default 0)\n"
+    "  --restrict-xy-in-vertical the paper's simplification\n"
+    "  --command-timeout S       zero thrust when no command arrives for S (default 0.5)\n"
+    "  --duration S              stop after S of simulated time (default: until SIGINT/SIGTERM)\n"
+    "  --realtime                ask for SCHED_FIFO and locked memory\n"
+    "  --quiet\n";
+
+struct Handlers {
+  tturt::node::SimNode* sim;
+  void OnThrust(const lcm::ReceiveBuffer* buffer, const std::string&) {
+    sim->OnThrustPacket(buffer->data, buffer->data_size);
+  }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace tturt;
+  node::SimNodeConfig config;
+  std::string url = "udpm://239.255.76.67:7667?ttl=0", state_channel = "TTURT_STATE",
+              thrust_channel = "TTURT_THRUST";
+  double duration = -1.0;
+  bool quiet = false, realtime = false;
+  try {
+    const apps::Args args(argc, argv,
+                          {{"lcm-url", 1}, {"state-channel", 1}, {"thrust-channel", 1}, {"eta0", 6},
+                           {"tilt-duration", 1}, {"step", 1}, {"sensor-rate", 1}, {"sensor-delay", 1},
+                           {"eta-noise", 1}, {"nu-noise", 1}, {"seed", 1}, {"thrust-lag", 1}, {"max-thrust", 1},
+                           {"cg-offset", 3}, {"current", 3}, {"restrict-xy-in-vertical", 0},
+                           {"command-timeout", 1}, {"duration", 1}, {"realtime", 0}, {"quiet", 0}, {"help", 0}});
+    if (args.has("help")) {
+      std::fputs(kUsage, stdout);
+      return 0;
+    }
+    if (args.has("lcm-url")) url = args.str("lcm-url");
+    if (args.has("state-channel")) state_channel = args.str("state-channel");
+    if (args.has("thrust-channel")) thrust_channel = args.str("thrust-channel");
+    if (args.has("eta0")) config.eta0 = args.vector<Vector6>("eta0");
+    if (args.has("tilt-duration")) config.plant.servo.tilt_duration = args.number("tilt-duration");
+    if (args.has("step")) config.step = args.number("step");
+    if (args.has("sensor-rate")) config.sensor_rate = args.number("sensor-rate");
+    if (args.has("sensor-delay")) config.sensor_delay = args.number("sensor-delay");
+    if (args.has("eta-noise")) config.noise.eta_std.setConstant(args.number("eta-noise"));
+    if (args.has("nu-noise")) config.noise.nu_std.setConstant(args.number("nu-noise"));
+    if (args.has("seed")) config.noise.seed = static_cast<std::uint64_t>(args.number("seed"));
+    if (args.has("thrust-lag")) config.plant.thrusters.time_constant = args.number("thrust-lag");
+    if (args.has("max-thrust")) config.plant.thrusters.max_thrust = args.number("max-thrust");
+    if (args.has("cg-offset")) config.plant.vehicle.cg_offset = args.vector<Vector3>("cg-offset");
+    if (args.has("current")) config.plant.disturbance.current_ned = args.vector<Vector3>("current");
+    config.plant.restrict_xy_in_vertical = args.has("restrict-xy-in-vertical");
+    if (args.has("command-timeout")) config.command_timeout = args.number("command-timeout");
+    if (args.has("duration")) duration = args.number("duration");
+    quiet = args.has("quiet");
+    realtime = args.has("realtime");
+    config.Validate();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: error: %s\n%s", kName, e.what(), kUsage);
+    return 2;
+  }
+
+  lcm::LCM lc(url);
+  if (!apps::OpenLcm(lc, kName, url)) return 2;
+  node::SimNode sim(config);
+  Handlers handlers{&sim};
+  lc.subscribe(thrust_channel, &Handlers::OnThrust, &handlers);
+  apps::InstallStopHandlers();
+  apps::SetUpRealtime(kName, realtime, 40, quiet);
+  if (!quiet)
+    std::fprintf(stderr, "%s: plant at %g Hz, states at %g Hz on %s (%s), thrust from %s\n", kName,
+                 1.0 / config.step, config.sensor_rate, url.c_str(), state_channel.c_str(), thrust_channel.c_str());
+
+  int status = 0;
+  try {
+    apps::RunFixedRate(lc, 1.0 / config.step, [&](const apps::TickTiming& timing) {
+      // Behind the wall clock after an overrun: catch up, so simulated time keeps pace.
+      for (std::int64_t k = 0; k <= timing.missed_deadlines; ++k) {
+        for (const msgs::vehicle_state_t& msg : sim.Sample(timing.now_us)) lc.publish(state_channel, &msg);
+        sim.Advance();
+      }
+      if (duration >= 0.0 && sim.time() >= duration - 1e-9) apps::g_stop = 1;
+    });
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: stopped: %s at t = %.3f s\n", kName, e.what(), sim.time());
+    status = 1;
+  }
+  if (!quiet)
+    std::fprintf(stderr, "%s: stopped at t = %.3f s after %lld thrust commands (%lld rejected)\n", kName, sim.time(),
+                 static_cast<long long>(sim.commands_received()), static_cast<long long>(sim.rejected_packets()));
+  return status;
+}

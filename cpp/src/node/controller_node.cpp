@@ -1,0 +1,171 @@
+#include "tturt/node/controller_node.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "tturt/thrusters.hpp"
+
+namespace tturt::node {
+
+using StatusMsg = msgs::controller_status_t;
+
+namespace {
+
+ControllerNodeConfig Validated(ControllerNodeConfig config) {
+  config.Validate();
+  return config;
+}
+
+bool AllFinite(const Vector6& v) { return v.allFinite(); }
+
+}  // namespace
+
+ControllerNode::ControllerNode(ControllerNodeConfig config)
+    : config_(Validated(std::move(config))),
+      controller_(config_.controller, config_.model),
+      status_every_(std::max<std::int64_t>(1, std::llround(config_.rate / config_.status_rate))) {
+  command_.configuration = msgs::thrust_command_t::CONFIGURATION_HORIZONTAL;
+}
+
+bool ControllerNode::StateAcceptable(const VehicleState& s) const {
+  const Limits& l = config_.limits;
+  if (!AllFinite(s.eta) || !AllFinite(s.nu) || !std::isfinite(s.alpha)) return false;
+  if (s.eta.head<3>().cwiseAbs().maxCoeff() > l.max_state_distance) return false;
+  if (std::abs(s.eta(kRoll)) > l.max_state_tilt || std::abs(s.eta(kPitch)) > l.max_state_tilt) return false;
+  if (s.nu.head<3>().cwiseAbs().maxCoeff() > l.max_state_speed) return false;
+  return s.nu.tail<3>().cwiseAbs().maxCoeff() <= l.max_state_rate;
+}
+
+bool ControllerNode::SetpointAcceptable(const Setpoint& s) const {
+  const Limits& l = config_.limits;
+  if (!AllFinite(s.eta_d)) return false;
+  for (int i = 0; i < 3; ++i)
+    if (s.eta_d(i) < l.workspace_min(i) || s.eta_d(i) > l.workspace_max(i)) return false;
+  return std::abs(s.eta_d(kRoll)) <= l.max_setpoint_tilt && std::abs(s.eta_d(kPitch)) <= l.max_setpoint_tilt &&
+         std::abs(s.eta_d(kYaw)) <= 4.0 * kPi;  // any heading, but a sane number
+}
+
+void ControllerNode::OnStatePacket(const void* data, std::size_t size, std::int64_t now_us) {
+  msgs::vehicle_state_t msg;
+  if (!Decode(data, size, msg)) {
+    ++rejected_packets_;
+    bad_input_since_status_ = true;
+    return;
+  }
+  const VehicleState state = FromMessage(msg);
+  if (!StateAcceptable(state)) {
+    ++rejected_states_;
+    bad_input_since_status_ = true;
+    return;
+  }
+  state_ = state;
+  state_received_us_ = now_us;
+  ++states_received_;
+}
+
+void ControllerNode::OnSetpointPacket(const void* data, std::size_t size, std::int64_t now_us) {
+  msgs::setpoint_t msg;
+  if (!Decode(data, size, msg)) {
+    ++rejected_packets_;
+    bad_input_since_status_ = true;
+    return;
+  }
+  const Setpoint setpoint = FromMessage(msg);
+  if (!SetpointAcceptable(setpoint)) {
+    ++rejected_setpoints_;
+    bad_input_since_status_ = true;
+    return;
+  }
+  setpoint_ = setpoint;
+  setpoint_received_us_ = now_us;
+  ++setpoints_received_;
+}
+
+std::int32_t ControllerNode::Faults(std::int64_t now_us) const {
+  std::int32_t faults = 0;
+  if (state_received_us_ < 0) faults |= StatusMsg::FAULT_NO_STATE;
+  if (setpoint_received_us_ < 0) faults |= StatusMsg::FAULT_NO_SETPOINT;
+  if (state_received_us_ >= 0 &&
+      static_cast<double>(now_us - state_received_us_) > config_.limits.state_timeout * 1e6)
+    faults |= StatusMsg::FAULT_STATE_STALE;
+  if (bad_input_since_status_) faults |= StatusMsg::FAULT_BAD_INPUT;
+  if (stats_.missed_since_status) faults |= StatusMsg::FAULT_DEADLINE_MISS;
+  return faults;
+}
+
+const msgs::thrust_command_t& ControllerNode::Tick(std::int64_t now_us) {
+  const std::int64_t tick = ticks_++;
+  const std::int32_t blocking = StatusMsg::FAULT_NO_STATE | StatusMsg::FAULT_NO_SETPOINT | StatusMsg::FAULT_STATE_STALE;
+  active_ = !stopped_ && (Faults(now_us) & blocking) == 0;
+  ThrustCommand command;
+  command.utime = now_us;
+  if (active_) {
+    const ControllerOutput out = controller_.Step(controller_state_, tick, state_.eta, state_.nu, setpoint_.eta_d);
+    command.thrust = SaturateThrust(out.thrust, config_.limits.max_thrust);
+    command.state_utime = state_.utime;
+    dimless_ = out.dimless;
+  }
+  // Inactive: thrust stays zero; a tilt under way completes on its tick count.
+  command.configuration = controller_state_.configuration;
+  command.tilting = controller_state_.tilting && tick < controller_state_.tilt_end_tick;
+  command.alpha_command = ConfigurationAngle(controller_state_.configuration);
+  command_ = ToMessage(command);
+  return command_;
+}
+
+void ControllerNode::RecordTiming(double period_error_us, double compute_us, std::int64_t missed_deadlines) {
+  stats_.period_error_us.Add(period_error_us);
+  stats_.compute_us.Add(compute_us);
+  if (missed_deadlines > 0) {
+    stats_.deadline_misses += missed_deadlines;
+    stats_.missed_since_status = true;
+  }
+}
+
+bool ControllerNode::StatusDue() const { return ticks_ > 0 && (ticks_ - 1) % status_every_ == 0; }
+
+msgs::controller_status_t ControllerNode::Status(std::int64_t now_us) {
+  StatusMsg s{};
+  s.utime = now_us;
+  s.faults = Faults(now_us);
+  s.active = active_;
+  if (stopped_) s.mode = StatusMsg::MODE_STOPPED;
+  else if (active_) s.mode = StatusMsg::MODE_ACTIVE;
+  else if (s.faults & StatusMsg::FAULT_STATE_STALE) s.mode = StatusMsg::MODE_FAULT;
+  else s.mode = StatusMsg::MODE_WAITING;
+  s.configuration = command_.configuration;
+  s.tilting = command_.tilting;
+  for (int i = 0; i < 6; ++i) s.dimless[i] = dimless_(i);
+  s.state_age = state_received_us_ < 0 ? -1.0 : static_cast<double>(now_us - state_received_us_) * 1e-6;
+  s.setpoint_age = setpoint_received_us_ < 0 ? -1.0 : static_cast<double>(now_us - setpoint_received_us_) * 1e-6;
+  s.ticks = ticks_;
+  s.switches = controller_state_.switches;
+  s.deadline_misses = stats_.deadline_misses;
+  s.period_error_p50_us = stats_.period_error_us.Percentile(0.50);
+  s.period_error_p99_us = stats_.period_error_us.Percentile(0.99);
+  s.period_error_max_us = stats_.period_error_us.max();
+  s.compute_p50_us = stats_.compute_us.Percentile(0.50);
+  s.compute_p99_us = stats_.compute_us.Percentile(0.99);
+  s.compute_max_us = stats_.compute_us.max();
+  s.states_received = states_received_;
+  s.setpoints_received = setpoints_received_;
+  s.rejected_packets = rejected_packets_;
+  s.rejected_states = rejected_states_;
+  s.rejected_setpoints = rejected_setpoints_;
+  bad_input_since_status_ = false;
+  stats_.missed_since_status = false;
+  return s;
+}
+
+msgs::thrust_command_t ControllerNode::StopCommand(std::int64_t now_us) {
+  stopped_ = true;
+  active_ = false;
+  ThrustCommand command;
+  command.utime = now_us;
+  command.configuration = controller_state_.configuration;
+  command.alpha_command = ConfigurationAngle(controller_state_.configuration);
+  command_ = ToMessage(command);
+  return command_;
+}
+
+}  // namespace tturt::node

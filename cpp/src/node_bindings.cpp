@@ -1,0 +1,148 @@
+// tturt._node: thin pybind11 bindings of the daemons' logic (ControllerNode, SimNode,
+// config, translators), so tests drive them in-process with raw LCM packets and
+// explicit monotonic times: no sockets, no sleeping.
+#include <pybind11/eigen.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "tturt/node/config.hpp"
+#include "tturt/node/controller_node.hpp"
+#include "tturt/node/sim_node.hpp"
+#include "tturt/node/translators.hpp"
+
+namespace py = pybind11;
+using namespace tturt;
+using namespace tturt::node;
+
+namespace {
+
+template <typename Msg>
+py::bytes ToBytes(const Msg& msg) {
+  const std::vector<std::uint8_t> buffer = Encode(msg);
+  return py::bytes(reinterpret_cast<const char*>(buffer.data()), buffer.size());
+}
+
+template <typename Msg>
+Msg FromBytes(const py::bytes& data, const char* type) {
+  const std::string s = data;
+  Msg msg;
+  if (!Decode(s.data(), s.size(), msg)) throw py::value_error(std::string("not a valid ") + type);
+  return msg;
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_node, m) {
+  m.doc() = "The daemons' logic, driven with raw LCM packets and explicit monotonic times";
+  py::register_exception<ConfigError>(m, "ConfigError", PyExc_ValueError);
+
+  // --- config ---------------------------------------------------------------
+  m.def("parse_controller_config", &ParseControllerConfig, py::arg("text"), py::arg("source") = "<config>",
+        "Parses TOML text over the defaults and validates it; raises ConfigError (a ValueError).");
+  m.def("load_controller_config", &LoadControllerConfig, py::arg("path"));
+  m.def("format_controller_config", &FormatControllerConfig, py::arg("config"));
+  m.def("default_controller_config", [] {
+    ControllerNodeConfig c;
+    c.Validate();
+    return c;
+  });
+  py::class_<ControllerNodeConfig>(m, "ControllerNodeConfig", "tturt-controller configuration (config.hpp).")
+      .def_readwrite("rate", &ControllerNodeConfig::rate, "Hz")
+      .def_readwrite("status_rate", &ControllerNodeConfig::status_rate, "Hz")
+      .def_readwrite("realtime", &ControllerNodeConfig::realtime)
+      .def_readwrite("priority", &ControllerNodeConfig::priority)
+      .def_readwrite("lcm_url", &ControllerNodeConfig::lcm_url)
+      .def_property_readonly("tilt_duration", [](const ControllerNodeConfig& c) { return c.controller.tilt_duration; })
+      .def_property_readonly("law", [](const ControllerNodeConfig& c) { return c.controller.law; })
+      .def_property_readonly("kp", [](const ControllerNodeConfig& c) { return c.controller.gains.kp; })
+      .def_property_readonly("max_thrust", [](const ControllerNodeConfig& c) { return c.limits.max_thrust; })
+      .def_property_readonly("state_timeout", [](const ControllerNodeConfig& c) { return c.limits.state_timeout; })
+      .def_property_readonly("channels", [](const ControllerNodeConfig& c) {
+        return py::dict(py::arg("state") = c.channels.state, py::arg("setpoint") = c.channels.setpoint,
+                        py::arg("thrust") = c.channels.thrust, py::arg("status") = c.channels.status);
+      });
+
+  // --- translators (bytes <-> plain values), for round-trip tests ------------
+  m.def("encode_vehicle_state", [](std::int64_t utime, const Vector6& eta, const Vector6& nu, double alpha) {
+    return ToBytes(ToMessage(VehicleState{utime, eta, nu, alpha}));
+  }, py::arg("utime"), py::arg("eta"), py::arg("nu"), py::arg("alpha"));
+  m.def("decode_vehicle_state", [](const py::bytes& data) {
+    const VehicleState s = FromMessage(FromBytes<msgs::vehicle_state_t>(data, "vehicle_state_t"));
+    return py::make_tuple(s.utime, s.eta, s.nu, s.alpha);
+  }, py::arg("data"));
+  m.def("encode_setpoint", [](std::int64_t utime, const Vector6& eta_d) {
+    return ToBytes(ToMessage(Setpoint{utime, eta_d}));
+  }, py::arg("utime"), py::arg("eta_d"));
+  m.def("decode_setpoint", [](const py::bytes& data) {
+    const Setpoint s = FromMessage(FromBytes<msgs::setpoint_t>(data, "setpoint_t"));
+    return py::make_tuple(s.utime, s.eta_d);
+  }, py::arg("data"));
+  m.def("encode_thrust_command", [](std::int64_t utime, std::int64_t state_utime, const Vector4& thrust,
+                                    double alpha_command, Configuration configuration, bool tilting) {
+    return ToBytes(ToMessage(ThrustCommand{utime, state_utime, thrust, alpha_command, configuration, tilting}));
+  }, py::arg("utime"), py::arg("state_utime"), py::arg("thrust"), py::arg("alpha_command"), py::arg("configuration"),
+        py::arg("tilting"));
+  m.def("decode_thrust_command", [](const py::bytes& data) {
+    const ThrustCommand c = FromMessage(FromBytes<msgs::thrust_command_t>(data, "thrust_command_t"));
+    return py::make_tuple(c.utime, c.state_utime, c.thrust, c.alpha_command, c.configuration, c.tilting);
+  }, py::arg("data"));
+
+  // --- controller node -----------------------------------------------------
+  py::class_<ControllerNode>(m, "ControllerNode", "tturt-controller's logic: packets in, packets out.")
+      .def(py::init<ControllerNodeConfig>(), py::arg("config"))
+      .def("on_state_packet", [](ControllerNode& n, const py::bytes& data, std::int64_t now_us) {
+        const std::string s = data;
+        n.OnStatePacket(s.data(), s.size(), now_us);
+      }, py::arg("data"), py::arg("now_us"))
+      .def("on_setpoint_packet", [](ControllerNode& n, const py::bytes& data, std::int64_t now_us) {
+        const std::string s = data;
+        n.OnSetpointPacket(s.data(), s.size(), now_us);
+      }, py::arg("data"), py::arg("now_us"))
+      .def("tick", [](ControllerNode& n, std::int64_t now_us) { return ToBytes(n.Tick(now_us)); }, py::arg("now_us"),
+           "One control tick; returns the encoded thrust_command_t.")
+      .def("record_timing", &ControllerNode::RecordTiming, py::arg("period_error_us"), py::arg("compute_us"),
+           py::arg("missed_deadlines"))
+      .def("status_due", &ControllerNode::StatusDue)
+      .def("status", [](ControllerNode& n, std::int64_t now_us) { return ToBytes(n.Status(now_us)); },
+           py::arg("now_us"), "Encoded controller_status_t.")
+      .def("stop_command", [](ControllerNode& n, std::int64_t now_us) { return ToBytes(n.StopCommand(now_us)); },
+           py::arg("now_us"));
+
+  // --- sim node ------------------------------------------------------------
+  m.def("make_sim_config", [](const PlantParams& plant, const Vector6& eta0, double step, double sensor_rate,
+                              double sensor_delay, const Vector6& eta_std, const Vector6& nu_std, std::uint64_t seed,
+                              double command_timeout) {
+    SimNodeConfig c;
+    c.plant = plant;
+    c.eta0 = eta0;
+    c.step = step;
+    c.sensor_rate = sensor_rate;
+    c.sensor_delay = sensor_delay;
+    c.noise.eta_std = eta_std;
+    c.noise.nu_std = nu_std;
+    c.noise.seed = seed;
+    c.command_timeout = command_timeout;
+    c.Validate();
+    return c;
+  }, py::arg("plant"), py::arg("eta0"), py::arg("step") = 0.001, py::arg("sensor_rate") = 100.0,
+        py::arg("sensor_delay") = 0.0, py::arg("eta_std") = Vector6::Zero(), py::arg("nu_std") = Vector6::Zero(),
+        py::arg("seed") = 0, py::arg("command_timeout") = 0.5);
+  py::class_<SimNodeConfig>(m, "SimNodeConfig");
+  py::class_<SimNode>(m, "SimNode", "tturt-sim's logic: thrust packets in, state packets out.")
+      .def(py::init<const SimNodeConfig&>(), py::arg("config"))
+      .def("on_thrust_packet", [](SimNode& n, const py::bytes& data) {
+        const std::string s = data;
+        n.OnThrustPacket(s.data(), s.size());
+      }, py::arg("data"))
+      .def("sample", [](SimNode& n, std::int64_t now_us) {
+        py::list out;
+        for (const auto& msg : n.Sample(now_us)) out.append(ToBytes(msg));
+        return out;
+      }, py::arg("now_us"), "Encoded states due now (a new sample when one is due at this step).")
+      .def("advance", &SimNode::Advance, "One physics step with the last commanded thrust.")
+      .def_property_readonly("time", &SimNode::time)
+      .def_property_readonly("eta", [](const SimNode& n) { return Vector6(n.state().eta); })
+      .def_property_readonly("nu", [](const SimNode& n) { return Vector6(n.state().nu); })
+      .def_property_readonly("commands_received", &SimNode::commands_received)
+      .def_property_readonly("rejected_packets", &SimNode::rejected_packets);
+}

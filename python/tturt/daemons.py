@@ -1,0 +1,43 @@
+"""Where the compiled daemons live, and the console-script launchers for them.
+
+pip installs `tturt-controller` and `tturt-sim` into <site-packages>/tturt/bin (their
+RPATH reaches the lcm wheel's liblcm); the console scripts replace the Python process
+with the executable, so signals and exit codes are the daemon's own.
+"""
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import tturt
+
+DEFAULT_LCM_URL = "udpm://239.255.76.67:7667?ttl=0"
+
+
+def executable(name: str) -> Path:
+    """Path of a tturt executable (`tturt-controller`, `tturt-sim`) or of an LCM tool."""
+    for folder in tturt.__path__:
+        candidate = Path(folder) / "bin" / name
+        if candidate.is_file():
+            return candidate
+    if name.startswith("lcm-"):
+        import lcm  # the lcm wheel keeps its ELF tools in <site-packages>/bin
+
+        candidate = Path(lcm.__file__).resolve().parent.parent / "bin" / name
+        if candidate.is_file():
+            return candidate
+    raise FileNotFoundError(f"{name} is not installed beside tturt ({list(tturt.__path__)}); reinstall with pip")
+
+
+def _exec(name: str) -> None:
+    path = str(executable(name))
+    os.execv(path, [path, *sys.argv[1:]])
+
+
+def controller_main() -> None:
+    _exec("tturt-controller")
+
+
+def sim_main() -> None:
+    _exec("tturt-sim")

@@ -1,0 +1,74 @@
+"""Helpers for tests that run the real executables over real LCM (udpm on this host)."""
+from __future__ import annotations
+
+import itertools
+import os
+import select
+import signal
+import subprocess
+import time
+
+import lcm
+
+from tturt.daemons import executable
+
+_ports = itertools.count(20000 + (os.getpid() % 2000) * 8)
+
+
+def unique_url() -> str:
+    """A multicast port of its own per test, so runs never hear each other."""
+    return f"udpm://239.255.76.67:{next(_ports)}?ttl=0"
+
+
+class Bus:
+    """An LCM instance recording (receive time, decoded message) per listened channel."""
+
+    def __init__(self, url: str):
+        self.lc = lcm.LCM(url)
+        self.received: dict[str, list] = {}
+        self._decoders = {}
+        self._subs = []
+
+    def listen(self, channel: str, decoder) -> None:
+        self._decoders[channel] = decoder
+        self.received.setdefault(channel, [])
+        self._subs.append(self.lc.subscribe(channel, self._on_message))
+
+    def _on_message(self, channel, data):
+        self.received[channel].append((time.monotonic(), self._decoders[channel].decode(data)))
+
+    def pump(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while (remaining := end - time.monotonic()) > 0:
+            ready, _, _ = select.select([self.lc.fileno()], [], [], remaining)
+            if ready:
+                self.lc.handle_timeout(0)
+
+    def wait_for(self, predicate, timeout: float, step: float = 0.02) -> bool:
+        """Pumps until predicate() holds; False after `timeout` seconds (bounded)."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if predicate():
+                return True
+            self.pump(step)
+        return predicate()
+
+    def publish(self, channel: str, msg) -> None:
+        self.lc.publish(channel, msg.encode() if hasattr(msg, "encode") else msg)
+
+
+def start(name: str, *args: str) -> subprocess.Popen:
+    return subprocess.Popen([str(executable(name)), *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            stdin=subprocess.DEVNULL, text=True, start_new_session=True)
+
+
+def stop(process: subprocess.Popen, sig=signal.SIGTERM, timeout: float = 10.0) -> tuple[int, str]:
+    if process.poll() is None:
+        process.send_signal(sig)
+    try:
+        output, _ = process.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        output, _ = process.communicate()
+        raise AssertionError(f"process did not stop within {timeout} s of signal {sig}:\n{output}")
+    return process.returncode, output

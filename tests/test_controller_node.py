@@ -1,0 +1,185 @@
+"""tturt-controller's loop logic in-process: raw packets and explicit monotonic times
+in, decoded messages out. No sockets, no sleeping."""
+import math
+
+import numpy as np
+import pytest
+
+import tturt
+from tturt import _node, msgs
+
+Status = msgs.controller_status_t
+SIM = tturt.SCENARIOS["simulation"]
+MS = 1000  # us
+
+
+def make_node(text=""):
+    return _node.ControllerNode(_node.parse_controller_config(text))
+
+
+def state_packet(eta=SIM.eta0, nu=np.zeros(6), utime=1, alpha=0.0):
+    return _node.encode_vehicle_state(utime, np.asarray(eta, float), np.asarray(nu, float), alpha)
+
+
+def setpoint_packet(eta_d=SIM.eta_d, utime=1):
+    return _node.encode_setpoint(utime, np.asarray(eta_d, float))
+
+
+def tick(node, now):
+    return msgs.thrust_command_t.decode(node.tick(now))
+
+
+def status(node, now):
+    return msgs.controller_status_t.decode(node.status(now))
+
+
+def test_no_thrust_until_both_a_state_and_a_set_point():
+    node = make_node()
+    cmd = tick(node, 0)
+    assert list(cmd.thrust) == [0.0] * 4
+    s = status(node, 0)
+    assert s.mode == Status.MODE_WAITING and not s.active
+    assert s.faults & Status.FAULT_NO_STATE and s.faults & Status.FAULT_NO_SETPOINT
+    node.on_state_packet(state_packet(), 5 * MS)
+    assert list(tick(node, 10 * MS).thrust) == [0.0] * 4
+    assert status(node, 10 * MS).faults & Status.FAULT_NO_SETPOINT
+    node.on_setpoint_packet(setpoint_packet(), 15 * MS)
+    node.on_state_packet(state_packet(eta=[0.0, 0, 0.25, 0, 0, 0], utime=77), 18 * MS)
+    cmd = tick(node, 20 * MS)
+    assert any(f != 0.0 for f in cmd.thrust) or cmd.tilting
+    assert cmd.state_utime == 77
+    s = status(node, 20 * MS)
+    assert s.mode == Status.MODE_ACTIVE and s.active and s.faults == 0
+
+
+def test_thrust_is_the_switching_controllers():
+    """The node runs the same SwitchingController as the simulator, limited to max_thrust."""
+    node = make_node("[limits]\nmax_thrust = 1000.0\n[controller]\ntilt_duration = 0.0\n")
+    params = tturt.ControllerParams()
+    params.tilt_duration = 0.0
+    reference = tturt.SwitchingController(params, tturt.VehicleParams())
+    ref_state = tturt.ControllerState()
+    rng = np.random.default_rng(3)
+    node.on_setpoint_packet(setpoint_packet(), 0)
+    for k in range(20):
+        eta = np.array(SIM.eta0) + rng.normal(scale=0.05, size=6)
+        nu = rng.normal(scale=0.05, size=6)
+        node.on_state_packet(state_packet(eta, nu), k * 10 * MS)
+        cmd = tick(node, k * 10 * MS + 1)
+        out = reference.step(ref_state, k, eta, nu, np.array(SIM.eta_d))
+        np.testing.assert_allclose(cmd.thrust, out.thrust, rtol=1e-12, atol=1e-12)
+        assert cmd.configuration == int(out.configuration)
+
+
+def test_thrust_is_scaled_to_the_limit_keeping_direction():
+    node = make_node("[limits]\nmax_thrust = 5.0\n[controller]\ntilt_duration = 0.0\n")
+    node.on_setpoint_packet(setpoint_packet([2.0, 0, 0, 0, 0, 0]), 0)
+    node.on_state_packet(state_packet(np.zeros(6)), 0)
+    cmd = np.array(tick(node, 1).thrust)
+    assert np.max(np.abs(cmd)) == pytest.approx(5.0)
+
+
+def test_stale_state_zeroes_thrust_from_the_next_tick_and_recovers():
+    node = make_node("[limits]\nstate_timeout = 0.05\n[controller]\ntilt_duration = 0.0\n")
+    node.on_setpoint_packet(setpoint_packet([0.5, 0, 0, 0, 0, 0]), 0)
+    node.on_state_packet(state_packet(np.zeros(6)), 0)
+    assert any(tick(node, 10 * MS).thrust)
+    assert any(tick(node, 50 * MS).thrust)          # exactly at the timeout: still fresh
+    assert list(tick(node, 51 * MS).thrust) == [0.0] * 4
+    s = status(node, 51 * MS)
+    assert s.mode == Status.MODE_FAULT and s.faults & Status.FAULT_STATE_STALE and not s.active
+    assert s.state_age == pytest.approx(0.051)
+    node.on_state_packet(state_packet(np.zeros(6)), 60 * MS)  # fresh states return
+    assert any(tick(node, 61 * MS).thrust)
+    assert status(node, 61 * MS).mode == Status.MODE_ACTIVE
+
+
+@pytest.mark.parametrize("bad, counter", [
+    (dict(eta=[0, 0, math.nan, 0, 0, 0]), "rejected_states"),
+    (dict(eta=[0, 0, 0, 0, 0, math.inf]), "rejected_states"),
+    (dict(nu=[0, 0, 0, 0, 0, -math.inf]), "rejected_states"),
+    (dict(eta=[5000.0, 0, 0, 0, 0, 0]), "rejected_states"),          # beyond max_state_distance
+    (dict(eta=[0, 0, 0, 0, 1.5, 0]), "rejected_states"),             # pitch at the Euler singularity
+    (dict(nu=[50.0, 0, 0, 0, 0, 0]), "rejected_states"),             # beyond max_state_speed
+    (dict(alpha=math.nan), "rejected_states"),
+])
+def test_bad_states_are_rejected_counted_and_never_used(bad, counter):
+    node = make_node("[controller]\ntilt_duration = 0.0\n")
+    node.on_setpoint_packet(setpoint_packet([0.3, 0, 0, 0, 0, 0]), 0)
+    node.on_state_packet(state_packet(np.zeros(6)), 0)
+    before = np.array(tick(node, 1 * MS).thrust)
+    kwargs = dict(eta=np.zeros(6), nu=np.zeros(6), alpha=0.0)
+    kwargs.update(bad)
+    node.on_state_packet(state_packet(**kwargs), 2 * MS)
+    after = np.array(tick(node, 3 * MS).thrust)
+    np.testing.assert_array_equal(after, before)  # the last good state is still the one used
+    assert np.all(np.isfinite(after))
+    s = status(node, 3 * MS)
+    assert getattr(s, counter) == 1 and s.states_received == 1
+    assert s.faults & Status.FAULT_BAD_INPUT
+    assert not status(node, 4 * MS).faults & Status.FAULT_BAD_INPUT  # cleared once reported
+
+
+@pytest.mark.parametrize("packet", [b"", b"\x00" * 3, b"garbage" * 20, None])
+def test_garbage_packets_are_counted(packet):
+    node = make_node()
+    good = state_packet()
+    data = good[:-5] if packet is None else packet  # None: a truncated real state
+    node.on_state_packet(data, 0)
+    node.on_setpoint_packet(data, 0)
+    s = status(node, 0)
+    assert s.rejected_packets == 2 and s.states_received == 0 and s.setpoints_received == 0
+    assert list(tick(node, 1).thrust) == [0.0] * 4
+
+
+@pytest.mark.parametrize("eta_d", [
+    [50.0, 0, 0.3, 0, 0, 0],     # outside the workspace box
+    [0, 0, -5.0, 0, 0, 0],       # above the surface limit
+    [0, 0, 0.3, 1.2, 0, 0],      # roll beyond max_setpoint_tilt
+    [0, 0, 0.3, 0, 0, math.nan],
+])
+def test_set_points_outside_the_workspace_are_rejected(eta_d):
+    node = make_node()
+    node.on_setpoint_packet(setpoint_packet([0, 0, 0.3, 0, 0, 0]), 0)
+    node.on_setpoint_packet(setpoint_packet(eta_d), 1)
+    s = status(node, 2)
+    assert s.rejected_setpoints == 1 and s.setpoints_received == 1
+
+
+def test_tilt_ticks_follow_the_rate():
+    node = make_node("[loop]\nrate = 200.0\n[controller]\ntilt_duration = 0.3\n")
+    node.on_setpoint_packet(setpoint_packet([0, 0, 0.5, 0, 0, 0]), 0)  # z error: vertical wanted
+    node.on_state_packet(state_packet(np.zeros(6)), 0)
+    commands = [tick(node, k * 5 * MS) for k in range(70)]
+    tilting = [c.tilting for c in commands]
+    assert tilting[0] and commands[0].configuration == 1
+    assert commands[0].alpha_command == pytest.approx(math.pi / 2)
+    assert sum(tilting[:61]) == 60 and not tilting[60]  # 0.3 s at 200 Hz = 60 ticks
+    assert all(f == 0.0 for c in commands[:60] for f in c.thrust)
+
+
+def test_status_rate_and_timing_statistics():
+    node = make_node("[loop]\nrate = 100.0\nstatus_rate = 10.0\n")
+    due = []
+    for k in range(100):
+        node.tick(k * 10 * MS)
+        node.record_timing(float(k % 10), 2.0, 1 if k == 50 else 0)
+        due.append(node.status_due())
+    assert sum(due) == 10 and due[0]
+    s = status(node, 1000 * MS)
+    assert s.ticks == 100 and s.deadline_misses == 1
+    assert s.period_error_max_us == pytest.approx(9.0)
+    assert 4.0 <= s.period_error_p50_us <= 6.0 and 9.0 <= s.period_error_p99_us <= 10.0
+    assert s.compute_p50_us == pytest.approx(2.0, abs=0.05)
+    assert s.faults & Status.FAULT_DEADLINE_MISS
+
+
+def test_stop_command_is_all_zero():
+    node = make_node("[controller]\ntilt_duration = 0.0\n")
+    node.on_setpoint_packet(setpoint_packet([0.3, 0, 0, 0, 0, 0]), 0)
+    node.on_state_packet(state_packet(np.zeros(6)), 0)
+    assert any(tick(node, 1).thrust)
+    stop = msgs.thrust_command_t.decode(node.stop_command(2))
+    assert list(stop.thrust) == [0.0] * 4
+    assert status(node, 2).mode == Status.MODE_STOPPED
+    assert list(tick(node, 3).thrust) == [0.0] * 4  # and it stays stopped

@@ -1,0 +1,214 @@
+"""The real executables over real LCM: start-up errors, stale state, bad input and
+SIGTERM/SIGINT. Waits are bounded with margins for a loaded 2-core machine."""
+import math
+import signal
+import subprocess
+
+import numpy as np
+import pytest
+
+from lcm_helpers import Bus, start, stop, unique_url
+from tturt import msgs
+from tturt.daemons import executable
+
+pytestmark = pytest.mark.lcm
+Status = msgs.controller_status_t
+
+
+def run(name, *args, timeout=30):
+    return subprocess.run([str(executable(name)), *args], capture_output=True, text=True, timeout=timeout,
+                          stdin=subprocess.DEVNULL)
+
+
+# --- start-up errors ---------------------------------------------------------
+
+@pytest.mark.parametrize("text, message", [
+    ("[loop]\nrate = \n", "bad.toml:2:"),                 # malformed
+    ("[loop\nrate = 100\n", "bad.toml:1:"),               # malformed table
+    ("[limits]\nmax_thrus = 10.0\n", "max_thrus"),       # unknown key
+    ("[motors]\nx = 1\n", "motors"),                     # unknown table
+    ("[loop]\nrate = 5000.0\n", "loop.rate"),            # out of range
+    ("[limits]\nstate_timeout = -1.0\n", "state_timeout"),
+    ("[gains]\nkd = [439.86, 996.01, 10.0, 3.14, 41.11, 60.85]\n", "kd[z]"),  # breaks eq. 18
+    ("[controller]\nlaw = \"pid\"\n", "law"),
+])
+def test_bad_config_exits_non_zero_naming_the_problem(tmp_path, text, message):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    proc = run("tturt-controller", "--config", str(path), "--no-realtime")
+    assert proc.returncode == 2
+    assert message in proc.stderr and "bad.toml" in proc.stderr
+
+
+def test_missing_config_file_and_bad_options():
+    proc = run("tturt-controller", "--config", "/nonexistent/controller.toml")
+    assert proc.returncode == 2 and "/nonexistent/controller.toml" in proc.stderr
+    proc = run("tturt-controller", "--bogus")
+    assert proc.returncode == 2 and "--bogus" in proc.stderr
+    proc = run("tturt-sim", "--sensor-rate", "abc")
+    assert proc.returncode == 2 and "--sensor-rate" in proc.stderr
+
+
+@pytest.mark.parametrize("url", ["bogus://x", "udpm://notanaddress:7667", "udpm://239.255.76.67:notaport",
+                                 "udpm://10.1.2.3:7667"])
+def test_bad_lcm_url_exits_non_zero(url):
+    for name in ("tturt-controller", "tturt-sim"):
+        proc = run(name, "--lcm-url", url, *(["--no-realtime"] if name == "tturt-controller" else []))
+        assert proc.returncode == 2, (name, proc.stderr)
+        assert "cannot open LCM" in proc.stderr and url in proc.stderr
+
+
+def test_the_shipped_config_is_the_default(tmp_path):
+    import tomllib
+    from pathlib import Path
+
+    shipped = Path(__file__).resolve().parent.parent / "config" / "controller.toml"
+    tomllib.loads(shipped.read_text())  # standard TOML
+    printed = run("tturt-controller", "--print-config").stdout
+    assert printed == shipped.read_text()
+    assert run("tturt-controller", "--config", str(shipped), "--print-config").stdout == printed
+
+
+# --- the running controller --------------------------------------------------
+
+class Vehicle:
+    """Plays the vehicle: publishes states and a set point, records thrust and status."""
+
+    def __init__(self, url):
+        self.bus = Bus(url)
+        self.bus.listen("TTURT_THRUST", msgs.thrust_command_t)
+        self.bus.listen("TTURT_STATUS", msgs.controller_status_t)
+        self.state = msgs.vehicle_state_t()
+        self.state.eta = [0.0] * 6
+        self.state.nu = [0.0] * 6
+
+    @property
+    def thrust(self):
+        return self.bus.received["TTURT_THRUST"]
+
+    @property
+    def status(self):
+        return self.bus.received["TTURT_STATUS"]
+
+    def send_setpoint(self, eta_d):
+        sp = msgs.setpoint_t()
+        sp.eta_d = list(eta_d)
+        self.bus.publish("TTURT_SETPOINT", sp)
+
+    def send_states(self, seconds, rate=100.0):
+        for _ in range(int(seconds * rate)):
+            self.state.utime += 10000
+            self.bus.publish("TTURT_STATE", self.state)
+            self.bus.pump(1.0 / rate)
+
+
+@pytest.fixture
+def controller():
+    url = unique_url()
+    vehicle = Vehicle(url)
+    process = start("tturt-controller", "--lcm-url", url, "--tilt-duration", "0.0", "--quiet")
+    try:
+        assert vehicle.bus.wait_for(lambda: len(vehicle.status) > 0, timeout=15.0), "no status from the controller"
+        yield process, vehicle
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.communicate()
+
+
+def nonzero(command):
+    return any(f != 0.0 for f in command.thrust)
+
+
+def test_waits_then_controls_then_stale_state_zeroes_thrust_and_recovers(controller):
+    process, vehicle = controller
+    vehicle.bus.pump(0.3)
+    assert vehicle.thrust and not any(nonzero(m) for _, m in vehicle.thrust)  # nothing yet: no thrust
+    assert vehicle.status[-1][1].mode == Status.MODE_WAITING
+    vehicle.send_setpoint([0.3, 0.0, 0.0, 0.0, 0.0, 0.0])
+    vehicle.send_states(0.5)
+    assert nonzero(vehicle.thrust[-1][1]) and vehicle.status[-1][1].mode == Status.MODE_ACTIVE
+    # States stop: zero thrust once the last state is 0.1 s old (the default timeout).
+    silent_since = vehicle.thrust[-1][0]
+    assert vehicle.bus.wait_for(lambda: not nonzero(vehicle.thrust[-1][1]), timeout=5.0)
+    first_zero = next(t for t, m in vehicle.thrust if t > silent_since and not nonzero(m))
+    assert first_zero - silent_since < 2.0
+    assert vehicle.bus.wait_for(lambda: vehicle.status[-1][1].mode == Status.MODE_FAULT, timeout=5.0)
+    assert vehicle.status[-1][1].faults & Status.FAULT_STATE_STALE
+    # Fresh states return: control resumes by itself.
+    vehicle.send_states(0.3)
+    assert vehicle.bus.wait_for(lambda: nonzero(vehicle.thrust[-1][1]), timeout=5.0)
+    code, output = stop(process)
+    assert code == 0, output
+
+
+def test_bad_input_is_rejected_counted_and_never_reaches_the_thrusters(controller):
+    process, vehicle = controller
+    vehicle.send_setpoint([0.3, 0.0, 0.0, 0.0, 0.0, 0.0])
+    vehicle.send_states(0.3)
+    good = np.array(vehicle.thrust[-1][1].thrust)
+    assert np.any(good != 0.0)
+    for channel in ("TTURT_STATE", "TTURT_SETPOINT"):
+        for packet in (b"", b"\x00", b"garbage" * 10, vehicle.state.encode()[:-3]):
+            vehicle.bus.publish(channel, packet)
+    bad = msgs.vehicle_state_t()
+    bad.eta, bad.nu = [0.0, 0.0, math.nan, 0.0, 0.0, 0.0], [0.0] * 5 + [math.inf]
+    far = msgs.setpoint_t()
+    far.eta_d = [500.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    for _ in range(5):
+        vehicle.bus.publish("TTURT_STATE", bad)
+        vehicle.bus.publish("TTURT_SETPOINT", far)
+        vehicle.send_states(0.05)
+    def counts():
+        s = vehicle.status[-1][1]
+        return s.rejected_packets, s.rejected_states, s.rejected_setpoints
+
+    assert vehicle.bus.wait_for(lambda: counts() == (8, 5, 5), timeout=5.0), counts()
+    assert process.poll() is None  # still running
+    thrusts = np.array([m.thrust for _, m in vehicle.thrust])
+    assert np.all(np.isfinite(thrusts))
+    assert np.max(np.abs(thrusts)) <= 60.0 + 1e-9  # the default max_thrust
+    # The set point in force is still the good one: the command did not jump.
+    vehicle.send_states(0.1)
+    np.testing.assert_allclose(vehicle.thrust[-1][1].thrust, good, rtol=1e-9, atol=1e-9)
+    code, output = stop(process)
+    assert code == 0, output
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_a_stop_signal_sends_zero_thrust_last_and_exits_0(controller, sig):
+    process, vehicle = controller
+    vehicle.send_setpoint([0.3, 0.0, 0.0, 0.0, 0.0, 0.0])
+    vehicle.send_states(0.3)
+    assert nonzero(vehicle.thrust[-1][1])
+    code, output = stop(process, sig)
+    assert code == 0, output
+    vehicle.bus.pump(0.3)
+    assert not nonzero(vehicle.thrust[-1][1])
+    assert vehicle.status[-1][1].mode == Status.MODE_STOPPED
+
+
+def test_sim_publishes_states_and_follows_thrust_and_tilt():
+    url = unique_url()
+    bus = Bus(url)
+    bus.listen("TTURT_STATE", msgs.vehicle_state_t)
+    sim = start("tturt-sim", "--lcm-url", url, "--tilt-duration", "0.3", "--quiet")
+    try:
+        assert bus.wait_for(lambda: len(bus.received["TTURT_STATE"]) >= 20, timeout=15.0)
+        first = bus.received["TTURT_STATE"][-1][1]
+        assert list(first.eta) == [0.0] * 6 and first.alpha == 0.0  # at rest, no command
+        command = msgs.thrust_command_t()
+        command.thrust = [0.0] * 4
+        command.alpha_command = math.pi / 2
+        command.configuration = 1
+        for _ in range(80):  # 0.8 s of commands at 100 Hz: the tilt (0.3 s) completes
+            bus.publish("TTURT_THRUST", command)
+            bus.pump(0.01)
+        assert bus.wait_for(lambda: bus.received["TTURT_STATE"][-1][1].alpha == pytest.approx(math.pi / 2),
+                            timeout=5.0)
+        times = np.array([t for t, _ in bus.received["TTURT_STATE"]])
+        rate = (len(times) - 1) / (times[-1] - times[0])
+        assert 50.0 < rate < 200.0  # 100 Hz, loosely: the test process shares 2 cores
+    finally:
+        code, output = stop(sim)
+    assert code == 0, output

@@ -1,0 +1,72 @@
+"""LCM message round trips: Python (tturt.msgs) and the C++ translators agree both ways."""
+import math
+
+import numpy as np
+import pytest
+
+import tturt
+from tturt import _node, msgs
+
+RNG = np.random.default_rng(7)
+
+
+def test_python_round_trip_of_every_type():
+    state = msgs.vehicle_state_t()
+    state.utime, state.eta, state.nu, state.alpha = 123, list(RNG.normal(size=6)), list(RNG.normal(size=6)), 0.5
+    back = msgs.vehicle_state_t.decode(state.encode())
+    assert back.utime == 123 and list(back.eta) == state.eta and list(back.nu) == state.nu and back.alpha == 0.5
+
+    status = msgs.controller_status_t()
+    status.mode = msgs.controller_status_t.MODE_FAULT
+    status.faults = msgs.controller_status_t.FAULT_STATE_STALE | msgs.controller_status_t.FAULT_BAD_INPUT
+    status.dimless = [0.5] * 6
+    back = msgs.controller_status_t.decode(status.encode())
+    assert back.mode == 2 and back.faults == 12 and list(back.dimless) == [0.5] * 6
+
+
+def test_state_cpp_and_python_agree_both_ways():
+    eta, nu = RNG.normal(size=6), RNG.normal(size=6)
+    data = _node.encode_vehicle_state(42, eta, nu, 1.25)
+    msg = msgs.vehicle_state_t.decode(data)
+    assert msg.utime == 42 and msg.alpha == 1.25
+    np.testing.assert_array_equal(msg.eta, eta)
+    np.testing.assert_array_equal(msg.nu, nu)
+    utime, eta2, nu2, alpha = _node.decode_vehicle_state(msg.encode())
+    assert utime == 42 and alpha == 1.25
+    np.testing.assert_array_equal(eta2, eta)
+    np.testing.assert_array_equal(nu2, nu)
+
+
+def test_setpoint_and_thrust_cpp_and_python_agree():
+    eta_d = RNG.normal(size=6)
+    msg = msgs.setpoint_t.decode(_node.encode_setpoint(7, eta_d))
+    np.testing.assert_array_equal(msg.eta_d, eta_d)
+    assert _node.decode_setpoint(msg.encode())[0] == 7
+
+    thrust = np.array([1.5, -2.0, 3.25, -4.0])
+    data = _node.encode_thrust_command(9, 8, thrust, math.pi / 2, tturt.Configuration.VERTICAL, True)
+    msg = msgs.thrust_command_t.decode(data)
+    assert (msg.utime, msg.state_utime, msg.alpha_command, msg.configuration, msg.tilting) == (
+        9, 8, math.pi / 2, msgs.thrust_command_t.CONFIGURATION_VERTICAL, True)
+    np.testing.assert_array_equal(msg.thrust, thrust)
+    utime, state_utime, thrust2, alpha, configuration, tilting = _node.decode_thrust_command(msg.encode())
+    assert configuration == tturt.Configuration.VERTICAL and tilting and state_utime == 8
+    np.testing.assert_array_equal(thrust2, thrust)
+
+
+@pytest.mark.parametrize("mangle", [
+    lambda b: b[:-1],                      # truncated
+    lambda b: b + b"\x00",                 # trailing garbage
+    lambda b: b"\xff" * 8 + b[8:],         # wrong fingerprint
+    lambda b: b"",                         # empty
+])
+def test_cpp_decoding_is_strict(mangle):
+    good = _node.encode_vehicle_state(1, np.zeros(6), np.zeros(6), 0.0)
+    with pytest.raises(ValueError, match="vehicle_state_t"):
+        _node.decode_vehicle_state(mangle(good))
+
+
+def test_a_thrust_command_is_not_a_state():
+    data = _node.encode_thrust_command(1, 0, np.zeros(4), 0.0, tturt.Configuration.HORIZONTAL, False)
+    with pytest.raises(ValueError):
+        _node.decode_vehicle_state(data)

@@ -1,0 +1,74 @@
+"""The two-process SIL over real udpm, as `tturt sil` runs it, and its LCM log."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from lcm_helpers import unique_url
+from tturt import msgs
+from tturt.lcmlog import read_log
+
+pytestmark = pytest.mark.lcm
+
+
+@pytest.fixture(scope="module")
+def sil_run(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("sil")
+    report, log, plot = folder / "s.json", folder / "s.lcmlog", folder / "s.png"
+    proc = subprocess.run([sys.executable, "-m", "tturt.cli", "sil", "--duration", "30", "--tilt-duration", "0.6",
+                           "--lcm-url", unique_url(), "--json", str(report), "--log", str(log),
+                           "--plot", str(plot), "--quiet"],
+                          capture_output=True, text=True, timeout=180, stdin=subprocess.DEVNULL)
+    return proc, report, log, plot
+
+
+def test_sil_converges_with_600_ms_tilting(sil_run):
+    proc, report_path, _, _ = sil_run
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    report = json.loads(report_path.read_text())
+    assert report["converged"] and report["final_max_dimless"] < 1.0
+    assert report["switches"] >= 2                     # it really switched configurations
+    assert report["exit_codes"] == {"tturt-controller": 0, "tturt-sim": 0, "lcm-logger": 0}
+    assert report["final_thrust_zero"] and report["final_mode"] == msgs.controller_status_t.MODE_STOPPED
+    assert report["rejected"] == {"packets": 0, "states": 0, "setpoints": 0}
+    for key in ("deadline_misses", "period_error_p99_us"):
+        assert report[key] >= 0
+    counts = report["messages"]
+    # 100 Hz states and thrust, 10 Hz status, over at least the 30 s (loosely: shared cores).
+    assert counts["TTURT_STATE"] > 2500 and counts["TTURT_THRUST"] > 2500
+    assert 250 < counts["TTURT_STATUS"] < 400 and counts["TTURT_SETPOINT"] >= 25
+
+
+def test_the_log_decodes_with_tturt_msgs(sil_run):
+    proc, report_path, log_path, plot = sil_run
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    report = json.loads(report_path.read_text())
+    log = read_log(log_path)
+    assert log.undecodable == 0
+    # The logger heard what the harness heard (within the start/stop edges).
+    for channel in ("TTURT_STATE", "TTURT_THRUST", "TTURT_STATUS"):
+        assert abs(log.counts[channel] - report["messages"][channel]) <= 0.02 * report["messages"][channel] + 5
+    np.testing.assert_allclose(log.eta_d[-1], [0, 0, 0.3, 0, 0, 0], atol=1e-12)
+    result = log.as_result()
+    assert result.dimless[0].max() > 2.5 and result.dimless[-1].max() < 1.0  # from the start to the set point
+    assert np.all(np.diff(log.state_t) > 0)
+    assert plot.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_log_plot_command(sil_run, tmp_path):
+    _, _, log_path, _ = sil_run
+    out = tmp_path / "log.png"
+    proc = subprocess.run([sys.executable, "-m", "tturt.cli", "log", "plot", str(log_path), "--out", str(out)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert out.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_log_plot_rejects_a_file_that_is_not_a_log(tmp_path):
+    bogus = tmp_path / "not.lcmlog"
+    bogus.write_bytes(b"this is not an LCM log at all" * 10)
+    proc = subprocess.run([sys.executable, "-m", "tturt.cli", "log", "plot", str(bogus)],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2 and "not.lcmlog" in proc.stderr and "Traceback" not in proc.stderr

@@ -1,0 +1,111 @@
+"""tturt-sim's logic in-process, and both daemons' logic closed in a loop without
+sockets: it must be the very simulator `tturt.simulate` runs."""
+import math
+
+import numpy as np
+import pytest
+
+import tturt
+from tturt import _node, msgs
+
+SIM = tturt.SCENARIOS["simulation"]
+MS = 1000
+
+
+def plant(tilt_duration=0.6):
+    params = tturt.PlantParams()
+    params.servo.tilt_duration = tilt_duration
+    return params
+
+
+def thrust_packet(thrust, alpha=0.0, configuration=tturt.Configuration.HORIZONTAL):
+    return _node.encode_thrust_command(0, 0, np.asarray(thrust, float), alpha, configuration, False)
+
+
+def test_the_nodes_in_a_loop_are_tturt_simulate():
+    tilt, t_end = 0.6, 20.0
+    controller = _node.ControllerNode(_node.parse_controller_config(
+        f"[limits]\nmax_thrust = 1e6\n[controller]\ntilt_duration = {tilt}\n"))
+    sim = _node.SimNode(_node.make_sim_config(plant(tilt), np.array(SIM.eta0)))
+    controller.on_setpoint_packet(_node.encode_setpoint(0, np.array(SIM.eta_d)), 0)
+    etas, thrusts = [], []
+    for k in range(int(round(t_end / 0.01))):
+        now = k * 10 * MS
+        [state] = sim.sample(now)
+        controller.on_state_packet(state, now)
+        command = controller.tick(now)
+        sim.on_thrust_packet(command)
+        etas.append(msgs.vehicle_state_t.decode(state).eta)
+        thrusts.append(msgs.thrust_command_t.decode(command).thrust)
+        for _ in range(10):
+            sim.advance()
+    reference = tturt.simulate(SIM.eta0, SIM.eta_d, tilt_duration=tilt, t_end=t_end)
+    np.testing.assert_allclose(np.array(etas), reference.eta, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.array(thrusts), reference.thrust, rtol=0, atol=1e-9)
+
+
+def test_states_at_the_sensor_rate_with_delay():
+    sim = _node.SimNode(_node.make_sim_config(plant(), np.zeros(6), sensor_rate=50.0, sensor_delay=0.03))
+    released = []
+    for step in range(200):
+        for data in sim.sample(step * MS):
+            released.append((step, msgs.vehicle_state_t.decode(data).utime))
+        sim.advance()
+    # Sampled every 20 steps, each released 30 steps later, stamped when it was taken.
+    assert [s for s, _ in released] == [30 + 20 * i for i in range(len(released))]
+    assert [u for _, u in released] == [20 * MS * i for i in range(len(released))]
+
+
+def test_noise_is_seeded_and_only_on_the_messages():
+    def first_states(seed):
+        sim = _node.SimNode(_node.make_sim_config(plant(), np.zeros(6), eta_std=np.full(6, 0.01),
+                                                  nu_std=np.full(6, 0.001), seed=seed))
+        out = []
+        for step in range(50):
+            out += [msgs.vehicle_state_t.decode(d).eta for d in sim.sample(step * MS)]
+            sim.advance()
+        return np.array(out), sim.eta
+
+    a, true_a = first_states(1)
+    b, _ = first_states(1)
+    c, _ = first_states(2)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c)
+    assert np.std(a) > 0.005
+    np.testing.assert_array_equal(true_a, np.zeros(6))  # at rest, no thrust: the plant never moved
+
+
+def test_thrust_stops_when_commands_stop():
+    sim = _node.SimNode(_node.make_sim_config(plant(), np.zeros(6), command_timeout=0.2))
+    sim.on_thrust_packet(thrust_packet([10.0, 10.0, 10.0, 10.0]))  # pure surge at alpha = 0
+    for _ in range(1000):
+        sim.advance()
+    u_after_timeout = sim.nu[0]
+    assert sim.eta[0] > 0.0
+    # Pushed for 0.2 s only: from then on the surge speed only decays under damping.
+    speeds = []
+    for _ in range(200):
+        sim.advance()
+        speeds.append(sim.nu[0])
+    assert speeds[-1] < u_after_timeout and all(np.diff(speeds) <= 0)
+
+
+def test_bad_thrust_packets_are_counted_and_ignored():
+    sim = _node.SimNode(_node.make_sim_config(plant(), np.zeros(6)))
+    sim.on_thrust_packet(b"garbage")
+    sim.on_thrust_packet(thrust_packet([math.nan, 0, 0, 0]))
+    sim.on_thrust_packet(thrust_packet([1, 0, 0, 0], alpha=3.0))  # not a tilt angle
+    sim.on_thrust_packet(_node.encode_setpoint(0, np.zeros(6)))
+    for _ in range(100):
+        sim.advance()
+    assert sim.rejected_packets == 4 and sim.commands_received == 0
+    np.testing.assert_array_equal(sim.eta, np.zeros(6))
+
+
+def test_sim_config_errors_name_the_field():
+    with pytest.raises(ValueError, match="sensor_rate"):
+        _node.make_sim_config(plant(), np.zeros(6), sensor_rate=300.0)  # 3.33 steps
+    with pytest.raises(ValueError, match="eta0"):
+        _node.make_sim_config(plant(), np.array([0, 0, 0, 0, math.nan, 0.0]))
+    with pytest.raises(ValueError, match="sensor_delay"):
+        _node.make_sim_config(plant(), np.zeros(6), sensor_delay=-1.0)
