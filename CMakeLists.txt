@@ -69,6 +69,22 @@ install(DIRECTORY ${TTURT_LCM_OUT}/tturt/msgs/ DESTINATION tturt/msgs FILES_MATC
 install(DIRECTORY ${TTURT_LCM_OUT}/tturt/msgs/ DESTINATION tturt/include/tturt/msgs FILES_MATCHING PATTERN "*.hpp")
 install(DIRECTORY lcmtypes/ DESTINATION tturt/lcmtypes FILES_MATCHING PATTERN "*.lcm")
 
+# Java types for lcm-spy (the lcm wheel ships lcm.jar and lcm-spy), where a JDK is at hand.
+find_package(Java 1.8 COMPONENTS Development QUIET)
+find_file(TTURT_LCM_JAR lcm.jar PATHS ${CMAKE_PREFIX_PATH} ${_tturt_purelib} PATH_SUFFIXES share/java NO_DEFAULT_PATH)
+if(Java_FOUND AND TTURT_LCM_JAR)
+  include(UseJava)
+  lcm_wrap_types(
+    JAVA_SOURCES TTURT_LCM_JAVA_SOURCES
+    PACKAGE_PREFIX tturt
+    DESTINATION ${CMAKE_CURRENT_BINARY_DIR}/lcmtypes_java
+    ${TTURT_LCM_TYPES})
+  add_jar(tturt_msgs_jar SOURCES ${TTURT_LCM_JAVA_SOURCES} INCLUDE_JARS ${TTURT_LCM_JAR} OUTPUT_NAME tturt_msgs)
+  install_jar(tturt_msgs_jar DESTINATION tturt/share/java)
+else()
+  message(STATUS "tturt: no JDK found: lcm-spy will list the TTURT channels without decoding them")
+endif()
+
 # --- The daemons' logic: the core plus messages, still no clock and no socket --
 add_library(tturt_node STATIC
   cpp/src/node/config.cpp

@@ -1,5 +1,6 @@
 """LCM message round trips: Python (tturt.msgs) and the C++ translators agree both ways."""
 import math
+import re
 
 import numpy as np
 import pytest
@@ -70,3 +71,31 @@ def test_a_thrust_command_is_not_a_state():
     data = _node.encode_thrust_command(1, 0, np.zeros(4), 0.0, tturt.Configuration.HORIZONTAL, False)
     with pytest.raises(ValueError):
         _node.decode_vehicle_state(data)
+
+
+def test_lcm_spy_gets_the_java_types_when_a_jdk_built_them():
+    import shutil
+    import subprocess
+
+    from tturt.daemons import message_jar
+
+    jar = message_jar()
+    if jar is None:
+        assert shutil.which("javac") is None, "a JDK is present but tturt_msgs.jar was not built"
+        return
+    import lcm
+    from pathlib import Path
+
+    lcm_jar = Path(lcm.__file__).resolve().parent.parent / "share" / "java" / "lcm.jar"
+    javap = shutil.which("javap")
+    assert javap is not None
+    for name in ("vehicle_state_t", "setpoint_t", "thrust_command_t", "controller_status_t"):
+        out = subprocess.run([javap, "-constants", "-cp", f"{lcm_jar}:{jar}", f"tturt.msgs.{name}"],
+                             capture_output=True, text=True, timeout=60)
+        assert out.returncode == 0, out.stderr
+        assert "implements lcm.lcm.LCMEncodable" in out.stdout
+        # Same definition as the Python type: fingerprint = base rotated left by one bit.
+        base = int(re.search(r"LCM_FINGERPRINT_BASE = (-?\d+)l;", out.stdout).group(1)) & (2**64 - 1)
+        fingerprint = ((base << 1) | (base >> 63)) & (2**64 - 1)
+        python_type = getattr(msgs, name)
+        assert fingerprint.to_bytes(8, "big") == python_type._get_packed_fingerprint()

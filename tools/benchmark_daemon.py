@@ -36,8 +36,8 @@ TARGETS = {"period_error_p99_us_1khz": 100.0, "deadline_misses_1khz": 0, "comput
 def loop_timing(rate: float, seconds: float, url: str) -> dict:
     report = run_sil(SilOptions(duration=seconds, rate=rate, lcm_url=url))
     return {k: report[k] for k in ("converged", "deadline_misses", "period_error_p50_us", "period_error_p99_us",
-                                   "period_error_max_us", "compute_p99_us", "controller_ticks")} | {
-        "compute_p50_us": None}
+                                   "period_error_max_us", "compute_p50_us", "compute_p99_us", "compute_max_us",
+                                   "controller_ticks")}
 
 
 def latency(seconds: float, url: str, rate: float, lead_us: float) -> dict:
@@ -121,7 +121,8 @@ def main(argv=None) -> int:
         results[f"loop_{rate:g}hz"] = r = loop_timing(rate, args.seconds, args.lcm_url)
         print(f"  period error p50 {r['period_error_p50_us']:.0f} us, p99 {r['period_error_p99_us']:.0f} us, "
               f"max {r['period_error_max_us']:.0f} us; deadline misses {r['deadline_misses']}; "
-              f"compute p99 {r['compute_p99_us']:.2f} us; {r['controller_ticks']} ticks", flush=True)
+              f"compute p50 {r['compute_p50_us']:.2f} us, p99 {r['compute_p99_us']:.2f} us; "
+              f"{r['controller_ticks']} ticks", flush=True)
     print(f"state-to-thrust latency at 1 kHz for {args.latency_seconds:g} s, states {args.lead:g} us before "
           "each tick ...", flush=True)
     results["latency"] = lat = latency(args.latency_seconds, args.lcm_url, 1000.0, args.lead)

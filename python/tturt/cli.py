@@ -199,6 +199,12 @@ def _plot_log(path, out) -> None:
     print(f"wrote {out}")
 
 
+def cmd_spy(args) -> int:
+    from .daemons import spy
+
+    return spy(args.lcm_url)
+
+
 def cmd_log_plot(args) -> int:
     out = args.out or str(Path(args.file).with_suffix(".png"))
     _plot_log(args.file, out)
@@ -276,6 +282,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-realtime", action="store_true", help="controller at normal priority")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_sil)
+
+    p = sub.add_parser("spy", help="lcm-spy with the TTURT message types (needs a display)")
+    p.add_argument("--lcm-url", default=DEFAULT_LCM_URL, help="default: %(default)s")
+    p.set_defaults(func=cmd_spy)
 
     p = sub.add_parser("log", help="LCM logs of TTURT runs")
     log_sub = p.add_subparsers(dest="log_command", required=True)

@@ -30,6 +30,28 @@ def executable(name: str) -> Path:
     raise FileNotFoundError(f"{name} is not installed beside tturt ({list(tturt.__path__)}); reinstall with pip")
 
 
+def message_jar() -> Path | None:
+    """The Java classes of tturt.msgs for lcm-spy, if the build had a JDK."""
+    for folder in tturt.__path__:
+        candidate = Path(folder) / "share" / "java" / "tturt_msgs.jar"
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def spy(lcm_url: str) -> int:
+    """Runs lcm-spy with the TTURT types on its class path, so it decodes every field."""
+    jar = message_jar()
+    env = dict(os.environ)
+    if jar is not None:
+        env["CLASSPATH"] = f"{jar}:{env['CLASSPATH']}" if env.get("CLASSPATH") else str(jar)
+    else:
+        print("tturt spy: tturt_msgs.jar was not built (no JDK at install time): channels only", file=sys.stderr)
+    path = str(executable("lcm-spy"))
+    os.execve(path, [path, f"--lcm-url={lcm_url}"], env)
+    return 0  # not reached
+
+
 def _exec(name: str) -> None:
     path = str(executable(name))
     os.execv(path, [path, *sys.argv[1:]])
