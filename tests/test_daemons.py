@@ -50,7 +50,7 @@ def test_missing_config_file_and_bad_options():
 
 
 @pytest.mark.parametrize("url", ["bogus://x", "udpm://notanaddress:7667", "udpm://239.255.76.67:notaport",
-                                 "udpm://10.1.2.3:7667"])
+                                 "udpm://127.0.0.1:7667"])
 def test_bad_lcm_url_exits_non_zero(url):
     for name in ("tturt-controller", "tturt-sim"):
         proc = run(name, "--lcm-url", url, *(["--no-realtime"] if name == "tturt-controller" else []))
