@@ -45,16 +45,32 @@ bool ControllerNode::SetpointAcceptable(const Setpoint& s) const {
          std::abs(s.eta_d(kYaw)) <= 4.0 * kPi;  // any heading, but a sane number
 }
 
-void ControllerNode::OnStatePacket(const void* data, std::size_t size, std::int64_t now_us) {
-  msgs::vehicle_state_t msg;
+namespace {
+
+// Decodes and checks one packet: false (and counted) unless it is a well-formed message
+// whose content passes `acceptable`.
+template <typename Msg, typename Value, typename Check>
+bool Admit(const void* data, std::size_t size, Check&& acceptable, std::int64_t& rejected_packets,
+           std::int64_t& rejected_values, Value& out) {
+  Msg msg;
   if (!Decode(data, size, msg)) {
-    ++rejected_packets_;
-    bad_input_since_status_ = true;
-    return;
+    ++rejected_packets;
+    return false;
   }
-  const VehicleState state = FromMessage(msg);
-  if (!StateAcceptable(state)) {
-    ++rejected_states_;
+  out = FromMessage(msg);
+  if (!acceptable(out)) {
+    ++rejected_values;
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+void ControllerNode::OnStatePacket(const void* data, std::size_t size, std::int64_t now_us) {
+  VehicleState state;
+  if (!Admit<msgs::vehicle_state_t>(data, size, [this](const VehicleState& s) { return StateAcceptable(s); },
+                                    rejected_packets_, rejected_states_, state)) {
     bad_input_since_status_ = true;
     return;
   }
@@ -64,15 +80,9 @@ void ControllerNode::OnStatePacket(const void* data, std::size_t size, std::int6
 }
 
 void ControllerNode::OnSetpointPacket(const void* data, std::size_t size, std::int64_t now_us) {
-  msgs::setpoint_t msg;
-  if (!Decode(data, size, msg)) {
-    ++rejected_packets_;
-    bad_input_since_status_ = true;
-    return;
-  }
-  const Setpoint setpoint = FromMessage(msg);
-  if (!SetpointAcceptable(setpoint)) {
-    ++rejected_setpoints_;
+  Setpoint setpoint;
+  if (!Admit<msgs::setpoint_t>(data, size, [this](const Setpoint& s) { return SetpointAcceptable(s); },
+                               rejected_packets_, rejected_setpoints_, setpoint)) {
     bad_input_since_status_ = true;
     return;
   }
