@@ -55,6 +55,12 @@ def run(**overrides):
     (dict(eta_noise_std=-0.1), "eta_noise_std"),
     (dict(nu_noise_std=[0, 0, 0, 0, 0, -1]), "nu_noise_std"),
     (dict(accel_fraction=0.7), "accel_fraction"),
+    (dict(accel_fraction="x"), "accel_fraction"),
+    (dict(max_thrust=None), "max_thrust"),
+    (dict(thrust_time_constant="slow"), "thrust_time_constant"),
+    (dict(seed=-1), "seed"),
+    (dict(seed=1.5), "seed"),
+    (dict(tilt_duration=1e20), "tilt_duration"),
 ])
 def test_bad_input_raises_value_error_naming_it(overrides, name):
     with pytest.raises(ValueError, match=name.replace("[", r"\[").replace("]", r"\]")):

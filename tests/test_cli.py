@@ -67,6 +67,8 @@ def test_simulate_command_plots_one_run(tmp_path):
     (("sweep", "--workers", "0"), "workers"),
     (("simulate", "--step", "0.003", "--plot", ""), "step"),
     (("simulate", "--controller", "pid"), "controller"),
+    (("simulate", "--seed", "-1", "--plot", ""), "seed"),
+    (("sil", "--plot", "x.png"), "--log"),
 ])
 def test_bad_cli_input_exits_2_with_a_message(args, message):
     proc = tturt_cli(*args)

@@ -1,5 +1,6 @@
 """tturt-controller's loop logic in-process: raw packets and explicit monotonic times
 in, decoded messages out. No sockets, no sleeping."""
+import itertools
 import math
 
 import numpy as np
@@ -17,7 +18,12 @@ def make_node(text=""):
     return _node.ControllerNode(_node.parse_controller_config(text))
 
 
-def state_packet(eta=SIM.eta0, nu=np.zeros(6), utime=1, alpha=0.0):
+_utimes = itertools.count(1)
+
+
+def state_packet(eta=SIM.eta0, nu=np.zeros(6), utime=None, alpha=0.0):
+    """A state; by default each one newer than the last (the node rejects replays)."""
+    utime = next(_utimes) if utime is None else utime
     return _node.encode_vehicle_state(utime, np.asarray(eta, float), np.asarray(nu, float), alpha)
 
 
@@ -61,14 +67,18 @@ def test_thrust_is_the_switching_controllers():
     ref_state = tturt.ControllerState()
     rng = np.random.default_rng(3)
     node.on_setpoint_packet(setpoint_packet(), 0)
+    configurations = set()
     for k in range(20):
         eta = np.array(SIM.eta0) + rng.normal(scale=0.05, size=6)
         nu = rng.normal(scale=0.05, size=6)
-        node.on_state_packet(state_packet(eta, nu), k * 10 * MS)
-        cmd = tick(node, k * 10 * MS + 1)
         out = reference.step(ref_state, k, eta, nu, np.array(SIM.eta_d))
+        # An instant servo, already where this tick wants it (the tilt gate is tested below).
+        node.on_state_packet(state_packet(eta, nu, alpha=out.alpha_command), k * 10 * MS)
+        cmd = tick(node, k * 10 * MS + 1)
         np.testing.assert_allclose(cmd.thrust, out.thrust, rtol=1e-12, atol=1e-12)
         assert cmd.configuration == int(out.configuration)
+        configurations.add(cmd.configuration)
+    assert configurations == {0, 1}  # both halves of the switching controller ran
 
 
 def test_thrust_is_scaled_to_the_limit_keeping_direction():
@@ -102,13 +112,16 @@ def test_stale_state_zeroes_thrust_from_the_next_tick_and_recovers():
     (dict(eta=[0, 0, 0, 0, 1.5, 0]), "rejected_states"),             # pitch at the Euler singularity
     (dict(nu=[50.0, 0, 0, 0, 0, 0]), "rejected_states"),             # beyond max_state_speed
     (dict(alpha=math.nan), "rejected_states"),
+    (dict(alpha=7.0), "rejected_states"),                           # not a tilt angle
+    (dict(eta=[0, 0, 0, 0, 0, 1e300]), "rejected_states"),          # heading beyond any sane winding
+    (dict(utime=0), "rejected_states"),                             # older than the state in force
 ])
 def test_bad_states_are_rejected_counted_and_never_used(bad, counter):
     node = make_node("[controller]\ntilt_duration = 0.0\n")
     node.on_setpoint_packet(setpoint_packet([0.3, 0, 0, 0, 0, 0]), 0)
     node.on_state_packet(state_packet(np.zeros(6)), 0)
     before = np.array(tick(node, 1 * MS).thrust)
-    kwargs = dict(eta=np.zeros(6), nu=np.zeros(6), alpha=0.0)
+    kwargs = dict(eta=np.zeros(6), nu=np.zeros(6), alpha=0.0, utime=None)
     kwargs.update(bad)
     node.on_state_packet(state_packet(**kwargs), 2 * MS)
     after = np.array(tick(node, 3 * MS).thrust)
@@ -183,3 +196,28 @@ def test_stop_command_is_all_zero():
     assert list(stop.thrust) == [0.0] * 4
     assert status(node, 2).mode == Status.MODE_STOPPED
     assert list(tick(node, 3).thrust) == [0.0] * 4  # and it stays stopped
+
+
+def test_a_replayed_state_does_not_keep_the_controller_fresh():
+    node = make_node("[limits]\nstate_timeout = 0.05\n[controller]\ntilt_duration = 0.0\n")
+    node.on_setpoint_packet(setpoint_packet([0.5, 0, 0, 0, 0, 0]), 0)
+    frozen = state_packet(np.zeros(6), utime=1000)
+    node.on_state_packet(frozen, 0)
+    for k in range(1, 10):  # the same message again and again: a frozen navigation filter
+        node.on_state_packet(frozen, k * 10 * MS)
+    assert list(tick(node, 100 * MS).thrust) == [0.0] * 4
+    s = status(node, 100 * MS)
+    assert s.faults & Status.FAULT_STATE_STALE and s.rejected_states == 9
+
+
+def test_no_thrust_until_the_servo_has_arrived():
+    node = make_node("[controller]\ntilt_duration = 0.0\n")
+    node.on_setpoint_packet(setpoint_packet([0.5, 0, 0, 0, 0, 0]), 0)  # x error: horizontal
+    node.on_state_packet(state_packet(np.zeros(6), alpha=math.pi / 2), 0)  # thrusters still vertical
+    cmd = tick(node, 1)
+    assert cmd.configuration == 0 and cmd.alpha_command == 0.0
+    assert list(cmd.thrust) == [0.0] * 4
+    assert status(node, 1).faults & Status.FAULT_TILT_MISMATCH
+    node.on_state_packet(state_packet(np.zeros(6), alpha=math.radians(4.0)), 2)  # within 5 deg
+    assert any(tick(node, 3).thrust)
+    assert not status(node, 3).faults & Status.FAULT_TILT_MISMATCH

@@ -103,10 +103,16 @@ class Vehicle:
 
 
 @pytest.fixture
-def controller():
+def controller(request, tmp_path):
+    """A running tturt-controller. Its state timeout is 1 s unless the test is about
+    staleness, so a scheduling pause of the test process cannot zero the thrust."""
+    timeout = getattr(request, "param", 1.0)
+    config = tmp_path / "controller.toml"
+    config.write_text(f"[limits]\nstate_timeout = {timeout}\n")
     url = unique_url()
     vehicle = Vehicle(url)
-    process = start("tturt-controller", "--lcm-url", url, "--tilt-duration", "0.0", "--quiet")
+    process = start("tturt-controller", "--config", str(config), "--lcm-url", url, "--tilt-duration", "0.0",
+                    "--quiet")
     try:
         assert vehicle.bus.wait_for(lambda: len(vehicle.status) > 0, timeout=15.0), "no status from the controller"
         yield process, vehicle
@@ -120,24 +126,28 @@ def nonzero(command):
     return any(f != 0.0 for f in command.thrust)
 
 
+@pytest.mark.parametrize("controller", [0.2], indirect=True)
 def test_waits_then_controls_then_stale_state_zeroes_thrust_and_recovers(controller):
     process, vehicle = controller
     vehicle.bus.pump(0.3)
     assert vehicle.thrust and not any(nonzero(m) for _, m in vehicle.thrust)  # nothing yet: no thrust
     assert vehicle.status[-1][1].mode == Status.MODE_WAITING
     vehicle.send_setpoint([0.3, 0.0, 0.0, 0.0, 0.0, 0.0])
+    start = len(vehicle.thrust)
     vehicle.send_states(0.5)
-    assert nonzero(vehicle.thrust[-1][1]) and vehicle.status[-1][1].mode == Status.MODE_ACTIVE
-    # States stop: zero thrust once the last state is 0.1 s old (the default timeout).
-    silent_since = vehicle.thrust[-1][0]
+    assert any(nonzero(m) for _, m in vehicle.thrust[start:])
+    assert any(m.mode == Status.MODE_ACTIVE for _, m in vehicle.status)
+    # States stop: zero thrust once the last state is 0.2 s old (the configured timeout).
+    silent_since = vehicle.bus.received["TTURT_THRUST"][-1][0]
     assert vehicle.bus.wait_for(lambda: not nonzero(vehicle.thrust[-1][1]), timeout=5.0)
-    first_zero = next(t for t, m in vehicle.thrust if t > silent_since and not nonzero(m))
+    first_zero = next(t for t, m in vehicle.thrust if t >= silent_since and not nonzero(m))
     assert first_zero - silent_since < 2.0
     assert vehicle.bus.wait_for(lambda: vehicle.status[-1][1].mode == Status.MODE_FAULT, timeout=5.0)
     assert vehicle.status[-1][1].faults & Status.FAULT_STATE_STALE
     # Fresh states return: control resumes by itself.
+    resumed = len(vehicle.thrust)
     vehicle.send_states(0.3)
-    assert vehicle.bus.wait_for(lambda: nonzero(vehicle.thrust[-1][1]), timeout=5.0)
+    assert vehicle.bus.wait_for(lambda: any(nonzero(m) for _, m in vehicle.thrust[resumed:]), timeout=5.0)
     code, output = stop(process)
     assert code == 0, output
 
@@ -170,7 +180,8 @@ def test_bad_input_is_rejected_counted_and_never_reaches_the_thrusters(controlle
     assert np.max(np.abs(thrusts)) <= 60.0 + 1e-9  # the default max_thrust
     # The set point in force is still the good one: the command did not jump.
     vehicle.send_states(0.1)
-    np.testing.assert_allclose(vehicle.thrust[-1][1].thrust, good, rtol=1e-9, atol=1e-9)
+    assert vehicle.bus.wait_for(lambda: np.allclose(vehicle.thrust[-1][1].thrust, good, rtol=1e-9, atol=1e-9),
+                                timeout=5.0), (vehicle.thrust[-1][1].thrust, good)
     code, output = stop(process)
     assert code == 0, output
 

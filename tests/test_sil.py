@@ -1,7 +1,9 @@
 """The two-process SIL over real udpm, as `tturt sil` runs it, and its LCM log."""
 import json
+import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -53,7 +55,7 @@ def test_the_log_decodes_with_tturt_msgs(sil_run):
     np.testing.assert_allclose(log.eta_d[-1], [0, 0, 0.3, 0, 0, 0], atol=1e-12)
     result = log.as_result()
     assert result.dimless[0].max() > 2.5 and result.dimless[-1].max() < 1.0  # from the start to the set point
-    assert np.all(np.diff(log.state_t) > 0)
+    assert np.all(np.diff(log.state_t) >= 0)  # in order (a catch-up after an overrun may share a stamp)
     assert plot.read_bytes()[:4] == b"\x89PNG"
 
 
@@ -72,3 +74,62 @@ def test_log_plot_rejects_a_file_that_is_not_a_log(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "tturt.cli", "log", "plot", str(bogus)],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2 and "not.lcmlog" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def _processes_on(url):
+    """PIDs of the processes started with this LCM URL on their command line."""
+    from pathlib import Path
+
+    pids = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                argv = (entry / "cmdline").read_bytes().split(b"\0")
+            except OSError:
+                continue  # gone meanwhile
+            if any(url.encode() in arg for arg in argv) and b"tturt.cli" not in b" ".join(argv):
+                pids.append(int(entry.name))
+    return pids
+
+
+def _wait_gone(url, timeout=15.0):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if not _processes_on(url):
+            return True
+        time.sleep(0.1)
+    return not _processes_on(url)
+
+
+def _start_sil(url, log):
+    proc = subprocess.Popen([sys.executable, "-m", "tturt.cli", "sil", "--duration", "120", "--lcm-url", url,
+                             "--log", str(log), "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, stdin=subprocess.DEVNULL)
+    end = time.monotonic() + 30.0
+    while time.monotonic() < end and (not log.exists() or log.stat().st_size < 200000):
+        time.sleep(0.1)  # running a few seconds, and logging
+    assert log.exists() and log.stat().st_size >= 200000, "the SIL did not get going"
+    return proc
+
+
+def test_a_terminated_sil_stops_everything_with_zero_thrust_last(tmp_path):
+    url, log = unique_url(), tmp_path / "stopped.lcmlog"
+    proc = _start_sil(url, log)
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stderr
+    assert _wait_gone(url), "daemons left running"
+    messages = read_log(log)
+    assert len(messages.thrust_t) > 100
+    assert np.all(messages.thrust[-1] == 0.0)  # the controller's last word
+    assert messages.status[-1].mode == msgs.controller_status_t.MODE_STOPPED
+
+
+def test_a_killed_sil_takes_its_daemons_with_it(tmp_path):
+    url = unique_url()
+    proc = _start_sil(url, tmp_path / "killed.lcmlog")
+    assert len(_processes_on(url)) >= 2
+    proc.kill()  # SIGKILL: no Python clean-up runs at all
+    proc.communicate(timeout=30)
+    assert _wait_gone(url), "daemons orphaned by a killed tturt sil"

@@ -38,7 +38,12 @@ void ControllerParams::Validate(const VehicleParams& model) const {
                        std::to_string(gains.lambda(i) * model.mass(i)));
   }
   detail::RequireNonNegative("tilt_duration", tilt_duration);
+  if (tilt_duration > kMaxTiltDuration)
+    detail::Fail("tilt_duration", "must be <= " + std::to_string(kMaxTiltDuration) + " s, got " +
+                                      std::to_string(tilt_duration));
   detail::RequirePositive("control_period", control_period);
+  if (tilt_duration / control_period > 1e9)
+    detail::Fail("control_period", "too short for the tilt duration (more than 1e9 ticks per tilt)");
   detail::RequirePositive("position_reference", position_reference);
   detail::RequirePositive("angle_reference", angle_reference);
 }

@@ -94,7 +94,7 @@ void Plant::Step(PlantState& s, const Vector4& f_cmd_raw, double t, double h) co
 
 bool Plant::Healthy(const PlantState& s) {
   return s.eta.allFinite() && s.nu.allFinite() && s.thrust.allFinite() &&
-         std::abs(s.eta(kPitch)) < 85.0 * kDegree;
+         std::abs(s.eta(kPitch)) < kMaxPitch;
 }
 
 }  // namespace tturt

@@ -27,7 +27,7 @@ SimulationLog Simulate(const PlantParams& plant_params, const SwitchingControlle
                        const Vector6& eta0, const Vector6& eta_d, const SimulationParams& sim) {
   detail::RequireFinite("eta0", eta0);
   detail::RequireFinite("eta_d", eta_d);
-  if (std::abs(eta0(kPitch)) >= 85.0 * kDegree) detail::Fail("eta0", "|theta| must be < 85 deg");
+  if (std::abs(eta0(kPitch)) >= kMaxPitch) detail::Fail("eta0", "|theta| must be < 85 deg");
   const double dt = controller.params().control_period;
   detail::RequirePositive("step", sim.step);
   if (sim.step > dt) detail::Fail("step", "must not exceed control_period");

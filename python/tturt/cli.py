@@ -161,6 +161,8 @@ def cmd_sil(args) -> int:
 
     from .sil import SilError, SilOptions, json_safe, run_sil
 
+    if args.plot and not args.log:
+        raise ValueError("--plot plots the run's log: give --log FILE too")
     options = SilOptions(duration=args.duration, tilt_duration=args.tilt_duration, rate=args.rate,
                          controller=args.controller, scenario=args.scenario, lcm_url=args.lcm_url,
                          log=args.log, realtime=not args.no_realtime)
@@ -174,13 +176,19 @@ def cmd_sil(args) -> int:
         except SilError as exc:
             print(f"tturt sil: {exc}", file=sys.stderr)
             return 1
+        except KeyboardInterrupt:
+            print("tturt sil: interrupted; every process stopped, thrust zero", file=sys.stderr)
+            return 130
     report = json_safe(report)
     print(json.dumps(report, indent=2))
     if args.json:
         with open(args.json, "w") as f:
             json.dump(report, f, indent=2)
-    if args.plot and args.log:
+    if args.plot:
         _plot_log(args.log, args.plot)
+    if any(code != 0 for code in report["exit_codes"].values()):
+        print(f"tturt sil: a process failed: {report['exit_codes']}", file=sys.stderr)
+        return 1
     return 0 if report["converged"] else 3
 
 
@@ -268,6 +276,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_simulate)
 
     from .daemons import DEFAULT_LCM_URL
+    from .sil import SIL_LCM_URL
 
     p = sub.add_parser("sil", help="software in the loop: tturt-sim + tturt-controller over LCM")
     p.add_argument("--duration", type=float, default=30.0, help="s of closed loop (default: 30)")
@@ -275,7 +284,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rate", type=float, default=100.0, help="controller rate, Hz (default: 100)")
     p.add_argument("--controller", choices=sorted(CONTROLLERS), default="pdsmc")
     p.add_argument("--scenario", choices=sorted(SCENARIOS), default="simulation")
-    p.add_argument("--lcm-url", default=DEFAULT_LCM_URL, help="default: %(default)s")
+    p.add_argument("--lcm-url", default=SIL_LCM_URL,
+                   help="default: %(default)s (not the vehicle's port 7667)")
     p.add_argument("--log", metavar="FILE", help="record every channel with lcm-logger")
     p.add_argument("--json", metavar="FILE", help="write the run's report")
     p.add_argument("--plot", metavar="FILE", help="with --log: plot the logged run")

@@ -1,14 +1,18 @@
 """Software-in-the-loop: tturt-sim and tturt-controller as real processes over real
 LCM, with lcm-logger on demand. Python only orchestrates: it starts the processes,
-publishes the set point, listens to every channel, and stops what it started.
+publishes the set point, listens to every channel, and stops what it started, in the
+order that leaves the thrusters off, however the run ends.
 """
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import math
 import select
 import signal
 import subprocess
 import tempfile
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,13 +21,17 @@ from typing import Callable
 import numpy as np
 
 from . import _core
-from .daemons import DEFAULT_LCM_URL, executable
+from .daemons import executable
 from .lcmlog import CHANNELS
 from .scenarios import SCENARIOS
-from .simulation import ALLOWABLE_DIMLESS, CONVERGENCE_WINDOW, as_duration, choice, CONTROLLERS
+from .simulation import CONTROLLERS, SimulationResult, as_duration, choice
 
+#: The SIL's own port: never the vehicle's bus (7667), so a SIL started on the vehicle
+#: computer cannot feed simulated states to the real controller or thrusters.
+SIL_LCM_URL = "udpm://239.255.76.67:7668?ttl=0"
 STARTUP_TIMEOUT = 20.0  # s: generous for a loaded 2-core machine
 STOP_TIMEOUT = 10.0
+_PR_SET_PDEATHSIG = 1
 
 
 class SilError(RuntimeError):
@@ -37,7 +45,7 @@ class SilOptions:
     rate: float = 100.0  #: Hz, controller loop
     controller: str = "pdsmc"
     scenario: str = "simulation"
-    lcm_url: str = DEFAULT_LCM_URL
+    lcm_url: str = SIL_LCM_URL
     log: str | None = None  #: lcm-logger output file
     sensor_rate: float = 100.0  #: Hz, tturt-sim state messages
     realtime: bool = True  #: let tturt-controller ask for SCHED_FIFO
@@ -53,24 +61,34 @@ class SilOptions:
         choice("scenario", self.scenario, SCENARIOS)
 
 
+def _die_with_parent(sig: int):
+    """preexec_fn: the child gets `sig` when tturt sil dies, even by SIGKILL."""
+    libc = ctypes.CDLL(None, use_errno=True)
+
+    def set_death_signal():
+        libc.prctl(_PR_SET_PDEATHSIG, sig, 0, 0, 0)
+
+    return set_death_signal
+
+
 class _Process:
     """A child process with its output in a file, stopped by a signal and reaped."""
 
-    def __init__(self, name: str, argv: list[str], folder: Path):
+    def __init__(self, name: str, argv: list[str], folder: Path, death_signal: int = signal.SIGTERM):
         self.name = name
         self.output_path = folder / f"{name}.log"
-        self._output = open(self.output_path, "w")
-        self.popen = subprocess.Popen(argv, stdout=self._output, stderr=subprocess.STDOUT,
-                                      stdin=subprocess.DEVNULL, start_new_session=True)
+        with open(self.output_path, "w") as output:  # the child keeps its own descriptor
+            self.popen = subprocess.Popen(argv, stdout=output, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                          start_new_session=True, preexec_fn=_die_with_parent(death_signal))
 
     def output(self) -> str:
-        self._output.flush()
         return self.output_path.read_text(errors="replace")
 
     def alive(self) -> bool:
         return self.popen.poll() is None
 
     def stop(self, sig: int = signal.SIGTERM, timeout: float = STOP_TIMEOUT) -> int:
+        """Signals and reaps; SIGKILL after `timeout` (then SilError)."""
         if self.alive():
             self.popen.send_signal(sig)
             try:
@@ -78,9 +96,7 @@ class _Process:
             except subprocess.TimeoutExpired:
                 self.popen.kill()
                 self.popen.wait()
-                self._output.close()
                 raise SilError(f"{self.name} did not stop within {timeout} s of signal {sig}:\n{self.output()}")
-        self._output.close()
         return self.popen.returncode
 
 
@@ -94,115 +110,153 @@ def open_lcm(url: str):
                        "route, e.g. as root: ip route add 224.0.0.0/4 dev lo") from exc
 
 
+@contextlib.contextmanager
+def _signals_interrupt():
+    """SIGTERM and SIGHUP end the run like Ctrl-C does: through the orderly shutdown."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, _frame):
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    previous = {sig: signal.signal(sig, interrupt) for sig in (signal.SIGTERM, signal.SIGHUP)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
 def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = None) -> dict:
-    """Runs the scenario through the real daemons; returns the run's report (see README)."""
+    """Runs the scenario through the real daemons; returns the run's report (see README).
+    Raises SilError when a process fails; KeyboardInterrupt after stopping everything."""
     from . import msgs
 
     options.validate()
     scenario = SCENARIOS[options.scenario]
     eta_d = np.asarray(scenario.eta_d, dtype=float)
+    try:
+        programs = {name: str(executable(name)) for name in ("tturt-sim", "tturt-controller", "lcm-logger")}
+    except FileNotFoundError as exc:
+        raise SilError(str(exc)) from exc
     lc = open_lcm(options.lcm_url)
     counts = {name: 0 for name in CHANNELS.values()}
-    states: list[tuple[float, np.ndarray]] = []
+    states: list[tuple[float, np.ndarray, np.ndarray]] = []
     last = {"status": None, "thrust": None}
 
-    def counter(channel, data):
+    def on_message(channel, data):
         counts[channel] = counts.get(channel, 0) + 1
         if channel == CHANNELS["state"]:
             msg = msgs.vehicle_state_t.decode(data)
-            states.append((time.monotonic(), np.array(msg.eta)))
+            states.append((time.monotonic(), np.array(msg.eta), np.array(msg.nu)))
         elif channel == CHANNELS["status"]:
             last["status"] = msgs.controller_status_t.decode(data)
         elif channel == CHANNELS["thrust"]:
             last["thrust"] = msgs.thrust_command_t.decode(data)
 
-    subscriptions = [lc.subscribe(channel, counter) for channel in CHANNELS.values()]
+    subscriptions = [lc.subscribe(channel, on_message) for channel in CHANNELS.values()]
 
     def pump(seconds: float) -> None:
         """Handle messages for `seconds` without ever blocking past it."""
         end = time.monotonic() + seconds
         while (remaining := end - time.monotonic()) > 0:
-            ready, _, _ = select.select([lc.fileno()], [], [], remaining)
-            if ready:
+            if select.select([lc.fileno()], [], [], remaining)[0]:
                 lc.handle_timeout(0)
 
-    folder = Path(tempfile.mkdtemp(prefix="tturt-sil-"))
     processes: dict[str, _Process] = {}
 
     def fail(message: str) -> SilError:
         details = "\n".join(f"--- {p.name} ---\n{p.output()}" for p in processes.values())
         return SilError(f"{message}\n{details}")
 
-    report: dict = {}
-    try:
-        if options.log:
-            processes["lcm-logger"] = _Process("lcm-logger", [
-                str(executable("lcm-logger")), "-f", "-q", f"--lcm-url={options.lcm_url}",
-                str(Path(options.log).resolve())], folder)
-        sim_args = [str(executable("tturt-sim")), "--lcm-url", options.lcm_url, "--quiet",
-                    "--tilt-duration", repr(float(options.tilt_duration)),
-                    "--sensor-rate", repr(float(options.sensor_rate)),
-                    "--eta0", *[repr(float(v)) for v in scenario.eta0]]
-        if "cg_offset" in scenario.options:
-            sim_args += ["--cg-offset", *[repr(float(v)) for v in scenario.options["cg_offset"]]]
-        processes["tturt-sim"] = _Process("tturt-sim", sim_args + list(options.extra_sim_args), folder)
-        controller_args = [str(executable("tturt-controller")), "--lcm-url", options.lcm_url, "--quiet",
-                           "--rate", repr(float(options.rate)), "--controller", options.controller,
-                           "--tilt-duration", repr(float(options.tilt_duration))]
-        if not options.realtime:
-            controller_args.append("--no-realtime")
-        processes["tturt-controller"] = _Process("tturt-controller",
-                                                 controller_args + list(options.extra_controller_args), folder)
+    def shut_down() -> dict:
+        """Controller first (its zero-thrust command is heard and logged), then the
+        plant, then the logger; each escalates to SIGKILL if it hangs."""
+        codes, errors = {}, []
+        for name, sig in (("tturt-controller", signal.SIGTERM), ("tturt-sim", signal.SIGTERM),
+                          ("lcm-logger", signal.SIGINT)):
+            if name in processes:
+                try:
+                    codes[name] = processes[name].stop(sig)
+                except SilError as exc:
+                    errors.append(str(exc))
+                if name == "tturt-controller":
+                    pump(0.3)
+        if errors:
+            raise SilError("\n".join(errors))
+        return codes
 
-        # Both daemons up: states flowing and the controller's status heard.
-        deadline = time.monotonic() + STARTUP_TIMEOUT
-        while not (states and last["status"] is not None):
-            if time.monotonic() > deadline:
-                raise fail(f"no state and status within {STARTUP_TIMEOUT} s")
-            for p in processes.values():
-                if not p.alive():
-                    raise fail(f"{p.name} exited with {p.popen.returncode} at start")
-            pump(0.05)
+    with tempfile.TemporaryDirectory(prefix="tturt-sil-") as folder, _signals_interrupt():
+        folder = Path(folder)
+        try:
+            if options.log:
+                processes["lcm-logger"] = _Process("lcm-logger", [
+                    programs["lcm-logger"], "-f", "-q", f"--lcm-url={options.lcm_url}",
+                    str(Path(options.log).resolve())], folder, death_signal=signal.SIGINT)
+            sim_args = [programs["tturt-sim"], "--lcm-url", options.lcm_url, "--quiet",
+                        "--tilt-duration", repr(float(options.tilt_duration)),
+                        "--sensor-rate", repr(float(options.sensor_rate)),
+                        "--eta0", *[repr(float(v)) for v in scenario.eta0]]
+            if "cg_offset" in scenario.options:
+                sim_args += ["--cg-offset", *[repr(float(v)) for v in scenario.options["cg_offset"]]]
+            processes["tturt-sim"] = _Process("tturt-sim", sim_args + list(options.extra_sim_args), folder)
+            controller_args = [programs["tturt-controller"], "--lcm-url", options.lcm_url, "--quiet",
+                               "--rate", repr(float(options.rate)), "--controller", options.controller,
+                               "--tilt-duration", repr(float(options.tilt_duration))]
+            if not options.realtime:
+                controller_args.append("--no-realtime")
+            processes["tturt-controller"] = _Process(
+                "tturt-controller", controller_args + list(options.extra_controller_args), folder)
 
-        setpoint = msgs.setpoint_t()
-        setpoint.eta_d = list(eta_d)
-        start = time.monotonic()
-        next_setpoint = start
-        while (elapsed := time.monotonic() - start) < options.duration:
-            if time.monotonic() >= next_setpoint:  # latched by the controller; resent for late joiners
-                setpoint.utime = int(time.monotonic() * 1e6)
-                lc.publish(CHANNELS["setpoint"], setpoint.encode())
-                next_setpoint += 1.0
-            for p in processes.values():
-                if not p.alive():
-                    raise fail(f"{p.name} died with {p.popen.returncode} at t = {elapsed:.1f} s")
-            pump(min(0.1, max(0.0, options.duration - elapsed)))
-            if on_progress is not None:
-                on_progress(min(elapsed, options.duration))
+            # Both daemons up: states flowing and the controller's status heard.
+            deadline = time.monotonic() + STARTUP_TIMEOUT
+            while not (states and last["status"] is not None):
+                if time.monotonic() > deadline:
+                    raise fail(f"no state and status within {STARTUP_TIMEOUT} s")
+                for p in processes.values():
+                    if not p.alive():
+                        raise fail(f"{p.name} exited with {p.popen.returncode} at start")
+                pump(0.05)
 
-        codes = {"tturt-controller": processes["tturt-controller"].stop(signal.SIGTERM)}
-        pump(0.3)  # the controller's last zero-thrust command and status
-        codes["tturt-sim"] = processes["tturt-sim"].stop(signal.SIGTERM)
-        if "lcm-logger" in processes:
-            codes["lcm-logger"] = processes["lcm-logger"].stop(signal.SIGINT)
-        report = _report(options, eta_d, start, states, counts, last, codes)
-    finally:
-        for p in processes.values():
-            try:
-                p.stop(signal.SIGKILL, timeout=5.0)
-            except SilError:
-                pass
-        for subscription in subscriptions:
-            lc.unsubscribe(subscription)
-    return report
+            setpoint = msgs.setpoint_t()
+            setpoint.eta_d = list(eta_d)
+            start = time.monotonic()
+            next_setpoint = start
+            while (elapsed := time.monotonic() - start) < options.duration:
+                if time.monotonic() >= next_setpoint:  # latched by the controller; resent for late joiners
+                    setpoint.utime = int(time.monotonic() * 1e6)
+                    lc.publish(CHANNELS["setpoint"], setpoint.encode())
+                    next_setpoint += 1.0
+                for p in processes.values():
+                    if not p.alive():
+                        raise fail(f"{p.name} died with {p.popen.returncode} at t = {elapsed:.1f} s")
+                pump(min(0.1, max(0.0, options.duration - elapsed)))
+                if on_progress is not None:
+                    on_progress(min(elapsed, options.duration))
+            codes = shut_down()
+        except BaseException:
+            with contextlib.suppress(SilError):
+                shut_down()
+            raise
+        finally:
+            for subscription in subscriptions:
+                lc.unsubscribe(subscription)
+    return _report(options, eta_d, start, states, counts, last, codes)
 
 
 def _report(options, eta_d, start, states, counts, last, codes) -> dict:
     reference = _core.SwitchingController(_core.ControllerParams(), _core.VehicleParams())
-    times = np.array([t - start for t, _ in states])
-    dimless = np.array([reference.dimensionless(_core.SwitchingController.error(eta, eta_d)) for _, eta in states])
-    window = times >= options.duration - CONVERGENCE_WINDOW
-    controlled = times >= 0.0
+    controlled = [(t - start, eta, nu) for t, eta, nu in states if t >= start]
+    t = np.array([row[0] for row in controlled])
+    eta = np.array([row[1] for row in controlled]).reshape(-1, 6)
+    dimless = np.array([reference.dimensionless(_core.SwitchingController.error(e, eta_d)) for e in eta])
+    n = len(t)
+    # The simulator's own metrics on the states heard (one definition of "converged").
+    result = SimulationResult(t=t, eta=eta, nu=np.array([row[2] for row in controlled]).reshape(-1, 6),
+                              alpha=np.zeros(n), thrust=np.zeros((n, 4)), configuration=np.zeros(n, np.int8),
+                              tilting=np.zeros(n, bool), dimless=dimless.reshape(-1, 6), switches=0,
+                              diverged_at=None, rk4_steps=0)
     status, thrust = last["status"], last["thrust"]
     return {
         "scenario": options.scenario,
@@ -211,9 +265,9 @@ def _report(options, eta_d, start, states, counts, last, codes) -> dict:
         "rate": options.rate,
         "duration": options.duration,
         "lcm_url": options.lcm_url,
-        "converged": bool(np.any(window) and np.max(dimless[window]) < ALLOWABLE_DIMLESS),
-        "final_max_dimless": float(np.max(dimless[-1])),
-        "mean_error_norm": float(np.mean(np.linalg.norm(dimless[controlled], axis=1))),
+        "converged": result.converged,
+        "final_max_dimless": result.final_max_dimless,
+        "mean_error_norm": result.mean_error_norm,
         "switches": int(status.switches),
         "deadline_misses": int(status.deadline_misses),
         "period_error_p50_us": float(status.period_error_p50_us),
@@ -237,4 +291,4 @@ def json_safe(report: dict) -> dict:
     return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in report.items()}
 
 
-__all__ = ["SilError", "SilOptions", "run_sil", "json_safe"]
+__all__ = ["SIL_LCM_URL", "SilError", "SilOptions", "run_sil", "json_safe"]

@@ -51,6 +51,24 @@ def as_duration(name: str, value: Any, *, positive: bool = False) -> float:
     return number
 
 
+def as_number(name: str, value: Any) -> float:
+    """`value` as a float (inf allowed, NaN not), else ValueError naming `name`;
+    the range is the core's to check, with the same name."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a number, got {value!r}") from exc
+    if math.isnan(number):
+        raise ValueError(f"{name} must not be NaN")
+    return number
+
+
+def as_seed(value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 0 <= int(value) < 2**64:
+        raise ValueError(f"seed must be a whole number in [0, 2**64), got {value!r}")
+    return int(value)
+
+
 def choice(name: str, value: str, options: Mapping[str, Any]) -> Any:
     if value not in options:
         raise ValueError(f"unknown {name} {value!r}; choose one of {sorted(options)}")
@@ -200,9 +218,9 @@ def simulate(
     plant.vehicle = vehicle
     plant.restrict_xy_in_vertical = bool(restrict_xy_in_vertical)
     plant.servo.tilt_duration = servo_tilt
-    plant.servo.accel_fraction = float(accel_fraction)
-    plant.thrusters.max_thrust = float(max_thrust)
-    plant.thrusters.time_constant = float(thrust_time_constant)
+    plant.servo.accel_fraction = as_number("accel_fraction", accel_fraction)
+    plant.thrusters.max_thrust = as_number("max_thrust", max_thrust)
+    plant.thrusters.time_constant = as_number("thrust_time_constant", thrust_time_constant)
     failed = [False] * 4
     for index in failed_thrusters:
         if not isinstance(index, (int, np.integer)) or not 0 <= index < 4:
@@ -225,7 +243,7 @@ def simulate(
         if np.any(std < 0.0):
             raise ValueError(f"{name} must be >= 0, got {np.asarray(value).tolist()}")
         setattr(sim.noise, name.split("_noise")[0] + "_std", std)
-    sim.noise.seed = int(seed)
+    sim.noise.seed = as_seed(seed)
 
     log = _core.simulate(plant, control, eta0_v, eta_d_v, sim)
     options = dict(eta0=eta0_v.tolist(), eta_d=eta_d_v.tolist(), controller=controller,

@@ -65,13 +65,14 @@ def sweep(
     """Runs every (controller, tilt_duration) case of `scenario`; returns them in
     controller-then-duration order. `options` go to tturt.simulate (e.g. t_end)."""
     choice("scenario", scenario, SCENARIOS)
-    durations = [as_duration("tilt_duration", d) for d in tilt_durations]
+    durations = list(dict.fromkeys(as_duration("tilt_duration", d) for d in tilt_durations))  # once each
     if not durations:
         raise ValueError("tilt_durations must not be empty")
     if not controllers:
         raise ValueError("controllers must not be empty")
     if not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers must be a whole number >= 1, got {workers!r}")
+    controllers = list(dict.fromkeys(controllers))
     for controller in controllers:
         choice("controller", controller, CONTROLLERS)
     cases = [Case(scenario, c, d) for c in controllers for d in durations]

@@ -17,6 +17,12 @@ using Matrix46 = Eigen::Matrix<double, 4, 6>;  ///< its pseudoinverse B^+
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDegree = kPi / 180.0;
 
+/// |theta| beyond which the ZYX Euler model is not used (T(eta) is singular at 90 deg).
+constexpr double kMaxPitch = 85.0 * kDegree;
+
+/// Longest tilting duration accepted, s: slower is not a tilting thruster any more.
+constexpr double kMaxTiltDuration = 60.0;
+
 /// Thruster configuration: all four thrusters are tilted together.
 /// Horizontal (alpha = 0) controls x, y, yaw; vertical (alpha = 90 deg) z, roll, pitch.
 enum class Configuration : std::int8_t { kHorizontal = 0, kVertical = 1 };

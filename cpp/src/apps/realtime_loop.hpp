@@ -4,6 +4,7 @@
 #pragma once
 
 #include <poll.h>
+#include <pthread.h>
 #include <sched.h>
 #include <sys/mman.h>
 #include <sys/prctl.h>
@@ -29,17 +30,29 @@ inline std::int64_t MonotonicMicros() { return MonotonicNanos() / 1000; }
 
 /// Set by SIGINT / SIGTERM.
 inline volatile std::sig_atomic_t g_stop = 0;
+/// The signal mask to wait with: SIGINT and SIGTERM are blocked everywhere else, so
+/// they arrive only inside the loop's ppoll, never between its g_stop check and the wait.
+inline sigset_t g_wait_mask;
 
+/// Call first, before any thread exists (LCM starts one): threads inherit the mask.
 inline void InstallStopHandlers() {
   struct sigaction action {};
   action.sa_handler = [](int) { g_stop = 1; };
   sigemptyset(&action.sa_mask);
-  action.sa_flags = 0;  // no SA_RESTART: a signal ends the wait at once
+  action.sa_flags = 0;
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, &g_wait_mask);
+  sigdelset(&g_wait_mask, SIGINT);
+  sigdelset(&g_wait_mask, SIGTERM);
 }
 
-/// Asks for SCHED_FIFO and locked memory; says once what it got and runs anyway.
+/// Asks for SCHED_FIFO and locked memory; says once what it got and runs anyway. Call
+/// before creating lcm::LCM, so that its receive thread is real-time too.
 inline void SetUpRealtime(const char* name, bool wanted, int priority, bool quiet) {
   prctl(PR_SET_TIMERSLACK, 1UL);  // wake at the deadline, not up to 50 us after it
   if (!wanted) return;
@@ -90,7 +103,7 @@ void RunFixedRate(lcm::LCM& lc, double rate_hz, Tick&& tick) {
       const std::int64_t wait = deadline - now;
       timespec ts{static_cast<time_t>(wait / 1000000000LL), static_cast<long>(wait % 1000000000LL)};
       pollfd p{fd, POLLIN, 0};
-      if (ppoll(&p, 1, &ts, nullptr) > 0 && (p.revents & POLLIN)) lc.handleTimeout(0);
+      if (ppoll(&p, 1, &ts, &g_wait_mask) > 0 && (p.revents & POLLIN)) lc.handleTimeout(0);
       now = MonotonicNanos();
     }
     if (g_stop) break;

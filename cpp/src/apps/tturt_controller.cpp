@@ -81,14 +81,14 @@ int main(int argc, char** argv) {
     return 2;
   }
 
+  apps::InstallStopHandlers();
+  apps::SetUpRealtime(kName, config.realtime, config.priority, quiet);
   lcm::LCM lc(config.lcm_url);
   if (!apps::OpenLcm(lc, kName, config.lcm_url)) return 2;
   node::ControllerNode controller(config);
   Handlers handlers{&controller};
   lc.subscribe(config.channels.state, &Handlers::OnState, &handlers);
   lc.subscribe(config.channels.setpoint, &Handlers::OnSetpoint, &handlers);
-  apps::InstallStopHandlers();
-  apps::SetUpRealtime(kName, config.realtime, config.priority, quiet);
   if (!quiet)
     std::fprintf(stderr, "%s: %s at %g Hz, tilt %g s, on %s (state %s, set point %s -> thrust %s, status %s)\n",
                  kName, config.controller.law == ControlLaw::kPD ? "PD" : "PD-SMC", config.rate,

@@ -1,5 +1,6 @@
 // tturt-sim: the TTURT plant from the core, stepped against the wall clock.
 // Subscribes to thrust commands, publishes the vehicle state at the sensor rate.
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <string>
@@ -26,6 +27,8 @@ constexpr const char* kUsage =
     "  --thrust-lag S --max-thrust N             thruster model (default ideal)\n"
     "  --cg-offset X Y Z         m (default 0)\n"
     "  --current N E D           earth-frame current, m/s (default 0)\n"
+    "  --body-wrench X Y Z K M N constant body-frame disturbance, N and N m (default 0)\n"
+    "  --failed-thrusters LIST   failed thrusters, indices 0..3, e.g. 0,2 (default none)\n"
     "  --restrict-xy-in-vertical the paper's simplification\n"
     "  --command-timeout S       zero thrust when no command arrives for S (default 0.5)\n"
     "  --duration S              stop after S of simulated time (default: until SIGINT/SIGTERM)\n"
@@ -53,7 +56,8 @@ int main(int argc, char** argv) {
                           {{"lcm-url", 1}, {"state-channel", 1}, {"thrust-channel", 1}, {"eta0", 6},
                            {"tilt-duration", 1}, {"step", 1}, {"sensor-rate", 1}, {"sensor-delay", 1},
                            {"eta-noise", 1}, {"nu-noise", 1}, {"seed", 1}, {"thrust-lag", 1}, {"max-thrust", 1},
-                           {"cg-offset", 3}, {"current", 3}, {"restrict-xy-in-vertical", 0},
+                           {"cg-offset", 3}, {"current", 3}, {"body-wrench", 6}, {"failed-thrusters", 1},
+                           {"restrict-xy-in-vertical", 0},
                            {"command-timeout", 1}, {"duration", 1}, {"realtime", 0}, {"quiet", 0}, {"help", 0}});
     if (args.has("help")) {
       std::fputs(kUsage, stdout);
@@ -74,6 +78,19 @@ int main(int argc, char** argv) {
     if (args.has("max-thrust")) config.plant.thrusters.max_thrust = args.number("max-thrust");
     if (args.has("cg-offset")) config.plant.vehicle.cg_offset = args.vector<Vector3>("cg-offset");
     if (args.has("current")) config.plant.disturbance.current_ned = args.vector<Vector3>("current");
+    if (args.has("body-wrench")) config.plant.disturbance.body_wrench = args.vector<Vector6>("body-wrench");
+    if (args.has("failed-thrusters")) {
+      std::string list = args.str("failed-thrusters");
+      for (std::size_t start = 0; start <= list.size();) {
+        const std::size_t comma = std::min(list.find(',', start), list.size());
+        const std::string item = list.substr(start, comma - start);
+        if (item.size() != 1 || item[0] < '0' || item[0] > '3')
+          throw std::invalid_argument("--failed-thrusters: expected indices 0..3 separated by commas, got '" +
+                                      list + "'");
+        config.plant.thrusters.failed[static_cast<std::size_t>(item[0] - '0')] = true;
+        start = comma + 1;
+      }
+    }
     config.plant.restrict_xy_in_vertical = args.has("restrict-xy-in-vertical");
     if (args.has("command-timeout")) config.command_timeout = args.number("command-timeout");
     if (args.has("duration")) duration = args.number("duration");
@@ -85,13 +102,13 @@ int main(int argc, char** argv) {
     return 2;
   }
 
+  apps::InstallStopHandlers();
+  apps::SetUpRealtime(kName, realtime, 40, quiet);
   lcm::LCM lc(url);
   if (!apps::OpenLcm(lc, kName, url)) return 2;
   node::SimNode sim(config);
   Handlers handlers{&sim};
   lc.subscribe(thrust_channel, &Handlers::OnThrust, &handlers);
-  apps::InstallStopHandlers();
-  apps::SetUpRealtime(kName, realtime, 40, quiet);
   if (!quiet)
     std::fprintf(stderr, "%s: plant at %g Hz, states at %g Hz on %s (%s), thrust from %s\n", kName,
                  1.0 / config.step, config.sensor_rate, url.c_str(), state_channel.c_str(), thrust_channel.c_str());

@@ -82,7 +82,7 @@ std::vector<Field> Fields(ControllerNodeConfig& c) {
   ControllerParams& p = c.controller;
   return {
       {"loop", "rate", &c.rate, "Hz, control loop rate, 1 to 2000; the control period is 1 / rate"},
-      {"loop", "status_rate", &c.status_rate, "Hz, rate of status messages, > 0 and <= rate"},
+      {"loop", "status_rate", &c.status_rate, "Hz, rate of status messages, <= rate; 0: 10 Hz or the rate if lower"},
       {"loop", "realtime", &c.realtime, "true: try SCHED_FIFO scheduling at `priority` and mlockall"},
       {"loop", "priority", &c.priority, "SCHED_FIFO priority, integer 1 to 99"},
       {"lcm", "url", &c.lcm_url, "LCM provider URL (udpm://group:port?ttl=N; ttl=0 stays on this host)"},
@@ -116,6 +116,8 @@ std::vector<Field> Fields(ControllerNodeConfig& c) {
       {"limits", "max_state_tilt", &l.max_state_tilt, "rad, max |roll|, |pitch| of an accepted state", true},
       {"limits", "max_state_speed", &l.max_state_speed, "m/s, max |u|, |v|, |w| of an accepted state"},
       {"limits", "max_state_rate", &l.max_state_rate, "rad/s, max |p|, |q|, |r| of an accepted state"},
+      {"limits", "max_tilt_error", &l.max_tilt_error,
+       "rad, thrust only while the measured tilt is this close to the configuration's", true},
   };
 }
 
@@ -411,9 +413,9 @@ void ControllerNodeConfig::Validate() {
   using detail::Fail;
   try {
     if (!(rate >= 1.0 && rate <= 2000.0)) Fail("loop.rate", "must be in [1, 2000] Hz, got " + Num(rate));
-    if (!(status_rate > 0.0 && status_rate <= rate))
+    if (!(status_rate >= 0.0 && status_rate <= rate))  // 0: the default, see EffectiveStatusRate
       Fail("loop.status_rate",
-           "must be > 0 and <= loop.rate (" + Num(rate) + " Hz), got " + Num(status_rate));
+           "must be >= 0 and <= loop.rate (" + Num(rate) + " Hz), got " + Num(status_rate));
     if (priority < 1 || priority > 99)
       Fail("loop.priority", "must be in [1, 99], got " + std::to_string(priority));
     if (lcm_url.empty()) Fail("lcm.url", "must not be empty");
@@ -438,17 +440,22 @@ void ControllerNodeConfig::Validate() {
                                                 Num(limits.workspace_min(k)) + "), got " +
                                                 Num(limits.workspace_max(k)));
     }
-    if (!(limits.max_setpoint_tilt > 0.0 && limits.max_setpoint_tilt <= 85.0 * kDegree))
-      Fail("limits.max_setpoint_tilt", "must be in (0, 85 deg] = (0, " + Num(85.0 * kDegree) + "] rad, got " +
+    if (!(limits.max_setpoint_tilt > 0.0 && limits.max_setpoint_tilt <= kMaxPitch))
+      Fail("limits.max_setpoint_tilt", "must be in (0, 85 deg] = (0, " + Num(kMaxPitch) + "] rad, got " +
                                            Num(limits.max_setpoint_tilt));
     detail::RequirePositive("limits.max_state_distance", limits.max_state_distance);
-    if (!(limits.max_state_tilt > 0.0 && limits.max_state_tilt <= 85.0 * kDegree))  // Euler singularity
-      Fail("limits.max_state_tilt", "must be in (0, 85 deg] = (0, " + Num(85.0 * kDegree) + "] rad, got " +
+    if (!(limits.max_state_tilt > 0.0 && limits.max_state_tilt <= kMaxPitch))  // Euler singularity
+      Fail("limits.max_state_tilt", "must be in (0, 85 deg] = (0, " + Num(kMaxPitch) + "] rad, got " +
                                         Num(limits.max_state_tilt));
     detail::RequirePositive("limits.max_state_speed", limits.max_state_speed);
     detail::RequirePositive("limits.max_state_rate", limits.max_state_rate);
+    if (!(limits.max_tilt_error > 0.0 && limits.max_tilt_error <= 45.0 * kDegree))
+      Fail("limits.max_tilt_error", "must be in (0, 45 deg] = (0, " + Num(45.0 * kDegree) + "] rad, got " +
+                                        Num(limits.max_tilt_error));
     // Checked here too so that these fields carry their table in the message.
     detail::RequireNonNegative("controller.tilt_duration", controller.tilt_duration);
+    if (controller.tilt_duration > kMaxTiltDuration)
+      Fail("controller.tilt_duration", "must be <= " + Num(kMaxTiltDuration) + " s, got " + Num(controller.tilt_duration));
     detail::RequirePositive("controller.position_reference", controller.position_reference);
     detail::RequirePositive("controller.angle_reference", controller.angle_reference);
     try {

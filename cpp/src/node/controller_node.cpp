@@ -23,13 +23,17 @@ bool AllFinite(const Vector6& v) { return v.allFinite(); }
 ControllerNode::ControllerNode(ControllerNodeConfig config)
     : config_(Validated(std::move(config))),
       controller_(config_.controller, config_.model),
-      status_every_(std::max<std::int64_t>(1, std::llround(config_.rate / config_.status_rate))) {
+      status_every_(std::max<std::int64_t>(1, std::llround(config_.rate / config_.EffectiveStatusRate()))) {
   command_.configuration = msgs::thrust_command_t::CONFIGURATION_HORIZONTAL;
 }
 
 bool ControllerNode::StateAcceptable(const VehicleState& s) const {
   const Limits& l = config_.limits;
   if (!AllFinite(s.eta) || !AllFinite(s.nu) || !std::isfinite(s.alpha)) return false;
+  // Time must move on: a replayed or frozen navigation output is not a fresh state.
+  if (state_received_us_ >= 0 && s.utime <= state_.utime) return false;
+  if (s.alpha < -l.max_tilt_error || s.alpha > kPi / 2 + l.max_tilt_error) return false;
+  if (std::abs(s.eta(kYaw)) > 1000.0) return false;  // unwrapped heading, but a sane number
   if (s.eta.head<3>().cwiseAbs().maxCoeff() > l.max_state_distance) return false;
   if (std::abs(s.eta(kRoll)) > l.max_state_tilt || std::abs(s.eta(kPitch)) > l.max_state_tilt) return false;
   if (s.nu.head<3>().cwiseAbs().maxCoeff() > l.max_state_speed) return false;
@@ -100,6 +104,7 @@ std::int32_t ControllerNode::Faults(std::int64_t now_us) const {
     faults |= StatusMsg::FAULT_STATE_STALE;
   if (bad_input_since_status_) faults |= StatusMsg::FAULT_BAD_INPUT;
   if (stats_.missed_since_status) faults |= StatusMsg::FAULT_DEADLINE_MISS;
+  if (tilt_mismatch_) faults |= StatusMsg::FAULT_TILT_MISMATCH;
   return faults;
 }
 
@@ -109,9 +114,12 @@ const msgs::thrust_command_t& ControllerNode::Tick(std::int64_t now_us) {
   active_ = !stopped_ && (Faults(now_us) & blocking) == 0;
   ThrustCommand command;
   command.utime = now_us;
+  tilt_mismatch_ = false;
   if (active_) {
     const ControllerOutput out = controller_.Step(controller_state_, tick, state_.eta, state_.nu, setpoint_.eta_d);
-    command.thrust = SaturateThrust(out.thrust, config_.limits.max_thrust);
+    // Thrust only where the thrusters really point: the servo must have arrived.
+    tilt_mismatch_ = !out.tilting && std::abs(state_.alpha - out.alpha_command) > config_.limits.max_tilt_error;
+    if (!tilt_mismatch_) command.thrust = SaturateThrust(out.thrust, config_.limits.max_thrust);
     command.state_utime = state_.utime;
     dimless_ = out.dimless;
   }

@@ -4,28 +4,25 @@
 #include <stdexcept>
 #include <string>
 
+#include "validate.hpp"
+
 namespace tturt::node {
 
-namespace {
-
-[[noreturn]] void Fail(const std::string& field, const std::string& why) {
-  throw std::invalid_argument(field + ": " + why);
-}
-
-}  // namespace
+using detail::Fail;
 
 void SimNodeConfig::Validate() const {
   plant.Validate();
   noise.Validate();
-  if (!eta0.allFinite()) Fail("eta0", "must be finite");
-  if (std::abs(eta0(kPitch)) >= 85.0 * kDegree) Fail("eta0", "|theta| must be < 85 deg");
-  if (!(step > 0.0) || !std::isfinite(step) || step > 0.1) Fail("step", "must be in (0, 0.1] s");
-  if (!(sensor_rate > 0.0) || !std::isfinite(sensor_rate)) Fail("sensor_rate", "must be > 0 Hz");
-  const double ratio = 1.0 / (sensor_rate * step);
-  if (ratio < 1.0 - 1e-9 || std::abs(ratio - std::round(ratio)) > 1e-6 * ratio)
-    Fail("sensor_rate", "its period must be a whole number of steps (" + std::to_string(step) + " s)");
-  if (!(sensor_delay >= 0.0) || !std::isfinite(sensor_delay)) Fail("sensor_delay", "must be >= 0 s");
-  if (!(command_timeout > 0.0) || !std::isfinite(command_timeout)) Fail("command_timeout", "must be > 0 s");
+  detail::RequireFinite("eta0", eta0);
+  if (std::abs(eta0(kPitch)) >= kMaxPitch) Fail("eta0", "|theta| must be < 85 deg");
+  detail::RequirePositive("step", step);
+  if (step > 0.1) Fail("step", "must be <= 0.1 s");
+  detail::RequirePositive("sensor_rate", sensor_rate);
+  if (1.0 / sensor_rate < step * (1.0 - 1e-9))
+    Fail("sensor_rate", "its period must be at least one step (" + std::to_string(step) + " s)");
+  WholeTicks("sensor_rate (its period / step)", 1.0 / sensor_rate, step);
+  detail::RequireNonNegative("sensor_delay", sensor_delay);
+  detail::RequirePositive("command_timeout", command_timeout);
 }
 
 namespace {

@@ -2,6 +2,7 @@
 // No LCM and no I/O beyond reading the file: the daemon and the tests share it.
 #pragma once
 
+#include <algorithm>
 #include <stdexcept>
 #include <string>
 
@@ -31,14 +32,18 @@ struct Limits {
   double max_thrust = 60.0;     ///< N per thruster; commands are scaled to keep direction
   double state_timeout = 0.1;   ///< s: an older state means zero thrust from the next tick
   /// Set points outside this box (earth frame, m) are rejected.
-  Vector3 workspace_min = Vector3(-10.0, -10.0, -1.0);
+  Vector3 workspace_min = Vector3(-10.0, -10.0, 0.0);  // z = 0: the surface (NED)
   Vector3 workspace_max = Vector3(10.0, 10.0, 50.0);
   double max_setpoint_tilt = 60.0 * kDegree;  ///< rad: |roll|, |pitch| of a set point
   /// States outside these bounds are rejected (a navigation fault, not a pose to fight).
   double max_state_distance = 1000.0;         ///< m, |x|, |y|, |z|
-  double max_state_tilt = 85.0 * kDegree;     ///< rad, |roll| and |pitch| (Euler singularity)
+  double max_state_tilt = kMaxPitch;     ///< rad, |roll| and |pitch| (Euler singularity)
   double max_state_speed = 10.0;              ///< m/s, |u|, |v|, |w|
   double max_state_rate = 10.0;               ///< rad/s, |p|, |q|, |r|
+  /// Thrust only while the measured tilt angle is this close to the configuration's,
+  /// rad: a servo that has not arrived (or a restart with the thrusters elsewhere)
+  /// must not turn thrust into the wrong directions.
+  double max_tilt_error = 5.0 * kDegree;
 };
 
 struct ControllerNodeConfig {
@@ -48,7 +53,8 @@ struct ControllerNodeConfig {
   /// The paper's TTURT; not in the file (a different vehicle is a code change, not a setting).
   VehicleParams model;
   double rate = 100.0;          ///< Hz, control loop rate ([loop] rate), 1 to 2000
-  double status_rate = 10.0;    ///< Hz, status messages ([loop] status_rate), <= rate
+  /// Hz, status messages ([loop] status_rate), <= rate; 0: 10 Hz, or the rate if lower.
+  double status_rate = 0.0;
   bool realtime = true;         ///< try SCHED_FIFO + mlockall ([loop] realtime)
   int priority = 50;            ///< SCHED_FIFO priority 1..99 ([loop] priority)
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";  ///< [lcm] url
@@ -59,6 +65,9 @@ struct ControllerNodeConfig {
   /// controller.control_period = 1 / rate (so calling it again after changing the rate
   /// is right). Throws ConfigError naming the field.
   void Validate();
+
+  /// The status rate in force: status_rate, or min(10 Hz, rate) when it is 0.
+  double EffectiveStatusRate() const { return status_rate > 0.0 ? status_rate : std::min(10.0, rate); }
 };
 
 /// Parses the TOML subset this project uses (tables, bare `key = value` with numbers,

@@ -19,15 +19,17 @@ class ControllerNode {
   explicit ControllerNode(ControllerNodeConfig config);
 
   /// A packet from the state channel, received at monotonic time now_us. Undecodable
-  /// packets and states that are non-finite or out of the configured range are
-  /// rejected and counted; they never reach the controller.
+  /// packets, states that are non-finite or out of the configured range, and states
+  /// whose utime does not advance (replayed or frozen) are rejected and counted; they
+  /// never reach the controller.
   void OnStatePacket(const void* data, std::size_t size, std::int64_t now_us);
   /// A packet from the set point channel; set points outside the workspace are rejected.
   void OnSetpointPacket(const void* data, std::size_t size, std::int64_t now_us);
 
   /// One control tick at monotonic time now_us: zero thrust unless a set point and a
-  /// state younger than limits.state_timeout are at hand; otherwise the switching
-  /// controller's thrust, scaled to limits.max_thrust.
+  /// state younger than limits.state_timeout are at hand, and zero while the measured
+  /// tilt angle is off the configuration's by more than limits.max_tilt_error;
+  /// otherwise the switching controller's thrust, scaled to limits.max_thrust.
   const msgs::thrust_command_t& Tick(std::int64_t now_us);
 
   /// Timing of the tick just run, measured by the shell.
@@ -61,6 +63,7 @@ class ControllerNode {
 
   std::int64_t ticks_ = 0;
   bool active_ = false;
+  bool tilt_mismatch_ = false;  // the last tick held thrust: measured tilt off the configuration
   bool stopped_ = false;
   Vector6 dimless_ = Vector6::Zero();
   msgs::thrust_command_t command_{};
