@@ -64,7 +64,7 @@ def test_recorded_arrays_match(runs, name):
     got, expected = getattr(ours, name), theirs[name]
     assert got.shape == expected.shape
     assert np.all(np.isfinite(got))
-    assert_allclose(got, expected, rtol=0, atol=1e-9, err_msg=name)
+    assert_allclose(got, expected, rtol=0, atol=1e-11, err_msg=name)
 
 
 def test_configuration_and_tilting_identical(runs):

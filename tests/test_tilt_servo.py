@@ -202,3 +202,15 @@ def test_profile_matches_reference_model(T, f, direction, t0):
     expected = rm.tilt_angle(since, T, a0, a1, accel_fraction=f)
     assert_allclose(got, expected, rtol=0, atol=1e-12)
     assert_array_equal(got[since >= T], a1)
+
+
+def test_progress_goes_from_zero_to_one_with_the_angle():
+    servo = _core.TiltServo(_core.TiltServoParams())
+    state = _core.TiltServoState()
+    servo.command(state, math.pi / 2, 1.0)
+    times = np.linspace(0.5, 2.0, 301)
+    progress = np.array([servo.progress(state, t) for t in times])
+    angles = np.array([servo.angle(state, t) for t in times])
+    assert progress[0] == 0.0 and progress[-1] == 1.0
+    assert np.all(np.diff(progress) >= 0)
+    np.testing.assert_allclose(angles, progress * math.pi / 2, atol=1e-15)

@@ -72,6 +72,7 @@ PYBIND11_MODULE(_core, m) {
       .def("command", &TiltServo::Command, py::arg("state"), py::arg("alpha_target"), py::arg("t"))
       .def("angle", &TiltServo::Angle, py::arg("state"), py::arg("t"))
       .def("rate", &TiltServo::Rate, py::arg("state"), py::arg("t"))
+      .def("progress", &TiltServo::Progress, py::arg("state"), py::arg("t"), "0 to 1 over the move")
       .def("moving", &TiltServo::Moving, py::arg("state"), py::arg("t"))
       .def("move_duration", &TiltServo::MoveDuration, py::arg("delta"))
       .def("peak_rate", &TiltServo::PeakRate)

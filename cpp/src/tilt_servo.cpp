@@ -72,6 +72,12 @@ double TiltServo::Angle(const TiltServoState& state, double t) const {
   return state.alpha_start + delta * UnitProfile(tau, params_.accel_fraction);
 }
 
+double TiltServo::Progress(const TiltServoState& state, double t) const {
+  const double duration = MoveDuration(state.alpha_end - state.alpha_start);
+  if (duration <= 0.0) return 1.0;
+  return UnitProfile((t - state.t_start) / duration, params_.accel_fraction);
+}
+
 double TiltServo::Rate(const TiltServoState& state, double t) const {
   const double delta = state.alpha_end - state.alpha_start;
   const double duration = MoveDuration(delta);

@@ -88,7 +88,6 @@ def write_sweep_outputs(out: Path, scenario: str, results) -> list[Path]:
             runs, f"Tilting duration {duration * 1000:.0f} ms ({scenario})", spec.eta_d)
     for name, fig in figures.items():
         fig.savefig(out / name, dpi=110)
-        plots.plt.close(fig)
         written.append(out / name)
     return written
 

@@ -1,16 +1,14 @@
 """Figures in the style of the paper's Figs 5-9. Each function returns a matplotlib
-Figure; saving it is the caller's business (the CLI)."""
+Figure; saving it is the caller's business (the CLI). Figures are made without pyplot,
+so they need no display and leave the user's backend alone."""
 from __future__ import annotations
 
 from typing import Mapping, Sequence
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")  # files only: the harness runs headless
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .simulation import ALLOWABLE_DIMLESS, SimulationResult  # noqa: E402
+from .simulation import ALLOWABLE_DIMLESS, SimulationResult
 
 LABELS = {"pd": "PD", "pdsmc": "PD-SMC"}
 COORDINATES = ("x [m]", "y [m]", "z [m]", "roll [deg]", "pitch [deg]", "yaw [deg]")
@@ -24,7 +22,8 @@ def _allowable_circle(ax) -> None:
 
 def phase_plot(results: Mapping[float, SimulationResult], title: str):
     """Fig 5 style: dimensionless x vs z and yaw vs pitch, one curve per tilt duration."""
-    fig, axes = plt.subplots(1, 2, figsize=(11, 5))
+    fig = Figure(figsize=(11, 5))
+    axes = fig.subplots(1, 2)
     pairs = (((0, 2), "x", "z"), ((5, 4), "yaw", "pitch"))
     for ax, ((i, j), xi, yj) in zip(axes, pairs):
         _allowable_circle(ax)
@@ -50,7 +49,8 @@ def phase_plot(results: Mapping[float, SimulationResult], title: str):
 
 def error_norm_plot(records: Sequence[dict], title: str):
     """Fig 9 style: mean dimensionless error norm against tilting duration per controller."""
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    fig = Figure(figsize=(6.5, 4.5))
+    ax = fig.subplots()
     for controller in sorted({r["controller"] for r in records}):
         rows = sorted((r for r in records if r["controller"] == controller), key=lambda r: r["tilt_duration"])
         durations = [r["tilt_duration"] * 1000 for r in rows]
@@ -71,7 +71,8 @@ def error_norm_plot(records: Sequence[dict], title: str):
 
 def time_series_plot(results: Mapping[str, SimulationResult], title: str, eta_d=None):
     """Figs 6-8 style: the six coordinates against time, one line per controller."""
-    fig, axes = plt.subplots(3, 2, figsize=(11, 8), sharex=True)
+    fig = Figure(figsize=(11, 8))
+    axes = fig.subplots(3, 2, sharex=True)
     for index, ax in enumerate(axes.T.flat):
         scale = 1.0 if index < 3 else 180.0 / np.pi
         for name, result in results.items():
@@ -90,7 +91,8 @@ def time_series_plot(results: Mapping[str, SimulationResult], title: str, eta_d=
 
 def run_plot(result: SimulationResult, title: str, eta_d=None):
     """One run in full: coordinates, dimensionless errors, thrust and tilt angle."""
-    fig, axes = plt.subplots(4, 2, figsize=(12, 10), sharex=True)
+    fig = Figure(figsize=(12, 10))
+    axes = fig.subplots(4, 2, sharex=True)
     for index in range(6):
         ax = axes[index % 3, index // 3]
         scale = 1.0 if index < 3 else 180.0 / np.pi

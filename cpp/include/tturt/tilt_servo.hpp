@@ -36,6 +36,8 @@ class TiltServo {
 
   double Angle(const TiltServoState& state, double t) const;  ///< rad
   double Rate(const TiltServoState& state, double t) const;   ///< rad/s
+  /// Share of the move done at t, 0 before it starts to 1 at its end (1 with no move).
+  double Progress(const TiltServoState& state, double t) const;
   /// True until the move has ended (also before t_start: the servo has not arrived).
   bool Moving(const TiltServoState& state, double t) const;
   double MoveDuration(double delta) const;  ///< s, for a move of |delta| rad
