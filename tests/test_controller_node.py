@@ -221,3 +221,17 @@ def test_no_thrust_until_the_servo_has_arrived():
     node.on_state_packet(state_packet(np.zeros(6), alpha=math.radians(4.0)), 2)  # within 5 deg
     assert any(tick(node, 3).thrust)
     assert not status(node, 3).faults & Status.FAULT_TILT_MISMATCH
+
+
+def test_a_source_whose_clock_stepped_back_is_taken_again_once_stale():
+    node = make_node("[limits]\nstate_timeout = 0.05\n[controller]\ntilt_duration = 0.0\n")
+    node.on_setpoint_packet(setpoint_packet([0.5, 0, 0, 0, 0, 0]), 0)
+    node.on_state_packet(state_packet(np.zeros(6), utime=10_000), 0)
+    node.on_state_packet(state_packet(np.zeros(6), utime=500), 10 * MS)  # older, while fresh: refused
+    assert status(node, 10 * MS).rejected_states == 1
+    node.on_state_packet(state_packet(np.zeros(6), utime=10_000), 80 * MS)  # stale now, same utime: refused
+    assert status(node, 80 * MS).rejected_states == 2
+    node.on_state_packet(state_packet(np.zeros(6), utime=600), 90 * MS)  # stale, a restarted clock: taken
+    s = status(node, 90 * MS)
+    assert s.rejected_states == 2 and s.states_received == 2
+    assert any(tick(node, 91 * MS).thrust)

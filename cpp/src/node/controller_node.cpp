@@ -27,11 +27,16 @@ ControllerNode::ControllerNode(ControllerNodeConfig config)
   command_.configuration = msgs::thrust_command_t::CONFIGURATION_HORIZONTAL;
 }
 
-bool ControllerNode::StateAcceptable(const VehicleState& s) const {
+bool ControllerNode::StateAcceptable(const VehicleState& s, std::int64_t now_us) const {
   const Limits& l = config_.limits;
   if (!AllFinite(s.eta) || !AllFinite(s.nu) || !std::isfinite(s.alpha)) return false;
-  // Time must move on: a replayed or frozen navigation output is not a fresh state.
-  if (state_received_us_ >= 0 && s.utime <= state_.utime) return false;
+  // Time must move on: a replayed or frozen navigation output is not a fresh state. Once
+  // the state in force has gone stale, a source whose clock stepped back (a restart, a
+  // clock correction) may start over, but the very same utime never counts again.
+  if (state_received_us_ >= 0 && s.utime <= state_.utime) {
+    const bool stale = static_cast<double>(now_us - state_received_us_) > l.state_timeout * 1e6;
+    if (s.utime == state_.utime || !stale) return false;
+  }
   if (s.alpha < -l.max_tilt_error || s.alpha > kPi / 2 + l.max_tilt_error) return false;
   if (std::abs(s.eta(kYaw)) > 1000.0) return false;  // unwrapped heading, but a sane number
   if (s.eta.head<3>().cwiseAbs().maxCoeff() > l.max_state_distance) return false;
@@ -73,7 +78,7 @@ bool Admit(const void* data, std::size_t size, Check&& acceptable, std::int64_t&
 
 void ControllerNode::OnStatePacket(const void* data, std::size_t size, std::int64_t now_us) {
   VehicleState state;
-  if (!Admit<msgs::vehicle_state_t>(data, size, [this](const VehicleState& s) { return StateAcceptable(s); },
+  if (!Admit<msgs::vehicle_state_t>(data, size, [&](const VehicleState& s) { return StateAcceptable(s, now_us); },
                                     rejected_packets_, rejected_states_, state)) {
     bad_input_since_status_ = true;
     return;

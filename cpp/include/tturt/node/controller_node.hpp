@@ -20,8 +20,8 @@ class ControllerNode {
 
   /// A packet from the state channel, received at monotonic time now_us. Undecodable
   /// packets, states that are non-finite or out of the configured range, and states
-  /// whose utime does not advance (replayed or frozen) are rejected and counted; they
-  /// never reach the controller.
+  /// whose utime does not advance (replayed or frozen; once stale, an older but new
+  /// utime starts over) are rejected and counted; they never reach the controller.
   void OnStatePacket(const void* data, std::size_t size, std::int64_t now_us);
   /// A packet from the set point channel; set points outside the workspace are rejected.
   void OnSetpointPacket(const void* data, std::size_t size, std::int64_t now_us);
@@ -47,7 +47,7 @@ class ControllerNode {
   const LoopStats& stats() const { return stats_; }
 
  private:
-  bool StateAcceptable(const VehicleState& s) const;
+  bool StateAcceptable(const VehicleState& s, std::int64_t now_us) const;
   bool SetpointAcceptable(const Setpoint& s) const;
   std::int32_t Faults(std::int64_t now_us) const;
 
