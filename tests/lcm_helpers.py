@@ -72,3 +72,30 @@ def stop(process: subprocess.Popen, sig=signal.SIGTERM, timeout: float = 10.0) -
         output, _ = process.communicate()
         raise AssertionError(f"process did not stop within {timeout} s of signal {sig}:\n{output}")
     return process.returncode, output
+
+
+def processes_on(url: str) -> list[int]:
+    """PIDs of the daemons (not the Python harness) started with this LCM URL."""
+    from pathlib import Path
+
+    pids = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                argv = (entry / "cmdline").read_bytes().split(b"\0")
+            except OSError:
+                continue  # gone meanwhile
+            if any(url.encode() in arg for arg in argv) and b"tturt.cli" not in b" ".join(argv) \
+                    and not argv[0].endswith(b"sh"):
+                pids.append(int(entry.name))
+    return pids
+
+
+def wait_gone(url: str, timeout: float = 15.0) -> bool:
+    """Bounded wait until no daemon started with `url` is left."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if not processes_on(url):
+            return True
+        time.sleep(0.1)
+    return not processes_on(url)

@@ -1,13 +1,14 @@
 """The real executables over real LCM: start-up errors, stale state, bad input and
 SIGTERM/SIGINT. Waits are bounded with margins for a loaded 2-core machine."""
 import math
+import shutil
 import signal
 import subprocess
 
 import numpy as np
 import pytest
 
-from lcm_helpers import Bus, start, stop, unique_url
+from lcm_helpers import Bus, processes_on, start, stop, unique_url, wait_gone
 from tturt import msgs
 from tturt.daemons import executable
 
@@ -223,3 +224,40 @@ def test_sim_publishes_states_and_follows_thrust_and_tilt():
     finally:
         code, output = stop(sim)
     assert code == 0, output
+
+
+@pytest.mark.skipif(shutil.which("setpriv") is None or shutil.which("prlimit") is None,
+                    reason="needs util-linux setpriv and prlimit")
+@pytest.mark.parametrize("name, extra", [("tturt-controller", []), ("tturt-sim", ["--realtime"])])
+def test_without_the_right_to_lock_memory_it_says_so_and_runs(name, extra):
+    """No CAP_IPC_LOCK and a finite RLIMIT_MEMLOCK, as for an ordinary user."""
+    url = unique_url()
+    bus = Bus(url)
+    channel, decoder = (("TTURT_STATUS", msgs.controller_status_t) if name == "tturt-controller"
+                        else ("TTURT_STATE", msgs.vehicle_state_t))
+    bus.listen(channel, decoder)
+    process = subprocess.Popen(["setpriv", "--bounding-set=-ipc_lock", "--inh-caps=-ipc_lock", "prlimit",
+                                "--memlock=8388608:8388608", str(executable(name)), "--lcm-url", url, *extra],
+                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, text=True)
+    try:
+        assert bus.wait_for(lambda: len(bus.received[channel]) >= 5, timeout=15.0), "no messages"
+    finally:
+        code, output = stop(process)
+    assert code == 0, output
+    assert "memory locking not permitted" in output
+
+
+def test_a_daemon_started_with_stop_with_parent_stops_when_its_parent_is_killed():
+    url = unique_url()
+    bus = Bus(url)
+    bus.listen("TTURT_THRUST", msgs.thrust_command_t)
+    # A parent shell that starts the controller and is then killed outright.
+    parent = subprocess.Popen(["sh", "-c", f'"{executable("tturt-controller")}" --lcm-url "{url}" '
+                               "--stop-with-parent --quiet & wait"], stdin=subprocess.DEVNULL)
+    assert bus.wait_for(lambda: len(bus.received["TTURT_THRUST"]) >= 5, timeout=15.0)
+    assert processes_on(url)
+    parent.kill()
+    parent.wait()
+    assert wait_gone(url), "the controller outlived its parent"
+    bus.pump(0.3)
+    assert list(bus.received["TTURT_THRUST"][-1][1].thrust) == [0.0] * 4  # it stopped the orderly way

@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 
-from lcm_helpers import unique_url
+from lcm_helpers import processes_on, unique_url, wait_gone
 from tturt import msgs
 from tturt.lcmlog import read_log
 
@@ -76,31 +76,6 @@ def test_log_plot_rejects_a_file_that_is_not_a_log(tmp_path):
     assert proc.returncode == 2 and "not.lcmlog" in proc.stderr and "Traceback" not in proc.stderr
 
 
-def _processes_on(url):
-    """PIDs of the processes started with this LCM URL on their command line."""
-    from pathlib import Path
-
-    pids = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                argv = (entry / "cmdline").read_bytes().split(b"\0")
-            except OSError:
-                continue  # gone meanwhile
-            if any(url.encode() in arg for arg in argv) and b"tturt.cli" not in b" ".join(argv):
-                pids.append(int(entry.name))
-    return pids
-
-
-def _wait_gone(url, timeout=15.0):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if not _processes_on(url):
-            return True
-        time.sleep(0.1)
-    return not _processes_on(url)
-
-
 def _start_sil(url, log):
     proc = subprocess.Popen([sys.executable, "-m", "tturt.cli", "sil", "--duration", "120", "--lcm-url", url,
                              "--log", str(log), "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
@@ -119,7 +94,7 @@ def test_a_terminated_sil_stops_everything_with_zero_thrust_last(tmp_path):
     _, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr
     assert "Traceback" not in stderr
-    assert _wait_gone(url), "daemons left running"
+    assert wait_gone(url), "daemons left running"
     messages = read_log(log)
     assert len(messages.thrust_t) > 100
     assert np.all(messages.thrust[-1] == 0.0)  # the controller's last word
@@ -129,7 +104,35 @@ def test_a_terminated_sil_stops_everything_with_zero_thrust_last(tmp_path):
 def test_a_killed_sil_takes_its_daemons_with_it(tmp_path):
     url = unique_url()
     proc = _start_sil(url, tmp_path / "killed.lcmlog")
-    assert len(_processes_on(url)) >= 2
+    assert len(processes_on(url)) >= 2
     proc.kill()  # SIGKILL: no Python clean-up runs at all
     proc.communicate(timeout=30)
-    assert _wait_gone(url), "daemons orphaned by a killed tturt sil"
+    assert wait_gone(url), "daemons orphaned by a killed tturt sil"
+
+
+def test_garbage_on_the_sils_channels_is_counted_not_fatal():
+    import threading
+
+    import lcm
+
+    from tturt.sil import SilOptions, run_sil
+
+    url = unique_url()
+    noise, done = lcm.LCM(url), threading.Event()
+
+    def spray():
+        while not done.wait(0.05):
+            noise.publish("TTURT_STATE", b"not a state at all")
+
+    thread = threading.Thread(target=spray, daemon=True)
+    thread.start()
+    try:
+        report = run_sil(SilOptions(duration=5.0, lcm_url=url))
+    finally:
+        done.set()
+        thread.join(5.0)
+    assert report["undecodable"] > 10
+    assert report["rejected"]["packets"] > 10  # the controller counted them too
+    assert report["exit_codes"] == {"tturt-controller": 0, "tturt-sim": 0}
+    assert report["final_thrust_zero"]
+    assert wait_gone(url)

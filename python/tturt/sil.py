@@ -62,7 +62,8 @@ class SilOptions:
 
 
 def _die_with_parent(sig: int):
-    """preexec_fn: the child gets `sig` when tturt sil dies, even by SIGKILL."""
+    """preexec_fn for lcm-logger, which has no option for it: `sig` when tturt sil dies.
+    (The tturt daemons do this themselves: --stop-with-parent.)"""
     libc = ctypes.CDLL(None, use_errno=True)
 
     def set_death_signal():
@@ -74,12 +75,13 @@ def _die_with_parent(sig: int):
 class _Process:
     """A child process with its output in a file, stopped by a signal and reaped."""
 
-    def __init__(self, name: str, argv: list[str], folder: Path, death_signal: int = signal.SIGTERM):
+    def __init__(self, name: str, argv: list[str], folder: Path, death_signal: int | None = None):
         self.name = name
         self.output_path = folder / f"{name}.log"
+        preexec = None if death_signal is None else _die_with_parent(death_signal)
         with open(self.output_path, "w") as output:  # the child keeps its own descriptor
             self.popen = subprocess.Popen(argv, stdout=output, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                          start_new_session=True, preexec_fn=_die_with_parent(death_signal))
+                                          start_new_session=True, preexec_fn=preexec)
 
     def output(self) -> str:
         return self.output_path.read_text(errors="replace")
@@ -120,7 +122,9 @@ def _signals_interrupt():
     def interrupt(signum, _frame):
         raise KeyboardInterrupt(f"signal {signum}")
 
-    previous = {sig: signal.signal(sig, interrupt) for sig in (signal.SIGTERM, signal.SIGHUP)}
+    # A SIGHUP the user chose to ignore (nohup) stays ignored.
+    previous = {sig: signal.signal(sig, interrupt) for sig in (signal.SIGTERM, signal.SIGHUP)
+                if signal.getsignal(sig) is not signal.SIG_IGN}
     try:
         yield
     finally:
@@ -143,17 +147,20 @@ def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = N
     lc = open_lcm(options.lcm_url)
     counts = {name: 0 for name in CHANNELS.values()}
     states: list[tuple[float, np.ndarray, np.ndarray]] = []
-    last = {"status": None, "thrust": None}
+    last = {"status": None, "thrust": None, "undecodable": 0}
 
     def on_message(channel, data):
         counts[channel] = counts.get(channel, 0) + 1
-        if channel == CHANNELS["state"]:
-            msg = msgs.vehicle_state_t.decode(data)
-            states.append((time.monotonic(), np.array(msg.eta), np.array(msg.nu)))
-        elif channel == CHANNELS["status"]:
-            last["status"] = msgs.controller_status_t.decode(data)
-        elif channel == CHANNELS["thrust"]:
-            last["thrust"] = msgs.thrust_command_t.decode(data)
+        try:
+            if channel == CHANNELS["state"]:
+                msg = msgs.vehicle_state_t.decode(data)
+                states.append((time.monotonic(), np.array(msg.eta), np.array(msg.nu)))
+            elif channel == CHANNELS["status"]:
+                last["status"] = msgs.controller_status_t.decode(data)
+            elif channel == CHANNELS["thrust"]:
+                last["thrust"] = msgs.thrust_command_t.decode(data)
+        except ValueError:  # somebody else's garbage on our channels: counted, not fatal
+            last["undecodable"] += 1
 
     subscriptions = [lc.subscribe(channel, on_message) for channel in CHANNELS.values()]
 
@@ -176,13 +183,16 @@ def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = N
         codes, errors = {}, []
         for name, sig in (("tturt-controller", signal.SIGTERM), ("tturt-sim", signal.SIGTERM),
                           ("lcm-logger", signal.SIGINT)):
-            if name in processes:
-                try:
-                    codes[name] = processes[name].stop(sig)
-                except SilError as exc:
-                    errors.append(str(exc))
+            if name not in processes:
+                continue
+            try:  # each one, whatever happened to the one before
+                codes[name] = processes[name].stop(sig)
                 if name == "tturt-controller":
                     pump(0.3)
+            except BaseException as exc:  # noqa: BLE001 - a second Ctrl-C must not skip the rest
+                errors.append(f"{name}: {exc!r}")
+                with contextlib.suppress(BaseException):
+                    processes[name].popen.kill()
         if errors:
             raise SilError("\n".join(errors))
         return codes
@@ -194,7 +204,7 @@ def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = N
                 processes["lcm-logger"] = _Process("lcm-logger", [
                     programs["lcm-logger"], "-f", "-q", f"--lcm-url={options.lcm_url}",
                     str(Path(options.log).resolve())], folder, death_signal=signal.SIGINT)
-            sim_args = [programs["tturt-sim"], "--lcm-url", options.lcm_url, "--quiet",
+            sim_args = [programs["tturt-sim"], "--lcm-url", options.lcm_url, "--quiet", "--stop-with-parent",
                         "--tilt-duration", repr(float(options.tilt_duration)),
                         "--sensor-rate", repr(float(options.sensor_rate)),
                         "--eta0", *[repr(float(v)) for v in scenario.eta0]]
@@ -202,6 +212,7 @@ def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = N
                 sim_args += ["--cg-offset", *[repr(float(v)) for v in scenario.options["cg_offset"]]]
             processes["tturt-sim"] = _Process("tturt-sim", sim_args + list(options.extra_sim_args), folder)
             controller_args = [programs["tturt-controller"], "--lcm-url", options.lcm_url, "--quiet",
+                               "--stop-with-parent",
                                "--rate", repr(float(options.rate)), "--controller", options.controller,
                                "--tilt-duration", repr(float(options.tilt_duration))]
             if not options.realtime:
@@ -247,7 +258,8 @@ def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = N
 
 def _report(options, eta_d, start, states, counts, last, codes) -> dict:
     reference = _core.SwitchingController(_core.ControllerParams(), _core.VehicleParams())
-    controlled = [(t - start, eta, nu) for t, eta, nu in states if t >= start]
+    end = start + options.duration  # not the states heard after the controller stopped
+    controlled = [(t - start, eta, nu) for t, eta, nu in states if start <= t <= end]
     t = np.array([row[0] for row in controlled])
     eta = np.array([row[1] for row in controlled]).reshape(-1, 6)
     dimless = np.array([reference.dimensionless(_core.SwitchingController.error(e, eta_d)) for e in eta])
@@ -282,6 +294,7 @@ def _report(options, eta_d, start, states, counts, last, codes) -> dict:
         "rejected": {"packets": int(status.rejected_packets), "states": int(status.rejected_states),
                      "setpoints": int(status.rejected_setpoints)},
         "messages": dict(counts),
+        "undecodable": last["undecodable"],
         "exit_codes": codes,
         "log": options.log,
     }

@@ -123,7 +123,7 @@ class SimulationResult:
     @property
     def final_max_dimless(self) -> float:
         """Largest dimensionless error at the last tick (inf after a divergence)."""
-        return math.inf if self.diverged else float(np.max(self.dimless[-1]))
+        return math.inf if self.diverged or len(self.t) == 0 else float(np.max(self.dimless[-1]))
 
     @property
     def error_norm(self) -> np.ndarray:
@@ -133,7 +133,7 @@ class SimulationResult:
     @property
     def mean_error_norm(self) -> float:
         """Mean over all ticks of the 2-norm of the dimensionless error (inf after a divergence)."""
-        return math.inf if self.diverged else float(np.mean(self.error_norm))
+        return math.inf if self.diverged or len(self.t) == 0 else float(np.mean(self.error_norm))
 
     def metrics(self) -> dict:
         return {

@@ -65,7 +65,8 @@ def sweep(
     """Runs every (controller, tilt_duration) case of `scenario`; returns them in
     controller-then-duration order. `options` go to tturt.simulate (e.g. t_end)."""
     choice("scenario", scenario, SCENARIOS)
-    durations = list(dict.fromkeys(as_duration("tilt_duration", d) for d in tilt_durations))  # once each
+    # Once each (to the microsecond: 0.3 and 0.1 + 0.2 are one case), -0.0 as 0.
+    durations = list(dict.fromkeys(round(as_duration("tilt_duration", d), 6) + 0.0 for d in tilt_durations))
     if not durations:
         raise ValueError("tilt_durations must not be empty")
     if not controllers:

@@ -6,7 +6,11 @@
 #include <poll.h>
 #include <pthread.h>
 #include <sched.h>
+#include <linux/capability.h>
 #include <sys/mman.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
 #include <sys/prctl.h>
 
 #include <cerrno>
@@ -51,24 +55,54 @@ inline void InstallStopHandlers() {
   sigdelset(&g_wait_mask, SIGTERM);
 }
 
-/// Asks for SCHED_FIFO and locked memory; says once what it got and runs anyway. Call
-/// before creating lcm::LCM, so that its receive thread is real-time too.
-inline void SetUpRealtime(const char* name, bool wanted, int priority, bool quiet) {
+/// Ends this process with SIGTERM (its orderly stop) when the parent dies, however it
+/// dies: for daemons started by a harness such as tturt sil. Returns false when the
+/// parent is already gone.
+inline bool StopWithParent() {
+  const pid_t parent = getppid();
+  prctl(PR_SET_PDEATHSIG, SIGTERM);
+  return getppid() == parent;  // it died before the prctl took effect
+}
+
+/// Asks for SCHED_FIFO; says once if it is not permitted and runs anyway. Call before
+/// creating lcm::LCM, so that its receive thread is real-time too.
+inline void SetUpRealtimeScheduling(const char* name, bool wanted, int priority, bool quiet) {
   prctl(PR_SET_TIMERSLACK, 1UL);  // wake at the deadline, not up to 50 us after it
   if (!wanted) return;
   sched_param param{};
   param.sched_priority = priority;
-  const bool fifo = sched_setscheduler(0, SCHED_FIFO, &param) == 0;
-  const int fifo_errno = errno;
-  const bool locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
-  const int lock_errno = errno;
-  if (quiet && fifo && locked) return;
-  std::fprintf(stderr, "%s: %s; %s\n", name,
-               fifo ? ("SCHED_FIFO priority " + std::to_string(priority)).c_str()
-                    : ("real-time scheduling not permitted (" + std::string(std::strerror(fifo_errno)) +
-                       "), running at normal priority").c_str(),
-               locked ? "memory locked"
-                      : ("memory locking not permitted (" + std::string(std::strerror(lock_errno)) + ")").c_str());
+  if (sched_setscheduler(0, SCHED_FIFO, &param) == 0) {
+    if (!quiet) std::fprintf(stderr, "%s: SCHED_FIFO priority %d\n", name, priority);
+  } else {
+    std::fprintf(stderr, "%s: real-time scheduling not permitted (%s), running at normal priority\n", name,
+                 std::strerror(errno));
+  }
+}
+
+/// True when locking all present and future memory cannot starve later allocations: an
+/// unlimited RLIMIT_MEMLOCK, or CAP_IPC_LOCK in the effective set.
+inline bool CanLockAllMemory() {
+  rlimit limit{};
+  if (getrlimit(RLIMIT_MEMLOCK, &limit) == 0 && limit.rlim_cur == RLIM_INFINITY) return true;
+  __user_cap_header_struct header{_LINUX_CAPABILITY_VERSION_3, 0};
+  __user_cap_data_struct data[2]{};
+  if (syscall(SYS_capget, &header, data) != 0) return false;
+  return (data[CAP_IPC_LOCK / 32].effective & (1U << (CAP_IPC_LOCK % 32))) != 0;
+}
+
+/// Locks memory (no page faults in the loop) where that is safe; says once if it is not.
+/// Call after the set-up, before the loop: under a finite RLIMIT_MEMLOCK without
+/// CAP_IPC_LOCK, mlockall(MCL_FUTURE) would make later allocations fail, so it is skipped.
+inline void LockMemory(const char* name, bool wanted, bool quiet) {
+  if (!wanted) return;
+  if (!CanLockAllMemory()) {
+    std::fprintf(stderr, "%s: memory locking not permitted (no CAP_IPC_LOCK, finite RLIMIT_MEMLOCK), not locked\n",
+                 name);
+  } else if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+    std::fprintf(stderr, "%s: memory locking failed (%s), not locked\n", name, std::strerror(errno));
+  } else if (!quiet) {
+    std::fprintf(stderr, "%s: memory locked\n", name);
+  }
 }
 
 /// Opens LCM or explains why not (a malformed URL, or udpm without a multicast route).

@@ -23,7 +23,8 @@ constexpr const char* kUsage =
     "  --controller LAW   overrides [controller] law\n"
     "  --tilt-duration S  overrides [controller] tilt_duration\n"
     "  --no-realtime      do not ask for SCHED_FIFO and locked memory\n"
-    "  --print-config     print the effective configuration as TOML and exit\n";
+    "  --print-config     print the effective configuration as TOML and exit\n"
+    "  --stop-with-parent stop (zero thrust, exit) when the starting process dies\n";
 
 struct Handlers {
   tturt::node::ControllerNode* node;
@@ -58,17 +59,18 @@ tturt::node::ControllerNodeConfig ReadConfig(const tturt::apps::Args& args) {
 int main(int argc, char** argv) {
   using namespace tturt;
   node::ControllerNodeConfig config;
-  bool quiet = false;
+  bool quiet = false, stop_with_parent = false;
   try {
     const apps::Args args(argc, argv,
                           {{"config", 1}, {"lcm-url", 1}, {"rate", 1}, {"controller", 1}, {"tilt-duration", 1},
-                           {"no-realtime", 0}, {"print-config", 0}, {"quiet", 0}, {"help", 0}});
+                           {"no-realtime", 0}, {"print-config", 0}, {"quiet", 0}, {"stop-with-parent", 0}, {"help", 0}});
     if (args.has("help")) {
       std::fputs(kUsage, stdout);
       return 0;
     }
     config = ReadConfig(args);
     quiet = args.has("quiet");
+    stop_with_parent = args.has("stop-with-parent");
     if (args.has("print-config")) {
       std::fputs(node::FormatControllerConfig(config).c_str(), stdout);
       return 0;
@@ -82,13 +84,15 @@ int main(int argc, char** argv) {
   }
 
   apps::InstallStopHandlers();
-  apps::SetUpRealtime(kName, config.realtime, config.priority, quiet);
+  if (stop_with_parent && !apps::StopWithParent()) return 0;
+  apps::SetUpRealtimeScheduling(kName, config.realtime, config.priority, quiet);
   lcm::LCM lc(config.lcm_url);
   if (!apps::OpenLcm(lc, kName, config.lcm_url)) return 2;
   node::ControllerNode controller(config);
   Handlers handlers{&controller};
   lc.subscribe(config.channels.state, &Handlers::OnState, &handlers);
   lc.subscribe(config.channels.setpoint, &Handlers::OnSetpoint, &handlers);
+  apps::LockMemory(kName, config.realtime, quiet);
   if (!quiet)
     std::fprintf(stderr, "%s: %s at %g Hz, tilt %g s, on %s (state %s, set point %s -> thrust %s, status %s)\n",
                  kName, config.controller.law == ControlLaw::kPD ? "PD" : "PD-SMC", config.rate,

@@ -33,6 +33,7 @@ constexpr const char* kUsage =
     "  --command-timeout S       zero thrust when no command arrives for S (default 0.5)\n"
     "  --duration S              stop after S of simulated time (default: until SIGINT/SIGTERM)\n"
     "  --realtime                ask for SCHED_FIFO and locked memory\n"
+    "  --stop-with-parent        stop when the starting process dies\n"
     "  --quiet\n";
 
 struct Handlers {
@@ -50,7 +51,7 @@ int main(int argc, char** argv) {
   std::string url = "udpm://239.255.76.67:7667?ttl=0", state_channel = "TTURT_STATE",
               thrust_channel = "TTURT_THRUST";
   double duration = -1.0;
-  bool quiet = false, realtime = false;
+  bool quiet = false, realtime = false, stop_with_parent = false;
   try {
     const apps::Args args(argc, argv,
                           {{"lcm-url", 1}, {"state-channel", 1}, {"thrust-channel", 1}, {"eta0", 6},
@@ -58,7 +59,7 @@ int main(int argc, char** argv) {
                            {"eta-noise", 1}, {"nu-noise", 1}, {"seed", 1}, {"thrust-lag", 1}, {"max-thrust", 1},
                            {"cg-offset", 3}, {"current", 3}, {"body-wrench", 6}, {"failed-thrusters", 1},
                            {"restrict-xy-in-vertical", 0},
-                           {"command-timeout", 1}, {"duration", 1}, {"realtime", 0}, {"quiet", 0}, {"help", 0}});
+                           {"command-timeout", 1}, {"duration", 1}, {"realtime", 0}, {"quiet", 0}, {"stop-with-parent", 0}, {"help", 0}});
     if (args.has("help")) {
       std::fputs(kUsage, stdout);
       return 0;
@@ -96,6 +97,7 @@ int main(int argc, char** argv) {
     if (args.has("duration")) duration = args.number("duration");
     quiet = args.has("quiet");
     realtime = args.has("realtime");
+    stop_with_parent = args.has("stop-with-parent");
     config.Validate();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s: error: %s\n%s", kName, e.what(), kUsage);
@@ -103,12 +105,14 @@ int main(int argc, char** argv) {
   }
 
   apps::InstallStopHandlers();
-  apps::SetUpRealtime(kName, realtime, 40, quiet);
+  if (stop_with_parent && !apps::StopWithParent()) return 0;
+  apps::SetUpRealtimeScheduling(kName, realtime, 40, quiet);
   lcm::LCM lc(url);
   if (!apps::OpenLcm(lc, kName, url)) return 2;
   node::SimNode sim(config);
   Handlers handlers{&sim};
   lc.subscribe(thrust_channel, &Handlers::OnThrust, &handlers);
+  apps::LockMemory(kName, realtime, quiet);
   if (!quiet)
     std::fprintf(stderr, "%s: plant at %g Hz, states at %g Hz on %s (%s), thrust from %s\n", kName,
                  1.0 / config.step, config.sensor_rate, url.c_str(), state_channel.c_str(), thrust_channel.c_str());
@@ -117,8 +121,11 @@ int main(int argc, char** argv) {
   try {
     apps::RunFixedRate(lc, 1.0 / config.step, [&](const apps::TickTiming& timing) {
       // Behind the wall clock after an overrun: catch up, so simulated time keeps pace.
+      // Each catch-up step is stamped with its own deadline, so utimes keep advancing.
+      const std::int64_t step_us = static_cast<std::int64_t>(config.step * 1e6 + 0.5);
       for (std::int64_t k = 0; k <= timing.missed_deadlines; ++k) {
-        for (const msgs::vehicle_state_t& msg : sim.Sample(timing.now_us)) lc.publish(state_channel, &msg);
+        const std::int64_t stamp = timing.now_us - (timing.missed_deadlines - k) * step_us;
+        for (const msgs::vehicle_state_t& msg : sim.Sample(stamp)) lc.publish(state_channel, &msg);
         sim.Advance();
       }
       if (duration >= 0.0 && sim.time() >= duration - 1e-9) apps::g_stop = 1;

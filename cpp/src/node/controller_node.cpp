@@ -37,8 +37,10 @@ bool ControllerNode::StateAcceptable(const VehicleState& s, std::int64_t now_us)
     const bool stale = static_cast<double>(now_us - state_received_us_) > l.state_timeout * 1e6;
     if (s.utime == state_.utime || !stale) return false;
   }
-  if (s.alpha < -l.max_tilt_error || s.alpha > kPi / 2 + l.max_tilt_error) return false;
-  if (std::abs(s.eta(kYaw)) > 1000.0) return false;  // unwrapped heading, but a sane number
+  // Not a tilt angle at all (a servo merely off its mark is the tilt gate's business).
+  constexpr double kAlphaMargin = 20.0 * kDegree;
+  if (s.alpha < -kAlphaMargin || s.alpha > kPi / 2 + kAlphaMargin) return false;
+  if (std::abs(s.eta(kYaw)) > 1e6) return false;  // an unwrapped heading, but a sane number
   if (s.eta.head<3>().cwiseAbs().maxCoeff() > l.max_state_distance) return false;
   if (std::abs(s.eta(kRoll)) > l.max_state_tilt || std::abs(s.eta(kPitch)) > l.max_state_tilt) return false;
   if (s.nu.head<3>().cwiseAbs().maxCoeff() > l.max_state_speed) return false;
@@ -109,7 +111,7 @@ std::int32_t ControllerNode::Faults(std::int64_t now_us) const {
     faults |= StatusMsg::FAULT_STATE_STALE;
   if (bad_input_since_status_) faults |= StatusMsg::FAULT_BAD_INPUT;
   if (stats_.missed_since_status) faults |= StatusMsg::FAULT_DEADLINE_MISS;
-  if (tilt_mismatch_) faults |= StatusMsg::FAULT_TILT_MISMATCH;
+  if (tilt_mismatch_since_status_) faults |= StatusMsg::FAULT_TILT_MISMATCH;
   return faults;
 }
 
@@ -119,12 +121,12 @@ const msgs::thrust_command_t& ControllerNode::Tick(std::int64_t now_us) {
   active_ = !stopped_ && (Faults(now_us) & blocking) == 0;
   ThrustCommand command;
   command.utime = now_us;
-  tilt_mismatch_ = false;
   if (active_) {
     const ControllerOutput out = controller_.Step(controller_state_, tick, state_.eta, state_.nu, setpoint_.eta_d);
     // Thrust only where the thrusters really point: the servo must have arrived.
-    tilt_mismatch_ = !out.tilting && std::abs(state_.alpha - out.alpha_command) > config_.limits.max_tilt_error;
-    if (!tilt_mismatch_) command.thrust = SaturateThrust(out.thrust, config_.limits.max_thrust);
+    const bool mismatch = !out.tilting && std::abs(state_.alpha - out.alpha_command) > config_.limits.max_tilt_error;
+    tilt_mismatch_since_status_ = tilt_mismatch_since_status_ || mismatch;
+    if (!mismatch) command.thrust = SaturateThrust(out.thrust, config_.limits.max_thrust);
     command.state_utime = state_.utime;
     dimless_ = out.dimless;
   }
@@ -176,6 +178,7 @@ msgs::controller_status_t ControllerNode::Status(std::int64_t now_us) {
   s.rejected_states = rejected_states_;
   s.rejected_setpoints = rejected_setpoints_;
   bad_input_since_status_ = false;
+  tilt_mismatch_since_status_ = false;
   stats_.missed_since_status = false;
   return s;
 }

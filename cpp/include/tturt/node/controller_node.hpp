@@ -63,7 +63,7 @@ class ControllerNode {
 
   std::int64_t ticks_ = 0;
   bool active_ = false;
-  bool tilt_mismatch_ = false;  // the last tick held thrust: measured tilt off the configuration
+  bool tilt_mismatch_since_status_ = false;  // a tick held thrust: measured tilt off the configuration
   bool stopped_ = false;
   Vector6 dimless_ = Vector6::Zero();
   msgs::thrust_command_t command_{};
