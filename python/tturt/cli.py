@@ -176,7 +176,7 @@ def cmd_sil(args) -> int:
             print(f"tturt sil: {exc}", file=sys.stderr)
             return 1
         except KeyboardInterrupt:
-            print("tturt sil: interrupted; every process stopped, thrust zero", file=sys.stderr)
+            print("tturt sil: interrupted; processes stopped, the controller first", file=sys.stderr)
             return 130
     report = json_safe(report)
     print(json.dumps(report, indent=2))
