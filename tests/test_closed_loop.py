@@ -156,3 +156,11 @@ def test_paper_simplification_reproduces_pd_failing_from_900_ms():
                           workers=2, restrict_xy_in_vertical=True)
     outcome = {(r.case.controller, r.case.tilt_duration): r.result.converged for r in results}
     assert outcome == {("pd", 0.6): True, ("pd", 0.9): False, ("pdsmc", 0.6): True, ("pdsmc", 0.9): True}
+
+
+def test_dimensionless_errors_of_logged_poses_match_the_simulators():
+    from tturt.simulation import dimensionless_errors
+
+    r = tturt.simulate(SIM.eta0, SIM.eta_d, tilt_duration=0.3, t_end=5.0)
+    np.testing.assert_allclose(dimensionless_errors(r.eta, SIM.eta_d), r.dimless, rtol=0, atol=1e-14)
+    assert dimensionless_errors(np.zeros((0, 6)), SIM.eta_d).shape == (0, 6)

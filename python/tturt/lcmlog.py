@@ -6,8 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _core
-from .simulation import SimulationResult
+from .simulation import SimulationResult, dimensionless_errors
 
 CHANNELS = {"state": "TTURT_STATE", "setpoint": "TTURT_SETPOINT", "thrust": "TTURT_THRUST",
             "status": "TTURT_STATUS"}
@@ -44,9 +43,7 @@ class RunLog:
         configuration = np.where(has_command, self.configuration[hold] if len(self.thrust) else 0, 0)
         tilting = np.where(has_command, self.tilting[hold] if len(self.thrust) else False, False)
         sp = np.clip(np.searchsorted(self.setpoint_t, self.state_t, side="right") - 1, 0, None)
-        reference = _core.SwitchingController(_core.ControllerParams(), _core.VehicleParams())
-        dimless = np.array([reference.dimensionless(_core.SwitchingController.error(e, self.eta_d[k]))
-                            for e, k in zip(self.eta, sp)]).reshape(-1, 6)
+        dimless = dimensionless_errors(self.eta, self.eta_d[sp])
         switches = int(np.count_nonzero(np.diff(self.configuration.astype(int)))) if len(self.thrust) else 0
         return SimulationResult(t=self.state_t, eta=self.eta, nu=self.nu, alpha=self.alpha, thrust=thrust,
                                 configuration=configuration.astype(np.int8), tilting=tilting.astype(bool),

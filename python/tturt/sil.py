@@ -20,11 +20,10 @@ from typing import Callable
 
 import numpy as np
 
-from . import _core
 from .daemons import executable
 from .lcmlog import CHANNELS
 from .scenarios import SCENARIOS
-from .simulation import CONTROLLERS, SimulationResult, as_duration, choice
+from .simulation import CONTROLLERS, SimulationResult, as_duration, choice, dimensionless_errors
 
 #: The SIL's own port: never the vehicle's bus (7667), so a SIL started on the vehicle
 #: computer cannot feed simulated states to the real controller or thrusters.
@@ -257,12 +256,11 @@ def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = N
 
 
 def _report(options, eta_d, start, states, counts, last, codes) -> dict:
-    reference = _core.SwitchingController(_core.ControllerParams(), _core.VehicleParams())
     end = start + options.duration  # not the states heard after the controller stopped
     controlled = [(t - start, eta, nu) for t, eta, nu in states if start <= t <= end]
     t = np.array([row[0] for row in controlled])
     eta = np.array([row[1] for row in controlled]).reshape(-1, 6)
-    dimless = np.array([reference.dimensionless(_core.SwitchingController.error(e, eta_d)) for e in eta])
+    dimless = dimensionless_errors(eta, eta_d)
     n = len(t)
     # The simulator's own metrics on the states heard (one definition of "converged").
     result = SimulationResult(t=t, eta=eta, nu=np.array([row[2] for row in controlled]).reshape(-1, 6),

@@ -91,6 +91,16 @@ def make_gains(gains: Mapping[str, Sequence[float]] | _core.Gains | None) -> _co
     return result
 
 
+def dimensionless_errors(eta: np.ndarray, eta_d: np.ndarray) -> np.ndarray:
+    """(N, 6) |e_i| / ref_i of poses eta (N, 6) against set points eta_d ((6,) or (N, 6)),
+    by the controller's own definition (angles wrapped, default references)."""
+    reference = _core.SwitchingController(_core.ControllerParams(), _core.VehicleParams())
+    eta = np.asarray(eta, dtype=float).reshape(-1, 6)
+    eta_d = np.broadcast_to(np.asarray(eta_d, dtype=float), eta.shape)
+    rows = [reference.dimensionless(_core.SwitchingController.error(e, d)) for e, d in zip(eta, eta_d)]
+    return np.array(rows, dtype=float).reshape(-1, 6)
+
+
 @dataclass(frozen=True)
 class SimulationResult:
     """One row per control tick (see MODEL.md, Timing). Angles in rad, SI units."""
