@@ -30,7 +30,8 @@ from tturt import msgs
 from tturt.daemons import executable
 from tturt.sil import SilOptions, run_sil
 
-TARGETS = {"period_error_p99_us_1khz": 100.0, "deadline_misses_1khz": 0, "compute_us": 5.0, "latency_p99_us": 500.0}
+# The targets, at 1 kHz.
+TARGETS = {"period_error_p99_us": 100.0, "deadline_misses": 0, "compute_p99_us": 5.0, "latency_p99_us": 500.0}
 
 
 def loop_timing(rate: float, seconds: float, url: str) -> dict:
@@ -130,11 +131,16 @@ def main(argv=None) -> int:
           f"({lat['answered']} of {lat['states']} states answered)")
 
     one_k = results["loop_1000hz"]
+    t = TARGETS
     checks = [
-        ("1 kHz period error p99 < 100 us", one_k["period_error_p99_us"], one_k["period_error_p99_us"] < 100.0),
-        ("1 kHz: no deadline miss", one_k["deadline_misses"], one_k["deadline_misses"] == 0),
-        ("compute < 5 us per tick (p99 at 1 kHz)", one_k["compute_p99_us"], one_k["compute_p99_us"] < 5.0),
-        ("state-to-thrust latency p99 < 500 us", lat["latency_p99_us"], lat["latency_p99_us"] < 500.0),
+        (f"1 kHz period error p99 < {t['period_error_p99_us']:g} us", one_k["period_error_p99_us"],
+         one_k["period_error_p99_us"] < t["period_error_p99_us"]),
+        (f"1 kHz: at most {t['deadline_misses']} deadline misses", one_k["deadline_misses"],
+         one_k["deadline_misses"] <= t["deadline_misses"]),
+        (f"compute < {t['compute_p99_us']:g} us per tick (p99 at 1 kHz)", one_k["compute_p99_us"],
+         one_k["compute_p99_us"] < t["compute_p99_us"]),
+        (f"state-to-thrust latency p99 < {t['latency_p99_us']:g} us", lat["latency_p99_us"],
+         lat["latency_p99_us"] < t["latency_p99_us"]),
     ]
     print()
     for name, value, ok in checks:

@@ -26,6 +26,10 @@ def _json_value(value):
     return value
 
 
+def _json_safe(record: dict) -> dict:
+    return {k: _json_value(v) for k, v in record.items()}
+
+
 def format_table(records: list[dict]) -> str:
     rows = [TABLE_COLUMNS]
     for r in records:
@@ -63,7 +67,7 @@ def write_sweep_outputs(out: Path, scenario: str, results) -> list[Path]:
     records = [r.record() for r in results]
     written = [out / "results.json", out / "results.csv", out / "runs.npz"]
     with open(written[0], "w") as f:
-        json.dump([{k: _json_value(v) for k, v in rec.items()} for rec in records], f, indent=2)
+        json.dump([_json_safe(rec) for rec in records], f, indent=2)
     with open(written[1], "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(records[0]))
         writer.writeheader()
@@ -142,10 +146,10 @@ def cmd_simulate(args) -> int:
                       eta_noise_std=args.eta_noise, nu_noise_std=args.nu_noise, seed=args.seed,
                       restrict_xy_in_vertical=args.restrict_xy_in_vertical, **options)
     metrics = result.metrics()
-    print(json.dumps({k: _json_value(v) for k, v in metrics.items()}, indent=2))
+    print(json.dumps(_json_safe(metrics), indent=2))
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({**result.options, **{k: _json_value(v) for k, v in metrics.items()}}, f, indent=2)
+            json.dump({**result.options, **_json_safe(metrics)}, f, indent=2)
     if args.plot:
         title = (f"{plots.LABELS[args.controller]}, tilting duration {args.tilt_duration * 1000:.0f} ms "
                  f"({'converged' if result.converged else 'not converged'})")
@@ -158,7 +162,7 @@ def cmd_simulate(args) -> int:
 def cmd_sil(args) -> int:
     from tqdm import tqdm
 
-    from .sil import SilError, SilOptions, json_safe, run_sil
+    from .sil import SilError, SilOptions, run_sil
 
     if args.plot and not args.log:
         raise ValueError("--plot plots the run's log: give --log FILE too")
@@ -178,7 +182,7 @@ def cmd_sil(args) -> int:
         except KeyboardInterrupt:
             print("tturt sil: interrupted; processes stopped, the controller first", file=sys.stderr)
             return 130
-    report = json_safe(report)
+    report = _json_safe(report)
     print(json.dumps(report, indent=2))
     if args.json:
         with open(args.json, "w") as f:

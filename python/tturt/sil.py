@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
-import math
 import select
 import signal
 import subprocess
@@ -298,8 +297,5 @@ def _report(options, eta_d, start, states, counts, last, codes) -> dict:
     }
 
 
-def json_safe(report: dict) -> dict:
-    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in report.items()}
 
-
-__all__ = ["SIL_LCM_URL", "SilError", "SilOptions", "run_sil", "json_safe"]
+__all__ = ["SIL_LCM_URL", "SilError", "SilOptions", "run_sil"]

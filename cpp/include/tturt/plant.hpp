@@ -50,7 +50,6 @@ class Plant {
   static bool Healthy(const PlantState& state);
 
   const PlantParams& params() const { return params_; }
-  const TiltServo& servo() const { return servo_; }
 
  private:
   struct Derivative {

@@ -43,8 +43,6 @@ class ControllerNode {
   /// The all-zero command sent before exiting, and the matching last status.
   msgs::thrust_command_t StopCommand(std::int64_t now_us);
 
-  const ControllerNodeConfig& config() const { return config_; }
-  const LoopStats& stats() const { return stats_; }
 
  private:
   bool StateAcceptable(const VehicleState& s, std::int64_t now_us) const;

@@ -47,7 +47,6 @@ class SimNode {
 
   double time() const { return static_cast<double>(steps_) * config_.step; }  ///< s
   const PlantState& state() const { return state_; }
-  const Plant& plant() const { return plant_; }
   std::int64_t commands_received() const { return commands_received_; }
   std::int64_t rejected_packets() const { return rejected_packets_; }
 
