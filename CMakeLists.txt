@@ -30,6 +30,9 @@ add_library(tturt_core STATIC
   cpp/src/vehicle.cpp
   cpp/src/tilt_servo.cpp
   cpp/src/thrusters.cpp
+  cpp/src/law.cpp
+  cpp/src/allocator.cpp
+  cpp/src/policy.cpp
   cpp/src/controller.cpp
   cpp/src/plant.cpp
   cpp/src/simulator.cpp)

@@ -313,6 +313,36 @@ def wanted_configuration(d):
     return HORIZONTAL if h >= v else VERTICAL
 
 
+def half_error(values, config):
+    """Largest of `values` (6,) over the three DOFs of configuration `config`."""
+    return float(np.max(np.asarray(values)[ACTIVE_DOFS[config]]))
+
+
+#: The switching policies simulate_reference implements.
+POLICIES = ("paper", "rate-gate")
+
+
+def policy_switches(policy, config, d, e_dot, T_tilt, gate=0.1, deadband=0.25):
+    """True when `policy` leaves configuration `config` at a tick outside a tilt.
+
+    d: (6,) dimensionless errors; e_dot (6,) error rates (m/s, rad/s); T_tilt (s)
+    the controller's tilt duration.  'paper': switch iff the paper's rule wants the
+    other configuration.  'rate-gate': stay while the other half's largest d is
+    below `deadband`; otherwise switch iff the paper's rule wants to AND no DOF of
+    the current half would coast more than `gate` references over one tilt,
+    max_i (|e_dot_i| / ref_i) T_tilt <= gate over the current half's DOFs.
+    """
+    want_switch = wanted_configuration(d) != config
+    if policy == "paper":
+        return want_switch
+    if policy == "rate-gate":
+        if half_error(d, 1 - config) < deadband:
+            return False
+        coast = half_error(np.abs(e_dot) / DIMLESS_REF * T_tilt, config)
+        return want_switch and coast <= gate
+    raise ValueError(f"unknown policy {policy!r}; choose one of {POLICIES}")
+
+
 def sigmoid(s, a):
     """Sigmoid switching function 2 / (1 + exp(-a s)) - 1, paper eq. (15) (dimensionless)."""
     with np.errstate(over="ignore"):
@@ -341,16 +371,19 @@ def sliding_surface(e, e_dot, Lambda):
     return e_dot + Lambda * e
 
 
-def control_law(e, e_dot, config, gains, switching_function="sigmoid"):
+def control_law(e, e_dot, config, gains, switching_function="sigmoid", active=None):
     """Earth-frame generalised force tau_eta (6,) of the PD-SMC law (N, N m).
 
     tau_eta_i = Kp_i e_i + Kd_i e_dot_i + P_i phi(s_i, a_i) on the three active
     DOFs of `config`, zero on the others.  PD law: pass gains with P = 0.
+    active: optional (6,) bool mask overriding the DOFs of `config` (ALL_DOFS:
+    every DOF with its own gains, the law used while tilting with tilt_control).
     """
     phi = SWITCHING_FUNCTIONS[switching_function]
     s = sliding_surface(e, e_dot, gains["Lambda"])
     tau = gains["Kp"] * e + gains["Kd"] * e_dot + gains["P"] * phi(s, gains["a"])
-    return np.where(ACTIVE_DOFS[config], tau, 0.0)
+    mask = ACTIVE_DOFS[config] if active is None else np.asarray(active, dtype=bool)
+    return np.where(mask, tau, 0.0)
 
 
 def allocate_thrust(eta, tau_eta, config):
@@ -361,6 +394,39 @@ def allocate_thrust(eta, tau_eta, config):
     """
     B_pinv = np.linalg.pinv(thrust_matrix(ALPHA_OF_CONFIG[config]))
     return B_pinv @ (jacobian(eta).T @ tau_eta)
+
+
+#: Relative cut-off of the exact-rank pseudo-inverse: only round-off singular values go.
+PINV_ROUND_OFF = 1e-10
+#: Relative cut-off between the configurations: B(alpha) has rank 4 there, but its weak
+#: directions would ask for huge thrusts, so singular values <= 0.2 x the largest go.
+PINV_WEAK = 0.2
+
+
+def working_thrust_matrix(alpha, controller_failed=None):
+    """B_w(alpha) (6x4): B(alpha) with the columns of the thrusters in the bool mask
+    controller_failed (4,) set to zero (the allocator never commands them)."""
+    B = thrust_matrix(alpha)
+    if controller_failed is not None:
+        B[:, np.asarray(controller_failed, dtype=bool)] = 0.0
+    return B
+
+
+def allocation_pinv(alpha, controller_failed=None):
+    """The allocator's B_w(alpha)^+ (4x6) at the tilt angle alpha (rad).
+
+    At alpha exactly 0 or pi/2 (the configurations) the exact-rank Moore-Penrose
+    pseudo-inverse (singular values <= 1e-10 x the largest dropped); at any other
+    angle the weak singular values (<= 0.2 x the largest) are dropped too.
+    """
+    exact = alpha == ALPHA_HORIZONTAL or alpha == ALPHA_VERTICAL
+    rcond = PINV_ROUND_OFF if exact else PINV_WEAK
+    return np.linalg.pinv(working_thrust_matrix(alpha, controller_failed), rcond=rcond)
+
+
+def allocate_at(alpha, eta, tau_eta, controller_failed=None):
+    """f = B_w(alpha)^+ J(eta)^T tau_eta (4,) in N, at any tilt angle alpha (rad)."""
+    return allocation_pinv(alpha, controller_failed) @ (jacobian(eta).T @ tau_eta)
 
 
 def saturate_thrust(f, f_max=None):
@@ -447,45 +513,73 @@ def _whole_ratio(a, b, what):
 def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
                        t_end=60.0, control_period=0.01, step=0.001,
                        switching_function="sigmoid", f_max=None, tau_thr=0.0,
-                       failed=None, r_g=None, tau_dist=None, v_c=None, gains=None):
+                       failed=None, r_g=None, tau_dist=None, v_c=None, gains=None,
+                       policy="paper", gate=0.1, deadband=0.25, tilt_control=False,
+                       controller_failed=None, max_tilt_error=np.deg2rad(5.0),
+                       servo_tilt_duration=None):
     """Closed-loop simulation of the switching PD / PD-SMC, starting at rest.
 
     eta0, eta_d: (6,) initial and desired pose (m, rad).  controller: 'pdsmc' or
     'pd'.  tilt_duration T_tilt (s), t_end (s), control_period dt_c (s), RK4
-    step h (s).  Returns a dict of arrays, one row per control tick
+    step h (s).  f_max (N): the controller's output limit (direction-keeping
+    scaling, saturate_thrust).  failed: (4,) bools, thrusters the PLANT loses.
+
+    Switching and output stage:
+      policy 'paper' or 'rate-gate' (options gate, deadband; see policy_switches).
+      tilt_control: while tilting, the law on all six DOFs allocated through
+        B_w(alpha)^+ at the measured servo angle (weak singular values dropped);
+        False: thrust off while tilting (the paper).
+      controller_failed: (4,) bools, thrusters the controller's allocator leaves
+        out (zero columns of B_w); separate from the plant's `failed`.
+      max_tilt_error (rad): the tilt gate: outside a tilt, thrust is zero while
+        |alpha_meas - alpha_cfg| > max_tilt_error.
+      servo_tilt_duration (s): the plant servo's time for a 90 deg move if it
+        differs from the controller's T_tilt (None: the same).  A command while
+        the servo still moves starts from the present angle, the move lasting
+        servo_tilt_duration x |delta| / 90 deg.
+
+    Returns a dict of arrays, one row per control tick
     k = 0..N-1, N = round(t_end / dt_c):
         t (N,) s, eta (N,6), nu (N,6)  state at the tick before integrating it,
         alpha (N,) servo angle at the tick (rad), thrust (N,4) command over the
         tick after saturation (N), configuration (N,) int 0/1 (during a tilt
-        the target one), tilting (N,) bool, dimless (N,6).
+        the target one), tilting (N,) bool, dimless (N,6), tilt_mismatch (N,)
+        bool (the tilt gate held the thrust at zero); and switches (int).
     """
     eta0 = np.asarray(eta0, dtype=float)
     eta_d = np.asarray(eta_d, dtype=float)
     g = resolve_gains(gains, controller)
     if switching_function not in SWITCHING_FUNCTIONS:
         raise ValueError(f"unknown switching function {switching_function!r}")
+    if policy not in POLICIES:
+        raise ValueError(f"unknown policy {policy!r}; choose one of {POLICIES}")
     dt_c, h = float(control_period), float(step)
     steps_per_tick = _whole_ratio(dt_c, h, "control_period / step")
     n_ticks = int(round(t_end / dt_c))
     T_tilt = float(tilt_duration)
+    T_servo = T_tilt if servo_tilt_duration is None else float(servo_tilt_duration)
     tilt_ticks = math.ceil(T_tilt / dt_c - 1e-9) if T_tilt > 0 else 0
     lag = tau_thr is not None and tau_thr > 0.0
     plant_kw = dict(tau_thr=tau_thr if lag else 0.0, failed=failed, r_g=r_g,
                     tau_dist=tau_dist, v_c=v_c)
+    all_dofs = np.ones(6, dtype=bool)
+    # The allocator's exact-rank pseudo-inverses of the two configurations.
+    config_pinv = [allocation_pinv(a, controller_failed) for a in ALPHA_OF_CONFIG]
 
     x = np.concatenate([eta0, np.zeros(6), np.zeros(4 if lag else 0)])
     config = HORIZONTAL
     tilting = False
     resume_tick = 0
-    # Servo: last tilt's start tick and end points; angle = tilt_angle(...).
-    servo_k0, servo_a0, servo_a1 = 0, ALPHA_HORIZONTAL, ALPHA_HORIZONTAL
+    switches = 0
+    # Servo: last move's start tick, end points and duration; angle = tilt_angle(...).
+    servo_k0, servo_a0, servo_a1, servo_T = 0, ALPHA_HORIZONTAL, ALPHA_HORIZONTAL, T_servo
 
     def servo_angle(k, offset):
         """Servo angle at time k*dt_c + offset (offset in s, within tick k)."""
         t_since = (k - servo_k0) * dt_c + offset
-        if t_since >= T_tilt:          # settled (same value tilt_angle returns)
+        if t_since >= servo_T:         # settled (same value tilt_angle returns)
             return servo_a1
-        return tilt_angle(t_since, T_tilt, servo_a0, servo_a1)
+        return tilt_angle(t_since, servo_T, servo_a0, servo_a1)
 
     out = {
         "t": np.arange(n_ticks) * dt_c,
@@ -496,6 +590,7 @@ def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
         "configuration": np.zeros(n_ticks, dtype=int),
         "tilting": np.zeros(n_ticks, dtype=bool),
         "dimless": np.zeros((n_ticks, 6)),
+        "tilt_mismatch": np.zeros(n_ticks, dtype=bool),
     }
 
     for k in range(n_ticks):
@@ -507,30 +602,49 @@ def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
         # Switching logic.
         if tilting and k >= resume_tick:
             tilting = False                      # tilt over, config already the new one
-        if not tilting:
-            wanted = wanted_configuration(d)
-            if wanted != config:
-                servo_k0 = k
-                servo_a0, servo_a1 = ALPHA_OF_CONFIG[config], ALPHA_OF_CONFIG[wanted]
-                config = wanted
-                if tilt_ticks > 0:
-                    tilting = True
-                    resume_tick = k + tilt_ticks
+        if not tilting and policy_switches(policy, config, d, e_dot, T_tilt, gate, deadband):
+            wanted = 1 - config
+            # The servo is commanded at this tick, from where it is now.
+            present = servo_angle(k, 0.0)
+            settled = (k - servo_k0) * dt_c >= servo_T
+            servo_a0, servo_a1 = present, ALPHA_OF_CONFIG[wanted]
+            servo_T = T_servo if settled else T_servo * abs(servo_a1 - present) / (np.pi / 2)
+            servo_k0 = k
+            config = wanted
+            switches += 1
+            if tilt_ticks > 0:
+                tilting = True
+                resume_tick = k + tilt_ticks
 
-        # Control law (zero thrust while tilting).
-        if tilting:
-            f_cmd = np.zeros(4)
-        else:
+        # The measured (true) servo angle at the tick.  For a servo that needs time
+        # to move, a command at this tick leaves it where it was; an instantaneous
+        # servo (T_servo = 0) is already at its target.
+        alpha_meas = servo_angle(k, 0.0)
+        alpha_cfg = ALPHA_OF_CONFIG[config]
+
+        # Control law and allocation.
+        if not tilting:
             tau_eta = control_law(e, e_dot, config, g, switching_function)
-            f_cmd = saturate_thrust(allocate_thrust(eta, tau_eta, config), f_max)
+            f_cmd = config_pinv[config] @ (jacobian(eta).T @ tau_eta)
+        elif tilt_control:
+            tau_eta = control_law(e, e_dot, config, g, switching_function, active=all_dofs)
+            f_cmd = allocate_at(alpha_meas, eta, tau_eta, controller_failed)
+        else:
+            f_cmd = np.zeros(4)
+        # Output stage: the thrust limit, then the tilt gate.
+        f_cmd = saturate_thrust(f_cmd, f_max)
+        mismatch = not tilting and not abs(alpha_meas - alpha_cfg) <= max_tilt_error
+        if mismatch:
+            f_cmd = np.zeros(4)
 
         out["eta"][k] = eta
         out["nu"][k] = nu
-        out["alpha"][k] = servo_angle(k, 0.0)
+        out["alpha"][k] = alpha_meas
         out["thrust"][k] = f_cmd
         out["configuration"][k] = config
         out["tilting"][k] = tilting
         out["dimless"][k] = d
+        out["tilt_mismatch"][k] = mismatch
 
         # Plant integration over the tick, command held (zero-order hold).
         # The RK4 "time" is the offset within tick k (j*h + stage offset), so the
@@ -541,4 +655,5 @@ def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
         for j in range(steps_per_tick):
             x = rk4_step(rhs, x, j * h, h)
 
+    out["switches"] = switches
     return out

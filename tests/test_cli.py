@@ -21,18 +21,24 @@ def test_sweep_writes_results_and_figures(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "PD-SMC" in proc.stdout and "paper" in proc.stdout
     records = json.loads((out / "results.json").read_text())
-    assert len(records) == 4
-    assert {(r["controller"], r["tilt_duration"]) for r in records} == {
-        ("pd", 0.3), ("pd", 0.9), ("pdsmc", 0.3), ("pdsmc", 0.9)}
+    # The default variants: the paper's PD and PD-SMC beside the beyond-the-paper policies.
+    assert len(records) == 8
+    assert {(r["controller"], r["switching_policy"], r["gains"]) for r in records} == {
+        ("pd", "paper", "table1"), ("pdsmc", "paper", "table1"),
+        ("pdsmc", "predictive", "tuned"), ("pdsmc", "rate-gate", "tuned")}
+    assert {r["tilt_duration"] for r in records} == {0.3, 0.9}
     for record in records:
         assert REQUIRED <= set(record)
         assert isinstance(record["converged"], bool) and record["switches"] >= 1
+        assert (record["paper_claim"] == "beyond the paper") == (record["switching_policy"] != "paper")
     with open(out / "results.csv") as f:
         rows = list(csv.DictReader(f))
-    assert len(rows) == 4 and REQUIRED <= set(rows[0])
+    assert len(rows) == 8 and REQUIRED <= set(rows[0])
     runs = np.load(out / "runs.npz")
     assert runs["pdsmc_300ms/eta"].shape == (2000, 6)
-    for name in ("fig5_phase_pd.png", "fig5_phase_pdsmc.png", "fig9_error_norm.png",
+    assert runs["pdsmc-predictive-tuned_900ms/eta"].shape == (2000, 6)
+    for name in ("fig5_phase_pd.png", "fig5_phase_pdsmc.png", "fig5_phase_pdsmc-predictive-tuned.png",
+                 "fig5_phase_pdsmc-rate-gate-tuned.png", "fig9_error_norm.png",
                  "timeseries_300ms.png", "timeseries_900ms.png"):
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
 
@@ -69,6 +75,14 @@ def test_simulate_command_plots_one_run(tmp_path):
     (("simulate", "--controller", "pid"), "controller"),
     (("simulate", "--seed", "-1", "--plot", ""), "seed"),
     (("sil", "--plot", "x.png"), "--log"),
+    (("sweep", "--variants", "pdsmc/bang-bang"), "switching_policy"),
+    (("sweep", "--variants", "pdsmc/paper/secret"), "gains"),
+    (("sweep", "--variants", "pdsmc/paper/tuned/x"), "LAW[/POLICY[/GAINS]]"),
+    (("simulate", "--switching-policy", "rate-gate", "--policy-option", "horizon=3", "--plot", ""),
+     "policy_options.horizon: is not an option of policy 'rate-gate'"),
+    (("simulate", "--switching-policy", "rate-gate", "--policy-option", "gate", "--plot", ""), "KEY=NUMBER"),
+    (("simulate", "--controller-failed", "0", "1", "2", "--plot", ""), "failed_thrusters"),
+    (("simulate", "--gains", "/nonexistent/g.json", "--plot", ""), "gains: cannot read"),
 ])
 def test_bad_cli_input_exits_2_with_a_message(args, message):
     proc = tturt_cli(*args)

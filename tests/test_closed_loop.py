@@ -12,8 +12,10 @@ EXP = tturt.SCENARIOS["experiment"]
 
 @pytest.fixture(scope="module")
 def paper_sweep():
-    """The default sweep, each run once for the whole module (about 0.3 s)."""
-    results = tturt.sweep("simulation", workers=2)
+    """The paper's sweep (PD and PD-SMC, the paper's rule and durations), each run once
+    for the whole module (about 0.3 s)."""
+    results = tturt.sweep("simulation", controllers=["pd", "pdsmc"], tilt_durations=tturt.PAPER_TILT_DURATIONS,
+                          workers=2)
     return {(r.case.controller, r.case.tilt_duration): r.result for r in results}
 
 

@@ -20,6 +20,13 @@ def make_controller(**overrides):
     return tturt.SwitchingController(params, tturt.VehicleParams())
 
 
+def at_rest(state):
+    """The measured tilt angle of a servo at rest where the controller left it: the
+    angle of the configuration in force (or, during a tilt, of its target: the tilt
+    gate does not apply while tilting, so any angle would do there)."""
+    return _core.configuration_angle(state.configuration)
+
+
 def dimless_vector(x=0.0, y=0.0, z=0.0, roll=0.0, pitch=0.0, yaw=0.0):
     return np.array([x, y, z, roll, pitch, yaw])
 
@@ -119,17 +126,17 @@ def test_tick_counting_of_a_tilt():
     eta, eta_d = pose_with_vertical_error()
     nu = np.zeros(6)
     start = 17
-    out = controller.step(state, start, eta, nu, eta_d)
+    out = controller.step(state, start, eta, nu, eta_d, at_rest(state))
     # Tilt decided at this tick: thrust zero from this tick on, target configuration reported.
     assert out.tilting and out.configuration == V and state.switches == 1
     assert out.alpha_command == pytest.approx(math.pi / 2)
     np.testing.assert_array_equal(out.thrust, np.zeros(4))
     assert state.tilt_end_tick == start + 30
     for tick in range(start + 1, start + 30):
-        out = controller.step(state, tick, eta, nu, eta_d)
+        out = controller.step(state, tick, eta, nu, eta_d, at_rest(state))
         assert out.tilting, tick
         np.testing.assert_array_equal(out.thrust, np.zeros(4))
-    out = controller.step(state, start + 30, eta, nu, eta_d)
+    out = controller.step(state, start + 30, eta, nu, eta_d, at_rest(state))  # servo arrived
     assert not out.tilting and out.configuration == V
     assert np.any(out.thrust != 0.0)
     assert state.switches == 1
@@ -139,13 +146,13 @@ def test_switching_logic_runs_again_when_a_tilt_ends():
     controller = make_controller(tilt_duration=0.1)
     state = tturt.ControllerState()
     eta, eta_d = pose_with_vertical_error()
-    controller.step(state, 0, eta, np.zeros(6), eta_d)
+    controller.step(state, 0, eta, np.zeros(6), eta_d, at_rest(state))
     assert state.configuration == V and state.tilting
     # The error moved to x while tilting: at the tilt's end a new tilt starts at once.
     eta_x = np.array([0.5, 0.0, 0.3, 0.0, 0.0, 0.0])
     for tick in range(1, 10):
-        assert controller.step(state, tick, eta_x, np.zeros(6), eta_d).tilting
-    out = controller.step(state, 10, eta_x, np.zeros(6), eta_d)
+        assert controller.step(state, tick, eta_x, np.zeros(6), eta_d, at_rest(state)).tilting
+    out = controller.step(state, 10, eta_x, np.zeros(6), eta_d, at_rest(state))
     assert out.tilting and out.configuration == H and state.switches == 2
     assert state.tilt_end_tick == 20
 
@@ -154,7 +161,8 @@ def test_instant_tilt_controls_in_the_same_tick():
     controller = make_controller(tilt_duration=0.0)
     state = tturt.ControllerState()
     eta, eta_d = pose_with_vertical_error()
-    out = controller.step(state, 0, eta, np.zeros(6), eta_d)
+    # An instant servo: already at the angle this tick commands (vertical).
+    out = controller.step(state, 0, eta, np.zeros(6), eta_d, _core.configuration_angle(V))
     assert not out.tilting and out.configuration == V and state.switches == 1
     assert np.any(out.thrust != 0.0)
 
@@ -164,7 +172,7 @@ def test_no_switch_without_a_larger_other_error():
     state = tturt.ControllerState()
     eta_d = np.array([0.2, 0.0, 0.1, 0.0, 0.0, 0.0])
     for tick in range(50):
-        out = controller.step(state, tick, np.zeros(6), np.zeros(6), eta_d)
+        out = controller.step(state, tick, np.zeros(6), np.zeros(6), eta_d, at_rest(state))
         assert out.configuration == H and not out.tilting
     assert state.switches == 0
 
@@ -204,7 +212,7 @@ def test_step_allocates_the_law_through_b_plus_j_transpose():
     eta = np.array([0.05, -0.02, 0.01, 3 * DEG, -2 * DEG, 4 * DEG])
     nu = np.array([0.01, 0.02, -0.01, 0.01, 0.0, -0.02])
     eta_d = np.array([0.3, 0.0, 0.0, 0.0, 0.0, 0.0])
-    out = controller.step(state, 0, eta, nu, eta_d)
+    out = controller.step(state, 0, eta, nu, eta_d, at_rest(state))
     assert out.configuration == H and not out.tilting
     e = tturt.SwitchingController.error(eta, eta_d)
     e_dot = -tturt.jacobian(eta) @ nu
@@ -212,3 +220,50 @@ def test_step_allocates_the_law_through_b_plus_j_transpose():
     np.testing.assert_allclose(out.tau_eta, tau_eta, rtol=1e-14)
     expected = np.linalg.pinv(tturt.thrust_matrix(0.0)) @ tturt.jacobian(eta).T @ tau_eta
     np.testing.assert_allclose(out.thrust, expected, rtol=1e-10, atol=1e-12)
+
+
+# --- output stage: thrust limit and tilt gate --------------------------------
+
+def test_output_stage_scales_to_max_thrust_keeping_direction():
+    eta = np.array([0.05, -0.02, 0.01, 3 * DEG, -2 * DEG, 4 * DEG])
+    eta_d = np.array([2.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    free = make_controller().step(tturt.ControllerState(), 0, eta, np.zeros(6), eta_d, 0.0)
+    assert np.max(np.abs(free.thrust)) > 5.0
+    limited = make_controller(max_thrust=5.0).step(tturt.ControllerState(), 0, eta, np.zeros(6), eta_d, 0.0)
+    assert np.max(np.abs(limited.thrust)) == pytest.approx(5.0, rel=1e-15)
+    np.testing.assert_allclose(limited.thrust, free.thrust * 5.0 / np.max(np.abs(free.thrust)), rtol=1e-15)
+    np.testing.assert_array_equal(limited.tau_eta, free.tau_eta)  # the law is unchanged
+
+
+@pytest.mark.parametrize("offset, gated", [
+    (0.0, False), (4.9 * DEG, False), (-4.9 * DEG, False), (5.1 * DEG, True), (-5.1 * DEG, True),
+    (90 * DEG, True), (math.nan, True),
+])
+def test_tilt_gate_outside_a_tilt(offset, gated):
+    controller = make_controller()
+    state = tturt.ControllerState()
+    eta_d = np.array([0.3, 0.0, 0.0, 0.0, 0.0, 0.0])  # horizontal wanted: no tilt
+    out = controller.step(state, 0, np.zeros(6), np.zeros(6), eta_d, 0.0 + offset)
+    assert out.configuration == H and not out.tilting
+    assert out.tilt_mismatch == gated
+    assert np.any(out.thrust != 0.0) != gated
+    assert np.any(out.tau_eta != 0.0)  # the law ran; only the output stage held the thrust
+
+
+def test_tilt_gate_threshold_is_max_tilt_error():
+    controller = make_controller(max_tilt_error=20 * DEG)
+    eta_d = np.array([0.3, 0.0, 0.0, 0.0, 0.0, 0.0])
+    out = controller.step(tturt.ControllerState(), 0, np.zeros(6), np.zeros(6), eta_d, 19 * DEG)
+    assert not out.tilt_mismatch and np.any(out.thrust != 0.0)
+    out = controller.step(tturt.ControllerState(), 0, np.zeros(6), np.zeros(6), eta_d, 21 * DEG)
+    assert out.tilt_mismatch and np.all(out.thrust == 0.0)
+
+
+def test_tilt_gate_is_not_applied_during_a_tilt():
+    controller = make_controller(tilt_duration=0.3)
+    state = tturt.ControllerState()
+    eta, eta_d = pose_with_vertical_error()
+    for tick, alpha in enumerate([0.0, 0.4, 1.0, 1.5]):  # the servo on its way up
+        out = controller.step(state, tick, eta, np.zeros(6), eta_d, alpha)
+        assert out.tilting and not out.tilt_mismatch
+        np.testing.assert_array_equal(out.thrust, np.zeros(4))  # thrust off: no tilt_control

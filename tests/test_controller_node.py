@@ -60,7 +60,9 @@ def test_no_thrust_until_both_a_state_and_a_set_point():
 
 def test_thrust_is_the_switching_controllers():
     """The node runs the same SwitchingController as the simulator, limited to max_thrust."""
-    node = make_node("[limits]\nmax_thrust = 1000.0\n[controller]\ntilt_duration = 0.0\n")
+    # The paper's rule on both sides (the daemon's default policy is another one).
+    node = make_node("[limits]\nmax_thrust = 1000.0\n[controller]\ntilt_duration = 0.0\n"
+                     "switching_policy = \"paper\"\n")
     params = tturt.ControllerParams()
     params.tilt_duration = 0.0
     reference = tturt.SwitchingController(params, tturt.VehicleParams())
@@ -71,9 +73,14 @@ def test_thrust_is_the_switching_controllers():
     for k in range(20):
         eta = np.array(SIM.eta0) + rng.normal(scale=0.05, size=6)
         nu = rng.normal(scale=0.05, size=6)
-        out = reference.step(ref_state, k, eta, nu, np.array(SIM.eta_d))
-        # An instant servo, already where this tick wants it (the tilt gate is tested below).
-        node.on_state_packet(state_packet(eta, nu, alpha=out.alpha_command), k * 10 * MS)
+        # An instant servo, already where this tick wants it (the tilt gate is tested below):
+        # with T_tilt = 0 and the paper's rule that is the configuration the rule wants now.
+        wanted = tturt.SwitchingController.wanted_configuration(
+            reference.dimensionless(tturt.SwitchingController.error(eta, np.array(SIM.eta_d))))
+        alpha = tturt._core.configuration_angle(wanted)
+        out = reference.step(ref_state, k, eta, nu, np.array(SIM.eta_d), alpha)
+        assert out.alpha_command == alpha and not out.tilt_mismatch
+        node.on_state_packet(state_packet(eta, nu, alpha=alpha), k * 10 * MS)
         cmd = tick(node, k * 10 * MS + 1)
         np.testing.assert_allclose(cmd.thrust, out.thrust, rtol=1e-12, atol=1e-12)
         assert cmd.configuration == int(out.configuration)
@@ -160,7 +167,7 @@ def test_set_points_outside_the_workspace_are_rejected(eta_d):
 
 
 def test_tilt_ticks_follow_the_rate():
-    node = make_node("[loop]\nrate = 200.0\n[controller]\ntilt_duration = 0.3\n")
+    node = make_node("[loop]\nrate = 200.0\n[controller]\ntilt_duration = 0.3\nswitching_policy = \"paper\"\n")
     node.on_setpoint_packet(setpoint_packet([0, 0, 0.5, 0, 0, 0]), 0)  # z error: vertical wanted
     node.on_state_packet(state_packet(np.zeros(6)), 0)
     commands = [tick(node, k * 5 * MS) for k in range(70)]

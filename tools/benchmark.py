@@ -8,8 +8,11 @@ Measures, in one run:
      bindings (dominated by per-call overhead, so no target);
   2. RK4 steps per second of the tests' pure-NumPy reference model
      (tests/reference_model.py, same arguments, a short t_end) and the C++/NumPy ratio;
-  3. wall time of the default sweep, tturt.sweep("simulation") (10 runs of 60 s
-     simulated), with workers=2 and workers=1, best of --sweep-repeats.
+  3. wall time of the paper's sweep (PD and PD-SMC with the paper's rule, its five tilt
+     durations: 10 runs of 60 s simulated), with workers=2 and workers=1, best of
+     --sweep-repeats, and of the default sweep (four variants, nine durations);
+  4. the switching policies' cost: one 60 s run per policy, and one predictive
+     evaluation (both rollouts) as run inside a control tick, per tilt duration.
 
 Each figure is printed against its target. This is a report, not a test: the exit
 status is 0 whatever the figures are. --json FILE also writes them as JSON.
@@ -100,8 +103,35 @@ def bench_numpy(t_end: float, repeats: int) -> dict:
     return {"t_end_s": t_end, "rk4_steps": steps, "best_wall_s": wall, "steps_per_s": steps / wall}
 
 
-def bench_sweep(workers: int, repeats: int) -> dict:
-    wall, results = best_of(repeats, lambda: tturt.sweep("simulation", workers=workers))
+def bench_policies(repeats: int) -> list:
+    scenario = tturt.SCENARIOS["simulation"]
+    rows = []
+    for tilt in (0.6, 1.5, 3.0):
+        run_ms = {}
+        for policy in tturt.simulation.SWITCHING_POLICIES:
+            wall, _ = best_of(repeats, lambda: tturt.simulate(scenario.eta0, scenario.eta_d, tilt_duration=tilt,
+                                                              switching_policy=policy))
+            run_ms[policy] = wall * 1e3
+        # One inline evaluation: a state where the rate gate proposes a switch.
+        params = tturt.ControllerParams()
+        params.policy = tturt.simulation.make_policy("predictive", None)
+        params.tilt_duration = tilt
+        controller = tturt.SwitchingController(params, tturt.VehicleParams())
+        eta, zero = np.array([0.0, 0.0, 0.3, 0.0, 0.0, 0.0]), np.zeros(6)
+
+        def evaluate(n=20):
+            for _ in range(n):
+                state = tturt.ControllerState()
+                controller.step(state, 0, eta, zero, zero, 0.0)
+            assert state.evaluations == 1
+        wall, _ = best_of(repeats, evaluate)
+        rows.append({"tilt_duration": tilt, "run_ms": run_ms, "evaluation_ms": wall / 20 * 1e3})
+    return rows
+
+
+def bench_sweep(workers: int, repeats: int, **kwargs) -> dict:
+    kwargs = kwargs or dict(controllers=["pd", "pdsmc"], tilt_durations=tturt.PAPER_TILT_DURATIONS)
+    wall, results = best_of(repeats, lambda: tturt.sweep("simulation", workers=workers, **kwargs))
     steps = sum(r.result.rk4_steps for r in results)
     return {"workers": workers, "runs": len(results), "rk4_steps": steps, "best_wall_s": wall,
             "steps_per_s": steps / wall}
@@ -162,7 +192,7 @@ def main(argv=None) -> int:
           f"{ref['steps_per_s']:,.0f} steps/s")
     print(f"   C++ / NumPy = {ratio:,.0f}x   target >= {TARGET_RATIO_VS_NUMPY:,.0f}x  [{verdict(ok)}]")
 
-    print(f"3. Default sweep (tturt.sweep('simulation')), best of {sweep_repeats}:")
+    print(f"3. The paper's sweep (PD, PD-SMC; 0.3-1.5 s), best of {sweep_repeats}:")
     report["sweep"] = []
     for workers in (2, 1):
         sw = bench_sweep(workers, sweep_repeats)
@@ -173,6 +203,17 @@ def main(argv=None) -> int:
               f"target < {TARGET_SWEEP_WALL_S:g} s  [{verdict(ok)}]")
     if cores < 2:
         print("   (only one usable core: workers=2 cannot run in parallel here)")
+    sw = bench_sweep(2, 1, variants=None)
+    report["default_sweep"] = sw
+    print(f"   default sweep (4 variants x 9 durations, workers=2): {sw['runs']} runs in {sw['best_wall_s']:.2f} s wall")
+
+    report["policies"] = bench_policies(repeats)
+    print("4. Switching policies: one 60 s run (paper scenario, best of "
+          f"{repeats}) and one predictive evaluation:")
+    for row in report["policies"]:
+        print(f"   T_tilt {row['tilt_duration']:g} s: " + ", ".join(
+            f"{name} {ms:.0f} ms" for name, ms in row["run_ms"].items())
+              + f"; one evaluation {row['evaluation_ms']:.2f} ms")
 
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=2) + "\n")

@@ -1,9 +1,14 @@
-"""Benchmark of the vehicle daemon: loop timing at 100 Hz and 1 kHz, compute per tick,
-and state-to-thrust latency over LCM loopback. A report, not a test (exit 0).
+"""Benchmark of the vehicle daemon: loop timing at 100 Hz and 1 kHz per switching policy,
+compute per tick, and state-to-thrust latency over LCM loopback. A report, not a test
+(exit 0). With the defaults (3 policies x 2 rates x 45 s, 20 s of latency) it takes
+about 5 minutes.
 
-1. Loop timing: a SIL run (tturt-sim + tturt-controller over udpm) at each rate for
-   --seconds; the controller's own status gives |wake-up - deadline| p50/p99/max,
-   deadline misses and the compute time of each tick (controller math + encoding).
+1. Loop timing: a SIL run (tturt-sim + tturt-controller over udpm) per --policies and
+   --rates for --seconds each, with --tilt-duration (default 2 s: the predictive policy's
+   rollouts grow with T_tilt, about 1 ms of CPU per evaluation at 2 s, spread over
+   max(1, round(rate / 100)) ticks); the controller's own status gives |wake-up - deadline|
+   p50/p99/max, deadline misses and the compute time of each tick (controller math +
+   encoding), p50/p99/max. A tick is late when its compute outruns the period.
 2. Latency: this script plays the vehicle against tturt-controller at 1 kHz. It
    phase-locks to the controller's ticks (thrust_command_t.utime is the tick's time on
    the host's monotonic clock) and publishes each state --lead us before the next tick;
@@ -30,18 +35,21 @@ from tturt import msgs
 from tturt.daemons import executable
 from tturt.sil import SilOptions, run_sil
 
-# The issue's targets, at 1 kHz.
+# The issue's targets, at 1 kHz (compute: of the plain controller, the paper's rule).
 TARGETS = {"period_error_p99_us": 100.0, "deadline_misses": 0, "compute_p99_us": 5.0, "latency_p99_us": 500.0}
+POLICIES = ("paper", "rate-gate", "predictive")
+RATES = (100.0, 1000.0)
 
 
-def loop_timing(rate: float, seconds: float, url: str) -> dict:
-    report = run_sil(SilOptions(duration=seconds, rate=rate, lcm_url=url))
-    return {k: report[k] for k in ("converged", "deadline_misses", "period_error_p50_us", "period_error_p99_us",
-                                   "period_error_max_us", "compute_p50_us", "compute_p99_us", "compute_max_us",
-                                   "controller_ticks")}
+def loop_timing(rate: float, seconds: float, url: str, policy: str, tilt_duration: float) -> dict:
+    report = run_sil(SilOptions(duration=seconds, rate=rate, lcm_url=url, switching_policy=policy,
+                                tilt_duration=tilt_duration))
+    return {k: report[k] for k in ("switching_policy", "tilt_duration", "converged", "switches", "deadline_misses",
+                                   "period_error_p50_us", "period_error_p99_us", "period_error_max_us",
+                                   "compute_p50_us", "compute_p99_us", "compute_max_us", "controller_ticks")}
 
 
-def latency(seconds: float, url: str, rate: float, lead_us: float) -> dict:
+def latency(seconds: float, url: str, rate: float, lead_us: float, policy: str) -> dict:
     lc = lcm.LCM(url)
     received: dict[int, float] = {}
     ticks: list[int] = []
@@ -59,7 +67,8 @@ def latency(seconds: float, url: str, rate: float, lead_us: float) -> dict:
     except (PermissionError, OSError):
         print("  (benchmark not permitted SCHED_FIFO: its own jitter is in the figures)")
     controller = subprocess.Popen([str(executable("tturt-controller")), "--lcm-url", url, "--rate", str(rate),
-                                   "--tilt-duration", "0", "--quiet"], stdout=subprocess.DEVNULL,
+                                   "--tilt-duration", "0", "--switching-policy", policy, "--quiet"],
+                                  stdout=subprocess.DEVNULL,
                                   stderr=subprocess.DEVNULL, start_new_session=True)
     sent: dict[int, float] = {}
     try:
@@ -102,49 +111,75 @@ def latency(seconds: float, url: str, rate: float, lead_us: float) -> dict:
             pass
     values = np.array([(received[u] - t) * 1e6 for u, t in sent.items() if u in received])
     lost = len(sent) - len(values)
-    return {"states": len(sent), "answered": len(values), "unanswered": lost, "lead_us": lead_us,
+    return {"switching_policy": policy, "states": len(sent), "answered": len(values), "unanswered": lost,
+            "lead_us": lead_us,
             "latency_p50_us": float(np.percentile(values, 50)), "latency_p99_us": float(np.percentile(values, 99)),
             "latency_max_us": float(values.max())}
 
 
 def main(argv=None) -> int:
+    from tturt.simulation import SWITCHING_POLICIES
+
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seconds", type=float, default=60.0, help="per loop-timing run (default: 60)")
-    parser.add_argument("--latency-seconds", type=float, default=20.0)
+    parser.add_argument("--seconds", type=float, default=45.0, help="per loop-timing run (default: 45)")
+    parser.add_argument("--policies", nargs="+", choices=list(SWITCHING_POLICIES), default=list(POLICIES),
+                        metavar="NAME", help="switching policies (default: %(default)s)")
+    parser.add_argument("--rates", nargs="+", type=float, default=list(RATES), metavar="HZ",
+                        help="controller rates (default: %(default)s)")
+    parser.add_argument("--tilt-duration", type=float, default=2.0, help="s, of the SIL runs (default: 2)")
+    parser.add_argument("--latency-seconds", type=float, default=20.0, help="0: no latency run (default: 20)")
+    parser.add_argument("--latency-policy", choices=list(SWITCHING_POLICIES), default="predictive", metavar="NAME",
+                        help="switching policy of the latency run (default: %(default)s)")
     parser.add_argument("--lead", type=float, default=200.0, help="us before the tick a state is sent")
     parser.add_argument("--lcm-url", default="udpm://239.255.76.67:7671?ttl=0")
     parser.add_argument("--json", metavar="FILE")
     args = parser.parse_args(argv)
 
-    results = {}
-    for rate in (100.0, 1000.0):
-        print(f"loop timing at {rate:g} Hz for {args.seconds:g} s (SIL) ...", flush=True)
-        results[f"loop_{rate:g}hz"] = r = loop_timing(rate, args.seconds, args.lcm_url)
-        print(f"  period error p50 {r['period_error_p50_us']:.0f} us, p99 {r['period_error_p99_us']:.0f} us, "
-              f"max {r['period_error_max_us']:.0f} us; deadline misses {r['deadline_misses']}; "
-              f"compute p50 {r['compute_p50_us']:.2f} us, p99 {r['compute_p99_us']:.2f} us; "
-              f"{r['controller_ticks']} ticks", flush=True)
-    print(f"state-to-thrust latency at 1 kHz for {args.latency_seconds:g} s, states {args.lead:g} us before "
-          "each tick ...", flush=True)
-    results["latency"] = lat = latency(args.latency_seconds, args.lcm_url, 1000.0, args.lead)
-    print(f"  p50 {lat['latency_p50_us']:.0f} us, p99 {lat['latency_p99_us']:.0f} us, max {lat['latency_max_us']:.0f} us "
-          f"({lat['answered']} of {lat['states']} states answered)")
+    results = {"loop": []}
+    checks = []
+    for policy in args.policies:
+        for rate in args.rates:
+            print(f"{policy} at {rate:g} Hz, T_tilt {args.tilt_duration:g} s, for {args.seconds:g} s (SIL) ...",
+                  flush=True)
+            r = loop_timing(rate, args.seconds, args.lcm_url, policy, args.tilt_duration)
+            r["rate"] = rate
+            results["loop"].append(r)
+            print(f"  compute p50 {r['compute_p50_us']:.2f} us, p99 {r['compute_p99_us']:.2f} us, "
+                  f"max {r['compute_max_us']:.0f} us; deadline misses {r['deadline_misses']}; "
+                  f"period error p50 {r['period_error_p50_us']:.0f} us, p99 {r['period_error_p99_us']:.0f} us, "
+                  f"max {r['period_error_max_us']:.0f} us; {r['controller_ticks']} ticks, {r['switches']} switches, "
+                  f"{'converged' if r['converged'] else 'not converged'}", flush=True)
+            period_us = 1e6 / rate
+            checks.append((f"{policy} {rate:g} Hz: compute max < period ({period_us:g} us)", r["compute_max_us"],
+                           r["compute_max_us"] < period_us))
+            checks.append((f"{policy} {rate:g} Hz: {TARGETS['deadline_misses']} deadline misses",
+                           r["deadline_misses"], r["deadline_misses"] <= TARGETS["deadline_misses"]))
+            if rate == 1000.0:
+                checks.append((f"{policy} 1 kHz: period error p99 < {TARGETS['period_error_p99_us']:g} us",
+                               r["period_error_p99_us"], r["period_error_p99_us"] < TARGETS["period_error_p99_us"]))
+                if policy == "paper":
+                    checks.append((f"paper 1 kHz: compute p99 < {TARGETS['compute_p99_us']:g} us",
+                                   r["compute_p99_us"], r["compute_p99_us"] < TARGETS["compute_p99_us"]))
+    if args.latency_seconds > 0:
+        print(f"state-to-thrust latency at 1 kHz ({args.latency_policy}) for {args.latency_seconds:g} s, states "
+              f"{args.lead:g} us before each tick ...", flush=True)
+        results["latency"] = lat = latency(args.latency_seconds, args.lcm_url, 1000.0, args.lead,
+                                           args.latency_policy)
+        print(f"  p50 {lat['latency_p50_us']:.0f} us, p99 {lat['latency_p99_us']:.0f} us, "
+              f"max {lat['latency_max_us']:.0f} us ({lat['answered']} of {lat['states']} states answered)")
+        checks.append((f"state-to-thrust latency p99 < {TARGETS['latency_p99_us']:g} us", lat["latency_p99_us"],
+                       lat["latency_p99_us"] < TARGETS["latency_p99_us"]))
 
-    one_k = results["loop_1000hz"]
-    t = TARGETS
-    checks = [
-        (f"1 kHz period error p99 < {t['period_error_p99_us']:g} us", one_k["period_error_p99_us"],
-         one_k["period_error_p99_us"] < t["period_error_p99_us"]),
-        (f"1 kHz: at most {t['deadline_misses']} deadline misses", one_k["deadline_misses"],
-         one_k["deadline_misses"] <= t["deadline_misses"]),
-        (f"compute < {t['compute_p99_us']:g} us per tick (p99 at 1 kHz)", one_k["compute_p99_us"],
-         one_k["compute_p99_us"] < t["compute_p99_us"]),
-        (f"state-to-thrust latency p99 < {t['latency_p99_us']:g} us", lat["latency_p99_us"],
-         lat["latency_p99_us"] < t["latency_p99_us"]),
-    ]
+    print()
+    print(f"  {'policy':12s} {'rate':>6s} {'compute p50':>12s} {'p99':>9s} {'max':>9s} {'misses':>7s} "
+          f"{'period err p99':>15s}  converged")
+    for r in results["loop"]:
+        print(f"  {r['switching_policy']:12s} {r['rate']:6g} {r['compute_p50_us']:9.2f} us {r['compute_p99_us']:6.1f} us "
+              f"{r['compute_max_us']:6.0f} us {r['deadline_misses']:7d} {r['period_error_p99_us']:12.0f} us  "
+              f"{'yes' if r['converged'] else 'no'}")
     print()
     for name, value, ok in checks:
-        print(f"  {name:42s} {value:10.2f}   [{'PASS' if ok else 'MISS'}]")
+        print(f"  {name:52s} {value:10.2f}   [{'PASS' if ok else 'MISS'}]")
     if args.json:
         with open(args.json, "w") as f:
             json.dump(results, f, indent=2)

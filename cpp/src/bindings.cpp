@@ -4,7 +4,9 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "tturt/allocator.hpp"
 #include "tturt/controller.hpp"
+#include "tturt/policy.hpp"
 #include "tturt/plant.hpp"
 #include "tturt/simulator.hpp"
 #include "tturt/thrusters.hpp"
@@ -98,26 +100,78 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("p", &Gains::p)
       .def_readwrite("lambda_", &Gains::lambda)
       .def_readwrite("a", &Gains::a);
+  py::enum_<SwitchingPolicy>(m, "SwitchingPolicy", "When to leave a configuration (policy.hpp).")
+      .value("PAPER", SwitchingPolicy::kPaper)
+      .value("HYSTERESIS", SwitchingPolicy::kHysteresis)
+      .value("DWELL", SwitchingPolicy::kDwell)
+      .value("RATE_GATE", SwitchingPolicy::kRateGate)
+      .value("PREDICTIVE", SwitchingPolicy::kPredictive);
+  py::class_<PolicyParams>(m, "PolicyParams", "A switching policy and its options (set them with set_option).")
+      .def(py::init<>())
+      .def_readwrite("kind", &PolicyParams::kind)
+      .def("set_option", &SetPolicyOption, py::arg("key"), py::arg("value"),
+           "Sets an option of the chosen policy; ValueError if it is not one of its options or out of range.")
+      .def("option", [](const PolicyParams& p, const std::string& key) {
+        for (const PolicyOption& o : PolicyInfoOf(p.kind).options)
+          if (key == o.name) return p.*o.field;
+        throw std::invalid_argument("policy_options." + key + ": not an option of this policy");
+      }, py::arg("key"))
+      .def("validate", &PolicyParams::Validate);
+  m.def("switching_policies", [] {
+    // The registry as plain data: name, doc and each option's name, unit, doc and default.
+    py::list out;
+    const PolicyParams defaults;
+    for (const PolicyInfo& info : SwitchingPolicies()) {
+      py::list options;
+      for (const PolicyOption& o : info.options)
+        options.append(py::dict(py::arg("name") = o.name, py::arg("unit") = o.unit, py::arg("doc") = o.doc,
+                                py::arg("default") = defaults.*o.field,
+                                py::arg("whole") = o.bound == PolicyOption::kWhole));
+      out.append(py::dict(py::arg("name") = info.name, py::arg("kind") = info.kind, py::arg("doc") = info.doc,
+                          py::arg("options") = options));
+    }
+    return out;
+  }, "The registry of switching policies: [{name, kind, doc, options: [{name, unit, doc, default, whole}]}].");
+  m.def("policy_by_name", &PolicyByName, py::arg("name"));
+  m.def("paper_rule", &PaperRule, py::arg("dimless"), "Horizontal if max(d_x, d_y, d_psi) >= max(d_z, d_phi, d_theta).");
+  py::class_<Allocator>(m, "Allocator", "B_w(alpha)^+ J^T of the working thrusters.")
+      .def(py::init<double, double, const ThrusterSet&>(), py::arg("width") = 0.326, py::arg("length") = 0.755,
+           py::arg("failed") = ThrusterSet{})
+      .def("allocate", &Allocator::Allocate, py::arg("alpha"), py::arg("eta"), py::arg("tau_eta"))
+      .def("pseudo_inverse", py::overload_cast<double>(&Allocator::PseudoInverse, py::const_), py::arg("alpha"))
+      .def_property_readonly("failed", &Allocator::failed)
+      .def_property_readonly_static("weak_singular_value", [](py::object) { return Allocator::kWeakSingularValue; });
   py::class_<ControllerParams>(m, "ControllerParams")
       .def(py::init<>())
       .def_readwrite("law", &ControllerParams::law)
       .def_readwrite("switching_function", &ControllerParams::switching_function)
       .def_readwrite("gains", &ControllerParams::gains)
+      .def_readwrite("policy", &ControllerParams::policy)
+      .def_readwrite("tilt_control", &ControllerParams::tilt_control, "control through B(alpha)^+ while tilting")
+      .def_readwrite("failed_thrusters", &ControllerParams::failed_thrusters, "4 bools: not allocated")
       .def_readwrite("tilt_duration", &ControllerParams::tilt_duration, "s")
       .def_readwrite("control_period", &ControllerParams::control_period, "s")
       .def_readwrite("position_reference", &ControllerParams::position_reference, "m")
       .def_readwrite("angle_reference", &ControllerParams::angle_reference, "rad")
+      .def_readwrite("max_thrust", &ControllerParams::max_thrust, "output stage, N per thruster (inf: none)")
+      .def_readwrite("max_tilt_error", &ControllerParams::max_tilt_error, "output stage tilt gate, rad")
       .def("validate", &ControllerParams::Validate, py::arg("model"));
   py::class_<ControllerState>(m, "ControllerState")
       .def(py::init<>())
       .def_readwrite("configuration", &ControllerState::configuration)
       .def_readwrite("tilting", &ControllerState::tilting)
       .def_readwrite("tilt_end_tick", &ControllerState::tilt_end_tick)
-      .def_readwrite("switches", &ControllerState::switches);
+      .def_readwrite("switches", &ControllerState::switches)
+      .def_readwrite("arrival_tick", &ControllerState::arrival_tick)
+      .def_readwrite("hold_until_tick", &ControllerState::hold_until_tick)
+      .def_property_readonly("evaluations", [](const ControllerState& s) { return s.prediction.evaluations; },
+                             "predictive evaluations completed")
+      .def_property_readonly("evaluating", [](const ControllerState& s) { return s.prediction.running; });
   py::class_<ControllerOutput>(m, "ControllerOutput")
       .def_readonly("thrust", &ControllerOutput::thrust)
       .def_readonly("configuration", &ControllerOutput::configuration)
       .def_readonly("tilting", &ControllerOutput::tilting)
+      .def_readonly("tilt_mismatch", &ControllerOutput::tilt_mismatch)
       .def_readonly("alpha_command", &ControllerOutput::alpha_command)
       .def_readonly("error", &ControllerOutput::error)
       .def_readonly("dimless", &ControllerOutput::dimless)
@@ -125,7 +179,7 @@ PYBIND11_MODULE(_core, m) {
   py::class_<SwitchingController>(m, "SwitchingController", "Switching PD / PD-SMC (validated at construction).")
       .def(py::init<const ControllerParams&, const VehicleParams&>(), py::arg("params"), py::arg("model"))
       .def("step", &SwitchingController::Step, py::arg("state"), py::arg("tick"), py::arg("eta"), py::arg("nu"),
-           py::arg("eta_d"), "One control tick; updates state.")
+           py::arg("eta_d"), py::arg("alpha"), "One control tick at the measured tilt angle alpha; updates state.")
       .def_property_readonly("tilt_ticks", &SwitchingController::tilt_ticks)
       .def_property_readonly("params", &SwitchingController::params)
       .def_static("error", &SwitchingController::Error, py::arg("eta"), py::arg("eta_d"))

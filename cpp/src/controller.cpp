@@ -1,23 +1,21 @@
 #include "tturt/controller.hpp"
 
-#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 
+#include "tturt/thrusters.hpp"
 #include "validate.hpp"
 
 namespace tturt {
 
-Gains Gains::Table1() {
-  // Table 1 is given as x, y, yaw | z, roll, pitch; stored here in eta order.
-  Gains g;
-  g.kp << 44.46, 150.35, 40.39, 5.16, 43.43, 11.40;
-  g.kd << 439.86, 996.01, 103.06, 3.14, 41.11, 60.85;
-  g.p << 41.63, 40.94, 58.45, 2.78, 3.62, 7.91;
-  g.lambda << 0.95, 0.95, 0.44, 0.47, 0.30, 0.94;
-  g.a << 15.49, 13.28, 1.87, 5.49, 3.04, 1.95;
-  return g;
+namespace {
+
+// Whole ticks in a duration, rounding up (tolerance 1e-9 on the ratio).
+std::int64_t CeilTicks(double duration, double period) {
+  return std::max<std::int64_t>(0, static_cast<std::int64_t>(std::ceil(duration / period - 1e-9)));
 }
+
+}  // namespace
 
 void ControllerParams::Validate(const VehicleParams& model) const {
   model.Validate();
@@ -34,18 +32,23 @@ void ControllerParams::Validate(const VehicleParams& model) const {
     if (!(margin > 0.0))
       detail::Fail("gains.kd" + suffix,
                    "breaks the stability condition Kd - Lambda*M > 0 (paper eq. 18): Kd = " +
-                       std::to_string(gains.kd(i)) + ", Lambda*M = " +
-                       std::to_string(gains.lambda(i) * model.mass(i)));
+                       detail::Num(gains.kd(i)) + ", Lambda*M = " + detail::Num(gains.lambda(i) * model.mass(i)));
   }
   detail::RequireNonNegative("tilt_duration", tilt_duration);
   if (tilt_duration > kMaxTiltDuration)
-    detail::Fail("tilt_duration", "must be <= " + std::to_string(kMaxTiltDuration) + " s, got " +
-                                      std::to_string(tilt_duration));
+    detail::Fail("tilt_duration", "must be <= " + detail::Num(kMaxTiltDuration) + " s, got " +
+                                      detail::Num(tilt_duration));
   detail::RequirePositive("control_period", control_period);
   if (tilt_duration / control_period > 1e9)
     detail::Fail("control_period", "too short for the tilt duration (more than 1e9 ticks per tilt)");
   detail::RequirePositive("position_reference", position_reference);
   detail::RequirePositive("angle_reference", angle_reference);
+  if (std::isnan(max_thrust) || !(max_thrust > 0.0))
+    detail::Fail("max_thrust", "must be > 0 (inf for no limit), got " + detail::Num(max_thrust));
+  detail::RequirePositive("max_tilt_error", max_tilt_error);
+  policy.Validate();
+  if (policy.kind == SwitchingPolicy::kPredictive && policy.rollout_step > control_period * 1e6)
+    detail::Fail("policy_options.rollout_step", "must be <= 1e6 control periods");
 }
 
 double WrapAngle(double angle) {
@@ -54,35 +57,66 @@ double WrapAngle(double angle) {
   return w;
 }
 
-double SwitchingFunctionValue(SwitchingFunction kind, double s, double a) {
-  switch (kind) {
-    case SwitchingFunction::kSigmoid:
-      return 2.0 / (1.0 + std::exp(-a * s)) - 1.0;
-    case SwitchingFunction::kSign:
-      return static_cast<double>((s > 0.0) - (s < 0.0));
-    case SwitchingFunction::kSaturation:
-      return std::clamp(a * s, -1.0, 1.0);
+// The predictive policy's model of the closed loop: the same law, allocator and output
+// stage with the rate gate for a rule, ticking at rollout_step, against a Plant of the
+// controller's nominal vehicle (no disturbance: the controller cannot know it).
+struct SwitchingController::Rollout {
+  SwitchingController controller;
+  Plant plant;
+  std::int64_t horizon_ticks;  // per branch
+  std::int64_t stay_ticks;
+  std::int64_t steps_per_tick;  // rollout ticks per control tick, both branches together
+
+  static ControllerParams InnerParams(const ControllerParams& p) {
+    ControllerParams inner = p;
+    inner.policy.kind = SwitchingPolicy::kRateGate;
+    inner.control_period = p.policy.rollout_step;
+    return inner;
   }
-  return 0.0;
-}
+  static PlantParams ModelPlant(const ControllerParams& p, const VehicleParams& model) {
+    PlantParams plant;
+    plant.vehicle = model;
+    plant.thrusters.failed = p.failed_thrusters;
+    plant.thrusters.max_thrust = p.max_thrust;
+    plant.servo.tilt_duration = p.tilt_duration;
+    return plant;
+  }
+  Rollout(const ControllerParams& p, const VehicleParams& model)
+      : controller(InnerParams(p), model),
+        plant(ModelPlant(p, model)),
+        horizon_ticks(std::max<std::int64_t>(1, CeilTicks(p.tilt_duration + p.policy.horizon, p.policy.rollout_step))),
+        stay_ticks(std::llround(p.policy.stay / p.policy.rollout_step)),
+        steps_per_tick((2 * horizon_ticks + static_cast<std::int64_t>(p.policy.spread_ticks) - 1) /
+                       static_cast<std::int64_t>(p.policy.spread_ticks)) {}
+
+  // Up to `budget` rollout ticks of branch b; returns the ticks done.
+  std::int64_t Advance(RolloutBranch& b, std::int64_t budget, const Vector6& eta_d) const {
+    const double h = controller.params().control_period;
+    std::int64_t done = 0;
+    for (; done < budget && b.tick < horizon_ticks && std::isfinite(b.cost); ++done, ++b.tick) {
+      const double t = static_cast<double>(b.tick) * h;
+      PlantState& s = b.plant;
+      const ControllerOutput out =
+          controller.StepSwitching(b.control, nullptr, b.tick, s.eta, s.nu, eta_d, plant.TiltAngle(s, t));
+      plant.CommandTilt(s, out.alpha_command, t);
+      b.cost += out.dimless.norm();
+      plant.Step(s, out.thrust, t, h);
+      if (!Plant::Healthy(s)) b.cost = std::numeric_limits<double>::infinity();
+    }
+    return done;
+  }
+};
 
 SwitchingController::SwitchingController(const ControllerParams& params, const VehicleParams& model)
-    : params_(params) {
-  params_.Validate(model);
+    : params_((params.Validate(model), params)),
+      model_(model),
+      tilt_ticks_(CeilTicks(params.tilt_duration, params.control_period)),
+      allocator_(model.width, model.length, params.failed_thrusters) {
   reference_ << params_.position_reference, params_.position_reference, params_.position_reference,
       params_.angle_reference, params_.angle_reference, params_.angle_reference;
-  tilt_ticks_ = static_cast<std::int64_t>(std::ceil(params_.tilt_duration / params_.control_period - 1e-9));
-  tilt_ticks_ = std::max<std::int64_t>(tilt_ticks_, 0);
-  for (Configuration c : {Configuration::kHorizontal, Configuration::kVertical}) {
-    const Matrix64 b = ThrustMatrix(ConfigurationAngle(c), model.width, model.length);
-    // B has rank 3 in either configuration: an SVD pseudoinverse, done once.
-    Eigen::JacobiSVD<Matrix64> svd(b, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    const double tol = 1e-10 * svd.singularValues()(0);
-    Eigen::Matrix<double, 4, 1> inv = Eigen::Matrix<double, 4, 1>::Zero();
-    for (int i = 0; i < 4; ++i)
-      if (svd.singularValues()(i) > tol) inv(i) = 1.0 / svd.singularValues()(i);
-    pinv_[static_cast<int>(c)] =
-        svd.matrixV() * inv.asDiagonal() * svd.matrixU().leftCols<4>().transpose();
+  if (params_.policy.kind == SwitchingPolicy::kPredictive) {
+    period_ticks_ = std::max<std::int64_t>(1, std::llround(params_.policy.period / params_.control_period));
+    rollout_ = std::make_shared<const Rollout>(params_, model_);
   }
 }
 
@@ -96,57 +130,100 @@ Vector6 SwitchingController::Dimensionless(const Vector6& error) const {
   return error.cwiseAbs().cwiseQuotient(reference_);
 }
 
-Configuration SwitchingController::WantedConfiguration(const Vector6& d) {
-  const double horizontal = std::max({d(kX), d(kY), d(kYaw)});
-  const double vertical = std::max({d(kZ), d(kRoll), d(kPitch)});
-  return horizontal >= vertical ? Configuration::kHorizontal : Configuration::kVertical;
-}
-
 Vector6 SwitchingController::ControlForce(Configuration configuration, const Vector6& e,
                                           const Vector6& e_dot) const {
-  static constexpr int kActive[2][3] = {{kX, kY, kYaw}, {kZ, kRoll, kPitch}};
-  const Gains& g = params_.gains;
-  Vector6 tau = Vector6::Zero();
-  for (int i : kActive[static_cast<int>(configuration)]) {
-    tau(i) = g.kp(i) * e(i) + g.kd(i) * e_dot(i);
-    if (params_.law == ControlLaw::kPDSMC) {
-      const double s = e_dot(i) + g.lambda(i) * e(i);
-      tau(i) += g.p(i) * SwitchingFunctionValue(params_.switching_function, s, g.a(i));
-    }
-  }
-  return tau;
+  return tturt::ControlForce(params_.Law(), ConfigurationDofs(configuration), e, e_dot);
 }
 
 Vector4 SwitchingController::Allocate(Configuration configuration, const Vector6& eta,
                                       const Vector6& tau_eta) const {
-  return pinv_[static_cast<int>(configuration)] * (Jacobian(eta).transpose() * tau_eta);
+  return allocator_.Allocate(ConfigurationAngle(configuration), eta, tau_eta);
 }
 
-ControllerOutput SwitchingController::Step(ControllerState& state, std::int64_t tick,
-                                           const Vector6& eta, const Vector6& nu,
-                                           const Vector6& eta_d) const {
+bool SwitchingController::Predict(PredictionState& p, const SwitchingState& state, bool due, std::int64_t tick,
+                                  const Vector6& eta, const Vector6& nu, const Vector6& eta_d) const {
+  const Rollout& r = *rollout_;
+  if (!p.running) {
+    if (!due || tick < p.next_tick) return false;
+    // Both branches start from the measured state, servo at rest in the configuration.
+    const double alpha = ConfigurationAngle(state.configuration);
+    for (RolloutBranch& b : p.branch) {
+      b = RolloutBranch{};
+      b.plant.eta = eta;
+      b.plant.nu = nu;
+      b.plant.servo.alpha_start = b.plant.servo.alpha_end = alpha;
+      b.control.configuration = state.configuration;
+    }
+    SwitchingState& now = p.branch[0].control;  // switch now: the tilt starts at rollout tick 0
+    now.configuration = Other(state.configuration);
+    now.tilting = r.controller.tilt_ticks() > 0;
+    now.tilt_end_tick = r.controller.tilt_ticks();
+    now.switches = 1;
+    p.branch[1].control.hold_until_tick = r.stay_ticks;  // stay, then the rate gate
+    p.running = true;
+    p.start_tick = tick;
+  }
+  std::int64_t budget = r.steps_per_tick;
+  for (RolloutBranch& b : p.branch) budget -= r.Advance(b, budget, eta_d);
+  const auto finished = [&](const RolloutBranch& b) { return b.tick >= r.horizon_ticks || !std::isfinite(b.cost); };
+  if (!finished(p.branch[0]) || !finished(p.branch[1])) return false;
+  p.running = false;
+  p.next_tick = p.start_tick + period_ticks_;
+  ++p.evaluations;
+  return p.branch[0].cost < p.branch[1].cost;
+}
+
+ControllerOutput SwitchingController::StepSwitching(SwitchingState& state, PredictionState* prediction,
+                                                    std::int64_t tick, const Vector6& eta, const Vector6& nu,
+                                                    const Vector6& eta_d, double alpha) const {
   ControllerOutput out;
   out.error = Error(eta, eta_d);
   out.dimless = Dimensionless(out.error);
-  if (state.tilting && tick >= state.tilt_end_tick) state.tilting = false;
-  if (!state.tilting) {
-    const Configuration wanted = WantedConfiguration(out.dimless);
-    if (wanted != state.configuration) {
-      state.configuration = wanted;
+  const Vector6 e_dot = -EtaDot(eta, nu);
+  bool switched = false;
+  if (state.tilting && tick >= state.tilt_end_tick) {
+    state.tilting = false;
+    state.arrival_tick = tick;
+  }
+  if (!state.tilting && tick >= state.hold_until_tick) {
+    const SwitchingContext context{state.configuration, out.dimless, e_dot.cwiseAbs().cwiseQuotient(reference_),
+                                   params_.tilt_duration, tick - state.arrival_tick, params_.control_period};
+    bool leave = RuleWantsSwitch(params_.policy, context);
+    if (params_.policy.kind == SwitchingPolicy::kPredictive)
+      leave = prediction != nullptr && Predict(*prediction, state, leave, tick, eta, nu, eta_d);
+    if (leave) {
+      switched = true;
+      state.configuration = Other(state.configuration);
       ++state.switches;
       state.tilting = tilt_ticks_ > 0;  // an instant tilt controls in this very tick
       state.tilt_end_tick = tick + tilt_ticks_;
+      if (!state.tilting) state.arrival_tick = tick;
     }
   }
   out.configuration = state.configuration;
   out.tilting = state.tilting;
   out.alpha_command = ConfigurationAngle(state.configuration);
+  Vector4 f = Vector4::Zero();
   if (!state.tilting) {
-    const Vector6 e_dot = -EtaDot(eta, nu);
     out.tau_eta = ControlForce(state.configuration, out.error, e_dot);
-    out.thrust = Allocate(state.configuration, eta, out.tau_eta);
+    f = allocator_.Allocate(out.alpha_command, eta, out.tau_eta);
+  } else if (params_.tilt_control) {
+    out.tau_eta = tturt::ControlForce(params_.Law(), AllDofs(), out.error, e_dot);
+    f = allocator_.Allocate(alpha, eta, out.tau_eta);
   }
+  // Output stage. The tilt gate: thrust only where the thrusters really point. An instant
+  // tilt (T_tilt = 0) is a servo that is there at once: the angle measured before this
+  // tick's switch is not held against it.
+  const bool instant_switch = switched && !state.tilting;
+  out.tilt_mismatch = !state.tilting && !instant_switch &&
+                      !(std::abs(alpha - out.alpha_command) <= params_.max_tilt_error);
+  out.thrust = out.tilt_mismatch ? Vector4::Zero() : SaturateThrust(f, params_.max_thrust);
   return out;
+}
+
+ControllerOutput SwitchingController::Step(ControllerState& state, std::int64_t tick, const Vector6& eta,
+                                           const Vector6& nu, const Vector6& eta_d, double alpha) const {
+  return StepSwitching(state, &state.prediction, tick, eta, nu, eta_d, alpha);
 }
 
 }  // namespace tturt

@@ -9,6 +9,7 @@
 #include "tturt/node/controller_node.hpp"
 #include "tturt/node/sim_node.hpp"
 #include "tturt/node/translators.hpp"
+#include "tturt/policy.hpp"
 
 namespace py = pybind11;
 using namespace tturt;
@@ -30,6 +31,16 @@ Msg FromBytes(const py::bytes& data, const char* type) {
   return msg;
 }
 
+// A policy given by its registry name (None: no override); ConfigError for a bad name.
+std::optional<SwitchingPolicy> PolicyOverride(const std::optional<std::string>& name) {
+  if (!name) return std::nullopt;
+  try {
+    return PolicyByName(*name);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(e.what());
+  }
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_node, m) {
@@ -37,9 +48,16 @@ PYBIND11_MODULE(_node, m) {
   py::register_exception<ConfigError>(m, "ConfigError", PyExc_ValueError);
 
   // --- config ---------------------------------------------------------------
-  m.def("parse_controller_config", &ParseControllerConfig, py::arg("text"), py::arg("source") = "<config>",
-        "Parses TOML text over the defaults and validates it; raises ConfigError (a ValueError).");
-  m.def("load_controller_config", &LoadControllerConfig, py::arg("path"));
+  m.def("parse_controller_config", [](const std::string& text, const std::string& source,
+                                      const std::optional<std::string>& switching_policy) {
+    return ParseControllerConfig(text, source, PolicyOverride(switching_policy));
+  }, py::arg("text"), py::arg("source") = "<config>", py::arg("switching_policy") = py::none(),
+        "Parses TOML text over the defaults and validates it; raises ConfigError (a ValueError). "
+        "switching_policy: a registry name overriding [controller] switching_policy, as "
+        "tturt-controller --switching-policy does.");
+  m.def("load_controller_config", [](const std::string& path, const std::optional<std::string>& switching_policy) {
+    return LoadControllerConfig(path, PolicyOverride(switching_policy));
+  }, py::arg("path"), py::arg("switching_policy") = py::none());
   m.def("format_controller_config", &FormatControllerConfig, py::arg("config"));
   m.def("default_controller_config", [] {
     ControllerNodeConfig c;
@@ -57,6 +75,24 @@ PYBIND11_MODULE(_node, m) {
       .def_property_readonly("kp", [](const ControllerNodeConfig& c) { return c.controller.gains.kp; })
       .def_property_readonly("max_thrust", [](const ControllerNodeConfig& c) { return c.limits.max_thrust; })
       .def_property_readonly("state_timeout", [](const ControllerNodeConfig& c) { return c.limits.state_timeout; })
+      .def_property_readonly("switching_policy", [](const ControllerNodeConfig& c) {
+        return std::string(PolicyInfoOf(c.controller.policy.kind).name);
+      }, "the registry name of the switching policy")
+      .def_property_readonly("policy_options", [](const ControllerNodeConfig& c) {
+        py::dict options;  // the chosen policy's options, in registry order
+        for (const PolicyOption& o : PolicyInfoOf(c.controller.policy.kind).options)
+          options[o.name] = c.controller.policy.*o.field;
+        return options;
+      }, "{option: value} of the chosen policy (spread_ticks as resolved for the rate)")
+      .def_readonly("spread_ticks_from_rate", &ControllerNodeConfig::spread_ticks_from_rate,
+                    "True when [policy] spread_ticks is not set: max(1, round(rate / 100))")
+      .def_property_readonly("tilt_control", [](const ControllerNodeConfig& c) { return c.controller.tilt_control; })
+      .def_property_readonly("failed_thrusters", [](const ControllerNodeConfig& c) {
+        std::vector<int> failed;
+        for (int k = 0; k < 4; ++k)
+          if (c.controller.failed_thrusters[static_cast<size_t>(k)]) failed.push_back(k);
+        return failed;
+      }, "indices 0..3 the allocator leaves out")
       .def_property_readonly("channels", [](const ControllerNodeConfig& c) {
         return py::dict(py::arg("state") = c.channels.state, py::arg("setpoint") = c.channels.setpoint,
                         py::arg("thrust") = c.channels.thrust, py::arg("status") = c.channels.status);

@@ -18,8 +18,8 @@ std::int64_t WholeTicks(const char* field, double duration, double period) {
   const double ratio = duration / period;
   const double whole = std::round(ratio);
   if (std::abs(ratio - whole) > 1e-9 * std::max(1.0, whole))
-    detail::Fail(field, "must be a whole multiple of " + std::to_string(period) + " s, got " +
-                            std::to_string(duration));
+    detail::Fail(field, "must be a whole multiple of " + detail::Num(period) + " s, got " +
+                            detail::Num(duration));
   return static_cast<std::int64_t>(whole);
 }
 
@@ -69,14 +69,16 @@ SimulationLog Simulate(const PlantParams& plant_params, const SwitchingControlle
         nu_m(i) += sim.noise.nu_std(i) * normal(rng);
       }
     }
-    const ControllerOutput out = controller.Step(cstate, k, eta_m, nu_m, eta_d);
+    // The servo angle is measured exactly (only eta and nu are noisy).
+    const double alpha = plant.TiltAngle(state, t);
+    const ControllerOutput out = controller.Step(cstate, k, eta_m, nu_m, eta_d, alpha);
     plant.CommandTilt(state, out.alpha_command, t);
     const Vector4 f_cmd = SaturateThrust(out.thrust, pp.thrusters.max_thrust);
 
     log.t(k) = t;
     log.eta.row(k) = state.eta.transpose();
     log.nu.row(k) = state.nu.transpose();
-    log.alpha(k) = plant.TiltAngle(state, t);
+    log.alpha(k) = plant.TiltAngle(state, t);  // after the command: an instant tilt is there at once
     log.thrust.row(k) = f_cmd.transpose();
     log.configuration(k) = static_cast<std::int8_t>(out.configuration);
     log.tilting(k) = out.tilting;

@@ -8,7 +8,7 @@ namespace tturt {
 
 void ThrusterParams::Validate() const {
   if (std::isnan(max_thrust) || !(max_thrust > 0.0))
-    detail::Fail("max_thrust", "must be > 0 (inf for no limit), got " + std::to_string(max_thrust));
+    detail::Fail("max_thrust", "must be > 0 (inf for no limit), got " + detail::Num(max_thrust));
   detail::RequireNonNegative("time_constant", time_constant);
 }
 

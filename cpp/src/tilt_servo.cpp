@@ -10,11 +10,11 @@ namespace tturt {
 void TiltServoParams::Validate() const {
   detail::RequireNonNegative("tilt_duration", tilt_duration);
   if (tilt_duration > kMaxTiltDuration)
-    detail::Fail("tilt_duration", "must be <= " + std::to_string(kMaxTiltDuration) + " s, got " +
-                                      std::to_string(tilt_duration));
+    detail::Fail("tilt_duration", "must be <= " + detail::Num(kMaxTiltDuration) + " s, got " +
+                                      detail::Num(tilt_duration));
   detail::RequireFinite("accel_fraction", accel_fraction);
   if (!(accel_fraction > 0.0 && accel_fraction <= 0.5))
-    detail::Fail("accel_fraction", "must be in (0, 0.5], got " + std::to_string(accel_fraction));
+    detail::Fail("accel_fraction", "must be in (0, 0.5], got " + detail::Num(accel_fraction));
 }
 
 TiltServo::TiltServo(const TiltServoParams& params) : params_(params) { params_.Validate(); }

@@ -2,28 +2,37 @@
 // naming the field, which the bindings turn into a Python ValueError.
 #pragma once
 
+#include <charconv>
 #include <cmath>
 #include <stdexcept>
 #include <string>
 
 namespace tturt::detail {
 
+/// Shortest text that reads back to the same double ("5000", not "5000.000000");
+/// to_chars ignores the C locale.
+inline std::string Num(double v) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
 [[noreturn]] inline void Fail(const std::string& field, const std::string& why) {
   throw std::invalid_argument(field + ": " + why);
 }
 
 inline void RequireFinite(const std::string& field, double value) {
-  if (!std::isfinite(value)) Fail(field, "must be finite, got " + std::to_string(value));
+  if (!std::isfinite(value)) Fail(field, "must be finite, got " + Num(value));
 }
 
 inline void RequirePositive(const std::string& field, double value) {
   RequireFinite(field, value);
-  if (!(value > 0.0)) Fail(field, "must be > 0, got " + std::to_string(value));
+  if (!(value > 0.0)) Fail(field, "must be > 0, got " + Num(value));
 }
 
 inline void RequireNonNegative(const std::string& field, double value) {
   RequireFinite(field, value);
-  if (!(value >= 0.0)) Fail(field, "must be >= 0, got " + std::to_string(value));
+  if (!(value >= 0.0)) Fail(field, "must be >= 0, got " + Num(value));
 }
 
 template <typename Derived>

@@ -13,10 +13,10 @@ from pathlib import Path
 import numpy as np
 
 from .scenarios import DEG, PAPER_TILT_DURATIONS, SCENARIOS
-from .simulation import CONTROLLERS, CONVERGENCE_WINDOW, SWITCHING_FUNCTIONS, simulate
-from .sweep import DEFAULT_CONTROLLERS, sweep
+from .simulation import CONTROLLERS, CONVERGENCE_WINDOW, SWITCHING_FUNCTIONS, SWITCHING_POLICIES, simulate
+from .sweep import DEFAULT_VARIANTS, SWEEP_TILT_DURATIONS, parse_variant, sweep, variant_key, variant_label
 
-TABLE_COLUMNS = ("controller", "T_tilt [ms]", "converged", "final max |d|", "mean |d| norm", "switches", "paper")
+TABLE_COLUMNS = ("controller", "switching", "gains", "T_tilt [ms]", "converged", "final max |d|", "mean |d| norm", "switches", "paper")
 
 
 def _json_value(value):
@@ -35,6 +35,8 @@ def format_table(records: list[dict]) -> str:
     for r in records:
         rows.append((
             {"pd": "PD", "pdsmc": "PD-SMC"}.get(r["controller"], r["controller"]),
+            r.get("switching_policy", "paper"),
+            r.get("gains", "table1"),
             f"{r['tilt_duration'] * 1000:.0f}",
             "yes" if r["converged"] else ("DIVERGED" if r["diverged"] else "no"),
             f"{r['final_max_dimless']:.3f}",
@@ -50,7 +52,8 @@ def format_table(records: list[dict]) -> str:
 
 def format_comparison(records: list[dict]) -> str:
     """PD-SMC's mean error norm relative to PD per tilting duration (the paper's Fig 9 claim)."""
-    by_key = {(r["controller"], r["tilt_duration"]): r for r in records}
+    by_key = {(r["controller"], r["tilt_duration"]): r for r in records
+              if r.get("switching_policy") == "paper" and r.get("gains") == "table1"}
     lines = []
     for duration in sorted({r["tilt_duration"] for r in records}):
         pd, smc = by_key.get(("pd", duration)), by_key.get(("pdsmc", duration))
@@ -74,20 +77,21 @@ def write_sweep_outputs(out: Path, scenario: str, results) -> list[Path]:
         writer.writerows(records)
     arrays = {}
     for r in results:  # every trajectory, so nothing computed is lost
-        key = f"{r.case.controller}_{r.case.tilt_duration * 1000:.0f}ms"
+        key = f"{variant_key(*r.case.variant)}_{r.case.tilt_duration * 1000:.0f}ms"
         for name in ("t", "eta", "nu", "alpha", "thrust", "configuration", "tilting", "dimless"):
             arrays[f"{key}/{name}"] = getattr(r.result, name)
     np.savez_compressed(written[2], **arrays)
 
     spec = SCENARIOS[scenario]
     figures = {}
-    for controller in sorted({r.case.controller for r in results}):
-        runs = {r.case.tilt_duration: r.result for r in results if r.case.controller == controller}
-        figures[f"fig5_phase_{controller}.png"] = plots.phase_plot(
-            runs, f"{plots.LABELS.get(controller, controller)}: dimensionless errors ({scenario} scenario)")
+    variants = list(dict.fromkeys(r.case.variant for r in results))
+    for variant in variants:
+        runs = {r.case.tilt_duration: r.result for r in results if r.case.variant == variant}
+        figures[f"fig5_phase_{variant_key(*variant)}.png"] = plots.phase_plot(
+            runs, f"{variant_label(*variant)}: dimensionless errors ({scenario} scenario)")
     figures["fig9_error_norm.png"] = plots.error_norm_plot(records, f"Error norm vs tilting duration ({scenario})")
     for duration in sorted({r.case.tilt_duration for r in results}):
-        runs = {r.case.controller: r.result for r in results if r.case.tilt_duration == duration}
+        runs = {variant_label(*r.case.variant): r.result for r in results if r.case.tilt_duration == duration}
         figures[f"timeseries_{duration * 1000:.0f}ms.png"] = plots.time_series_plot(
             runs, f"Tilting duration {duration * 1000:.0f} ms ({scenario})", spec.eta_d)
     for name, fig in figures.items():
@@ -100,10 +104,12 @@ def cmd_sweep(args) -> int:
     from tqdm import tqdm
 
     options = {"t_end": args.t_end, "restrict_xy_in_vertical": args.restrict_xy_in_vertical}
-    total = len(args.controllers) * len(args.durations)
+    variants = ([(c, "paper") for c in args.controllers] if args.controllers
+                else [parse_variant(v) for v in args.variants])
+    total = len(set(variants)) * len(args.durations)
     start = time.perf_counter()
     with tqdm(total=total, desc=f"sweep ({args.scenario})", unit="run", disable=args.quiet, file=sys.stderr) as bar:
-        results = sweep(args.scenario, controllers=args.controllers, tilt_durations=args.durations,
+        results = sweep(args.scenario, variants=variants, tilt_durations=args.durations,
                         workers=args.workers, on_done=lambda _: bar.update(), **options)
     wall = time.perf_counter() - start
     records = [r.record() for r in results]
@@ -144,7 +150,10 @@ def cmd_simulate(args) -> int:
                       switching_function=args.switching_function, max_thrust=args.max_thrust,
                       thrust_time_constant=args.thrust_lag, failed_thrusters=args.failed,
                       eta_noise_std=args.eta_noise, nu_noise_std=args.nu_noise, seed=args.seed,
-                      restrict_xy_in_vertical=args.restrict_xy_in_vertical, **options)
+                      restrict_xy_in_vertical=args.restrict_xy_in_vertical,
+                      switching_policy=args.switching_policy, policy_options=_policy_options(args.policy_option),
+                      tilt_control=args.tilt_control, controller_failed_thrusters=args.controller_failed,
+                      gains=args.gains, **options)
     metrics = result.metrics()
     print(json.dumps(_json_safe(metrics), indent=2))
     if args.json:
@@ -159,6 +168,33 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def _policy_options(items) -> dict:
+    """["gate=0.2", ...] -> {"gate": 0.2}; the core checks that each belongs to the policy."""
+    options = {}
+    for item in items or ():
+        key, sep, value = item.partition("=")
+        try:
+            options[key.strip()] = float(value)
+        except ValueError:
+            sep = ""
+        if not sep or not key.strip():
+            raise ValueError(f"--policy-option expects KEY=NUMBER, got {item!r}")
+    return options
+
+
+def add_policy_options(parser: argparse.ArgumentParser) -> None:
+    names = ", ".join(SWITCHING_POLICIES)
+    parser.add_argument("--switching-policy", choices=list(SWITCHING_POLICIES), default="paper", metavar="NAME",
+                        help=f"when to switch configurations: {names} (default: %(default)s)")
+    options = "; ".join(f"{name}: " + (", ".join(o["name"] for o in entry["options"]) or "none")
+                        for name, entry in SWITCHING_POLICIES.items())
+    parser.add_argument("--policy-option", action="append", metavar="KEY=VALUE",
+                        help=f"an option of the chosen policy, repeatable ({options})")
+    parser.add_argument("--tilt-control", action="store_true",
+                        help="control through B(alpha)^+ while tilting (thrusters that may thrust while rotating)")
+    parser.add_argument("--gains", default=None, help="'table1' (default), 'tuned', or a gains JSON file")
+
+
 def cmd_sil(args) -> int:
     from tqdm import tqdm
 
@@ -168,7 +204,7 @@ def cmd_sil(args) -> int:
         raise ValueError("--plot plots the run's log: give --log FILE too")
     options = SilOptions(duration=args.duration, tilt_duration=args.tilt_duration, rate=args.rate,
                          controller=args.controller, scenario=args.scenario, lcm_url=args.lcm_url,
-                         log=args.log, realtime=not args.no_realtime)
+                         log=args.log, realtime=not args.no_realtime, switching_policy=args.switching_policy)
     options.validate()
     with tqdm(total=round(args.duration, 1), desc="sil", unit="s", disable=args.quiet, file=sys.stderr,
               bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s") as bar:
@@ -239,11 +275,18 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="tturt", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
 
-    p = sub.add_parser("sweep", help="PD vs PD-SMC over tilting durations (the paper's Figs 5 and 9)")
+    p = sub.add_parser("sweep", help="controllers and switching policies over tilting durations (Figs 5 and 9)")
     p.add_argument("--scenario", choices=sorted(SCENARIOS), default="simulation")
-    p.add_argument("--durations", type=float, nargs="+", default=list(PAPER_TILT_DURATIONS),
-                   metavar="SECONDS", help="tilting durations, s (default: %(default)s)")
-    p.add_argument("--controllers", nargs="+", choices=sorted(CONTROLLERS), default=list(DEFAULT_CONTROLLERS))
+    p.add_argument("--durations", type=float, nargs="+", default=list(SWEEP_TILT_DURATIONS),
+                   metavar="SECONDS", help="tilting durations, s (default: %(default)s; the paper's: "
+                   + " ".join(f"{d:g}" for d in PAPER_TILT_DURATIONS) + ")")
+    p.add_argument("--variants", nargs="+", metavar="LAW[/POLICY]",
+                   default=["/".join(v) for v in DEFAULT_VARIANTS],
+                   help="controller/switching policy/gain set, e.g. pdsmc/predictive/tuned (default: %(default)s; "
+                        f"laws: {', '.join(sorted(CONTROLLERS))}; policies: {', '.join(SWITCHING_POLICIES)}; "
+                        "gains: table1, tuned)")
+    p.add_argument("--controllers", nargs="+", choices=sorted(CONTROLLERS),
+                   help="shorthand: these controllers with the paper's switching rule (replaces --variants)")
     p.add_argument("--t-end", type=float, default=60.0, help="simulated time per run, s (default: 60)")
     p.add_argument("--workers", type=_positive_int, default=min(4, os.cpu_count() or 1),
                    help="parallel runs (default: %(default)s)")
@@ -268,6 +311,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-thrust", type=float, default=math.inf, help="N per thruster (default: none)")
     p.add_argument("--thrust-lag", type=float, default=0.0, help="first-order thrust time constant, s")
     p.add_argument("--failed", type=int, nargs="*", default=[], metavar="I", help="failed thrusters, 0..3")
+    p.add_argument("--controller-failed", type=int, nargs="*", default=[], metavar="I",
+                   help="thrusters the controller knows have failed and leaves out of the allocation, 0..3")
     p.add_argument("--cg-offset", type=float, nargs=3, metavar=("XG", "YG", "ZG"), help="m")
     p.add_argument("--current", type=float, nargs=3, metavar=("N", "E", "D"), help="earth-frame current, m/s")
     p.add_argument("--eta-noise", type=float, default=0.0, help="sensor noise std on eta (m, rad)")
@@ -276,16 +321,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", default="tturt_simulate.png", metavar="FILE", help="figure (default: %(default)s; '' for none)")
     p.add_argument("--json", metavar="FILE", help="write the run's options and metrics")
     add_restrict_option(p)
+    add_policy_options(p)
     p.set_defaults(func=cmd_simulate)
 
     from .daemons import DEFAULT_LCM_URL
-    from .sil import SIL_LCM_URL
+    from .sil import SIL_LCM_URL, default_switching_policy
 
     p = sub.add_parser("sil", help="software in the loop: tturt-sim + tturt-controller over LCM")
     p.add_argument("--duration", type=float, default=30.0, help="s of closed loop (default: 30)")
     p.add_argument("--tilt-duration", type=float, default=0.6, help="s (default: 0.6)")
     p.add_argument("--rate", type=float, default=100.0, help="controller rate, Hz (default: 100)")
     p.add_argument("--controller", choices=sorted(CONTROLLERS), default="pdsmc")
+    p.add_argument("--switching-policy", choices=list(SWITCHING_POLICIES), default=None, metavar="NAME",
+                   help=f"tturt-controller's switching policy: {', '.join(SWITCHING_POLICIES)} "
+                        f"(default: the controller's own, {default_switching_policy()})")
     p.add_argument("--scenario", choices=sorted(SCENARIOS), default="simulation")
     p.add_argument("--lcm-url", default=SIL_LCM_URL,
                    help="default: %(default)s (not the vehicle's port 7667)")

@@ -48,22 +48,34 @@ def phase_plot(results: Mapping[float, SimulationResult], title: str):
 
 
 def error_norm_plot(records: Sequence[dict], title: str):
-    """Fig 9 style: mean dimensionless error norm against tilting duration per controller."""
-    fig = Figure(figsize=(6.5, 4.5))
+    """Fig 9 style: mean dimensionless error norm against tilting duration, one line per
+    controller variant (law + switching policy); red crosses mark runs that did not converge."""
+    from .sweep import variant_label
+
+    fig = Figure(figsize=(7.5, 4.8))
     ax = fig.subplots()
-    for controller in sorted({r["controller"] for r in records}):
-        rows = sorted((r for r in records if r["controller"] == controller), key=lambda r: r["tilt_duration"])
+    def variant(r):
+        return r["controller"], r.get("switching_policy", "paper"), r.get("gains", "table1")
+
+    finite = [r["mean_error_norm"] for r in records if np.isfinite(r["mean_error_norm"])]
+    ceiling = 1.5 * max(finite) if finite else 1.0  # where diverged runs are drawn
+    styles = ("o-", "s--", "^-", "v:", "D-.", "P-")
+    for k, v in enumerate(dict.fromkeys(variant(r) for r in records)):
+        rows = sorted((r for r in records if variant(r) == v), key=lambda r: r["tilt_duration"])
         durations = [r["tilt_duration"] * 1000 for r in rows]
-        norms = [r["mean_error_norm"] if np.isfinite(r["mean_error_norm"]) else np.nan for r in rows]
-        ax.plot(durations, norms, "o-", label=LABELS.get(controller, controller))
+        norms = [r["mean_error_norm"] if np.isfinite(r["mean_error_norm"]) else ceiling for r in rows]
+        ax.plot(durations, norms, styles[k % len(styles)], label=variant_label(*v), alpha=0.85)
         for d, n, r in zip(durations, norms, rows):
             if not r["converged"]:
                 ax.plot(d, n, "x", color="red", ms=9, mew=2)
     ax.plot([], [], "x", color="red", label="not converged")
+    if any(not np.isfinite(r["mean_error_norm"]) for r in records):
+        ax.axhline(ceiling, color="red", lw=0.6, ls=":", label="diverged (drawn here)")
     ax.set_xlabel("tilting duration [ms]")
-    ax.set_ylabel("mean dimensionless error norm")
-    ax.grid(alpha=0.3)
-    ax.legend()
+    ax.set_ylabel("mean of ||(|e_i| / ref_i)||_2 over the run")
+    ax.set_yscale("log")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
     ax.set_title(title)
     fig.tight_layout()
     return fig

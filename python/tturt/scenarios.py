@@ -22,6 +22,8 @@ class Scenario:
     def claim(self, controller: str, tilt_duration: float) -> str:
         """The paper's statement about this case, for the side-by-side table."""
         if self.name == "simulation":
+            if tilt_duration > PAPER_TILT_DURATIONS[-1] + 1e-9:
+                return "not studied (> 1500 ms)"
             if controller == "pd":
                 return "converges" if tilt_duration < 0.9 - 1e-9 else "fails (>= 900 ms)"
             return "converges (up to 1500 ms)"
@@ -49,7 +51,7 @@ SCENARIOS = {
 
 def paper_expects_convergence(scenario: str, controller: str, tilt_duration: float) -> bool | None:
     """True/False where the paper states convergence or failure, None where it says nothing."""
-    if scenario != "simulation":
+    if scenario != "simulation" or tilt_duration > PAPER_TILT_DURATIONS[-1] + 1e-9:
         return None
     if controller == "pd":
         return tilt_duration < 0.9 - 1e-9

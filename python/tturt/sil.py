@@ -22,7 +22,8 @@ import numpy as np
 from .daemons import executable
 from .lcmlog import CHANNELS
 from .scenarios import SCENARIOS
-from .simulation import CONTROLLERS, SimulationResult, as_duration, choice, dimensionless_errors
+from .simulation import (CONTROLLERS, SWITCHING_POLICIES, SimulationResult, as_duration, choice,
+                         dimensionless_errors)
 
 #: The SIL's own port: never the vehicle's bus (7667), so a SIL started on the vehicle
 #: computer cannot feed simulated states to the real controller or thrusters.
@@ -42,6 +43,9 @@ class SilOptions:
     tilt_duration: float = 0.6  #: s (controller and simulated servo)
     rate: float = 100.0  #: Hz, controller loop
     controller: str = "pdsmc"
+    #: a name of tturt.SWITCHING_POLICIES, given to tturt-controller as --switching-policy;
+    #: None: the controller's default (see default_switching_policy())
+    switching_policy: str | None = None
     scenario: str = "simulation"
     lcm_url: str = SIL_LCM_URL
     log: str | None = None  #: lcm-logger output file
@@ -56,7 +60,16 @@ class SilOptions:
         if not (1.0 <= float(self.rate) <= 2000.0):
             raise ValueError(f"rate must be in [1, 2000] Hz, got {self.rate!r}")
         choice("controller", self.controller, CONTROLLERS)
+        if self.switching_policy is not None:
+            choice("switching_policy", self.switching_policy, SWITCHING_POLICIES)
         choice("scenario", self.scenario, SCENARIOS)
+
+
+def default_switching_policy() -> str:
+    """The switching policy tturt-controller runs when none is given (its built-in config)."""
+    from . import _node
+
+    return _node.default_controller_config().switching_policy
 
 
 def _die_with_parent(sig: int):
@@ -213,6 +226,8 @@ def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = N
                                "--stop-with-parent",
                                "--rate", repr(float(options.rate)), "--controller", options.controller,
                                "--tilt-duration", repr(float(options.tilt_duration))]
+            if options.switching_policy is not None:
+                controller_args += ["--switching-policy", options.switching_policy]
             if not options.realtime:
                 controller_args.append("--no-realtime")
             processes["tturt-controller"] = _Process(
@@ -270,6 +285,7 @@ def _report(options, eta_d, start, states, counts, last, codes) -> dict:
     return {
         "scenario": options.scenario,
         "controller": options.controller,
+        "switching_policy": options.switching_policy or default_switching_policy(),
         "tilt_duration": options.tilt_duration,
         "rate": options.rate,
         "duration": options.duration,
@@ -298,4 +314,4 @@ def _report(options, eta_d, start, states, counts, last, codes) -> dict:
 
 
 
-__all__ = ["SIL_LCM_URL", "SilError", "SilOptions", "run_sil"]
+__all__ = ["SIL_LCM_URL", "SilError", "SilOptions", "default_switching_policy", "run_sil"]

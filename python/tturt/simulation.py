@@ -20,6 +20,8 @@ SWITCHING_FUNCTIONS = {
     "sign": _core.SwitchingFunction.SIGN,
     "saturation": _core.SwitchingFunction.SATURATION,
 }
+#: The switching policies of the core's registry, by name, and their options' defaults.
+SWITCHING_POLICIES = {entry["name"]: entry for entry in _core.switching_policies()}
 #: A run has converged when every dimensionless error stays below this ...
 ALLOWABLE_DIMLESS = 1.0
 #: ... over the last this many seconds of the run (or the whole run if shorter).
@@ -75,13 +77,107 @@ def choice(name: str, value: str, options: Mapping[str, Any]) -> Any:
     return options[value]
 
 
-def make_gains(gains: Mapping[str, Sequence[float]] | _core.Gains | None) -> _core.Gains:
-    """Gains from a mapping of kp, kd, p, lambda, a (each 6 values, eta order
-    [x, y, z, roll, pitch, yaw]); missing entries keep Table 1's values."""
-    if gains is None:
+def make_policy(name: str, options: Mapping[str, float] | None) -> _core.PolicyParams:
+    """The core's PolicyParams for the policy `name` with `options` (its documented
+    parameters, see SWITCHING_POLICIES); ValueError naming a wrong key or value."""
+    entry = choice("switching_policy", name, SWITCHING_POLICIES)
+    policy = _core.PolicyParams()
+    policy.kind = entry["kind"]
+    if options is None:
+        return policy
+    if not isinstance(options, Mapping):
+        raise ValueError(f"policy_options must be a dict of option names to numbers, got {options!r}")
+    for key, value in options.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+            raise ValueError(f"policy_options[{key!r}] must be a number, got {value!r}")
+        policy.set_option(str(key), float(value))  # the core names a key or value it refuses
+    return policy
+
+
+def thruster_set(name: str, indices: Any) -> list[bool]:
+    """Indices 0..3 as four flags, else ValueError naming `name`."""
+    if isinstance(indices, (int, np.integer)) or isinstance(indices, (str, bytes)):
+        raise ValueError(f"{name} must be a list of thruster indices 0..3, got {indices!r}")
+    try:
+        items = list(indices)
+    except TypeError as exc:
+        raise ValueError(f"{name} must be a list of thruster indices 0..3, got {indices!r}") from exc
+    flags = [False] * 4
+    for index in items:
+        if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or not 0 <= index < 4:
+            raise ValueError(f"{name} must hold indices 0..3, got {index!r}")
+        flags[int(index)] = True
+    return flags
+
+
+def scaled_vehicle(vehicle: _core.VehicleParams, model_error: Mapping[str, Sequence[float]] | None) -> _core.VehicleParams:
+    """`vehicle` with its M and D diagonals scaled by model_error["mass"], ["damping"]."""
+    if model_error is None:
+        return vehicle
+    if not isinstance(model_error, Mapping):
+        raise ValueError(f"model_error must be a dict with 'mass' and/or 'damping', got {model_error!r}")
+    for key, value in model_error.items():
+        if key not in ("mass", "damping"):
+            raise ValueError(f"model_error has unknown key {key!r}; use 'mass' and 'damping' (6 factors each)")
+        factors = as_vector(f"model_error[{key!r}]", value)
+        if np.any(factors <= 0.0):
+            raise ValueError(f"model_error[{key!r}] factors must be > 0, got {factors.tolist()}")
+        if key == "mass":
+            vehicle.mass = np.asarray(vehicle.mass) * factors
+        else:
+            vehicle.quadratic_damping = np.asarray(vehicle.quadratic_damping) * factors
+    return vehicle
+
+
+def random_starts(count: int, seed: int, *, position: float = 0.5, angle: float = math.radians(30.0)) -> list:
+    """`count` seeded starting poses, uniform within +-position (m) and +-angle (rad)."""
+    rng = np.random.default_rng(seed)
+    return [np.concatenate([rng.uniform(-position, position, 3), rng.uniform(-angle, angle, 3)])
+            for _ in range(count)]
+
+
+def random_model_errors(count: int, seed: int, size: float = 0.2) -> list:
+    """`count` seeded model errors: uniform per-DOF factors in [1 - size, 1 + size] on M and D."""
+    rng = np.random.default_rng(seed)
+    return [{"mass": rng.uniform(1 - size, 1 + size, 6).tolist(),
+             "damping": rng.uniform(1 - size, 1 + size, 6).tolist()} for _ in range(count)]
+
+
+#: Named gain sets shipped with the package (besides "table1", the paper's Table 1).
+GAIN_SETS = ("table1", "tuned")
+
+
+def load_gains(source: str) -> dict:
+    """A gains mapping from a named set ("tuned") or a JSON file holding either the
+    mapping itself or {"gains": mapping} (what tools/tune_gains.py writes)."""
+    import json
+    from pathlib import Path
+
+    path = Path(__file__).with_name("gains") / f"{source}.json" if source in GAIN_SETS else Path(source)
+    try:
+        data = json.loads(path.read_text())
+    except OSError as exc:
+        raise ValueError(f"gains: cannot read {source!r}: {exc.strerror or exc}") from exc
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"gains: {source}: not JSON ({exc})") from exc
+    if isinstance(data, dict) and isinstance(data.get("gains"), dict):
+        data = data["gains"]
+    if not isinstance(data, dict):
+        raise ValueError(f"gains: {source}: expected a mapping of kp, kd, p, lambda, a")
+    return data
+
+
+def make_gains(gains: Mapping[str, Sequence[float]] | _core.Gains | str | None) -> _core.Gains:
+    """Gains from "table1", "tuned", a JSON file, or a mapping of kp, kd, p, lambda, a
+    (each 6 values, eta order [x, y, z, roll, pitch, yaw]); missing entries keep Table 1's."""
+    if gains is None or (isinstance(gains, str) and gains == "table1"):
         return _core.Gains.table1()
     if isinstance(gains, _core.Gains):
         return gains
+    if isinstance(gains, str):
+        gains = load_gains(gains)
+    if not isinstance(gains, Mapping):
+        raise ValueError(f"gains must be 'table1', 'tuned', a JSON file or a mapping, got {gains!r}")
     result = _core.Gains.table1()
     for key, value in gains.items():
         attribute = {"lambda": "lambda_"}.get(key, key)
@@ -166,7 +262,7 @@ def simulate(
     control_period: float = 0.01,
     step: float = 0.001,
     switching_function: str = "sigmoid",
-    gains: Mapping[str, Sequence[float]] | _core.Gains | None = None,
+    gains: Mapping[str, Sequence[float]] | _core.Gains | str | None = None,
     accel_fraction: float = 0.25,
     servo_tilt_duration: float | None = None,
     max_thrust: float = math.inf,
@@ -179,6 +275,12 @@ def simulate(
     nu_noise_std: float | Sequence[float] = 0.0,
     seed: int = 0,
     restrict_xy_in_vertical: bool = False,
+    switching_policy: str = "paper",
+    policy_options: Mapping[str, float] | None = None,
+    tilt_control: bool = False,
+    model_error: Mapping[str, Sequence[float]] | None = None,
+    controller_failed_thrusters: Sequence[int] = (),
+    max_tilt_error: float = math.radians(5.0),
 ) -> SimulationResult:
     """Simulate the switching controller from rest at `eta0` to the set point `eta_d`.
 
@@ -187,7 +289,8 @@ def simulate(
     (thrust off meanwhile). t_end: s, a whole number of control periods.
     control_period: s. step: RK4 step, s, dividing control_period.
     switching_function: "sigmoid" (paper), "sign" or "saturation".
-    gains: kp, kd, p, lambda, a per DOF in eta order (Table 1 by default).
+    gains: "table1" (default), "tuned" (retuned on the closed loop, tools/tune_gains.py),
+    a JSON file, or kp, kd, p, lambda, a per DOF in eta order.
     accel_fraction: share of T_tilt spent accelerating (and decelerating).
     servo_tilt_duration: the plant servo's T_tilt if it differs from what the
     controller assumes (default: tilt_duration).
@@ -198,6 +301,15 @@ def simulate(
     eta_noise_std, nu_noise_std: Gaussian sensor noise seen by the controller.
     restrict_xy_in_vertical: the paper's simplification, x and y frozen (u = v = 0)
     while the thrusters are commanded vertical; off by default (full 6-DOF model).
+    switching_policy: "paper" (default), "hysteresis", "dwell", "rate-gate" or
+    "predictive" (see SWITCHING_POLICIES); policy_options: a dict of that policy's
+    documented options. tilt_control: control through B(alpha)^+ at the measured servo
+    angle while tilting (thrusters that may thrust while rotating). model_error:
+    {"mass": [6 factors], "damping": [6 factors]} scaling the plant's M and D diagonals
+    while the controller keeps the nominal model. controller_failed_thrusters: indices
+    the controller's allocator leaves out (the plant's failures are failed_thrusters).
+    max_tilt_error: rad, the output stage's tilt gate. max_thrust also limits the output
+    stage, exactly as in the daemon.
 
     Raises ValueError for any bad argument, naming it.
     """
@@ -212,9 +324,13 @@ def simulate(
     servo_tilt = tilt_duration if servo_tilt_duration is None else as_duration(
         "servo_tilt_duration", servo_tilt_duration)
 
+    # The controller keeps the nominal vehicle; the plant has the CG offset and model error.
+    model = _core.VehicleParams()
     vehicle = _core.VehicleParams()
     if cg_offset is not None:
         vehicle.cg_offset = as_vector("cg_offset", cg_offset, 3)
+    vehicle = scaled_vehicle(vehicle, model_error)
+    max_thrust = as_number("max_thrust", max_thrust)
 
     params = _core.ControllerParams()
     params.law = law
@@ -222,21 +338,21 @@ def simulate(
     params.gains = make_gains(gains)
     params.tilt_duration = tilt_duration
     params.control_period = control_period
-    control = _core.SwitchingController(params, vehicle)  # the controller's model = the plant's
+    params.policy = make_policy(switching_policy, policy_options)
+    params.tilt_control = bool(tilt_control)
+    params.failed_thrusters = thruster_set("controller_failed_thrusters", controller_failed_thrusters)
+    params.max_thrust = max_thrust
+    params.max_tilt_error = as_number("max_tilt_error", max_tilt_error)
+    control = _core.SwitchingController(params, model)
 
     plant = _core.PlantParams()
     plant.vehicle = vehicle
     plant.restrict_xy_in_vertical = bool(restrict_xy_in_vertical)
     plant.servo.tilt_duration = servo_tilt
     plant.servo.accel_fraction = as_number("accel_fraction", accel_fraction)
-    plant.thrusters.max_thrust = as_number("max_thrust", max_thrust)
+    plant.thrusters.max_thrust = max_thrust
     plant.thrusters.time_constant = as_number("thrust_time_constant", thrust_time_constant)
-    failed = [False] * 4
-    for index in failed_thrusters:
-        if not isinstance(index, (int, np.integer)) or not 0 <= index < 4:
-            raise ValueError(f"failed_thrusters must hold indices 0..3, got {index!r}")
-        failed[int(index)] = True
-    plant.thrusters.failed = failed
+    plant.thrusters.failed = thruster_set("failed_thrusters", failed_thrusters)
     if body_wrench is not None:
         plant.disturbance.body_wrench = as_vector("body_wrench", body_wrench)
     if current is not None:
@@ -259,7 +375,9 @@ def simulate(
     options = dict(eta0=eta0_v.tolist(), eta_d=eta_d_v.tolist(), controller=controller,
                    tilt_duration=tilt_duration, t_end=t_end, control_period=control_period,
                    step=step, switching_function=switching_function,
-                   restrict_xy_in_vertical=bool(restrict_xy_in_vertical))
+                   restrict_xy_in_vertical=bool(restrict_xy_in_vertical),
+                   switching_policy=switching_policy, policy_options=dict(policy_options or {}),
+                   tilt_control=bool(tilt_control))
     return SimulationResult(
         t=np.array(log.t),
         eta=np.array(log.eta),

@@ -1,4 +1,5 @@
-"""The paper's sweep: PD and PD-SMC over tilting durations, one C++ run per case.
+"""The sweep: controller variants (law + switching policy) over tilting durations, one
+C++ run per case.
 
 Runs go to a thread pool: the C++ simulator releases the GIL, so workers run in
 parallel without process start-up costs. No printing here; pass `on_done` for progress.
@@ -11,9 +12,46 @@ from dataclasses import dataclass
 from typing import Callable, Iterable, Sequence
 
 from .scenarios import PAPER_TILT_DURATIONS, SCENARIOS, paper_expects_convergence
-from .simulation import CONTROLLERS, SimulationResult, as_duration, choice, simulate
+from .simulation import CONTROLLERS, GAIN_SETS, SWITCHING_POLICIES, SimulationResult, as_duration, choice, simulate
 
+#: The paper's tilting durations and beyond them, s.
+SWEEP_TILT_DURATIONS = PAPER_TILT_DURATIONS + (2.0, 2.5, 3.0, 3.5)
+#: (controller, switching policy, gain set): the paper's PD and PD-SMC (Table 1), and
+#: PD-SMC with the policies that hold beyond the paper's 1.5 s, with the gains retuned on
+#: the closed loop (tools/tune_gains.py).
+DEFAULT_VARIANTS = (("pd", "paper", "table1"), ("pdsmc", "paper", "table1"),
+                    ("pdsmc", "predictive", "tuned"), ("pdsmc", "rate-gate", "tuned"))
+#: Kept for callers that name controllers only: each with the paper's rule.
 DEFAULT_CONTROLLERS = ("pd", "pdsmc")
+
+
+def variant_label(controller: str, policy: str, gains: str = "table1") -> str:
+    law = {"pd": "PD", "pdsmc": "PD-SMC"}.get(controller, controller)
+    label = law if policy == "paper" else f"{law} + {policy}"
+    return label if gains == "table1" else f"{label} ({gains} gains)"
+
+
+def variant_key(controller: str, policy: str, gains: str = "table1") -> str:
+    """A file-name-safe key: 'pdsmc' for the paper's rule and Table 1, else e.g.
+    'pdsmc-predictive-tuned'."""
+    return "-".join([controller] + ([policy] if policy != "paper" else []) + ([gains] if gains != "table1" else []))
+
+
+def parse_variant(text: str) -> tuple[str, str, str]:
+    """'pdsmc/predictive/tuned' ('pd' alone: the paper's rule; gains default to Table 1)
+    -> (controller, policy, gains)."""
+    parts = text.split("/")
+    if len(parts) > 3 or not parts[0]:
+        raise ValueError(f"a variant is LAW[/POLICY[/GAINS]], e.g. pdsmc/predictive/tuned, got {text!r}")
+    controller, policy, gains = (parts + ["paper", "table1"][len(parts) - 1:])[:3]
+    check_variant(controller, policy, gains)
+    return controller, policy, gains
+
+
+def check_variant(controller: str, policy: str, gains: str) -> None:
+    choice("controller", controller, CONTROLLERS)
+    choice("switching_policy", policy, SWITCHING_POLICIES)
+    choice("gains", gains, dict.fromkeys(GAIN_SETS))
 
 
 @dataclass(frozen=True)
@@ -21,6 +59,12 @@ class Case:
     scenario: str
     controller: str
     tilt_duration: float
+    switching_policy: str = "paper"
+    gains: str = "table1"
+
+    @property
+    def variant(self) -> tuple[str, str, str]:
+        return self.controller, self.switching_policy, self.gains
 
 
 @dataclass(frozen=True)
@@ -31,14 +75,17 @@ class CaseResult:
 
     def record(self) -> dict:
         """The row of results.json / results.csv."""
-        expected = paper_expects_convergence(self.case.scenario, self.case.controller, self.case.tilt_duration)
+        c = self.case
+        paper = c.switching_policy == "paper" and c.gains == "table1"
         return {
-            "scenario": self.case.scenario,
-            "controller": self.case.controller,
-            "tilt_duration": self.case.tilt_duration,
+            "scenario": c.scenario,
+            "controller": c.controller,
+            "switching_policy": c.switching_policy,
+            "gains": c.gains,
+            "tilt_duration": c.tilt_duration,
             **self.result.metrics(),
-            "paper_claim": SCENARIOS[self.case.scenario].claim(self.case.controller, self.case.tilt_duration),
-            "paper_converged": expected,
+            "paper_claim": SCENARIOS[c.scenario].claim(c.controller, c.tilt_duration) if paper else "beyond the paper",
+            "paper_converged": paper_expects_convergence(c.scenario, c.controller, c.tilt_duration) if paper else None,
             "t_end": self.result.options["t_end"],
             "restrict_xy_in_vertical": self.result.options["restrict_xy_in_vertical"],
             "wall_time_s": self.wall_time,
@@ -48,35 +95,47 @@ class CaseResult:
 def run_case(case: Case, **options) -> CaseResult:
     scenario = SCENARIOS[case.scenario]
     start = time.perf_counter()
-    result = simulate(scenario.eta0, scenario.eta_d, controller=case.controller,
-                      tilt_duration=case.tilt_duration, **{**scenario.options, **options})
+    result = simulate(scenario.eta0, scenario.eta_d, controller=case.controller, tilt_duration=case.tilt_duration,
+                      switching_policy=case.switching_policy, gains=case.gains,
+                      **{**scenario.options, **options})
     return CaseResult(case, result, time.perf_counter() - start)
 
 
 def sweep(
     scenario: str = "simulation",
     *,
-    controllers: Sequence[str] = DEFAULT_CONTROLLERS,
-    tilt_durations: Iterable[float] = PAPER_TILT_DURATIONS,
+    variants: Sequence[tuple[str, ...]] | None = None,
+    controllers: Sequence[str] | None = None,
+    tilt_durations: Iterable[float] = SWEEP_TILT_DURATIONS,
     workers: int = 1,
     on_done: Callable[[CaseResult], None] | None = None,
     **options,
 ) -> list[CaseResult]:
-    """Runs every (controller, tilt_duration) case of `scenario`; returns them in
-    controller-then-duration order. `options` go to tturt.simulate (e.g. t_end)."""
+    """Runs every (variant, tilt_duration) case of `scenario`; returns them in
+    variant-then-duration order. variants: (controller, switching policy[, gain set])
+    (default DEFAULT_VARIANTS); controllers: shorthand for each with the paper's rule.
+    `options` go to tturt.simulate (e.g. t_end)."""
     choice("scenario", scenario, SCENARIOS)
     # Once each (to the microsecond: 0.3 and 0.1 + 0.2 are one case), -0.0 as 0.
     durations = list(dict.fromkeys(round(as_duration("tilt_duration", d), 6) + 0.0 for d in tilt_durations))
     if not durations:
         raise ValueError("tilt_durations must not be empty")
-    if not controllers:
-        raise ValueError("controllers must not be empty")
+    if variants is not None and controllers is not None:
+        raise ValueError("give variants or controllers, not both")
+    if controllers is not None:
+        variants = [(c, "paper") for c in controllers]
+    variants = [tuple(v) + ("paper", "table1")[len(v) - 1:] if 1 <= len(v) < 3 else tuple(v)
+                for v in (DEFAULT_VARIANTS if variants is None else variants)]
+    variants = list(dict.fromkeys(variants))
+    if not variants:
+        raise ValueError("variants (or controllers) must not be empty")
+    for variant in variants:
+        if len(variant) != 3:
+            raise ValueError(f"a variant is (controller, switching policy, gains), got {variant!r}")
+        check_variant(*variant)
     if not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers must be a whole number >= 1, got {workers!r}")
-    controllers = list(dict.fromkeys(controllers))
-    for controller in controllers:
-        choice("controller", controller, CONTROLLERS)
-    cases = [Case(scenario, c, d) for c in controllers for d in durations]
+    cases = [Case(scenario, c, d, p, g) for c, p, g in variants for d in durations]
     done: dict[Case, CaseResult] = {}
     with ThreadPoolExecutor(max_workers=workers) as pool:
         futures = [pool.submit(run_case, case, **options) for case in cases]

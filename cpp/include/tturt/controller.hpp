@@ -1,63 +1,92 @@
-// Switching PD / PD-SMC hovering controller (paper eqs. 11-15, switching logic).
-//
-// Each control tick: if no tilt is under way, pick the configuration whose largest
-// dimensionless error is larger (ties go horizontal); if that differs from the
-// present one, start a tilt (thrust zero until it ends); otherwise apply
-//   f = B(alpha_cfg)^+ J(eta)^T [Kp e + Kd e_dot + P phi(s, a)],  s = e_dot + Lambda e
-// on the three DOFs of the configuration. Time enters only as the tick index.
+// The switching hovering controller, composed of four small parts:
+//   a switching policy (policy.hpp) that picks the configuration outside a tilt;
+//   a per-configuration law (law.hpp), PD or PD-SMC on that configuration's DOFs;
+//   an allocator (allocator.hpp), B(alpha)^+ J^T of the working thrusters;
+//   an output stage: the thrust limit keeping direction, and the tilt gate.
+// Each control tick: if no tilt is under way, ask the policy; if it leaves the
+// configuration, start a tilt (thrust zero until it ends, unless tilt_control);
+// otherwise apply the law through the allocator. Time enters only as the tick index.
+// The simulator, the vehicle daemon (ControllerNode) and Python share this one object.
 #pragma once
 
+#include <array>
 #include <cstdint>
+#include <limits>
+#include <memory>
 
+#include "tturt/allocator.hpp"
+#include "tturt/law.hpp"
+#include "tturt/plant.hpp"
+#include "tturt/policy.hpp"
 #include "tturt/types.hpp"
 #include "tturt/vehicle.hpp"
 
 namespace tturt {
 
-enum class ControlLaw : std::int8_t { kPD = 0, kPDSMC = 1 };
-
-/// The function replacing sign(s) in the sliding term (paper Fig 4).
-enum class SwitchingFunction : std::int8_t {
-  kSigmoid = 0,     ///< 2 / (1 + exp(-a s)) - 1 (eq. 15), the paper's choice
-  kSign = 1,        ///< sign(s), sign(0) = 0
-  kSaturation = 2,  ///< clamp(a s, -1, 1): boundary layer of half-width 1/a
-};
-
-/// Per-DOF gains, each in eta order [x, y, z, roll, pitch, yaw] (SI units: N/m,
-/// N s/m, N, 1/s, s/m for positions; N m/rad, N m s/rad, N m, 1/s, s/rad for angles).
-struct Gains {
-  Vector6 kp, kd, p, lambda, a;
-  /// The paper's Table 1 (optimal PD-SMC gains), re-ordered to eta order.
-  static Gains Table1();
-};
-
 struct ControllerParams {
   ControlLaw law = ControlLaw::kPDSMC;
   SwitchingFunction switching_function = SwitchingFunction::kSigmoid;
   Gains gains = Gains::Table1();
+  PolicyParams policy;           ///< when to switch (default: the paper's rule)
+  /// Control during a tilt through B(alpha)^+ at the measured servo angle, on all six
+  /// DOFs, weak singular values dropped. Only for thrusters that may thrust while they
+  /// rotate; off by default (the paper: thrust off while tilting).
+  bool tilt_control = false;
+  ThrusterSet failed_thrusters{};  ///< thrusters the allocator must not use
   double tilt_duration = 0.6;    ///< T_tilt, s (>= 0)
   double control_period = 0.01;  ///< s (> 0)
   double position_reference = 0.1;           ///< m, for the dimensionless error
   double angle_reference = 10.0 * kDegree;   ///< rad
+  /// Output stage: N per thruster, larger commands scaled down keeping direction.
+  double max_thrust = std::numeric_limits<double>::infinity();
+  /// Output stage, the tilt gate: outside a tilt, thrust only while the measured tilt
+  /// angle is this close to the configuration's, rad.
+  double max_tilt_error = 5.0 * kDegree;
 
   /// Throws std::invalid_argument naming the field. The gains must satisfy the
   /// paper's eq. 18 condition per DOF with D = 0 (worst case): Kd - Lambda M > 0 and
   /// Lambda Kp > 0, with Lambda > 0, a > 0 and P >= 0.
   void Validate(const VehicleParams& model) const;
+  LawParams Law() const { return {law, switching_function, gains}; }
+};
+
+/// The switching part of the controller's state: what a rollout copies.
+struct SwitchingState {
+  Configuration configuration = Configuration::kHorizontal;  ///< in force, or tilted to
+  bool tilting = false;
+  std::int64_t tilt_end_tick = 0;    ///< first tick at which control resumes
+  std::int64_t switches = 0;         ///< number of tilts started
+  std::int64_t arrival_tick = 0;     ///< tick the last tilt ended (0 at the start)
+  std::int64_t hold_until_tick = 0;  ///< the policy is not asked before this tick
+};
+
+/// One branch of a predictive evaluation: the controller's model rolled forward.
+struct RolloutBranch {
+  PlantState plant;
+  SwitchingState control;
+  std::int64_t tick = 0;  ///< rollout ticks done
+  double cost = 0.0;      ///< summed 2-norm of the dimensionless error (inf: left the model's domain)
+};
+
+/// The predictive policy's evaluation, resumable across control ticks.
+struct PredictionState {
+  bool running = false;
+  std::int64_t start_tick = 0;  ///< control tick whose state the evaluation rolls forward
+  std::int64_t next_tick = 0;   ///< earliest control tick of the next evaluation
+  std::int64_t evaluations = 0;
+  std::array<RolloutBranch, 2> branch;  ///< [0]: switch now, [1]: stay, then the rate gate
 };
 
 /// The controller's mutable state (Pinocchio-style Data), owned by the caller.
-struct ControllerState {
-  Configuration configuration = Configuration::kHorizontal;  ///< in force, or tilted to
-  bool tilting = false;
-  std::int64_t tilt_end_tick = 0;  ///< first tick at which control resumes
-  std::int64_t switches = 0;       ///< number of tilts started
+struct ControllerState : SwitchingState {
+  PredictionState prediction;
 };
 
 struct ControllerOutput {
-  Vector4 thrust = Vector4::Zero();  ///< f, N, thrusters 1..4 (zero while tilting)
+  Vector4 thrust = Vector4::Zero();  ///< f, N, thrusters 1..4, after the output stage
   Configuration configuration = Configuration::kHorizontal;
   bool tilting = false;
+  bool tilt_mismatch = false;        ///< the tilt gate held the thrust at zero
   double alpha_command = 0.0;        ///< tilt angle to command to the servo, rad
   Vector6 error = Vector6::Zero();   ///< e = eta_d - eta, angles wrapped to (-pi, pi]
   Vector6 dimless = Vector6::Zero(); ///< |e_i| / ref_i
@@ -66,40 +95,51 @@ struct ControllerOutput {
 
 class SwitchingController {
  public:
-  /// model: the controller's view of the vehicle (mass for the stability check,
-  /// width and length for B). Throws std::invalid_argument on bad params.
+  /// model: the controller's own view of the vehicle (nominal parameters): mass for the
+  /// stability check, W and L for B, and the whole model for the predictive rollouts.
+  /// Throws std::invalid_argument on bad params.
   SwitchingController(const ControllerParams& params, const VehicleParams& model);
 
   /// One control tick. tick: index of this tick (time = tick * control_period);
-  /// eta, eta_d: earth frame (m, rad); nu: body frame (m/s, rad/s). Precondition:
-  /// finite inputs and ticks given in increasing order.
-  ControllerOutput Step(ControllerState& state, std::int64_t tick, const Vector6& eta,
-                        const Vector6& nu, const Vector6& eta_d) const;
+  /// eta, eta_d: earth frame (m, rad); nu: body frame (m/s, rad/s); alpha: the measured
+  /// tilt angle (rad). Precondition: finite inputs and ticks given in increasing order.
+  ControllerOutput Step(ControllerState& state, std::int64_t tick, const Vector6& eta, const Vector6& nu,
+                        const Vector6& eta_d, double alpha) const;
 
   /// Ticks a tilt keeps the thrust off: ceil(T_tilt / control_period), tolerance 1e-9.
   std::int64_t tilt_ticks() const { return tilt_ticks_; }
   const ControllerParams& params() const { return params_; }
+  const VehicleParams& model() const { return model_; }
 
   /// e = eta_d - eta with angle errors wrapped to (-pi, pi].
   static Vector6 Error(const Vector6& eta, const Vector6& eta_d);
   /// d_i = |e_i| / ref_i.
   Vector6 Dimensionless(const Vector6& error) const;
   /// The paper's switching logic: horizontal if max(d_x, d_y, d_psi) >= max(d_z, d_phi, d_theta).
-  static Configuration WantedConfiguration(const Vector6& dimless);
+  static Configuration WantedConfiguration(const Vector6& dimless) { return PaperRule(dimless); }
   /// tau_eta of the law on the DOFs of `configuration`, zero on the others.
   Vector6 ControlForce(Configuration configuration, const Vector6& e, const Vector6& e_dot) const;
-  /// f = B(alpha_cfg)^+ J(eta)^T tau_eta.
+  /// f = B_w(alpha_cfg)^+ J(eta)^T tau_eta (before the output stage).
   Vector4 Allocate(Configuration configuration, const Vector6& eta, const Vector6& tau_eta) const;
+  const Allocator& allocator() const { return allocator_; }
 
  private:
+  struct Rollout;  // the predictive policy's model of the closed loop
+
+  ControllerOutput StepSwitching(SwitchingState& state, PredictionState* prediction, std::int64_t tick,
+                                 const Vector6& eta, const Vector6& nu, const Vector6& eta_d, double alpha) const;
+  /// The predictive policy at a tick outside a tilt: true to switch now.
+  bool Predict(PredictionState& p, const SwitchingState& state, bool due, std::int64_t tick, const Vector6& eta,
+               const Vector6& nu, const Vector6& eta_d) const;
+
   ControllerParams params_;
+  VehicleParams model_;
   Vector6 reference_;
   std::int64_t tilt_ticks_;
-  Matrix46 pinv_[2];  // B^+ of each configuration, computed once
+  std::int64_t period_ticks_ = 1;  // predictive: control ticks between evaluations
+  Allocator allocator_;
+  std::shared_ptr<const Rollout> rollout_;  // predictive only; shared: the controller copies cheaply
 };
-
-/// The switching function phi(s, a) of `kind`.
-double SwitchingFunctionValue(SwitchingFunction kind, double s, double a);
 
 /// Wraps an angle to (-pi, pi].
 double WrapAngle(double angle);

@@ -3,6 +3,7 @@
 // status at the status rate; on SIGINT/SIGTERM publishes an all-zero thrust and exits 0.
 #include <cstdio>
 #include <exception>
+#include <optional>
 #include <string>
 
 #include "args.hpp"
@@ -14,17 +15,31 @@ namespace {
 
 constexpr const char* kName = "tturt-controller";
 
-constexpr const char* kUsage =
-    "usage: tturt-controller [--config FILE] [--lcm-url URL] [--rate HZ] [--controller pd|pdsmc]\n"
-    "                        [--tilt-duration S] [--no-realtime] [--print-config] [--quiet]\n"
-    "  --config FILE      TOML configuration (see config/controller.toml); defaults otherwise\n"
-    "  --lcm-url URL      overrides [lcm] url (default udpm://239.255.76.67:7667?ttl=0)\n"
-    "  --rate HZ          overrides [loop] rate (1..2000 Hz)\n"
-    "  --controller LAW   overrides [controller] law\n"
-    "  --tilt-duration S  overrides [controller] tilt_duration\n"
-    "  --no-realtime      do not ask for SCHED_FIFO and locked memory\n"
-    "  --print-config     print the effective configuration as TOML and exit\n"
-    "  --stop-with-parent stop (zero thrust, exit) when the starting process dies\n";
+// The policy names come from the registry (policy.hpp).
+std::string PolicyNames() {
+  std::string names;
+  for (const tturt::PolicyInfo& info : tturt::SwitchingPolicies())
+    names += (names.empty() ? "" : ", ") + std::string(info.name);
+  return names;
+}
+
+std::string Usage() {
+  return "usage: tturt-controller [--config FILE] [--lcm-url URL] [--rate HZ] [--controller pd|pdsmc]\n"
+         "                        [--tilt-duration S] [--switching-policy NAME] [--no-realtime]\n"
+         "                        [--print-config] [--quiet] [--stop-with-parent]\n"
+         "  --config FILE      TOML configuration (see config/controller.toml); defaults otherwise\n"
+         "  --lcm-url URL      overrides [lcm] url (default udpm://239.255.76.67:7667?ttl=0)\n"
+         "  --rate HZ          overrides [loop] rate (1..2000 Hz)\n"
+         "  --controller LAW   overrides [controller] law\n"
+         "  --tilt-duration S  overrides [controller] tilt_duration\n"
+         "  --switching-policy NAME\n"
+         "                     overrides [controller] switching_policy (the file's [policy] options\n"
+         "                     must then be options of NAME): " + PolicyNames() + "\n"
+         "  --no-realtime      do not ask for SCHED_FIFO and locked memory\n"
+         "  --print-config     print the effective configuration as TOML and exit\n"
+         "  --quiet            report problems only (no start, stop and success notices)\n"
+         "  --stop-with-parent stop (zero thrust, exit) when the starting process dies\n";
+}
 
 struct Handlers {
   tturt::node::ControllerNode* node;
@@ -38,8 +53,19 @@ struct Handlers {
 
 tturt::node::ControllerNodeConfig ReadConfig(const tturt::apps::Args& args) {
   using tturt::node::ControllerNodeConfig;
-  ControllerNodeConfig config = args.has("config") ? tturt::node::LoadControllerConfig(args.str("config"))
+  std::optional<tturt::SwitchingPolicy> policy;
+  if (args.has("switching-policy")) {
+    try {
+      policy = tturt::PolicyByName(args.str("switching-policy"));
+    } catch (const std::invalid_argument& e) {  // "switching_policy: unknown policy 'x'; choose one of ..."
+      const std::string what = e.what();
+      throw std::invalid_argument("--switching-policy" + what.substr(what.find(':')));
+    }
+  }
+  // The override is applied before the file's [policy] options are checked against it.
+  ControllerNodeConfig config = args.has("config") ? tturt::node::LoadControllerConfig(args.str("config"), policy)
                                                    : ControllerNodeConfig{};
+  if (policy && !args.has("config")) config.controller.policy.kind = *policy;
   if (args.has("lcm-url")) config.lcm_url = args.str("lcm-url");
   if (args.has("rate")) config.rate = args.number("rate");
   if (args.has("tilt-duration")) config.controller.tilt_duration = args.number("tilt-duration");
@@ -63,9 +89,10 @@ int main(int argc, char** argv) {
   try {
     const apps::Args args(argc, argv,
                           {{"config", 1}, {"lcm-url", 1}, {"rate", 1}, {"controller", 1}, {"tilt-duration", 1},
-                           {"no-realtime", 0}, {"print-config", 0}, {"quiet", 0}, {"stop-with-parent", 0}, {"help", 0}});
+                           {"switching-policy", 1}, {"no-realtime", 0}, {"print-config", 0}, {"quiet", 0},
+                           {"stop-with-parent", 0}, {"help", 0}});
     if (args.has("help")) {
-      std::fputs(kUsage, stdout);
+      std::fputs(Usage().c_str(), stdout);
       return 0;
     }
     config = ReadConfig(args);
@@ -79,7 +106,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%s: config error: %s\n", kName, e.what());
     return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s: error: %s\n%s", kName, e.what(), kUsage);
+    std::fprintf(stderr, "%s: error: %s\n%s", kName, e.what(), Usage().c_str());
     return 2;
   }
 
@@ -94,8 +121,10 @@ int main(int argc, char** argv) {
   lc.subscribe(config.channels.setpoint, &Handlers::OnSetpoint, &handlers);
   apps::LockMemory(kName, config.realtime, quiet);
   if (!quiet)
-    std::fprintf(stderr, "%s: %s at %g Hz, tilt %g s, on %s (state %s, set point %s -> thrust %s, status %s)\n",
-                 kName, config.controller.law == ControlLaw::kPD ? "PD" : "PD-SMC", config.rate,
+    std::fprintf(stderr,
+                 "%s: %s, %s switching, at %g Hz, tilt %g s, on %s (state %s, set point %s -> thrust %s, status %s)\n",
+                 kName, config.controller.law == ControlLaw::kPD ? "PD" : "PD-SMC",
+                 PolicyInfoOf(config.controller.policy.kind).name, config.rate,
                  config.controller.tilt_duration, config.lcm_url.c_str(), config.channels.state.c_str(),
                  config.channels.setpoint.c_str(), config.channels.thrust.c_str(), config.channels.status.c_str());
 

@@ -11,6 +11,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -50,9 +51,40 @@ constexpr Choice<SwitchingFunction> kSwitchingFunctions[] = {{"sigmoid", Switchi
                                                               {"saturation", SwitchingFunction::kSaturation}};
 const auto& ChoicesOf(const ControlLaw*) { return kLaws; }
 const auto& ChoicesOf(const SwitchingFunction*) { return kSwitchingFunctions; }
+// The switching policies' names come from the registry (policy.hpp), never from here.
+const std::vector<Choice<SwitchingPolicy>>& ChoicesOf(const SwitchingPolicy*) {
+  static const std::vector<Choice<SwitchingPolicy>> kPolicies = [] {
+    std::vector<Choice<SwitchingPolicy>> out;
+    for (const PolicyInfo& info : SwitchingPolicies()) out.push_back({info.name, info.kind});
+    return out;
+  }();
+  return kPolicies;
+}
 
-using Target =
-    std::variant<double*, bool*, int*, std::string*, Vector3*, Vector6*, ControlLaw*, SwitchingFunction*>;
+template <typename E>
+std::string QuotedChoices(const E* which) {
+  std::vector<std::string> quoted;
+  for (const auto& c : ChoicesOf(which)) quoted.push_back(std::string("\"") + c.name + '"');
+  return Join(quoted);
+}
+
+// The registry's option `key` of `kind`, or nullptr.
+const PolicyOption* FindPolicyOption(SwitchingPolicy kind, const std::string& key) {
+  for (const PolicyOption& option : PolicyInfoOf(kind).options)
+    if (key == option.name) return &option;
+  return nullptr;
+}
+
+// The registry and the core name policy options "policy_options.<key>"; in the file they
+// are the keys of the [policy] table: "policy.<key>".
+std::string FileFieldNames(std::string message) {
+  static const std::string kCore = "policy_options.";
+  if (message.rfind(kCore, 0) == 0) message.replace(0, kCore.size(), "policy.");
+  return message;
+}
+
+using Target = std::variant<double*, bool*, int*, std::string*, Vector3*, Vector6*, ThrusterSet*, ControlLaw*,
+                            SwitchingFunction*, SwitchingPolicy*>;
 
 struct Field {
   std::string table, key;
@@ -63,13 +95,15 @@ struct Field {
 
 struct Table {
   const char* name;
-  const char* comment;
+  const char* comment;  // nullptr: [policy], whose keys and comment follow the chosen policy
 };
+constexpr const char* kPolicyTable = "policy";
 constexpr Table kTables[] = {
     {"loop", "Control loop."},
     {"lcm", "LCM transport."},
     {"channels", "LCM channel names (non-empty, no whitespace)."},
     {"controller", "Switching PD / PD-SMC hovering controller (paper eqs. 11-15)."},
+    {kPolicyTable, nullptr},
     {"gains", "Per-DOF gains, 6 numbers in eta order [x, y, z, roll, pitch, yaw]; defaults: the\n"
               "# paper's Table 1. Each DOF needs lambda > 0, kp > 0, p >= 0, a > 0 and\n"
               "# kd - lambda * M > 0 (eq. 18, M: the model's mass and added mass)."},
@@ -99,6 +133,14 @@ std::vector<Field> Fields(ControllerNodeConfig& c) {
        "m, position error of dimensionless error 1"},
       {"controller", "angle_reference", &p.angle_reference,
        "rad, angle error of dimensionless error 1", true},
+      {"controller", "switching_policy", &p.policy.kind,
+       "switching policy (when to change configuration), one of " + QuotedChoices(&p.policy.kind) +
+           "; its options go in [policy]"},
+      {"controller", "tilt_control", &p.tilt_control,
+       "true: control while tilting through B(alpha)^+ at the measured servo angle (only for thrusters "
+       "that may thrust while they rotate); false: thrust off while tilting (the paper)"},
+      {"controller", "failed_thrusters", &p.failed_thrusters,
+       "failed thrusters, never allocated: indices 0..3, e.g. [0, 2]; [] for none; at least two must work"},
       {"gains", "kp", &p.gains.kp, "Kp, proportional: N/m (x, y, z), N m/rad (roll, pitch, yaw)"},
       {"gains", "kd", &p.gains.kd, "Kd, derivative: N s/m (x, y, z), N m s/rad (roll, pitch, yaw)"},
       {"gains", "p", &p.gains.p, "P, sliding term amplitude: N (x, y, z), N m (roll, pitch, yaw)"},
@@ -257,6 +299,10 @@ class Parser {
       Fail("expected [table], key = value or a comment, got '" + RestOfLine(begin) + "'");
     if (table_.empty()) Fail("key '" + key + "' is outside a table; put it under its [table]");
     const std::string name = table_ + "." + key;
+    if (table_ == kPolicyTable) {  // checked against the chosen policy once the whole text is read
+      PolicyOptionValue(key, name);
+      return;
+    }
     const auto found = index_.find(name);
     if (found == index_.end()) {
       std::vector<std::string> keys;
@@ -270,6 +316,18 @@ class Parser {
     ++i_;
     SkipBlanks();
     Assign(fields_[found->second].target, ParseValue(name), name, line);
+    after_ = " after the value of " + name;
+  }
+
+  void PolicyOptionValue(const std::string& key, const std::string& name) {
+    const int line = line_;
+    if (auto [it, fresh] = key_lines_.emplace(name, line); !fresh)
+      Fail("duplicate key '" + name + "' (first at line " + std::to_string(it->second) + ")");
+    ++i_;
+    SkipBlanks();
+    const Value v = ParseValue(name);
+    if (v.kind != Value::kNumber) Fail(name + ": expected a number, got " + KindName(v.kind), line);
+    policy_options_.push_back({key, v.number, line});
     after_ = " after the value of " + name;
   }
 
@@ -353,10 +411,19 @@ class Parser {
             if (v.array.size() != static_cast<size_t>(T::RowsAtCompileTime))
               Fail(name + ": expected " + what + ", got " + std::to_string(v.array.size()), line);
             for (int k = 0; k < T::RowsAtCompileTime; ++k) (*out)(k) = v.array[k];
+          } else if constexpr (std::is_same_v<T, ThrusterSet>) {
+            expect(Value::kArray, "an array of thruster indices 0..3");
+            ThrusterSet set{};
+            for (const double index : v.array) {
+              if (!(index >= 0.0 && index <= 3.0) || index != std::floor(index))
+                Fail(name + ": thruster indices are whole numbers 0..3, got " + Num(index), line);
+              bool& listed = set[static_cast<size_t>(index)];
+              if (listed) Fail(name + ": thruster " + Num(index) + " is listed twice", line);
+              listed = true;
+            }
+            *out = set;
           } else {  // an enum given by name
-            std::vector<std::string> quoted;
-            for (const auto& c : ChoicesOf(out)) quoted.push_back(std::string("\"") + c.name + '"');
-            const std::string names = Join(quoted);
+            const std::string names = QuotedChoices(out);
             expect(Value::kString, "one of " + names);
             for (const auto& c : ChoicesOf(out)) {
               if (v.text == c.name) {
@@ -370,8 +437,19 @@ class Parser {
         target);
   }
 
+ public:
+  struct PolicyOptionEntry {
+    std::string key;
+    double value;
+    int line;
+  };
+  /// The [policy] table's keys, in file order: resolved once the policy is known.
+  const std::vector<PolicyOptionEntry>& policy_options() const { return policy_options_; }
+
+ private:
   const std::string& s_;
   const std::string& source_;
+  std::vector<PolicyOptionEntry> policy_options_;
   std::vector<Field> fields_;
   std::map<std::string, size_t> index_;  // "table.key" -> fields_
   std::map<std::string, int> key_lines_, table_lines_;
@@ -398,6 +476,11 @@ std::string FormatValue(const Target& target) {
           std::string list;
           for (int k = 0; k < T::RowsAtCompileTime; ++k) list += (k ? ", " : "") + Num((*in)(k));
           return "[" + list + "]";
+        } else if constexpr (std::is_same_v<T, ThrusterSet>) {
+          std::string list;
+          for (size_t k = 0; k < in->size(); ++k)
+            if ((*in)[k]) list += (list.empty() ? "" : ", ") + std::to_string(k);
+          return "[" + list + "]";
         } else {
           for (const auto& c : ChoicesOf(in))
             if (c.value == *in) return std::string("\"") + c.name + '"';
@@ -407,7 +490,81 @@ std::string FormatValue(const Target& target) {
       target);
 }
 
+// `text` as "# " comment lines of at most 100 characters, broken at spaces.
+std::string Comment(const std::string& text) {
+  constexpr size_t kWidth = 100 - 2;
+  std::string out, line;
+  std::istringstream words(text);
+  for (std::string word; words >> word;) {
+    if (!line.empty() && line.size() + 1 + word.size() > kWidth) {
+      out += "# " + line + "\n";
+      line.clear();
+    }
+    line += (line.empty() ? "" : " ") + word;
+  }
+  return out + "# " + line + "\n";
+}
+
+const char* BoundText(PolicyOption::Bound bound) {
+  switch (bound) {
+    case PolicyOption::kNonNegative:
+      return ">= 0";
+    case PolicyOption::kPositive:
+      return "> 0";
+    case PolicyOption::kWhole:
+      return "a whole number >= 1";
+  }
+  return "";
+}
+
+// The [policy] table: the chosen policy's options, their docs from the registry.
+std::string FormatPolicyTable(const ControllerNodeConfig& config) {
+  const PolicyParams& policy = config.controller.policy;
+  const PolicyInfo& info = PolicyInfoOf(policy.kind);
+  std::string out = "\n" + Comment(std::string("Options of the switching policy \"") + info.name +
+                                   "\" ([controller] switching_policy): " + info.doc + ". " +
+                                   (info.options.empty() ? "It has no options: this table stays empty."
+                                                         : "Only this policy's options are accepted here; "
+                                                           "a missing one keeps its default."));
+  out += std::string("[") + kPolicyTable + "]\n";
+  for (const PolicyOption& option : info.options) {
+    const std::string unit = *option.unit ? std::string(option.unit) + ", " : "";
+    std::string comment = unit + option.doc + "; " + BoundText(option.bound);
+    std::string value = Num(policy.*option.field);
+    const bool from_rate = option.field == &PolicyParams::spread_ticks && config.spread_ticks_from_rate;
+    if (from_rate) {  // commented out: it keeps following the rate (a --rate override too)
+      comment += ". While not set (commented out, as here) it is max(1, round(rate / 100)), so that "
+                 "one evaluation spreads over about 10 ms whatever the loop rate, or more where a very "
+                 "long tilt or horizon would not fit in 25 % of those ticks: " + value + " at " +
+                 Num(config.rate) + " Hz";
+    }
+    out += Comment(comment) + (from_rate ? "# " : "") + option.name + " = " + value + "\n";
+  }
+  return out;
+}
+
 }  // namespace
+
+ControllerParams DefaultNodeControllerParams() {
+  ControllerParams params;
+  params.policy.kind = SwitchingPolicy::kPredictive;
+  return params;
+}
+
+double DefaultSpreadTicks(double rate) { return std::max(1.0, std::round(rate / 100.0)); }
+
+std::int64_t RolloutTicksPerEvaluation(const ControllerParams& params) {
+  // As SwitchingController::Rollout counts them (controller.cpp): each branch runs
+  // max(1, ceil((T_tilt + horizon) / rollout_step)) ticks, tolerance 1e-9.
+  const double ratio = (params.tilt_duration + params.policy.horizon) / params.policy.rollout_step;
+  if (!std::isfinite(ratio) || ratio > 1e15) return std::numeric_limits<std::int64_t>::max() / 4;
+  return 2 * std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(ratio - 1e-9)));
+}
+
+double MinimumSpreadTicks(const ControllerParams& params, double rate) {
+  const double per_tick = std::max(1.0, std::floor(kMaxRolloutTicksPerSecond / rate));
+  return std::ceil(static_cast<double>(RolloutTicksPerEvaluation(params)) / per_tick);
+}
 
 void ControllerNodeConfig::Validate() {
   using detail::Fail;
@@ -464,17 +621,55 @@ void ControllerNodeConfig::Validate() {
       throw ConfigError(std::string("model.") + e.what());
     }
     controller.control_period = 1.0 / rate;
-    controller.Validate(model);  // the gains and eq. 18: "gains.kd[z]: ..."
+    // The controller's output stage enforces these two limits.
+    controller.max_thrust = limits.max_thrust;
+    controller.max_tilt_error = limits.max_tilt_error;
+    PolicyParams& policy = controller.policy;
+    if (spread_ticks_from_rate) policy.spread_ticks = DefaultSpreadTicks(rate);
+    if (policy.kind == SwitchingPolicy::kPredictive && policy.horizon > 0.0 && policy.rollout_step > 0.0) {
+      // Never a late tick: the rollouts of one control tick must fit the budget.
+      const double least = MinimumSpreadTicks(controller, rate);
+      if (spread_ticks_from_rate) {
+        policy.spread_ticks = std::max(policy.spread_ticks, least);
+      } else if (policy.spread_ticks < least) {
+        Fail("policy.spread_ticks",
+             "one predictive evaluation is " + std::to_string(RolloutTicksPerEvaluation(controller)) +
+                 " rollout ticks; over " + Num(policy.spread_ticks) + " control tick(s) at " + Num(rate) +
+                 " Hz that is more than the " + Num(std::max(1.0, std::floor(kMaxRolloutTicksPerSecond / rate))) +
+                 " per tick that keep every tick on time: set it >= " + Num(least) +
+                 " (or leave it unset), or shorten the tilt or horizon");
+      }
+    }
+    try {
+      (void)Allocator(model.width, model.length, controller.failed_thrusters);  // at least two working
+    } catch (const std::invalid_argument& e) {
+      throw ConfigError(std::string("controller.") + e.what());
+    }
+    controller.Validate(model);  // the gains and eq. 18: "gains.kd[z]: ...", the policy's options
   } catch (const ConfigError&) {
     throw;
   } catch (const std::invalid_argument& e) {
-    throw ConfigError(e.what());
+    throw ConfigError(FileFieldNames(e.what()));
   }
 }
 
-ControllerNodeConfig ParseControllerConfig(const std::string& text, const std::string& source) {
+ControllerNodeConfig ParseControllerConfig(const std::string& text, const std::string& source,
+                                           std::optional<SwitchingPolicy> switching_policy) {
   ControllerNodeConfig config;
-  const std::map<std::string, int> lines = Parser(text, source, config).Run();
+  Parser parser(text, source, config);
+  const std::map<std::string, int> lines = parser.Run();
+  // The whole text is read: the policy is known, whichever table came first.
+  if (switching_policy) config.controller.policy.kind = *switching_policy;
+  for (const Parser::PolicyOptionEntry& entry : parser.policy_options()) {
+    try {
+      SetPolicyOption(config.controller.policy, entry.key, entry.value);
+    } catch (const std::invalid_argument& e) {
+      throw ConfigError(source + ":" + std::to_string(entry.line) + ": " + FileFieldNames(e.what()) +
+                        (switching_policy ? " (the switching policy was overridden)" : ""));
+    }
+    if (FindPolicyOption(config.controller.policy.kind, entry.key)->field == &PolicyParams::spread_ticks)
+      config.spread_ticks_from_rate = false;
+  }
   try {
     config.Validate();
   } catch (const ConfigError& e) {
@@ -486,7 +681,7 @@ ControllerNodeConfig ParseControllerConfig(const std::string& text, const std::s
   return config;
 }
 
-ControllerNodeConfig LoadControllerConfig(const std::string& path) {
+ControllerNodeConfig LoadControllerConfig(const std::string& path, std::optional<SwitchingPolicy> switching_policy) {
   std::error_code ec;
   // An ifstream opens a directory and reads nothing from it: that would be the defaults.
   if (std::filesystem::is_directory(path, ec)) throw ConfigError(path + ": is a directory, not a file");
@@ -495,7 +690,7 @@ ControllerNodeConfig LoadControllerConfig(const std::string& path) {
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) throw ConfigError(path + ": read error");
-  return ParseControllerConfig(text.str(), path);
+  return ParseControllerConfig(text.str(), path, switching_policy);
 }
 
 std::string FormatControllerConfig(const ControllerNodeConfig& config) {
@@ -504,16 +699,19 @@ std::string FormatControllerConfig(const ControllerNodeConfig& config) {
       "# tturt-controller configuration (TOML, read by tturt-controller --config FILE). Every\n"
       "# table and key is optional: a missing key keeps the built-in default. Units are SI,\n"
       "# angles in radians.\n";
-  std::string table;
-  for (const Field& f : Fields(copy)) {
-    if (f.table != table) {
-      table = f.table;
-      for (const Table& t : kTables)
-        if (table == t.name) out += std::string("\n# ") + t.comment + "\n[" + table + "]\n";
+  const std::vector<Field> fields = Fields(copy);
+  for (const Table& t : kTables) {
+    if (t.comment == nullptr) {
+      out += FormatPolicyTable(copy);
+      continue;
     }
-    std::string comment = f.comment;
-    if (f.angle) comment += " (here " + Num(*std::get<double*>(f.target) / kDegree, 6) + " deg)";
-    out += "# " + comment + "\n" + f.key + " = " + FormatValue(f.target) + "\n";
+    out += std::string("\n# ") + t.comment + "\n[" + t.name + "]\n";
+    for (const Field& f : fields) {
+      if (f.table != t.name) continue;
+      std::string comment = f.comment;
+      if (f.angle) comment += " (here " + Num(*std::get<double*>(f.target) / kDegree, 6) + " deg)";
+      out += Comment(comment) + f.key + " = " + FormatValue(f.target) + "\n";
+    }
   }
   return out;
 }

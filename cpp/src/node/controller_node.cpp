@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include "tturt/thrusters.hpp"
 
 namespace tturt::node {
 
@@ -122,11 +121,11 @@ const msgs::thrust_command_t& ControllerNode::Tick(std::int64_t now_us) {
   ThrustCommand command;
   command.utime = now_us;
   if (active_) {
-    const ControllerOutput out = controller_.Step(controller_state_, tick, state_.eta, state_.nu, setpoint_.eta_d);
-    // Thrust only where the thrusters really point: the servo must have arrived.
-    const bool mismatch = !out.tilting && std::abs(state_.alpha - out.alpha_command) > config_.limits.max_tilt_error;
-    tilt_mismatch_since_status_ = tilt_mismatch_since_status_ || mismatch;
-    if (!mismatch) command.thrust = SaturateThrust(out.thrust, config_.limits.max_thrust);
+    // The controller's output stage applies limits.max_thrust and the tilt gate.
+    const ControllerOutput out =
+        controller_.Step(controller_state_, tick, state_.eta, state_.nu, setpoint_.eta_d, state_.alpha);
+    tilt_mismatch_since_status_ = tilt_mismatch_since_status_ || out.tilt_mismatch;
+    command.thrust = out.thrust;
     command.state_utime = state_.utime;
     dimless_ = out.dimless;
   }

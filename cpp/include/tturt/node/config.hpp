@@ -3,6 +3,8 @@
 #pragma once
 
 #include <algorithm>
+#include <cstdint>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -46,9 +48,40 @@ struct Limits {
   double max_tilt_error = 5.0 * kDegree;
 };
 
+/// The daemon's controller defaults: the core's ControllerParams with the predictive
+/// switching policy (the best measured: it converges with tilts of up to 3.5 s where the
+/// paper's rule fails from 1.5 s). The core itself keeps the paper's rule by default.
+ControllerParams DefaultNodeControllerParams();
+
+/// spread_ticks of the predictive policy when the file does not set it: one evaluation
+/// spread over about 10 ms whatever the loop rate, max(1, round(rate / 100)).
+double DefaultSpreadTicks(double rate);
+
+/// The predictive policy must never make a tick late: the rollout ticks it runs in one
+/// control tick (an evaluation's 2 x ceil((T_tilt + horizon) / rollout_step), divided by
+/// spread_ticks) are at most this many per second of control period. A rollout tick (one
+/// law + allocation + RK4 step) costs about 0.4 us here, 1-2.6 us with cold caches or a
+/// busy host: 250,000/s keeps the rollouts within 25 % of each period at 1 us each.
+constexpr double kMaxRolloutTicksPerSecond = 250000.0;
+
+/// Rollout ticks of one predictive evaluation (both branches), as the controller runs them.
+std::int64_t RolloutTicksPerEvaluation(const ControllerParams& params);
+
+/// The least spread_ticks that keeps the predictive rollouts within
+/// kMaxRolloutTicksPerSecond at `rate`.
+double MinimumSpreadTicks(const ControllerParams& params, double rate);
+
 struct ControllerNodeConfig {
-  /// law, switching function, gains, tilt duration. control_period is 1 / rate.
-  ControllerParams controller;
+  /// law, switching function, gains, tilt duration, switching policy and its options,
+  /// tilt control, failed thrusters ([controller] and [policy]). control_period is
+  /// 1 / rate; max_thrust and max_tilt_error are copied from [limits] by Validate.
+  ControllerParams controller = DefaultNodeControllerParams();
+  /// True while [policy] spread_ticks is not set: Validate then sets
+  /// controller.policy.spread_ticks = max(DefaultSpreadTicks(rate), MinimumSpreadTicks())
+  /// (the second only with very long tilts or horizons), so a --rate or --tilt-duration
+  /// override keeps an evaluation spread over about 10 ms, and never makes a tick late.
+  /// A spread_ticks set below MinimumSpreadTicks is an error.
+  bool spread_ticks_from_rate = true;
   /// The controller's model of the vehicle (mass for the stability check, W and L for B).
   /// The paper's TTURT; not in the file (a different vehicle is a code change, not a setting).
   VehicleParams model;
@@ -74,14 +107,20 @@ struct ControllerNodeConfig {
 /// booleans, double-quoted strings with only the \" and \\ escapes, and arrays of
 /// numbers; `#` comments; no dotted keys) over the defaults. Unknown
 /// tables or keys, wrong types and duplicate keys are errors. `source` names the text
-/// in messages (a file name). Validates the result. Throws ConfigError.
-ControllerNodeConfig ParseControllerConfig(const std::string& text, const std::string& source = "<config>");
+/// in messages (a file name). The [policy] table holds options of the switching policy
+/// ([controller] switching_policy, or `switching_policy` when given: a command-line
+/// override), checked against the registry (policy.hpp) once the whole text is read, so
+/// the two tables may come in either order. Validates the result. Throws ConfigError.
+ControllerNodeConfig ParseControllerConfig(const std::string& text, const std::string& source = "<config>",
+                                           std::optional<SwitchingPolicy> switching_policy = std::nullopt);
 
 /// Reads and parses a file. Throws ConfigError (also when it cannot be read).
-ControllerNodeConfig LoadControllerConfig(const std::string& path);
+ControllerNodeConfig LoadControllerConfig(const std::string& path,
+                                          std::optional<SwitchingPolicy> switching_policy = std::nullopt);
 
 /// The configuration as TOML, every field written (a template for users; parses back
-/// to an equal configuration).
+/// to an equal configuration). [policy] lists the chosen policy's options with the
+/// registry's docs; spread_ticks is written commented out while it follows the rate.
 std::string FormatControllerConfig(const ControllerNodeConfig& config);
 
 }  // namespace tturt::node
