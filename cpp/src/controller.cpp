@@ -51,6 +51,13 @@ void ControllerParams::Validate(const VehicleParams& model) const {
     detail::Fail("policy_options.rollout_step", "must be <= 1e6 control periods");
 }
 
+std::int64_t RolloutTicksPerEvaluation(const ControllerParams& params) {
+  const double ratio = (params.tilt_duration + params.policy.horizon) / params.policy.rollout_step;
+  if (!std::isfinite(ratio) || ratio > 1e15) return std::numeric_limits<std::int64_t>::max() / 4;
+  return 2 * std::max<std::int64_t>(1, CeilTicks(params.tilt_duration + params.policy.horizon,
+                                                 params.policy.rollout_step));
+}
+
 double WrapAngle(double angle) {
   double w = std::remainder(angle, 2.0 * kPi);  // [-pi, pi]
   if (w <= -kPi) w += 2.0 * kPi;
@@ -84,7 +91,7 @@ struct SwitchingController::Rollout {
   Rollout(const ControllerParams& p, const VehicleParams& model)
       : controller(InnerParams(p), model),
         plant(ModelPlant(p, model)),
-        horizon_ticks(std::max<std::int64_t>(1, CeilTicks(p.tilt_duration + p.policy.horizon, p.policy.rollout_step))),
+        horizon_ticks(RolloutTicksPerEvaluation(p) / 2),
         stay_ticks(std::llround(p.policy.stay / p.policy.rollout_step)),
         steps_per_tick((2 * horizon_ticks + static_cast<std::int64_t>(p.policy.spread_ticks) - 1) /
                        static_cast<std::int64_t>(p.policy.spread_ticks)) {}

@@ -144,4 +144,8 @@ class SwitchingController {
 /// Wraps an angle to (-pi, pi].
 double WrapAngle(double angle);
 
+/// Rollout ticks of one predictive evaluation, both branches: 2 x max(1, ceil((T_tilt +
+/// horizon) / rollout_step)) (tolerance 1e-9); a huge count saturates instead of overflowing.
+std::int64_t RolloutTicksPerEvaluation(const ControllerParams& params);
+
 }  // namespace tturt

@@ -553,14 +553,6 @@ ControllerParams DefaultNodeControllerParams() {
 
 double DefaultSpreadTicks(double rate) { return std::max(1.0, std::round(rate / 100.0)); }
 
-std::int64_t RolloutTicksPerEvaluation(const ControllerParams& params) {
-  // As SwitchingController::Rollout counts them (controller.cpp): each branch runs
-  // max(1, ceil((T_tilt + horizon) / rollout_step)) ticks, tolerance 1e-9.
-  const double ratio = (params.tilt_duration + params.policy.horizon) / params.policy.rollout_step;
-  if (!std::isfinite(ratio) || ratio > 1e15) return std::numeric_limits<std::int64_t>::max() / 4;
-  return 2 * std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(ratio - 1e-9)));
-}
-
 double MinimumSpreadTicks(const ControllerParams& params, double rate) {
   const double per_tick = std::max(1.0, std::floor(kMaxRolloutTicksPerSecond / rate));
   return std::ceil(static_cast<double>(RolloutTicksPerEvaluation(params)) / per_tick);

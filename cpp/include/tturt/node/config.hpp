@@ -64,9 +64,6 @@ double DefaultSpreadTicks(double rate);
 /// busy host: 250,000/s keeps the rollouts within 25 % of each period at 1 us each.
 constexpr double kMaxRolloutTicksPerSecond = 250000.0;
 
-/// Rollout ticks of one predictive evaluation (both branches), as the controller runs them.
-std::int64_t RolloutTicksPerEvaluation(const ControllerParams& params);
-
 /// The least spread_ticks that keeps the predictive rollouts within
 /// kMaxRolloutTicksPerSecond at `rate`.
 double MinimumSpreadTicks(const ControllerParams& params, double rate);
