@@ -23,6 +23,7 @@ from ._core import (
     rotation,
     thrust_matrix,
 )
+from .runs import RunOutcome, RunSpec, run_many
 from .scenarios import PAPER_TILT_DURATIONS, SCENARIOS, Scenario
 from .simulation import ALLOWABLE_DIMLESS, CONVERGENCE_WINDOW, SimulationResult, simulate
 from .sweep import Case, CaseResult, sweep
@@ -41,6 +42,8 @@ __all__ = [
     "Gains",
     "PAPER_TILT_DURATIONS",
     "Plant",
+    "RunOutcome",
+    "RunSpec",
     "PlantParams",
     "PlantState",
     "SCENARIOS",
@@ -54,6 +57,7 @@ __all__ = [
     "VehicleParams",
     "jacobian",
     "rotation",
+    "run_many",
     "simulate",
     "sweep",
     "thrust_matrix",

@@ -14,6 +14,7 @@ import numpy as np
 
 from .scenarios import DEG, PAPER_TILT_DURATIONS, SCENARIOS
 from .simulation import CONTROLLERS, CONVERGENCE_WINDOW, SWITCHING_FUNCTIONS, SWITCHING_POLICIES, simulate
+from .runs import RunSpec
 from .sweep import DEFAULT_VARIANTS, SWEEP_TILT_DURATIONS, parse_variant, sweep, variant_key, variant_label
 
 TABLE_COLUMNS = ("controller", "switching", "gains", "T_tilt [ms]", "converged", "final max |d|", "mean |d| norm", "switches", "paper")
@@ -134,35 +135,46 @@ def _angles_from_degrees(values):
     return [v * DEG if i >= 3 else v for i, v in enumerate(values)]
 
 
-def cmd_simulate(args) -> int:
-    from . import plots
-
-    spec = SCENARIOS[args.scenario]
-    eta0 = spec.eta0 if args.eta0 is None else _angles_from_degrees(args.eta0)
-    eta_d = spec.eta_d if args.eta_d is None else _angles_from_degrees(args.eta_d)
-    options = dict(spec.options)
+def spec_from_args(args) -> RunSpec:
+    """The run `tturt simulate`'s options describe (or --spec FILE's)."""
+    if args.spec:
+        return RunSpec.load(args.spec)
+    scenario = SCENARIOS[args.scenario]
+    options = dict(scenario.options)
     if args.cg_offset is not None:
         options["cg_offset"] = args.cg_offset
     if args.current is not None:
         options["current"] = args.current
-    result = simulate(eta0, eta_d, controller=args.controller, tilt_duration=args.tilt_duration,
-                      t_end=args.t_end, control_period=args.control_period, step=args.step,
-                      switching_function=args.switching_function, max_thrust=args.max_thrust,
-                      thrust_time_constant=args.thrust_lag, failed_thrusters=args.failed,
-                      eta_noise_std=args.eta_noise, nu_noise_std=args.nu_noise, seed=args.seed,
-                      restrict_xy_in_vertical=args.restrict_xy_in_vertical,
-                      switching_policy=args.switching_policy, policy_options=_policy_options(args.policy_option),
-                      tilt_control=args.tilt_control, controller_failed_thrusters=args.controller_failed,
-                      gains=args.gains, **options)
+    return RunSpec(
+        eta0=scenario.eta0 if args.eta0 is None else _angles_from_degrees(args.eta0),
+        eta_d=scenario.eta_d if args.eta_d is None else _angles_from_degrees(args.eta_d),
+        controller=args.controller, tilt_duration=args.tilt_duration,
+        t_end=args.t_end, control_period=args.control_period, step=args.step,
+        switching_function=args.switching_function, max_thrust=args.max_thrust,
+        thrust_time_constant=args.thrust_lag, failed_thrusters=args.failed,
+        eta_noise_std=args.eta_noise, nu_noise_std=args.nu_noise, seed=args.seed,
+        restrict_xy_in_vertical=args.restrict_xy_in_vertical,
+        switching_policy=args.switching_policy, policy_options=_policy_options(args.policy_option) or None,
+        tilt_control=args.tilt_control, controller_failed_thrusters=args.controller_failed,
+        gains=args.gains, **options)
+
+
+def cmd_simulate(args) -> int:
+    from . import plots
+
+    spec = spec_from_args(args)
+    if args.write_spec:
+        print(f"wrote {spec.save(args.write_spec)}")
+    result = spec.run()
     metrics = result.metrics()
     print(json.dumps(_json_safe(metrics), indent=2))
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({**result.options, **_json_safe(metrics)}, f, indent=2)
+            json.dump({**spec.to_dict(), **_json_safe(metrics)}, f, indent=2)
     if args.plot:
-        title = (f"{plots.LABELS[args.controller]}, tilting duration {args.tilt_duration * 1000:.0f} ms "
-                 f"({'converged' if result.converged else 'not converged'})")
-        fig = plots.run_plot(result, title, eta_d)
+        title = (f"{plots.LABELS[spec.controller]}, {spec.switching_policy} switching, tilting duration "
+                 f"{spec.tilt_duration * 1000:.0f} ms ({'converged' if result.converged else 'not converged'})")
+        fig = plots.run_plot(result, title, spec.eta_d)
         fig.savefig(args.plot, dpi=110)
         print(f"wrote {args.plot}")
     return 0
@@ -320,6 +332,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--plot", default="tturt_simulate.png", metavar="FILE", help="figure (default: %(default)s; '' for none)")
     p.add_argument("--json", metavar="FILE", help="write the run's options and metrics")
+    p.add_argument("--spec", metavar="FILE", help="run this run specification (JSON, tturt.RunSpec.save); "
+                   "the other run options are then ignored")
+    p.add_argument("--write-spec", metavar="FILE", help="write the run's specification (JSON) before running it")
     add_restrict_option(p)
     add_policy_options(p)
     p.set_defaults(func=cmd_simulate)

@@ -212,7 +212,8 @@ class SimulationResult:
     switches: int  #: configuration changes (tilts started)
     diverged_at: float | None  #: time the state left the model's domain, or None
     rk4_steps: int
-    options: dict = field(default_factory=dict)  #: the arguments of the run
+    options: dict = field(default_factory=dict)  #: the arguments of the run, as a dict
+    spec: Any = None  #: the run's tturt.RunSpec: spec.run() reruns it exactly
 
     @property
     def diverged(self) -> bool:
@@ -281,6 +282,7 @@ def simulate(
     model_error: Mapping[str, Sequence[float]] | None = None,
     controller_failed_thrusters: Sequence[int] = (),
     max_tilt_error: float = math.radians(5.0),
+    record_every: int = 1,
 ) -> SimulationResult:
     """Simulate the switching controller from rest at `eta0` to the set point `eta_d`.
 
@@ -309,10 +311,46 @@ def simulate(
     while the controller keeps the nominal model. controller_failed_thrusters: indices
     the controller's allocator leaves out (the plant's failures are failed_thrusters).
     max_tilt_error: rad, the output stage's tilt gate. max_thrust also limits the output
-    stage, exactly as in the daemon.
+    stage, exactly as in the daemon. record_every: keep every Nth tick's row (0: none,
+    the metrics only); the metrics always use every tick.
 
-    Raises ValueError for any bad argument, naming it.
+    Raises ValueError for any bad argument, naming it. The result carries the run's
+    specification (`result.spec`, a tturt.RunSpec) from which it can be rerun exactly.
     """
+    args = dict(locals())
+    prepared = _prepare(args)
+    log = _core.simulate(*prepared.core_args)
+    return _result(log, prepared)
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """simulate()'s arguments as the core's parameter structs, checked, not yet run."""
+
+    core_args: tuple  #: (plant, controller, eta0, eta_d, sim) for _core.simulate
+    control_period: float
+    args: dict  #: the arguments as given
+
+
+def prepare(**kwargs) -> Prepared:
+    """Checks simulate()'s keyword arguments (eta0 and eta_d included) and builds the
+    core's structs without running anything: ValueError naming a bad argument."""
+    import inspect
+
+    bound = inspect.signature(simulate).bind(**kwargs)
+    bound.apply_defaults()
+    return _prepare(dict(bound.arguments))
+
+
+def _prepare(a: dict) -> Prepared:
+    eta0, eta_d, controller, tilt_duration, t_end = a["eta0"], a["eta_d"], a["controller"], a["tilt_duration"], a["t_end"]
+    control_period, step, switching_function, gains = a["control_period"], a["step"], a["switching_function"], a["gains"]
+    accel_fraction, servo_tilt_duration, max_thrust = a["accel_fraction"], a["servo_tilt_duration"], a["max_thrust"]
+    thrust_time_constant, failed_thrusters, cg_offset = a["thrust_time_constant"], a["failed_thrusters"], a["cg_offset"]
+    body_wrench, current, eta_noise_std, nu_noise_std = a["body_wrench"], a["current"], a["eta_noise_std"], a["nu_noise_std"]
+    seed, restrict_xy_in_vertical, switching_policy = a["seed"], a["restrict_xy_in_vertical"], a["switching_policy"]
+    policy_options, tilt_control, model_error = a["policy_options"], a["tilt_control"], a["model_error"]
+    controller_failed_thrusters, max_tilt_error = a["controller_failed_thrusters"], a["max_tilt_error"]
     eta0_v = as_vector("eta0", eta0)
     eta_d_v = as_vector("eta_d", eta_d)
     law = choice("controller", controller, CONTROLLERS)
@@ -371,13 +409,23 @@ def simulate(
         setattr(sim.noise, name.split("_noise")[0] + "_std", std)
     sim.noise.seed = as_seed(seed)
 
-    log = _core.simulate(plant, control, eta0_v, eta_d_v, sim)
-    options = dict(eta0=eta0_v.tolist(), eta_d=eta_d_v.tolist(), controller=controller,
-                   tilt_duration=tilt_duration, t_end=t_end, control_period=control_period,
-                   step=step, switching_function=switching_function,
-                   restrict_xy_in_vertical=bool(restrict_xy_in_vertical),
-                   switching_policy=switching_policy, policy_options=dict(policy_options or {}),
-                   tilt_control=bool(tilt_control))
+    record_every = a["record_every"]
+    if isinstance(record_every, bool) or not isinstance(record_every, (int, np.integer)) or record_every < 0:
+        raise ValueError(f"record_every must be a whole number >= 0 (0: metrics only), got {record_every!r}")
+    if hasattr(sim, "record_every"):
+        sim.record_every = int(record_every)
+    return Prepared((plant, control, eta0_v, eta_d_v, sim), control_period, a)
+
+
+def _result(log, prepared: Prepared) -> "SimulationResult":
+    from .runs import RunSpec
+
+    a = prepared.args
+    spec = RunSpec.checked(a)  # prepare() has just checked every value
+    options = dict(eta0=a["eta0"], eta_d=a["eta_d"], **{k: v for k, v in spec.kwargs().items()
+                                                        if k not in ("eta0", "eta_d")})
+    options["eta0"], options["eta_d"] = list(spec.eta0), list(spec.eta_d)
+    control_period = prepared.control_period
     return SimulationResult(
         t=np.array(log.t),
         eta=np.array(log.eta),
@@ -391,4 +439,5 @@ def simulate(
         diverged_at=None if log.diverged_tick < 0 else float(log.diverged_tick * control_period),
         rk4_steps=int(log.rk4_steps),
         options=options,
+        spec=spec,
     )

@@ -1,0 +1,399 @@
+"""Run specifications and batches of runs.
+
+`RunSpec` is one complete, picklable and serialisable description of a run: its fields
+are `tturt.simulate`'s arguments, with the same names, units and defaults (it is built
+from simulate's signature, so the two cannot drift apart). `run_many` runs a list of
+specs on threads (the core releases the GIL), processes, or a Dask cluster, in the
+specs' order, keeping what finished in an output folder so that an interrupted study
+resumes where it stopped.
+"""
+from __future__ import annotations
+
+import concurrent.futures as cf
+import dataclasses
+import hashlib
+import inspect
+import json
+import math
+import os
+import time
+from pathlib import Path
+from typing import Any, Callable, Iterable, Sequence
+
+import numpy as np
+
+from . import _core, simulation
+from .scenarios import SCENARIOS
+
+#: Version of the files this module writes (spec files, runs.jsonl records).
+SCHEMA_VERSION = 1
+
+#: simulate()'s arguments that say how to record a run, not what the run is.
+_NOT_SPEC = ("record_every",)
+_SIGNATURE = inspect.signature(simulation.simulate)
+_SIGNATURE = _SIGNATURE.replace(parameters=[p for n, p in _SIGNATURE.parameters.items() if n not in _NOT_SPEC])
+_PAPER = SCENARIOS["simulation"]
+_DEFAULTS = {name: p.default for name, p in _SIGNATURE.parameters.items()}
+_DEFAULTS.update(eta0=tuple(_PAPER.eta0), eta_d=tuple(_PAPER.eta_d))
+
+
+def _frozen(value: Any) -> Any:
+    """Sequences as tuples of plain numbers, mappings as dicts of frozen values: a spec
+    holds no numpy arrays and no shared mutable lists."""
+    if isinstance(value, dict):
+        return {str(k): _frozen(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return tuple(_frozen(v) for v in value)
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, _core.Gains):
+        return {"kp": _frozen(value.kp), "kd": _frozen(value.kd), "p": _frozen(value.p),
+                "lambda": _frozen(value.lambda_), "a": _frozen(value.a)}
+    return value
+
+
+def _to_json(value: Any) -> Any:
+    """JSON has no inf/nan: write them as the strings "inf", "-inf", "nan"."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    if isinstance(value, dict):
+        return {k: _to_json(v) for k, v in value.items()}
+    if isinstance(value, (tuple, list)):
+        return [_to_json(v) for v in value]
+    return value
+
+
+def _from_json(value: Any) -> Any:
+    if isinstance(value, str) and value in ("inf", "-inf", "nan"):
+        return float(value)
+    if isinstance(value, dict):
+        return {k: _from_json(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_from_json(v) for v in value]
+    return value
+
+
+def _check_type(name: str, value: Any, default: Any) -> None:
+    """The kind of value a field takes, judged from its default (the values themselves
+    are simulate's to check)."""
+    number = (int, float)
+    if isinstance(default, bool):
+        ok = isinstance(value, bool)
+        kind = "true or false"
+    elif isinstance(default, str):
+        ok = isinstance(value, str) or (name == "gains" and isinstance(value, dict))
+        kind = "a string"
+    elif isinstance(default, number):
+        ok = isinstance(value, number) and not isinstance(value, bool)
+        kind = "a number"
+    elif isinstance(default, tuple):
+        ok = isinstance(value, (list, tuple)) or (
+            isinstance(value, number) and not isinstance(value, bool) and name.endswith("_std"))
+        kind = "a list"
+    else:  # None default: a list, a dict or a string, simulate checks which
+        ok = True
+        kind = ""
+    if not ok:
+        raise ValueError(f"{name}: must be {kind}, got {value!r}")
+
+
+class _RunSpecMethods:
+    """One run: every argument of `tturt.simulate`, by the same name, in the same units.
+
+        spec = tturt.RunSpec(eta0=[...], eta_d=[...], controller="pdsmc", tilt_duration=0.9, seed=3)
+        result = spec.run()            # result.spec is spec
+        spec.save("run.json"); tturt.RunSpec.load("run.json") == spec
+
+    eta0 and eta_d default to the paper's simulation scenario. Values are checked when the
+    spec is made (ValueError naming the field); sequences are stored as tuples.
+    """
+
+    def __post_init__(self):
+        for name in _SIGNATURE.parameters:
+            object.__setattr__(self, name, _frozen(getattr(self, name)))
+        for name in _SIGNATURE.parameters:
+            value = getattr(self, name)
+            if value is not None or _DEFAULTS[name] is not None:
+                _check_type(name, value, _DEFAULTS[name])
+        simulation.prepare(**self.kwargs())  # every value checked, nothing run
+
+    __hash__ = None  # dict fields (gains, policy_options, model_error) are not hashable
+
+    @classmethod
+    def checked(cls, arguments: dict) -> "RunSpec":
+        """The spec of simulate() arguments that prepare() has already checked."""
+        spec = object.__new__(cls)
+        for name in _SIGNATURE.parameters:
+            object.__setattr__(spec, name, _frozen(arguments.get(name, _DEFAULTS[name])))
+        return spec
+
+    @classmethod
+    def fields(cls) -> tuple[str, ...]:
+        return tuple(_SIGNATURE.parameters)
+
+    @classmethod
+    def from_scenario(cls, scenario: str = "simulation", **overrides) -> "RunSpec":
+        """The paper's scenario `scenario` (start, set point, CG offset) with overrides."""
+        spec = simulation.choice("scenario", scenario, SCENARIOS)
+        return cls(**{"eta0": spec.eta0, "eta_d": spec.eta_d, **spec.options, **overrides})
+
+    def kwargs(self) -> dict:
+        return {name: getattr(self, name) for name in _SIGNATURE.parameters}
+
+    def replace(self, **changes) -> "RunSpec":
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        """JSON-ready: every field, inf as "inf"."""
+        return _to_json(self.kwargs())
+
+    @classmethod
+    def from_dict(cls, data: Any, source: str = "spec") -> "RunSpec":
+        """Refuses unknown keys and wrong types, naming `source` and the key."""
+        if not isinstance(data, dict):
+            raise ValueError(f"{source}: a run specification must be a JSON object, got {type(data).__name__}")
+        data = {k: v for k, v in data.items() if k not in ("schema_version", "kind")}
+        unknown = sorted(set(data) - set(_SIGNATURE.parameters))
+        if unknown:
+            raise ValueError(f"{source}: unknown key {unknown[0]!r}; a run specification has "
+                             f"{', '.join(_SIGNATURE.parameters)}")
+        try:
+            return cls(**_from_json(data))
+        except ValueError as exc:
+            raise ValueError(f"{source}: {exc}") from None
+
+    def key(self) -> str:
+        """A short digest of the canonical JSON: equal specs, equal keys."""
+        text = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+    def save(self, path) -> Path:
+        path = Path(path)
+        document = {"schema_version": SCHEMA_VERSION, "kind": "tturt.RunSpec", **self.to_dict()}
+        try:
+            path.write_text(json.dumps(document, indent=2) + "\n")
+        except OSError as exc:
+            raise ValueError(f"cannot write {path}: {exc.strerror or exc}") from None
+        return path
+
+    @classmethod
+    def load(cls, path) -> "RunSpec":
+        path = Path(path)
+        try:
+            text = path.read_text()
+        except OSError as exc:
+            raise ValueError(f"cannot read {path}: {exc.strerror or exc}") from None
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"{path}:{exc.lineno}: not JSON: {exc.msg}") from None
+        if isinstance(data, dict) and data.get("schema_version", SCHEMA_VERSION) != SCHEMA_VERSION:
+            raise ValueError(f"{path}: schema_version {data['schema_version']!r} is not {SCHEMA_VERSION}")
+        return cls.from_dict(data, str(path))
+
+    def run(self, **options) -> simulation.SimulationResult:
+        """tturt.simulate of this spec; the result carries it (result.spec)."""
+        return simulation.simulate(**self.kwargs(), **options)
+
+
+# The fields are simulate()'s arguments, read from its signature: one description.
+RunSpec = dataclasses.make_dataclass(
+    "RunSpec", [(name, Any, dataclasses.field(default=_DEFAULTS[name])) for name in _SIGNATURE.parameters],
+    bases=(_RunSpecMethods,), frozen=True, eq=True, namespace={"__module__": __name__})
+RunSpec.__doc__ = _RunSpecMethods.__doc__
+
+
+# --- batches ------------------------------------------------------------------------
+
+@dataclasses.dataclass(frozen=True)
+class RunOutcome:
+    """One finished run of a batch: its spec, its metrics, and (when asked) the result."""
+
+    spec: RunSpec
+    metrics: dict
+    wall_time: float  #: s, of the simulation alone
+    result: simulation.SimulationResult | None = None
+
+    @property
+    def converged(self) -> bool:
+        return bool(self.metrics["converged"])
+
+
+def _run_chunk(specs: Sequence[RunSpec], keep_results: bool) -> list:
+    """A worker's task (module level, so that it pickles): run each spec."""
+    out = []
+    for spec in specs:
+        start = time.perf_counter()
+        result = spec.run(record_every=1 if keep_results else 0)
+        out.append(RunOutcome(spec, result.metrics(), time.perf_counter() - start, result if keep_results else None))
+    return out
+
+
+def _executor_kind(executor) -> str:
+    module = type(executor).__module__
+    if module.startswith("distributed"):
+        return "dask"
+    if isinstance(executor, cf.Executor):
+        return "futures"
+    raise ValueError(f"executor must be 'threads', 'processes', a concurrent.futures executor or a "
+                     f"dask.distributed Client, got {executor!r}")
+
+
+class ResultStore:
+    """The output folder of a batch: runs.jsonl, one JSON line per finished run, written
+    as runs finish; a rerun with the same folder and specs takes them from there.
+    A folder holding runs that are not among the specs belongs to another study: refused
+    unless force (then its records are set aside, not deleted)."""
+
+    NAME = "runs.jsonl"
+
+    def __init__(self, folder, specs: Sequence[RunSpec], force: bool = False):
+        self.folder = Path(folder)
+        if self.folder.exists() and not self.folder.is_dir():
+            raise ValueError(f"{self.folder}: exists and is not a folder")
+        try:
+            self.folder.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ValueError(f"cannot create {self.folder}: {exc.strerror or exc}") from None
+        self.path = self.folder / self.NAME
+        wanted = {spec.key() for spec in specs}
+        self.done: dict[str, RunOutcome] = {}
+        if self.path.exists():
+            records = self._read()
+            foreign = [r for r in records if r["key"] not in wanted]
+            if foreign and not force:
+                raise ValueError(f"{self.folder} holds {len(foreign)} runs of another study; "
+                                 "use another folder, or force to start over")
+            if foreign:
+                self.path.rename(self.path.with_suffix(f".jsonl.{int(time.time())}.old"))
+            else:
+                for r in records:
+                    self.done[r["key"]] = RunOutcome(RunSpec.from_dict(r["spec"], str(self.path)),
+                                                     _from_json(r["metrics"]), r["wall_time_s"])
+        try:
+            self._file = open(self.path, "a")
+        except OSError as exc:
+            raise ValueError(f"cannot write {self.path}: {exc.strerror or exc}") from None
+
+    def _read(self) -> list:
+        records = []
+        with open(self.path) as f:
+            for number, line in enumerate(f, 1):
+                if not line.strip():
+                    continue
+                try:
+                    record = json.loads(line)
+                    record["key"], record["spec"], record["metrics"], record["wall_time_s"]
+                except (json.JSONDecodeError, KeyError, TypeError):
+                    if number == sum(1 for _ in open(self.path)):  # a line cut by an interruption
+                        break
+                    raise ValueError(f"{self.path}:{number}: not a run record") from None
+                records.append(record)
+        return records
+
+    def add(self, outcome: RunOutcome) -> None:
+        record = {"schema_version": SCHEMA_VERSION, "key": outcome.spec.key(), "spec": outcome.spec.to_dict(),
+                  "metrics": _to_json(outcome.metrics), "wall_time_s": outcome.wall_time}
+        self._file.write(json.dumps(record) + "\n")
+        self._file.flush()
+
+    def close(self) -> None:
+        self._file.close()
+
+
+def run_many(
+    specs: Iterable[RunSpec],
+    *,
+    workers: int | None = None,
+    executor: Any = None,
+    out=None,
+    force: bool = False,
+    keep_results: bool = False,
+    progress: bool | Callable[[int, int], None] = False,
+    chunk_size: int | None = None,
+) -> list[RunOutcome]:
+    """Runs every spec; returns their outcomes in the order of the specs.
+
+    executor: None or "threads" (default: a thread pool of `workers`, the core releases
+    the GIL), "processes" (a process pool), any concurrent.futures executor, or a
+    dask.distributed Client (`tturt.run_many(specs, executor=Client("tcp://host:8786"))`).
+    The results are identical whatever runs them. out: a folder where runs.jsonl keeps
+    every finished run as it finishes; a rerun with the same folder resumes. force: start
+    over in a folder of another study. keep_results: also keep each SimulationResult (the
+    trajectories: memory grows with the batch). progress: True for a tqdm bar on stderr,
+    or a callable(done, total).
+    """
+    specs = list(specs)
+    for i, spec in enumerate(specs):
+        if not isinstance(spec, RunSpec):
+            raise ValueError(f"specs[{i}] must be a tturt.RunSpec, got {type(spec).__name__}")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise ValueError(f"workers must be a whole number >= 1, got {workers!r}")
+    workers = workers or os.cpu_count() or 1
+    store = ResultStore(out, specs, force) if out is not None else None
+    done: dict[str, RunOutcome] = dict(store.done) if store else {}
+    todo: list[RunSpec] = []  # each distinct spec once
+    seen = set(done)
+    for spec in specs:
+        key = spec.key()
+        if key not in seen:
+            seen.add(key)
+            todo.append(spec)
+
+    bar = None
+    if progress is True:
+        from tqdm import tqdm
+        import sys
+
+        bar = tqdm(total=len(specs), initial=len(specs) - len(todo), unit="run", file=sys.stderr)
+    report = progress if callable(progress) else None
+
+    def finished(outcomes: list) -> None:
+        for outcome in outcomes:
+            done[outcome.spec.key()] = outcome
+            if store:
+                store.add(outcome)
+        if bar is not None:
+            bar.update(len(outcomes))
+        if report is not None:
+            report(len(done), len(specs))
+
+    # Chunks keep the per-task overhead small against ~10 ms runs, yet small enough to
+    # spread over the workers and to save progress often.
+    size = chunk_size or max(1, min(64, len(todo) // (workers * 8) or 1))
+    chunks = [todo[i:i + size] for i in range(0, len(todo), size)]
+    own = executor is None or executor in ("threads", "processes")
+    try:
+        if todo:
+            if executor is None or executor == "threads":
+                pool = cf.ThreadPoolExecutor(max_workers=workers)
+            elif executor == "processes":
+                pool = cf.ProcessPoolExecutor(max_workers=workers)
+            else:
+                pool = executor
+            kind = _executor_kind(pool)
+            try:
+                if kind == "dask":
+                    from distributed import as_completed as dask_completed
+
+                    futures = [pool.submit(_run_chunk, chunk, keep_results, pure=False) for chunk in chunks]
+                    for future in dask_completed(futures):
+                        finished(future.result())
+                else:
+                    futures = [pool.submit(_run_chunk, chunk, keep_results) for chunk in chunks]
+                    try:
+                        for future in cf.as_completed(futures):
+                            finished(future.result())
+                    except BaseException:
+                        for future in futures:
+                            future.cancel()
+                        raise
+            finally:
+                if own:
+                    pool.shutdown(wait=True, cancel_futures=True)
+    finally:
+        if bar is not None:
+            bar.close()
+        if store:
+            store.close()
+    return [done[spec.key()] for spec in specs]
