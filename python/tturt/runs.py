@@ -278,17 +278,20 @@ class ResultStore:
     def _read(self) -> list:
         records = []
         with open(self.path) as f:
-            for number, line in enumerate(f, 1):
-                if not line.strip():
-                    continue
-                try:
-                    record = json.loads(line)
-                    record["key"], record["spec"], record["metrics"], record["wall_time_s"]
-                except (json.JSONDecodeError, KeyError, TypeError):
-                    if number == sum(1 for _ in open(self.path)):  # a line cut by an interruption
-                        break
-                    raise ValueError(f"{self.path}:{number}: not a run record") from None
-                records.append(record)
+            lines = f.read().splitlines()
+        for number, line in enumerate(lines, 1):
+            if not line.strip():
+                continue
+            try:
+                record = json.loads(line)
+                record["key"], record["spec"], record["metrics"], record["wall_time_s"]
+            except (json.JSONDecodeError, KeyError, TypeError):
+                if number == len(lines):  # the last line, cut by an interruption: drop it, run it again
+                    with open(self.path, "w") as f:
+                        f.writelines(line + "\n" for line in lines[:-1])
+                    break
+                raise ValueError(f"{self.path}:{number}: not a run record") from None
+            records.append(record)
         return records
 
     def add(self, outcome: RunOutcome) -> None:

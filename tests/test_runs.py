@@ -1,0 +1,180 @@
+"""RunSpec (one complete, serialisable description of a run) and run_many (batches on
+threads, processes or a Dask cluster, resumable)."""
+import json
+import math
+import pickle
+
+import numpy as np
+import pytest
+
+import tturt
+from tturt.runs import ResultStore
+
+SIM = tturt.SCENARIOS["simulation"]
+
+
+def small_specs(n=6, **overrides):
+    starts = tturt.simulation.random_starts(n, 5)
+    return [tturt.RunSpec(eta0=s, tilt_duration=0.3 + 0.3 * (i % 3), t_end=4.0, **overrides)
+            for i, s in enumerate(starts)]
+
+
+# --- RunSpec ------------------------------------------------------------------------
+
+def test_fields_are_simulates_arguments_with_its_defaults():
+    import inspect
+
+    params = inspect.signature(tturt.simulate).parameters
+    assert set(tturt.RunSpec.fields()) == set(params) - {"record_every"}
+    spec = tturt.RunSpec()
+    for name in tturt.RunSpec.fields():
+        if name not in ("eta0", "eta_d"):
+            assert getattr(spec, name) == params[name].default or (
+                isinstance(params[name].default, (list, tuple)) and tuple(params[name].default) == getattr(spec, name))
+    assert spec.eta0 == tuple(SIM.eta0) and spec.eta_d == tuple(SIM.eta_d)
+
+
+def test_a_spec_reruns_its_result_bit_for_bit():
+    spec = tturt.RunSpec(controller="pdsmc", tilt_duration=0.9, max_thrust=50.0, seed=3, t_end=10.0,
+                         eta_noise_std=0.002, switching_policy="rate-gate", policy_options={"gate": 0.2})
+    first = spec.run()
+    assert first.spec == spec
+    again = first.spec.run()
+    assert again.metrics() == first.metrics()
+    np.testing.assert_array_equal(again.eta, first.eta)
+    direct = tturt.simulate(**spec.kwargs())
+    assert direct.metrics() == first.metrics() and direct.spec == spec
+
+
+def test_save_load_round_trip_and_pickle(tmp_path):
+    spec = tturt.RunSpec.from_scenario("experiment", controller="pd", tilt_duration=1.2, gains="tuned",
+                                       model_error={"mass": [1.1] * 6}, failed_thrusters=[2],
+                                       controller_failed_thrusters=[2])
+    assert spec.cg_offset == (0.0, 0.0, 0.01)
+    path = spec.save(tmp_path / "run.json")
+    data = json.loads(path.read_text())
+    assert data["schema_version"] == 1 and data["max_thrust"] == "inf"  # JSON has no inf
+    loaded = tturt.RunSpec.load(path)
+    assert loaded == spec and loaded.key() == spec.key()
+    assert pickle.loads(pickle.dumps(spec)) == spec
+    assert loaded.run().metrics() == spec.run().metrics()
+
+
+def test_results_of_simulate_carry_an_equivalent_spec():
+    r = tturt.simulate(SIM.eta0, SIM.eta_d, tilt_duration=0.3, t_end=3.0, gains=tturt.Gains.table1())
+    assert isinstance(r.spec, tturt.RunSpec)
+    assert r.spec.run().metrics() == r.metrics()
+    json.dumps(r.spec.to_dict())  # a Gains object is stored as plain numbers
+
+
+@pytest.mark.parametrize("content, message", [
+    ('{"tilt_duration": 0.3, "tilt": 1}', "unknown key 'tilt'"),
+    ('{"tilt_duration": "slow"}', "tilt_duration: must be a number"),
+    ('{"tilt_duration": -1}', "tilt_duration must be finite and >= 0"),
+    ('{"restrict_xy_in_vertical": 1}', "restrict_xy_in_vertical: must be true or false"),
+    ('{"eta0": 3}', "eta0: must be a list"),
+    ('{"switching_policy": "paper", "policy_options": {"gate": 1}}', "policy_options.gate"),
+    ('[1, 2]', "must be a JSON object"),
+    ('{"tilt_duration": 0.3,', "not JSON"),
+    ('{"schema_version": 7}', "schema_version 7"),
+])
+def test_bad_spec_files_name_the_file_and_key(tmp_path, content, message):
+    path = tmp_path / "bad.json"
+    path.write_text(content)
+    with pytest.raises(ValueError) as info:
+        tturt.RunSpec.load(path)
+    assert message in str(info.value) and "bad.json" in str(info.value)
+
+
+def test_missing_spec_file():
+    with pytest.raises(ValueError, match="cannot read"):
+        tturt.RunSpec.load("/nonexistent/run.json")
+
+
+# --- run_many -----------------------------------------------------------------------
+
+def test_results_come_in_the_order_of_the_specs_and_match_single_runs():
+    specs = small_specs()
+    outcomes = tturt.run_many(specs, workers=2)
+    assert [o.spec for o in outcomes] == specs
+    for spec, outcome in zip(specs, outcomes):
+        assert outcome.metrics == spec.run().metrics()
+        assert outcome.result is None and outcome.wall_time > 0
+    kept = tturt.run_many(specs[:2], keep_results=True)
+    np.testing.assert_array_equal(kept[1].result.eta, specs[1].run().eta)
+
+
+def test_identical_results_on_threads_processes_and_one_worker():
+    specs = small_specs(4)
+    threads = [o.metrics for o in tturt.run_many(specs, workers=2)]
+    single = [o.metrics for o in tturt.run_many(specs, workers=1)]
+    processes = [o.metrics for o in tturt.run_many(specs, executor="processes", workers=2)]
+    assert threads == single == processes
+
+
+def test_dask_local_cluster_gives_the_same_results():
+    distributed = pytest.importorskip("distributed")
+    specs = small_specs(4)
+    expected = [o.metrics for o in tturt.run_many(specs)]
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                  silence_logs=50) as cluster, distributed.Client(cluster) as client:
+        got = [o.metrics for o in tturt.run_many(specs, executor=client)]
+    assert got == expected
+
+
+def test_an_interrupted_study_resumes_from_its_folder(tmp_path):
+    specs = small_specs(6)
+    first = tturt.run_many(specs[:4], out=tmp_path)
+    lines = (tmp_path / "runs.jsonl").read_text().splitlines()
+    assert len(lines) == 4
+    # The rerun of the whole study runs only the two missing specs.
+    ran = []
+    outcomes = tturt.run_many(specs, out=tmp_path, progress=lambda done, total: ran.append(done))
+    assert ran == [5, 6]
+    assert [o.metrics for o in outcomes[:4]] == [o.metrics for o in first]
+    assert len((tmp_path / "runs.jsonl").read_text().splitlines()) == 6
+    # A line cut by an interruption is dropped, not fatal.
+    with open(tmp_path / "runs.jsonl", "a") as f:
+        f.write('{"schema_version": 1, "key": "abc", "spe')
+    assert [o.metrics for o in tturt.run_many(specs, out=tmp_path)] == [o.metrics for o in outcomes]
+    # ... and the next records start on a line of their own.
+    with open(tmp_path / "runs.jsonl", "a") as f:
+        f.write('{"schema_version": 1, "key": "abc", "spe')
+    more = small_specs(7)
+    tturt.run_many(more[:6] + [more[6].replace(seed=9)], out=tmp_path)
+    records = [json.loads(line) for line in (tmp_path / "runs.jsonl").read_text().splitlines()]
+    assert len(records) == 7
+
+
+def test_a_folder_of_another_study_is_refused_unless_forced(tmp_path):
+    tturt.run_many(small_specs(2), out=tmp_path)
+    other = small_specs(2, controller="pd")
+    with pytest.raises(ValueError, match="another study"):
+        tturt.run_many(other, out=tmp_path)
+    outcomes = tturt.run_many(other, out=tmp_path, force=True)
+    assert len(outcomes) == 2 and list(tmp_path.glob("runs.jsonl.*.old"))
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(specs=[1]), "specs[0] must be a tturt.RunSpec"),
+    (dict(specs=[], workers=0), "workers must be a whole number"),
+    (dict(specs=[tturt.RunSpec(t_end=1.0)], executor="gpus"), "executor must be"),
+])
+def test_bad_batches(kwargs, message):
+    with pytest.raises(ValueError, match=message.replace("[", r"\[").replace("]", r"\]")):
+        tturt.run_many(**kwargs)
+
+
+def test_an_output_path_that_is_a_file_is_refused(tmp_path):
+    f = tmp_path / "file"
+    f.write_text("x")
+    with pytest.raises(ValueError, match="not a folder"):
+        ResultStore(f, [])
+
+
+def test_duplicate_specs_run_once():
+    spec = tturt.RunSpec(t_end=2.0)
+    calls = []
+    outcomes = tturt.run_many([spec, spec, spec], progress=lambda d, t: calls.append(d))
+    assert len(outcomes) == 3 and calls == [1]
+    assert math.isfinite(outcomes[2].metrics["mean_error_norm"])
