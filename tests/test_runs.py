@@ -178,3 +178,15 @@ def test_duplicate_specs_run_once():
     outcomes = tturt.run_many([spec, spec, spec], progress=lambda d, t: calls.append(d))
     assert len(outcomes) == 3 and calls == [1]
     assert math.isfinite(outcomes[2].metrics["mean_error_norm"])
+
+
+def test_a_scheduler_that_does_not_answer_is_a_clear_error_within_the_timeout():
+    pytest.importorskip("distributed")
+    import time
+
+    start = time.monotonic()
+    with pytest.raises(ValueError, match="no Dask scheduler answered at tcp://127.0.0.1:9"):
+        tturt.runs.connect("tcp://127.0.0.1:9", timeout=2.0)
+    assert time.monotonic() - start < 10.0
+    with pytest.raises(ValueError, match="scheduler must be an address"):
+        tturt.runs.connect("localhost")

@@ -400,3 +400,18 @@ def run_many(
         if store:
             store.close()
     return [done[spec.key()] for spec in specs]
+
+
+def connect(scheduler: str, timeout: float = 10.0):
+    """A dask.distributed Client of the scheduler at `scheduler` ("tcp://host:8786"), or a
+    ValueError within `timeout` seconds when none answers there (or Dask is missing)."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise ValueError("a Dask scheduler needs the distributed extra: pip install \".[distributed]\"") from None
+    if not isinstance(scheduler, str) or "://" not in scheduler:
+        raise ValueError(f"scheduler must be an address such as tcp://HOST:8786, got {scheduler!r}")
+    try:
+        return Client(scheduler, timeout=timeout)
+    except (OSError, TimeoutError) as exc:
+        raise ValueError(f"no Dask scheduler answered at {scheduler} within {timeout:g} s ({exc})") from None
