@@ -7,6 +7,8 @@ import sys
 import numpy as np
 import pytest
 
+import tturt
+
 REQUIRED = {"controller", "tilt_duration", "converged", "final_max_dimless", "mean_error_norm", "switches"}
 
 
@@ -20,7 +22,13 @@ def test_sweep_writes_results_and_figures(tmp_path):
     proc = tturt_cli("sweep", "--durations", "0.3", "0.9", "--t-end", "20", "--out", str(out), "--quiet")
     assert proc.returncode == 0, proc.stderr
     assert "PD-SMC" in proc.stdout and "paper" in proc.stdout
-    records = json.loads((out / "results.json").read_text())
+    document = json.loads((out / "results.json").read_text())
+    assert document["schema_version"] == 1 and document["tturt_version"] == tturt.__version__
+    records = document["results"]
+    # Every record carries its full spec, which reruns it exactly.
+    first = tturt.RunSpec.from_dict(records[0]["spec"])
+    assert first.run().mean_error_norm == pytest.approx(records[0]["mean_error_norm"], rel=0, abs=0)
+    assert "wall_time_s" not in records[0] and json.loads((out / "timing.json").read_text())["runs"]
     # The default variants: the paper's PD and PD-SMC beside the beyond-the-paper policies.
     assert len(records) == 8
     assert {(r["controller"], r["switching_policy"], r["gains"]) for r in records} == {
@@ -50,7 +58,7 @@ def test_sweep_records_agree_with_the_library(tmp_path):
     proc = tturt_cli("sweep", "--scenario", "experiment", "--durations", "0.6", "--controllers", "pdsmc",
                      "--t-end", "10", "--out", str(out), "--quiet")
     assert proc.returncode == 0, proc.stderr
-    [record] = json.loads((out / "results.json").read_text())
+    [record] = json.loads((out / "results.json").read_text())["results"]
     spec = tturt.SCENARIOS["experiment"]
     direct = tturt.simulate(spec.eta0, spec.eta_d, controller="pdsmc", tilt_duration=0.6, t_end=10.0, **spec.options)
     assert record["mean_error_norm"] == pytest.approx(direct.mean_error_norm, rel=1e-12)
@@ -76,6 +84,8 @@ def test_simulate_command_plots_one_run(tmp_path):
     (("simulate", "--seed", "-1", "--plot", ""), "seed"),
     (("sil", "--plot", "x.png"), "--log"),
     (("sweep", "--variants", "pdsmc/bang-bang"), "switching_policy"),
+    (("sweep", "--out", "/etc/passwd"), "exists and is not a folder"),
+    (("sweep", "--out", "/proc/tturt/x"), "cannot create it"),
     (("sweep", "--variants", "pdsmc/paper/secret"), "gains"),
     (("sweep", "--variants", "pdsmc/paper/tuned/x"), "LAW[/POLICY[/GAINS]]"),
     (("simulate", "--switching-policy", "rate-gate", "--policy-option", "horizon=3", "--plot", ""),

@@ -67,15 +67,25 @@ def format_comparison(records: list[dict]) -> str:
 def write_sweep_outputs(out: Path, scenario: str, results) -> list[Path]:
     from . import plots  # matplotlib only when figures are wanted
 
+    from . import __version__
+    from .runs import SCHEMA_VERSION
+
     out.mkdir(parents=True, exist_ok=True)
     records = [r.record() for r in results]
-    written = [out / "results.json", out / "results.csv", out / "runs.npz"]
+    written = [out / "results.json", out / "results.csv", out / "runs.npz", out / "timing.json"]
+    # Deterministic files (identical reruns, identical bytes); wall-clock times apart.
+    document = {"schema_version": SCHEMA_VERSION, "tturt_version": __version__, "scenario": scenario,
+                "results": [{**_json_safe(rec), "spec": r.result.spec.to_dict()} for rec, r in zip(records, results)]}
     with open(written[0], "w") as f:
-        json.dump([_json_safe(rec) for rec in records], f, indent=2)
+        json.dump(document, f, indent=2)
     with open(written[1], "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(records[0]))
         writer.writeheader()
         writer.writerows(records)
+    with open(written[3], "w") as f:
+        json.dump({"runs": [{"controller": r.case.controller, "switching_policy": r.case.switching_policy,
+                             "gains": r.case.gains, "tilt_duration": r.case.tilt_duration,
+                             "wall_time_s": r.wall_time} for r in results]}, f, indent=2)
     arrays = {}
     for r in results:  # every trajectory, so nothing computed is lost
         key = f"{variant_key(*r.case.variant)}_{r.case.tilt_duration * 1000:.0f}ms"
@@ -107,11 +117,18 @@ def cmd_sweep(args) -> int:
     options = {"t_end": args.t_end, "restrict_xy_in_vertical": args.restrict_xy_in_vertical}
     variants = ([(c, "paper") for c in args.controllers] if args.controllers
                 else [parse_variant(v) for v in args.variants])
+    if args.out:
+        check_output_folder(args.out)  # before the runs, not after
+    executor = None
+    if args.scheduler:
+        from .runs import connect
+
+        executor = connect(args.scheduler)
     total = len(set(variants)) * len(args.durations)
     start = time.perf_counter()
     with tqdm(total=total, desc=f"sweep ({args.scenario})", unit="run", disable=args.quiet, file=sys.stderr) as bar:
-        results = sweep(args.scenario, variants=variants, tilt_durations=args.durations,
-                        workers=args.workers, on_done=lambda _: bar.update(), **options)
+        results = sweep(args.scenario, variants=variants, tilt_durations=args.durations, workers=args.workers,
+                        executor=executor, on_done=lambda done: bar.update(done - bar.n), **options)
     wall = time.perf_counter() - start
     records = [r.record() for r in results]
     steps = sum(r.result.rk4_steps for r in results)
@@ -129,6 +146,20 @@ def cmd_sweep(args) -> int:
         written = write_sweep_outputs(Path(args.out), args.scenario, results)
         print(f"wrote {len(written)} files to {args.out}/: " + ", ".join(p.name for p in written))
     return 0
+
+
+def check_output_folder(path) -> Path:
+    """An output folder that exists or can be made, checked before any long work."""
+    folder = Path(path)
+    if folder.exists() and not folder.is_dir():
+        raise ValueError(f"--out {folder}: exists and is not a folder")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"--out {folder}: cannot create it ({exc.strerror or exc})") from None
+    if not os.access(folder, os.W_OK):
+        raise ValueError(f"--out {folder}: not writable")
+    return folder
 
 
 def _angles_from_degrees(values):
@@ -302,7 +333,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--t-end", type=float, default=60.0, help="simulated time per run, s (default: 60)")
     p.add_argument("--workers", type=_positive_int, default=min(4, os.cpu_count() or 1),
                    help="parallel runs (default: %(default)s)")
-    p.add_argument("--out", metavar="DIR", help="write results.json, results.csv, runs.npz and figures here")
+    p.add_argument("--out", metavar="DIR", help="write results.json, results.csv, runs.npz, timing.json and "
+                   "figures here")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask scheduler (the distributed extra)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_restrict_option(p)
     p.set_defaults(func=cmd_sweep)

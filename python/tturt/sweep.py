@@ -1,18 +1,18 @@
 """The sweep: controller variants (law + switching policy) over tilting durations, one
 C++ run per case.
 
-Runs go to a thread pool: the C++ simulator releases the GIL, so workers run in
-parallel without process start-up costs. No printing here; pass `on_done` for progress.
+Each case is a tturt.RunSpec run through tturt.run_many: a thread pool by default (the
+C++ simulator releases the GIL), or a Dask cluster. No printing here; pass `on_done` for
+progress.
 """
 from __future__ import annotations
 
-import time
-from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
-from typing import Callable, Iterable, Sequence
+from typing import Any, Callable, Iterable, Sequence
 
 from .scenarios import PAPER_TILT_DURATIONS, SCENARIOS, paper_expects_convergence
-from .simulation import CONTROLLERS, GAIN_SETS, SWITCHING_POLICIES, SimulationResult, as_duration, choice, simulate
+from .runs import RunSpec, run_many
+from .simulation import CONTROLLERS, GAIN_SETS, SWITCHING_POLICIES, SimulationResult, as_duration, choice
 
 #: The paper's tilting durations and beyond them, s.
 SWEEP_TILT_DURATIONS = PAPER_TILT_DURATIONS + (2.0, 2.5, 3.0, 3.5)
@@ -74,7 +74,7 @@ class CaseResult:
     wall_time: float  #: s
 
     def record(self) -> dict:
-        """The row of results.json / results.csv."""
+        """The row of results.json / results.csv (deterministic: no timing)."""
         c = self.case
         paper = c.switching_policy == "paper" and c.gains == "table1"
         return {
@@ -86,19 +86,15 @@ class CaseResult:
             **self.result.metrics(),
             "paper_claim": SCENARIOS[c.scenario].claim(c.controller, c.tilt_duration) if paper else "beyond the paper",
             "paper_converged": paper_expects_convergence(c.scenario, c.controller, c.tilt_duration) if paper else None,
-            "t_end": self.result.options["t_end"],
-            "restrict_xy_in_vertical": self.result.options["restrict_xy_in_vertical"],
-            "wall_time_s": self.wall_time,
+            "t_end": self.result.spec.t_end,
+            "restrict_xy_in_vertical": self.result.spec.restrict_xy_in_vertical,
         }
 
 
-def run_case(case: Case, **options) -> CaseResult:
-    scenario = SCENARIOS[case.scenario]
-    start = time.perf_counter()
-    result = simulate(scenario.eta0, scenario.eta_d, controller=case.controller, tilt_duration=case.tilt_duration,
-                      switching_policy=case.switching_policy, gains=case.gains,
-                      **{**scenario.options, **options})
-    return CaseResult(case, result, time.perf_counter() - start)
+def case_spec(case: Case, **options) -> RunSpec:
+    """The run of a case: its scenario (start, set point, CG offset), its variant, `options`."""
+    return RunSpec.from_scenario(case.scenario, controller=case.controller, tilt_duration=case.tilt_duration,
+                                 switching_policy=case.switching_policy, gains=case.gains, **options)
 
 
 def sweep(
@@ -108,12 +104,14 @@ def sweep(
     controllers: Sequence[str] | None = None,
     tilt_durations: Iterable[float] = SWEEP_TILT_DURATIONS,
     workers: int = 1,
-    on_done: Callable[[CaseResult], None] | None = None,
+    executor: Any = None,
+    on_done: Callable[[int], None] | None = None,
     **options,
 ) -> list[CaseResult]:
     """Runs every (variant, tilt_duration) case of `scenario`; returns them in
     variant-then-duration order. variants: (controller, switching policy[, gain set])
     (default DEFAULT_VARIANTS); controllers: shorthand for each with the paper's rule.
+    executor: as tturt.run_many's (a Dask Client, say). on_done(runs done) for progress.
     `options` go to tturt.simulate (e.g. t_end)."""
     choice("scenario", scenario, SCENARIOS)
     # Once each (to the microsecond: 0.3 and 0.1 + 0.2 are one case), -0.0 as 0.
@@ -136,12 +134,7 @@ def sweep(
     if not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers must be a whole number >= 1, got {workers!r}")
     cases = [Case(scenario, c, d, p, g) for c, p, g in variants for d in durations]
-    done: dict[Case, CaseResult] = {}
-    with ThreadPoolExecutor(max_workers=workers) as pool:
-        futures = [pool.submit(run_case, case, **options) for case in cases]
-        for future in as_completed(futures):
-            result = future.result()
-            done[result.case] = result
-            if on_done is not None:
-                on_done(result)
-    return [done[case] for case in cases]
+    specs = [case_spec(case, **options) for case in cases]
+    progress = (lambda done, total: on_done(done)) if on_done is not None else False
+    outcomes = run_many(specs, workers=workers, executor=executor, keep_results=True, progress=progress)
+    return [CaseResult(case, o.result, o.wall_time) for case, o in zip(cases, outcomes)]
