@@ -35,7 +35,8 @@ add_library(tturt_core STATIC
   cpp/src/policy.cpp
   cpp/src/controller.cpp
   cpp/src/plant.cpp
-  cpp/src/simulator.cpp)
+  cpp/src/simulator.cpp
+  cpp/src/bare_rk4.cpp)
 target_include_directories(tturt_core PUBLIC cpp/include)
 target_link_libraries(tturt_core PUBLIC Eigen3::Eigen)
 set_target_properties(tturt_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -51,6 +51,23 @@ def test_sweep_writes_results_and_figures(tmp_path):
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
 
 
+def test_sweep_reads_a_gains_file_for_every_variant(tmp_path):
+    import tturt
+
+    gains = tmp_path / "mine.json"
+    table = tturt.Gains.table1()
+    gains.write_text(json.dumps({"gains": {"kp": (table.kp * 2).tolist()}}))
+    out = tmp_path / "r"
+    proc = tturt_cli("sweep", "--durations", "0.6", "--variants", "pdsmc/rate-gate", "--gains", str(gains),
+                     "--t-end", "10", "--out", str(out), "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    [record] = json.loads((out / "results.json").read_text())["results"]
+    direct = tturt.simulate(tturt.SCENARIOS["simulation"].eta0, tturt.SCENARIOS["simulation"].eta_d,
+                            tilt_duration=0.6, t_end=10.0, switching_policy="rate-gate", gains=str(gains))
+    assert record["mean_error_norm"] == direct.mean_error_norm
+    assert (out / "fig5_phase_pdsmc-rate-gate-mine.png").exists()
+
+
 def test_sweep_records_agree_with_the_library(tmp_path):
     import tturt
 
@@ -85,6 +102,7 @@ def test_simulate_command_plots_one_run(tmp_path):
     (("sil", "--plot", "x.png"), "--log"),
     (("sweep", "--variants", "pdsmc/bang-bang"), "switching_policy"),
     (("sweep", "--out", "/etc/passwd"), "exists and is not a folder"),
+    (("sweep", "--gains", "/nonexistent/g.json"), "unknown gains"),
     (("sweep", "--out", "/proc/tturt/x"), "cannot create it"),
     (("sweep", "--variants", "pdsmc/paper/secret"), "gains"),
     (("sweep", "--variants", "pdsmc/paper/tuned/x"), "LAW[/POLICY[/GAINS]]"),

@@ -73,6 +73,7 @@ def test_results_of_simulate_carry_an_equivalent_spec():
     ('{"tilt_duration": -1}', "tilt_duration must be finite and >= 0"),
     ('{"restrict_xy_in_vertical": 1}', "restrict_xy_in_vertical: must be true or false"),
     ('{"eta0": 3}', "eta0: must be a list"),
+    ('{"eta_noise_std": "loud"}', "eta_noise_std: must be a number or a list of 6"),
     ('{"switching_policy": "paper", "policy_options": {"gate": 1}}', "policy_options.gate"),
     ('[1, 2]', "must be a JSON object"),
     ('{"tilt_duration": 0.3,', "not JSON"),
@@ -84,6 +85,13 @@ def test_bad_spec_files_name_the_file_and_key(tmp_path, content, message):
     with pytest.raises(ValueError) as info:
         tturt.RunSpec.load(path)
     assert message in str(info.value) and "bad.json" in str(info.value)
+
+
+def test_noise_is_one_number_or_six():
+    spec = tturt.RunSpec(eta_noise_std=[0.005] * 3 + [0.01] * 3, nu_noise_std=0.001, t_end=1.0)
+    assert tturt.RunSpec.from_dict(spec.to_dict()) == spec
+    with pytest.raises(ValueError, match="eta_noise_std"):
+        tturt.RunSpec(eta_noise_std=[0.1, 0.2])
 
 
 def test_missing_spec_file():

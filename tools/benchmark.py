@@ -4,7 +4,10 @@
 Measures, in one run:
   1. RK4 steps per second of the C++ closed-loop simulator on one core
      (tturt.simulate, paper scenario, PD-SMC, T_tilt = 0.6 s, 60 s simulated, best of
-     --repeats), and, for information, the plant stepped alone through the Python
+     --repeats), divided by those of the bare scalar RK4 of the same plant
+     (tturt._core.bare_rk4: diagonal M, Fossen's C(nu), quadratic D, J(eta), a
+     zero-order-held force, no servo, controller or record), the two timed in turns in
+     this run; and, for information, the plant stepped alone through the Python
      bindings (dominated by per-call overhead, so no target);
   2. RK4 steps per second of the tests' pure-NumPy reference model
      (tests/reference_model.py, same arguments, a short t_end) and the C++/NumPy ratio;
@@ -37,6 +40,7 @@ sys.path.insert(0, str(TESTS_DIR))
 import reference_model  # noqa: E402
 
 TARGET_CPP_STEPS_PER_S = 2_000_000
+TARGET_RATIO_VS_BARE = 0.8
 TARGET_RATIO_VS_NUMPY = 500.0
 TARGET_SWEEP_WALL_S = 2.0
 
@@ -55,18 +59,45 @@ def best_of(repeats: int, fn):
     return best, value
 
 
+# The bare loop's input: the paper's start at rest under the held force B(0) f of a
+# typical thrust command, in segments of 1 s (1000 steps) from that start: within a
+# segment the Euler angles stay within +-0.62 rad, the closed loop's range (sin/cos cost
+# depends on the argument's size; left to run, the open-loop yaw drifts to -6 rad).
+BARE_THRUST = (10.0, -5.0, 8.0, -3.0)
+BARE_SEGMENT_STEPS = 1000
+
+
 def bench_cpp(repeats: int) -> dict:
+    """tturt.simulate of the paper's scenario and the bare RK4 of as many steps, timed
+    in turns (best of `repeats` each), and the ratio of their steps/s."""
     scenario = tturt.SCENARIOS["simulation"]
 
     def run():
         return tturt.simulate(scenario.eta0, scenario.eta_d, controller=CONTROLLER,
                               tilt_duration=TILT_DURATION, t_end=T_END, **scenario.options)
 
-    run()  # warm-up (page faults, caches)
-    wall, result = best_of(repeats, run)
-    return {"t_end_s": T_END, "rk4_steps": result.rk4_steps, "best_wall_s": wall,
-            "steps_per_s": result.rk4_steps / wall, "diverged": result.diverged,
-            "converged": result.converged}
+    result = run()  # warm-up (page faults, caches)
+    steps = result.rk4_steps
+    segments = max(1, round(steps / BARE_SEGMENT_STEPS))
+    bare_steps = segments * BARE_SEGMENT_STEPS
+    eta0, nu0 = np.asarray(scenario.eta0, dtype=float), np.zeros(6)
+    tau = tturt._core.thrust_matrix(0.0) @ np.asarray(BARE_THRUST)
+
+    def bare():
+        return tturt._core.bare_rk4(BARE_SEGMENT_STEPS, eta0, nu0, tau, 0.001, segments)
+
+    bare()
+    wall = bare_wall = float("inf")
+    for _ in range(repeats):  # in turns: a slow spell of the machine hits both
+        wall = min(wall, best_of(1, run)[0])
+        bare_wall = min(bare_wall, best_of(1, bare)[0])
+    steps_per_s = steps / wall
+    bare_steps_per_s = bare_steps / bare_wall
+    return {"t_end_s": T_END, "rk4_steps": steps, "best_wall_s": wall, "steps_per_s": steps_per_s,
+            "diverged": result.diverged, "converged": result.converged,
+            "bare_rk4": {"rk4_steps": bare_steps, "segment_steps": BARE_SEGMENT_STEPS, "best_wall_s": bare_wall,
+                         "steps_per_s": bare_steps_per_s},
+            "ratio_vs_bare": steps_per_s / bare_steps_per_s}
 
 
 def bench_plant_via_python(steps: int, repeats: int) -> dict:
@@ -166,7 +197,8 @@ def main(argv=None) -> int:
     print(f"scenario 'simulation', controller {CONTROLLER}, T_tilt {TILT_DURATION} s\n")
 
     report: dict = {"cores": cores, "targets": {
-        "cpp_steps_per_s": TARGET_CPP_STEPS_PER_S, "ratio_vs_numpy": TARGET_RATIO_VS_NUMPY,
+        "cpp_steps_per_s": TARGET_CPP_STEPS_PER_S, "ratio_vs_bare": TARGET_RATIO_VS_BARE,
+        "ratio_vs_numpy": TARGET_RATIO_VS_NUMPY,
         "sweep_wall_s": TARGET_SWEEP_WALL_S}}
 
     cpp = bench_cpp(repeats)
@@ -175,6 +207,12 @@ def main(argv=None) -> int:
     print(f"1. C++ closed loop, {T_END:g} s simulated, best of {repeats}:")
     print(f"   {cpp['rk4_steps']:,} RK4 steps in {cpp['best_wall_s'] * 1e3:.1f} ms = "
           f"{cpp['steps_per_s']:,.0f} steps/s   target >= {TARGET_CPP_STEPS_PER_S:,}  "
+          f"[{verdict(ok)}]")
+    bare = cpp["bare_rk4"]
+    ok = cpp["ratio_vs_bare"] >= TARGET_RATIO_VS_BARE
+    print(f"   bare scalar RK4 of the plant (held force, no servo/controller/record), timed in turns: "
+          f"{bare['steps_per_s']:,.0f} steps/s")
+    print(f"   tturt.simulate / bare RK4 = {cpp['ratio_vs_bare']:.2f}   target >= {TARGET_RATIO_VS_BARE:g}  "
           f"[{verdict(ok)}]")
     if args.plant_steps > 0:
         plant = bench_plant_via_python(args.plant_steps, repeats)

@@ -211,6 +211,8 @@ PYBIND11_MODULE(_core, m) {
       .def(py::init<const PlantParams&>(), py::arg("params"))
       .def("command_tilt", &Plant::CommandTilt, py::arg("state"), py::arg("alpha"), py::arg("t"))
       .def("step", &Plant::Step, py::arg("state"), py::arg("f_cmd"), py::arg("t"), py::arg("h"))
+      .def("advance", &Plant::Advance, py::arg("state"), py::arg("f_cmd"), py::arg("first_step"), py::arg("steps"),
+           py::arg("h"), "`steps` steps with f_cmd held, step j from t = (first_step + j) h; = as many step() calls")
       .def("tilt_angle", &Plant::TiltAngle, py::arg("state"), py::arg("t"))
       .def_static("healthy", &Plant::Healthy, py::arg("state"));
   py::class_<SensorNoise>(m, "SensorNoise")
@@ -222,8 +224,43 @@ PYBIND11_MODULE(_core, m) {
       .def(py::init<>())
       .def_readwrite("t_end", &SimulationParams::t_end, "s")
       .def_readwrite("step", &SimulationParams::step, "RK4 step, s")
-      .def_readwrite("noise", &SimulationParams::noise);
-  py::class_<SimulationLog>(m, "SimulationLog", "One row per control tick (MODEL.md, Timing).")
+      .def_readwrite("noise", &SimulationParams::noise)
+      .def_readwrite("convergence_window", &SimulationParams::convergence_window,
+                     "s: converged looks at the ticks with t >= t_last - window + 1e-12")
+      .def_readwrite("allowable_dimless", &SimulationParams::allowable_dimless,
+                     "converged: every dimensionless error below this over the window")
+      .def_readwrite("record_every", &SimulationParams::record_every,
+                     "record every Nth control tick (0: none, metrics only)")
+      .def("validate", &SimulationParams::Validate);
+  py::class_<SimulationMetrics>(m, "SimulationMetrics", "Run metrics of every control tick, computed in the run.")
+      .def(py::init<>())
+      .def_readonly("converged", &SimulationMetrics::converged)
+      .def_readonly("final_max_dimless", &SimulationMetrics::final_max_dimless, "inf after a divergence")
+      .def_readonly("mean_error_norm", &SimulationMetrics::mean_error_norm, "inf after a divergence")
+      .def_readonly("switches", &SimulationMetrics::switches)
+      .def_readonly("diverged_tick", &SimulationMetrics::diverged_tick, "first tick not simulated, or -1")
+      .def(py::pickle(  // results carrying their metrics go to worker processes
+          [](const SimulationMetrics& m) {
+            return py::make_tuple(m.converged, m.final_max_dimless, m.mean_error_norm, m.switches, m.diverged_tick);
+          },
+          [](const py::tuple& state) {
+            if (state.size() != 5) throw std::invalid_argument("SimulationMetrics: bad pickle state");
+            SimulationMetrics m;
+            m.converged = state[0].cast<bool>();
+            m.final_max_dimless = state[1].cast<double>();
+            m.mean_error_norm = state[2].cast<double>();
+            m.switches = state[3].cast<std::int64_t>();
+            m.diverged_tick = state[4].cast<std::int64_t>();
+            return m;
+          }))
+      .def("__repr__", [](const SimulationMetrics& m) {
+        return "SimulationMetrics(converged=" + std::string(m.converged ? "True" : "False") +
+               ", final_max_dimless=" + std::to_string(m.final_max_dimless) +
+               ", mean_error_norm=" + std::to_string(m.mean_error_norm) + ", switches=" + std::to_string(m.switches) +
+               ", diverged_tick=" + std::to_string(m.diverged_tick) + ")";
+      });
+  py::class_<SimulationLog>(m, "SimulationLog",
+                            "One row per recorded control tick (every record_every-th; MODEL.md, Timing).")
       .def_readonly("t", &SimulationLog::t)
       .def_readonly("eta", &SimulationLog::eta)
       .def_readonly("nu", &SimulationLog::nu)
@@ -234,7 +271,29 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("dimless", &SimulationLog::dimless)
       .def_readonly("switches", &SimulationLog::switches)
       .def_readonly("diverged_tick", &SimulationLog::diverged_tick)
-      .def_readonly("rk4_steps", &SimulationLog::rk4_steps);
+      .def_readonly("rk4_steps", &SimulationLog::rk4_steps)
+      // A copy: a reference would keep the whole log (its arrays) alive as long as the metrics.
+      .def_property_readonly("metrics", [](const SimulationLog& log) { return log.metrics; },
+                             "SimulationMetrics of every tick, recorded or not");
+  m.def("bare_rk4", [](std::int64_t steps, const Vector6& eta0, const Vector6& nu0, const Vector6& tau, double h,
+                       std::int64_t repeats) {
+    if (steps < 0) throw std::invalid_argument("steps: must be >= 0, got " + std::to_string(steps));
+    if (repeats < 1) throw std::invalid_argument("repeats: must be >= 1, got " + std::to_string(repeats));
+    BareState end;
+    for (std::int64_t r = 0; r < repeats; ++r) end = BareRk4(BareState{eta0, nu0}, tau, h, steps);
+    return std::make_pair(end.eta, end.nu);
+  }, py::arg("steps"), py::arg("eta0") = Vector6::Zero(), py::arg("nu0") = Vector6::Zero(),
+        py::arg("tau") = Vector6::Zero(), py::arg("h") = 0.001, py::arg("repeats") = 1,
+        py::call_guard<py::gil_scoped_release>(),
+        "The benchmark's scalar limit: `steps` bare RK4 steps of the default vehicle from (eta0, nu0) under the\n"
+        "constant body force/moment tau (no servo, thrusters, controller or record), `repeats` times over from\n"
+        "the same start; returns the final (eta, nu).");
+  m.def("run_metrics", &RunMetrics, py::arg("t"), py::arg("dimless"), py::arg("switches") = 0,
+        py::arg("diverged_tick") = -1, py::arg("convergence_window") = 10.0, py::arg("allowable_dimless") = 1.0,
+        "The metrics of recorded ticks t (N,) and their dimensionless errors (N, 6): what simulate computes\n"
+        "on the fly, for states recorded elsewhere (diverged_tick >= 0: a divergence).");
+  m.attr("RECORD_BYTES_PER_TICK") = kRecordBytesPerTick;
+  m.attr("MAX_RECORD_BYTES") = kMaxRecordBytes;
   m.def("simulate", &Simulate, py::arg("plant"), py::arg("controller"), py::arg("eta0"), py::arg("eta_d"),
         py::arg("sim"), py::call_guard<py::gil_scoped_release>(),
         "Closed loop from rest at eta0 to eta_d; the whole run in one call, GIL released.");

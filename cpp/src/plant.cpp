@@ -2,7 +2,64 @@
 
 #include <cmath>
 
+#include "vehicle_model.hpp"
+
 namespace tturt {
+
+namespace {
+
+// The RK4 step on plain doubles, x = [eta; nu] (12): the wrench tau0 (6) at t, taum at
+// t + h/2 and tau1 at t + h, held over each stage (detail::StateRates).
+template <bool kCg, bool kCurrent>
+TTURT_ALWAYS_INLINE void Rk4Step(const VehicleParams& v, const Vector3& current_ned, const double* tau0,
+                                 const double* taum, const double* tau1, double h, double* x) {
+  double k1[12], k2[12], k3[12], k4[12], y[12];
+  detail::StateRates<kCg, kCurrent>(v, current_ned, x, tau0, k1);
+  for (int i = 0; i < 12; ++i) y[i] = x[i] + 0.5 * h * k1[i];
+  detail::StateRates<kCg, kCurrent>(v, current_ned, y, taum, k2);
+  for (int i = 0; i < 12; ++i) y[i] = x[i] + 0.5 * h * k2[i];
+  detail::StateRates<kCg, kCurrent>(v, current_ned, y, taum, k3);
+  for (int i = 0; i < 12; ++i) y[i] = x[i] + h * k3[i];
+  detail::StateRates<kCg, kCurrent>(v, current_ned, y, tau1, k4);
+  const double w = h / 6.0;
+  for (int i = 0; i < 12; ++i) x[i] += w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+}
+
+// `steps` RK4 steps under the wrench tau0, taum, tau1 (one step unless all three are
+// the same); with `restricted`, x, y held and u = v = 0 around each step (the paper's
+// simplification in the vertical mode).
+template <bool kCg, bool kCurrent>
+void Rk4Steps(const VehicleParams& v, const Vector3& current_ned, const Vector6& tau0, const Vector6& taum,
+              const Vector6& tau1, double h, std::int64_t steps, bool restricted, PlantState& s) {
+  double x[12];
+  for (int i = 0; i < 6; ++i) {
+    x[i] = s.eta(i);
+    x[6 + i] = s.nu(i);
+  }
+  const double* t0 = tau0.data();
+  const double* tm = taum.data();
+  const double* t1 = tau1.data();
+  // Two loops, not one with a branch inside: the restriction's held x, y would stay
+  // live across the step (10 % slower in the common, unrestricted case).
+  if (!restricted) {
+    for (std::int64_t j = 0; j < steps; ++j) Rk4Step<kCg, kCurrent>(v, current_ned, t0, tm, t1, h, x);
+  } else {
+    for (std::int64_t j = 0; j < steps; ++j) {
+      const double x_held = x[kX], y_held = x[kY];
+      x[6] = x[7] = 0.0;
+      Rk4Step<kCg, kCurrent>(v, current_ned, t0, tm, t1, h, x);
+      x[kX] = x_held;
+      x[kY] = y_held;
+      x[6] = x[7] = 0.0;
+    }
+  }
+  for (int i = 0; i < 6; ++i) {
+    s.eta(i) = x[i];
+    s.nu(i) = x[6 + i];
+  }
+}
+
+}  // namespace
 
 void PlantParams::Validate() const {
   vehicle.Validate();
@@ -15,10 +72,18 @@ Plant::Plant(const PlantParams& params)
     : params_(params),
       servo_((params.Validate(), params.servo)),
       lag_(params.thrusters.time_constant > 0.0),
+      cg_(detail::HasCgOffset(params.vehicle)),
+      current_(detail::HasCurrent(params.disturbance.current_ned)),
+      zero_thrust_is_wrench_(true),
       b_horizontal_(ThrustMatrix(ConfigurationAngle(Configuration::kHorizontal), params.vehicle.width,
                                  params.vehicle.length)),
       b_vertical_(ThrustMatrix(ConfigurationAngle(Configuration::kVertical), params.vehicle.width,
-                               params.vehicle.length)) {}
+                               params.vehicle.length)) {
+  for (int i = 0; i < 6; ++i) {
+    const double w = params_.disturbance.body_wrench(i);
+    if (w == 0.0 && std::signbit(w)) zero_thrust_is_wrench_ = false;
+  }
+}
 
 void Plant::CommandTilt(PlantState& state, double alpha, double t) const {
   servo_.Command(state.servo, alpha, t);
@@ -31,27 +96,75 @@ const Matrix64& Plant::RestingThrustMatrix(double alpha, Matrix64& scratch) cons
   return scratch;
 }
 
-Plant::Derivative Plant::Evaluate(const Vector6& eta, const Vector6& nu, const Vector4& thrust,
-                                  const Vector4& f_cmd, const Matrix64& b, const Vector6& tau_held) const {
-  Derivative d;
-  // With a lag the thrust is a state that changes within the step; without one the
-  // force/moment held over the stage was computed once by the caller.
-  const Vector6 tau_ext =
-      lag_ ? Vector6(b * ApplyFailures(params_.thrusters, thrust) + params_.disturbance.body_wrench) : tau_held;
-  detail::VehicleRates(params_.vehicle, params_.disturbance.current_ned, eta, nu, tau_ext, d.eta_dot, d.nu_dot);
-  d.thrust_dot = lag_ ? ThrustRate(params_.thrusters, f_cmd, thrust) : Vector4::Zero();
-  return d;
+void Plant::Step(PlantState& s, const Vector4& f_cmd, double t, double h) const {
+  Run(s, f_cmd, 1, h, [t](std::int64_t) { return t; });
 }
 
-void Plant::Step(PlantState& s, const Vector4& f_cmd_raw, double t, double h) const {
+void Plant::Advance(PlantState& s, const Vector4& f_cmd, std::int64_t first_step, std::int64_t steps,
+                    double h) const {
+  Run(s, f_cmd, steps, h, [first_step, h](std::int64_t j) { return static_cast<double>(first_step + j) * h; });
+}
+
+template <class Time>
+void Plant::Run(PlantState& s, const Vector4& f_cmd_raw, std::int64_t steps, double h, const Time& time) const {
+  if (steps <= 0) return;
   const Vector4 f_cmd = SaturateThrust(f_cmd_raw, params_.thrusters.max_thrust);
+  if (lag_) {
+    for (std::int64_t j = 0; j < steps; ++j) StepLagged(s, f_cmd, time(j), h);
+    return;
+  }
+  // Without a lag the thrust is f_cmd at once and the held wrench B f + body wrench
+  // changes only with B.
   const VehicleParams& v = params_.vehicle;
+  const Vector3& current = params_.disturbance.current_ned;
+  const Vector6& wrench = params_.disturbance.body_wrench;
+  const Vector4 f = ApplyFailures(params_.thrusters, f_cmd);
+  const bool restricted =
+      params_.restrict_xy_in_vertical && s.servo.alpha_end == ConfigurationAngle(Configuration::kVertical);
+  // With zero thrust (the controller's while tilting) the wrench is the body wrench
+  // whatever B, at rest or during a move alike.
+  if (zero_thrust_is_wrench_ && (f.array() == 0.0).all()) {
+    detail::DispatchModel(cg_, current_, [&](auto cg, auto cur) {
+      Rk4Steps<decltype(cg)::value, decltype(cur)::value>(v, current, wrench, wrench, wrench, h, steps, restricted,
+                                                          s);
+    });
+    s.thrust = f_cmd;
+    return;
+  }
+  // During a move, B(alpha) at the stage times t, t + h/2, t + h.
+  std::int64_t j = 0;
+  for (; j < steps; ++j) {
+    const double t = time(j);
+    if (!servo_.Moving(s.servo, t)) break;  // and stays at rest: t only grows
+    const Vector6 tau0 = ThrustMatrix(servo_.Angle(s.servo, t), v.width, v.length) * f + wrench;
+    const Vector6 taum = ThrustMatrix(servo_.Angle(s.servo, t + 0.5 * h), v.width, v.length) * f + wrench;
+    const Vector6 tau1 = ThrustMatrix(servo_.Angle(s.servo, t + h), v.width, v.length) * f + wrench;
+    detail::DispatchModel(cg_, current_, [&](auto cg, auto cur) {
+      Rk4Steps<decltype(cg)::value, decltype(cur)::value>(v, current, tau0, taum, tau1, h, 1, restricted, s);
+    });
+  }
+  if (j < steps) {
+    // At rest the servo sits exactly at its commanded angle (TiltServo::Angle), whose
+    // B is cached for both configurations.
+    Matrix64 scratch;
+    const Vector6 tau = RestingThrustMatrix(s.servo.alpha_end, scratch) * f + wrench;
+    detail::DispatchModel(cg_, current_, [&](auto cg, auto cur) {
+      Rk4Steps<decltype(cg)::value, decltype(cur)::value>(v, current, tau, tau, tau, h, steps - j, restricted, s);
+    });
+  }
+  s.thrust = f_cmd;
+}
+
+void Plant::StepLagged(PlantState& s, const Vector4& f_cmd, double t, double h) const {
+  const VehicleParams& v = params_.vehicle;
+  const ThrusterParams& thr = params_.thrusters;
+  const Vector3& current = params_.disturbance.current_ned;
+  const Vector6& wrench = params_.disturbance.body_wrench;
   const bool restricted =
       params_.restrict_xy_in_vertical && s.servo.alpha_end == ConfigurationAngle(Configuration::kVertical);
   const double x_held = s.eta(kX), y_held = s.eta(kY);
   if (restricted) s.nu(0) = s.nu(1) = 0.0;
-  // B(alpha) at the stage times t, t + h/2, t + h. At rest the servo sits exactly at
-  // its commanded angle (TiltServo::Angle), whose B is cached for both configurations.
+  // B(alpha) at the stage times t, t + h/2, t + h.
   const bool moving = servo_.Moving(s.servo, t);
   Matrix64 b_moving[3];
   if (moving) {
@@ -63,28 +176,28 @@ void Plant::Step(PlantState& s, const Vector4& f_cmd_raw, double t, double h) co
   const Matrix64& bm = moving ? b_moving[1] : b0;
   const Matrix64& b1 = moving ? b_moving[2] : b0;
 
-  // Without a lag the held wrench B f + body wrench changes only with B.
-  Vector6 tau0, taum, tau1;
-  if (!lag_) {
-    const Vector4 f = ApplyFailures(params_.thrusters, f_cmd);
-    const Vector6& wrench = params_.disturbance.body_wrench;
-    tau0 = b0 * f + wrench;
-    taum = moving ? Vector6(bm * f + wrench) : tau0;
-    tau1 = moving ? Vector6(b1 * f + wrench) : tau0;
-  }
-
-  const Derivative k1 = Evaluate(s.eta, s.nu, s.thrust, f_cmd, b0, tau0);
-  const Derivative k2 = Evaluate(s.eta + 0.5 * h * k1.eta_dot, s.nu + 0.5 * h * k1.nu_dot,
-                                 s.thrust + 0.5 * h * k1.thrust_dot, f_cmd, bm, taum);
-  const Derivative k3 = Evaluate(s.eta + 0.5 * h * k2.eta_dot, s.nu + 0.5 * h * k2.nu_dot,
-                                 s.thrust + 0.5 * h * k2.thrust_dot, f_cmd, bm, taum);
-  const Derivative k4 = Evaluate(s.eta + h * k3.eta_dot, s.nu + h * k3.nu_dot,
-                                 s.thrust + h * k3.thrust_dot, f_cmd, b1, tau1);
+  // The thrust changes within the step: the wrench follows it through B at each stage.
+  struct Stage {
+    Vector6 eta_dot, nu_dot;
+    Vector4 thrust_dot;
+  };
+  const auto evaluate = [&](const Vector6& eta, const Vector6& nu, const Vector4& thrust, const Matrix64& b) {
+    Stage d;
+    const Vector6 tau_ext = b * ApplyFailures(thr, thrust) + wrench;
+    detail::VehicleRates(v, current, eta, nu, tau_ext, d.eta_dot, d.nu_dot);
+    d.thrust_dot = ThrustRate(thr, f_cmd, thrust);
+    return d;
+  };
+  const Stage k1 = evaluate(s.eta, s.nu, s.thrust, b0);
+  const Stage k2 = evaluate(s.eta + 0.5 * h * k1.eta_dot, s.nu + 0.5 * h * k1.nu_dot,
+                            s.thrust + 0.5 * h * k1.thrust_dot, bm);
+  const Stage k3 = evaluate(s.eta + 0.5 * h * k2.eta_dot, s.nu + 0.5 * h * k2.nu_dot,
+                            s.thrust + 0.5 * h * k2.thrust_dot, bm);
+  const Stage k4 = evaluate(s.eta + h * k3.eta_dot, s.nu + h * k3.nu_dot, s.thrust + h * k3.thrust_dot, b1);
   const double w = h / 6.0;
   s.eta += w * (k1.eta_dot + 2.0 * k2.eta_dot + 2.0 * k3.eta_dot + k4.eta_dot);
   s.nu += w * (k1.nu_dot + 2.0 * k2.nu_dot + 2.0 * k3.nu_dot + k4.nu_dot);
-  if (lag_) s.thrust += w * (k1.thrust_dot + 2.0 * k2.thrust_dot + 2.0 * k3.thrust_dot + k4.thrust_dot);
-  else s.thrust = f_cmd;
+  s.thrust += w * (k1.thrust_dot + 2.0 * k2.thrust_dot + 2.0 * k3.thrust_dot + k4.thrust_dot);
   if (restricted) {
     s.eta(kX) = x_held;
     s.eta(kY) = y_held;

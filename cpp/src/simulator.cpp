@@ -1,8 +1,10 @@
 #include "tturt/simulator.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
+#include <string>
 
 #include "validate.hpp"
 
@@ -23,6 +25,66 @@ std::int64_t WholeTicks(const char* field, double duration, double period) {
   return static_cast<std::int64_t>(whole);
 }
 
+void SimulationParams::Validate() const {
+  noise.Validate();
+  detail::RequirePositive("convergence_window", convergence_window);
+  detail::RequirePositive("allowable_dimless", allowable_dimless);
+  if (record_every < 0)
+    detail::Fail("record_every", "must be >= 0 (0: metrics only), got " + std::to_string(record_every));
+}
+
+MetricsAccumulator::MetricsAccumulator(double t_last, double convergence_window, double allowable_dimless)
+    : window_start_(t_last - convergence_window + 1e-12), allowable_(allowable_dimless) {}
+
+void MetricsAccumulator::Add(double t, const Vector6& dimless) {
+  const double tick_max = dimless.maxCoeff<Eigen::PropagateNaN>();
+  if (t >= window_start_) {
+    window_seen_ = true;
+    if (!std::isnan(window_max_) && !(tick_max <= window_max_)) window_max_ = tick_max;  // NaN sticks
+  }
+  last_max_ = tick_max;
+  // The mean of up to 1e8 norms to full precision (NumPy's is a pairwise sum): Neumaier.
+  const double x = dimless.norm(), sum = norm_sum_ + x;
+  if (std::abs(norm_sum_) >= std::abs(x)) norm_compensation_ += (norm_sum_ - sum) + x;
+  else norm_compensation_ += (x - sum) + norm_sum_;
+  norm_sum_ = sum;
+  ++ticks_;
+}
+
+SimulationMetrics MetricsAccumulator::Finish(std::int64_t switches, std::int64_t diverged_tick) const {
+  SimulationMetrics m;
+  m.switches = switches;
+  m.diverged_tick = diverged_tick;
+  if (diverged_tick >= 0 || ticks_ == 0) return m;
+  m.converged = window_seen_ && window_max_ < allowable_;
+  m.final_max_dimless = last_max_;
+  // An infinite or NaN norm: the plain sum is inf or NaN as NumPy's (the compensation, NaN).
+  const double sum = std::isfinite(norm_sum_) ? norm_sum_ + norm_compensation_ : norm_sum_;
+  m.mean_error_norm = sum / static_cast<double>(ticks_);
+  return m;
+}
+
+SimulationMetrics RunMetrics(const Eigen::VectorXd& t, const RowMatrix<6>& dimless, std::int64_t switches,
+                             std::int64_t diverged_tick, double convergence_window, double allowable_dimless) {
+  if (t.size() != dimless.rows())
+    detail::Fail("dimless", "must have one row per tick: " + std::to_string(dimless.rows()) + " rows for " +
+                                std::to_string(t.size()) + " ticks");
+  detail::RequirePositive("convergence_window", convergence_window);
+  detail::RequirePositive("allowable_dimless", allowable_dimless);
+  const Eigen::Index n = t.size();
+  MetricsAccumulator metrics(n > 0 ? t(n - 1) : 0.0, convergence_window, allowable_dimless);
+  for (Eigen::Index k = 0; k < n; ++k) metrics.Add(t(k), dimless.row(k).transpose());
+  return metrics.Finish(switches, diverged_tick);
+}
+
+namespace {
+
+std::string Bytes(std::int64_t bytes) {
+  return detail::Num(std::round(static_cast<double>(bytes) / double(1 << 20) * 10.0) / 10.0) + " MiB";
+}
+
+}  // namespace
+
 SimulationLog Simulate(const PlantParams& plant_params, const SwitchingController& controller,
                        const Vector6& eta0, const Vector6& eta_d, const SimulationParams& sim) {
   detail::RequireFinite("eta0", eta0);
@@ -34,8 +96,17 @@ SimulationLog Simulate(const PlantParams& plant_params, const SwitchingControlle
   const std::int64_t substeps = WholeTicks("step (control_period / step)", dt, sim.step);
   detail::RequirePositive("t_end", sim.t_end);
   const std::int64_t n = WholeTicks("t_end", sim.t_end, dt);
-  sim.noise.Validate();
+  sim.Validate();
   if (n > 100'000'000) detail::Fail("t_end", "too many ticks (> 1e8)");
+  const std::int64_t every = sim.record_every;
+  const std::int64_t rows = every == 0 || n == 0 ? 0 : 1 + (n - 1) / every;  // ticks 0, N, 2N, ... < n
+  if (rows * kRecordBytesPerTick > kMaxRecordBytes)
+    detail::Fail("record_every",
+                 "the record of t_end = " + detail::Num(sim.t_end) + " s at record_every = " +
+                     std::to_string(every) + " (" + std::to_string(rows) + " rows of " +
+                     std::to_string(kRecordBytesPerTick) + " bytes) would need " +
+                     Bytes(rows * kRecordBytesPerTick) + ", more than the " + Bytes(kMaxRecordBytes) +
+                     " allowed: raise record_every, or 0 for the metrics alone");
 
   // The plant's servo and the controller each have their own tilt duration, so a
   // controller that misjudges its servo can be studied; tturt.simulate sets both.
@@ -43,14 +114,14 @@ SimulationLog Simulate(const PlantParams& plant_params, const SwitchingControlle
   const Plant plant(pp);
 
   SimulationLog log;
-  log.t.resize(n);
-  log.eta.resize(n, 6);
-  log.nu.resize(n, 6);
-  log.alpha.resize(n);
-  log.thrust.resize(n, 4);
-  log.configuration.resize(n);
-  log.tilting.resize(n);
-  log.dimless.resize(n, 6);
+  log.t.resize(rows);
+  log.eta.resize(rows, 6);
+  log.nu.resize(rows, 6);
+  log.alpha.resize(rows);
+  log.thrust.resize(rows, 4);
+  log.configuration.resize(rows);
+  log.tilting.resize(rows);
+  log.dimless.resize(rows, 6);
 
   PlantState state;
   state.eta = eta0;
@@ -60,6 +131,13 @@ SimulationLog Simulate(const PlantParams& plant_params, const SwitchingControlle
   std::normal_distribution<double> normal(0.0, 1.0);
   const double h = dt / static_cast<double>(substeps);
 
+  // Metrics of every tick; the window is known before the run: the ticks with t >=
+  // t_last - window + 1e-12, t_last the last tick's time (computed as the record's t).
+  MetricsAccumulator metrics(n > 0 ? static_cast<double>(n - 1) * dt : 0.0, sim.convergence_window,
+                             sim.allowable_dimless);
+  std::int8_t last_configuration = static_cast<std::int8_t>(Configuration::kHorizontal);
+
+  std::int64_t row = 0;  // next row of the record, that of tick row * every
   for (std::int64_t k = 0; k < n; ++k) {
     const double t = static_cast<double>(k) * dt;
     Vector6 eta_m = state.eta, nu_m = state.nu;
@@ -74,19 +152,27 @@ SimulationLog Simulate(const PlantParams& plant_params, const SwitchingControlle
     const ControllerOutput out = controller.Step(cstate, k, eta_m, nu_m, eta_d, alpha);
     plant.CommandTilt(state, out.alpha_command, t);
     const Vector4 f_cmd = SaturateThrust(out.thrust, pp.thrusters.max_thrust);
+    last_configuration = static_cast<std::int8_t>(out.configuration);
 
-    log.t(k) = t;
-    log.eta.row(k) = state.eta.transpose();
-    log.nu.row(k) = state.nu.transpose();
-    log.alpha(k) = plant.TiltAngle(state, t);  // after the command: an instant tilt is there at once
-    log.thrust.row(k) = f_cmd.transpose();
-    log.configuration(k) = static_cast<std::int8_t>(out.configuration);
-    log.tilting(k) = out.tilting;
-    log.dimless.row(k) = controller.Dimensionless(SwitchingController::Error(state.eta, eta_d)).transpose();
+    // The true state's dimensionless error: without noise the controller saw the true
+    // state, and its out.dimless is that very value (same functions, same input).
+    const Vector6 dimless =
+        noisy ? controller.Dimensionless(SwitchingController::Error(state.eta, eta_d)) : out.dimless;
+    metrics.Add(t, dimless);
 
-    for (std::int64_t j = 0; j < substeps; ++j) {
-      plant.Step(state, f_cmd, static_cast<double>(k * substeps + j) * h, h);
+    if (row < rows && k == row * every) {
+      log.t(row) = t;
+      log.eta.row(row) = state.eta.transpose();
+      log.nu.row(row) = state.nu.transpose();
+      log.alpha(row) = plant.TiltAngle(state, t);  // after the command: an instant tilt is there at once
+      log.thrust.row(row) = f_cmd.transpose();
+      log.configuration(row) = last_configuration;
+      log.tilting(row) = out.tilting;
+      log.dimless.row(row) = dimless.transpose();
+      ++row;
     }
+
+    plant.Advance(state, f_cmd, k * substeps, substeps, h);
     log.rk4_steps += substeps;
     if (!Plant::Healthy(state)) {
       log.diverged_tick = k + 1;
@@ -94,18 +180,20 @@ SimulationLog Simulate(const PlantParams& plant_params, const SwitchingControlle
     }
   }
   log.switches = cstate.switches;
-  if (log.diverged_tick >= 0) {
-    const double nan = std::numeric_limits<double>::quiet_NaN();
-    for (std::int64_t k = log.diverged_tick; k < n; ++k) {
-      log.t(k) = static_cast<double>(k) * dt;
-      log.eta.row(k).setConstant(nan);
-      log.nu.row(k).setConstant(nan);
-      log.alpha(k) = nan;
-      log.thrust.row(k).setConstant(nan);
-      log.configuration(k) = log.configuration(log.diverged_tick - 1);
-      log.tilting(k) = false;
-      log.dimless.row(k).setConstant(nan);
-    }
+
+  log.metrics = metrics.Finish(log.switches, log.diverged_tick);
+
+  // The rows of the ticks not simulated.
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (; row < rows; ++row) {
+    log.t(row) = static_cast<double>(row * every) * dt;
+    log.eta.row(row).setConstant(nan);
+    log.nu.row(row).setConstant(nan);
+    log.alpha(row) = nan;
+    log.thrust.row(row).setConstant(nan);
+    log.configuration(row) = last_configuration;
+    log.tilting(row) = false;
+    log.dimless.row(row).setConstant(nan);
   }
   return log;
 }

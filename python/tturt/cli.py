@@ -15,7 +15,8 @@ import numpy as np
 from .scenarios import DEG, PAPER_TILT_DURATIONS, SCENARIOS
 from .simulation import CONTROLLERS, CONVERGENCE_WINDOW, SWITCHING_FUNCTIONS, SWITCHING_POLICIES, simulate
 from .runs import RunSpec
-from .sweep import DEFAULT_VARIANTS, SWEEP_TILT_DURATIONS, parse_variant, sweep, variant_key, variant_label
+from .sweep import (DEFAULT_VARIANTS, SWEEP_TILT_DURATIONS, check_variant, parse_variant, sweep, variant_key,
+                    variant_label)
 
 TABLE_COLUMNS = ("controller", "switching", "gains", "T_tilt [ms]", "converged", "final max |d|", "mean |d| norm", "switches", "paper")
 
@@ -115,8 +116,12 @@ def cmd_sweep(args) -> int:
     from tqdm import tqdm
 
     options = {"t_end": args.t_end, "restrict_xy_in_vertical": args.restrict_xy_in_vertical}
-    variants = ([(c, "paper") for c in args.controllers] if args.controllers
+    variants = ([(c, "paper", "table1") for c in args.controllers] if args.controllers
                 else [parse_variant(v) for v in args.variants])
+    if args.gains:  # one gain set (a name or a file, e.g. tturt tune's) for every variant
+        variants = list(dict.fromkeys((c, p, args.gains) for c, p, _ in variants))
+        for variant in variants:
+            check_variant(*variant)
     if args.out:
         check_output_folder(args.out)  # before the runs, not after
     executor = None
@@ -335,6 +340,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="parallel runs (default: %(default)s)")
     p.add_argument("--out", metavar="DIR", help="write results.json, results.csv, runs.npz, timing.json and "
                    "figures here")
+    p.add_argument("--gains", metavar="NAME|FILE", help="one gain set for every variant: 'table1', 'tuned' or a "
+                   "gains JSON file such as tturt tune writes (default: each variant's own)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask scheduler (the distributed extra)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_restrict_option(p)
@@ -392,6 +399,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-realtime", action="store_true", help="controller at normal priority")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_sil)
+
+    from . import stability_map, tuning
+
+    stability_map.add_parser(sub)
+    tuning.add_parser(sub)
 
     p = sub.add_parser("spy", help="lcm-spy with the TTURT message types (needs a display)")
     p.add_argument("--lcm-url", default=DEFAULT_LCM_URL, help="default: %(default)s")

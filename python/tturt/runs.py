@@ -84,11 +84,11 @@ def _check_type(name: str, value: Any, default: Any) -> None:
         ok = isinstance(value, str) or (name == "gains" and isinstance(value, dict))
         kind = "a string"
     elif isinstance(default, number):
-        ok = isinstance(value, number) and not isinstance(value, bool)
-        kind = "a number"
+        ok = (isinstance(value, number) and not isinstance(value, bool)) or (
+            name.endswith("_std") and isinstance(value, (list, tuple)))  # noise: one number or six
+        kind = "a number" + (" or a list of 6" if name.endswith("_std") else "")
     elif isinstance(default, tuple):
-        ok = isinstance(value, (list, tuple)) or (
-            isinstance(value, number) and not isinstance(value, bool) and name.endswith("_std"))
+        ok = isinstance(value, (list, tuple))
         kind = "a list"
     else:  # None default: a list, a dict or a string, simulate checks which
         ok = True

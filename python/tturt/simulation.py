@@ -1,11 +1,13 @@
 """Closed-loop simulation: the C++ switching controller against the C++ plant.
 
 `simulate` turns keyword options into the core's parameter structs and runs the
-whole closed loop in one C++ call (GIL released); this module only validates
-arguments and computes run metrics from the returned arrays.
+whole closed loop in one C++ call (GIL released); this module validates arguments and
+wraps what the core returns: the recorded rows (every `record_every`-th tick) and the
+metrics the core computed over every tick.
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
@@ -199,7 +201,9 @@ def dimensionless_errors(eta: np.ndarray, eta_d: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class SimulationResult:
-    """One row per control tick (see MODEL.md, Timing). Angles in rad, SI units."""
+    """One row per recorded control tick (every record_every-th; the state at the tick
+    before its integration, the thrust held over it). Angles in rad, SI units. The
+    metrics cover every tick, recorded or not."""
 
     t: np.ndarray  #: (N,) s
     eta: np.ndarray  #: (N, 6) earth-frame pose, m and rad
@@ -214,33 +218,42 @@ class SimulationResult:
     rk4_steps: int
     options: dict = field(default_factory=dict)  #: the arguments of the run, as a dict
     spec: Any = None  #: the run's tturt.RunSpec: spec.run() reruns it exactly
+    core_metrics: Any = field(default=None, repr=False, compare=False)  #: the core's SimulationMetrics (every tick)
 
     @property
     def diverged(self) -> bool:
         return self.diverged_at is not None
 
+    @functools.cached_property
+    def _metrics(self):
+        """The core's metrics: computed during the run over every tick (so also with
+        record_every > 1 or 0), or, for arrays recorded elsewhere (a log, the SIL), by the
+        core's run_metrics over those rows. One implementation either way."""
+        if self.core_metrics is not None:
+            return self.core_metrics
+        diverged_tick = -1 if self.diverged_at is None else len(self.t)
+        return _core.run_metrics(np.asarray(self.t, dtype=float), np.asarray(self.dimless, dtype=float).reshape(-1, 6),
+                                 int(self.switches), diverged_tick, CONVERGENCE_WINDOW, ALLOWABLE_DIMLESS)
+
     @property
     def converged(self) -> bool:
         """Every dimensionless error < 1 over the last CONVERGENCE_WINDOW seconds."""
-        if self.diverged or len(self.t) == 0:
-            return False
-        window = self.t >= self.t[-1] - CONVERGENCE_WINDOW + 1e-12
-        return bool(np.max(self.dimless[window]) < ALLOWABLE_DIMLESS)
+        return bool(self._metrics.converged)
 
     @property
     def final_max_dimless(self) -> float:
         """Largest dimensionless error at the last tick (inf after a divergence)."""
-        return math.inf if self.diverged or len(self.t) == 0 else float(np.max(self.dimless[-1]))
+        return float(self._metrics.final_max_dimless)
 
     @property
     def error_norm(self) -> np.ndarray:
-        """(N,) 2-norm of the dimensionless error vector per tick."""
+        """(N,) 2-norm of the dimensionless error vector per recorded tick."""
         return np.linalg.norm(self.dimless, axis=1)
 
     @property
     def mean_error_norm(self) -> float:
         """Mean over all ticks of the 2-norm of the dimensionless error (inf after a divergence)."""
-        return math.inf if self.diverged or len(self.t) == 0 else float(np.mean(self.error_norm))
+        return float(self._metrics.mean_error_norm)
 
     def metrics(self) -> dict:
         return {
@@ -412,8 +425,9 @@ def _prepare(a: dict) -> Prepared:
     record_every = a["record_every"]
     if isinstance(record_every, bool) or not isinstance(record_every, (int, np.integer)) or record_every < 0:
         raise ValueError(f"record_every must be a whole number >= 0 (0: metrics only), got {record_every!r}")
-    if hasattr(sim, "record_every"):
-        sim.record_every = int(record_every)
+    sim.record_every = int(record_every)
+    sim.convergence_window = CONVERGENCE_WINDOW  # the Python constants stay the one source
+    sim.allowable_dimless = ALLOWABLE_DIMLESS
     return Prepared((plant, control, eta0_v, eta_d_v, sim), control_period, a)
 
 
@@ -440,4 +454,5 @@ def _result(log, prepared: Prepared) -> "SimulationResult":
         rk4_steps=int(log.rk4_steps),
         options=options,
         spec=spec,
+        core_metrics=log.metrics,
     )

@@ -8,11 +8,12 @@ progress.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Callable, Iterable, Sequence
 
 from .scenarios import PAPER_TILT_DURATIONS, SCENARIOS, paper_expects_convergence
 from .runs import RunSpec, run_many
-from .simulation import CONTROLLERS, GAIN_SETS, SWITCHING_POLICIES, SimulationResult, as_duration, choice
+from .simulation import CONTROLLERS, GAIN_SETS, SWITCHING_POLICIES, SimulationResult, as_duration, choice, load_gains
 
 #: The paper's tilting durations and beyond them, s.
 SWEEP_TILT_DURATIONS = PAPER_TILT_DURATIONS + (2.0, 2.5, 3.0, 3.5)
@@ -28,12 +29,14 @@ DEFAULT_CONTROLLERS = ("pd", "pdsmc")
 def variant_label(controller: str, policy: str, gains: str = "table1") -> str:
     law = {"pd": "PD", "pdsmc": "PD-SMC"}.get(controller, controller)
     label = law if policy == "paper" else f"{law} + {policy}"
+    gains = Path(gains).stem if gains not in GAIN_SETS else gains
     return label if gains == "table1" else f"{label} ({gains} gains)"
 
 
 def variant_key(controller: str, policy: str, gains: str = "table1") -> str:
     """A file-name-safe key: 'pdsmc' for the paper's rule and Table 1, else e.g.
     'pdsmc-predictive-tuned'."""
+    gains = Path(gains).stem if gains not in GAIN_SETS else gains  # a file: its name
     return "-".join([controller] + ([policy] if policy != "paper" else []) + ([gains] if gains != "table1" else []))
 
 
@@ -51,7 +54,10 @@ def parse_variant(text: str) -> tuple[str, str, str]:
 def check_variant(controller: str, policy: str, gains: str) -> None:
     choice("controller", controller, CONTROLLERS)
     choice("switching_policy", policy, SWITCHING_POLICIES)
-    choice("gains", gains, dict.fromkeys(GAIN_SETS))
+    if gains not in GAIN_SETS:
+        if not Path(gains).is_file():
+            raise ValueError(f"unknown gains {gains!r}; choose one of {list(GAIN_SETS)} or a gains JSON file")
+        load_gains(gains)  # a readable gains file, or a ValueError naming it
 
 
 @dataclass(frozen=True)

@@ -2,6 +2,8 @@
 // Used by the closed-loop simulator and by the tturt-sim daemon alike.
 #pragma once
 
+#include <cstdint>
+
 #include "tturt/thrusters.hpp"
 #include "tturt/tilt_servo.hpp"
 #include "tturt/types.hpp"
@@ -42,6 +44,13 @@ class Plant {
   /// f_cmd is limited by SaturateThrust before it reaches the thrusters.
   void Step(PlantState& state, const Vector4& f_cmd, double t, double h) const;
 
+  /// `steps` RK4 steps of length h (s) with f_cmd (N) held over them all, step j from
+  /// t = (first_step + j) h: exactly `Step(state, f_cmd, (first_step + j) * h, h)` for
+  /// j = 0 .. steps-1 (the same arithmetic, bit for bit), with the per-command work
+  /// (saturation, failures, B f) done once. What the simulator runs per control tick.
+  void Advance(PlantState& state, const Vector4& f_cmd, std::int64_t first_step, std::int64_t steps,
+               double h) const;
+
   /// Tilt angle at time t, rad.
   double TiltAngle(const PlantState& state, double t) const { return servo_.Angle(state.servo, t); }
 
@@ -52,14 +61,11 @@ class Plant {
   const PlantParams& params() const { return params_; }
 
  private:
-  struct Derivative {
-    Vector6 eta_dot, nu_dot;
-    Vector4 thrust_dot;
-  };
-  /// One RK4 stage. With a lag, tau from the lagged thrust through b; without one,
-  /// tau_held = B f + body wrench, computed once per step by the caller.
-  Derivative Evaluate(const Vector6& eta, const Vector6& nu, const Vector4& thrust, const Vector4& f_cmd,
-                      const Matrix64& b, const Vector6& tau_held) const;
+  /// Step j of `steps` from time time(j): the common part of Step and Advance.
+  template <class Time>
+  void Run(PlantState& state, const Vector4& f_cmd, std::int64_t steps, double h, const Time& time) const;
+  /// One step with the thrust lag: the thrust is a state integrated with eta and nu.
+  void StepLagged(PlantState& state, const Vector4& f_cmd, double t, double h) const;
   /// B(alpha) of a servo at rest at alpha: the cached one of a configuration, else
   /// computed into scratch.
   const Matrix64& RestingThrustMatrix(double alpha, Matrix64& scratch) const;
@@ -67,6 +73,10 @@ class Plant {
   PlantParams params_;
   TiltServo servo_;
   bool lag_;
+  bool cg_, current_;  ///< a CG offset (g(eta) != 0), an ocean current
+  /// No body wrench entry is -0.0: then B f + wrench = wrench exactly for f = 0,
+  /// whatever B (a sum of signed zeros plus w is w for w != 0, and +0 for w = +0).
+  bool zero_thrust_is_wrench_;
   Matrix64 b_horizontal_, b_vertical_;  ///< B(0), B(pi/2), computed once
 };
 

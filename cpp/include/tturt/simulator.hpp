@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 
 #include "tturt/controller.hpp"
 #include "tturt/plant.hpp"
@@ -23,14 +24,38 @@ struct SimulationParams {
   double t_end = 60.0;  ///< s; must be a whole number of control periods
   double step = 0.001;  ///< RK4 step, s; must divide the control period
   SensorNoise noise;
+  /// The metrics' convergence window, s (> 0): the ticks with t >= t_last - window + 1e-12.
+  double convergence_window = 10.0;
+  /// Converged: every dimensionless error below this over the window (> 0).
+  double allowable_dimless = 1.0;
+  /// Record every Nth control tick (rows of ticks 0, N, 2N, ...); 0 records nothing
+  /// (metrics only). The metrics use every tick whatever N.
+  std::int64_t record_every = 1;
+
+  /// Throws std::invalid_argument naming the field (timing is checked by Simulate).
+  void Validate() const;
+};
+
+/// Run metrics, computed on the fly from every control tick's dimensionless error
+/// d_k = |e_i| / ref_i of the true state (one definition for every caller).
+struct SimulationMetrics {
+  /// max_i d_k,i < allowable_dimless for every tick k of the convergence window; false
+  /// after a divergence, with no ticks, or with a window holding none.
+  bool converged = false;
+  double final_max_dimless = std::numeric_limits<double>::infinity();  ///< max_i d_last,i (inf: diverged)
+  double mean_error_norm = std::numeric_limits<double>::infinity();    ///< mean_k |d_k|_2 (inf: diverged)
+  std::int64_t switches = 0;                                          ///< tilts started
+  std::int64_t diverged_tick = -1;                                    ///< first tick not simulated, or -1
 };
 
 template <int Cols>
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Cols, Eigen::RowMajor>;
 
-/// One row per control tick k: the state at t_k before that tick's integration and
-/// the thrust command held over [t_k, t_k+1) (MODEL.md, Timing). After a divergence
-/// (non-finite state or |theta| >= 85 deg) the remaining rows are NaN.
+/// One row per recorded control tick k (every record_every-th: k = 0, N, 2N, ...): the
+/// state at t_k before that tick's integration and the thrust command held over
+/// [t_k, t_k+1) (MODEL.md, Timing). After a divergence (non-finite state or |theta| >=
+/// 85 deg) the rows of the ticks not simulated are NaN (t still k * control_period,
+/// configuration that of the last tick simulated, tilting false).
 struct SimulationLog {
   Eigen::VectorXd t;                       ///< s, k * control_period
   RowMatrix<6> eta;                        ///< m, rad
@@ -43,15 +68,64 @@ struct SimulationLog {
   std::int64_t switches = 0;               ///< tilts started
   std::int64_t diverged_tick = -1;         ///< first tick not simulated, or -1
   std::int64_t rk4_steps = 0;
+  SimulationMetrics metrics;               ///< of every tick, recorded or not
 };
+
+/// The metrics of a run fed one tick at a time: what Simulate computes on the fly, and
+/// RunMetrics from arrays (states heard elsewhere, e.g. over LCM). NaN errors make the
+/// metrics NaN (converged false), as NumPy's max and mean would.
+class MetricsAccumulator {
+ public:
+  /// t_last: time of the run's last tick, s (the window is t >= t_last - window + 1e-12).
+  MetricsAccumulator(double t_last, double convergence_window, double allowable_dimless);
+  /// The tick at time t (s) with the dimensionless error dimless.
+  void Add(double t, const Vector6& dimless);
+  /// The metrics of the ticks added; a divergence (diverged_tick >= 0) or no ticks give
+  /// converged false and infinite errors.
+  SimulationMetrics Finish(std::int64_t switches, std::int64_t diverged_tick) const;
+
+ private:
+  double window_start_, allowable_;
+  std::int64_t ticks_ = 0;
+  bool window_seen_ = false;
+  double window_max_ = -std::numeric_limits<double>::infinity();
+  double last_max_ = std::numeric_limits<double>::infinity();
+  double norm_sum_ = 0.0, norm_compensation_ = 0.0;  // Neumaier's compensated sum
+};
+
+/// The metrics of recorded ticks t (N, s) with their dimensionless errors (N x 6), by
+/// the MetricsAccumulator. Throws std::invalid_argument for mismatched sizes or bad
+/// window/allowable.
+SimulationMetrics RunMetrics(const Eigen::VectorXd& t, const RowMatrix<6>& dimless, std::int64_t switches,
+                             std::int64_t diverged_tick, double convergence_window, double allowable_dimless);
+
+/// Bytes of the record of one tick (t, eta, nu, alpha, thrust, configuration, tilting,
+/// dimless), and the largest record Simulate allocates.
+constexpr std::int64_t kRecordBytesPerTick = 8 * (1 + 6 + 6 + 1 + 4 + 6) + 1 + 1;
+constexpr std::int64_t kMaxRecordBytes = std::int64_t{2} << 30;  // 2 GiB
 
 /// Number of whole ticks in `duration` (tolerance 1e-9 on the ratio); throws
 /// std::invalid_argument naming `field` when it is not a whole number.
 std::int64_t WholeTicks(const char* field, double duration, double period);
 
 /// Runs the closed loop from rest at eta0 towards the constant set point eta_d.
-/// Throws std::invalid_argument for non-finite eta0/eta_d, bad timing or bad params.
+/// Throws std::invalid_argument for non-finite eta0/eta_d, bad timing or bad params,
+/// and, before allocating, for a record larger than kMaxRecordBytes (naming t_end and
+/// record_every, and the size it would need).
 SimulationLog Simulate(const PlantParams& plant, const SwitchingController& controller,
                        const Vector6& eta0, const Vector6& eta_d, const SimulationParams& sim);
+
+/// Pose and velocity of the bare loop below.
+struct BareState {
+  Vector6 eta = Vector6::Zero();  ///< m, rad
+  Vector6 nu = Vector6::Zero();   ///< m/s, rad/s
+};
+
+/// The benchmark's scalar limit (bare_rk4.cpp): `steps` RK4 steps of length h (s) of
+/// the default vehicle's rigid body and hydrodynamics (diagonal M, Fossen's C(nu),
+/// quadratic D, J(eta)) under the constant body force/moment tau_body (N, N m), written
+/// as plain scalar code: no servo, thrusters, disturbance, controller or record. The
+/// same model as a Plant of default PlantParams whose B f equals tau_body.
+BareState BareRk4(const BareState& start, const Vector6& tau_body, double h, std::int64_t steps);
 
 }  // namespace tturt

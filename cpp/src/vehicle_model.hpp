@@ -1,0 +1,166 @@
+// The vehicle model's hot pieces, one implementation shared by vehicle.cpp (the public
+// functions) and plant.cpp (the RK4 step), inline so that the plant's step compiles into
+// one loop whose only calls are the twelve sincos. Private to the core: no API.
+#pragma once
+
+#include <Eigen/Geometry>  // cross
+#include <cmath>
+#include <type_traits>
+
+#include "tturt/vehicle.hpp"
+
+// The plant's RK4 step must compile into its caller's loop, stages and all: left out of
+// line (GCC 12 -O3 does), with its 12-element loops vectorised, a step took 189 ns
+// against 149 ns inlined (156 ns with -fno-tree-vectorize), most likely packed loads
+// of values just stored one at a time waiting for the stores.
+#if defined(__GNUC__)
+#define TTURT_ALWAYS_INLINE __attribute__((always_inline)) inline
+#else
+#define TTURT_ALWAYS_INLINE inline
+#endif
+
+namespace tturt::detail {
+
+// sin and cos of the three Euler angles of eta.
+struct EulerTrig {
+  double cphi, sphi, cth, sth, cpsi, spsi;
+};
+
+inline EulerTrig TrigOf(double phi, double theta, double psi) {
+  EulerTrig c;
+  c.cphi = std::cos(phi);
+  c.sphi = std::sin(phi);
+  c.cth = std::cos(theta);
+  c.sth = std::sin(theta);
+  c.cpsi = std::cos(psi);
+  c.spsi = std::sin(psi);
+  return c;
+}
+
+inline EulerTrig TrigOf(const Vector6& eta) { return TrigOf(eta(kRoll), eta(kPitch), eta(kYaw)); }
+
+// The pieces of the model that need the Euler angles' sin/cos, taking them precomputed,
+// so that one RK4 stage evaluates each sin/cos once (VehicleRates, the plant's step)
+// while the public functions of vehicle.hpp keep their signatures. Same arithmetic
+// either way.
+
+inline Matrix3 RotationOf(const EulerTrig& c) {
+  const double cphi = c.cphi, sphi = c.sphi, cth = c.cth, sth = c.sth, cpsi = c.cpsi, spsi = c.spsi;
+  Matrix3 r;
+  r << cpsi * cth, -spsi * cphi + cpsi * sth * sphi, spsi * sphi + cpsi * cphi * sth,  //
+      spsi * cth, cpsi * cphi + sphi * sth * spsi, -cpsi * sphi + sth * spsi * cphi,   //
+      -sth, cth * sphi, cth * cphi;
+  return r;
+}
+
+// eta_dot = J(eta) nu written out, on plain doubles (nu: 6, d: 6): on the RK4 hot path,
+// four times a step.
+TTURT_ALWAYS_INLINE void EtaDotOf(const EulerTrig& c, const double* nu, double* d) {
+  const double cphi = c.cphi, sphi = c.sphi, cth = c.cth, sth = c.sth, cpsi = c.cpsi, spsi = c.spsi;
+  const double u = nu[0], v = nu[1], w = nu[2], p = nu[3], q = nu[4], r = nu[5];
+  d[0] = cpsi * cth * u + (-spsi * cphi + cpsi * sth * sphi) * v + (spsi * sphi + cpsi * cphi * sth) * w;
+  d[1] = spsi * cth * u + (cpsi * cphi + sphi * sth * spsi) * v + (-cpsi * sphi + sth * spsi * cphi) * w;
+  d[2] = -sth * u + cth * sphi * v + cth * cphi * w;
+  const double qs = sphi * q + cphi * r;  // shared by the roll and yaw rates
+  d[3] = p + qs * sth / cth;
+  d[4] = cphi * q - sphi * r;
+  d[5] = qs / cth;
+}
+
+inline Vector6 EtaDotOf(const EulerTrig& c, const Vector6& nu) {
+  Vector6 d;
+  EtaDotOf(c, nu.data(), d.data());
+  return d;
+}
+
+// The moment part of g(eta) (its force part is zero: weight = buoyancy). Uses phi, theta.
+inline Vector3 RestoringMomentOf(const VehicleParams& params, const EulerTrig& c) {
+  const double weight = params.dry_mass * params.gravity;
+  const double xg = params.cg_offset(0) * weight, yg = params.cg_offset(1) * weight,
+               zg = params.cg_offset(2) * weight;
+  const double cphi = c.cphi, sphi = c.sphi, cth = c.cth, sth = c.sth;
+  Vector3 g;
+  g(0) = -yg * cth * cphi + zg * cth * sphi;
+  g(1) = zg * sth + xg * cth * cphi;
+  g(2) = -xg * cth * sphi - yg * sth;
+  return g;
+}
+
+inline bool HasCgOffset(const VehicleParams& params) { return !params.cg_offset.isZero(0.0); }
+inline bool HasCurrent(const Vector3& current_ned) { return !current_ned.isZero(0.0); }
+
+// nu_dot = M^-1 (tau_ext - C(nu_r) nu_r - D(nu_r) nu_r - g(eta)) + nu_c_dot on plain
+// doubles (nu, tau_ext, nu_dot: 6), tau_ext = B f + body wrench. kCg: a CG offset
+// (g(eta) != 0); kCurrent: an ocean current (nu_r = nu - [R^T v_c; 0]). The trig c is
+// read only with either. C(nu_r) nu_r and D(nu_r) nu_r without forming the matrices.
+template <bool kCg, bool kCurrent>
+TTURT_ALWAYS_INLINE void AccelerationOf(const VehicleParams& params, const Vector3& current_ned, const EulerTrig& c,
+                           const double* nu, const double* tau_ext, double* nu_dot) {
+  double u = nu[0], v = nu[1], w = nu[2];
+  const double p = nu[3], q = nu[4], r = nu[5];
+  double vc_dot0 = 0.0, vc_dot1 = 0.0, vc_dot2 = 0.0;
+  if constexpr (kCurrent) {
+    const Vector3 vc = RotationOf(c).transpose() * current_ned;  // v_c in the body frame
+    u -= vc(0);
+    v -= vc(1);
+    w -= vc(2);
+    // d/dt (R^T v_c) = -omega x (R^T v_c) = (R^T v_c) x omega for a constant current.
+    vc_dot0 = vc(1) * r - vc(2) * q;
+    vc_dot1 = vc(2) * p - vc(0) * r;
+    vc_dot2 = vc(0) * q - vc(1) * p;
+  }
+  const double* m = params.mass.data();
+  const double* d = params.quadratic_damping.data();
+  // a = M1 nu_r1, b = M2 nu_r2; C(nu_r) nu_r = [-a x nu_r2; -a x nu_r1 - b x nu_r2].
+  const double a0 = m[0] * u, a1 = m[1] * v, a2 = m[2] * w;
+  const double b0 = m[3] * p, b1 = m[4] * q, b2 = m[5] * r;
+  const double c0 = -(a1 * r - a2 * q), c1 = -(a2 * p - a0 * r), c2 = -(a0 * q - a1 * p);
+  const double c3 = -(a1 * w - a2 * v) - (b1 * r - b2 * q);
+  const double c4 = -(a2 * u - a0 * w) - (b2 * p - b0 * r);
+  const double c5 = -(a0 * v - a1 * u) - (b0 * q - b1 * p);
+  double rhs3 = tau_ext[3] - c3 - d[3] * std::abs(p) * p;
+  double rhs4 = tau_ext[4] - c4 - d[4] * std::abs(q) * q;
+  double rhs5 = tau_ext[5] - c5 - d[5] * std::abs(r) * r;
+  if constexpr (kCg) {  // g(eta) is zero otherwise
+    const Vector3 g = RestoringMomentOf(params, c);
+    rhs3 -= g(0);
+    rhs4 -= g(1);
+    rhs5 -= g(2);
+  }
+  nu_dot[0] = (tau_ext[0] - c0 - d[0] * std::abs(u) * u) / m[0];
+  nu_dot[1] = (tau_ext[1] - c1 - d[1] * std::abs(v) * v) / m[1];
+  nu_dot[2] = (tau_ext[2] - c2 - d[2] * std::abs(w) * w) / m[2];
+  nu_dot[3] = rhs3 / m[3];
+  nu_dot[4] = rhs4 / m[4];
+  nu_dot[5] = rhs5 / m[5];
+  if constexpr (kCurrent) {
+    nu_dot[0] += vc_dot0;
+    nu_dot[1] += vc_dot1;
+    nu_dot[2] += vc_dot2;
+  }
+}
+
+// The plant's right-hand side on plain doubles: x = [eta; nu] (12) and the held wrench
+// tau_ext (6) -> dx = [eta_dot; nu_dot] (12). Each sin/cos once per call.
+template <bool kCg, bool kCurrent>
+TTURT_ALWAYS_INLINE void StateRates(const VehicleParams& params, const Vector3& current_ned, const double* x,
+                       const double* tau_ext, double* dx) {
+  const EulerTrig c = TrigOf(x[kRoll], x[kPitch], x[kYaw]);
+  EtaDotOf(c, x + 6, dx);
+  AccelerationOf<kCg, kCurrent>(params, current_ned, c, x + 6, tau_ext, dx + 6);
+}
+
+// Calls fn(cg, current) with the run-time flags as std::bool_constant, for the
+// templates above.
+template <class Fn>
+inline void DispatchModel(bool cg, bool current, const Fn& fn) {
+  if (cg) {
+    if (current) fn(std::true_type{}, std::true_type{});
+    else fn(std::true_type{}, std::false_type{});
+  } else {
+    if (current) fn(std::false_type{}, std::true_type{});
+    else fn(std::false_type{}, std::false_type{});
+  }
+}
+
+}  // namespace tturt::detail
