@@ -43,6 +43,7 @@ TARGET_CPP_STEPS_PER_S = 2_000_000
 TARGET_RATIO_VS_BARE = 0.8
 TARGET_RATIO_VS_NUMPY = 500.0
 TARGET_SWEEP_WALL_S = 2.0
+TARGET_BATCH_VS_BARE = 1.6
 
 CONTROLLER = "pdsmc"
 TILT_DURATION = 0.6
@@ -160,6 +161,18 @@ def bench_policies(repeats: int) -> list:
     return rows
 
 
+def bench_batch(bare_steps_per_s: float, runs: int = 60) -> dict:
+    """tturt.run_many with 2 workers over `runs` random starts (metrics only; best of 3),
+    against the bare loop's single-core rate measured in the same run. Steps: the RK4
+    steps the runs really took (a diverged run stops early)."""
+    specs = [tturt.RunSpec(eta0=s, tilt_duration=0.6) for s in tturt.simulation.random_starts(runs, 3)]
+    tturt.run_many(specs[:4], workers=2)  # warm
+    wall, outcomes = best_of(3, lambda: tturt.run_many(specs, workers=2))
+    steps = sum(round((o.metrics["diverged_at"] or o.spec.t_end) / o.spec.step) for o in outcomes)
+    return {"runs": runs, "wall_s": wall, "steps_per_s": steps / wall,
+            "ratio_vs_bare_single_core": steps / wall / bare_steps_per_s}
+
+
 def bench_sweep(workers: int, repeats: int, **kwargs) -> dict:
     kwargs = kwargs or dict(controllers=["pd", "pdsmc"], tilt_durations=tturt.PAPER_TILT_DURATIONS)
     wall, results = best_of(repeats, lambda: tturt.sweep("simulation", workers=workers, **kwargs))
@@ -244,6 +257,13 @@ def main(argv=None) -> int:
     sw = bench_sweep(2, 1, variants=None)
     report["default_sweep"] = sw
     print(f"   default sweep (4 variants x 9 durations, workers=2): {sw['runs']} runs in {sw['best_wall_s']:.2f} s wall")
+
+    batch = bench_batch(cpp["bare_rk4"]["steps_per_s"])
+    report["run_many"] = batch
+    ok = batch["ratio_vs_bare_single_core"] >= TARGET_BATCH_VS_BARE
+    print(f"   run_many, 2 workers, {batch['runs']} metrics-only runs of 60 s: {batch['steps_per_s']:,.0f} steps/s "
+          f"= {batch['ratio_vs_bare_single_core']:.2f} x the bare single-core rate   target >= "
+          f"{TARGET_BATCH_VS_BARE:g}  [{verdict(ok)}]")
 
     report["policies"] = bench_policies(repeats)
     print("4. Switching policies: one 60 s run (paper scenario, best of "
