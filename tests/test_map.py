@@ -128,7 +128,7 @@ def test_infinite_error_norms_count_as_not_converged_and_are_written_as_inf():
     assert cell["convergence_by_error_bin"] == [0.5, 0.0]
     text = smap.dumps({"cells": [cell]})
     assert '"median_error_norm": "inf"' in text and "Infinity" not in text
-    assert smap._from_json(json.loads(text))["cells"][0]["p90_error_norm"] == math.inf
+    assert tturt.runs.from_json(json.loads(text))["cells"][0]["p90_error_norm"] == math.inf
 
 
 def test_identical_maps_give_identical_bytes(small, tmp_path):

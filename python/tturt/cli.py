@@ -14,22 +14,11 @@ import numpy as np
 
 from .scenarios import DEG, PAPER_TILT_DURATIONS, SCENARIOS
 from .simulation import CONTROLLERS, CONVERGENCE_WINDOW, SWITCHING_FUNCTIONS, SWITCHING_POLICIES, simulate
-from .runs import RunSpec
+from .runs import RunSpec, check_output_folder, to_json
 from .sweep import (DEFAULT_VARIANTS, SWEEP_TILT_DURATIONS, check_variant, parse_variant, sweep, variant_key,
                     variant_label)
 
 TABLE_COLUMNS = ("controller", "switching", "gains", "T_tilt [ms]", "converged", "final max |d|", "mean |d| norm", "switches", "paper")
-
-
-def _json_value(value):
-    """JSON has no inf/nan: write them as null."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
-def _json_safe(record: dict) -> dict:
-    return {k: _json_value(v) for k, v in record.items()}
 
 
 def format_table(records: list[dict]) -> str:
@@ -76,7 +65,7 @@ def write_sweep_outputs(out: Path, scenario: str, results) -> list[Path]:
     written = [out / "results.json", out / "results.csv", out / "runs.npz", out / "timing.json"]
     # Deterministic files (identical reruns, identical bytes); wall-clock times apart.
     document = {"schema_version": SCHEMA_VERSION, "tturt_version": __version__, "scenario": scenario,
-                "results": [{**_json_safe(rec), "spec": r.result.spec.to_dict()} for rec, r in zip(records, results)]}
+                "results": [{**to_json(rec), "spec": r.result.spec.to_dict()} for rec, r in zip(records, results)]}
     with open(written[0], "w") as f:
         json.dump(document, f, indent=2)
     with open(written[1], "w", newline="") as f:
@@ -123,7 +112,7 @@ def cmd_sweep(args) -> int:
         for variant in variants:
             check_variant(*variant)
     if args.out:
-        check_output_folder(args.out)  # before the runs, not after
+        check_output_folder(args.out, "--out")  # before the runs, not after
     executor = None
     if args.scheduler:
         from .runs import connect
@@ -151,20 +140,6 @@ def cmd_sweep(args) -> int:
         written = write_sweep_outputs(Path(args.out), args.scenario, results)
         print(f"wrote {len(written)} files to {args.out}/: " + ", ".join(p.name for p in written))
     return 0
-
-
-def check_output_folder(path) -> Path:
-    """An output folder that exists or can be made, checked before any long work."""
-    folder = Path(path)
-    if folder.exists() and not folder.is_dir():
-        raise ValueError(f"--out {folder}: exists and is not a folder")
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ValueError(f"--out {folder}: cannot create it ({exc.strerror or exc})") from None
-    if not os.access(folder, os.W_OK):
-        raise ValueError(f"--out {folder}: not writable")
-    return folder
 
 
 def _angles_from_degrees(values):
@@ -203,10 +178,10 @@ def cmd_simulate(args) -> int:
         print(f"wrote {spec.save(args.write_spec)}")
     result = spec.run()
     metrics = result.metrics()
-    print(json.dumps(_json_safe(metrics), indent=2))
+    print(json.dumps(to_json(metrics), indent=2))
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({**spec.to_dict(), **_json_safe(metrics)}, f, indent=2)
+            json.dump({**spec.to_dict(), **to_json(metrics)}, f, indent=2)
     if args.plot:
         title = (f"{plots.LABELS[spec.controller]}, {spec.switching_policy} switching, tilting duration "
                  f"{spec.tilt_duration * 1000:.0f} ms ({'converged' if result.converged else 'not converged'})")
@@ -266,7 +241,7 @@ def cmd_sil(args) -> int:
         except KeyboardInterrupt:
             print("tturt sil: interrupted; processes stopped, the controller first", file=sys.stderr)
             return 130
-    report = _json_safe(report)
+    report = to_json(report)
     print(json.dumps(report, indent=2))
     if args.json:
         with open(args.json, "w") as f:

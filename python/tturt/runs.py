@@ -52,25 +52,42 @@ def _frozen(value: Any) -> Any:
     return value
 
 
-def _to_json(value: Any) -> Any:
-    """JSON has no inf/nan: write them as the strings "inf", "-inf", "nan"."""
+def to_json(value: Any) -> Any:
+    """JSON has no inf/nan: write them as the strings "inf", "-inf", "nan" (numpy scalars
+    as plain numbers). The one convention of every file tturt writes."""
+    if isinstance(value, np.generic):
+        value = value.item()
     if isinstance(value, float) and not math.isfinite(value):
-        return str(value)
+        return "inf" if value > 0 else ("-inf" if value < 0 else "nan")
     if isinstance(value, dict):
-        return {k: _to_json(v) for k, v in value.items()}
+        return {str(k): to_json(v) for k, v in value.items()}
     if isinstance(value, (tuple, list)):
-        return [_to_json(v) for v in value]
+        return [to_json(v) for v in value]
     return value
 
 
-def _from_json(value: Any) -> Any:
+def from_json(value: Any) -> Any:
     if isinstance(value, str) and value in ("inf", "-inf", "nan"):
         return float(value)
     if isinstance(value, dict):
-        return {k: _from_json(v) for k, v in value.items()}
+        return {k: from_json(v) for k, v in value.items()}
     if isinstance(value, list):
-        return [_from_json(v) for v in value]
+        return [from_json(v) for v in value]
     return value
+
+
+def check_output_folder(path, what: str = "output folder") -> Path:
+    """A folder that exists or can be made, and is writable: checked before long work."""
+    folder = Path(path)
+    if folder.exists() and not folder.is_dir():
+        raise ValueError(f"{what} {folder}: exists and is not a folder")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"{what} {folder}: cannot create it ({exc.strerror or exc})") from None
+    if not os.access(folder, os.W_OK):
+        raise ValueError(f"{what} {folder}: not writable")
+    return folder
 
 
 def _check_type(name: str, value: Any, default: Any) -> None:
@@ -145,7 +162,7 @@ class _RunSpecMethods:
 
     def to_dict(self) -> dict:
         """JSON-ready: every field, inf as "inf"."""
-        return _to_json(self.kwargs())
+        return to_json(self.kwargs())
 
     @classmethod
     def from_dict(cls, data: Any, source: str = "spec") -> "RunSpec":
@@ -158,7 +175,7 @@ class _RunSpecMethods:
             raise ValueError(f"{source}: unknown key {unknown[0]!r}; a run specification has "
                              f"{', '.join(_SIGNATURE.parameters)}")
         try:
-            return cls(**_from_json(data))
+            return cls(**from_json(data))
         except ValueError as exc:
             raise ValueError(f"{source}: {exc}") from None
 
@@ -248,13 +265,7 @@ class ResultStore:
     NAME = "runs.jsonl"
 
     def __init__(self, folder, specs: Sequence[RunSpec], force: bool = False):
-        self.folder = Path(folder)
-        if self.folder.exists() and not self.folder.is_dir():
-            raise ValueError(f"{self.folder}: exists and is not a folder")
-        try:
-            self.folder.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise ValueError(f"cannot create {self.folder}: {exc.strerror or exc}") from None
+        self.folder = check_output_folder(folder)
         self.path = self.folder / self.NAME
         wanted = {spec.key() for spec in specs}
         self.done: dict[str, RunOutcome] = {}
@@ -269,7 +280,7 @@ class ResultStore:
             else:
                 for r in records:
                     self.done[r["key"]] = RunOutcome(RunSpec.from_dict(r["spec"], str(self.path)),
-                                                     _from_json(r["metrics"]), r["wall_time_s"])
+                                                     from_json(r["metrics"]), r["wall_time_s"])
         try:
             self._file = open(self.path, "a")
         except OSError as exc:
@@ -296,7 +307,7 @@ class ResultStore:
 
     def add(self, outcome: RunOutcome) -> None:
         record = {"schema_version": SCHEMA_VERSION, "key": outcome.spec.key(), "spec": outcome.spec.to_dict(),
-                  "metrics": _to_json(outcome.metrics), "wall_time_s": outcome.wall_time}
+                  "metrics": to_json(outcome.metrics), "wall_time_s": outcome.wall_time}
         self._file.write(json.dumps(record) + "\n")
         self._file.flush()
 

@@ -44,7 +44,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from . import simulation
-from .runs import RunSpec, run_many
+from .runs import RunSpec, check_output_folder, from_json, run_many, to_json
 from .scenarios import SCENARIOS
 from .simulation import CONTROLLERS, CONVERGENCE_WINDOW, GAIN_SETS, SWITCHING_POLICIES
 
@@ -285,28 +285,6 @@ def cell_record(controller: str, policy: str, gains: str, duration: float, runs:
     }
 
 
-def _to_json(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return "inf" if value > 0 else ("-inf" if value < 0 else "nan")
-    if isinstance(value, dict):
-        return {str(k): _to_json(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_to_json(v) for v in value]
-    if isinstance(value, np.generic):
-        return _to_json(value.item())
-    return value
-
-
-def _from_json(value: Any) -> Any:
-    if isinstance(value, str) and value in ("inf", "-inf", "nan"):
-        return float(value)
-    if isinstance(value, dict):
-        return {k: _from_json(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_from_json(v) for v in value]
-    return value
-
-
 DEFINITIONS = {
     "converged": f"every dimensionless error |e_i| / ref_i < 1 over the last {CONVERGENCE_WINDOW:g} s of the run; "
                  "a diverged run (non-finite error norm) never converges",
@@ -342,7 +320,7 @@ def run_map(settings: MapSettings, out=None, *, workers: int | None = None, exec
     clock = time.perf_counter()
     settings = settings.checked()
     if out is not None:
-        check_folder(out)
+        check_output_folder(out)
     starts, edges = make_starts(settings)
     cells = make_specs(settings, starts)
     specs = [spec for cell in cells.values() for spec in cell]
@@ -410,22 +388,9 @@ def _stored_keys(out, wanted: set) -> set:
     return keys if keys <= wanted else set()
 
 
-def check_folder(out) -> Path:
-    folder = Path(out)
-    if folder.exists() and not folder.is_dir():
-        raise ValueError(f"output folder {folder}: exists and is not a folder")
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ValueError(f"output folder {folder}: cannot create it ({exc.strerror or exc})") from None
-    if not os.access(folder, os.W_OK):
-        raise ValueError(f"output folder {folder}: not writable")
-    return folder
-
-
 def dumps(document: dict) -> str:
     """map.json's text: deterministic (insertion order, repr floats), inf as "inf"."""
-    return json.dumps(_to_json(document), indent=1, allow_nan=False) + "\n"
+    return json.dumps(to_json(document), indent=1, allow_nan=False) + "\n"
 
 
 def load(path) -> dict:
@@ -441,12 +406,12 @@ def load(path) -> dict:
         raise ValueError(f"{path}: not a tturt map (map.json)")
     if document.get("schema_version") != SCHEMA_VERSION:
         raise ValueError(f"{path}: schema_version {document.get('schema_version')!r} is not {SCHEMA_VERSION}")
-    return _from_json(document)
+    return from_json(document)
 
 
 def write_outputs(out, result: MapResult, figures: bool = True) -> list[Path]:
     """map.json, map.csv, the figures and timing.json (last, with the time of the rest)."""
-    folder = check_folder(out)
+    folder = check_output_folder(out)
     start = time.perf_counter()
     written = [folder / "map.json", folder / "map.csv"]
     written[0].write_text(dumps(result.document))
@@ -459,7 +424,7 @@ def write_outputs(out, result: MapResult, figures: bool = True) -> list[Path]:
                 value = cell[key]
                 if key == "convergence_by_error_bin":
                     value = " ".join("" if v is None else repr(v) for v in value)
-                row.append(_to_json(value))
+                row.append(to_json(value))
             writer.writerow(row)
     result.timing["write_data_s"] = time.perf_counter() - start
     if figures:
@@ -647,7 +612,7 @@ def cmd_map(args) -> int:
     workers = args.workers
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ValueError(f"--workers must be a whole number >= 1, got {workers!r}")
-    out = check_folder(args.out)
+    out = check_output_folder(args.out)
     executor = None
     if args.scheduler:
         from .runs import connect
