@@ -86,15 +86,15 @@ def test_simulate_command_plots_one_run(tmp_path):
     plot, report = tmp_path / "run.png", tmp_path / "run.json"
     proc = tturt_cli("simulate", "--controller", "pd", "--tilt-duration", "0.3", "--t-end", "5",
                      "--plot", str(plot), "--json", str(report))
-    assert proc.returncode == 0, proc.stderr
-    assert plot.read_bytes()[:4] == b"\x89PNG"
     data = json.loads(report.read_text())
+    assert proc.returncode == (0 if data["converged"] else 3), proc.stderr  # 5 s: not yet converged
+    assert plot.read_bytes()[:4] == b"\x89PNG"
     assert data["controller"] == "pd" and data["tilt_duration"] == 0.3 and "converged" in data
 
 
 @pytest.mark.parametrize("args, message", [
     (("sweep", "--durations", "-0.3"), "tilt_duration"),
-    (("sweep", "--t-end", "0"), "t_end"),
+    (("sweep", "--t-end", "0"), "--t-end"),
     (("sweep", "--workers", "0"), "workers"),
     (("simulate", "--step", "0.003", "--plot", ""), "step"),
     (("simulate", "--controller", "pid"), "controller"),

@@ -240,7 +240,7 @@ def test_a_bad_switching_policy_on_the_command_line_exits_2_listing_the_names():
     first = proc.stderr.splitlines()[0]
     assert "--switching-policy" in first and "'mpc'" in first
     assert "paper, hysteresis, dwell, rate-gate, predictive" in first
-    assert "--switching-policy NAME" in proc.stderr  # the usage text
+    assert len(proc.stderr.splitlines()) == 1 and "--help" in first  # one line, pointing at the usage
     assert "--switching-policy NAME" in run_controller("--help").stdout
 
 

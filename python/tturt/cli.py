@@ -18,6 +18,63 @@ from .runs import RunSpec, check_output_folder, to_json
 from .sweep import (DEFAULT_VARIANTS, SWEEP_TILT_DURATIONS, check_variant, parse_variant, sweep, variant_key,
                     variant_label)
 
+#: Exit codes, the same for simulate, sweep, map and sil (documented in `tturt --help`).
+EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT, EXIT_NOT_CONVERGED = 0, 1, 2, 3
+EXIT_CODES = ("exit codes: 0 done (simulate, sil: converged; sweep, map, tune: every run made, non-convergence is "
+              "their result), 1 a process failed, 2 bad input (one line on stderr), 3 not converged or diverged "
+              "(simulate, sil)")
+MAX_POSITION = 1000.0  #: m: a larger start or set point on a command line is a typo (or radians for degrees)
+MAX_ANGLE_DEG = 360.0
+
+
+#: Python argument names in error messages -> the command-line options that set them.
+_OPTION_NAMES = {"thrust_time_constant": "--thrust-lag", "eta_noise_std": "--eta-noise",
+                 "nu_noise_std": "--nu-noise", "max_thrust": "--max-thrust", "cg_offset": "--cg-offset",
+                 "body_wrench": "--body-wrench", "tilt_duration": "--tilt-duration", "t_end": "--t-end",
+                 "control_period": "--control-period", "record_every": "--record-every", "eta0": "--eta0",
+                 "eta_d": "--eta-d"}
+
+
+def option_message(message: str) -> str:
+    """A message that starts with a Python argument's name, told with the option's name."""
+    import re
+
+    match = re.match(r"([a-z_0-9]+)\b", message)
+    if match and match.group(1) in _OPTION_NAMES:
+        return _OPTION_NAMES[match.group(1)] + message[match.end():]
+    return message
+
+
+def check_output_file(path, option: str, folder_ok: bool = False) -> None:
+    """Refuses an output file path that cannot be written, before any long work: a
+    folder, a missing parent folder, an unwritable place (ValueError naming the option)."""
+    if path is None or path == "":
+        return
+    text = str(path)
+    target = Path(text)
+    if target.is_dir() or text.endswith(("/", os.sep)) or target.name in ("", ".", ".."):
+        example = {"--plot": "run.png", "--log": "run.lcm", "--out": "run.png"}.get(option, "run.json")
+        raise ValueError(f"{option} {text}: is a folder; give a file name, e.g. {option} {target / example}")
+    parent = target.parent
+    if not parent.is_dir():
+        raise ValueError(f"{option} {text}: the folder {parent} does not exist")
+    if not os.access(parent, os.W_OK) or (target.exists() and not os.access(target, os.W_OK)):
+        raise ValueError(f"{option} {text}: not writable")
+
+
+def check_pose(option: str, values) -> None:
+    """m and degrees from a command line: magnitudes that cannot be right are refused with a hint."""
+    if values is None:
+        return
+    for i, v in enumerate(values):
+        if not math.isfinite(v):
+            raise ValueError(f"{option}: value {i + 1} must be finite, got {v:g}")
+        if i < 3 and abs(v) > MAX_POSITION:
+            raise ValueError(f"{option}: position {v:g} m is over {MAX_POSITION:g} m; positions are in metres")
+        if i >= 3 and abs(v) > MAX_ANGLE_DEG:
+            raise ValueError(f"{option}: angle {v:g} deg exceeds {MAX_ANGLE_DEG:g} deg; angles are in degrees")
+
+
 TABLE_COLUMNS = ("controller", "switching", "gains", "T_tilt [ms]", "converged", "final max |d|", "mean |d| norm", "switches", "paper")
 
 
@@ -104,7 +161,8 @@ def write_sweep_outputs(out: Path, scenario: str, results) -> list[Path]:
 def cmd_sweep(args) -> int:
     from tqdm import tqdm
 
-    options = {"t_end": args.t_end, "restrict_xy_in_vertical": args.restrict_xy_in_vertical}
+    options = {"t_end": args.t_end, "restrict_xy_in_vertical": args.restrict_xy_in_vertical,
+               **plant_options_from_args(args)}
     variants = ([(c, "paper", "table1") for c in args.controllers] if args.controllers
                 else [parse_variant(v) for v in args.variants])
     if args.gains:  # one gain set (a name or a file, e.g. tturt tune's) for every variant
@@ -113,6 +171,7 @@ def cmd_sweep(args) -> int:
             check_variant(*variant)
     if args.out:
         check_output_folder(args.out, "--out")  # before the runs, not after
+    check_sweep_memory(args.t_end, len(set(variants)) * len(set(args.durations)))
     executor = None
     if args.scheduler:
         from .runs import connect
@@ -142,6 +201,66 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+def check_sweep_memory(t_end: float, runs: int, control_period: float = 0.01) -> None:
+    """sweep keeps every trajectory for its figures: refuse up front what would not fit."""
+    from . import _core
+
+    if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > 0):
+        raise ValueError(f"--t-end must be a finite number > 0, got {t_end:g}")
+    rows = math.ceil(t_end / control_period - 1e-9)
+    need = rows * _core.RECORD_BYTES_PER_TICK * runs
+    if need > _core.MAX_RECORD_BYTES:
+        raise ValueError(f"--t-end {t_end:g}: the sweep keeps all {runs} trajectories for its figures "
+                         f"({rows:,} rows each) and would need {need / 2**20:,.1f} MiB, more than the "
+                         f"{_core.MAX_RECORD_BYTES / 2**20:,.0f} MiB allowed: lower --t-end or run fewer cases")
+
+
+def noise_std(option: str, values) -> list:
+    """(linear std, angular std in degrees) from a command line -> simulate()'s 6 stds (SI, rad)."""
+    linear, angular = values
+    if not (math.isfinite(linear) and math.isfinite(angular)) or min(linear, angular) < 0:
+        raise ValueError(f"{option}: the stds must be finite and >= 0, got {linear:g} {angular:g}")
+    if angular > MAX_ANGLE_DEG:
+        raise ValueError(f"{option}: angle std {angular:g} deg exceeds {MAX_ANGLE_DEG:g} deg; angles are in degrees")
+    return [float(linear)] * 3 + [math.radians(angular)] * 3
+
+
+def plant_options_from_args(args) -> dict:
+    """simulate()'s disturbance and thruster arguments from the shared command-line options."""
+    options = {}
+    if args.cg_offset is not None:
+        options["cg_offset"] = args.cg_offset
+    if args.current is not None:
+        options["current"] = args.current
+    if args.body_wrench is not None:
+        options["body_wrench"] = args.body_wrench
+    if args.max_thrust != math.inf:
+        options["max_thrust"] = args.max_thrust
+    if args.thrust_lag:
+        options["thrust_time_constant"] = args.thrust_lag
+    if args.failed_thrusters:
+        options["failed_thrusters"] = args.failed_thrusters
+    if args.eta_noise is not None:
+        options["eta_noise_std"] = noise_std("--eta-noise", args.eta_noise)
+    return options
+
+
+def add_plant_options(parser: argparse.ArgumentParser) -> None:
+    """The disturbance and thruster options, by the same names in simulate and sweep (and tturt-sim)."""
+    parser.add_argument("--max-thrust", type=float, default=math.inf, help="N per thruster (inf: no limit)")
+    parser.add_argument("--thrust-lag", type=float, default=0.0, help="first-order thrust time constant, s")
+    parser.add_argument("--failed-thrusters", "--failed", type=int, nargs="*", default=[], metavar="I",
+                        help="failed thrusters, indices 0..3, e.g. --failed-thrusters 0 2")
+    parser.add_argument("--cg-offset", type=float, nargs=3, metavar=("XG", "YG", "ZG"),
+                        help="m (default: the scenario's)")
+    parser.add_argument("--current", type=float, nargs=3, metavar=("N", "E", "D"),
+                        help="earth-frame current, m/s (default: none)")
+    parser.add_argument("--body-wrench", type=float, nargs=6, metavar=("X", "Y", "Z", "K", "M", "N"),
+                        help="constant body-frame disturbance, N and N m (default: none)")
+    parser.add_argument("--eta-noise", type=float, nargs=2, metavar=("M", "DEG"),
+                        help="sensor noise std on eta: positions in m, angles in degrees (default: none)")
+
+
 def _angles_from_degrees(values):
     return [v * DEG if i >= 3 else v for i, v in enumerate(values)]
 
@@ -151,32 +270,57 @@ def spec_from_args(args) -> RunSpec:
     if args.spec:
         return RunSpec.load(args.spec)
     scenario = SCENARIOS[args.scenario]
-    options = dict(scenario.options)
-    if args.cg_offset is not None:
-        options["cg_offset"] = args.cg_offset
-    if args.current is not None:
-        options["current"] = args.current
+    check_pose("--eta0", args.eta0)
+    check_pose("--eta-d", args.eta_d)
+    options = {**scenario.options, **plant_options_from_args(args)}
     return RunSpec(
         eta0=scenario.eta0 if args.eta0 is None else _angles_from_degrees(args.eta0),
         eta_d=scenario.eta_d if args.eta_d is None else _angles_from_degrees(args.eta_d),
         controller=args.controller, tilt_duration=args.tilt_duration,
         t_end=args.t_end, control_period=args.control_period, step=args.step,
-        switching_function=args.switching_function, max_thrust=args.max_thrust,
-        thrust_time_constant=args.thrust_lag, failed_thrusters=args.failed,
-        eta_noise_std=args.eta_noise, nu_noise_std=args.nu_noise, seed=args.seed,
+        switching_function=args.switching_function,
+        nu_noise_std=0.0 if args.nu_noise is None else noise_std("--nu-noise", args.nu_noise), seed=args.seed,
         restrict_xy_in_vertical=args.restrict_xy_in_vertical,
         switching_policy=args.switching_policy, policy_options=_policy_options(args.policy_option) or None,
         tilt_control=args.tilt_control, controller_failed_thrusters=args.controller_failed,
         gains=args.gains, **options)
 
 
+LONG_RUN_NOTE = 10.0  #: s of estimated wall time from which simulate says how long it will take
+
+
+def _note_long_run(spec, record_every: int = 1) -> None:
+    """A long single run says first how long it should take (from a 2 s sample run of the
+    same specification, metrics only), since the core runs it in one call without I/O."""
+    from . import _core
+
+    sample = min(2.0, spec.t_end)
+    if spec.t_end <= 10.0 * sample:
+        return
+    ticks = math.ceil(spec.t_end / spec.control_period - 1e-9)
+    if record_every > 0 and math.ceil(ticks / record_every) * _core.RECORD_BYTES_PER_TICK > _core.MAX_RECORD_BYTES:
+        return  # the core refuses it at once, with the size it would need
+    start = time.perf_counter()
+    spec.replace(t_end=sample).run(record_every=0)
+    estimate = (time.perf_counter() - start) * spec.t_end / sample
+    if estimate >= LONG_RUN_NOTE:
+        print(f"tturt simulate: {ticks:,} control ticks, about {estimate:.0f} s (--quiet: no note)",
+              file=sys.stderr, flush=True)
+
+
 def cmd_simulate(args) -> int:
     from . import plots
 
+    for option, path in (("--plot", args.plot), ("--json", args.json), ("--write-spec", args.write_spec)):
+        check_output_file(path, option)  # before the run, not after it
+    if args.record_every == 0 and args.plot:
+        raise ValueError("--record-every 0 records no trajectory to plot: give --plot '' too")
     spec = spec_from_args(args)
     if args.write_spec:
         print(f"wrote {spec.save(args.write_spec)}")
-    result = spec.run()
+    if not args.quiet:
+        _note_long_run(spec, args.record_every)
+    result = spec.run(record_every=args.record_every)
     metrics = result.metrics()
     print(json.dumps(to_json(metrics), indent=2))
     if args.json:
@@ -188,7 +332,12 @@ def cmd_simulate(args) -> int:
         fig = plots.run_plot(result, title, spec.eta_d)
         fig.savefig(args.plot, dpi=110)
         print(f"wrote {args.plot}")
-    return 0
+    if not result.converged:
+        why = (f"diverged at t = {result.diverged_at:g} s" if result.diverged_at is not None
+               else f"not converged (final max |d| = {result.final_max_dimless:.3g})")
+        print(f"tturt simulate: {why}", file=sys.stderr)
+        return EXIT_NOT_CONVERGED
+    return EXIT_OK
 
 
 def _policy_options(items) -> dict:
@@ -218,6 +367,24 @@ def add_policy_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--gains", default=None, help="'table1' (default), 'tuned', or a gains JSON file")
 
 
+def sim_args_from_args(args) -> list[str]:
+    """The plant options (simulate's names and units), checked as simulate checks them,
+    as tturt-sim's arguments (the same names; m and degrees)."""
+    options = plant_options_from_args(args)
+    RunSpec.from_scenario(args.scenario, **options)  # bad values: ValueError (exit 2), before any process
+    out: list[str] = []
+    for key, flag in (("cg_offset", "--cg-offset"), ("current", "--current"), ("body_wrench", "--body-wrench"),
+                      ("max_thrust", "--max-thrust"), ("thrust_time_constant", "--thrust-lag")):
+        if key in options:
+            values = options[key] if isinstance(options[key], (list, tuple)) else [options[key]]
+            out += [flag, *[repr(float(v)) for v in values]]
+    if "failed_thrusters" in options:
+        out += ["--failed-thrusters", *[str(int(i)) for i in options["failed_thrusters"]]]
+    if args.eta_noise is not None:
+        out += ["--eta-noise", *[repr(float(v)) for v in args.eta_noise]]
+    return out
+
+
 def cmd_sil(args) -> int:
     from tqdm import tqdm
 
@@ -225,9 +392,12 @@ def cmd_sil(args) -> int:
 
     if args.plot and not args.log:
         raise ValueError("--plot plots the run's log: give --log FILE too")
+    for option, path in (("--log", args.log), ("--json", args.json), ("--plot", args.plot)):
+        check_output_file(path, option)
     options = SilOptions(duration=args.duration, tilt_duration=args.tilt_duration, rate=args.rate,
                          controller=args.controller, scenario=args.scenario, lcm_url=args.lcm_url,
-                         log=args.log, realtime=not args.no_realtime, switching_policy=args.switching_policy)
+                         log=args.log, realtime=not args.no_realtime, switching_policy=args.switching_policy,
+                         extra_sim_args=sim_args_from_args(args))
     options.validate()
     with tqdm(total=round(args.duration, 1), desc="sil", unit="s", disable=args.quiet, file=sys.stderr,
               bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s") as bar:
@@ -251,7 +421,10 @@ def cmd_sil(args) -> int:
     if any(code != 0 for code in report["exit_codes"].values()):
         print(f"tturt sil: a process failed: {report['exit_codes']}", file=sys.stderr)
         return 1
-    return 0 if report["converged"] else 3
+    if not report["converged"]:
+        print(f"tturt sil: not converged (final max |d| = {report['final_max_dimless']:.3g})", file=sys.stderr)
+        return EXIT_NOT_CONVERGED
+    return EXIT_OK
 
 
 def _plot_log(path, out) -> None:
@@ -272,11 +445,20 @@ def _plot_log(path, out) -> None:
 def cmd_spy(args) -> int:
     from .daemons import spy
 
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise ValueError("lcm-spy needs a display and DISPLAY is not set (use ssh -X, or run it on a desktop)")
+
     return spy(args.lcm_url)
 
 
 def cmd_log_plot(args) -> int:
-    out = args.out or str(Path(args.file).with_suffix(".png"))
+    path = Path(args.file)
+    if path.is_dir():
+        raise ValueError(f"{args.file}: is a folder, not an LCM log file")
+    if not path.is_file():
+        raise ValueError(f"{args.file}: no such file")
+    out = args.out or str(path.with_suffix(".png"))
+    check_output_file(out, "--out")
     _plot_log(args.file, out)
     return 0
 
@@ -295,7 +477,11 @@ def add_restrict_option(parser: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="tturt", description=__doc__)
+    from . import __version__
+
+    parser = Parser(prog="tturt", description=__doc__ + " Angles on every command line are in "
+                                     "degrees, positions in m, times in s.", epilog=EXIT_CODES)
+    parser.add_argument("--version", action="version", version=f"tturt {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("sweep", help="controllers and switching policies over tilting durations (Figs 5 and 9)")
@@ -319,6 +505,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "gains JSON file such as tturt tune writes (default: each variant's own)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask scheduler (the distributed extra)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_plant_options(p)
     add_restrict_option(p)
     p.set_defaults(func=cmd_sweep)
 
@@ -326,26 +513,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scenario", choices=sorted(SCENARIOS), default="simulation",
                    help="start and set point (and CG offset) of one of the paper's scenarios")
     p.add_argument("--eta0", type=float, nargs=6, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
-                   help="start pose: m and DEGREES (overrides the scenario)")
+                   help="start pose: m and degrees (default: the scenario's)")
     p.add_argument("--eta-d", type=float, nargs=6, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
-                   help="set point: m and DEGREES (overrides the scenario)")
+                   help="set point: m and degrees (default: the scenario's)")
     p.add_argument("--controller", choices=sorted(CONTROLLERS), default="pdsmc")
     p.add_argument("--tilt-duration", type=float, default=0.6, help="s (default: 0.6)")
     p.add_argument("--t-end", type=float, default=60.0, help="s (default: 60)")
     p.add_argument("--control-period", type=float, default=0.01, help="s (default: 0.01)")
     p.add_argument("--step", type=float, default=0.001, help="RK4 step, s (default: 0.001)")
     p.add_argument("--switching-function", choices=sorted(SWITCHING_FUNCTIONS), default="sigmoid")
-    p.add_argument("--max-thrust", type=float, default=math.inf, help="N per thruster (default: none)")
-    p.add_argument("--thrust-lag", type=float, default=0.0, help="first-order thrust time constant, s")
-    p.add_argument("--failed", type=int, nargs="*", default=[], metavar="I", help="failed thrusters, 0..3")
+    add_plant_options(p)
     p.add_argument("--controller-failed", type=int, nargs="*", default=[], metavar="I",
                    help="thrusters the controller knows have failed and leaves out of the allocation, 0..3")
-    p.add_argument("--cg-offset", type=float, nargs=3, metavar=("XG", "YG", "ZG"), help="m")
-    p.add_argument("--current", type=float, nargs=3, metavar=("N", "E", "D"), help="earth-frame current, m/s")
-    p.add_argument("--eta-noise", type=float, default=0.0, help="sensor noise std on eta (m, rad)")
-    p.add_argument("--nu-noise", type=float, default=0.0, help="sensor noise std on nu (m/s, rad/s)")
+    p.add_argument("--nu-noise", type=float, nargs=2, metavar=("M_S", "DEG_S"),
+                   help="sensor noise std on nu: m/s and deg/s (default: none)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--plot", default="tturt_simulate.png", metavar="FILE", help="figure (default: %(default)s; '' for none)")
+    p.add_argument("--quiet", action="store_true", help="no note of the expected time of a long run")
+    p.add_argument("--record-every", type=int, default=1, metavar="N",
+                   help="keep every Nth control tick's row (0: the metrics alone, no figure); for long runs")
+    p.add_argument("--plot", default="tturt_simulate.png", metavar="FILE",
+                   help="figure, a file name (a folder is refused; '' for none)")
     p.add_argument("--json", metavar="FILE", help="write the run's options and metrics")
     p.add_argument("--spec", metavar="FILE", help="run this run specification (JSON, tturt.RunSpec.save); "
                    "the other run options are then ignored")
@@ -355,7 +542,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_simulate)
 
     from .daemons import DEFAULT_LCM_URL
-    from .sil import SIL_LCM_URL, default_switching_policy
+    from .sil import default_switching_policy
 
     p = sub.add_parser("sil", help="software in the loop: tturt-sim + tturt-controller over LCM")
     p.add_argument("--duration", type=float, default=30.0, help="s of closed loop (default: 30)")
@@ -366,13 +553,15 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"tturt-controller's switching policy: {', '.join(SWITCHING_POLICIES)} "
                         f"(default: the controller's own, {default_switching_policy()})")
     p.add_argument("--scenario", choices=sorted(SCENARIOS), default="simulation")
-    p.add_argument("--lcm-url", default=SIL_LCM_URL,
-                   help="default: %(default)s (not the vehicle's port 7667)")
+    p.add_argument("--lcm-url", default=None,
+                   help="default: a private URL per run, a random port in 7700-8699, so concurrent runs do "
+                        "not interfere (never the vehicle's port 7667)")
     p.add_argument("--log", metavar="FILE", help="record every channel with lcm-logger")
     p.add_argument("--json", metavar="FILE", help="write the run's report")
     p.add_argument("--plot", metavar="FILE", help="with --log: plot the logged run")
     p.add_argument("--no-realtime", action="store_true", help="controller at normal priority")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_plant_options(p)  # the simulated plant's (tturt-sim's), by simulate's names and units
     p.set_defaults(func=cmd_sil)
 
     from . import stability_map, tuning
@@ -390,16 +579,81 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("file")
     q.add_argument("--out", metavar="PNG", help="default: the log's name with .png")
     q.set_defaults(func=cmd_log_plot)
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name in ("simulate", "sweep", "sil", "map"):
+                if name in action.choices and action.choices[name].epilog is None:
+                    action.choices[name].epilog = EXIT_CODES
+    _use_defaults_formatter(parser)
     return parser
 
 
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors: `tturt simulate: error: ... (see tturt simulate --help)`."""
+
+    def error(self, message):
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+class DefaultsHelpFormatter(argparse.HelpFormatter):
+    """Every option's default in --help, unless its text already states it."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if ("default" not in text and action.default is not None and action.default is not False
+                and action.default is not argparse.SUPPRESS and action.option_strings and action.nargs != 0):
+            default = action.default
+            if isinstance(default, (list, tuple)):
+                shown = " ".join(f"{v:g}" if isinstance(v, float) else str(v) for v in default) or "none"
+            else:
+                shown = f"{default:g}" if isinstance(default, float) else str(default)
+            text += f" (default: {shown.replace('%', '%%')})"
+        return text
+
+
+def _use_defaults_formatter(parser: argparse.ArgumentParser) -> None:
+    parser.formatter_class = DefaultsHelpFormatter
+    for action in parser._actions:
+        if (action.help is None and action.option_strings and action.nargs != 0
+                and isinstance(action.default, (str, int, float)) and not isinstance(action.default, bool)):
+            action.help = "(default: %(default)s)"  # argparse shows no line for an option without help
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                _use_defaults_formatter(sub)
+
+
 def main(argv=None) -> int:
+    """Errors are one line on stderr: exit 2 for bad input (ValueError, a bad path), 1 for a
+    process failure; a closed pipe (`| head`) ends quietly. TTURT_DEBUG=1 shows tracebacks."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return args.func(args)
-    except ValueError as exc:
-        parser.exit(2, f"tturt: error: {exc}\n")
+        code = args.func(args)
+        sys.stdout.flush()  # a closed pipe shows here, inside the handler
+        return code
+    except BrokenPipeError:
+        try:  # `tturt ... | head`: the reader has gone, stop quietly
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        except OSError:
+            pass
+        return EXIT_OK
+    except (ValueError, OSError) as exc:
+        if os.environ.get("TTURT_DEBUG"):
+            raise
+        message = str(exc).replace("\n", " ")
+        if args.command == "simulate":  # its options are simulate()'s arguments, one to one
+            message = option_message(message)
+        if isinstance(exc, OSError) and exc.filename is not None:
+            message = f"{exc.filename}: {exc.strerror}"
+        parser.exit(EXIT_BAD_INPUT, f"tturt: error: {message}\n")
+    except MemoryError:
+        parser.exit(EXIT_BAD_INPUT, "tturt: error: out of memory: lower --t-end or raise --record-every\n")
+    except Exception as exc:  # noqa: BLE001 - a process failure, one line, not a traceback
+        if os.environ.get("TTURT_DEBUG"):
+            raise
+        message = str(exc).replace("\n", " ") or type(exc).__name__
+        parser.exit(EXIT_FAILURE, f"tturt: failed: {type(exc).__name__}: {message}\n")
 
 
 if __name__ == "__main__":

@@ -5,7 +5,10 @@ order that leaves the thrusters off, however the run ends.
 """
 from __future__ import annotations
 
+import math
+
 import contextlib
+import dataclasses
 import ctypes
 import select
 import signal
@@ -28,6 +31,28 @@ from .simulation import (CONTROLLERS, SWITCHING_POLICIES, SimulationResult, as_d
 #: The SIL's own port: never the vehicle's bus (7667), so a SIL started on the vehicle
 #: computer cannot feed simulated states to the real controller or thrusters.
 SIL_LCM_URL = "udpm://239.255.76.67:7668?ttl=0"
+#: Each SIL run without an explicit URL takes a port of its own from this range,
+#: so concurrent runs on one host do not share a bus.
+SIL_PORTS = range(7700, 8700)
+
+
+def private_sil_url() -> str:
+    """A SIL URL nobody else on this host is likely to use: a random port of SIL_PORTS
+    that no local socket holds (best effort: LCM sockets share ports)."""
+    import random
+    import socket
+
+    rng = random.SystemRandom()
+    port = rng.choice(SIL_PORTS)
+    for _ in range(20):
+        port = rng.choice(SIL_PORTS)
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+            try:
+                probe.bind(("", port))  # no SO_REUSEADDR: fails if an LCM socket holds the port
+            except OSError:
+                continue
+        break
+    return f"udpm://239.255.76.67:{port}?ttl=0"
 STARTUP_TIMEOUT = 20.0  # s: generous for a loaded 2-core machine
 STOP_TIMEOUT = 10.0
 _PR_SET_PDEATHSIG = 1
@@ -47,7 +72,8 @@ class SilOptions:
     #: None: the controller's default (see default_switching_policy())
     switching_policy: str | None = None
     scenario: str = "simulation"
-    lcm_url: str = SIL_LCM_URL
+    #: None: a private URL per run (private_sil_url()); never the vehicle's bus (7667)
+    lcm_url: str | None = None
     log: str | None = None  #: lcm-logger output file
     sensor_rate: float = 100.0  #: Hz, tturt-sim state messages
     realtime: bool = True  #: let tturt-controller ask for SCHED_FIFO
@@ -149,6 +175,8 @@ def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = N
     from . import msgs
 
     options.validate()
+    if options.lcm_url is None:
+        options = dataclasses.replace(options, lcm_url=private_sil_url())
     scenario = SCENARIOS[options.scenario]
     eta_d = np.asarray(scenario.eta_d, dtype=float)
     try:
@@ -218,7 +246,8 @@ def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = N
             sim_args = [programs["tturt-sim"], "--lcm-url", options.lcm_url, "--quiet", "--stop-with-parent",
                         "--tilt-duration", repr(float(options.tilt_duration)),
                         "--sensor-rate", repr(float(options.sensor_rate)),
-                        "--eta0", *[repr(float(v)) for v in scenario.eta0]]
+                        "--eta0", *[repr(float(v) if i < 3 else math.degrees(float(v)))  # m and degrees
+                                    for i, v in enumerate(scenario.eta0)]]
             if "cg_offset" in scenario.options:
                 sim_args += ["--cg-offset", *[repr(float(v)) for v in scenario.options["cg_offset"]]]
             processes["tturt-sim"] = _Process("tturt-sim", sim_args + list(options.extra_sim_args), folder)
@@ -314,4 +343,4 @@ def _report(options, eta_d, start, states, counts, last, codes) -> dict:
 
 
 
-__all__ = ["SIL_LCM_URL", "SilError", "SilOptions", "default_switching_policy", "run_sil"]
+__all__ = ["SIL_LCM_URL", "SIL_PORTS", "private_sil_url", "SilError", "SilOptions", "default_switching_policy", "run_sil"]

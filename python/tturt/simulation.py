@@ -51,8 +51,14 @@ def as_duration(name: str, value: Any, *, positive: bool = False) -> float:
         raise ValueError(f"{name} must be a number of seconds, got {value!r}") from exc
     if not math.isfinite(number) or number < 0.0 or (positive and number == 0.0):
         bound = "> 0" if positive else ">= 0"
-        raise ValueError(f"{name} must be finite and {bound}, got {value!r}")
+        raise ValueError(f"{name} must be finite and {bound}, got {shortest(number)}")
     return number
+
+
+def shortest(value: float) -> str:
+    """A number in its shortest exact form for messages: -3, 0.1, 1e+20, inf."""
+    text = repr(float(value))
+    return text[:-2] if text.endswith(".0") else text
 
 
 def as_number(name: str, value: Any) -> float:
@@ -402,7 +408,10 @@ def _prepare(a: dict) -> Prepared:
     plant.servo.tilt_duration = servo_tilt
     plant.servo.accel_fraction = as_number("accel_fraction", accel_fraction)
     plant.thrusters.max_thrust = max_thrust
-    plant.thrusters.time_constant = as_number("thrust_time_constant", thrust_time_constant)
+    thrust_lag = as_number("thrust_time_constant", thrust_time_constant)
+    if not (math.isfinite(thrust_lag) and thrust_lag >= 0.0):  # checked here: the core's field is time_constant
+        raise ValueError(f"thrust_time_constant must be a finite number >= 0, got {shortest(thrust_lag)}")
+    plant.thrusters.time_constant = thrust_lag
     plant.thrusters.failed = thruster_set("failed_thrusters", failed_thrusters)
     if body_wrench is not None:
         plant.disturbance.body_wrench = as_vector("body_wrench", body_wrench)

@@ -12,7 +12,8 @@ namespace tturt::apps {
 
 class Args {
  public:
-  /// `spec`: option name -> number of values (0 for a flag). Throws std::invalid_argument.
+  /// `spec`: option name -> number of values (0 for a flag, -1 for one or more up to the
+  /// next `--option`). Throws std::invalid_argument.
   Args(int argc, char** argv, const std::map<std::string, int>& spec) {
     for (int i = 1; i < argc; ++i) {
       std::string name = argv[i];
@@ -21,6 +22,10 @@ class Args {
       const auto it = spec.find(name);
       if (it == spec.end()) throw std::invalid_argument("unknown option '--" + name + "'");
       std::vector<std::string> values;
+      if (it->second < 0) {
+        while (i + 1 < argc && std::string(argv[i + 1]).rfind("--", 0) != 0) values.emplace_back(argv[++i]);
+        if (values.empty()) throw std::invalid_argument("--" + name + " needs at least one value");
+      }
       for (int k = 0; k < it->second; ++k) {
         if (++i >= argc) throw std::invalid_argument("--" + name + " needs " + std::to_string(it->second) + " value(s)");
         values.emplace_back(argv[i]);
@@ -31,6 +36,7 @@ class Args {
 
   bool has(const std::string& name) const { return values_.count(name) > 0; }
   std::string str(const std::string& name, std::size_t i = 0) const { return values_.at(name).at(i); }
+  const std::vector<std::string>& all(const std::string& name) const { return values_.at(name); }
 
   double number(const std::string& name, std::size_t i = 0) const {
     const std::string text = str(name, i);

@@ -106,7 +106,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%s: config error: %s\n", kName, e.what());
     return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s: error: %s\n%s", kName, e.what(), Usage().c_str());
+    std::fprintf(stderr, "%s: error: %s (see --help)\n", kName, e.what());
     return 2;
   }
 

@@ -1,8 +1,10 @@
 // tturt-sim: the TTURT plant from the core, stepped against the wall clock.
 // Subscribes to thrust commands, publishes the vehicle state at the sensor rate.
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <exception>
+#include <map>
 #include <string>
 
 #include "args.hpp"
@@ -15,26 +17,30 @@ constexpr const char* kName = "tturt-sim";
 
 constexpr const char* kUsage =
     "usage: tturt-sim [options]\n"
-    "  --lcm-url URL             default udpm://239.255.76.67:7667?ttl=0\n"
+    "  --lcm-url URL             default udpm://239.255.76.67:7668?ttl=0, the SIL's port; the vehicle's\n"
+    "                            bus (port 7667) only when given here explicitly\n"
     "  --state-channel NAME      default TTURT_STATE\n"
     "  --thrust-channel NAME     default TTURT_THRUST\n"
-    "  --eta0 X Y Z PHI THETA PSI  start pose at rest, m and rad (default 0)\n"
+    "  --eta0 X Y Z PHI THETA PSI  start pose at rest, m and degrees (default 0)\n"
     "  --tilt-duration S         servo T_tilt (default 0.6)\n"
     "  --step S                  RK4 step (default 0.001)\n"
     "  --sensor-rate HZ          state messages (default 100)\n"
     "  --sensor-delay S          state transport delay (default 0)\n"
-    "  --eta-noise STD --nu-noise STD --seed N   Gaussian sensor noise (default none)\n"
+    "  --eta-noise M DEG         sensor noise std on eta, positions m and angles degrees (default none)\n"
+    "  --nu-noise M_S DEG_S      sensor noise std on nu, m/s and deg/s (default none)\n"
+    "  --seed N                  noise seed (default 0)\n"
     "  --thrust-lag S --max-thrust N             thruster model (default ideal)\n"
     "  --cg-offset X Y Z         m (default 0)\n"
     "  --current N E D           earth-frame current, m/s (default 0)\n"
     "  --body-wrench X Y Z K M N constant body-frame disturbance, N and N m (default 0)\n"
-    "  --failed-thrusters LIST   failed thrusters, indices 0..3, e.g. 0,2 (default none)\n"
+    "  --failed-thrusters LIST   failed thrusters, indices 0..3, e.g. 0 2 or 0,2 (default none)\n"
     "  --restrict-xy-in-vertical the paper's simplification\n"
     "  --command-timeout S       zero thrust when no command arrives for S (default 0.5)\n"
-    "  --duration S              stop after S of simulated time (default: until SIGINT/SIGTERM)\n"
+    "  --duration S              stop after S > 0 of simulated time (default: until SIGINT/SIGTERM)\n"
     "  --realtime                ask for SCHED_FIFO and locked memory\n"
     "  --stop-with-parent        stop when the starting process dies\n"
-    "  --quiet\n";
+    "  --quiet\n"
+    "Angles on every command line are in degrees. Exit codes: 0 stopped, 1 failed, 2 bad input.\n";
 
 struct Handlers {
   tturt::node::SimNode* sim;
@@ -48,7 +54,7 @@ struct Handlers {
 int main(int argc, char** argv) {
   using namespace tturt;
   node::SimNodeConfig config;
-  std::string url = "udpm://239.255.76.67:7667?ttl=0", state_channel = "TTURT_STATE",
+  std::string url = "udpm://239.255.76.67:7668?ttl=0", state_channel = "TTURT_STATE",
               thrust_channel = "TTURT_THRUST";
   double duration = -1.0;
   bool quiet = false, realtime = false, stop_with_parent = false;
@@ -56,8 +62,8 @@ int main(int argc, char** argv) {
     const apps::Args args(argc, argv,
                           {{"lcm-url", 1}, {"state-channel", 1}, {"thrust-channel", 1}, {"eta0", 6},
                            {"tilt-duration", 1}, {"step", 1}, {"sensor-rate", 1}, {"sensor-delay", 1},
-                           {"eta-noise", 1}, {"nu-noise", 1}, {"seed", 1}, {"thrust-lag", 1}, {"max-thrust", 1},
-                           {"cg-offset", 3}, {"current", 3}, {"body-wrench", 6}, {"failed-thrusters", 1},
+                           {"eta-noise", 2}, {"nu-noise", 2}, {"seed", 1}, {"thrust-lag", 1}, {"max-thrust", 1},
+                           {"cg-offset", 3}, {"current", 3}, {"body-wrench", 6}, {"failed-thrusters", -1},
                            {"restrict-xy-in-vertical", 0},
                            {"command-timeout", 1}, {"duration", 1}, {"realtime", 0}, {"quiet", 0}, {"stop-with-parent", 0}, {"help", 0}});
     if (args.has("help")) {
@@ -67,13 +73,35 @@ int main(int argc, char** argv) {
     if (args.has("lcm-url")) url = args.str("lcm-url");
     if (args.has("state-channel")) state_channel = args.str("state-channel");
     if (args.has("thrust-channel")) thrust_channel = args.str("thrust-channel");
-    if (args.has("eta0")) config.eta0 = args.vector<Vector6>("eta0");
+    if (args.has("eta0")) {
+      Vector6 eta0 = args.vector<Vector6>("eta0");
+      for (int i = 0; i < 6; ++i) {
+        if (i < 3 && std::abs(eta0(i)) > 1000.0)
+          throw std::invalid_argument("--eta0: position " + args.str("eta0", i) +
+                                      " m is over 1000 m; positions are in metres");
+        if (i >= 3 && std::abs(eta0(i)) > 360.0)
+          throw std::invalid_argument("--eta0: angle " + args.str("eta0", i) +
+                                      " deg exceeds 360 deg; angles are in degrees");
+        if (i >= 3) eta0(i) *= 3.14159265358979323846 / 180.0;
+      }
+      config.eta0 = eta0;
+    }
     if (args.has("tilt-duration")) config.plant.servo.tilt_duration = args.number("tilt-duration");
     if (args.has("step")) config.step = args.number("step");
     if (args.has("sensor-rate")) config.sensor_rate = args.number("sensor-rate");
     if (args.has("sensor-delay")) config.sensor_delay = args.number("sensor-delay");
-    if (args.has("eta-noise")) config.noise.eta_std.setConstant(args.number("eta-noise"));
-    if (args.has("nu-noise")) config.noise.nu_std.setConstant(args.number("nu-noise"));
+    for (const char* name : {"eta-noise", "nu-noise"}) {
+      if (!args.has(name)) continue;
+      const double linear = args.number(name, 0), angular_deg = args.number(name, 1);
+      if (linear < 0.0 || angular_deg < 0.0)
+        throw std::invalid_argument(std::string("--") + name + ": the stds must be >= 0");
+      if (angular_deg > 360.0)
+        throw std::invalid_argument(std::string("--") + name + ": angle std " + args.str(name, 1) +
+                                    " deg exceeds 360 deg; angles are in degrees");
+      Vector6 std;
+      std << linear, linear, linear, Vector3::Constant(angular_deg * 3.14159265358979323846 / 180.0);
+      (std::string(name) == "eta-noise" ? config.noise.eta_std : config.noise.nu_std) = std;
+    }
     if (args.has("seed")) config.noise.seed = static_cast<std::uint64_t>(args.number("seed"));
     if (args.has("thrust-lag")) config.plant.thrusters.time_constant = args.number("thrust-lag");
     if (args.has("max-thrust")) config.plant.thrusters.max_thrust = args.number("max-thrust");
@@ -81,26 +109,44 @@ int main(int argc, char** argv) {
     if (args.has("current")) config.plant.disturbance.current_ned = args.vector<Vector3>("current");
     if (args.has("body-wrench")) config.plant.disturbance.body_wrench = args.vector<Vector6>("body-wrench");
     if (args.has("failed-thrusters")) {
-      std::string list = args.str("failed-thrusters");
-      for (std::size_t start = 0; start <= list.size();) {
-        const std::size_t comma = std::min(list.find(',', start), list.size());
+      std::string list;
+      for (const std::string& value : args.all("failed-thrusters")) list += value + ",";
+      for (std::size_t start = 0; start < list.size();) {
+        const std::size_t comma = list.find(',', start);
         const std::string item = list.substr(start, comma - start);
-        if (item.size() != 1 || item[0] < '0' || item[0] > '3')
-          throw std::invalid_argument("--failed-thrusters: expected indices 0..3 separated by commas, got '" +
-                                      list + "'");
-        config.plant.thrusters.failed[static_cast<std::size_t>(item[0] - '0')] = true;
         start = comma + 1;
+        if (item.empty()) continue;
+        if (item.size() != 1 || item[0] < '0' || item[0] > '3')
+          throw std::invalid_argument("--failed-thrusters: expected indices 0..3, e.g. 0 2 or 0,2, got '" + item +
+                                      "'");
+        config.plant.thrusters.failed[static_cast<std::size_t>(item[0] - '0')] = true;
       }
     }
     config.plant.restrict_xy_in_vertical = args.has("restrict-xy-in-vertical");
     if (args.has("command-timeout")) config.command_timeout = args.number("command-timeout");
-    if (args.has("duration")) duration = args.number("duration");
+    if (args.has("duration")) {
+      duration = args.number("duration");
+      if (!(duration > 0.0))
+        throw std::invalid_argument("--duration: must be > 0 s, got " + args.str("duration") +
+                                    " (leave it out to run until SIGINT/SIGTERM)");
+    }
     quiet = args.has("quiet");
     realtime = args.has("realtime");
     stop_with_parent = args.has("stop-with-parent");
     config.Validate();
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s: error: %s\n%s", kName, e.what(), kUsage);
+    // The core names its fields; say the option that set it instead.
+    static const std::map<std::string, std::string> kOptions = {
+        {"time_constant", "--thrust-lag"},     {"max_thrust", "--max-thrust"},   {"sensor_rate", "--sensor-rate"},
+        {"sensor_delay", "--sensor-delay"},    {"tilt_duration", "--tilt-duration"}, {"step", "--step"},
+        {"command_timeout", "--command-timeout"}, {"eta0", "--eta0"}};
+    std::string message = e.what();
+    const std::size_t colon = message.find(':');
+    if (colon != std::string::npos) {
+      const auto it = kOptions.find(message.substr(0, colon));
+      if (it != kOptions.end()) message = it->second + message.substr(colon);
+    }
+    std::fprintf(stderr, "%s: error: %s (see --help)\n", kName, message.c_str());
     return 2;
   }
 

@@ -19,7 +19,7 @@ void SimNodeConfig::Validate() const {
   if (step > 0.1) Fail("step", "must be <= 0.1 s");
   detail::RequirePositive("sensor_rate", sensor_rate);
   if (1.0 / sensor_rate < step * (1.0 - 1e-9))
-    Fail("sensor_rate", "its period must be at least one step (" + std::to_string(step) + " s)");
+    Fail("sensor_rate", "its period must be at least one step (" + detail::Num(step) + " s)");
   WholeTicks("sensor_rate (its period / step)", 1.0 / sensor_rate, step);
   detail::RequireNonNegative("sensor_delay", sensor_delay);
   detail::RequirePositive("command_timeout", command_timeout);
