@@ -1,6 +1,6 @@
 """Independent pure-NumPy reference model of the TTURT and its switching PD / PD-SMC.
 
-This module is a *test oracle*: it re-implements, from ``MODEL.md`` (the binding
+This module is a *test oracle*: it re-implements, from ``docs/model.md`` (the binding
 spec) and the paper's eq. (5) only, the 6-DOF plant, the tilting-thruster servo,
 the switching logic and the PD / PD-SMC control laws, so that the C++ core can be
 cross-checked against it.  Clarity is preferred over speed.
@@ -23,7 +23,7 @@ import math
 import numpy as np
 
 # --------------------------------------------------------------------------
-# Model constants (MODEL.md, paper appendix A)
+# Model constants (docs/model.md, paper appendix A)
 # --------------------------------------------------------------------------
 
 #: Diagonal of the inertia matrix M = rigid body + added mass (kg, kg m^2), (A.2).

@@ -30,7 +30,7 @@ PYBIND11_MODULE(_core, m) {
   m.def("configuration_angle", &ConfigurationAngle, py::arg("configuration"), "Tilt angle of a configuration, rad.");
 
   // --- vehicle --------------------------------------------------------------
-  py::class_<VehicleParams>(m, "VehicleParams", "Vehicle parameters (MODEL.md defaults, SI units).")
+  py::class_<VehicleParams>(m, "VehicleParams", "Vehicle parameters (docs/model.md defaults, SI units).")
       .def(py::init<>())
       .def_readwrite("mass", &VehicleParams::mass, "diag(M), kg and kg m^2 (A.2)")
       .def_readwrite("quadratic_damping", &VehicleParams::quadratic_damping, "D(nu) = diag(d_i |nu_i|) (A.4)")
@@ -260,7 +260,7 @@ PYBIND11_MODULE(_core, m) {
                ", diverged_tick=" + std::to_string(m.diverged_tick) + ")";
       });
   py::class_<SimulationLog>(m, "SimulationLog",
-                            "One row per recorded control tick (every record_every-th; MODEL.md, Timing).")
+                            "One row per recorded control tick (every record_every-th; docs/model.md, Timing).")
       .def_readonly("t", &SimulationLog::t)
       .def_readonly("eta", &SimulationLog::eta)
       .def_readonly("nu", &SimulationLog::nu)

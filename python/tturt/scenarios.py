@@ -1,4 +1,4 @@
-"""The paper's two scenarios (MODEL.md) and what the paper claims about them."""
+"""The paper's two scenarios (docs/model.md) and what the paper claims about them."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field

@@ -53,7 +53,7 @@ using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Cols, Eigen::RowMajor>;
 
 /// One row per recorded control tick k (every record_every-th: k = 0, N, 2N, ...): the
 /// state at t_k before that tick's integration and the thrust command held over
-/// [t_k, t_k+1) (MODEL.md, Timing). After a divergence (non-finite state or |theta| >=
+/// [t_k, t_k+1) (docs/model.md, Timing). After a divergence (non-finite state or |theta| >=
 /// 85 deg) the rows of the ticks not simulated are NaN (t still k * control_period,
 /// configuration that of the last tick simulated, tilting false).
 struct SimulationLog {

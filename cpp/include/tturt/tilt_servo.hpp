@@ -3,7 +3,7 @@
 
 namespace tturt {
 
-/// Trapezoidal velocity profile of the tilt servo (MODEL.md, Thrusters and tilt).
+/// Trapezoidal velocity profile of the tilt servo (docs/model.md, Thrusters and tilt).
 struct TiltServoParams {
   /// T_tilt: time for a full move between the two configurations (90 deg), s. 0 = instant.
   double tilt_duration = 0.6;

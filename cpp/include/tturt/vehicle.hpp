@@ -12,7 +12,7 @@
 
 namespace tturt {
 
-/// Vehicle parameters. Defaults are the paper's TTURT (MODEL.md).
+/// Vehicle parameters. Defaults are the paper's TTURT (docs/model.md).
 struct VehicleParams {
   /// Diagonal of M = M_RB + M_A (A.2): [kg, kg, kg, kg m^2, kg m^2, kg m^2].
   Vector6 mass = (Vector6() << 96.3, 133.04, 168.57, 4.47, 9.26, 8.1).finished();
@@ -50,7 +50,7 @@ Matrix3 Rotation(const Vector6& eta);
 /// cos(theta) = 0 (returns non-finite entries there).
 Matrix3 AngularTransform(const Vector6& eta);
 
-/// J(eta) = blockdiag(R, T) (A.1 with its typos resolved, MODEL.md).
+/// J(eta) = blockdiag(R, T) (A.1 with its typos resolved, docs/model.md).
 Matrix6 Jacobian(const Vector6& eta);
 
 /// eta_dot = J(eta) nu, without forming J.
