@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from .scenarios import DEG, PAPER_TILT_DURATIONS, SCENARIOS
-from .simulation import CONTROLLERS, CONVERGENCE_WINDOW, SWITCHING_FUNCTIONS, SWITCHING_POLICIES, simulate
+from .simulation import CONTROLLERS, CONVERGENCE_WINDOW, SWITCHING_FUNCTIONS, SWITCHING_POLICIES
 from .runs import RunSpec, check_output_folder, to_json
 from .sweep import (DEFAULT_VARIANTS, SWEEP_TILT_DURATIONS, check_variant, parse_variant, sweep, variant_key,
                     variant_label)

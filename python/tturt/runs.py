@@ -196,14 +196,7 @@ class _RunSpecMethods:
     @classmethod
     def load(cls, path) -> "RunSpec":
         path = Path(path)
-        try:
-            text = path.read_text()
-        except OSError as exc:
-            raise ValueError(f"cannot read {path}: {exc.strerror or exc}") from None
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"{path}:{exc.lineno}: not JSON: {exc.msg}") from None
+        data = simulation.read_json(path)
         if isinstance(data, dict) and data.get("schema_version", SCHEMA_VERSION) != SCHEMA_VERSION:
             raise ValueError(f"{path}: schema_version {data['schema_version']!r} is not {SCHEMA_VERSION}")
         return cls.from_dict(data, str(path))

@@ -155,19 +155,32 @@ def random_model_errors(count: int, seed: int, size: float = 0.2) -> list:
 GAIN_SETS = ("table1", "tuned")
 
 
+def read_json(path) -> Any:
+    """The JSON document in `path`, or a ValueError naming the file (and the line)."""
+    import json
+    from pathlib import Path
+
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ValueError(f"cannot read {path}: {exc.strerror or exc}") from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}:{exc.lineno}: not JSON: {exc.msg}") from None
+
+
 def load_gains(source: str) -> dict:
     """A gains mapping from a named set ("tuned") or a JSON file holding either the
-    mapping itself or {"gains": mapping} (what tools/tune_gains.py writes)."""
-    import json
+    mapping itself or {"gains": mapping} (what tturt tune writes)."""
     from pathlib import Path
 
     path = Path(__file__).with_name("gains") / f"{source}.json" if source in GAIN_SETS else Path(source)
     try:
-        data = json.loads(path.read_text())
-    except OSError as exc:
-        raise ValueError(f"gains: cannot read {source!r}: {exc.strerror or exc}") from exc
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"gains: {source}: not JSON ({exc})") from exc
+        data = read_json(path)
+    except ValueError as exc:
+        raise ValueError(f"gains: {exc}") from None
     if isinstance(data, dict) and isinstance(data.get("gains"), dict):
         data = data["gains"]
     if not isinstance(data, dict):

@@ -396,12 +396,7 @@ def dumps(document: dict) -> str:
 def load(path) -> dict:
     """A map.json back as a document (inf as float)."""
     path = Path(path)
-    try:
-        document = json.loads(path.read_text())
-    except OSError as exc:
-        raise ValueError(f"cannot read {path}: {exc.strerror or exc}") from None
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{path}:{exc.lineno}: not JSON: {exc.msg}") from None
+    document = simulation.read_json(path)
     if not isinstance(document, dict) or document.get("kind") != "tturt.map":
         raise ValueError(f"{path}: not a tturt map (map.json)")
     if document.get("schema_version") != SCHEMA_VERSION:
