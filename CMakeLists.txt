@@ -23,6 +23,8 @@ find_package(Eigen3 3.4 REQUIRED CONFIG)
 find_package(pybind11 CONFIG REQUIRED)
 # The lcm wheel ships liblcm, lcm-gen and this config; its targets have no namespace.
 find_package(lcm 1.5.3 REQUIRED CONFIG)
+# yaml-cpp comes from the cmeel-yaml-cpp wheel (also a runtime dependency: a shared library).
+find_package(yaml-cpp 0.8 REQUIRED CONFIG)
 include(${LCM_USE_FILE})  # lcm_wrap_types
 
 # Core: math only, no I/O, no clocks, no LCM.
@@ -36,6 +38,8 @@ add_library(tturt_core STATIC
   cpp/src/controller.cpp
   cpp/src/plant.cpp
   cpp/src/simulator.cpp
+  cpp/src/scenario.cpp
+  cpp/src/serialize.cpp
   cpp/src/bare_rk4.cpp)
 target_include_directories(tturt_core PUBLIC cpp/include)
 target_link_libraries(tturt_core PUBLIC Eigen3::Eigen)
@@ -47,8 +51,18 @@ target_compile_options(tturt_core PRIVATE -Wall -Wextra -Wpedantic
   # -march=native, no -ffast-math: the build stays portable with IEEE semantics.
   $<$<CXX_COMPILER_ID:GNU>:-fno-semantic-interposition>)
 
+# Parameter files: the descriptions of the core (serialize.cpp) read and written as YAML.
+add_library(tturt_params STATIC cpp/src/yaml_io.cpp)
+target_link_libraries(tturt_params PUBLIC tturt_core PRIVATE yaml-cpp::yaml-cpp)
+target_include_directories(tturt_params PRIVATE cpp/src)
+set_target_properties(tturt_params PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_compile_options(tturt_params PRIVATE -Wall -Wextra -Wpedantic)
+
+# Installed modules find libyaml-cpp in <site-packages>/cmeel.prefix/lib (the wheel).
 pybind11_add_module(_core cpp/src/bindings.cpp)
-target_link_libraries(_core PRIVATE tturt_core)
+target_link_libraries(_core PRIVATE tturt_core tturt_params)
+target_include_directories(_core PRIVATE cpp/src)
+set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib")
 install(TARGETS _core LIBRARY DESTINATION tturt)
 
 # --- LCM message types: generated at build time, never committed --------------
@@ -96,22 +110,24 @@ add_library(tturt_node STATIC
   cpp/src/node/loop_stats.cpp
   cpp/src/node/controller_node.cpp
   cpp/src/node/sim_node.cpp)
-target_link_libraries(tturt_node PUBLIC tturt_core tturt_msgs)
+target_link_libraries(tturt_node PUBLIC tturt_core tturt_params tturt_msgs)
 target_include_directories(tturt_node PRIVATE cpp/src)
 set_target_properties(tturt_node PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_options(tturt_node PRIVATE -Wall -Wextra -Wpedantic)
 
 pybind11_add_module(_node cpp/src/node_bindings.cpp)
 target_link_libraries(_node PRIVATE tturt_node)
+set_target_properties(_node PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib")
 install(TARGETS _node LIBRARY DESTINATION tturt)
 
 # --- The executables: thin shells (LCM loop, clock, signals) around the nodes ---
-# Installed in <site-packages>/tturt/bin; liblcm is in <site-packages>/lib (lcm wheel).
+# Installed in <site-packages>/tturt/bin; liblcm is in <site-packages>/lib (lcm wheel),
+# libyaml-cpp in <site-packages>/cmeel.prefix/lib (cmeel-yaml-cpp wheel).
 foreach(_app tturt-controller tturt-sim)
   string(REPLACE "-" "_" _source ${_app})
   add_executable(${_app} cpp/src/apps/${_source}.cpp)
   target_link_libraries(${_app} PRIVATE tturt_node lcm)
   target_compile_options(${_app} PRIVATE -Wall -Wextra -Wpedantic)
-  set_target_properties(${_app} PROPERTIES INSTALL_RPATH "$ORIGIN/../../lib")
+  set_target_properties(${_app} PROPERTIES INSTALL_RPATH "$ORIGIN/../../lib;$ORIGIN/../../cmeel.prefix/lib")
   install(TARGETS ${_app} RUNTIME DESTINATION tturt/bin)
 endforeach()

@@ -76,7 +76,7 @@ def _cases(tmp):
         ("sim-sensor-rate-zero", [sim, "--sensor-rate", "0"], 2, "--sensor-rate"),
         ("controller-unknown-option", [ctl, "--bogus"], 2, "--bogus"),
         ("controller-rate-zero", [ctl, "--rate", "0", "--no-realtime"], 2, "rate"),
-        ("controller-missing-config", [ctl, "--config", "/nonexistent/c.toml", "--no-realtime"], 2, "c.toml"),
+        ("controller-missing-config", [ctl, "--config", "/nonexistent/c.yaml", "--no-realtime"], 2, "c.yaml"),
         ("controller-unknown-law", [ctl, "--controller", "pid", "--no-realtime"], 2, "pid"),
         ("controller-tilt-negative", [ctl, "--tilt-duration", "-1", "--no-realtime"], 2, "tilt_duration"),
     ]
@@ -198,13 +198,21 @@ def test_each_sil_run_gets_a_port_of_its_own():
     assert SilOptions().lcm_url is None  # chosen per run
 
 
-def test_sil_forwards_the_plant_options_to_the_simulator_in_its_units():
-    from tturt import cli
+def test_sil_passes_the_plant_options_to_the_simulator_in_its_scenario():
+    import math
+
+    from tturt import _core, cli
+    from tturt.sil import SilOptions
 
     args = cli.build_parser().parse_args(["sil", "--failed-thrusters", "0", "2", "--current", "0.1", "0", "0",
                                           "--thrust-lag", "0.05", "--eta-noise", "0.01", "0.5"])
-    assert cli.sim_args_from_args(args) == ["--current", "0.1", "0.0", "0.0", "--thrust-lag", "0.05",
-                                            "--failed-thrusters", "0", "2", "--eta-noise", "0.01", "0.5"]
+    options = SilOptions(plant=cli.plant_options_from_args(args))
+    scenario_text, _, _ = options.scenario_files()
+    plant = _core.Scenario.from_yaml(scenario_text).plant_params()  # what tturt-sim --config reads
+    assert plant.thrusters.failed == [True, False, True, False]
+    assert list(plant.disturbance.current_ned) == [0.1, 0.0, 0.0] and plant.thrusters.time_constant == 0.05
+    noise = _core.Scenario.from_yaml(scenario_text).simulation.noise
+    assert list(noise.eta_std) == [0.01] * 3 + [math.radians(0.5)] * 3
 
 
 def test_a_long_single_run_says_how_long_it_will_take(monkeypatch, capsys):

@@ -61,8 +61,7 @@ def test_no_thrust_until_both_a_state_and_a_set_point():
 def test_thrust_is_the_switching_controllers():
     """The node runs the same SwitchingController as the simulator, limited to max_thrust."""
     # The paper's rule on both sides (the daemon's default policy is another one).
-    node = make_node("[limits]\nmax_thrust = 1000.0\n[controller]\ntilt_duration = 0.0\n"
-                     "switching_policy = \"paper\"\n")
+    node = make_node("controller:\n  max_thrust: 1000.0\n  tilt_duration: 0.0\n  policy: paper\n")
     params = tturt.ControllerParams()
     params.tilt_duration = 0.0
     reference = tturt.SwitchingController(params, tturt.VehicleParams())
@@ -89,7 +88,7 @@ def test_thrust_is_the_switching_controllers():
 
 
 def test_thrust_is_scaled_to_the_limit_keeping_direction():
-    node = make_node("[limits]\nmax_thrust = 5.0\n[controller]\ntilt_duration = 0.0\n")
+    node = make_node("controller:\n  max_thrust: 5.0\n  tilt_duration: 0.0\n")
     node.on_setpoint_packet(setpoint_packet([2.0, 0, 0, 0, 0, 0]), 0)
     node.on_state_packet(state_packet(np.zeros(6)), 0)
     cmd = np.array(tick(node, 1).thrust)
@@ -97,7 +96,7 @@ def test_thrust_is_scaled_to_the_limit_keeping_direction():
 
 
 def test_stale_state_zeroes_thrust_from_the_next_tick_and_recovers():
-    node = make_node("[limits]\nstate_timeout = 0.05\n[controller]\ntilt_duration = 0.0\n")
+    node = make_node("limits:\n  state_timeout: 0.05\ncontroller:\n  tilt_duration: 0.0\n")
     node.on_setpoint_packet(setpoint_packet([0.5, 0, 0, 0, 0, 0]), 0)
     node.on_state_packet(state_packet(np.zeros(6)), 0)
     assert any(tick(node, 10 * MS).thrust)
@@ -124,7 +123,7 @@ def test_stale_state_zeroes_thrust_from_the_next_tick_and_recovers():
     (dict(utime=0), "rejected_states"),                             # older than the state in force
 ])
 def test_bad_states_are_rejected_counted_and_never_used(bad, counter):
-    node = make_node("[controller]\ntilt_duration = 0.0\n")
+    node = make_node("controller:\n  tilt_duration: 0.0\n")
     node.on_setpoint_packet(setpoint_packet([0.3, 0, 0, 0, 0, 0]), 0)
     node.on_state_packet(state_packet(np.zeros(6)), 0)
     before = np.array(tick(node, 1 * MS).thrust)
@@ -167,7 +166,7 @@ def test_set_points_outside_the_workspace_are_rejected(eta_d):
 
 
 def test_tilt_ticks_follow_the_rate():
-    node = make_node("[loop]\nrate = 200.0\n[controller]\ntilt_duration = 0.3\nswitching_policy = \"paper\"\n")
+    node = make_node("loop:\n  rate: 200.0\ncontroller:\n  tilt_duration: 0.3\n  policy: paper\n")
     node.on_setpoint_packet(setpoint_packet([0, 0, 0.5, 0, 0, 0]), 0)  # z error: vertical wanted
     node.on_state_packet(state_packet(np.zeros(6)), 0)
     commands = [tick(node, k * 5 * MS) for k in range(70)]
@@ -179,7 +178,7 @@ def test_tilt_ticks_follow_the_rate():
 
 
 def test_status_rate_and_timing_statistics():
-    node = make_node("[loop]\nrate = 100.0\nstatus_rate = 10.0\n")
+    node = make_node("loop:\n  rate: 100.0\n  status_rate: 10.0\n")
     due = []
     for k in range(100):
         node.tick(k * 10 * MS)
@@ -195,7 +194,7 @@ def test_status_rate_and_timing_statistics():
 
 
 def test_stop_command_is_all_zero():
-    node = make_node("[controller]\ntilt_duration = 0.0\n")
+    node = make_node("controller:\n  tilt_duration: 0.0\n")
     node.on_setpoint_packet(setpoint_packet([0.3, 0, 0, 0, 0, 0]), 0)
     node.on_state_packet(state_packet(np.zeros(6)), 0)
     assert any(tick(node, 1).thrust)
@@ -206,7 +205,7 @@ def test_stop_command_is_all_zero():
 
 
 def test_a_replayed_state_does_not_keep_the_controller_fresh():
-    node = make_node("[limits]\nstate_timeout = 0.05\n[controller]\ntilt_duration = 0.0\n")
+    node = make_node("limits:\n  state_timeout: 0.05\ncontroller:\n  tilt_duration: 0.0\n")
     node.on_setpoint_packet(setpoint_packet([0.5, 0, 0, 0, 0, 0]), 0)
     frozen = state_packet(np.zeros(6), utime=1000)
     node.on_state_packet(frozen, 0)
@@ -218,7 +217,7 @@ def test_a_replayed_state_does_not_keep_the_controller_fresh():
 
 
 def test_no_thrust_until_the_servo_has_arrived():
-    node = make_node("[controller]\ntilt_duration = 0.0\n")
+    node = make_node("controller:\n  tilt_duration: 0.0\n")
     node.on_setpoint_packet(setpoint_packet([0.5, 0, 0, 0, 0, 0]), 0)  # x error: horizontal
     node.on_state_packet(state_packet(np.zeros(6), alpha=math.pi / 2), 0)  # thrusters still vertical
     cmd = tick(node, 1)
@@ -231,7 +230,7 @@ def test_no_thrust_until_the_servo_has_arrived():
 
 
 def test_a_source_whose_clock_stepped_back_is_taken_again_once_stale():
-    node = make_node("[limits]\nstate_timeout = 0.05\n[controller]\ntilt_duration = 0.0\n")
+    node = make_node("limits:\n  state_timeout: 0.05\ncontroller:\n  tilt_duration: 0.0\n")
     node.on_setpoint_packet(setpoint_packet([0.5, 0, 0, 0, 0, 0]), 0)
     node.on_state_packet(state_packet(np.zeros(6), utime=10_000), 0)
     node.on_state_packet(state_packet(np.zeros(6), utime=500), 10 * MS)  # older, while fresh: refused

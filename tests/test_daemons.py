@@ -24,26 +24,89 @@ def run(name, *args, timeout=30):
 # --- start-up errors ---------------------------------------------------------
 
 @pytest.mark.parametrize("text, message", [
-    ("[loop]\nrate = \n", "bad.toml:2:"),                 # malformed
-    ("[loop\nrate = 100\n", "bad.toml:1:"),               # malformed table
-    ("[limits]\nmax_thrus = 10.0\n", "max_thrus"),       # unknown key
-    ("[motors]\nx = 1\n", "motors"),                     # unknown table
-    ("[loop]\nrate = 5000.0\n", "loop.rate"),            # out of range
-    ("[limits]\nstate_timeout = -1.0\n", "state_timeout"),
-    ("[gains]\nkd = [439.86, 996.01, 10.0, 3.14, 41.11, 60.85]\n", "kd[z]"),  # breaks eq. 18
-    ("[controller]\nlaw = \"pid\"\n", "law"),
+    ("loop:\n  rate: [100\n", "bad.yaml:3: not valid YAML"),          # malformed
+    ("loop:\n  rate: 100\n priority: 10\n", "bad.yaml:3: not valid YAML"),  # malformed indentation
+    ("limits:\n  max_thrus: 10.0\n", "bad.yaml:2: limits.max_thrus: unknown key"),
+    ("motors:\n  x: 1\n", "bad.yaml:1: motors: unknown key"),     # unknown section
+    ("limits:\n  max_thrust: 60\n", "bad.yaml:2: limits.max_thrust: unknown key"),  # controller.max_thrust now
+    ("loop:\n  rate: 100\n  rate: 200\n", "bad.yaml:3: loop.rate: duplicate key (first at line 2)"),
+    ("loop:\n  rate: 5000.0\n", "bad.yaml:2: loop.rate: must be in [1, 2000] Hz"),  # out of range
+    ("loop:\n  rate: \"100\"\n", 'bad.yaml:2: loop.rate: expected a number, got "100"'),
+    ("limits:\n  state_timeout: -1.0\n", "bad.yaml:2: limits.state_timeout: must be > 0"),
+    ("controller:\n  gains:\n    kd: [439.86, 996.01, 10.0, 3.14, 41.11, 60.85]\n",
+     "bad.yaml:3: controller.gains.kd[z]: breaks the stability condition"),  # eq. 18
+    ("controller:\n  law: pid\n", 'bad.yaml:2: controller.law: must be one of "pd", "pdsmc", got pid'),
+    ("controller:\n  angle_reference: 10\n", "bad.yaml:2: controller.angle_reference: 10 rad is more than a full turn"),
+    ("vehicle:\n  mass: [96.3, 133.04, 168.57, 4.47, 9.26, -8.1]\n", "bad.yaml:2: vehicle.mass[5]: must be > 0"),
 ])
 def test_bad_config_exits_non_zero_naming_the_problem(tmp_path, text, message):
-    path = tmp_path / "bad.toml"
+    path = tmp_path / "bad.yaml"
     path.write_text(text)
     proc = run("tturt-controller", "--config", str(path), "--no-realtime")
     assert proc.returncode == 2
-    assert message in proc.stderr and "bad.toml" in proc.stderr
+    lines = proc.stderr.splitlines()
+    assert len(lines) == 1 and message in lines[0] and str(path) in lines[0], proc.stderr
+
+
+HINT = "a TOML configuration (before tturt 0.2); the configuration is YAML now: convert it with `tturt config migrate"
+
+
+@pytest.mark.parametrize("name, text", [
+    ("controller.toml", "[loop]\nrate = 100\n"),          # a TOML file, by its name
+    ("controller.toml", "loop:\n  rate: 100\n"),          # by its name, whatever it holds
+    ("controller.yaml", "# the old template\n\n[limits]\nmax_thrust = 60.0\n"),  # TOML text in a .yaml
+    ("controller.conf", "\ufeff[controller]\nlaw = \"pd\"\n"),
+])
+def test_a_toml_configuration_gets_the_migration_hint_and_exit_2(tmp_path, name, text):
+    path = tmp_path / name
+    path.write_text(text)
+    proc = run("tturt-controller", "--config", str(path), "--no-realtime")
+    assert proc.returncode == 2
+    assert proc.stderr.splitlines() == [f"tturt-controller: config error: {path}: {HINT} {path} > config.yaml`"], \
+        proc.stderr
+
+
+def test_a_yaml_config_with_a_bom_comments_flow_mappings_and_aliases_is_read(tmp_path):
+    path = tmp_path / "c.yaml"
+    path.write_bytes("\ufeff# a configuration\nloop: {rate: &r 200, status_rate: *r}  # Hz\n"
+                     "controller:\n  policy: {name: hysteresis, margin: 1.5}\n".encode())
+    proc = run("tturt-controller", "--config", str(path), "--print-config")
+    assert proc.returncode == 0, proc.stderr
+    assert "\n  rate: 200\n" in proc.stdout and "\n  status_rate: 200\n" in proc.stdout
+    assert "\n    name: hysteresis\n" in proc.stdout and "\n    margin: 1.5\n" in proc.stdout
+
+
+def test_the_vehicle_file_is_read_relative_to_the_config(tmp_path):
+    folder = tmp_path / "robot"
+    folder.mkdir()
+    (folder / "other.yaml").write_text("# a lighter vehicle\nmass: [90, 133.04, 168.57, 4.47, 9.26, 8.1]\n")
+    config = folder / "c.yaml"
+    config.write_text("vehicle: other.yaml\n")
+    # run from elsewhere: other.yaml is found beside c.yaml, not in the working folder
+    proc = subprocess.run([str(executable("tturt-controller")), "--config", "robot/c.yaml", "--print-config"],
+                          capture_output=True, text=True, timeout=30, stdin=subprocess.DEVNULL, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "\nvehicle:\n" in proc.stdout and "\n  mass: [90, 133.04, 168.57, 4.47, 9.26, 8.1]\n" in proc.stdout
+    default = run("tturt-controller", "--print-config").stdout
+    assert proc.stdout == default.replace("mass: [96.3,", "mass: [90,", 1)  # that and nothing else
+    # a missing one: an error naming the file
+    config.write_text("loop:\n  rate: 100\nvehicle: missing.yaml\n")
+    proc = run("tturt-controller", "--config", str(config), "--no-realtime")
+    assert proc.returncode == 2
+    lines = proc.stderr.splitlines()
+    assert len(lines) == 1 and f"{config}:3: vehicle: file {folder / 'missing.yaml'} does not exist" in lines[0], \
+        proc.stderr
+    # a bad one: its own file and line
+    (folder / "other.yaml").write_text("mass: [90, 133.04, 168.57, 4.47, 9.26, 8.1]\nwidht: 0.3\n")
+    config.write_text("vehicle: other.yaml\n")
+    proc = run("tturt-controller", "--config", str(config), "--no-realtime")
+    assert proc.returncode == 2 and f"{folder / 'other.yaml'}:2: vehicle.widht: unknown key" in proc.stderr, \
+        proc.stderr
 
 
 def test_missing_config_file_and_bad_options():
-    proc = run("tturt-controller", "--config", "/nonexistent/controller.toml")
-    assert proc.returncode == 2 and "/nonexistent/controller.toml" in proc.stderr
+    proc = run("tturt-controller", "--config", "/nonexistent/controller.yaml")
+    assert proc.returncode == 2 and "/nonexistent/controller.yaml" in proc.stderr
     proc = run("tturt-controller", "--bogus")
     assert proc.returncode == 2 and "--bogus" in proc.stderr
     proc = run("tturt-sim", "--sensor-rate", "abc")
@@ -60,13 +123,17 @@ def test_bad_lcm_url_exits_non_zero(url):
 
 
 def test_the_shipped_config_is_the_default(tmp_path):
-    import tomllib
     from pathlib import Path
 
-    shipped = Path(__file__).resolve().parent.parent / "config" / "controller.toml"
-    tomllib.loads(shipped.read_text())  # standard TOML
+    from tturt import _node
+
+    shipped = Path(__file__).resolve().parent.parent / "config" / "controller.yaml"
+    text = shipped.read_text()
+    # the daemon's own parser reads it to the defaults, and writes it back as it is
+    assert _node.format_controller_config(_node.parse_controller_config(text, str(shipped))) == text
+    assert _node.format_controller_config(_node.default_controller_config()) == text
     printed = run("tturt-controller", "--print-config").stdout
-    assert printed == shipped.read_text()
+    assert printed == text
     assert run("tturt-controller", "--config", str(shipped), "--print-config").stdout == printed
 
 
@@ -108,8 +175,8 @@ def controller(request, tmp_path):
     """A running tturt-controller. Its state timeout is 1 s unless the test is about
     staleness, so a scheduling pause of the test process cannot zero the thrust."""
     timeout = getattr(request, "param", 1.0)
-    config = tmp_path / "controller.toml"
-    config.write_text(f"[limits]\nstate_timeout = {timeout}\n")
+    config = tmp_path / "controller.yaml"
+    config.write_text(f"limits:\n  state_timeout: {timeout}\n")
     url = unique_url()
     vehicle = Vehicle(url)
     process = start("tturt-controller", "--config", str(config), "--lcm-url", url, "--tilt-duration", "0.0",

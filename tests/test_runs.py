@@ -51,13 +51,38 @@ def test_save_load_round_trip_and_pickle(tmp_path):
                                        model_error={"mass": [1.1] * 6}, failed_thrusters=[2],
                                        controller_failed_thrusters=[2])
     assert spec.cg_offset == (0.0, 0.0, 0.01)
-    path = spec.save(tmp_path / "run.json")
-    data = json.loads(path.read_text())
-    assert data["schema_version"] == 1 and data["max_thrust"] == "inf"  # JSON has no inf
+    for name in ("run.json", "run.yaml"):  # the scenario file, as JSON or YAML
+        path = spec.save(tmp_path / name)
+        if name.endswith(".json"):
+            data = json.loads(path.read_text())
+            assert data["plant"]["thrusters"]["max_thrust"] == "inf"  # JSON has no inf
+            assert data["model_error"]["mass"] == [1.1] * 6 and data["controller"]["law"] == "pd"
+        loaded = tturt.RunSpec.load(path)
+        assert loaded == spec  # the same run, however written
+        assert loaded.run().metrics() == spec.run().metrics()
+    assert pickle.loads(pickle.dumps(spec)) == spec and pickle.loads(pickle.dumps(spec)).key() == spec.key()
+
+
+def test_a_spec_file_of_tturt_0_1_still_loads(tmp_path):
+    spec = tturt.RunSpec(tilt_duration=0.9, t_end=2.0, max_thrust=math.inf)
+    path = tmp_path / "old.json"  # what RunSpec.save wrote before scenarios: simulate's arguments
+    path.write_text(json.dumps({"schema_version": 1, "kind": "tturt.RunSpec", **spec.to_dict()}))
     loaded = tturt.RunSpec.load(path)
     assert loaded == spec and loaded.key() == spec.key()
-    assert pickle.loads(pickle.dumps(spec)) == spec
-    assert loaded.run().metrics() == spec.run().metrics()
+
+
+def test_a_scenario_with_overrides_keeps_what_is_not_given(tmp_path):
+    base = tturt.RunSpec(tilt_duration=1.5, t_end=3.0, switching_policy="rate-gate", max_thrust=40.0)
+    path = base.save(tmp_path / "base.yaml")
+    spec = tturt.RunSpec(scenario=path, tilt_duration=0.6)
+    assert spec.given == {"scenario", "tilt_duration"} and set(spec.to_dict()) == {"scenario", "tilt_duration"}
+    scenario = spec.scenario_of()
+    assert scenario.controller.tilt_duration == 0.6 and scenario.plant.servo.tilt_duration == 0.6
+    assert scenario.controller.max_thrust == 40.0 and scenario.simulation.t_end == 3.0  # kept from the file
+    assert spec == base.replace(tilt_duration=0.6)
+    assert spec.replace(seed=3).given == {"scenario", "tilt_duration", "seed"}
+    # An explicit value equal to simulate's default still overrides the scenario's.
+    assert tturt.simulate(scenario=path, max_thrust=math.inf).spec.scenario_of().controller.max_thrust == math.inf
 
 
 def test_results_of_simulate_carry_an_equivalent_spec():
@@ -69,14 +94,17 @@ def test_results_of_simulate_carry_an_equivalent_spec():
 
 @pytest.mark.parametrize("content, message", [
     ('{"tilt_duration": 0.3, "tilt": 1}', "unknown key 'tilt'"),
-    ('{"tilt_duration": "slow"}', "tilt_duration: must be a number"),
+    ('{"tilt_duration": "slow"}', "tilt_duration must be a number"),
     ('{"tilt_duration": -1}', "tilt_duration must be finite and >= 0"),
-    ('{"restrict_xy_in_vertical": 1}', "restrict_xy_in_vertical: must be true or false"),
-    ('{"eta0": 3}', "eta0: must be a list"),
-    ('{"eta_noise_std": "loud"}', "eta_noise_std: must be a number or a list of 6"),
+    ('{"restrict_xy_in_vertical": 1}', "restrict_xy_in_vertical must be true or false"),
+    ('{"eta0": 3}', "eta0: expected a list of 6 numbers"),
+    ('{"eta_noise_std": "loud"}', "eta_noise_std must be finite: one number or 6"),
+    ('{"controller": {"law": "pid"}}', 'controller.law: must be one of "pd", "pdsmc"'),  # a scenario file
+    ('{"plant": {"servo": {"tilt_duration": -1}}}', "plant.servo.tilt_duration: must be >= 0, got -1"),
+    ('{"controller": {"angle_reference": 10}}', "radians"),  # 10 rad: degrees given by mistake
     ('{"switching_policy": "paper", "policy_options": {"gate": 1}}', "policy_options.gate"),
-    ('[1, 2]', "must be a JSON object"),
-    ('{"tilt_duration": 0.3,', "not JSON"),
+    ('[1, 2]', "expected a mapping"),
+    ('{"tilt_duration": 0.3,', "not valid YAML"),
     ('{"schema_version": 7}', "schema_version 7"),
 ])
 def test_bad_spec_files_name_the_file_and_key(tmp_path, content, message):

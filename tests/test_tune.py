@@ -1,13 +1,12 @@
 """`tturt tune` (tturt.tuning): the closed-loop method and the paper's method on tiny
-budgets, the gains file and the daemon's [gains] snippet, Ctrl-C keeping the best so far,
-and bad input. (The full runs and their numbers: README, tturt tune --help.)"""
+budgets, the gains file and the daemon's YAML gains snippet (--yaml), Ctrl-C keeping the
+best so far, and bad input. (The full runs and their numbers: README, tturt tune --help.)"""
 import argparse
 import json
 import math
 import signal
 import subprocess
 import sys
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +14,7 @@ import pytest
 
 import tturt
 from tturt import _node, tuning
+from tturt.daemons import executable
 
 pytest.importorskip("scipy", reason="tturt tune needs scipy")
 
@@ -33,12 +33,38 @@ def run(argv, **kwargs) -> int:
     return args.func(args, **kwargs)
 
 
+SHIPPED = Path(__file__).parent.parent / "config" / "controller.yaml"
+
+
+def gains_block(text):
+    """(start, end) of the `  gains:` block under `controller:` of a configuration's text:
+    its line and every deeper-indented line after it."""
+    start = text.index("\n  gains:\n") + 1
+    end = start + len("  gains:\n")
+    while end < len(text) and text.startswith("    ", end):
+        end = text.index("\n", end) + 1
+    return start, end
+
+
+def daemon_gains(config) -> dict:
+    """Every gain as the daemon holds it: the lists of its printed configuration
+    (written shortest-round-trip, so float() gives the values exactly)."""
+    printed = _node.format_controller_config(config)
+    start, end = gains_block(printed)
+    gains = {}
+    for line in printed[start:end].splitlines()[1:]:
+        if not line.lstrip().startswith("#"):
+            name, values = line.strip().split(": ", 1)
+            gains[name] = [float(v) for v in values.strip("[]").split(", ")]
+    return gains
+
+
 @pytest.fixture(scope="module")
 def closed_loop(tmp_path_factory):
     folder = tmp_path_factory.mktemp("tune")
-    out, toml = folder / "gains.json", folder / "gains.toml"
-    code = run(["--out", str(out), "--toml", str(toml), "--max-evaluations", "25", *TINY])
-    return code, json.loads(out.read_text()), out, toml
+    out, snippet = folder / "gains.json", folder / "gains.yaml"
+    code = run(["--out", str(out), "--yaml", str(snippet), "--max-evaluations", "25", *TINY])
+    return code, json.loads(out.read_text()), out, snippet
 
 
 def test_the_closed_loop_method_writes_gains_that_simulate_reads_and_that_do_not_worsen_the_objective(closed_loop):
@@ -73,20 +99,45 @@ def test_the_result_is_scored_on_held_out_starts_beside_table1(closed_loop):
     assert not train & {s.eta0 for s in tuning.validation_specs(settings, "rate-gate")}
 
 
-def test_the_toml_snippet_is_the_daemons_gains_table_with_the_same_gains(closed_loop):
-    _, document, _, toml = closed_loop
-    text = toml.read_text()
-    config = _node.parse_controller_config(text, str(toml))  # the daemon's own parser
+def test_the_yaml_snippet_is_the_daemons_gains_with_the_same_gains(closed_loop):
+    _, document, _, snippet = closed_loop
+    text = snippet.read_text()
+    assert "\ncontroller:\n  gains:\n" in text and "tturt tune --method closed-loop" in text
+    config = _node.parse_controller_config(text, str(snippet))  # the daemon's own parser
     np.testing.assert_array_equal(config.kp, document["gains"]["kp"])
-    effective = tomllib.loads(_node.format_controller_config(config))["gains"]  # every gain as the daemon holds it
-    for name in ("kp", "kd", "p", "lambda", "a"):
-        np.testing.assert_allclose(effective[name], document["gains"][name], rtol=1e-15)
-    # and pasted into the shipped config in place of its [gains] table
-    shipped = (Path(__file__).parent.parent / "config" / "controller.toml").read_text()
-    head, rest = shipped.split("[gains]", 1)
-    tail = rest[rest.index("\n["):]
-    merged = _node.parse_controller_config(head + text + tail, "merged.toml")
-    np.testing.assert_array_equal(merged.kp, document["gains"]["kp"])
+    assert daemon_gains(config) == document["gains"]  # every gain, exactly
+    # the rest of the configuration is the default
+    start, end = gains_block(_node.format_controller_config(config))
+    default = _node.format_controller_config(_node.default_controller_config())
+    d_start, d_end = gains_block(default)
+    assert _node.format_controller_config(config)[:start] == default[:d_start]
+    assert _node.format_controller_config(config)[end:] == default[d_end:]
+    # and its gains: block pasted over the shipped configuration's
+    shipped = SHIPPED.read_text()
+    start, end = gains_block(shipped)
+    block = text[text.index("  gains:\n"):]
+    merged = _node.parse_controller_config(shipped[:start] + block + shipped[end:], "merged.yaml")
+    assert daemon_gains(merged) == document["gains"]
+    assert daemon_gains(_node.parse_controller_config(shipped)) == tuning.table1() != document["gains"]
+
+
+def test_the_yaml_snippet_round_trips_every_number_exactly(tmp_path):
+    # per-DOF factors with long decimal expansions; the same for kd and lambda keeps eq. 18
+    factors = [1 / 3, 2 / 3, 0.1 + 0.2, math.pi / 7, 1 + 2 ** -52, 123456.789e-5]
+    gains = {name: [v * f for v, f in zip(values, factors)] for name, values in tuning.table1().items()}
+    text = tuning.yaml_gains(gains, "a comment\n\non three lines")
+    assert text.startswith("# a comment\n#\n# on three lines\n")
+    config = _node.parse_controller_config(text, "snippet.yaml")
+    assert daemon_gains(config) == gains
+    for name in tuning.GAIN_NAMES:  # repr(): the shortest text that reads back to the same float
+        assert f"    {name}: [{', '.join(repr(float(v)) for v in gains[name])}]\n" in text
+    # the executable reads it as a configuration of its own
+    path = tmp_path / "snippet.yaml"
+    path.write_text(text)
+    proc = subprocess.run([str(executable("tturt-controller")), "--config", str(path), "--print-config"],
+                          capture_output=True, text=True, timeout=30, stdin=subprocess.DEVNULL)
+    assert proc.returncode == 0, proc.stderr
+    assert daemon_gains(_node.parse_controller_config(proc.stdout, "printed.yaml")) == gains
 
 
 def test_ctrl_c_keeps_the_best_gains_so_far(tmp_path, capsys):
@@ -254,8 +305,26 @@ def test_an_unwritable_out_is_refused_before_tuning(tmp_path):
         run(["--out", str(tmp_path / "no" / "such" / "g.json")], hook=hook)
     with pytest.raises(ValueError, match="--out .*is a folder"):
         run(["--out", str(tmp_path)], hook=hook)
-    with pytest.raises(ValueError, match="--toml .*does not exist"):
-        run(["--out", str(tmp_path / "g.json"), "--toml", str(tmp_path / "no" / "g.toml")], hook=hook)
+    with pytest.raises(ValueError, match="--yaml .*does not exist"):
+        run(["--out", str(tmp_path / "g.json"), "--yaml", str(tmp_path / "no" / "g.yaml")], hook=hook)
+    with pytest.raises(ValueError, match="--yaml and --out name the same file"):
+        run(["--out", str(tmp_path / "g.json"), "--yaml", str(tmp_path / "." / "g.json")], hook=hook)
+    assert not list(tmp_path.iterdir())
+
+
+def test_toml_is_refused_naming_yaml_before_any_work(tmp_path):
+    def hook(*_):
+        raise AssertionError("tuning started")
+
+    with pytest.raises(ValueError, match=r"^--toml .*g\.toml: .*YAML.*use --yaml FILE"):
+        run(["--out", str(tmp_path / "g.json"), "--toml", str(tmp_path / "g.toml")], hook=hook)
+    assert not list(tmp_path.iterdir())
+    assert "--toml" not in tuning.add_parser(argparse.ArgumentParser().add_subparsers()).format_help()
+    proc = subprocess.run([sys.executable, "-m", "tturt.tuning", "--out", str(tmp_path / "g.json"), "--toml",
+                           str(tmp_path / "g.toml")], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2 and len(proc.stderr.splitlines()) == 1, proc.stderr
+    assert proc.stderr.startswith("tturt: error: --toml ") and "use --yaml FILE" in proc.stderr
+    assert not list(tmp_path.iterdir())
 
 
 def test_a_scheduler_that_does_not_answer_is_refused(tmp_path):

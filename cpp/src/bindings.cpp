@@ -5,6 +5,9 @@
 #include <pybind11/stl.h>
 
 #include "tturt/allocator.hpp"
+#include "tturt/names.hpp"
+#include "tturt/scenario.hpp"
+#include "tturt/yaml_io.hpp"
 #include "tturt/controller.hpp"
 #include "tturt/policy.hpp"
 #include "tturt/plant.hpp"
@@ -15,6 +18,112 @@
 
 namespace py = pybind11;
 using namespace tturt;
+
+namespace {
+
+// A struct as nested Python values (dicts, lists, numbers, strings): the same keys and
+// values as its YAML (to_yaml), for JSON records and comparisons. Read back with
+// from_yaml(json.dumps(...)): JSON is YAML.
+class DictWriter final : public Archive {
+ public:
+  DictWriter() { stack_.push_back(py::dict()); }
+  py::dict result() const { return stack_.front(); }
+
+  void Visit(const FieldInfo& f, double* v) override { Set(f, py::float_(*v)); }
+  void Visit(const FieldInfo& f, std::int64_t* v) override { Set(f, py::int_(*v)); }
+  void Visit(const FieldInfo& f, std::uint64_t* v) override { Set(f, py::int_(*v)); }
+  void Visit(const FieldInfo& f, int* v) override { Set(f, py::int_(*v)); }
+  void Visit(const FieldInfo& f, bool* v) override { Set(f, py::bool_(*v)); }
+  void Visit(const FieldInfo& f, std::string* v) override { Set(f, py::str(*v)); }
+  void Visit(const FieldInfo& f, Vector3* v) override { Set(f, List(v->data(), 3)); }
+  void Visit(const FieldInfo& f, Vector6* v) override { Set(f, List(v->data(), 6)); }
+  void Visit(const FieldInfo& f, std::array<bool, 4>* v) override {
+    py::list out;
+    for (int i = 0; i < 4; ++i)
+      if ((*v)[i]) out.append(i);
+    Set(f, out);
+  }
+  void Visit(const FieldInfo& f, PolicyParams* v) override {
+    py::dict out;
+    const PolicyInfo& info = PolicyInfoOf(v->kind);
+    out["name"] = info.name;
+    for (const PolicyOption& o : info.options) out[o.name] = v->*(o.field);
+    Set(f, out);
+  }
+  void VisitEnum(const FieldInfo& f, int* v, const std::vector<EnumName>& names) override {
+    for (const EnumName& e : names)
+      if (e.value == *v) Set(f, py::str(e.name));
+  }
+
+ protected:
+  bool BeginStruct(const FieldInfo& f) override {
+    py::dict child;
+    Set(f, child);
+    stack_.push_back(child);
+    return true;
+  }
+  void EndStruct() override { stack_.pop_back(); }
+
+ private:
+  void Set(const FieldInfo& f, py::object value) { stack_.back()[f.name] = std::move(value); }
+  static py::list List(const double* data, int size) {
+    py::list out;
+    for (int i = 0; i < size; ++i) out.append(data[i]);
+    return out;
+  }
+  std::vector<py::dict> stack_;
+};
+
+// The parameter file methods of a struct with Serialize: to_yaml, from_yaml, from_file,
+// describe; with `complete` (Serialize covers every field) also ==, copy and pickle.
+template <class T, class... Extra>
+void AddFiles(py::class_<T, Extra...>& cls, bool complete) {
+  cls.def("to_yaml", [](const T& v, const std::string& header) { return DumpYaml(v, header); },
+          py::arg("header") = "", "Every field as YAML, with units and meanings as comments.")
+      .def("to_dict", [](const T& v) {
+        T copy = v;
+        DictWriter writer;
+        copy.Serialize(&writer);
+        return writer.result();
+      }, "Every field as nested dicts and lists, the keys of the YAML file.")
+      .def_static("from_yaml",
+                  [](const std::string& text, const std::string& source, const std::vector<std::string>& dirs,
+                     const std::string& base_dir) {
+                    T value{};
+                    yaml_io::Read(text, source, [&](Archive* a) { value.Serialize(a); }, {dirs}, base_dir);
+                    return value;
+                  },
+                  py::arg("text"), py::arg("source") = "<yaml>", py::arg("search_dirs") = std::vector<std::string>{},
+                  py::arg("base_dir") = ".",
+                  "Reads YAML over the defaults (not validated); ValueError naming source, line and field.")
+      .def_static("from_file",
+                  [](const std::string& path, const std::vector<std::string>& dirs) {
+                    T value{};
+                    yaml_io::ReadFile(path, [&](Archive* a) { value.Serialize(a); }, {dirs});
+                    return value;
+                  },
+                  py::arg("path"), py::arg("search_dirs") = std::vector<std::string>{})
+      .def_static("describe", [] {
+        T value{};
+        py::list rows;
+        for (const FieldDoc& d : yaml_io::Describe([&](Archive* a) { value.Serialize(a); }))
+          rows.append(py::dict(py::arg("path") = d.path, py::arg("kind") = d.kind, py::arg("default") = d.value,
+                               py::arg("unit") = d.unit, py::arg("doc") = d.doc));
+        return rows;
+      }, "The reference of every field: [{path, kind, default, unit, doc}].");
+  if (!complete) return;
+  cls.def("__eq__", [](const T& a, const T& b) { return DumpYaml(a) == DumpYaml(b); }, py::is_operator())
+      .def("__copy__", [](const T& v) { return T(v); })
+      .def("__deepcopy__", [](const T& v, py::dict) { return T(v); }, py::arg("memo"))
+      .def(py::pickle([](const T& v) { return DumpYaml(v); },
+                      [](const std::string& text) {
+                        T value{};
+                        yaml_io::Read(text, "<pickle>", [&](Archive* a) { value.Serialize(a); });
+                        return value;
+                      }));
+}
+
+}  // namespace
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "TTURT C++ core: dynamics, tilt servo, thrusters, switching PD / PD-SMC, simulator";
@@ -94,6 +203,7 @@ PYBIND11_MODULE(_core, m) {
   // --- controller -----------------------------------------------------------
   py::class_<Gains>(m, "Gains", "Per-DOF gains in eta order [x, y, z, roll, pitch, yaw].")
       .def(py::init(&Gains::Table1), "Table 1 of the paper.")
+      .def(py::init<const Gains&>(), py::arg("other"), "A copy.")
       .def_static("table1", &Gains::Table1)
       .def_readwrite("kp", &Gains::kp)
       .def_readwrite("kd", &Gains::kd)
@@ -108,6 +218,7 @@ PYBIND11_MODULE(_core, m) {
       .value("PREDICTIVE", SwitchingPolicy::kPredictive);
   py::class_<PolicyParams>(m, "PolicyParams", "A switching policy and its options (set them with set_option).")
       .def(py::init<>())
+      .def(py::init<const PolicyParams&>(), py::arg("other"), "A copy.")
       .def_readwrite("kind", &PolicyParams::kind)
       .def("set_option", &SetPolicyOption, py::arg("key"), py::arg("value"),
            "Sets an option of the chosen policy; ValueError if it is not one of its options or out of range.")
@@ -297,4 +408,95 @@ PYBIND11_MODULE(_core, m) {
   m.def("simulate", &Simulate, py::arg("plant"), py::arg("controller"), py::arg("eta0"), py::arg("eta_d"),
         py::arg("sim"), py::call_guard<py::gil_scoped_release>(),
         "Closed loop from rest at eta0 to eta_d; the whole run in one call, GIL released.");
+
+  // --- scenarios and parameter files -------------------------------------------
+  py::register_exception<ParamError>(m, "ParamError", PyExc_ValueError);
+  py::class_<ModelError>(m, "ModelError", "Factors on the simulated vehicle's M and D diagonals.")
+      .def(py::init<>())
+      .def_readwrite("mass", &ModelError::mass)
+      .def_readwrite("damping", &ModelError::damping)
+      .def("validate", &ModelError::Validate);
+  py::class_<SensorParams>(m, "SensorParams", "tturt-sim's state messages.")
+      .def(py::init<>())
+      .def_readwrite("rate", &SensorParams::rate, "Hz")
+      .def_readwrite("delay", &SensorParams::delay, "s")
+      .def_readwrite("command_timeout", &SensorParams::command_timeout, "s")
+      .def("validate", &SensorParams::Validate);
+  py::class_<Scenario> scenario(m, "Scenario", "A whole closed-loop run: vehicle, plant, controller, start, set point.");
+  scenario.def(py::init<>())
+      .def(py::init<const Scenario&>(), py::arg("other"), "A copy.")
+      .def_readwrite("vehicle", &Scenario::vehicle)
+      .def_readwrite("model_error", &Scenario::model_error)
+      .def_readwrite("plant", &Scenario::plant)
+      .def_readwrite("controller", &Scenario::controller)
+      .def_readwrite("eta0", &Scenario::eta0)
+      .def_readwrite("eta_d", &Scenario::eta_d)
+      .def_readwrite("simulation", &Scenario::simulation)
+      .def_readwrite("sensors", &Scenario::sensors)
+      .def("plant_params", &Scenario::Plant, "The simulated vehicle's PlantParams (model_error applied).")
+      .def("validate", &Scenario::Validate);
+  m.def("load_scenario",
+        [](const std::string& text, const std::string& source, const std::vector<std::string>& dirs,
+           const std::string& base_dir) {
+          Scenario value;
+          const ReadReport report =
+              yaml_io::Read(text, source, [&](Archive* a) { value.Serialize(a); }, {dirs}, base_dir);
+          try {
+            value.Validate();
+          } catch (const std::invalid_argument& e) {
+            throw yaml_io::Located(e, report, source);
+          }
+          return value;
+        },
+        py::arg("text"), py::arg("source") = "<scenario>", py::arg("search_dirs") = std::vector<std::string>{},
+        py::arg("base_dir") = ".",
+        "A scenario from YAML over the defaults, validated; ValueError naming source, line and field.");
+  AddFiles(scenario, true);
+  {
+    auto vehicle = py::class_<VehicleParams>(m.attr("VehicleParams"));
+    AddFiles(vehicle, true);
+    auto disturbance = py::class_<Disturbance>(m.attr("Disturbance"));
+    AddFiles(disturbance, true);
+    auto servo = py::class_<TiltServoParams>(m.attr("TiltServoParams"));
+    AddFiles(servo, true);
+    auto thrusters = py::class_<ThrusterParams>(m.attr("ThrusterParams"));
+    AddFiles(thrusters, true);
+    auto gains = py::class_<Gains>(m.attr("Gains"));
+    AddFiles(gains, true);
+    auto noise = py::class_<SensorNoise>(m.attr("SensorNoise"));
+    AddFiles(noise, true);
+    auto sim = py::class_<SimulationParams>(m.attr("SimulationParams"));
+    AddFiles(sim, true);
+    auto model_error = py::class_<ModelError>(m.attr("ModelError"));
+    AddFiles(model_error, true);
+    auto sensors = py::class_<SensorParams>(m.attr("SensorParams"));
+    AddFiles(sensors, true);
+    auto plant = py::class_<PlantParams>(m.attr("PlantParams"));
+    AddFiles(plant, false);  // its vehicle is described by the file around it
+    auto controller = py::class_<ControllerParams>(m.attr("ControllerParams"));
+    AddFiles(controller, false);  // control_period is the loop's
+  }
+  m.def("read_yaml_file", &yaml_io::ReadText, py::arg("path"),
+        "The text of a parameter file (at most 1 MiB, not a folder); ValueError otherwise.");
+
+  // --- the registry of names -------------------------------------------------
+  auto enum_names = [](const std::vector<EnumName>& names) {  // name -> the enumerator's value, in order
+    py::dict out;
+    for (const EnumName& n : names) out[n.name] = n.value;
+    return out;
+  };
+  py::dict registry;
+  registry["control_laws"] = enum_names(names::ControlLaws());
+  registry["switching_functions"] = enum_names(names::SwitchingFunctions());
+  registry["switching_policies"] = enum_names(names::SwitchingPolicyNames());
+  registry["vehicle_url"] = names::kVehicleUrl;
+  registry["simulator_url"] = names::kSimulatorUrl;
+  registry["sil_ports"] = py::make_tuple(names::kSilFirstPort, names::kSilLastPort);
+  py::dict channels;
+  channels["state"] = names::kStateChannel;
+  channels["setpoint"] = names::kSetpointChannel;
+  channels["thrust"] = names::kThrustChannel;
+  channels["status"] = names::kStatusChannel;
+  registry["channels"] = channels;
+  m.attr("NAMES") = registry;
 }

@@ -41,24 +41,41 @@ std::optional<SwitchingPolicy> PolicyOverride(const std::optional<std::string>& 
   }
 }
 
+// The shipped vehicles' folder: tturt.simulation.SEARCH_DIRS.
+std::vector<std::string> ShippedDirs() {
+  return py::module_::import("tturt.simulation").attr("SEARCH_DIRS").cast<std::vector<std::string>>();
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_node, m) {
   m.doc() = "The daemons' logic, driven with raw LCM packets and explicit monotonic times";
-  py::register_exception<ConfigError>(m, "ConfigError", PyExc_ValueError);
+  // ConfigError is tturt._core.ParamError (the same C++ type): _core registers it.
+  py::module_::import("tturt._core");
+  m.attr("ConfigError") = py::module_::import("tturt._core").attr("ParamError");
 
   // --- config ---------------------------------------------------------------
   m.def("parse_controller_config", [](const std::string& text, const std::string& source,
-                                      const std::optional<std::string>& switching_policy) {
-    return ParseControllerConfig(text, source, PolicyOverride(switching_policy));
+                                      const std::optional<std::string>& switching_policy, const std::string& base_dir) {
+    return ParseControllerConfig(text, source, PolicyOverride(switching_policy), base_dir, {ShippedDirs()});
   }, py::arg("text"), py::arg("source") = "<config>", py::arg("switching_policy") = py::none(),
-        "Parses TOML text over the defaults and validates it; raises ConfigError (a ValueError). "
-        "switching_policy: a registry name overriding [controller] switching_policy, as "
-        "tturt-controller --switching-policy does.");
+        py::arg("base_dir") = ".",
+        "Parses YAML text over the defaults and validates it; raises ConfigError (a ValueError). "
+        "switching_policy: a registry name overriding controller.policy.name, as "
+        "tturt-controller --switching-policy does; base_dir: where relative file names in it are.");
   m.def("load_controller_config", [](const std::string& path, const std::optional<std::string>& switching_policy) {
-    return LoadControllerConfig(path, PolicyOverride(switching_policy));
+    return LoadControllerConfig(path, PolicyOverride(switching_policy), {ShippedDirs()});
   }, py::arg("path"), py::arg("switching_policy") = py::none());
   m.def("format_controller_config", &FormatControllerConfig, py::arg("config"));
+  m.def("describe_controller_config", [] {
+    ControllerNodeConfig config;
+    config.Validate();
+    py::list rows;
+    for (const FieldDoc& d : yaml_io::Describe([&](Archive* a) { config.Serialize(a); }))
+      rows.append(py::dict(py::arg("path") = d.path, py::arg("kind") = d.kind, py::arg("default") = d.value,
+                           py::arg("unit") = d.unit, py::arg("doc") = d.doc));
+    return rows;
+  }, "The reference of every key of the daemon's configuration: [{path, kind, default, unit, doc}].");
   m.def("default_controller_config", [] {
     ControllerNodeConfig c;
     c.Validate();
@@ -66,6 +83,11 @@ PYBIND11_MODULE(_node, m) {
   });
   py::class_<ControllerNodeConfig>(m, "ControllerNodeConfig", "tturt-controller configuration (config.hpp).")
       .def_readwrite("rate", &ControllerNodeConfig::rate, "Hz")
+      .def_readwrite("controller", &ControllerNodeConfig::controller, "the controller (control_period: 1 / rate)")
+      .def_readwrite("model", &ControllerNodeConfig::model, "the controller's vehicle model (the file's `vehicle`)")
+      .def_readwrite("spread_ticks_from_rate", &ControllerNodeConfig::spread_ticks_from_rate,
+                     "true while controller.policy.spread_ticks follows the rate")
+      .def("validate", &ControllerNodeConfig::Validate, "Checks every field; sets control_period = 1 / rate.")
       .def_readwrite("status_rate", &ControllerNodeConfig::status_rate, "Hz")
       .def_readwrite("realtime", &ControllerNodeConfig::realtime)
       .def_readwrite("priority", &ControllerNodeConfig::priority)
@@ -73,7 +95,7 @@ PYBIND11_MODULE(_node, m) {
       .def_property_readonly("tilt_duration", [](const ControllerNodeConfig& c) { return c.controller.tilt_duration; })
       .def_property_readonly("law", [](const ControllerNodeConfig& c) { return c.controller.law; })
       .def_property_readonly("kp", [](const ControllerNodeConfig& c) { return c.controller.gains.kp; })
-      .def_property_readonly("max_thrust", [](const ControllerNodeConfig& c) { return c.limits.max_thrust; })
+      .def_property_readonly("max_thrust", [](const ControllerNodeConfig& c) { return c.controller.max_thrust; })
       .def_property_readonly("state_timeout", [](const ControllerNodeConfig& c) { return c.limits.state_timeout; })
       .def_property_readonly("switching_policy", [](const ControllerNodeConfig& c) {
         return std::string(PolicyInfoOf(c.controller.policy.kind).name);
@@ -84,8 +106,6 @@ PYBIND11_MODULE(_node, m) {
           options[o.name] = c.controller.policy.*o.field;
         return options;
       }, "{option: value} of the chosen policy (spread_ticks as resolved for the rate)")
-      .def_readonly("spread_ticks_from_rate", &ControllerNodeConfig::spread_ticks_from_rate,
-                    "True when [policy] spread_ticks is not set: max(1, round(rate / 100))")
       .def_property_readonly("tilt_control", [](const ControllerNodeConfig& c) { return c.controller.tilt_control; })
       .def_property_readonly("failed_thrusters", [](const ControllerNodeConfig& c) {
         std::vector<int> failed;

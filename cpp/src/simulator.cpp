@@ -85,15 +85,12 @@ std::string Bytes(std::int64_t bytes) {
 
 }  // namespace
 
-SimulationLog Simulate(const PlantParams& plant_params, const SwitchingController& controller,
-                       const Vector6& eta0, const Vector6& eta_d, const SimulationParams& sim) {
-  detail::RequireFinite("eta0", eta0);
-  detail::RequireFinite("eta_d", eta_d);
-  if (std::abs(eta0(kPitch)) >= kMaxPitch) detail::Fail("eta0", "|theta| must be < 85 deg");
-  const double dt = controller.params().control_period;
+std::int64_t CheckSimulationTiming(double control_period, const SimulationParams& sim) {
+  const double dt = control_period;
+  detail::RequirePositive("control_period", dt);
   detail::RequirePositive("step", sim.step);
   if (sim.step > dt) detail::Fail("step", "must not exceed control_period");
-  const std::int64_t substeps = WholeTicks("step (control_period / step)", dt, sim.step);
+  (void)WholeTicks("step (control_period / step)", dt, sim.step);
   detail::RequirePositive("t_end", sim.t_end);
   const std::int64_t n = WholeTicks("t_end", sim.t_end, dt);
   sim.Validate();
@@ -107,6 +104,19 @@ SimulationLog Simulate(const PlantParams& plant_params, const SwitchingControlle
                      std::to_string(kRecordBytesPerTick) + " bytes) would need " +
                      Bytes(rows * kRecordBytesPerTick) + ", more than the " + Bytes(kMaxRecordBytes) +
                      " allowed: raise record_every, or 0 for the metrics alone");
+  return n;
+}
+
+SimulationLog Simulate(const PlantParams& plant_params, const SwitchingController& controller,
+                       const Vector6& eta0, const Vector6& eta_d, const SimulationParams& sim) {
+  detail::RequireFinite("eta0", eta0);
+  detail::RequireFinite("eta_d", eta_d);
+  if (std::abs(eta0(kPitch)) >= kMaxPitch) detail::Fail("eta0", "|theta| must be < 85 deg");
+  const double dt = controller.params().control_period;
+  const std::int64_t n = CheckSimulationTiming(dt, sim);
+  const std::int64_t substeps = WholeTicks("step (control_period / step)", dt, sim.step);
+  const std::int64_t every = sim.record_every;
+  const std::int64_t rows = every == 0 || n == 0 ? 0 : 1 + (n - 1) / every;  // ticks 0, N, 2N, ... < n
 
   // The plant's servo and the controller each have their own tilt duration, so a
   // controller that misjudges its servo can be studied; tturt.simulate sets both.

@@ -27,6 +27,86 @@ MAX_POSITION = 1000.0  #: m: a larger start or set point on a command line is a 
 MAX_ANGLE_DEG = 360.0
 
 
+class _Default:
+    """A default argparse filled in: with a scenario file, only options given on the
+    command line override it (a value equal to the default, given, still does)."""
+
+
+class _DefaultFloat(float, _Default):
+    pass
+
+
+class _DefaultInt(int, _Default):
+    pass
+
+
+class _DefaultStr(str, _Default):
+    pass
+
+
+class _DefaultList(list, _Default):
+    pass
+
+
+def default(value):
+    """`value` marked as argparse's default (see given)."""
+    if isinstance(value, bool) or value is None:
+        return value
+    for kind, marked in ((float, _DefaultFloat), (int, _DefaultInt), (str, _DefaultStr), (list, _DefaultList)):
+        if isinstance(value, kind):
+            return marked(value)
+    raise TypeError(f"no default marker for {value!r}")
+
+
+def given(value) -> bool:
+    """True for an option set on the command line (a flag: set)."""
+    return value is not None and value is not False and not isinstance(value, _Default)
+
+
+def simulate_default(name: str):
+    """simulate()'s default of argument `name`, marked: the one place defaults are written."""
+    import inspect
+
+    from .simulation import simulate
+
+    return default(inspect.signature(simulate).parameters[name].default)
+
+
+def _core_names() -> dict:
+    from . import _core
+
+    return _core.NAMES
+
+
+def scenario_argument(text: str) -> str:
+    """--scenario: a paper scenario's name or a scenario file (YAML or JSON)."""
+    if text in SCENARIOS:
+        return text
+    path = Path(text)
+    if path.suffix in (".yaml", ".yml", ".json") or os.sep in text:
+        if not path.is_file():
+            raise argparse.ArgumentTypeError(f"{text}: no such scenario file")
+        return text
+    raise argparse.ArgumentTypeError(f"{text!r} is neither one of the paper's scenarios ({', '.join(sorted(SCENARIOS))}) "
+                                     "nor a scenario file (.yaml, .yml or .json)")
+
+
+def is_scenario_file(name: str) -> bool:
+    return name not in SCENARIOS
+
+
+def add_scenario_options(parser: argparse.ArgumentParser, what: str = "start and set point") -> None:
+    parser.add_argument("--scenario", type=scenario_argument, default=default("simulation"), metavar="NAME|FILE",
+                        help=f"{what}: one of the paper's scenarios ({', '.join(sorted(SCENARIOS))}), or a scenario "
+                             "file (YAML, see tturt simulate --write-spec and docs/parameters.md); the options "
+                             "given besides it override it (default: %(default)s)")
+    from .simulation import VEHICLES
+
+    parser.add_argument("--vehicle", metavar="NAME|FILE",
+                        help=f"the vehicle: {', '.join(VEHICLES)} (shipped) or a vehicle file (YAML) "
+                             "(default: the scenario's, tturt)")
+
+
 #: Python argument names in error messages -> the command-line options that set them.
 _OPTION_NAMES = {"thrust_time_constant": "--thrust-lag", "eta_noise_std": "--eta-noise",
                  "nu_noise_std": "--nu-noise", "max_thrust": "--max-thrust", "cg_offset": "--cg-offset",
@@ -140,7 +220,7 @@ def write_sweep_outputs(out: Path, scenario: str, results) -> list[Path]:
             arrays[f"{key}/{name}"] = getattr(r.result, name)
     np.savez_compressed(written[2], **arrays)
 
-    spec = SCENARIOS[scenario]
+    eta_d = results[0].result.spec.scenario_of().eta_d  # the set point of every case
     figures = {}
     variants = list(dict.fromkeys(r.case.variant for r in results))
     for variant in variants:
@@ -151,7 +231,7 @@ def write_sweep_outputs(out: Path, scenario: str, results) -> list[Path]:
     for duration in sorted({r.case.tilt_duration for r in results}):
         runs = {variant_label(*r.case.variant): r.result for r in results if r.case.tilt_duration == duration}
         figures[f"timeseries_{duration * 1000:.0f}ms.png"] = plots.time_series_plot(
-            runs, f"Tilting duration {duration * 1000:.0f} ms ({scenario})", spec.eta_d)
+            runs, f"Tilting duration {duration * 1000:.0f} ms ({scenario})", eta_d)
     for name, fig in figures.items():
         fig.savefig(out / name, dpi=110)
         written.append(out / name)
@@ -161,8 +241,8 @@ def write_sweep_outputs(out: Path, scenario: str, results) -> list[Path]:
 def cmd_sweep(args) -> int:
     from tqdm import tqdm
 
-    options = {"t_end": args.t_end, "restrict_xy_in_vertical": args.restrict_xy_in_vertical,
-               **plant_options_from_args(args)}
+    options = {name: getattr(args, name) for name in ("t_end", "restrict_xy_in_vertical") if given(getattr(args, name))}
+    options.update(plant_options_from_args(args))
     variants = ([(c, "paper", "table1") for c in args.controllers] if args.controllers
                 else [parse_variant(v) for v in args.variants])
     if args.gains:  # one gain set (a name or a file, e.g. tturt tune's) for every variant
@@ -171,7 +251,9 @@ def cmd_sweep(args) -> int:
             check_variant(*variant)
     if args.out:
         check_output_folder(args.out, "--out")  # before the runs, not after
-    check_sweep_memory(args.t_end, len(set(variants)) * len(set(args.durations)))
+    t_end = args.t_end if given(args.t_end) or args.scenario in SCENARIOS else \
+        RunSpec.from_scenario(args.scenario).scenario_of().simulation.t_end
+    check_sweep_memory(t_end, len(set(variants)) * len(set(args.durations)))
     executor = None
     if args.scheduler:
         from .runs import connect
@@ -185,10 +267,11 @@ def cmd_sweep(args) -> int:
     wall = time.perf_counter() - start
     records = [r.record() for r in results]
     steps = sum(r.result.rk4_steps for r in results)
-    print(f"Scenario '{args.scenario}': {SCENARIOS[args.scenario].description}")
+    description = SCENARIOS[args.scenario].description if args.scenario in SCENARIOS else "a scenario file"
+    print(f"Scenario '{args.scenario}': {description}" + (f", vehicle {args.vehicle}" if args.vehicle else ""))
     if args.restrict_xy_in_vertical:
         print("Plant: the paper's simplification, x and y held while the thrusters are vertical")
-    print(f"converged = every dimensionless error < 1 over the last {CONVERGENCE_WINDOW:g} s of {args.t_end:g} s\n")
+    print(f"converged = every dimensionless error < 1 over the last {CONVERGENCE_WINDOW:g} s of {t_end:g} s\n")
     print(format_table(records))
     comparison = format_comparison(records)
     if comparison:
@@ -226,30 +309,27 @@ def noise_std(option: str, values) -> list:
 
 
 def plant_options_from_args(args) -> dict:
-    """simulate()'s disturbance and thruster arguments from the shared command-line options."""
+    """simulate()'s disturbance and thruster arguments from the shared command-line
+    options: those given (the others keep the scenario's values)."""
     options = {}
-    if args.cg_offset is not None:
-        options["cg_offset"] = args.cg_offset
-    if args.current is not None:
-        options["current"] = args.current
-    if args.body_wrench is not None:
-        options["body_wrench"] = args.body_wrench
-    if args.max_thrust != math.inf:
-        options["max_thrust"] = args.max_thrust
-    if args.thrust_lag:
-        options["thrust_time_constant"] = args.thrust_lag
-    if args.failed_thrusters:
-        options["failed_thrusters"] = args.failed_thrusters
-    if args.eta_noise is not None:
+    for dest, name in (("cg_offset", "cg_offset"), ("current", "current"), ("body_wrench", "body_wrench"),
+                       ("max_thrust", "max_thrust"), ("thrust_lag", "thrust_time_constant"),
+                       ("failed_thrusters", "failed_thrusters"), ("vehicle", "vehicle")):
+        value = getattr(args, dest, None)
+        if given(value):
+            options[name] = value
+    if given(getattr(args, "eta_noise", None)):
         options["eta_noise_std"] = noise_std("--eta-noise", args.eta_noise)
     return options
 
 
 def add_plant_options(parser: argparse.ArgumentParser) -> None:
     """The disturbance and thruster options, by the same names in simulate and sweep (and tturt-sim)."""
-    parser.add_argument("--max-thrust", type=float, default=math.inf, help="N per thruster (inf: no limit)")
-    parser.add_argument("--thrust-lag", type=float, default=0.0, help="first-order thrust time constant, s")
-    parser.add_argument("--failed-thrusters", "--failed", type=int, nargs="*", default=[], metavar="I",
+    parser.add_argument("--max-thrust", type=float, default=simulate_default("max_thrust"),
+                        help="N per thruster (inf: no limit)")
+    parser.add_argument("--thrust-lag", type=float, default=simulate_default("thrust_time_constant"),
+                        help="first-order thrust time constant, s")
+    parser.add_argument("--failed-thrusters", "--failed", type=int, nargs="*", default=default([]), metavar="I",
                         help="failed thrusters, indices 0..3, e.g. --failed-thrusters 0 2")
     parser.add_argument("--cg-offset", type=float, nargs=3, metavar=("XG", "YG", "ZG"),
                         help="m (default: the scenario's)")
@@ -265,25 +345,38 @@ def _angles_from_degrees(values):
     return [v * DEG if i >= 3 else v for i, v in enumerate(values)]
 
 
-def spec_from_args(args) -> RunSpec:
-    """The run `tturt simulate`'s options describe (or --spec FILE's)."""
-    if args.spec:
-        return RunSpec.load(args.spec)
+def base_spec_options(args) -> dict:
+    """The run's base: a paper scenario's start, set point and options, or a scenario file."""
+    if is_scenario_file(args.scenario):
+        return {"scenario": args.scenario}
     scenario = SCENARIOS[args.scenario]
+    return {"eta0": scenario.eta0, "eta_d": scenario.eta_d, **scenario.options}
+
+
+def spec_from_args(args) -> RunSpec:
+    """The run `tturt simulate`'s options describe: a scenario (a paper one or a file, or
+    --spec FILE's) with the options given on the command line."""
     check_pose("--eta0", args.eta0)
     check_pose("--eta-d", args.eta_d)
-    options = {**scenario.options, **plant_options_from_args(args)}
-    return RunSpec(
-        eta0=scenario.eta0 if args.eta0 is None else _angles_from_degrees(args.eta0),
-        eta_d=scenario.eta_d if args.eta_d is None else _angles_from_degrees(args.eta_d),
-        controller=args.controller, tilt_duration=args.tilt_duration,
-        t_end=args.t_end, control_period=args.control_period, step=args.step,
-        switching_function=args.switching_function,
-        nu_noise_std=0.0 if args.nu_noise is None else noise_std("--nu-noise", args.nu_noise), seed=args.seed,
-        restrict_xy_in_vertical=args.restrict_xy_in_vertical,
-        switching_policy=args.switching_policy, policy_options=_policy_options(args.policy_option) or None,
-        tilt_control=args.tilt_control, controller_failed_thrusters=args.controller_failed,
-        gains=args.gains, **options)
+    options = base_spec_options(args) if not args.spec else {"scenario": args.spec}
+    if args.eta0 is not None:
+        options["eta0"] = _angles_from_degrees(args.eta0)
+    if args.eta_d is not None:
+        options["eta_d"] = _angles_from_degrees(args.eta_d)
+    for dest, name in (("controller", "controller"), ("tilt_duration", "tilt_duration"), ("t_end", "t_end"),
+                       ("control_period", "control_period"), ("step", "step"),
+                       ("switching_function", "switching_function"), ("seed", "seed"),
+                       ("restrict_xy_in_vertical", "restrict_xy_in_vertical"),
+                       ("switching_policy", "switching_policy"), ("tilt_control", "tilt_control"),
+                       ("controller_failed", "controller_failed_thrusters"), ("gains", "gains")):
+        if given(getattr(args, dest)):
+            options[name] = getattr(args, dest)
+    if given(args.nu_noise):
+        options["nu_noise_std"] = noise_std("--nu-noise", args.nu_noise)
+    if args.policy_option:
+        options["policy_options"] = _policy_options(args.policy_option)
+    options.update(plant_options_from_args(args))
+    return RunSpec(**options)
 
 
 LONG_RUN_NOTE = 10.0  #: s of estimated wall time from which simulate says how long it will take
@@ -294,15 +387,17 @@ def _note_long_run(spec, record_every: int = 1) -> None:
     same specification, metrics only), since the core runs it in one call without I/O."""
     from . import _core
 
-    sample = min(2.0, spec.t_end)
-    if spec.t_end <= 10.0 * sample:
+    scenario = spec.scenario_of()
+    t_end, control_period = scenario.simulation.t_end, scenario.controller.control_period
+    sample = min(2.0, t_end)
+    if t_end <= 10.0 * sample:
         return
-    ticks = math.ceil(spec.t_end / spec.control_period - 1e-9)
+    ticks = math.ceil(t_end / control_period - 1e-9)
     if record_every > 0 and math.ceil(ticks / record_every) * _core.RECORD_BYTES_PER_TICK > _core.MAX_RECORD_BYTES:
         return  # the core refuses it at once, with the size it would need
     start = time.perf_counter()
     spec.replace(t_end=sample).run(record_every=0)
-    estimate = (time.perf_counter() - start) * spec.t_end / sample
+    estimate = (time.perf_counter() - start) * t_end / sample
     if estimate >= LONG_RUN_NOTE:
         print(f"tturt simulate: {ticks:,} control ticks, about {estimate:.0f} s (--quiet: no note)",
               file=sys.stderr, flush=True)
@@ -327,9 +422,11 @@ def cmd_simulate(args) -> int:
         with open(args.json, "w") as f:
             json.dump({**spec.to_dict(), **to_json(metrics)}, f, indent=2)
     if args.plot:
-        title = (f"{plots.LABELS[spec.controller]}, {spec.switching_policy} switching, tilting duration "
-                 f"{spec.tilt_duration * 1000:.0f} ms ({'converged' if result.converged else 'not converged'})")
-        fig = plots.run_plot(result, title, spec.eta_d)
+        scenario = spec.scenario_of().to_dict()
+        controller = scenario["controller"]
+        title = (f"{plots.LABELS[controller['law']]}, {controller['policy']['name']} switching, tilting duration "
+                 f"{controller['tilt_duration'] * 1000:.0f} ms ({'converged' if result.converged else 'not converged'})")
+        fig = plots.run_plot(result, title, scenario["eta_d"])
         fig.savefig(args.plot, dpi=110)
         print(f"wrote {args.plot}")
     if not result.converged:
@@ -356,7 +453,8 @@ def _policy_options(items) -> dict:
 
 def add_policy_options(parser: argparse.ArgumentParser) -> None:
     names = ", ".join(SWITCHING_POLICIES)
-    parser.add_argument("--switching-policy", choices=list(SWITCHING_POLICIES), default="paper", metavar="NAME",
+    parser.add_argument("--switching-policy", choices=list(SWITCHING_POLICIES),
+                        default=simulate_default("switching_policy"), metavar="NAME",
                         help=f"when to switch configurations: {names} (default: %(default)s)")
     options = "; ".join(f"{name}: " + (", ".join(o["name"] for o in entry["options"]) or "none")
                         for name, entry in SWITCHING_POLICIES.items())
@@ -365,24 +463,6 @@ def add_policy_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--tilt-control", action="store_true",
                         help="control through B(alpha)^+ while tilting (thrusters that may thrust while rotating)")
     parser.add_argument("--gains", default=None, help="'table1' (default), 'tuned', or a gains JSON file")
-
-
-def sim_args_from_args(args) -> list[str]:
-    """The plant options (simulate's names and units), checked as simulate checks them,
-    as tturt-sim's arguments (the same names; m and degrees)."""
-    options = plant_options_from_args(args)
-    RunSpec.from_scenario(args.scenario, **options)  # bad values: ValueError (exit 2), before any process
-    out: list[str] = []
-    for key, flag in (("cg_offset", "--cg-offset"), ("current", "--current"), ("body_wrench", "--body-wrench"),
-                      ("max_thrust", "--max-thrust"), ("thrust_time_constant", "--thrust-lag")):
-        if key in options:
-            values = options[key] if isinstance(options[key], (list, tuple)) else [options[key]]
-            out += [flag, *[repr(float(v)) for v in values]]
-    if "failed_thrusters" in options:
-        out += ["--failed-thrusters", *[str(int(i)) for i in options["failed_thrusters"]]]
-    if args.eta_noise is not None:
-        out += ["--eta-noise", *[repr(float(v)) for v in args.eta_noise]]
-    return out
 
 
 def cmd_sil(args) -> int:
@@ -394,11 +474,12 @@ def cmd_sil(args) -> int:
         raise ValueError("--plot plots the run's log: give --log FILE too")
     for option, path in (("--log", args.log), ("--json", args.json), ("--plot", args.plot)):
         check_output_file(path, option)
-    options = SilOptions(duration=args.duration, tilt_duration=args.tilt_duration, rate=args.rate,
-                         controller=args.controller, scenario=args.scenario, lcm_url=args.lcm_url,
-                         log=args.log, realtime=not args.no_realtime, switching_policy=args.switching_policy,
-                         extra_sim_args=sim_args_from_args(args))
-    options.validate()
+    options = SilOptions(duration=args.duration, scenario=args.scenario, lcm_url=args.lcm_url, log=args.log,
+                         realtime=not args.no_realtime, switching_policy=args.switching_policy,
+                         plant=plant_options_from_args(args),
+                         **{name: getattr(args, name) for name in ("tilt_duration", "rate", "controller")
+                            if given(getattr(args, name))})
+    options.validate()  # bad values: ValueError (exit 2), before any process
     with tqdm(total=round(args.duration, 1), desc="sil", unit="s", disable=args.quiet, file=sys.stderr,
               bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s") as bar:
         def progress(elapsed):
@@ -485,7 +566,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("sweep", help="controllers and switching policies over tilting durations (Figs 5 and 9)")
-    p.add_argument("--scenario", choices=sorted(SCENARIOS), default="simulation")
+    add_scenario_options(p, "start and set point, or a whole run whose controller, policy and tilt the sweep varies")
     p.add_argument("--durations", type=float, nargs="+", default=list(SWEEP_TILT_DURATIONS),
                    metavar="SECONDS", help="tilting durations, s (default: %(default)s; the paper's: "
                    + " ".join(f"{d:g}" for d in PAPER_TILT_DURATIONS) + ")")
@@ -496,7 +577,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "gains: table1, tuned)")
     p.add_argument("--controllers", nargs="+", choices=sorted(CONTROLLERS),
                    help="shorthand: these controllers with the paper's switching rule (replaces --variants)")
-    p.add_argument("--t-end", type=float, default=60.0, help="simulated time per run, s (default: 60)")
+    p.add_argument("--t-end", type=float, default=simulate_default("t_end"), help="simulated time per run, s")
     p.add_argument("--workers", type=_positive_int, default=min(4, os.cpu_count() or 1),
                    help="parallel runs (default: %(default)s)")
     p.add_argument("--out", metavar="DIR", help="write results.json, results.csv, runs.npz, timing.json and "
@@ -510,33 +591,34 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("simulate", help="one closed-loop run, with a figure")
-    p.add_argument("--scenario", choices=sorted(SCENARIOS), default="simulation",
-                   help="start and set point (and CG offset) of one of the paper's scenarios")
+    add_scenario_options(p, "start and set point (and CG offset), or the whole run")
     p.add_argument("--eta0", type=float, nargs=6, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
                    help="start pose: m and degrees (default: the scenario's)")
     p.add_argument("--eta-d", type=float, nargs=6, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
                    help="set point: m and degrees (default: the scenario's)")
-    p.add_argument("--controller", choices=sorted(CONTROLLERS), default="pdsmc")
-    p.add_argument("--tilt-duration", type=float, default=0.6, help="s (default: 0.6)")
-    p.add_argument("--t-end", type=float, default=60.0, help="s (default: 60)")
-    p.add_argument("--control-period", type=float, default=0.01, help="s (default: 0.01)")
-    p.add_argument("--step", type=float, default=0.001, help="RK4 step, s (default: 0.001)")
-    p.add_argument("--switching-function", choices=sorted(SWITCHING_FUNCTIONS), default="sigmoid")
+    p.add_argument("--controller", choices=sorted(CONTROLLERS), default=simulate_default("controller"))
+    p.add_argument("--tilt-duration", type=float, default=simulate_default("tilt_duration"), help="s")
+    p.add_argument("--t-end", type=float, default=simulate_default("t_end"), help="s")
+    p.add_argument("--control-period", type=float, default=simulate_default("control_period"), help="s")
+    p.add_argument("--step", type=float, default=simulate_default("step"), help="RK4 step, s")
+    p.add_argument("--switching-function", choices=sorted(SWITCHING_FUNCTIONS),
+                   default=simulate_default("switching_function"))
     add_plant_options(p)
-    p.add_argument("--controller-failed", type=int, nargs="*", default=[], metavar="I",
+    p.add_argument("--controller-failed", type=int, nargs="*", default=default([]), metavar="I",
                    help="thrusters the controller knows have failed and leaves out of the allocation, 0..3")
     p.add_argument("--nu-noise", type=float, nargs=2, metavar=("M_S", "DEG_S"),
                    help="sensor noise std on nu: m/s and deg/s (default: none)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=simulate_default("seed"))
     p.add_argument("--quiet", action="store_true", help="no note of the expected time of a long run")
     p.add_argument("--record-every", type=int, default=1, metavar="N",
                    help="keep every Nth control tick's row (0: the metrics alone, no figure); for long runs")
     p.add_argument("--plot", default="tturt_simulate.png", metavar="FILE",
                    help="figure, a file name (a folder is refused; '' for none)")
     p.add_argument("--json", metavar="FILE", help="write the run's options and metrics")
-    p.add_argument("--spec", metavar="FILE", help="run this run specification (JSON, tturt.RunSpec.save); "
-                   "the other run options are then ignored")
-    p.add_argument("--write-spec", metavar="FILE", help="write the run's specification (JSON) before running it")
+    p.add_argument("--spec", metavar="FILE", help="the same as --scenario FILE (a scenario file, or a run "
+                   "specification of tturt 0.1)")
+    p.add_argument("--write-spec", metavar="FILE", help="write the run's scenario file (YAML; .json: JSON) before "
+                   "running it: every parameter of the run, for --scenario, tturt-sim --config, RunSpec.load")
     add_restrict_option(p)
     add_policy_options(p)
     p.set_defaults(func=cmd_simulate)
@@ -546,16 +628,19 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("sil", help="software in the loop: tturt-sim + tturt-controller over LCM")
     p.add_argument("--duration", type=float, default=30.0, help="s of closed loop (default: 30)")
-    p.add_argument("--tilt-duration", type=float, default=0.6, help="s (default: 0.6)")
-    p.add_argument("--rate", type=float, default=100.0, help="controller rate, Hz (default: 100)")
-    p.add_argument("--controller", choices=sorted(CONTROLLERS), default="pdsmc")
+    p.add_argument("--tilt-duration", type=float, default=simulate_default("tilt_duration"),
+                   help="s (default: the scenario's, %(default)s for the paper's)")
+    p.add_argument("--rate", type=float, default=default(100.0),
+                   help="controller rate, Hz (default: %(default)s, or a scenario file's 1 / control_period)")
+    p.add_argument("--controller", choices=sorted(CONTROLLERS), default=simulate_default("controller"),
+                   help="(default: the scenario's, %(default)s for the paper's)")
     p.add_argument("--switching-policy", choices=list(SWITCHING_POLICIES), default=None, metavar="NAME",
                    help=f"tturt-controller's switching policy: {', '.join(SWITCHING_POLICIES)} "
-                        f"(default: the controller's own, {default_switching_policy()})")
-    p.add_argument("--scenario", choices=sorted(SCENARIOS), default="simulation")
+                        f"(default: a scenario file's, else the controller's own, {default_switching_policy()})")
+    add_scenario_options(p, "the run, passed whole to both daemons")
     p.add_argument("--lcm-url", default=None,
-                   help="default: a private URL per run, a random port in 7700-8699, so concurrent runs do "
-                        "not interfere (never the vehicle's port 7667)")
+                   help="default: a private URL per run, a random port in {}-{}, so concurrent runs do "
+                        "not interfere (never the vehicle's port)".format(*_core_names()["sil_ports"]))
     p.add_argument("--log", metavar="FILE", help="record every channel with lcm-logger")
     p.add_argument("--json", metavar="FILE", help="write the run's report")
     p.add_argument("--plot", metavar="FILE", help="with --log: plot the logged run")
@@ -564,10 +649,11 @@ def build_parser() -> argparse.ArgumentParser:
     add_plant_options(p)  # the simulated plant's (tturt-sim's), by simulate's names and units
     p.set_defaults(func=cmd_sil)
 
-    from . import stability_map, tuning
+    from . import config, stability_map, tuning
 
     stability_map.add_parser(sub)
     tuning.add_parser(sub)
+    config.add_parser(sub)
 
     p = sub.add_parser("spy", help="lcm-spy with the TTURT message types (needs a display)")
     p.add_argument("--lcm-url", default=DEFAULT_LCM_URL, help="default: %(default)s")

@@ -12,7 +12,8 @@ from pathlib import Path
 
 import tturt
 
-DEFAULT_LCM_URL = "udpm://239.255.76.67:7667?ttl=0"
+#: The vehicle's LCM URL, from the core's registry of names.
+DEFAULT_LCM_URL = tturt._core.NAMES["vehicle_url"]
 
 
 def executable(name: str) -> Path:

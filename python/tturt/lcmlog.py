@@ -6,10 +6,11 @@ from pathlib import Path
 
 import numpy as np
 
+from . import _core
 from .simulation import SimulationResult, dimensionless_errors
 
-CHANNELS = {"state": "TTURT_STATE", "setpoint": "TTURT_SETPOINT", "thrust": "TTURT_THRUST",
-            "status": "TTURT_STATUS"}
+#: The default LCM channels, from the core's registry of names.
+CHANNELS = dict(_core.NAMES["channels"])
 
 
 @dataclass

@@ -2,7 +2,9 @@
 
 `RunSpec` is one complete, picklable and serialisable description of a run: its fields
 are `tturt.simulate`'s arguments, with the same names, units and defaults (it is built
-from simulate's signature, so the two cannot drift apart). `run_many` runs a list of
+from simulate's signature, so the two cannot drift apart). Its file is a scenario
+(YAML): the same file `tturt simulate --scenario`, sweep, map, sil and `tturt-sim
+--config` read. `run_many` runs a list of
 specs on threads (the core releases the GIL), processes, or a Dask cluster, in the
 specs' order, keeping what finished in an output folder so that an interrupted study
 resumes where it stopped.
@@ -90,28 +92,11 @@ def check_output_folder(path, what: str = "output folder") -> Path:
     return folder
 
 
-def _check_type(name: str, value: Any, default: Any) -> None:
-    """The kind of value a field takes, judged from its default (the values themselves
-    are simulate's to check)."""
-    number = (int, float)
-    if isinstance(default, bool):
-        ok = isinstance(value, bool)
-        kind = "true or false"
-    elif isinstance(default, str):
-        ok = isinstance(value, str) or (name == "gains" and isinstance(value, dict))
-        kind = "a string"
-    elif isinstance(default, number):
-        ok = (isinstance(value, number) and not isinstance(value, bool)) or (
-            name.endswith("_std") and isinstance(value, (list, tuple)))  # noise: one number or six
-        kind = "a number" + (" or a list of 6" if name.endswith("_std") else "")
-    elif isinstance(default, tuple):
-        ok = isinstance(value, (list, tuple))
-        kind = "a list"
-    else:  # None default: a list, a dict or a string, simulate checks which
-        ok = True
-        kind = ""
-    if not ok:
-        raise ValueError(f"{name}: must be {kind}, got {value!r}")
+#: The fields a spec without a scenario always passes to simulate (its defaults are the
+#: paper's simulation scenario, not simulate's required eta0 and eta_d).
+_ALWAYS = ("eta0", "eta_d")
+#: Fields left out of to_dict() while None, so that the keys of older studies stay valid.
+_OMITTED_IF_NONE = ("vehicle", "scenario")
 
 
 class _RunSpecMethods:
@@ -119,29 +104,36 @@ class _RunSpecMethods:
 
         spec = tturt.RunSpec(eta0=[...], eta_d=[...], controller="pdsmc", tilt_duration=0.9, seed=3)
         result = spec.run()            # result.spec is spec
-        spec.save("run.json"); tturt.RunSpec.load("run.json") == spec
+        spec.save("run.yaml"); tturt.RunSpec.load("run.yaml") == spec
+        tturt.RunSpec(scenario="my.yaml", tilt_duration=2.0)   # a scenario file, one value changed
 
-    eta0 and eta_d default to the paper's simulation scenario. Values are checked when the
-    spec is made (ValueError naming the field); sequences are stored as tuples.
+    eta0 and eta_d default to the paper's simulation scenario. With a scenario, the fields
+    given override it and the others keep its values. Values are checked when the spec
+    is made (ValueError naming the field); sequences are stored as tuples, a scenario as
+    its complete mapping (so a spec never depends on a file that may change).
     """
 
     def __post_init__(self):
         for name in _SIGNATURE.parameters:
             object.__setattr__(self, name, _frozen(getattr(self, name)))
-        for name in _SIGNATURE.parameters:
-            value = getattr(self, name)
-            if value is not None or _DEFAULTS[name] is not None:
-                _check_type(name, value, _DEFAULTS[name])
+        object.__setattr__(self, "scenario", _complete_scenario(self.scenario))
         simulation.prepare(**self.kwargs())  # every value checked, nothing run
 
     __hash__ = None  # dict fields (gains, policy_options, model_error) are not hashable
 
+    @property
+    def given(self) -> frozenset:
+        """The fields set explicitly (with a scenario, only these override it)."""
+        return self.__dict__.get("_given", frozenset(_SIGNATURE.parameters))
+
     @classmethod
-    def checked(cls, arguments: dict) -> "RunSpec":
+    def checked(cls, arguments: dict, given: Iterable[str] | None = None) -> "RunSpec":
         """The spec of simulate() arguments that prepare() has already checked."""
         spec = object.__new__(cls)
         for name in _SIGNATURE.parameters:
             object.__setattr__(spec, name, _frozen(arguments.get(name, _DEFAULTS[name])))
+        object.__setattr__(spec, "scenario", _complete_scenario(arguments.get("scenario")))
+        spec.__dict__["_given"] = frozenset(arguments if given is None else given) & frozenset(_SIGNATURE.parameters)
         return spec
 
     @classmethod
@@ -150,19 +142,32 @@ class _RunSpecMethods:
 
     @classmethod
     def from_scenario(cls, scenario: str = "simulation", **overrides) -> "RunSpec":
-        """The paper's scenario `scenario` (start, set point, CG offset) with overrides."""
+        """The paper's scenario `scenario` (start, set point, CG offset), or a scenario
+        file, with overrides."""
+        if scenario not in SCENARIOS and (str(scenario).endswith((".yaml", ".yml", ".json")) or "/" in str(scenario)):
+            return cls(scenario=scenario, **overrides)
         spec = simulation.choice("scenario", scenario, SCENARIOS)
         return cls(**{"eta0": spec.eta0, "eta_d": spec.eta_d, **spec.options, **overrides})
 
     def kwargs(self) -> dict:
-        return {name: getattr(self, name) for name in _SIGNATURE.parameters}
+        """simulate()'s arguments of this run: the fields given (all of them without a
+        scenario, eta0 and eta_d included)."""
+        given = self.given if self.scenario is not None else self.given | set(_ALWAYS)
+        return {name: getattr(self, name) for name in _SIGNATURE.parameters if name in given}
 
     def replace(self, **changes) -> "RunSpec":
-        return dataclasses.replace(self, **changes)
+        """A copy with `changes`: these fields become given, the others stay as they were."""
+        unknown = sorted(set(changes) - set(_SIGNATURE.parameters))
+        if unknown:
+            raise TypeError(f"RunSpec has no field {unknown[0]!r}")
+        return type(self)(**{**self.kwargs(), **changes})
 
     def to_dict(self) -> dict:
-        """JSON-ready: every field, inf as "inf"."""
-        return to_json(self.kwargs())
+        """JSON-ready: the fields (all of them without a scenario; with one, the scenario's
+        mapping and the fields given), inf as "inf"."""
+        names = self.kwargs() if self.scenario is not None else {n: None for n in _SIGNATURE.parameters}
+        out = {name: getattr(self, name) for name in _SIGNATURE.parameters if name in names or name == "scenario"}
+        return to_json({k: v for k, v in out.items() if not (k in _OMITTED_IF_NONE and v is None)})
 
     @classmethod
     def from_dict(cls, data: Any, source: str = "spec") -> "RunSpec":
@@ -184,33 +189,83 @@ class _RunSpecMethods:
         text = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()[:20]
 
+    def scenario_of(self) -> Any:
+        """The whole run as a tturt._core.Scenario (what save writes)."""
+        return simulation.prepare(**self.kwargs()).scenario
+
+    def __eq__(self, other):
+        """Equal runs: the same scenario once every field is applied, however written."""
+        if not isinstance(other, _RunSpecMethods):
+            return NotImplemented
+        return self.to_dict() == other.to_dict() or self.scenario_of() == other.scenario_of()
+
     def save(self, path) -> Path:
+        """The run's scenario file: YAML with every field commented (JSON if the name ends
+        in .json). `RunSpec.load`, `tturt simulate --scenario` and `tturt-sim --config`
+        read it."""
         path = Path(path)
-        document = {"schema_version": SCHEMA_VERSION, "kind": "tturt.RunSpec", **self.to_dict()}
+        scenario = self.scenario_of()
+        if path.suffix == ".json":
+            text = json.dumps(to_json(scenario.to_dict()), indent=2) + "\n"
+        else:
+            text = scenario.to_yaml(SCENARIO_HEADER)
         try:
-            path.write_text(json.dumps(document, indent=2) + "\n")
+            path.write_text(text)
         except OSError as exc:
             raise ValueError(f"cannot write {path}: {exc.strerror or exc}") from None
         return path
 
     @classmethod
     def load(cls, path) -> "RunSpec":
+        """A scenario file (YAML or JSON), or a run specification of tturt 0.1 (JSON of
+        simulate's arguments)."""
         path = Path(path)
-        data = simulation.read_json(path)
-        if isinstance(data, dict) and data.get("schema_version", SCHEMA_VERSION) != SCHEMA_VERSION:
-            raise ValueError(f"{path}: schema_version {data['schema_version']!r} is not {SCHEMA_VERSION}")
-        return cls.from_dict(data, str(path))
+        text = _core.read_yaml_file(str(path))
+        try:
+            data = json.loads(text)
+        except ValueError:
+            data = None
+        if isinstance(data, dict) and (data.get("kind") == "tturt.RunSpec" or isinstance(data.get("controller"), str)
+                                       or set(data) - _SCENARIO_KEYS):
+            if data.get("schema_version", SCHEMA_VERSION) != SCHEMA_VERSION:
+                raise ValueError(f"{path}: schema_version {data['schema_version']!r} is not {SCHEMA_VERSION}")
+            return cls.from_dict(data, str(path))
+        return cls(scenario=simulation.load_scenario(path))
 
     def run(self, **options) -> simulation.SimulationResult:
         """tturt.simulate of this spec; the result carries it (result.spec)."""
         return simulation.simulate(**self.kwargs(), **options)
 
 
+#: The top-level keys of a scenario file.
+_SCENARIO_KEYS = frozenset(_core.Scenario().to_dict())
+SCENARIO_HEADER = ("tturt scenario: one closed-loop run, every field (units and meanings in the comments,\n"
+                   "docs/parameters.md). Read by tturt simulate/sweep/map/sil --scenario, tturt-sim --config\n"
+                   "and tturt.RunSpec.load; a missing key keeps its default.")
+
+
+def _complete_scenario(scenario: Any) -> dict | None:
+    """A scenario (file, mapping or _core.Scenario) as its complete, frozen mapping."""
+    if scenario is None or isinstance(scenario, dict) and set(scenario) == _SCENARIO_KEYS and all(
+            isinstance(scenario[k], dict) for k in ("plant", "controller", "simulation")):
+        return scenario
+    return _frozen(simulation.load_scenario(scenario).to_dict())
+
+
+def _spec_init(original):
+    def __init__(self, **kwargs):
+        self.__dict__["_given"] = frozenset(kwargs)
+        original(self, **kwargs)
+    __init__.__doc__ = original.__doc__
+    return __init__
+
+
 # The fields are simulate()'s arguments, read from its signature: one description.
 RunSpec = dataclasses.make_dataclass(
     "RunSpec", [(name, Any, dataclasses.field(default=_DEFAULTS[name])) for name in _SIGNATURE.parameters],
-    bases=(_RunSpecMethods,), frozen=True, eq=True, namespace={"__module__": __name__})
+    bases=(_RunSpecMethods,), frozen=True, eq=False, namespace={"__module__": __name__})
 RunSpec.__doc__ = _RunSpecMethods.__doc__
+RunSpec.__init__ = _spec_init(RunSpec.__init__)
 
 
 # --- batches ------------------------------------------------------------------------

@@ -5,7 +5,6 @@ order that leaves the thrusters off, however the run ends.
 """
 from __future__ import annotations
 
-import math
 
 import contextlib
 import dataclasses
@@ -25,15 +24,15 @@ import numpy as np
 from .daemons import executable
 from .lcmlog import CHANNELS
 from .scenarios import SCENARIOS
-from .simulation import (CONTROLLERS, SWITCHING_POLICIES, SimulationResult, as_duration, choice,
+from .simulation import (NAMES, CONTROLLERS, SWITCHING_POLICIES, SimulationResult, as_duration, choice,
                          dimensionless_errors)
 
 #: The SIL's own port: never the vehicle's bus (7667), so a SIL started on the vehicle
 #: computer cannot feed simulated states to the real controller or thrusters.
-SIL_LCM_URL = "udpm://239.255.76.67:7668?ttl=0"
+SIL_LCM_URL = NAMES["simulator_url"]
 #: Each SIL run without an explicit URL takes a port of its own from this range,
 #: so concurrent runs on one host do not share a bus.
-SIL_PORTS = range(7700, 8700)
+SIL_PORTS = range(NAMES["sil_ports"][0], NAMES["sil_ports"][1] + 1)
 
 
 def private_sil_url() -> str:
@@ -65,30 +64,92 @@ class SilError(RuntimeError):
 @dataclass
 class SilOptions:
     duration: float = 30.0  #: s of closed loop after the set point is first sent
-    tilt_duration: float = 0.6  #: s (controller and simulated servo)
-    rate: float = 100.0  #: Hz, controller loop
-    controller: str = "pdsmc"
+    #: s, controller and simulated servo; None: the scenario's (0.6 for the paper's)
+    tilt_duration: float | None = None
+    #: Hz, controller loop; None: 100, or 1 / control_period of a scenario file
+    rate: float | None = None
+    controller: str | None = None  #: the control law; None: the scenario's (pdsmc)
     #: a name of tturt.SWITCHING_POLICIES, given to tturt-controller as --switching-policy;
-    #: None: the controller's default (see default_switching_policy())
+    #: None: a scenario file's, else the controller's default (see default_switching_policy())
     switching_policy: str | None = None
+    #: one of the paper's scenarios, or a scenario file: the whole scenario goes to both
+    #: daemons (tturt-sim --config, tturt-controller --config)
     scenario: str = "simulation"
     #: None: a private URL per run (private_sil_url()); never the vehicle's bus (7667)
     lcm_url: str | None = None
     log: str | None = None  #: lcm-logger output file
-    sensor_rate: float = 100.0  #: Hz, tturt-sim state messages
+    sensor_rate: float | None = None  #: Hz, tturt-sim state messages; None: the scenario's (100)
     realtime: bool = True  #: let tturt-controller ask for SCHED_FIFO
-    extra_sim_args: list = field(default_factory=list)
-    extra_controller_args: list = field(default_factory=list)
+    #: simulate()'s plant arguments (vehicle, cg_offset, current, body_wrench, max_thrust,
+    #: thrust_time_constant, failed_thrusters, eta_noise_std, ...) over the scenario's
+    plant: dict = field(default_factory=dict)
 
     def validate(self) -> None:
         as_duration("duration", self.duration, positive=True)
-        as_duration("tilt_duration", self.tilt_duration)
-        if not (1.0 <= float(self.rate) <= 2000.0):
+        if self.tilt_duration is not None:
+            as_duration("tilt_duration", self.tilt_duration)
+        if self.rate is not None and not (1.0 <= float(self.rate) <= 2000.0):
             raise ValueError(f"rate must be in [1, 2000] Hz, got {self.rate!r}")
-        choice("controller", self.controller, CONTROLLERS)
+        if self.controller is not None:
+            choice("controller", self.controller, CONTROLLERS)
         if self.switching_policy is not None:
             choice("switching_policy", self.switching_policy, SWITCHING_POLICIES)
-        choice("scenario", self.scenario, SCENARIOS)
+        if self.sensor_rate is not None:
+            as_duration("sensor_rate", self.sensor_rate, positive=True)
+        self.scenario_files()  # every value checked, before any process starts
+
+    def spec(self):
+        """The run as a tturt.RunSpec: the scenario with these options over it."""
+        from .runs import RunSpec
+
+        options = dict(self.plant)
+        if self.tilt_duration is not None:
+            options["tilt_duration"] = self.tilt_duration
+        if self.controller is not None:
+            options["controller"] = self.controller
+        if self.switching_policy is not None:
+            options["switching_policy"] = self.switching_policy
+        if self.scenario in SCENARIOS:
+            paper = SCENARIOS[self.scenario]
+            return RunSpec(eta0=paper.eta0, eta_d=paper.eta_d, **{**paper.options, **options})
+        return RunSpec(scenario=self.scenario, **options)
+
+    def scenario_files(self) -> tuple[str, str, dict]:
+        """The two daemons' files, as text: tturt-sim's scenario and tturt-controller's
+        configuration, both from the one scenario; and what the report says of them."""
+        from . import _node
+
+        scenario = self.spec().scenario_of()
+        if self.sensor_rate is not None:
+            scenario.sensors.rate = float(self.sensor_rate)
+        config = _node.default_controller_config()
+        config.model = scenario.vehicle
+        if self.scenario in SCENARIOS:  # the paper's: the daemon's own controller, these options over it
+            controller = config.controller
+            law = scenario.controller.law
+            controller.law, controller.tilt_duration = law, scenario.controller.tilt_duration
+            if self.switching_policy is not None:
+                controller.policy = scenario.controller.policy
+            if "max_thrust" in self.plant:
+                controller.max_thrust = scenario.controller.max_thrust
+            config.controller = controller
+            config.rate = 100.0 if self.rate is None else float(self.rate)
+        else:  # a scenario file says what the controller is
+            config.controller = scenario.controller
+            config.spread_ticks_from_rate = True
+            config.rate = 1.0 / scenario.controller.control_period if self.rate is None else float(self.rate)
+        config.validate()
+        summary = {"controller": _name(config.controller.law, CONTROLLERS),
+                   "switching_policy": config.switching_policy, "tilt_duration": config.controller.tilt_duration,
+                   "rate": config.rate, "eta_d": list(scenario.eta_d), "vehicle": scenario.vehicle.to_dict()}
+        return scenario.to_yaml(SIL_HEADER), _node.format_controller_config(config), summary
+
+
+SIL_HEADER = "The scenario of a tturt sil run (tturt-sim --config)."
+
+
+def _name(value, names: dict) -> str:
+    return next(name for name, v in names.items() if v == value)
 
 
 def default_switching_policy() -> str:
@@ -177,8 +238,8 @@ def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = N
     options.validate()
     if options.lcm_url is None:
         options = dataclasses.replace(options, lcm_url=private_sil_url())
-    scenario = SCENARIOS[options.scenario]
-    eta_d = np.asarray(scenario.eta_d, dtype=float)
+    scenario_text, config_text, summary = options.scenario_files()
+    eta_d = np.asarray(summary["eta_d"], dtype=float)
     try:
         programs = {name: str(executable(name)) for name in ("tturt-sim", "tturt-controller", "lcm-logger")}
     except FileNotFoundError as exc:
@@ -243,24 +304,18 @@ def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = N
                 processes["lcm-logger"] = _Process("lcm-logger", [
                     programs["lcm-logger"], "-f", "-q", f"--lcm-url={options.lcm_url}",
                     str(Path(options.log).resolve())], folder, death_signal=signal.SIGINT)
-            sim_args = [programs["tturt-sim"], "--lcm-url", options.lcm_url, "--quiet", "--stop-with-parent",
-                        "--tilt-duration", repr(float(options.tilt_duration)),
-                        "--sensor-rate", repr(float(options.sensor_rate)),
-                        "--eta0", *[repr(float(v) if i < 3 else math.degrees(float(v)))  # m and degrees
-                                    for i, v in enumerate(scenario.eta0)]]
-            if "cg_offset" in scenario.options:
-                sim_args += ["--cg-offset", *[repr(float(v)) for v in scenario.options["cg_offset"]]]
-            processes["tturt-sim"] = _Process("tturt-sim", sim_args + list(options.extra_sim_args), folder)
-            controller_args = [programs["tturt-controller"], "--lcm-url", options.lcm_url, "--quiet",
-                               "--stop-with-parent",
-                               "--rate", repr(float(options.rate)), "--controller", options.controller,
-                               "--tilt-duration", repr(float(options.tilt_duration))]
-            if options.switching_policy is not None:
-                controller_args += ["--switching-policy", options.switching_policy]
+            # One scenario for both daemons: the plant's parts to tturt-sim, the vehicle
+            # and the controller to tturt-controller.
+            (folder / "scenario.yaml").write_text(scenario_text)
+            (folder / "controller.yaml").write_text(config_text)
+            sim_args = [programs["tturt-sim"], "--config", str(folder / "scenario.yaml"), "--lcm-url",
+                        options.lcm_url, "--quiet", "--stop-with-parent"]
+            processes["tturt-sim"] = _Process("tturt-sim", sim_args, folder)
+            controller_args = [programs["tturt-controller"], "--config", str(folder / "controller.yaml"),
+                               "--lcm-url", options.lcm_url, "--quiet", "--stop-with-parent"]
             if not options.realtime:
                 controller_args.append("--no-realtime")
-            processes["tturt-controller"] = _Process(
-                "tturt-controller", controller_args + list(options.extra_controller_args), folder)
+            processes["tturt-controller"] = _Process("tturt-controller", controller_args, folder)
 
             # Both daemons up: states flowing and the controller's status heard.
             deadline = time.monotonic() + STARTUP_TIMEOUT
@@ -295,10 +350,10 @@ def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = N
         finally:
             for subscription in subscriptions:
                 lc.unsubscribe(subscription)
-    return _report(options, eta_d, start, states, counts, last, codes)
+    return _report(options, summary, eta_d, start, states, counts, last, codes)
 
 
-def _report(options, eta_d, start, states, counts, last, codes) -> dict:
+def _report(options, summary, eta_d, start, states, counts, last, codes) -> dict:
     end = start + options.duration  # not the states heard after the controller stopped
     controlled = [(t - start, eta, nu) for t, eta, nu in states if start <= t <= end]
     t = np.array([row[0] for row in controlled])
@@ -313,10 +368,12 @@ def _report(options, eta_d, start, states, counts, last, codes) -> dict:
     status, thrust = last["status"], last["thrust"]
     return {
         "scenario": options.scenario,
-        "controller": options.controller,
-        "switching_policy": options.switching_policy or default_switching_policy(),
-        "tilt_duration": options.tilt_duration,
-        "rate": options.rate,
+        "controller": summary["controller"],
+        "switching_policy": summary["switching_policy"],
+        "tilt_duration": summary["tilt_duration"],
+        "rate": summary["rate"],
+        "plant": dict(options.plant),
+        "vehicle": summary["vehicle"],
         "duration": options.duration,
         "lcm_url": options.lcm_url,
         "converged": result.converged,

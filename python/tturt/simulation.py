@@ -16,12 +16,10 @@ import numpy as np
 
 from . import _core
 
-CONTROLLERS = {"pd": _core.ControlLaw.PD, "pdsmc": _core.ControlLaw.PDSMC}
-SWITCHING_FUNCTIONS = {
-    "sigmoid": _core.SwitchingFunction.SIGMOID,
-    "sign": _core.SwitchingFunction.SIGN,
-    "saturation": _core.SwitchingFunction.SATURATION,
-}
+#: The names every tool uses, from the core's one registry (names.hpp).
+NAMES = _core.NAMES
+CONTROLLERS = {name: _core.ControlLaw(value) for name, value in NAMES["control_laws"].items()}
+SWITCHING_FUNCTIONS = {name: _core.SwitchingFunction(value) for name, value in NAMES["switching_functions"].items()}
 #: The switching policies of the core's registry, by name, and their options' defaults.
 SWITCHING_POLICIES = {entry["name"]: entry for entry in _core.switching_policies()}
 #: A run has converged when every dimensionless error stays below this ...
@@ -85,11 +83,13 @@ def choice(name: str, value: str, options: Mapping[str, Any]) -> Any:
     return options[value]
 
 
-def make_policy(name: str, options: Mapping[str, float] | None) -> _core.PolicyParams:
+def make_policy(name: str, options: Mapping[str, float] | None,
+                base: _core.PolicyParams | None = None) -> _core.PolicyParams:
     """The core's PolicyParams for the policy `name` with `options` (its documented
-    parameters, see SWITCHING_POLICIES); ValueError naming a wrong key or value."""
+    parameters, see SWITCHING_POLICIES) over `base`'s values (default: the registry's
+    defaults); ValueError naming a wrong key or value."""
     entry = choice("switching_policy", name, SWITCHING_POLICIES)
-    policy = _core.PolicyParams()
+    policy = _core.PolicyParams() if base is None else _core.PolicyParams(base)
     policy.kind = entry["kind"]
     if options is None:
         return policy
@@ -116,25 +116,6 @@ def thruster_set(name: str, indices: Any) -> list[bool]:
             raise ValueError(f"{name} must hold indices 0..3, got {index!r}")
         flags[int(index)] = True
     return flags
-
-
-def scaled_vehicle(vehicle: _core.VehicleParams, model_error: Mapping[str, Sequence[float]] | None) -> _core.VehicleParams:
-    """`vehicle` with its M and D diagonals scaled by model_error["mass"], ["damping"]."""
-    if model_error is None:
-        return vehicle
-    if not isinstance(model_error, Mapping):
-        raise ValueError(f"model_error must be a dict with 'mass' and/or 'damping', got {model_error!r}")
-    for key, value in model_error.items():
-        if key not in ("mass", "damping"):
-            raise ValueError(f"model_error has unknown key {key!r}; use 'mass' and 'damping' (6 factors each)")
-        factors = as_vector(f"model_error[{key!r}]", value)
-        if np.any(factors <= 0.0):
-            raise ValueError(f"model_error[{key!r}] factors must be > 0, got {factors.tolist()}")
-        if key == "mass":
-            vehicle.mass = np.asarray(vehicle.mass) * factors
-        else:
-            vehicle.quadratic_damping = np.asarray(vehicle.quadratic_damping) * factors
-    return vehicle
 
 
 def random_starts(count: int, seed: int, *, position: float = 0.5, angle: float = math.radians(30.0)) -> list:
@@ -188,9 +169,11 @@ def load_gains(source: str) -> dict:
     return data
 
 
-def make_gains(gains: Mapping[str, Sequence[float]] | _core.Gains | str | None) -> _core.Gains:
+def make_gains(gains: Mapping[str, Sequence[float]] | _core.Gains | str | None,
+               base: _core.Gains | None = None) -> _core.Gains:
     """Gains from "table1", "tuned", a JSON file, or a mapping of kp, kd, p, lambda, a
-    (each 6 values, eta order [x, y, z, roll, pitch, yaw]); missing entries keep Table 1's."""
+    (each 6 values, eta order [x, y, z, roll, pitch, yaw]); missing entries keep `base`'s
+    (default: Table 1's)."""
     if gains is None or (isinstance(gains, str) and gains == "table1"):
         return _core.Gains.table1()
     if isinstance(gains, _core.Gains):
@@ -199,7 +182,7 @@ def make_gains(gains: Mapping[str, Sequence[float]] | _core.Gains | str | None) 
         gains = load_gains(gains)
     if not isinstance(gains, Mapping):
         raise ValueError(f"gains must be 'table1', 'tuned', a JSON file or a mapping, got {gains!r}")
-    result = _core.Gains.table1()
+    result = _core.Gains.table1() if base is None else _core.Gains(base)
     for key, value in gains.items():
         attribute = {"lambda": "lambda_"}.get(key, key)
         if attribute not in ("kp", "kd", "p", "lambda_", "a"):
@@ -286,8 +269,8 @@ class SimulationResult:
 
 
 def simulate(
-    eta0: Sequence[float],
-    eta_d: Sequence[float],
+    eta0: Sequence[float] | None = None,
+    eta_d: Sequence[float] | None = None,
     *,
     controller: str = "pdsmc",
     tilt_duration: float = 0.6,
@@ -314,24 +297,28 @@ def simulate(
     model_error: Mapping[str, Sequence[float]] | None = None,
     controller_failed_thrusters: Sequence[int] = (),
     max_tilt_error: float = math.radians(5.0),
+    vehicle: str | Mapping[str, Any] | _core.VehicleParams | None = None,
+    scenario: str | Mapping[str, Any] | _core.Scenario | None = None,
     record_every: int = 1,
 ) -> SimulationResult:
     """Simulate the switching controller from rest at `eta0` to the set point `eta_d`.
 
-    eta0, eta_d: [x, y, z, phi, theta, psi] in m and rad (earth frame, NED).
+    eta0, eta_d: [x, y, z, phi, theta, psi] in m and rad (earth frame, NED); required
+    unless a scenario gives them.
     controller: "pd" or "pdsmc". tilt_duration: T_tilt, s, the time of a full tilt
     (thrust off meanwhile). t_end: s, a whole number of control periods.
     control_period: s. step: RK4 step, s, dividing control_period.
     switching_function: "sigmoid" (paper), "sign" or "saturation".
     gains: "table1" (default), "tuned" (retuned on the closed loop, tools/tune_gains.py),
-    a JSON file, or kp, kd, p, lambda, a per DOF in eta order.
+    a JSON or YAML file, or kp, kd, p, lambda, a per DOF in eta order.
     accel_fraction: share of T_tilt spent accelerating (and decelerating).
     servo_tilt_duration: the plant servo's T_tilt if it differs from what the
     controller assumes (default: tilt_duration).
     max_thrust: N per thruster (direction-keeping scaling). thrust_time_constant:
     first-order lag, s. failed_thrusters: indices 0..3 giving no thrust.
-    cg_offset: r_g, m (restoring moments). body_wrench: constant body-frame
-    disturbance, N and N m. current: constant earth-frame current, m/s.
+    cg_offset: r_g, m (restoring moments), the vehicle's (the controller's model has it too).
+    body_wrench: constant body-frame disturbance, N and N m. current: constant earth-frame
+    current, m/s.
     eta_noise_std, nu_noise_std: Gaussian sensor noise seen by the controller.
     restrict_xy_in_vertical: the paper's simplification, x and y frozen (u = v = 0)
     while the thrusters are commanded vertical; off by default (full 6-DOF model).
@@ -343,16 +330,123 @@ def simulate(
     while the controller keeps the nominal model. controller_failed_thrusters: indices
     the controller's allocator leaves out (the plant's failures are failed_thrusters).
     max_tilt_error: rad, the output stage's tilt gate. max_thrust also limits the output
-    stage, exactly as in the daemon. record_every: keep every Nth tick's row (0: none,
-    the metrics only); the metrics always use every tick.
+    stage, exactly as in the daemon.
+    vehicle: the vehicle, controller's model and plant alike: "tturt" (the paper's, the
+    default), another shipped one ("tturt-long", see VEHICLES), a YAML file, a mapping of
+    its fields, or a _core.VehicleParams.
+    scenario: a scenario file (YAML, or JSON: what RunSpec.save writes), its mapping, or a
+    _core.Scenario: the run's base. The arguments given besides it override its values;
+    those not given keep them.
+    record_every: keep every Nth tick's row (0: none, the metrics only); the metrics
+    always use every tick.
 
     Raises ValueError for any bad argument, naming it. The result carries the run's
     specification (`result.spec`, a tturt.RunSpec) from which it can be rerun exactly.
     """
-    args = dict(locals())
-    prepared = _prepare(args)
-    log = _core.simulate(*prepared.core_args)
-    return _result(log, prepared)
+    return _run(_prepare(_given(locals(), _SIMULATE_GIVEN.get())))
+
+
+#: The arguments a caller passed explicitly (simulate's public wrapper sets it): with a
+#: scenario as the base, only these override it.
+import contextvars as _contextvars  # noqa: E402
+
+_SIMULATE_GIVEN: "_contextvars.ContextVar[frozenset | None]" = _contextvars.ContextVar("given", default=None)
+
+
+def _given(arguments: dict, given: frozenset | None) -> tuple[dict, frozenset]:
+    given = frozenset(arguments) if given is None else given
+    return arguments, given
+
+
+def _explicit(function):
+    """simulate as callers see it: the same signature, and it knows which arguments were
+    passed (so that a scenario's values stand where an argument was not given)."""
+    import inspect
+
+    signature = inspect.signature(function)
+
+    @functools.wraps(function)
+    def wrapper(*args, **kwargs):
+        bound = signature.bind(*args, **kwargs)
+        token = _SIMULATE_GIVEN.set(frozenset(bound.arguments))
+        try:
+            return function(*args, **kwargs)
+        finally:
+            _SIMULATE_GIVEN.reset(token)
+
+    return wrapper
+
+
+simulate = _explicit(simulate)
+
+#: The vehicles shipped with the package, by name: vehicles/<name>.yaml.
+VEHICLES_DIR = __import__("pathlib").Path(__file__).with_name("vehicles")
+VEHICLES = tuple(sorted(p.stem for p in VEHICLES_DIR.glob("*.yaml")))
+#: Where bare names in parameter files are looked up (`vehicle: tturt-long`).
+SEARCH_DIRS = [str(VEHICLES_DIR)]
+
+
+def load_vehicle(source: Any, name: str = "vehicle") -> _core.VehicleParams:
+    """A vehicle from a shipped name, a YAML file, a mapping of its fields, or itself;
+    checked (ValueError naming `name`, the file and the field)."""
+    from pathlib import Path
+
+    if isinstance(source, _core.VehicleParams):
+        vehicle = source
+    elif isinstance(source, (str, Path)):
+        text = str(source)
+        if text in VEHICLES:
+            vehicle = _core.VehicleParams.from_file(str(VEHICLES_DIR / f"{text}.yaml"))
+        elif "/" not in text and not Path(text).suffix:
+            raise ValueError(f"{name}: no shipped vehicle {text!r}; choose one of {list(VEHICLES)} or give a YAML file")
+        else:
+            try:
+                vehicle = _core.VehicleParams.from_file(text, SEARCH_DIRS)
+            except ValueError as exc:
+                raise ValueError(f"{name}: {exc}") from None
+    elif isinstance(source, Mapping):
+        vehicle = _core.VehicleParams.from_yaml(_json_text(source), name)
+    else:
+        raise ValueError(f"{name} must be a vehicle name {list(VEHICLES)}, a YAML file or a mapping, got {source!r}")
+    try:
+        vehicle.validate()
+    except ValueError as exc:
+        raise ValueError(f"{name}.{exc}") from None
+    return vehicle
+
+
+def _json_text(mapping: Mapping) -> str:
+    """A mapping as JSON text, which the C++ YAML reader takes (inf as "inf")."""
+    import json
+
+    from .runs import to_json
+
+    def plain(value):
+        if isinstance(value, np.ndarray):
+            return value.tolist()
+        if isinstance(value, Mapping):
+            return {str(k): plain(v) for k, v in value.items()}
+        if isinstance(value, (list, tuple)):
+            return [plain(v) for v in value]
+        return value
+
+    return json.dumps(to_json(plain(mapping)))
+
+
+def load_scenario(source: Any) -> _core.Scenario:
+    """A scenario from a YAML/JSON file, a mapping, or itself; validated (ValueError naming
+    the file, the line and the field)."""
+    from pathlib import Path
+
+    if isinstance(source, _core.Scenario):
+        return source
+    if isinstance(source, (str, Path)):
+        path = Path(source)
+        text = _core.read_yaml_file(str(path))
+        return _core.load_scenario(text, str(path), SEARCH_DIRS, str(path.parent))
+    if isinstance(source, Mapping):
+        return _core.load_scenario(_json_text(source), "scenario", SEARCH_DIRS)
+    raise ValueError(f"scenario must be a scenario file, a mapping or a tturt._core.Scenario, got {source!r}")
 
 
 @dataclass(frozen=True)
@@ -362,6 +456,8 @@ class Prepared:
     core_args: tuple  #: (plant, controller, eta0, eta_d, sim) for _core.simulate
     control_period: float
     args: dict  #: the arguments as given
+    given: frozenset = frozenset()  #: the names of the arguments given explicitly
+    scenario: Any = None  #: the whole run as a _core.Scenario
 
 
 def prepare(**kwargs) -> Prepared:
@@ -370,97 +466,207 @@ def prepare(**kwargs) -> Prepared:
     import inspect
 
     bound = inspect.signature(simulate).bind(**kwargs)
+    given = frozenset(bound.arguments)
     bound.apply_defaults()
-    return _prepare(dict(bound.arguments))
+    return _prepare((dict(bound.arguments), given))
 
 
-def _prepare(a: dict) -> Prepared:
-    eta0, eta_d, controller, tilt_duration, t_end = a["eta0"], a["eta_d"], a["controller"], a["tilt_duration"], a["t_end"]
-    control_period, step, switching_function, gains = a["control_period"], a["step"], a["switching_function"], a["gains"]
-    accel_fraction, servo_tilt_duration, max_thrust = a["accel_fraction"], a["servo_tilt_duration"], a["max_thrust"]
-    thrust_time_constant, failed_thrusters, cg_offset = a["thrust_time_constant"], a["failed_thrusters"], a["cg_offset"]
-    body_wrench, current, eta_noise_std, nu_noise_std = a["body_wrench"], a["current"], a["eta_noise_std"], a["nu_noise_std"]
-    seed, restrict_xy_in_vertical, switching_policy = a["seed"], a["restrict_xy_in_vertical"], a["switching_policy"]
-    policy_options, tilt_control, model_error = a["policy_options"], a["tilt_control"], a["model_error"]
-    controller_failed_thrusters, max_tilt_error = a["controller_failed_thrusters"], a["max_tilt_error"]
-    eta0_v = as_vector("eta0", eta0)
-    eta_d_v = as_vector("eta_d", eta_d)
-    law = choice("controller", controller, CONTROLLERS)
-    kind = choice("switching_function", switching_function, SWITCHING_FUNCTIONS)
-    tilt_duration = as_duration("tilt_duration", tilt_duration)
-    t_end = as_duration("t_end", t_end, positive=True)
-    control_period = as_duration("control_period", control_period, positive=True)
-    step = as_duration("step", step, positive=True)
-    servo_tilt = tilt_duration if servo_tilt_duration is None else as_duration(
-        "servo_tilt_duration", servo_tilt_duration)
+def _run(prepared: Prepared) -> SimulationResult:
+    log = _core.simulate(*prepared.core_args)
+    return _result(log, prepared)
 
-    # The controller keeps the nominal vehicle; the plant has the CG offset and model error.
-    model = _core.VehicleParams()
-    vehicle = _core.VehicleParams()
-    if cg_offset is not None:
-        vehicle.cg_offset = as_vector("cg_offset", cg_offset, 3)
-    vehicle = scaled_vehicle(vehicle, model_error)
-    max_thrust = as_number("max_thrust", max_thrust)
 
-    params = _core.ControllerParams()
-    params.law = law
-    params.switching_function = kind
-    params.gains = make_gains(gains)
-    params.tilt_duration = tilt_duration
-    params.control_period = control_period
-    params.policy = make_policy(switching_policy, policy_options)
-    params.tilt_control = bool(tilt_control)
-    params.failed_thrusters = thruster_set("controller_failed_thrusters", controller_failed_thrusters)
-    params.max_thrust = max_thrust
-    params.max_tilt_error = as_number("max_tilt_error", max_tilt_error)
-    control = _core.SwitchingController(params, model)
+def _set_gains(sc, value):
+    sc.controller.gains = make_gains(value, sc.controller.gains)
 
-    plant = _core.PlantParams()
-    plant.vehicle = vehicle
-    plant.restrict_xy_in_vertical = bool(restrict_xy_in_vertical)
-    plant.servo.tilt_duration = servo_tilt
-    plant.servo.accel_fraction = as_number("accel_fraction", accel_fraction)
-    plant.thrusters.max_thrust = max_thrust
-    thrust_lag = as_number("thrust_time_constant", thrust_time_constant)
-    if not (math.isfinite(thrust_lag) and thrust_lag >= 0.0):  # checked here: the core's field is time_constant
-        raise ValueError(f"thrust_time_constant must be a finite number >= 0, got {shortest(thrust_lag)}")
-    plant.thrusters.time_constant = thrust_lag
-    plant.thrusters.failed = thruster_set("failed_thrusters", failed_thrusters)
-    if body_wrench is not None:
-        plant.disturbance.body_wrench = as_vector("body_wrench", body_wrench)
-    if current is not None:
-        plant.disturbance.current_ned = as_vector("current", current, 3)
 
-    sim = _core.SimulationParams()
-    sim.t_end = t_end
-    sim.step = step
-    for name, value in (("eta_noise_std", eta_noise_std), ("nu_noise_std", nu_noise_std)):
+def _set_noise(name):
+    def apply(sc, value):
         try:
             std = as_vector(name, np.broadcast_to(np.asarray(value, dtype=float), 6))
         except (TypeError, ValueError) as exc:
             raise ValueError(f"{name} must be finite: one number or 6, got {value!r}") from exc
         if np.any(std < 0.0):
             raise ValueError(f"{name} must be >= 0, got {np.asarray(value).tolist()}")
-        setattr(sim.noise, name.split("_noise")[0] + "_std", std)
-    sim.noise.seed = as_seed(seed)
+        setattr(sc.simulation.noise, name.split("_noise")[0] + "_std", std)
+    return apply
 
-    record_every = a["record_every"]
-    if isinstance(record_every, bool) or not isinstance(record_every, (int, np.integer)) or record_every < 0:
-        raise ValueError(f"record_every must be a whole number >= 0 (0: metrics only), got {record_every!r}")
-    sim.record_every = int(record_every)
-    sim.convergence_window = CONVERGENCE_WINDOW  # the Python constants stay the one source
-    sim.allowable_dimless = ALLOWABLE_DIMLESS
-    return Prepared((plant, control, eta0_v, eta_d_v, sim), control_period, a)
+
+def _set_model_error(sc, value):
+    if value is None:
+        sc.model_error = _core.ModelError()
+        return
+    if not isinstance(value, Mapping):
+        raise ValueError(f"model_error must be a dict with 'mass' and/or 'damping', got {value!r}")
+    error = _core.ModelError()
+    for key, factors in value.items():
+        if key not in ("mass", "damping"):
+            raise ValueError(f"model_error has unknown key {key!r}; use 'mass' and 'damping' (6 factors each)")
+        factors = as_vector(f"model_error[{key!r}]", factors)
+        if np.any(factors <= 0.0):
+            raise ValueError(f"model_error[{key!r}] factors must be > 0, got {factors.tolist()}")
+        setattr(error, key, factors)
+    sc.model_error = error
+
+
+def _set_thrust_lag(sc, value):
+    lag = as_number("thrust_time_constant", value)
+    if not (math.isfinite(lag) and lag >= 0.0):  # checked here: the core's field is time_constant
+        raise ValueError(f"thrust_time_constant must be a finite number >= 0, got {shortest(lag)}")
+    sc.plant.thrusters.time_constant = lag
+
+
+def _set_max_thrust(sc, value):
+    value = as_number("max_thrust", value)
+    sc.plant.thrusters.max_thrust = value  # the thrusters and the output stage alike, as on the vehicle
+    sc.controller.max_thrust = value
+
+
+def _set_tilt_duration(sc, value):
+    value = as_duration("tilt_duration", value)
+    sc.controller.tilt_duration = value
+    sc.plant.servo.tilt_duration = value  # servo_tilt_duration, applied after, may differ
+
+
+def _set_policy(sc, value):
+    sc.controller.policy = make_policy(value, None)
+
+
+def _set_policy_options(sc, value):
+    if value is None:
+        return
+    sc.controller.policy = make_policy(_policy_name(sc.controller.policy), value, sc.controller.policy)
+
+
+def _policy_name(policy) -> str:
+    return next(name for name, entry in SWITCHING_POLICIES.items() if entry["kind"] == policy.kind)
+
+
+def as_bool(name: str):
+    def convert(value):
+        if not isinstance(value, (bool, np.bool_)):
+            raise ValueError(f"{name} must be true or false, got {value!r}")
+        return bool(value)
+    return convert
+
+
+def _set_record_every(sc, value):
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise ValueError(f"record_every must be a whole number >= 0 (0: metrics only), got {value!r}")
+    sc.simulation.record_every = int(value)
+
+
+def _set_vector(path, name, size=6, optional=False):
+    def apply(sc, value):
+        if value is None and optional:
+            value = np.zeros(size)
+        *parents, last = path.split(".")
+        target = sc
+        for part in parents:
+            target = getattr(target, part)
+        setattr(target, last, as_vector(name, value, size))
+    return apply
+
+
+def _set(path, convert):
+    def apply(sc, value):
+        *parents, last = path.split(".")
+        target = sc
+        for part in parents:
+            target = getattr(target, part)
+        setattr(target, last, convert(value))
+    return apply
+
+
+#: How each simulate() argument sets the run's scenario: the one mapping from the flat
+#: arguments to the scenario file's fields (docs/parameters.md), applied in this order.
+_APPLY = {
+    "vehicle": lambda sc, v: setattr(sc, "vehicle", load_vehicle(v) if v is not None else _core.VehicleParams()),
+    "eta0": _set_vector("eta0", "eta0"),
+    "eta_d": _set_vector("eta_d", "eta_d"),
+    "controller": _set("controller.law", lambda v: choice("controller", v, CONTROLLERS)),
+    "switching_function": _set("controller.switching_function",
+                               lambda v: choice("switching_function", v, SWITCHING_FUNCTIONS)),
+    "gains": _set_gains,
+    "tilt_duration": _set_tilt_duration,
+    "servo_tilt_duration": lambda sc, v: None if v is None else setattr(
+        sc.plant.servo, "tilt_duration", as_duration("servo_tilt_duration", v)),
+    "accel_fraction": _set("plant.servo.accel_fraction", lambda v: as_number("accel_fraction", v)),
+    "t_end": _set("simulation.t_end", lambda v: as_duration("t_end", v, positive=True)),
+    "control_period": _set("controller.control_period", lambda v: as_duration("control_period", v, positive=True)),
+    "step": _set("simulation.step", lambda v: as_duration("step", v, positive=True)),
+    "max_thrust": _set_max_thrust,
+    "thrust_time_constant": _set_thrust_lag,
+    "failed_thrusters": _set("plant.thrusters.failed", lambda v: thruster_set("failed_thrusters", v)),
+    "cg_offset": _set_vector("vehicle.cg_offset", "cg_offset", 3, optional=True),
+    "body_wrench": _set_vector("plant.disturbance.body_wrench", "body_wrench", optional=True),
+    "current": _set_vector("plant.disturbance.current_ned", "current", 3, optional=True),
+    "eta_noise_std": _set_noise("eta_noise_std"),
+    "nu_noise_std": _set_noise("nu_noise_std"),
+    "seed": _set("simulation.noise.seed", as_seed),
+    "restrict_xy_in_vertical": _set("plant.restrict_xy_in_vertical", as_bool("restrict_xy_in_vertical")),
+    "switching_policy": _set_policy,
+    "policy_options": _set_policy_options,
+    "tilt_control": _set("controller.tilt_control", as_bool("tilt_control")),
+    "model_error": _set_model_error,
+    "controller_failed_thrusters": _set("controller.failed_thrusters",
+                                        lambda v: thruster_set("controller_failed_thrusters", v)),
+    "max_tilt_error": _set("controller.max_tilt_error", lambda v: as_number("max_tilt_error", v)),
+    "record_every": _set_record_every,
+}
+
+
+def _prepare(arguments_given: tuple) -> Prepared:
+    a, given = arguments_given
+    base = a.get("scenario")
+    sc = _core.Scenario() if base is None else _core.Scenario(load_scenario(base))  # a copy: the base is not changed
+    if base is None:
+        for name in ("eta0", "eta_d"):
+            if a.get(name) is None:
+                raise ValueError(f"{name} is required (or a scenario that gives it)")
+    for name, apply in _APPLY.items():
+        if name in given and not (name in ("eta0", "eta_d") and a[name] is None):
+            apply(sc, a[name])
+    sc.simulation.convergence_window = CONVERGENCE_WINDOW  # the Python constants stay the one source
+    sc.simulation.allowable_dimless = ALLOWABLE_DIMLESS
+    try:
+        sc.validate()
+    except ValueError as exc:
+        raise ValueError(_argument_names(str(exc))) from None
+    control = _core.SwitchingController(sc.controller, sc.vehicle)
+    core_args = (sc.plant_params(), control, np.asarray(sc.eta0), np.asarray(sc.eta_d), sc.simulation)
+    return Prepared(core_args, sc.controller.control_period, a, given, sc)
+
+
+#: The scenario's field paths in the core's messages -> simulate()'s argument names.
+_ARGUMENT_NAMES = (
+    ("controller.policy_options.", "policy_options."), ("controller.gains.", "gains."),
+    ("controller.failed_thrusters", "controller_failed_thrusters"), ("controller.tilt_duration", "tilt_duration"),
+    ("controller.max_thrust", "max_thrust"), ("controller.max_tilt_error", "max_tilt_error"),
+    ("controller.", ""), ("plant.servo.tilt_duration", "servo_tilt_duration"),
+    ("plant.servo.accel_fraction", "accel_fraction"), ("plant.thrusters.max_thrust", "max_thrust"),
+    ("plant.thrusters.time_constant", "thrust_time_constant"), ("plant.thrusters.failed", "failed_thrusters"),
+    ("plant.disturbance.body_wrench", "body_wrench"), ("plant.disturbance.current_ned", "current"),
+    ("vehicle.cg_offset", "cg_offset"), ("simulation.noise.eta_std", "eta_noise_std"),
+    ("simulation.noise.nu_std", "nu_noise_std"), ("simulation.", ""),
+)
+
+
+def _argument_names(message: str) -> str:
+    for core, python in _ARGUMENT_NAMES:
+        if message.startswith(core):
+            return python + message[len(core):]
+    return message
 
 
 def _result(log, prepared: Prepared) -> "SimulationResult":
     from .runs import RunSpec
 
     a = prepared.args
-    spec = RunSpec.checked(a)  # prepare() has just checked every value
-    options = dict(eta0=a["eta0"], eta_d=a["eta_d"], **{k: v for k, v in spec.kwargs().items()
-                                                        if k not in ("eta0", "eta_d")})
-    options["eta0"], options["eta_d"] = list(spec.eta0), list(spec.eta_d)
+    spec = RunSpec.checked(a, prepared.given)  # prepare() has just checked every value
+    fields = spec.kwargs() if a.get("scenario") is not None else {n: getattr(spec, n) for n in spec.fields()}
+    options = {k: v for k, v in fields.items() if k not in ("eta0", "eta_d", "scenario") or k == "scenario" and v}
+    options["eta0"], options["eta_d"] = list(prepared.scenario.eta0), list(prepared.scenario.eta_d)
     control_period = prepared.control_period
     return SimulationResult(
         t=np.array(log.t),

@@ -106,6 +106,10 @@ class MapSettings:
     current: tuple | None = None  #: constant earth-frame current (N, E, D), m/s
     eta_noise: tuple | None = None  #: sensor noise std on eta: (position m, angle DEGREES)
     gains: str = "table1"  #: "table1", "tuned" or a gains JSON file
+    #: a scenario file: the base of every run (its set point, vehicle, plant, controller);
+    #: None: the paper's simulation scenario's set point over simulate's defaults
+    scenario: str | None = None
+    vehicle: str | None = None  #: a shipped vehicle's name or a vehicle file; None: the scenario's
 
     def checked(self) -> "MapSettings":
         """The same settings, validated (ValueError naming the setting), names deduplicated,
@@ -150,6 +154,10 @@ class MapSettings:
         if not isinstance(self.gains, str) or not self.gains:
             raise ValueError(f"gains must be 'table1', 'tuned' or a gains JSON file, got {self.gains!r}")
         simulation.make_gains(_gains_value(self.gains))  # a file that cannot be read, a bad key
+        if self.scenario is not None:
+            simulation.load_scenario(self.scenario)  # a readable, valid file, or a ValueError naming it
+        if self.vehicle is not None:
+            simulation.load_vehicle(self.vehicle)
         return dataclasses.replace(self, controllers=controllers, switching_policies=policies,
                                    durations=tuple(durations), starts=int(starts), seed=seed, t_end=t_end,
                                    position=position, angle=angle, model_error=size, current=current,
@@ -165,7 +173,15 @@ class MapSettings:
                 "current": None if s.current is None else list(s.current),
                 "eta_noise": None if s.eta_noise is None else {"position_m": s.eta_noise[0],
                                                                 "angle_deg": s.eta_noise[1]},
-                "eta_d": list(SCENARIOS["simulation"].eta_d), "error_bins": min(ERROR_BINS, s.starts)}
+                "eta_d": list(_eta_d(s)), "error_bins": min(ERROR_BINS, s.starts),
+                "scenario": s.scenario, "vehicle": s.vehicle}
+
+
+def _eta_d(settings: MapSettings) -> tuple:
+    """The set point of every run: the scenario file's, or the paper's simulation one."""
+    if settings.scenario is None:
+        return tuple(SCENARIOS["simulation"].eta_d)
+    return tuple(float(v) for v in simulation.load_scenario(settings.scenario).eta_d)
 
 
 def _gains_value(gains: str):
@@ -215,7 +231,11 @@ def make_specs(settings: MapSettings, starts: Sequence[Start]) -> dict[tuple, li
     of each cell and each start's first spec are checked in full; the rest combine
     checked values (RunSpec.checked, which saves ~0.4 ms per spec on big maps)."""
     s = settings
-    common = {"eta_d": tuple(SCENARIOS["simulation"].eta_d), "t_end": s.t_end, "gains": _gains_value(s.gains)}
+    common = {"eta_d": _eta_d(s), "t_end": s.t_end, "gains": _gains_value(s.gains)}
+    if s.scenario is not None:  # loaded once: every spec holds the same complete mapping
+        common["scenario"] = RunSpec(scenario=s.scenario).scenario
+    if s.vehicle is not None:
+        common["vehicle"] = s.vehicle
     if s.current is not None:
         common["current"] = s.current
     if s.eta_noise is not None:
@@ -599,7 +619,8 @@ def settings_from_args(args) -> MapSettings:
                        durations=tuple(args.durations), starts=args.starts, seed=args.seed, t_end=args.t_end,
                        position=args.position, angle=args.angle, model_error=args.model_error,
                        current=None if args.current is None else tuple(args.current),
-                       eta_noise=None if args.eta_noise is None else tuple(args.eta_noise), gains=args.gains)
+                       eta_noise=None if args.eta_noise is None else tuple(args.eta_noise), gains=args.gains,
+                       scenario=args.scenario, vehicle=args.vehicle)
 
 
 def cmd_map(args) -> int:
@@ -676,6 +697,13 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help=f"switching policies: {', '.join(SWITCHING_POLICIES)} "
                         f"(default: {_format_list(DEFAULT_POLICIES)})")
     p.add_argument("--gains", default="table1", metavar="NAME|FILE", help="'table1', 'tuned' or a gains JSON file (default: %(default)s)")
+    p.add_argument("--scenario", metavar="FILE", help="a scenario file (YAML): the base of every run, its set "
+                   "point, vehicle, plant and controller; the map varies the start, controller, policy and tilt "
+                   "(default: the paper's simulation set point)")
+    from .simulation import VEHICLES
+
+    p.add_argument("--vehicle", metavar="NAME|FILE", help=f"the vehicle: {', '.join(VEHICLES)} or a vehicle file "
+                   "(default: the scenario's, tturt)")
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1, metavar="N",
                    help="parallel runs on this machine (default: %(default)s, the CPU count)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,

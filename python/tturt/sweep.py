@@ -82,7 +82,9 @@ class CaseResult:
     def record(self) -> dict:
         """The row of results.json / results.csv (deterministic: no timing)."""
         c = self.case
-        paper = c.switching_policy == "paper" and c.gains == "table1"
+        paper = (c.switching_policy == "paper" and c.gains == "table1" and c.scenario in SCENARIOS
+                 and self.result.spec.vehicle in (None, "tturt"))  # the paper's claims are of its TTURT
+        scenario = self.result.spec.scenario_of()
         return {
             "scenario": c.scenario,
             "controller": c.controller,
@@ -92,8 +94,8 @@ class CaseResult:
             **self.result.metrics(),
             "paper_claim": SCENARIOS[c.scenario].claim(c.controller, c.tilt_duration) if paper else "beyond the paper",
             "paper_converged": paper_expects_convergence(c.scenario, c.controller, c.tilt_duration) if paper else None,
-            "t_end": self.result.spec.t_end,
-            "restrict_xy_in_vertical": self.result.spec.restrict_xy_in_vertical,
+            "t_end": scenario.simulation.t_end,
+            "restrict_xy_in_vertical": scenario.plant.restrict_xy_in_vertical,
         }
 
 
@@ -114,12 +116,14 @@ def sweep(
     on_done: Callable[[int], None] | None = None,
     **options,
 ) -> list[CaseResult]:
-    """Runs every (variant, tilt_duration) case of `scenario`; returns them in
+    """Runs every (variant, tilt_duration) case of `scenario` (a paper scenario's name or
+    a scenario file); returns them in
     variant-then-duration order. variants: (controller, switching policy[, gain set])
     (default DEFAULT_VARIANTS); controllers: shorthand for each with the paper's rule.
     executor: as tturt.run_many's (a Dask Client, say). on_done(runs done) for progress.
     `options` go to tturt.simulate (e.g. t_end)."""
-    choice("scenario", scenario, SCENARIOS)
+    if scenario not in SCENARIOS:
+        RunSpec.from_scenario(scenario)  # a readable, valid scenario file, or a ValueError naming it
     # Once each (to the microsecond: 0.3 and 0.1 + 0.2 are one case), -0.0 as 0.
     durations = list(dict.fromkeys(round(as_duration("tilt_duration", d), 6) + 0.0 for d in tilt_durations))
     if not durations:

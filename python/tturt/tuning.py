@@ -1,7 +1,8 @@
 """Gain tuning: `tturt tune`.
 
 Two methods, both writing a gains file that `tturt.simulate(gains=FILE)`, `tturt simulate
---gains FILE` and the sweep read, and optionally the daemon's [gains] table (`--toml`):
+--gains FILE` and the sweep read, and optionally the daemon's gains as a YAML snippet
+(`--yaml FILE`: `controller: gains:` of a tturt-controller configuration):
 
 ``--method closed-loop`` (the default) tunes the switching closed loop itself. Objective:
 over a set of runs (tilting durations x starts: the paper's start plus seeded random
@@ -813,19 +814,25 @@ def write_gains(path, document: dict) -> Path:
     return path
 
 
-def toml_gains(gains: dict, comment: str = "") -> str:
-    """The daemon's [gains] table (config/controller.toml's format) holding `gains`."""
+def yaml_gains(gains: dict, comment: str = "") -> str:
+    """`gains` as a tturt-controller configuration snippet (YAML, config/controller.yaml's
+    layout): `controller:` / `gains:` with kp, kd, p, lambda and a, each number written
+    with repr() so that it reads back exactly. It is a configuration by itself
+    (tturt-controller --config FILE), or its `gains:` block replaces the one under
+    `controller:` of a full configuration."""
     units = {"kp": "Kp, proportional: N/m (x, y, z), N m/rad (roll, pitch, yaw)",
-             "kd": "Kd, derivative: N s/m (x, y, z), N m s/rad (roll, pitch, yaw)",
+             "kd": "Kd, derivative: N s/m (x, y, z), N m s/rad (roll, pitch, yaw); kd - lambda M > 0 (eq. 18)",
              "p": "P, sliding term amplitude: N (x, y, z), N m (roll, pitch, yaw)",
              "lambda": "Lambda, sliding surface s = e_dot + Lambda e: 1/s",
              "a": "a, switching function slope: s/m (x, y, z), s/rad (roll, pitch, yaw)"}
-    lines = [f"# {line}" for line in comment.splitlines()] if comment else []
-    lines += ["# Per-DOF gains, 6 numbers in eta order [x, y, z, roll, pitch, yaw]; replaces the [gains] table",
-              "# of a tturt-controller configuration (tturt-controller --config FILE).", "[gains]"]
+    lines = [f"# {line}" if line else "#" for line in comment.splitlines()] if comment else []
+    lines += ["# Per-DOF gains, 6 numbers in eta order [x, y, z, roll, pitch, yaw]: a tturt-controller",
+              "# configuration (tturt-controller --config FILE), or paste its gains: block over the one",
+              "# under controller: of a full configuration (config/controller.yaml).",
+              "controller:", "  gains:"]
     for name in GAIN_NAMES:
         values = as_vector(f"gains[{name!r}]", gains[name])
-        lines += [f"# {units[name]}", f"{name} = [{', '.join(repr(float(v)) for v in values)}]"]
+        lines += [f"    # {units[name]}", f"    {name}: [{', '.join(repr(float(v)) for v in values)}]"]
     return "\n".join(lines) + "\n"
 
 
@@ -842,12 +849,15 @@ def _settings_from_args(args) -> TuneSettings:
 
 
 def cmd_tune(args, *, hook=None) -> int:
+    if getattr(args, "toml", None) is not None:  # before 0.2: the daemon's [gains] TOML table
+        raise ValueError(f"--toml {args.toml}: the daemon's configuration is YAML since tturt 0.2; "
+                         "use --yaml FILE (its controller: gains: snippet) instead")
     settings = _settings_from_args(args).check()
     _scipy_optimize()  # before any work: a clear error when scipy is missing
     out = check_writable("--out", args.out)
-    toml = check_writable("--toml", args.toml) if args.toml else None
-    if toml is not None and toml.resolve() == out.resolve():
-        raise ValueError("--toml and --out name the same file")
+    snippet = check_writable("--yaml", args.yaml) if args.yaml else None
+    if snippet is not None and snippet.resolve() == out.resolve():
+        raise ValueError("--yaml and --out name the same file")
     executor = None
     if args.scheduler:
         from .runs import connect
@@ -860,14 +870,14 @@ def cmd_tune(args, *, hook=None) -> int:
             executor.close()
     write_gains(out, result.document)
     written = [str(out)]
-    if toml is not None:
+    if snippet is not None:
         comment = (f"from `tturt tune --method {settings.method}` ({out.name}), tturt {_version()}"
                    + (" (interrupted: the best so far)" if result.interrupted else ""))
         try:
-            toml.write_text(toml_gains(result.gains, comment))
+            snippet.write_text(yaml_gains(result.gains, comment))
         except OSError as exc:
-            raise ValueError(f"cannot write {toml}: {exc.strerror or exc}") from None
-        written.append(str(toml))
+            raise ValueError(f"cannot write {snippet}: {exc.strerror or exc}") from None
+        written.append(str(snippet))
     print(format_report(result.document))
     if result.interrupted:
         print(f"interrupted: wrote the best gains so far to {', '.join(written)}", file=sys.stderr)
@@ -925,7 +935,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                         "overshoot and eq. 18, trust-constr)")
     p.add_argument("--out", default="tturt_tuned_gains.json", metavar="FILE",
                    help="gains JSON to write (default: %(default)s); tturt simulate/sweep --gains FILE read it")
-    p.add_argument("--toml", metavar="FILE", help="also write the daemon's [gains] table (TOML) here")
+    p.add_argument("--yaml", metavar="FILE",
+                   help="also write the gains as a tturt-controller configuration snippet (YAML, "
+                        "controller: gains:) here")
+    p.add_argument("--toml", metavar="FILE", help=argparse.SUPPRESS)  # before 0.2: refused, naming --yaml
     p.add_argument("--optimizer", default=DEFAULTS["optimizer"],
                    help="closed loop: powell, nelder-mead or cma (needs the cma package) (default: %(default)s)")
     p.add_argument("--policy", default=DEFAULTS["policy"],

@@ -48,6 +48,9 @@ struct ControllerParams {
   /// Lambda Kp > 0, with Lambda > 0, a > 0 and P >= 0.
   void Validate(const VehicleParams& model) const;
   LawParams Law() const { return {law, switching_function, gains}; }
+  /// Every field but control_period, which the loop running the controller sets (a
+  /// scenario's simulation.control_period, the daemon's loop.rate).
+  void Serialize(Archive* a);
 };
 
 /// The switching part of the controller's state: what a rollout copies.

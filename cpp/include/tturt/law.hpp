@@ -5,6 +5,7 @@
 
 #include <cstdint>
 
+#include "tturt/serialize.hpp"
 #include "tturt/types.hpp"
 
 namespace tturt {
@@ -24,6 +25,7 @@ struct Gains {
   Vector6 kp, kd, p, lambda, a;
   /// The paper's Table 1 (optimal PD-SMC gains), re-ordered to eta order.
   static Gains Table1();
+  void Serialize(Archive* a);
 };
 
 /// Which DOFs a law acts on: 1 for active, 0 for idle, in eta order.

@@ -22,6 +22,9 @@ struct PlantParams {
   bool restrict_xy_in_vertical = false;
 
   void Validate() const;
+  /// Thrusters, servo, disturbance and restrict_xy_in_vertical; not the vehicle, which
+  /// each file describes once at its top level (Scenario, the daemon configs).
+  void Serialize(Archive* a);
 };
 
 /// Everything that evolves in the plant.

@@ -18,6 +18,7 @@ struct SensorNoise {
   std::uint64_t seed = 0;
 
   void Validate() const;
+  void Serialize(Archive* a);
 };
 
 struct SimulationParams {
@@ -34,6 +35,7 @@ struct SimulationParams {
 
   /// Throws std::invalid_argument naming the field (timing is checked by Simulate).
   void Validate() const;
+  void Serialize(Archive* a);
 };
 
 /// Run metrics, computed on the fly from every control tick's dimensionless error
@@ -107,6 +109,11 @@ constexpr std::int64_t kMaxRecordBytes = std::int64_t{2} << 30;  // 2 GiB
 /// Number of whole ticks in `duration` (tolerance 1e-9 on the ratio); throws
 /// std::invalid_argument naming `field` when it is not a whole number.
 std::int64_t WholeTicks(const char* field, double duration, double period);
+
+/// The timing and record checks of Simulate, without running: step > 0 divides the
+/// control period, t_end a whole number of periods (at most 1e8 ticks), the record within
+/// kMaxRecordBytes. Returns the number of ticks; throws std::invalid_argument naming the field.
+std::int64_t CheckSimulationTiming(double control_period, const SimulationParams& sim);
 
 /// Runs the closed loop from rest at eta0 towards the constant set point eta_d.
 /// Throws std::invalid_argument for non-finite eta0/eta_d, bad timing or bad params,

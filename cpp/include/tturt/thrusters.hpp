@@ -4,6 +4,7 @@
 #include <array>
 #include <limits>
 
+#include "tturt/serialize.hpp"
 #include "tturt/types.hpp"
 
 namespace tturt {
@@ -17,6 +18,7 @@ struct ThrusterParams {
   std::array<bool, 4> failed{{false, false, false, false}};
 
   void Validate() const;
+  void Serialize(Archive* a);
 };
 
 /// Scales the whole vector so that max |f_i| <= f_max: keeps the direction of the

@@ -1,6 +1,8 @@
 // Tilt servo: all four thrusters turn together along a trapezoidal velocity profile.
 #pragma once
 
+#include "tturt/serialize.hpp"
+
 namespace tturt {
 
 /// Trapezoidal velocity profile of the tilt servo (docs/model.md, Thrusters and tilt).
@@ -12,6 +14,7 @@ struct TiltServoParams {
   double accel_fraction = 0.25;
 
   void Validate() const;
+  void Serialize(Archive* a);
 };
 
 /// Where the servo is going: a move from alpha_start, commanded at t_start.

@@ -8,6 +8,7 @@
 // of mass. Pure functions: no state, no I/O.
 #pragma once
 
+#include "tturt/serialize.hpp"
 #include "tturt/types.hpp"
 
 namespace tturt {
@@ -29,6 +30,7 @@ struct VehicleParams {
 
   /// Throws std::invalid_argument naming the first bad field.
   void Validate() const;
+  void Serialize(Archive* a);  ///< the one description of these fields (serialize.cpp)
 };
 
 /// External disturbance acting on the plant (never seen by the controller).
@@ -41,6 +43,7 @@ struct Disturbance {
   Vector3 current_ned = Vector3::Zero();
 
   void Validate() const;
+  void Serialize(Archive* a);
 };
 
 /// R_zyx(phi, theta, psi) = Rz(psi) Ry(theta) Rx(phi): body -> earth rotation.

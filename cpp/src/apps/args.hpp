@@ -1,6 +1,10 @@
 // A small command-line reader for the daemons: `--name value...` and `--flag`.
 #pragma once
 
+#include <filesystem>
+#include <system_error>
+#include <vector>
+
 #include <cmath>
 #include <cstdlib>
 #include <map>
@@ -9,6 +13,28 @@
 #include <vector>
 
 namespace tturt::apps {
+
+/// Where the shipped vehicle files are: <site-packages>/tturt/vehicles, beside the
+/// daemons' folder tturt/bin (`vehicle: tturt-long` in a file, --vehicle tturt-long).
+inline std::vector<std::string> ShippedDirs() {
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) return {};
+  return {(exe.parent_path().parent_path() / "vehicles").string()};
+}
+
+/// A shipped vehicle's file for a bare name (no '/', no extension), else `name` itself.
+inline std::string ShippedOrPath(const std::string& name) {
+  const std::filesystem::path path(name);
+  if (name.find('/') != std::string::npos || !path.extension().empty()) return name;
+  for (const std::string& dir : ShippedDirs()) {
+    const std::filesystem::path candidate = std::filesystem::path(dir) / (name + ".yaml");
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(candidate, ec)) return candidate.string();
+  }
+  return name;
+}
+
 
 class Args {
  public:

@@ -24,19 +24,22 @@ std::string PolicyNames() {
 }
 
 std::string Usage() {
-  return "usage: tturt-controller [--config FILE] [--lcm-url URL] [--rate HZ] [--controller pd|pdsmc]\n"
-         "                        [--tilt-duration S] [--switching-policy NAME] [--no-realtime]\n"
-         "                        [--print-config] [--quiet] [--stop-with-parent]\n"
-         "  --config FILE      TOML configuration (see config/controller.toml); defaults otherwise\n"
-         "  --lcm-url URL      overrides [lcm] url (default udpm://239.255.76.67:7667?ttl=0)\n"
-         "  --rate HZ          overrides [loop] rate (1..2000 Hz)\n"
-         "  --controller LAW   overrides [controller] law\n"
-         "  --tilt-duration S  overrides [controller] tilt_duration\n"
+  return std::string("usage: tturt-controller [--config FILE] [--vehicle FILE] [--lcm-url URL] [--rate HZ]\n"
+         "                        [--controller pd|pdsmc] [--tilt-duration S] [--switching-policy NAME]\n"
+         "                        [--no-realtime] [--print-config] [--quiet] [--stop-with-parent]\n"
+         "  --config FILE      YAML configuration (template: config/controller.yaml; every key in\n"
+         "                     docs/parameters.md); built-in defaults otherwise\n"
+         "  --vehicle FILE     the controller's vehicle model: a YAML file or a shipped name (tturt,\n"
+         "                     tturt-long); overrides the file's vehicle\n"
+         "  --lcm-url URL      overrides lcm.url (default ") + tturt::names::kVehicleUrl + ")\n"
+         "  --rate HZ          overrides loop.rate (1..2000 Hz; default 100)\n"
+         "  --controller LAW   overrides controller.law\n"
+         "  --tilt-duration S  overrides controller.tilt_duration (s)\n"
          "  --switching-policy NAME\n"
-         "                     overrides [controller] switching_policy (the file's [policy] options\n"
-         "                     must then be options of NAME): " + PolicyNames() + "\n"
+         "                     overrides controller.policy.name (the file's policy options must then be\n"
+         "                     options of NAME): " + PolicyNames() + "\n"
          "  --no-realtime      do not ask for SCHED_FIFO and locked memory\n"
-         "  --print-config     print the effective configuration as TOML and exit\n"
+         "  --print-config     print the effective configuration as YAML and exit\n"
          "  --quiet            report problems only (no start, stop and success notices)\n"
          "  --stop-with-parent stop (zero thrust, exit) when the starting process dies\n";
 }
@@ -62,18 +65,27 @@ tturt::node::ControllerNodeConfig ReadConfig(const tturt::apps::Args& args) {
       throw std::invalid_argument("--switching-policy" + what.substr(what.find(':')));
     }
   }
-  // The override is applied before the file's [policy] options are checked against it.
-  ControllerNodeConfig config = args.has("config") ? tturt::node::LoadControllerConfig(args.str("config"), policy)
+  // The override is applied before the file's policy options are checked against it.
+  ControllerNodeConfig config = args.has("config") ? tturt::node::LoadControllerConfig(args.str("config"), policy,
+                                                                                     {tturt::apps::ShippedDirs()})
                                                    : ControllerNodeConfig{};
   if (policy && !args.has("config")) config.controller.policy.kind = *policy;
   if (args.has("lcm-url")) config.lcm_url = args.str("lcm-url");
   if (args.has("rate")) config.rate = args.number("rate");
   if (args.has("tilt-duration")) config.controller.tilt_duration = args.number("tilt-duration");
+  if (args.has("vehicle")) {
+    const std::string path = tturt::apps::ShippedOrPath(args.str("vehicle"));
+    tturt::yaml_io::ReadFile(path, [&](tturt::Archive* a) { config.model.Serialize(a); });
+  }
   if (args.has("controller")) {
     const std::string law = args.str("controller");
-    if (law == "pd") config.controller.law = tturt::ControlLaw::kPD;
-    else if (law == "pdsmc") config.controller.law = tturt::ControlLaw::kPDSMC;
-    else throw std::invalid_argument("--controller: expected pd or pdsmc, got '" + law + "'");
+    bool known = false;
+    for (const tturt::EnumName& n : tturt::names::ControlLaws())
+      if (law == n.name) {
+        config.controller.law = static_cast<tturt::ControlLaw>(n.value);
+        known = true;
+      }
+    if (!known) throw std::invalid_argument("--controller: expected pd or pdsmc, got '" + law + "'");
   }
   if (args.has("no-realtime")) config.realtime = false;
   config.Validate();
@@ -88,7 +100,7 @@ int main(int argc, char** argv) {
   bool quiet = false, stop_with_parent = false;
   try {
     const apps::Args args(argc, argv,
-                          {{"config", 1}, {"lcm-url", 1}, {"rate", 1}, {"controller", 1}, {"tilt-duration", 1},
+                          {{"config", 1}, {"vehicle", 1}, {"lcm-url", 1}, {"rate", 1}, {"controller", 1}, {"tilt-duration", 1},
                            {"switching-policy", 1}, {"no-realtime", 0}, {"print-config", 0}, {"quiet", 0},
                            {"stop-with-parent", 0}, {"help", 0}});
     if (args.has("help")) {

@@ -10,6 +10,9 @@
 #include "args.hpp"
 #include "realtime_loop.hpp"
 #include "tturt/node/sim_node.hpp"
+#include "tturt/names.hpp"
+#include "tturt/scenario.hpp"
+#include "tturt/yaml_io.hpp"
 
 namespace {
 
@@ -17,6 +20,10 @@ constexpr const char* kName = "tturt-sim";
 
 constexpr const char* kUsage =
     "usage: tturt-sim [options]\n"
+    "  --config FILE             a scenario (YAML, the file of tturt simulate --scenario): vehicle,\n"
+    "                            model_error, plant, eta0, simulation.step and .noise, sensors; the\n"
+    "                            options below override it\n"
+    "  --vehicle NAME|FILE       the vehicle: a shipped name (tturt, tturt-long) or a YAML file\n"
     "  --lcm-url URL             default udpm://239.255.76.67:7668?ttl=0, the SIL's port; the vehicle's\n"
     "                            bus (port 7667) only when given here explicitly\n"
     "  --state-channel NAME      default TTURT_STATE\n"
@@ -30,7 +37,7 @@ constexpr const char* kUsage =
     "  --nu-noise M_S DEG_S      sensor noise std on nu, m/s and deg/s (default none)\n"
     "  --seed N                  noise seed (default 0)\n"
     "  --thrust-lag S --max-thrust N             thruster model (default ideal)\n"
-    "  --cg-offset X Y Z         m (default 0)\n"
+    "  --cg-offset X Y Z         m, at most 1 m (default 0)\n"
     "  --current N E D           earth-frame current, m/s (default 0)\n"
     "  --body-wrench X Y Z K M N constant body-frame disturbance, N and N m (default 0)\n"
     "  --failed-thrusters LIST   failed thrusters, indices 0..3, e.g. 0 2 or 0,2 (default none)\n"
@@ -54,13 +61,13 @@ struct Handlers {
 int main(int argc, char** argv) {
   using namespace tturt;
   node::SimNodeConfig config;
-  std::string url = "udpm://239.255.76.67:7668?ttl=0", state_channel = "TTURT_STATE",
-              thrust_channel = "TTURT_THRUST";
+  std::string url = names::kSimulatorUrl, state_channel = names::kStateChannel,
+              thrust_channel = names::kThrustChannel;
   double duration = -1.0;
   bool quiet = false, realtime = false, stop_with_parent = false;
   try {
     const apps::Args args(argc, argv,
-                          {{"lcm-url", 1}, {"state-channel", 1}, {"thrust-channel", 1}, {"eta0", 6},
+                          {{"config", 1}, {"vehicle", 1}, {"lcm-url", 1}, {"state-channel", 1}, {"thrust-channel", 1}, {"eta0", 6},
                            {"tilt-duration", 1}, {"step", 1}, {"sensor-rate", 1}, {"sensor-delay", 1},
                            {"eta-noise", 2}, {"nu-noise", 2}, {"seed", 1}, {"thrust-lag", 1}, {"max-thrust", 1},
                            {"cg-offset", 3}, {"current", 3}, {"body-wrench", 6}, {"failed-thrusters", -1},
@@ -70,6 +77,21 @@ int main(int argc, char** argv) {
       std::fputs(kUsage, stdout);
       return 0;
     }
+    if (args.has("config")) {
+      const std::string path = args.str("config");
+      Scenario scenario;
+      const ReadReport report =
+          yaml_io::ReadFile(path, [&](Archive* a) { scenario.Serialize(a); }, {apps::ShippedDirs()});
+      try {
+        scenario.Validate();
+      } catch (const std::invalid_argument& e) {
+        throw yaml_io::Located(e, report, path);
+      }
+      config = node::SimNodeConfig::FromScenario(scenario);
+    }
+    if (args.has("vehicle"))
+      yaml_io::ReadFile(apps::ShippedOrPath(args.str("vehicle")),
+                        [&](Archive* a) { config.plant.vehicle.Serialize(a); });
     if (args.has("lcm-url")) url = args.str("lcm-url");
     if (args.has("state-channel")) state_channel = args.str("state-channel");
     if (args.has("thrust-channel")) thrust_channel = args.str("thrust-channel");
@@ -105,7 +127,13 @@ int main(int argc, char** argv) {
     if (args.has("seed")) config.noise.seed = static_cast<std::uint64_t>(args.number("seed"));
     if (args.has("thrust-lag")) config.plant.thrusters.time_constant = args.number("thrust-lag");
     if (args.has("max-thrust")) config.plant.thrusters.max_thrust = args.number("max-thrust");
-    if (args.has("cg-offset")) config.plant.vehicle.cg_offset = args.vector<Vector3>("cg-offset");
+    if (args.has("cg-offset")) {
+      config.plant.vehicle.cg_offset = args.vector<Vector3>("cg-offset");
+      if (config.plant.vehicle.cg_offset.cwiseAbs().maxCoeff() > 1.0)  // a body is under a metre long
+        throw std::invalid_argument("--cg-offset: each component must be at most 1 m, got " + args.str("cg-offset", 0) +
+                                    " " + args.str("cg-offset", 1) + " " + args.str("cg-offset", 2) +
+                                    "; offsets are in metres");
+    }
     if (args.has("current")) config.plant.disturbance.current_ned = args.vector<Vector3>("current");
     if (args.has("body-wrench")) config.plant.disturbance.body_wrench = args.vector<Vector6>("body-wrench");
     if (args.has("failed-thrusters")) {
@@ -122,7 +150,7 @@ int main(int argc, char** argv) {
         config.plant.thrusters.failed[static_cast<std::size_t>(item[0] - '0')] = true;
       }
     }
-    config.plant.restrict_xy_in_vertical = args.has("restrict-xy-in-vertical");
+    if (args.has("restrict-xy-in-vertical")) config.plant.restrict_xy_in_vertical = true;
     if (args.has("command-timeout")) config.command_timeout = args.number("command-timeout");
     if (args.has("duration")) {
       duration = args.number("duration");

@@ -121,7 +121,7 @@ const msgs::thrust_command_t& ControllerNode::Tick(std::int64_t now_us) {
   ThrustCommand command;
   command.utime = now_us;
   if (active_) {
-    // The controller's output stage applies limits.max_thrust and the tilt gate.
+    // The controller's output stage applies controller.max_thrust and the tilt gate.
     const ControllerOutput out =
         controller_.Step(controller_state_, tick, state_.eta, state_.nu, setpoint_.eta_d, state_.alpha);
     tilt_mismatch_since_status_ = tilt_mismatch_since_status_ || out.tilt_mismatch;

@@ -25,6 +25,18 @@ void SimNodeConfig::Validate() const {
   detail::RequirePositive("command_timeout", command_timeout);
 }
 
+SimNodeConfig SimNodeConfig::FromScenario(const Scenario& scenario) {
+  SimNodeConfig config;
+  config.plant = scenario.Plant();
+  config.eta0 = scenario.eta0;
+  config.step = scenario.simulation.step;
+  config.noise = scenario.simulation.noise;
+  config.sensor_rate = scenario.sensors.rate;
+  config.sensor_delay = scenario.sensors.delay;
+  config.command_timeout = scenario.sensors.command_timeout;
+  return config;
+}
+
 namespace {
 
 const SimNodeConfig& Validated(const SimNodeConfig& config) {

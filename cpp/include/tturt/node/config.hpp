@@ -1,5 +1,5 @@
-// Configuration of the tturt-controller daemon: defaults, a TOML file, validation.
-// No LCM and no I/O beyond reading the file: the daemon and the tests share it.
+// Configuration of the tturt-controller daemon: defaults, a YAML file (yaml_io.hpp),
+// validation. No LCM and no I/O beyond reading files: the daemon and the tests share it.
 #pragma once
 
 #include <algorithm>
@@ -9,29 +9,30 @@
 #include <string>
 
 #include "tturt/controller.hpp"
+#include "tturt/names.hpp"
+#include "tturt/yaml_io.hpp"
 #include "tturt/types.hpp"
 #include "tturt/vehicle.hpp"
 
 namespace tturt::node {
 
 /// A bad configuration: the message names the file, the line where known, and the field
-/// ("gains.kd[z]", "loop.rate", ...). Derived from std::invalid_argument so that the
-/// bindings turn it into a Python ValueError.
-class ConfigError : public std::invalid_argument {
- public:
-  using std::invalid_argument::invalid_argument;
-};
+/// ("controller.gains.kd[2]", "loop.rate", ...). A ParamError, so a std::invalid_argument
+/// that the bindings turn into a Python ValueError.
+using ConfigError = ParamError;
 
 struct Channels {
-  std::string state = "TTURT_STATE";
-  std::string setpoint = "TTURT_SETPOINT";
-  std::string thrust = "TTURT_THRUST";
-  std::string status = "TTURT_STATUS";
+  std::string state = names::kStateChannel;
+  std::string setpoint = names::kSetpointChannel;
+  std::string thrust = names::kThrustChannel;
+  std::string status = names::kStatusChannel;
+
+  void Serialize(Archive* a);
 };
 
-/// Limits on what the controller accepts and commands (section [limits]).
+/// Limits on what the controller accepts (section limits). What it commands is limited
+/// by the controller's output stage (controller.max_thrust, controller.max_tilt_error).
 struct Limits {
-  double max_thrust = 60.0;     ///< N per thruster; commands are scaled to keep direction
   double state_timeout = 0.1;   ///< s: an older state means zero thrust from the next tick
   /// Set points outside this box (earth frame, m) are rejected.
   Vector3 workspace_min = Vector3(-10.0, -10.0, 0.0);  // z = 0: the surface (NED)
@@ -42,15 +43,14 @@ struct Limits {
   double max_state_tilt = kMaxPitch;     ///< rad, |roll| and |pitch| (Euler singularity)
   double max_state_speed = 10.0;              ///< m/s, |u|, |v|, |w|
   double max_state_rate = 10.0;               ///< rad/s, |p|, |q|, |r|
-  /// Thrust only while the measured tilt angle is this close to the configuration's,
-  /// rad: a servo that has not arrived (or a restart with the thrusters elsewhere)
-  /// must not turn thrust into the wrong directions.
-  double max_tilt_error = 5.0 * kDegree;
+
+  void Serialize(Archive* a);
 };
 
 /// The daemon's controller defaults: the core's ControllerParams with the predictive
 /// switching policy (the best measured: it converges with tilts of up to 3.5 s where the
-/// paper's rule fails from 1.5 s). The core itself keeps the paper's rule by default.
+/// paper's rule fails from 1.5 s) and a 60 N thrust limit. The core itself keeps the
+/// paper's rule and ideal thrusters by default.
 ControllerParams DefaultNodeControllerParams();
 
 /// spread_ticks of the predictive policy when the file does not set it: one evaluation
@@ -69,55 +69,59 @@ constexpr double kMaxRolloutTicksPerSecond = 250000.0;
 double MinimumSpreadTicks(const ControllerParams& params, double rate);
 
 struct ControllerNodeConfig {
-  /// law, switching function, gains, tilt duration, switching policy and its options,
-  /// tilt control, failed thrusters ([controller] and [policy]). control_period is
-  /// 1 / rate; max_thrust and max_tilt_error are copied from [limits] by Validate.
+  /// The controller (section controller, its policy and gains included); control_period
+  /// is 1 / rate, set by Validate.
   ControllerParams controller = DefaultNodeControllerParams();
-  /// True while [policy] spread_ticks is not set: Validate then sets
+  /// True while controller.policy.spread_ticks is not set: Validate then sets
   /// controller.policy.spread_ticks = max(DefaultSpreadTicks(rate), MinimumSpreadTicks())
   /// (the second only with very long tilts or horizons), so a --rate or --tilt-duration
   /// override keeps an evaluation spread over about 10 ms, and never makes a tick late.
   /// A spread_ticks set below MinimumSpreadTicks is an error.
   bool spread_ticks_from_rate = true;
-  /// The controller's model of the vehicle (mass for the stability check, W and L for B).
-  /// The paper's TTURT; not in the file (a different vehicle is a code change, not a setting).
+  /// The controller's model of the vehicle (section vehicle: a mapping, or a file such
+  /// as the shipped vehicles/tturt.yaml): mass for the stability check, W and L for B,
+  /// the whole model for the predictive rollouts. Default: the paper's TTURT.
   VehicleParams model;
-  double rate = 100.0;          ///< Hz, control loop rate ([loop] rate), 1 to 2000
-  /// Hz, status messages ([loop] status_rate), <= rate; 0: 10 Hz, or the rate if lower.
+  double rate = 100.0;          ///< Hz, control loop rate (loop.rate), 1 to 2000
+  /// Hz, status messages (loop.status_rate), <= rate; 0: 10 Hz, or the rate if lower.
   double status_rate = 0.0;
-  bool realtime = true;         ///< try SCHED_FIFO + mlockall ([loop] realtime)
-  int priority = 50;            ///< SCHED_FIFO priority 1..99 ([loop] priority)
-  std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";  ///< [lcm] url
-  Channels channels;            ///< [channels]
-  Limits limits;                ///< [limits]
+  bool realtime = true;         ///< try SCHED_FIFO + mlockall (loop.realtime)
+  int priority = 50;            ///< SCHED_FIFO priority 1..99 (loop.priority)
+  std::string lcm_url = names::kVehicleUrl;  ///< lcm.url
+  Channels channels;            ///< channels
+  Limits limits;                ///< limits
 
   /// Checks every field and the controller's params (Q condition included); sets
   /// controller.control_period = 1 / rate (so calling it again after changing the rate
   /// is right). Throws ConfigError naming the field.
   void Validate();
 
+  /// The one description of the file: vehicle, controller, loop, lcm, channels, limits.
+  void Serialize(Archive* a);
+
   /// The status rate in force: status_rate, or min(10 Hz, rate) when it is 0.
   double EffectiveStatusRate() const { return status_rate > 0.0 ? status_rate : std::min(10.0, rate); }
 };
 
-/// Parses the TOML subset this project uses (tables, bare `key = value` with numbers,
-/// booleans, double-quoted strings with only the \" and \\ escapes, and arrays of
-/// numbers; `#` comments; no dotted keys) over the defaults. Unknown
-/// tables or keys, wrong types and duplicate keys are errors. `source` names the text
-/// in messages (a file name). The [policy] table holds options of the switching policy
-/// ([controller] switching_policy, or `switching_policy` when given: a command-line
-/// override), checked against the registry (policy.hpp) once the whole text is read, so
-/// the two tables may come in either order. Validates the result. Throws ConfigError.
+/// Parses YAML text over the defaults (config.yaml in the repository is the annotated
+/// template; docs/parameters.md the reference). Unknown keys, wrong types, duplicate keys
+/// and degrees for radians are errors; `vehicle: FILE` reads the vehicle from FILE,
+/// relative to `base_dir`, `vehicle: NAME` a shipped one from options.search_dirs. `switching_policy`, when given, overrides controller.policy.name
+/// (a command-line override; the file's options must then be options of that policy).
+/// Validates the result. Throws ConfigError naming source, line and field; a TOML text
+/// (the format before 0.2) gets a one-line hint to convert it.
 ControllerNodeConfig ParseControllerConfig(const std::string& text, const std::string& source = "<config>",
-                                           std::optional<SwitchingPolicy> switching_policy = std::nullopt);
+                                           std::optional<SwitchingPolicy> switching_policy = std::nullopt,
+                                           const std::string& base_dir = ".", const ReadOptions& options = {});
 
 /// Reads and parses a file. Throws ConfigError (also when it cannot be read).
 ControllerNodeConfig LoadControllerConfig(const std::string& path,
-                                          std::optional<SwitchingPolicy> switching_policy = std::nullopt);
+                                          std::optional<SwitchingPolicy> switching_policy = std::nullopt,
+                                          const ReadOptions& options = {});
 
-/// The configuration as TOML, every field written (a template for users; parses back
-/// to an equal configuration). [policy] lists the chosen policy's options with the
-/// registry's docs; spread_ticks is written commented out while it follows the rate.
+/// The configuration as YAML, every field written with its unit and meaning (a template
+/// for users; parses back to an equal configuration). While spread_ticks follows the
+/// rate it is written as a comment.
 std::string FormatControllerConfig(const ControllerNodeConfig& config);
 
 }  // namespace tturt::node

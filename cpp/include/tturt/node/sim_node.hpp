@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "tturt/plant.hpp"
+#include "tturt/scenario.hpp"
 #include "tturt/simulator.hpp"
 #include "tturt/node/translators.hpp"
 
@@ -26,6 +27,9 @@ struct SimNodeConfig {
 
   /// Throws std::invalid_argument naming the field.
   void Validate() const;
+  /// What tturt-sim takes from a scenario: its plant (vehicle and model error applied),
+  /// eta0, simulation.step and .noise, and the sensors section.
+  static SimNodeConfig FromScenario(const Scenario& scenario);
 };
 
 class SimNode {

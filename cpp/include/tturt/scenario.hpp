@@ -1,0 +1,54 @@
+// A scenario: everything one closed-loop run needs (vehicle, plant, controller, start,
+// set point, simulation). The file `tturt simulate --scenario`, `sweep`, `map`, `sil`
+// and `tturt-sim --config` read, and what tturt.RunSpec saves.
+#pragma once
+
+#include "tturt/controller.hpp"
+#include "tturt/plant.hpp"
+#include "tturt/serialize.hpp"
+#include "tturt/simulator.hpp"
+#include "tturt/vehicle.hpp"
+
+namespace tturt {
+
+/// The simulated vehicle's M and D diagonals are the model's times these factors.
+struct ModelError {
+  Vector6 mass = Vector6::Ones();
+  Vector6 damping = Vector6::Ones();
+
+  void Validate() const;
+  void Serialize(Archive* a);
+};
+
+/// The state messages of tturt-sim (the in-process simulator senses at every tick).
+struct SensorParams {
+  double rate = 100.0;            ///< Hz
+  double delay = 0.0;             ///< s, transport delay
+  double command_timeout = 0.5;   ///< s without a thrust command -> zero thrust
+
+  void Validate() const;
+  void Serialize(Archive* a);
+};
+
+struct Scenario {
+  /// The vehicle: the controller's model of it, and the plant's before model_error.
+  VehicleParams vehicle;
+  ModelError model_error;
+  /// Thrusters, servo, disturbance of the simulated vehicle (its `vehicle` is ignored:
+  /// Plant() builds it from vehicle and model_error).
+  PlantParams plant;
+  /// The controller; its control_period is the scenario's control_period.
+  ControllerParams controller;
+  Vector6 eta0 = Vector6::Zero();  ///< start pose at rest, m and rad
+  Vector6 eta_d = Vector6::Zero();  ///< set point, m and rad
+  SimulationParams simulation;
+  SensorParams sensors;
+
+  /// The simulated vehicle: vehicle with M and D scaled by model_error.
+  PlantParams Plant() const;
+  /// Checks every part (names the field: "plant.servo.tilt_duration: ...").
+  void Validate() const;
+  void Serialize(Archive* a);
+};
+
+}  // namespace tturt

@@ -1,0 +1,59 @@
+#include "tturt/scenario.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "validate.hpp"
+
+namespace tturt {
+
+namespace {
+
+// Runs `check`, prefixing the field named by its std::invalid_argument with `prefix`.
+template <class F>
+void Prefixed(const char* prefix, F&& check) {
+  try {
+    check();
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string(prefix) + e.what());
+  }
+}
+
+}  // namespace
+
+void ModelError::Validate() const {
+  detail::RequirePositive("mass", mass);
+  detail::RequirePositive("damping", damping);
+}
+
+void SensorParams::Validate() const {
+  detail::RequirePositive("rate", rate);
+  detail::RequireNonNegative("delay", delay);
+  detail::RequirePositive("command_timeout", command_timeout);
+}
+
+PlantParams Scenario::Plant() const {
+  PlantParams p = plant;
+  p.vehicle = vehicle;
+  p.vehicle.mass = vehicle.mass.cwiseProduct(model_error.mass);
+  p.vehicle.quadratic_damping = vehicle.quadratic_damping.cwiseProduct(model_error.damping);
+  return p;
+}
+
+void Scenario::Validate() const {
+  Prefixed("vehicle.", [&] { vehicle.Validate(); });
+  Prefixed("model_error.", [&] { model_error.Validate(); });
+  Prefixed("plant.thrusters.", [&] { plant.thrusters.Validate(); });
+  Prefixed("plant.servo.", [&] { plant.servo.Validate(); });
+  Prefixed("plant.disturbance.", [&] { plant.disturbance.Validate(); });
+  Prefixed("controller.", [&] { controller.Validate(vehicle); });
+  detail::RequireFinite("eta0", eta0);
+  if (std::abs(eta0(kPitch)) >= kMaxPitch) detail::Fail("eta0", "|theta| must be < 85 deg");
+  detail::RequireFinite("eta_d", eta_d);
+  detail::RequirePositive("control_period", controller.control_period);
+  Prefixed("simulation.", [&] { (void)CheckSimulationTiming(controller.control_period, simulation); });
+  Prefixed("sensors.", [&] { sensors.Validate(); });
+}
+
+}  // namespace tturt

@@ -1,0 +1,630 @@
+// The archives of serialize.hpp for YAML: a strict reader (yaml-cpp's parser), a writer
+// with the description as comments, and the documenter of docs/parameters.md.
+#include "tturt/yaml_io.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include "tturt/policy.hpp"
+#include "validate.hpp"
+
+namespace tturt {
+namespace {
+
+namespace fs = std::filesystem;
+using detail::Num;
+using yaml_io::Visitor;
+
+std::vector<std::string> SplitUnits(const char* unit, std::size_t count) {
+  std::vector<std::string> out;
+  std::string u = unit ? unit : "";
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = u.find(", ", start);
+    out.push_back(u.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+    if (comma == std::string::npos) break;
+    start = comma + 2;
+  }
+  if (out.size() != count) out.assign(count, out.size() == 1 ? out[0] : std::string());
+  return out;
+}
+
+std::string Join(const std::vector<std::string>& items, const char* separator = ", ") {
+  std::string out;
+  for (const std::string& item : items) out += (out.empty() ? "" : separator) + item;
+  return out;
+}
+
+std::string Quoted(const std::vector<EnumName>& names) {
+  std::vector<std::string> out;
+  for (const EnumName& n : names) out.push_back(std::string("\"") + n.name + '"');
+  return Join(out);
+}
+
+}  // namespace
+
+std::string yaml_io::ReadText(const std::string& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw ParamError(path + ": is a folder, not a file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ParamError(path + ": cannot read: " + std::strerror(errno));
+  const auto size = fs::file_size(path, ec);
+  if (!ec && size > yaml_io::kMaxFileBytes)
+    throw ParamError(path + ": " + std::to_string(size) + " bytes; a parameter file is at most " +
+                     std::to_string(yaml_io::kMaxFileBytes) + " bytes");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw ParamError(path + ": read error");
+  return text.str();
+}
+
+namespace {
+using yaml_io::ReadText;
+
+YAML::Node Parse(const std::string& text, const std::string& source) {
+  if (text.size() > yaml_io::kMaxFileBytes)
+    throw ParamError(source + ": " + std::to_string(text.size()) + " bytes; a parameter file is at most " +
+                     std::to_string(yaml_io::kMaxFileBytes) + " bytes");
+  std::vector<YAML::Node> documents;
+  try {
+    documents = YAML::LoadAll(text);
+  } catch (const YAML::Exception& e) {
+    throw ParamError(source + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
+  }
+  if (documents.size() > 1)  // a second document would be dropped silently
+    throw ParamError(source + ":" + std::to_string(documents[1].Mark().line + 1) +
+                     ": a second YAML document (after ---); a parameter file holds one");
+  return documents.empty() ? YAML::Node() : documents.front();
+}
+
+const char* KindOf(const YAML::Node& node) {
+  switch (node.Type()) {
+    case YAML::NodeType::Sequence: return "a list";
+    case YAML::NodeType::Map: return "a mapping";
+    case YAML::NodeType::Null: return "nothing";
+    default: return node.Tag() == "!" ? "a string" : "a scalar";
+  }
+}
+
+// ---------------------------------------------------------------------------------
+class Reader final : public Archive {
+ public:
+  Reader(const ReadOptions& options, ReadReport* report) : options_(options), report_(report) {}
+
+  void Root(const YAML::Node& node, const std::string& source, const std::string& dir, const Visitor& visit) {
+    if (node.IsNull()) {  // an empty file: every default
+      frames_.push_back({YAML::Node(YAML::NodeType::Map), "", source, dir, {}});
+    } else {
+      if (!node.IsMap())
+        throw ParamError(source + ":" + std::to_string(node.Mark().line + 1) +
+                         ": expected a mapping of keys to values at the top, got " + KindOf(node));
+      Push(node, "", source, dir);
+    }
+    visit(this);
+    Pop();
+  }
+
+  void Visit(const FieldInfo& f, double* value) override {
+    if (const YAML::Node n = Child(f)) *value = Number(f, n, Path(f), f.unit);
+  }
+  void Visit(const FieldInfo& f, std::int64_t* value) override {
+    if (const YAML::Node n = Child(f)) *value = Integer<std::int64_t>(f, n);
+  }
+  void Visit(const FieldInfo& f, std::uint64_t* value) override {
+    if (const YAML::Node n = Child(f)) *value = Integer<std::uint64_t>(f, n);
+  }
+  void Visit(const FieldInfo& f, int* value) override {
+    if (const YAML::Node n = Child(f)) *value = Integer<int>(f, n);
+  }
+  void Visit(const FieldInfo& f, bool* value) override {
+    const YAML::Node n = Child(f);
+    if (!n) return;
+    const std::string s = n.IsScalar() && n.Tag() != "!" ? n.Scalar() : "";
+    if (s == "true" || s == "True" || s == "TRUE") {
+      *value = true;
+    } else if (s == "false" || s == "False" || s == "FALSE") {
+      *value = false;
+    } else {
+      Fail(n, Path(f), "expected true or false, got " + Shown(n));
+    }
+  }
+  void Visit(const FieldInfo& f, std::string* value) override {
+    const YAML::Node n = Child(f);
+    if (!n) return;
+    if (!n.IsScalar()) Fail(n, Path(f), std::string("expected a string, got ") + KindOf(n));
+    *value = n.Scalar();
+  }
+  void Visit(const FieldInfo& f, Vector3* value) override { Vector(f, value->data(), 3); }
+  void Visit(const FieldInfo& f, Vector6* value) override { Vector(f, value->data(), 6); }
+
+  void Visit(const FieldInfo& f, std::array<bool, 4>* value) override {
+    const YAML::Node n = Child(f);
+    if (!n) return;
+    const std::string path = Path(f);
+    if (!n.IsSequence()) Fail(n, path, std::string("expected a list of thruster indices 0..3, got ") + KindOf(n));
+    std::array<bool, 4> flags{};
+    for (const YAML::Node& item : n) {
+      double index = std::numeric_limits<double>::quiet_NaN();
+      if (item.IsScalar() && item.Tag() != "!") {
+        try {
+          index = item.as<double>();
+        } catch (const YAML::Exception&) {
+        }
+      }
+      if (!(index >= 0.0 && index <= 3.0 && index == std::floor(index)))
+        Fail(item, path, "thruster indices are whole numbers 0..3, got " + Shown(item));
+      const auto i = static_cast<std::size_t>(index);
+      if (flags[i]) Fail(item, path, "thruster " + std::to_string(i) + " is listed twice");
+      flags[i] = true;
+    }
+    *value = flags;
+  }
+
+  void Visit(const FieldInfo& f, PolicyParams* value) override {
+    const YAML::Node n = Child(f);
+    if (!n) return;
+    const std::string path = Path(f);
+    if (n.IsScalar()) {  // `policy: predictive`: the policy with its default options
+      value->kind = PolicyByNameAt(n, path + ".name");
+      return;
+    }
+    if (!n.IsMap()) Fail(n, path, std::string("expected a policy name or a mapping with `name`, got ") + KindOf(n));
+    CheckDuplicates(n, path);
+    if (const YAML::Node name = n["name"]) value->kind = PolicyByNameAt(name, path + ".name");
+    Note(path + ".name", n["name"] ? n["name"] : n);
+    const PolicyInfo& info = PolicyInfoOf(value->kind);
+    for (const auto& item : n) {
+      const std::string key = item.first.Scalar();
+      if (key == "name") continue;
+      const std::string option_path = path + "." + key;
+      const PolicyOption* option = nullptr;
+      for (const PolicyOption& o : info.options)
+        if (key == o.name) option = &o;
+      if (option == nullptr) {
+        std::vector<std::string> names;
+        for (const PolicyOption& o : info.options) names.push_back(o.name);
+        Fail(item.first, option_path,
+             std::string("is not an option of policy '") + info.name + "'" +
+                 (names.empty() ? " (it has none)" : "; its options: " + Join(names)));
+      }
+      const double v = Number({option->name, option->unit, option->doc}, item.second, option_path, option->unit);
+      Note(option_path, item.first);
+      try {
+        SetPolicyOption(*value, key, v);
+      } catch (const std::invalid_argument& e) {
+        std::string why = e.what();
+        why = why.substr(why.find(": ") == std::string::npos ? 0 : why.find(": ") + 2);
+        Fail(item.second, option_path, why);
+      }
+    }
+  }
+
+  void VisitEnum(const FieldInfo& f, int* value, const std::vector<EnumName>& names) override {
+    const YAML::Node n = Child(f);
+    if (!n) return;
+    const std::string s = n.IsScalar() ? n.Scalar() : "";
+    for (const EnumName& e : names)
+      if (s == e.name) {
+        *value = e.value;
+        return;
+      }
+    Fail(n, Path(f), "must be one of " + Quoted(names) + ", got " + Shown(n));
+  }
+
+ protected:
+  bool BeginStruct(const FieldInfo& f) override {
+    const YAML::Node n = Child(f);
+    if (!n) return false;
+    const std::string path = Path(f);
+    if (n.IsMap()) {
+      Push(n, path, frames_.back().source, frames_.back().dir);
+      return true;
+    }
+    if (n.IsScalar() && !n.Scalar().empty()) {  // the name of a file holding this struct
+      if (frames_.size() > 8) Fail(n, path, "files name each other more than 8 deep");
+      const std::string file = Resolve(n, path);
+      const YAML::Node included = Parse(ReadText(file), file);
+      if (!included.IsMap() && !included.IsNull())
+        throw ParamError(file + ":" + std::to_string(included.Mark().line + 1) + ": " + path +
+                         ": expected a mapping, got " + KindOf(included));
+      Push(included.IsNull() ? YAML::Node(YAML::NodeType::Map) : included, path, file,
+           fs::path(file).parent_path().string());
+      return true;
+    }
+    Fail(n, path, std::string("expected a mapping or the name of a file, got ") + KindOf(n));
+  }
+  void EndStruct() override { Pop(); }
+
+ private:
+  struct Frame {
+    YAML::Node node;
+    std::string path, source, dir;
+    std::set<std::string> seen;
+  };
+
+  std::string Path(const FieldInfo& f) const {
+    return frames_.back().path.empty() ? f.name : frames_.back().path + "." + f.name;
+  }
+
+  [[noreturn]] void Fail(const YAML::Node& at, const std::string& path, const std::string& why) const {
+    throw ParamError(frames_.back().source + ":" + std::to_string(at.Mark().line + 1) + ": " + path + ": " + why);
+  }
+
+  void Note(const std::string& path, const YAML::Node& at) {
+    if (report_) report_->where[path] = frames_.back().source + ":" + std::to_string(at.Mark().line + 1);
+  }
+
+  static std::string Shown(const YAML::Node& n) {
+    if (!n.IsScalar()) return KindOf(n);
+    return n.Tag() == "!" ? "\"" + n.Scalar() + "\"" : n.Scalar();
+  }
+
+  void CheckDuplicates(const YAML::Node& map, const std::string& path) const {
+    std::map<std::string, int> first;
+    for (const auto& item : map) {
+      if (!item.first.IsScalar())
+        Fail(item.first, path.empty() ? "(top)" : path, "keys must be plain names");
+      const std::string key = item.first.Scalar();
+      const auto [it, inserted] = first.emplace(key, item.first.Mark().line + 1);
+      if (!inserted)
+        Fail(item.first, path.empty() ? key : path + "." + key,
+             "duplicate key (first at line " + std::to_string(it->second) + ")");
+    }
+  }
+
+  void Push(const YAML::Node& node, const std::string& path, const std::string& source, const std::string& dir) {
+    frames_.push_back({node, path, source, dir, {}});
+    CheckDuplicates(node, path);
+  }
+
+  // Every key of the mapping must have been visited: an unknown one is a typo, not a
+  // setting to drop silently.
+  void Pop() {
+    const Frame& f = frames_.back();
+    std::vector<std::string> known(f.seen.begin(), f.seen.end());
+    for (const auto& item : f.node) {
+      const std::string key = item.first.Scalar();
+      if (!f.seen.count(key))
+        Fail(item.first, f.path.empty() ? key : f.path + "." + key,
+             "unknown key; " + (f.path.empty() ? std::string("the file has ") : f.path + " has ") + Join(known));
+    }
+    frames_.pop_back();
+  }
+
+  // The value of field f in the current mapping, or a null node; records it as seen.
+  YAML::Node Child(const FieldInfo& f) {
+    Frame& frame = frames_.back();
+    frame.seen.insert(f.name);
+    const YAML::Node& map = frame.node;  // const: operator[] must not add the key
+    const YAML::Node n = map[f.name];
+    if (!n) return YAML::Node(YAML::NodeType::Undefined);
+    // `rate:` with nothing after it is a value forgotten, not a default asked for.
+    if (n.IsNull()) {
+      for (const auto& item : map)  // a null value's mark is the next token's: report the key's line
+        if (item.first.Scalar() == f.name) Fail(item.first, Path(f), "no value; give one, or leave the key out for the default");
+    }
+    if (n.Tag() != "?" && n.Tag() != "!" && !n.Tag().empty())
+      Fail(n, Path(f), "YAML tags (" + n.Tag() + ") are not used in parameter files");
+    Note(Path(f), n);
+    return n;
+  }
+
+  double Number(const FieldInfo&, const YAML::Node& n, const std::string& path, const char* unit) const {
+    if (!n.IsScalar()) Fail(n, path, std::string("expected a number, got ") + Shown(n));
+    const std::string& s = n.Scalar();
+    // JSON has no infinity: tturt's JSON files write "inf" (quoted); no other quoted number.
+    if (n.Tag() == "!" && s != "inf" && s != "-inf") Fail(n, path, "expected a number, got " + Shown(n));
+    double v;
+    if (s == "inf" || s == "+inf") {
+      v = std::numeric_limits<double>::infinity();
+    } else if (s == "-inf") {
+      v = -std::numeric_limits<double>::infinity();
+    } else {
+      try {
+        v = n.as<double>();
+      } catch (const YAML::Exception&) {
+        Fail(n, path, "expected a number, got " + Shown(n));
+      }
+      // yaml-cpp reads "1_000" as 1; YAML 1.2 has no digit separators.
+      if (s.find('_') != std::string::npos) Fail(n, path, "expected a number, got " + s);
+    }
+    if (unit && std::string(unit) == "rad" && std::isfinite(v) && std::abs(v) > 2.0 * kPi + 1e-9)
+      Fail(n, path,
+           Num(v) + " rad is more than a full turn: angles in files are in radians (" + Num(v) + " deg is " +
+               Num(v * kDegree) + " rad)");
+    return v;
+  }
+
+  template <class I>
+  I Integer(const FieldInfo& f, const YAML::Node& n) const {
+    const std::string path = Path(f);
+    if (!n.IsScalar() || n.Tag() == "!") Fail(n, path, "expected a whole number, got " + Shown(n));
+    try {
+      return n.as<I>();
+    } catch (const YAML::Exception&) {
+      Fail(n, path, "expected a whole number, got " + Shown(n));
+    }
+  }
+
+  void Vector(const FieldInfo& f, double* data, int size) {
+    const YAML::Node n = Child(f);
+    if (!n) return;
+    const std::string path = Path(f);
+    if (!n.IsSequence() || static_cast<int>(n.size()) != size)
+      Fail(n, path, "expected a list of " + std::to_string(size) + " numbers, got " +
+                        (n.IsSequence() ? "a list of " + std::to_string(n.size()) : std::string(KindOf(n))));
+    const std::vector<std::string> units = SplitUnits(f.unit, size);
+    for (int i = 0; i < size; ++i)
+      data[i] = Number(f, n[i], path + "[" + std::to_string(i) + "]", units[i].c_str());
+  }
+
+  SwitchingPolicy PolicyByNameAt(const YAML::Node& n, const std::string& path) const {
+    const std::string s = n.IsScalar() ? n.Scalar() : "";
+    for (const PolicyInfo& info : SwitchingPolicies())
+      if (s == info.name) return info.kind;
+    std::vector<std::string> names;
+    for (const PolicyInfo& info : SwitchingPolicies()) names.push_back(std::string("\"") + info.name + '"');
+    Fail(n, path, "must be one of " + Join(names) + ", got " + Shown(n));
+  }
+
+  std::string Resolve(const YAML::Node& n, const std::string& path) const {
+    const std::string name = n.Scalar();
+    const bool bare = name.find('/') == std::string::npos && fs::path(name).extension().empty();
+    if (bare) {
+      std::vector<std::string> tried;
+      for (const std::string& dir : options_.search_dirs) {
+        const fs::path candidate = fs::path(dir) / (name + ".yaml");
+        std::error_code ec;
+        if (fs::is_regular_file(candidate, ec)) return candidate.string();
+        tried.push_back(candidate.string());
+      }
+      std::vector<std::string> shipped;
+      for (const std::string& dir : options_.search_dirs) {
+        std::error_code ec;
+        for (const auto& entry : fs::directory_iterator(dir, ec))
+          if (entry.path().extension() == ".yaml") shipped.push_back(entry.path().stem().string());
+      }
+      std::sort(shipped.begin(), shipped.end());
+      Fail(n, path, "no shipped file '" + name + "'" + (shipped.empty() ? "" : " (shipped: " + Join(shipped) + ")") +
+                        "; give a file name ending in .yaml");
+    }
+    const fs::path p = fs::path(name).is_absolute() ? fs::path(name) : fs::path(frames_.back().dir) / name;
+    std::error_code ec;
+    if (!fs::exists(p, ec)) Fail(n, path, "file " + p.string() + " does not exist");
+    return p.string();
+  }
+
+  const ReadOptions& options_;
+  ReadReport* report_;
+  std::vector<Frame> frames_;
+};
+
+// ---------------------------------------------------------------------------------
+std::string Number(double v) {
+  if (std::isinf(v)) return v > 0 ? ".inf" : "-.inf";
+  if (std::isnan(v)) return ".nan";
+  return Num(v);
+}
+
+std::string Comment(const FieldInfo& f, double angle = std::numeric_limits<double>::quiet_NaN()) {
+  std::string text;
+  if (f.unit && *f.unit) text += f.unit;
+  if (f.doc && *f.doc) text += (text.empty() ? "" : ": ") + std::string(f.doc);
+  if (!std::isnan(angle)) {
+    char buf[32];
+    const auto r = std::to_chars(buf, buf + sizeof buf, angle / kDegree, std::chars_format::general, 6);
+    text += " (here " + std::string(buf, r.ptr) + " deg)";
+  }
+  return text;
+}
+
+std::string ScalarText(const std::string& s) {
+  YAML::Emitter out;
+  out << s;
+  return out.c_str();
+}
+
+class Writer final : public Archive {
+ public:
+  std::string text;
+
+  void Visit(const FieldInfo& f, double* v) override {
+    Key(f, f.unit && std::string(f.unit) == "rad" ? *v : std::numeric_limits<double>::quiet_NaN());
+    text += " " + Number(*v) + "\n";
+  }
+  void Visit(const FieldInfo& f, std::int64_t* v) override { Line(f, std::to_string(*v)); }
+  void Visit(const FieldInfo& f, std::uint64_t* v) override { Line(f, std::to_string(*v)); }
+  void Visit(const FieldInfo& f, int* v) override { Line(f, std::to_string(*v)); }
+  void Visit(const FieldInfo& f, bool* v) override { Line(f, *v ? "true" : "false"); }
+  void Visit(const FieldInfo& f, std::string* v) override { Line(f, ScalarText(*v)); }
+  void Visit(const FieldInfo& f, Vector3* v) override { Line(f, List(v->data(), 3)); }
+  void Visit(const FieldInfo& f, Vector6* v) override { Line(f, List(v->data(), 6)); }
+  void Visit(const FieldInfo& f, std::array<bool, 4>* v) override {
+    std::vector<std::string> items;
+    for (int i = 0; i < 4; ++i)
+      if ((*v)[i]) items.push_back(std::to_string(i));
+    Line(f, "[" + Join(items) + "]");
+  }
+  void Visit(const FieldInfo& f, PolicyParams* v) override {
+    const PolicyInfo& info = PolicyInfoOf(v->kind);
+    Key(f);
+    text += "\n";
+    ++depth_;
+    std::vector<std::string> names;
+    for (const PolicyInfo& p : SwitchingPolicies()) names.push_back(p.name);
+    Line({"name", "", ("one of " + Join(names) + ": " + info.doc).c_str()}, info.name);
+    for (const PolicyOption& o : info.options) Line({o.name, o.unit, o.doc}, Number(v->*(o.field)));
+    --depth_;
+  }
+  void VisitEnum(const FieldInfo& f, int* v, const std::vector<EnumName>& names) override {
+    std::string name = "?";
+    std::vector<std::string> all;
+    for (const EnumName& e : names) {
+      if (e.value == *v) name = e.name;
+      all.push_back(e.name);
+    }
+    const std::string doc = std::string(f.doc) + " (" + Join(all, ", ") + ")";
+    Line({f.name, f.unit, doc.c_str()}, name);
+  }
+
+ protected:
+  bool BeginStruct(const FieldInfo& f) override {
+    if (depth_ == 0 && !text.empty()) text += "\n";
+    Key(f);
+    text += "\n";
+    ++depth_;
+    return true;
+  }
+  void EndStruct() override { --depth_; }
+
+ private:
+  void Key(const FieldInfo& f, double angle = std::numeric_limits<double>::quiet_NaN()) {
+    const std::string indent(2 * depth_, ' ');
+    const std::string comment = Comment(f, angle);
+    if (!comment.empty()) text += indent + "# " + comment + "\n";
+    text += indent + f.name + ":";
+  }
+  void Line(const FieldInfo& f, const std::string& value) {
+    Key(f);
+    text += " " + value + "\n";
+  }
+  static std::string List(const double* data, int size) {
+    std::vector<std::string> items;
+    for (int i = 0; i < size; ++i) items.push_back(Number(data[i]));
+    return "[" + Join(items) + "]";
+  }
+  int depth_ = 0;
+};
+
+// ---------------------------------------------------------------------------------
+class Documenter final : public Archive {
+ public:
+  std::vector<FieldDoc> rows;
+
+  void Visit(const FieldInfo& f, double* v) override { Row(f, "number", Number(*v)); }
+  void Visit(const FieldInfo& f, std::int64_t* v) override { Row(f, "whole number", std::to_string(*v)); }
+  void Visit(const FieldInfo& f, std::uint64_t* v) override { Row(f, "whole number", std::to_string(*v)); }
+  void Visit(const FieldInfo& f, int* v) override { Row(f, "whole number", std::to_string(*v)); }
+  void Visit(const FieldInfo& f, bool* v) override { Row(f, "true/false", *v ? "true" : "false"); }
+  void Visit(const FieldInfo& f, std::string* v) override { Row(f, "string", ScalarText(*v)); }
+  void Visit(const FieldInfo& f, Vector3* v) override { Row(f, "3 numbers", List(v->data(), 3)); }
+  void Visit(const FieldInfo& f, Vector6* v) override { Row(f, "6 numbers", List(v->data(), 6)); }
+  void Visit(const FieldInfo& f, std::array<bool, 4>* v) override {
+    std::vector<std::string> items;
+    for (int i = 0; i < 4; ++i)
+      if ((*v)[i]) items.push_back(std::to_string(i));
+    Row(f, "thruster indices", "[" + Join(items) + "]");
+  }
+  void Visit(const FieldInfo& f, PolicyParams* v) override {
+    std::vector<std::string> names;
+    for (const PolicyInfo& p : SwitchingPolicies()) names.push_back(p.name);
+    Row({(std::string(f.name) + ".name").c_str(), "", ("one of " + Join(names) + "; " + f.doc).c_str()}, "name",
+        PolicyInfoOf(v->kind).name);
+    // Each option once, with the policies that read it.
+    std::vector<std::pair<const PolicyOption*, std::vector<std::string>>> options;
+    for (const PolicyInfo& p : SwitchingPolicies())
+      for (const PolicyOption& o : p.options) {
+        auto it = std::find_if(options.begin(), options.end(),
+                               [&](const auto& entry) { return std::string(entry.first->name) == o.name; });
+        if (it == options.end()) it = options.insert(options.end(), {&o, {}});
+        it->second.push_back(p.name);
+      }
+    const PolicyParams defaults;
+    for (const auto& [o, policies] : options) {
+      const std::string key = std::string(f.name) + "." + o->name;
+      const std::string doc = std::string(o->doc) + " (" + Join(policies) + ")";
+      Row({key.c_str(), o->unit, doc.c_str()}, "number", Number(defaults.*(o->field)));
+    }
+  }
+  void VisitEnum(const FieldInfo& f, int* v, const std::vector<EnumName>& names) override {
+    std::string name = "?";
+    std::vector<std::string> all;
+    for (const EnumName& e : names) {
+      if (e.value == *v) name = e.name;
+      all.push_back(e.name);
+    }
+    Row(f, "one of " + Join(all, ", "), name);
+  }
+
+ protected:
+  bool BeginStruct(const FieldInfo& f) override {
+    Row(f, "section", "");
+    path_.push_back(f.name);
+    return true;
+  }
+  void EndStruct() override { path_.pop_back(); }
+
+ private:
+  std::string Prefix() const { return path_.empty() ? "" : Join(path_, ".") + "."; }
+  void Row(const FieldInfo& f, const std::string& kind, const std::string& value) {
+    rows.push_back({Prefix() + f.name, kind, value, f.unit ? f.unit : "", f.doc ? f.doc : ""});
+  }
+  static std::string List(const double* data, int size) {
+    std::vector<std::string> items;
+    for (int i = 0; i < size; ++i) items.push_back(Number(data[i]));
+    return "[" + Join(items) + "]";
+  }
+  std::vector<std::string> path_;
+};
+
+}  // namespace
+
+namespace yaml_io {
+
+ReadReport Read(const std::string& text, const std::string& source, const Visitor& visit, const ReadOptions& options,
+                const std::string& base_dir) {
+  ReadReport report;
+  const YAML::Node root = Parse(text, source);
+  Reader reader(options, &report);
+  try {
+    reader.Root(root, source, base_dir, visit);
+  } catch (const YAML::Exception& e) {  // a conversion yaml-cpp refused in a way not caught above
+    throw ParamError(source + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+  return report;
+}
+
+ReadReport ReadFile(const std::string& path, const Visitor& visit, const ReadOptions& options) {
+  const std::string dir = fs::path(path).parent_path().string();
+  return Read(ReadText(path), path, visit, options, dir.empty() ? "." : dir);
+}
+
+std::string Write(const Visitor& visit, const std::string& header) {
+  Writer writer;
+  visit(&writer);
+  std::string out;
+  std::istringstream lines(header);
+  for (std::string line; std::getline(lines, line);) out += "# " + line + "\n";
+  if (!out.empty()) out += "\n";
+  return out + writer.text;
+}
+
+std::vector<FieldDoc> Describe(const Visitor& visit) {
+  Documenter documenter;
+  visit(&documenter);
+  return documenter.rows;
+}
+
+ParamError Located(const std::invalid_argument& error, const ReadReport& report, const std::string& source,
+                   const std::string& prefix) {
+  const std::string what = prefix + error.what();
+  std::string path = what.substr(0, what.find_first_of("[: "));
+  while (!path.empty()) {
+    const auto it = report.where.find(path);
+    if (it != report.where.end()) return ParamError(it->second + ": " + what);
+    const auto dot = path.rfind('.');
+    path = dot == std::string::npos ? "" : path.substr(0, dot);
+  }
+  return ParamError(source + ": " + what);
+}
+
+}  // namespace yaml_io
+}  // namespace tturt

@@ -1,0 +1,234 @@
+"""Parameter files: one description per struct (serialize.cpp) read and written as YAML,
+the shipped vehicles, scenario files read by every tool, the registry of names."""
+from __future__ import annotations
+
+import json
+import math
+import pickle
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import tturt
+from tturt import _core, _node
+from tturt.scenarios import SCENARIOS
+from tturt.simulation import VEHICLES, VEHICLES_DIR
+
+ROOT = Path(__file__).resolve().parent.parent
+SIM = SCENARIOS["simulation"]
+
+
+def tturt_cli(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "tturt.cli", *map(str, args)], capture_output=True, text=True,
+                          timeout=300, cwd=cwd)
+
+
+def daemon(name):
+    from tturt.daemons import executable
+
+    return str(executable(name))
+
+
+# --- the shipped vehicles --------------------------------------------------------
+
+def test_the_shipped_tturt_file_is_the_papers_vehicle_and_round_trips():
+    path = VEHICLES_DIR / "tturt.yaml"
+    vehicle = _core.VehicleParams.from_file(str(path))
+    assert vehicle == _core.VehicleParams()  # the C++ defaults are the paper's TTURT
+    again = _core.VehicleParams.from_yaml(vehicle.to_yaml())  # load, dump, load
+    assert again == vehicle and again.to_dict() == vehicle.to_dict()
+    for field in ("mass", "quadratic_damping", "cg_offset"):
+        np.testing.assert_array_equal(getattr(again, field), getattr(vehicle, field))
+    assert (again.width, again.length, again.dry_mass, again.gravity) == (0.326, 0.755, 57.1, 9.81)
+
+
+def test_every_shipped_vehicle_round_trips_bit_for_bit_and_differs_from_tturt():
+    assert set(VEHICLES) >= {"tturt", "tturt-long"}
+    for name in VEHICLES:
+        vehicle = tturt.simulation.load_vehicle(name)
+        text = vehicle.to_yaml()
+        assert _core.VehicleParams.from_yaml(text).to_yaml() == text
+    long = tturt.simulation.load_vehicle("tturt-long")
+    assert long != _core.VehicleParams() and long.length == 0.9 and long.width == 0.36
+
+
+def test_awkward_numbers_round_trip_exactly():
+    v = _core.VehicleParams()
+    v.mass = [0.1 + 0.2, 1e-300, 123456789.123456789, 1 / 3, 2.0 ** -40, 7.0]
+    v.cg_offset = [-0.0, 5e-324, -1e-5]
+    again = _core.VehicleParams.from_yaml(v.to_yaml())
+    assert list(again.mass) == list(v.mass) and list(again.cg_offset) == list(v.cg_offset)
+    assert math.copysign(1.0, again.cg_offset[0]) == -1.0  # even the sign of zero
+
+
+def test_structs_pickle_and_copy_through_their_description():
+    import copy
+
+    for value in (_core.VehicleParams(), _core.Scenario(), _core.Gains.table1(), _core.SimulationParams()):
+        assert pickle.loads(pickle.dumps(value)) == value
+        assert copy.deepcopy(value) == value
+    s = _core.Scenario()
+    s.controller.tilt_duration = 2.5
+    assert pickle.loads(pickle.dumps(s)).controller.tilt_duration == 2.5
+
+
+def test_the_second_vehicle_runs_in_simulate_and_differs_from_tturt():
+    common = dict(eta0=SIM.eta0, eta_d=SIM.eta_d, t_end=60.0, switching_policy="rate-gate", tilt_duration=1.2)
+    long = tturt.simulate(**common, vehicle="tturt-long")
+    base = tturt.simulate(**common)
+    assert long.converged and base.converged
+    assert long.mean_error_norm != base.mean_error_norm  # the vehicle really changed
+    assert long.spec.scenario_of().vehicle.length == 0.9
+    path = VEHICLES_DIR / "tturt-long.yaml"
+    by_file = tturt.simulate(**common, vehicle=str(path))
+    assert by_file.metrics() == long.metrics()
+    as_mapping = tturt.simulate(**common, vehicle=_core.VehicleParams.from_file(str(path)).to_dict())
+    assert as_mapping.metrics() == long.metrics()
+
+
+def test_the_second_vehicle_runs_in_simulate_and_sweep_on_the_command_line(tmp_path):
+    proc = tturt_cli("simulate", "--vehicle", "tturt-long", "--switching-policy", "rate-gate", "--plot", "",
+                     "--write-spec", tmp_path / "run.yaml")
+    assert proc.returncode == 0, proc.stderr
+    assert "length: 0.9" in (tmp_path / "run.yaml").read_text()
+    proc = tturt_cli("sweep", "--vehicle", "tturt-long", "--durations", "0.6", "1.5", "--quiet",
+                     "--variants", "pdsmc/rate-gate/tuned")
+    assert proc.returncode == 0, proc.stderr
+    assert "vehicle tturt-long" in proc.stdout and proc.stdout.count(" yes ") == 2, proc.stdout
+    proc = tturt_cli("simulate", "--vehicle", "submarine", "--plot", "")
+    assert proc.returncode == 2 and "no shipped vehicle 'submarine'" in proc.stderr
+
+
+# --- scenario files --------------------------------------------------------------
+
+def test_a_scenario_file_is_a_run_specification(tmp_path):
+    spec = tturt.RunSpec(tilt_duration=1.5, switching_policy="predictive", policy_options={"horizon": 2.0},
+                         gains="tuned", current=[0.05, 0, 0], t_end=30.0)
+    path = spec.save(tmp_path / "s.yaml")
+    scenario = tturt.simulation.load_scenario(path)
+    assert scenario.controller.policy.option("horizon") == 2.0 and scenario.simulation.t_end == 30.0
+    assert tturt.RunSpec.load(path).run().metrics() == spec.run().metrics()
+    assert tturt.simulate(scenario=path).metrics() == spec.run().metrics()
+    assert tturt.simulate(scenario=scenario).metrics() == spec.run().metrics()
+
+
+def test_simulate_reads_a_scenario_file_and_options_given_override_it(tmp_path):
+    path = tmp_path / "s.yaml"
+    tturt.RunSpec(tilt_duration=1.5, t_end=20.0).save(path)
+    proc = tturt_cli("simulate", "--scenario", path, "--plot", "", "--json", tmp_path / "out.json")
+    assert proc.returncode in (0, 3), proc.stderr
+    run = json.loads((tmp_path / "out.json").read_text())
+    assert run["scenario"]["controller"]["tilt_duration"] == 1.5 and "tilt_duration" not in run
+    proc = tturt_cli("simulate", "--scenario", path, "--tilt-duration", "0.6", "--plot", "",
+                     "--write-spec", tmp_path / "again.yaml")
+    again = tturt.simulation.load_scenario(tmp_path / "again.yaml")
+    assert again.controller.tilt_duration == 0.6 and again.plant.servo.tilt_duration == 0.6
+    assert again.simulation.t_end == 20.0  # kept from the file
+
+
+@pytest.mark.parametrize("text, message", [
+    ("controller:\n  tilt_duration: fast\n", "s.yaml:2: controller.tilt_duration: expected a number"),
+    ("plant:\n  servo:\n    tilt_duraton: 1\n", "s.yaml:3: plant.servo.tilt_duraton: unknown key"),
+    ("eta0: [0, 0, 0, 30, 0, 0]\n", "s.yaml:1: eta0[3]: 30 rad is more than a full turn"),
+    ("simulation:\n  t_end: 10\n  t_end: 20\n", "s.yaml:3: simulation.t_end: duplicate key (first at line 2)"),
+    ("vehicle: nothere.yaml\n", "vehicle: file"),
+    ("vehicle:\n  mass: [1, 2, 3]\n", "s.yaml:2: vehicle.mass: expected a list of 6 numbers, got a list of 3"),
+    ("controller:\n  policy: {name: rate-gate, horizon: 2}\n", "is not an option of policy 'rate-gate'"),
+    ("simulation:\n  step: 0.003\n", "simulation.step (control_period / step): must be a whole multiple"),
+    ("vehicle:\n  mass: [-1, 1, 1, 1, 1, 1]\n", "s.yaml:2: vehicle.mass[0]: must be > 0"),
+    ("t_end: 5\n", "s.yaml:1: t_end: unknown key"),  # simulate's flat name: the file nests it
+])
+def test_bad_scenario_files_name_the_file_line_and_key(tmp_path, text, message):
+    path = tmp_path / "s.yaml"
+    path.write_text(text)
+    with pytest.raises(ValueError) as info:
+        tturt.simulation.load_scenario(path)
+    assert message in str(info.value)
+    proc = tturt_cli("simulate", "--scenario", path, "--plot", "")
+    assert proc.returncode == 2 and message in proc.stderr and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_tturt_sim_reads_the_scenario_file(tmp_path):
+    path = tmp_path / "s.yaml"
+    tturt.RunSpec(vehicle="tturt-long", current=[0.1, 0, 0]).save(path)
+    proc = subprocess.run([daemon("tturt-sim"), "--config", str(path), "--duration", "0.2", "--quiet",
+                           "--lcm-url", "udpm://239.255.76.67:7691?ttl=0"], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    (tmp_path / "bad.yaml").write_text("plant:\n  thrusters:\n    time_constant: -1\n")
+    proc = subprocess.run([daemon("tturt-sim"), "--config", str(tmp_path / "bad.yaml"), "--duration", "0.2"],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2 and "bad.yaml:3: plant.thrusters.time_constant" in proc.stderr
+    proc = subprocess.run([daemon("tturt-sim"), "--vehicle", "tturt-long", "--duration", "0.2", "--quiet",
+                           "--lcm-url", "udpm://239.255.76.67:7691?ttl=0"], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_sil_gives_the_whole_scenario_to_both_daemons(tmp_path):
+    from tturt.sil import SilOptions
+
+    path = tmp_path / "s.yaml"
+    tturt.RunSpec(vehicle="tturt-long", switching_policy="rate-gate", tilt_duration=0.9, max_thrust=45.0,
+                  control_period=0.005, current=[0.05, 0, 0]).save(path)
+    scenario_text, config_text, summary = SilOptions(scenario=str(path)).scenario_files()
+    sim = _core.Scenario.from_yaml(scenario_text)
+    config = _node.parse_controller_config(config_text)
+    assert sim.vehicle.length == 0.9 and config.model.length == 0.9  # both daemons: the same vehicle
+    assert list(sim.plant.disturbance.current_ned) == [0.05, 0.0, 0.0] and sim.plant.servo.tilt_duration == 0.9
+    assert config.switching_policy == "rate-gate" and config.tilt_duration == 0.9 and config.max_thrust == 45.0
+    assert config.rate == 200.0 and summary["rate"] == 200.0  # 1 / control_period
+    # The paper's scenarios keep the daemon's own controller (predictive, 60 N).
+    _, config_text, summary = SilOptions(plant={"vehicle": "tturt-long"}).scenario_files()
+    config = _node.parse_controller_config(config_text)
+    assert config.switching_policy == "predictive" and config.max_thrust == 60.0 and config.model.length == 0.9
+
+
+def test_the_second_vehicle_runs_in_sil():
+    from tturt.sil import SilOptions, run_sil
+
+    from lcm_helpers import unique_url
+
+    report = run_sil(SilOptions(duration=8.0, plant={"vehicle": "tturt-long"}, lcm_url=unique_url()))
+    assert report["vehicle"]["length"] == 0.9
+    assert report["exit_codes"] == {"tturt-controller": 0, "tturt-sim": 0}
+    assert report["messages"]["TTURT_STATE"] > 400 and report["controller_ticks"] > 400
+    assert report["final_thrust_zero"]
+
+
+# --- one registry, one reference -------------------------------------------------
+
+def test_python_reads_the_names_from_the_core():
+    names = _core.NAMES
+    assert list(tturt.simulation.CONTROLLERS) == list(names["control_laws"]) == ["pd", "pdsmc"]
+    assert list(tturt.simulation.SWITCHING_POLICIES) == list(names["switching_policies"])
+    from tturt import daemons, lcmlog, sil
+
+    assert lcmlog.CHANNELS == names["channels"] and daemons.DEFAULT_LCM_URL == names["vehicle_url"]
+    assert sil.SIL_LCM_URL == names["simulator_url"] and sil.SIL_PORTS[0] == names["sil_ports"][0]
+    assert _node.default_controller_config().lcm_url == names["vehicle_url"]
+
+
+def test_simulate_defaults_are_the_core_scenarios():
+    """simulate()'s documented defaults are the core Scenario's: a run given every default
+    explicitly is the run given none."""
+    import inspect
+
+    defaults = {n: p.default for n, p in inspect.signature(tturt.simulate).parameters.items()
+                if n not in ("eta0", "eta_d", "scenario", "vehicle", "record_every")}
+    explicit = tturt.RunSpec(eta0=SIM.eta0, eta_d=SIM.eta_d, **defaults)
+    assert explicit.scenario_of() == tturt.RunSpec(eta0=SIM.eta0, eta_d=SIM.eta_d).scenario_of()
+
+
+def test_docs_parameters_md_is_generated_from_the_descriptions():
+    from tturt.config import reference_markdown
+
+    assert (ROOT / "docs" / "parameters.md").read_text() == reference_markdown(), \
+        "regenerate it: tturt config reference > docs/parameters.md"
+
+
+def test_the_shipped_config_template_is_what_the_daemon_writes():
+    assert (ROOT / "config" / "controller.yaml").read_text() == \
+        _node.format_controller_config(_node.default_controller_config())
