@@ -215,13 +215,37 @@ def test_sil_passes_the_plant_options_to_the_simulator_in_its_scenario():
     assert list(noise.eta_std) == [0.01] * 3 + [math.radians(0.5)] * 3
 
 
-def test_a_long_single_run_says_how_long_it_will_take(monkeypatch, capsys):
+def test_a_long_single_run_shows_its_progress(monkeypatch, capsys):
     import tturt
-    from tturt import cli
+    from tturt import _core, cli
 
     monkeypatch.setattr(cli, "LONG_RUN_NOTE", 0.0)
-    cli._note_long_run(tturt.RunSpec(t_end=30.0))
-    note = capsys.readouterr().err
-    assert note.startswith("tturt simulate: 3,000 control ticks, about ") and note.count("\n") == 1
-    cli._note_long_run(tturt.RunSpec(t_end=5.0))  # short: no note
-    assert capsys.readouterr().err == ""
+    spec = tturt.RunSpec(t_end=3000.0)  # 300,000 ticks: the core reports every PROGRESS_TICKS
+    progress = cli._long_run_progress(spec)
+    result = spec.run(record_every=0, progress=progress)
+    progress.bar.close()
+    assert progress.bar.n == 3 * _core.PROGRESS_TICKS and result.converged
+    assert "simulate (about " in capsys.readouterr().err
+    assert cli._long_run_progress(tturt.RunSpec(t_end=5.0)) is None  # short: no bar
+
+
+def test_a_progress_callback_can_stop_a_run():
+    import tturt
+
+    calls = []
+
+    def stop(done, total):
+        calls.append((done, total))
+        return False
+
+    with pytest.raises(RuntimeError, match="stopped by its progress callback"):
+        tturt.simulate(t_end=3000.0, eta0=[0.1] * 6, eta_d=[0] * 6, progress=stop, record_every=0)
+    assert calls == [(100000, 300000)]
+
+    def interrupt(done, total):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        tturt.simulate(t_end=3000.0, eta0=[0.1] * 6, eta_d=[0] * 6, progress=interrupt, record_every=0)
+    with pytest.raises(ValueError, match="progress must be callable"):
+        tturt.simulate(t_end=1.0, eta0=[0.1] * 6, eta_d=[0] * 6, progress=3)

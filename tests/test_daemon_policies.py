@@ -136,8 +136,8 @@ def test_a_spread_too_small_for_the_budget_is_refused():
 
 
 POLICY_NAMES = '"paper", "hysteresis", "dwell", "rate-gate", "predictive"'
-REST_OF_CONTROLLER = ("angle_reference, failed_thrusters, gains, law, max_thrust, max_tilt_error, policy, "
-                      "position_reference, switching_function, tilt_control, tilt_duration")
+REST_OF_CONTROLLER = ("law, switching_function, tilt_duration, position_reference, angle_reference, policy, "
+                      "tilt_control, failed_thrusters, max_thrust, max_tilt_error, gains")
 
 
 @pytest.mark.parametrize("text, message", [
@@ -198,11 +198,11 @@ REST_OF_CONTROLLER = ("angle_reference, failed_thrusters, gains, law, max_thrust
     ("- controller\n", "my.yaml:1: expected a mapping of keys to values at the top, got a list"),
     # keys of the TOML layout (before 0.2), and a dotted key: unknown keys, each named
     ("policy:\n  gate: 0.1\n",
-     "my.yaml:1: policy: unknown key; the file has channels, controller, lcm, limits, loop, vehicle"),
+     "my.yaml:1: policy: unknown key; the file has vehicle, controller, loop, lcm, channels, limits"),
     ("gains:\n  kp: [1, 1, 1, 1, 1, 1]\n", "my.yaml:1: gains: unknown key"),
     ("controller:\n  switching_policy: hysteresis\n",
      f"my.yaml:2: controller.switching_policy: unknown key; controller has {REST_OF_CONTROLLER}"),
-    ("limits:\n  max_thrust: 10\n", "my.yaml:2: limits.max_thrust: unknown key; limits has max_setpoint_tilt"),
+    ("limits:\n  max_thrust: 10\n", "my.yaml:2: limits.max_thrust: unknown key; limits has state_timeout"),
     ("controller.law: pd\n", "my.yaml:1: controller.law: unknown key; the file has"),
     # a check across options, placed at the key's line
     ("controller:\n  policy:\n\n    period: 0.001\n", "my.yaml:4: controller.policy.period: must be >= rollout_step"),
@@ -315,9 +315,9 @@ def test_quoted_strings_and_their_escapes():
 
 def test_an_unknown_key_is_refused_naming_it_and_what_is_there():
     message = config_error("controller:\n  gains:\n    kq: [1, 1, 1, 1, 1, 1]\n")
-    assert message == "my.yaml:3: controller.gains.kq: unknown key; controller.gains has a, kd, kp, lambda, p"
+    assert message == "my.yaml:3: controller.gains.kq: unknown key (did you mean kp?); controller.gains has kp, kd, p, lambda, a"
     message = config_error("loop:\n  rate: 200\n  rat: 100\n")
-    assert message.startswith("my.yaml:3: loop.rat: unknown key; loop has priority, rate, realtime, status_rate")
+    assert message.startswith("my.yaml:3: loop.rat: unknown key (did you mean rate?); loop has rate, status_rate, realtime, priority")
     assert "vehicle.masses: unknown key" in config_error("vehicle:\n  masses: [1, 1, 1, 1, 1, 1]\n")
 
 

@@ -131,7 +131,8 @@ def test_simulate_reads_a_scenario_file_and_options_given_override_it(tmp_path):
 
 @pytest.mark.parametrize("text, message", [
     ("controller:\n  tilt_duration: fast\n", "s.yaml:2: controller.tilt_duration: expected a number"),
-    ("plant:\n  servo:\n    tilt_duraton: 1\n", "s.yaml:3: plant.servo.tilt_duraton: unknown key"),
+    ("plant:\n  servo:\n    tilt_duraton: 1\n", "s.yaml:3: plant.servo.tilt_duraton: unknown key (did you mean "
+     "tilt_duration?); plant.servo has tilt_duration, accel_fraction"),
     ("eta0: [0, 0, 0, 30, 0, 0]\n", "s.yaml:1: eta0[3]: 30 rad is more than a full turn"),
     ("simulation:\n  t_end: 10\n  t_end: 20\n", "s.yaml:3: simulation.t_end: duplicate key (first at line 2)"),
     ("vehicle: nothere.yaml\n", "vehicle: file"),
@@ -180,6 +181,10 @@ def test_sil_gives_the_whole_scenario_to_both_daemons(tmp_path):
     assert list(sim.plant.disturbance.current_ned) == [0.05, 0.0, 0.0] and sim.plant.servo.tilt_duration == 0.9
     assert config.switching_policy == "rate-gate" and config.tilt_duration == 0.9 and config.max_thrust == 45.0
     assert config.rate == 200.0 and summary["rate"] == 200.0  # 1 / control_period
+    # A simulation's ideal thrusters (max_thrust inf) get the daemon's 60 N limit on the daemon.
+    tturt.RunSpec(vehicle="tturt-long").save(path)
+    _, config_text, summary = SilOptions(scenario=str(path)).scenario_files()
+    assert _node.parse_controller_config(config_text).max_thrust == 60.0 == summary["max_thrust"]
     # The paper's scenarios keep the daemon's own controller (predictive, 60 N).
     _, config_text, summary = SilOptions(plant={"vehicle": "tturt-long"}).scenario_files()
     config = _node.parse_controller_config(config_text)
@@ -217,7 +222,7 @@ def test_simulate_defaults_are_the_core_scenarios():
     import inspect
 
     defaults = {n: p.default for n, p in inspect.signature(tturt.simulate).parameters.items()
-                if n not in ("eta0", "eta_d", "scenario", "vehicle", "record_every")}
+                if n not in ("eta0", "eta_d", "scenario", "vehicle", "record_every", "progress")}
     explicit = tturt.RunSpec(eta0=SIM.eta0, eta_d=SIM.eta_d, **defaults)
     assert explicit.scenario_of() == tturt.RunSpec(eta0=SIM.eta0, eta_d=SIM.eta_d).scenario_of()
 
@@ -232,3 +237,19 @@ def test_docs_parameters_md_is_generated_from_the_descriptions():
 def test_the_shipped_config_template_is_what_the_daemon_writes():
     assert (ROOT / "config" / "controller.yaml").read_text() == \
         _node.format_controller_config(_node.default_controller_config())
+
+
+def test_reprs_and_messages_print_numbers_in_their_shortest_form():
+    assert repr(_core.VehicleParams()) == (
+        "VehicleParams(mass=[96.3, 133.04, 168.57, 4.47, 9.26, 8.1], quadratic_damping=[34.55, 104.4, 146.5, 0.68, "
+        "5.34, 3.07], width=0.326, length=0.755, dry_mass=57.1, gravity=9.81, cg_offset=[0, 0, 0])")
+    assert "max_thrust=inf" in repr(_core.ThrusterParams()) and "failed=[]" in repr(_core.ThrusterParams())
+    with pytest.raises(ValueError) as info:
+        tturt.simulate(SIM.eta0, SIM.eta_d, model_error={"mass": [-1.0, 1, 1, 1, 1, 1]})
+    assert str(info.value) == "model_error['mass'] factors must be > 0, got [-1, 1, 1, 1, 1, 1]"
+    with pytest.raises(ValueError) as info:
+        tturt.simulate(SIM.eta0, SIM.eta_d, eta_noise_std=-1.0)
+    assert str(info.value) == "eta_noise_std must be >= 0, got [-1]"
+    with pytest.raises(ValueError) as info:
+        tturt.simulate(SIM.eta0, SIM.eta_d, tilt_duration=-1.0)
+    assert str(info.value) == "tilt_duration must be finite and >= 0, got -1"

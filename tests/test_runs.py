@@ -25,7 +25,7 @@ def test_fields_are_simulates_arguments_with_its_defaults():
     import inspect
 
     params = inspect.signature(tturt.simulate).parameters
-    assert set(tturt.RunSpec.fields()) == set(params) - {"record_every"}
+    assert set(tturt.RunSpec.fields()) == set(params) - {"record_every", "progress"}  # how to run, not what
     spec = tturt.RunSpec()
     for name in tturt.RunSpec.fields():
         if name not in ("eta0", "eta_d"):

@@ -1,5 +1,7 @@
 // tturt._core: thin pybind11 bindings of the C++ core. No logic here: names and
 // arguments are the C++ ones in snake_case; std::invalid_argument -> ValueError.
+#include <cmath>
+
 #include <pybind11/eigen.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -8,6 +10,7 @@
 #include "tturt/names.hpp"
 #include "tturt/scenario.hpp"
 #include "tturt/yaml_io.hpp"
+#include "validate.hpp"
 #include "tturt/controller.hpp"
 #include "tturt/policy.hpp"
 #include "tturt/plant.hpp"
@@ -74,6 +77,28 @@ class DictWriter final : public Archive {
   std::vector<py::dict> stack_;
 };
 
+// Python values in their shortest form for reprs: 5000 not 5000.0, 0.1, inf, [1, 2], {k: v}.
+std::string Shortest(const py::handle& value) {
+  if (py::isinstance<py::bool_>(value)) return value.cast<bool>() ? "True" : "False";
+  if (py::isinstance<py::float_>(value)) {
+    const double v = value.cast<double>();
+    return std::isinf(v) ? (v > 0 ? "inf" : "-inf") : std::isnan(v) ? "nan" : detail::Num(v);
+  }
+  if (py::isinstance<py::list>(value)) {
+    std::string out = "[";
+    for (const py::handle item : value) out += (out.size() > 1 ? ", " : "") + Shortest(item);
+    return out + "]";
+  }
+  if (py::isinstance<py::dict>(value)) {
+    std::string out = "{";
+    for (const auto& [k, v] : value.cast<py::dict>())
+      out += (out.size() > 1 ? ", " : "") + k.cast<std::string>() + ": " + Shortest(v);
+    return out + "}";
+  }
+  if (py::isinstance<py::str>(value)) return "'" + value.cast<std::string>() + "'";
+  return py::str(value).cast<std::string>();
+}
+
 // The parameter file methods of a struct with Serialize: to_yaml, from_yaml, from_file,
 // describe; with `complete` (Serialize covers every field) also ==, copy and pickle.
 template <class T, class... Extra>
@@ -86,6 +111,15 @@ void AddFiles(py::class_<T, Extra...>& cls, bool complete) {
         copy.Serialize(&writer);
         return writer.result();
       }, "Every field as nested dicts and lists, the keys of the YAML file.")
+      .def("__repr__", [](py::object self) {
+        std::string out = py::str(py::type::of(self).attr("__name__")).template cast<std::string>() + "(";
+        bool first = true;
+        for (const auto& [k, v] : self.attr("to_dict")().template cast<py::dict>()) {
+          out += (first ? "" : ", ") + k.template cast<std::string>() + "=" + Shortest(v);
+          first = false;
+        }
+        return out + ")";
+      })
       .def_static("from_yaml",
                   [](const std::string& text, const std::string& source, const std::vector<std::string>& dirs,
                      const std::string& base_dir) {
@@ -405,9 +439,40 @@ PYBIND11_MODULE(_core, m) {
         "on the fly, for states recorded elsewhere (diverged_tick >= 0: a divergence).");
   m.attr("RECORD_BYTES_PER_TICK") = kRecordBytesPerTick;
   m.attr("MAX_RECORD_BYTES") = kMaxRecordBytes;
-  m.def("simulate", &Simulate, py::arg("plant"), py::arg("controller"), py::arg("eta0"), py::arg("eta_d"),
-        py::arg("sim"), py::call_guard<py::gil_scoped_release>(),
-        "Closed loop from rest at eta0 to eta_d; the whole run in one call, GIL released.");
+  m.def("simulate",
+        [](const PlantParams& plant, const SwitchingController& controller, const Vector6& eta0, const Vector6& eta_d,
+           const SimulationParams& sim, py::object progress) {
+          SimulationProgress callback;
+          if (!progress.is_none())  // with the GIL for the call only; False or an exception stops the run
+            callback = [&progress](std::int64_t done, std::int64_t total) {
+              py::gil_scoped_acquire gil;
+              try {
+                const py::object go_on = progress(done, total);
+                return go_on.is_none() || go_on.cast<bool>();
+              } catch (py::error_already_set& e) {
+                e.restore();  // re-raised below, once the run has stopped
+                return false;
+              }
+            };
+          SimulationLog log;
+          {
+            py::gil_scoped_release release;
+            try {
+              log = Simulate(plant, controller, eta0, eta_d, sim, callback);
+            } catch (const SimulationCancelled&) {
+              py::gil_scoped_acquire gil;
+              if (PyErr_Occurred()) throw py::error_already_set();
+              throw std::runtime_error("simulation stopped by its progress callback");
+            }
+          }
+          return log;
+        },
+        py::arg("plant"), py::arg("controller"), py::arg("eta0"), py::arg("eta_d"), py::arg("sim"),
+        py::arg("progress") = py::none(),
+        "Closed loop from rest at eta0 to eta_d; the whole run in one call, GIL released. progress(done,\n"
+        "total) is called every PROGRESS_TICKS ticks (with the GIL) and stops the run by returning False\n"
+        "(RuntimeError) or raising (that exception, e.g. KeyboardInterrupt).");
+  m.attr("PROGRESS_TICKS") = kProgressTicks;
 
   // --- scenarios and parameter files -------------------------------------------
   py::register_exception<ParamError>(m, "ParamError", PyExc_ValueError);

@@ -108,7 +108,8 @@ std::int64_t CheckSimulationTiming(double control_period, const SimulationParams
 }
 
 SimulationLog Simulate(const PlantParams& plant_params, const SwitchingController& controller,
-                       const Vector6& eta0, const Vector6& eta_d, const SimulationParams& sim) {
+                       const Vector6& eta0, const Vector6& eta_d, const SimulationParams& sim,
+                       const SimulationProgress& progress) {
   detail::RequireFinite("eta0", eta0);
   detail::RequireFinite("eta_d", eta_d);
   if (std::abs(eta0(kPitch)) >= kMaxPitch) detail::Fail("eta0", "|theta| must be < 85 deg");
@@ -184,6 +185,10 @@ SimulationLog Simulate(const PlantParams& plant_params, const SwitchingControlle
 
     plant.Advance(state, f_cmd, k * substeps, substeps, h);
     log.rk4_steps += substeps;
+    if (progress && (k + 1) % kProgressTicks == 0 && !progress(k + 1, n)) {
+      log.diverged_tick = -1;
+      throw SimulationCancelled();
+    }
     if (!Plant::Healthy(state)) {
       log.diverged_tick = k + 1;
       break;

@@ -248,6 +248,7 @@ class Reader final : public Archive {
     YAML::Node node;
     std::string path, source, dir;
     std::set<std::string> seen;
+    std::vector<std::string> order;  // the keys in the description's order
   };
 
   std::string Path(const FieldInfo& f) const {
@@ -260,6 +261,22 @@ class Reader final : public Archive {
 
   void Note(const std::string& path, const YAML::Node& at) {
     if (report_) report_->where[path] = frames_.back().source + ":" + std::to_string(at.Mark().line + 1);
+  }
+
+  // Levenshtein distance, for "did you mean": keys are short.
+  static std::size_t Distance(const std::string& a, const std::string& b) {
+    std::vector<std::size_t> row(b.size() + 1);
+    for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i) {
+      std::size_t diagonal = row[0];
+      row[0] = i;
+      for (std::size_t j = 1; j <= b.size(); ++j) {
+        const std::size_t above = row[j];
+        row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+        diagonal = above;
+      }
+    }
+    return row[b.size()];
   }
 
   static std::string Shown(const YAML::Node& n) {
@@ -289,12 +306,15 @@ class Reader final : public Archive {
   // setting to drop silently.
   void Pop() {
     const Frame& f = frames_.back();
-    std::vector<std::string> known(f.seen.begin(), f.seen.end());
     for (const auto& item : f.node) {
       const std::string key = item.first.Scalar();
-      if (!f.seen.count(key))
-        Fail(item.first, f.path.empty() ? key : f.path + "." + key,
-             "unknown key; " + (f.path.empty() ? std::string("the file has ") : f.path + " has ") + Join(known));
+      if (f.seen.count(key)) continue;
+      std::string hint;
+      for (const std::string& k : f.order)
+        if (hint.empty() && Distance(key, k) <= 2) hint = " (did you mean " + k + "?)";
+      Fail(item.first, f.path.empty() ? key : f.path + "." + key,
+           "unknown key" + hint + "; " + (f.path.empty() ? std::string("the file has ") : f.path + " has ") +
+               Join(f.order));
     }
     frames_.pop_back();
   }
@@ -302,7 +322,7 @@ class Reader final : public Archive {
   // The value of field f in the current mapping, or a null node; records it as seen.
   YAML::Node Child(const FieldInfo& f) {
     Frame& frame = frames_.back();
-    frame.seen.insert(f.name);
+    if (frame.seen.insert(f.name).second) frame.order.push_back(f.name);
     const YAML::Node& map = frame.node;  // const: operator[] must not add the key
     const YAML::Node n = map[f.name];
     if (!n) return YAML::Node(YAML::NodeType::Undefined);

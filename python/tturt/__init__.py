@@ -28,7 +28,7 @@ from .scenarios import PAPER_TILT_DURATIONS, SCENARIOS, Scenario
 from .simulation import ALLOWABLE_DIMLESS, CONVERGENCE_WINDOW, SimulationResult, simulate
 from .sweep import Case, CaseResult, sweep
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
     "ALLOWABLE_DIMLESS",

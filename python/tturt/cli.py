@@ -379,28 +379,37 @@ def spec_from_args(args) -> RunSpec:
     return RunSpec(**options)
 
 
-LONG_RUN_NOTE = 10.0  #: s of estimated wall time from which simulate says how long it will take
+LONG_RUN_NOTE = 10.0  #: s of estimated wall time from which simulate shows a progress bar
 
 
-def _note_long_run(spec, record_every: int = 1) -> None:
-    """A long single run says first how long it should take (from a 2 s sample run of the
-    same specification, metrics only), since the core runs it in one call without I/O."""
+def _long_run_progress(spec, record_every: int = 1):
+    """A progress bar for a long single run (estimated from a 2 s sample run of the same
+    specification, metrics only), else None."""
+    from tqdm import tqdm
+
     from . import _core
 
     scenario = spec.scenario_of()
     t_end, control_period = scenario.simulation.t_end, scenario.controller.control_period
     sample = min(2.0, t_end)
     if t_end <= 10.0 * sample:
-        return
+        return None
     ticks = math.ceil(t_end / control_period - 1e-9)
     if record_every > 0 and math.ceil(ticks / record_every) * _core.RECORD_BYTES_PER_TICK > _core.MAX_RECORD_BYTES:
-        return  # the core refuses it at once, with the size it would need
+        return None  # the core refuses it at once, with the size it would need
     start = time.perf_counter()
     spec.replace(t_end=sample).run(record_every=0)
     estimate = (time.perf_counter() - start) * t_end / sample
-    if estimate >= LONG_RUN_NOTE:
-        print(f"tturt simulate: {ticks:,} control ticks, about {estimate:.0f} s (--quiet: no note)",
-              file=sys.stderr, flush=True)
+    if estimate < LONG_RUN_NOTE:
+        return None
+    bar = tqdm(total=ticks, desc=f"simulate (about {estimate:.0f} s)", unit="tick", unit_scale=True,
+               file=sys.stderr, smoothing=0.1)
+
+    def progress(done, total):
+        bar.update(done - bar.n)
+
+    progress.bar = bar
+    return progress
 
 
 def cmd_simulate(args) -> int:
@@ -413,9 +422,12 @@ def cmd_simulate(args) -> int:
     spec = spec_from_args(args)
     if args.write_spec:
         print(f"wrote {spec.save(args.write_spec)}")
-    if not args.quiet:
-        _note_long_run(spec, args.record_every)
-    result = spec.run(record_every=args.record_every)
+    progress = None if args.quiet else _long_run_progress(spec, args.record_every)
+    try:
+        result = spec.run(record_every=args.record_every, progress=progress)
+    finally:
+        if progress is not None:
+            progress.bar.close()
     metrics = result.metrics()
     print(json.dumps(to_json(metrics), indent=2))
     if args.json:
@@ -609,7 +621,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--nu-noise", type=float, nargs=2, metavar=("M_S", "DEG_S"),
                    help="sensor noise std on nu: m/s and deg/s (default: none)")
     p.add_argument("--seed", type=int, default=simulate_default("seed"))
-    p.add_argument("--quiet", action="store_true", help="no note of the expected time of a long run")
+    p.add_argument("--quiet", action="store_true", help="no progress bar for a long run")
     p.add_argument("--record-every", type=int, default=1, metavar="N",
                    help="keep every Nth control tick's row (0: the metrics alone, no figure); for long runs")
     p.add_argument("--plot", default="tturt_simulate.png", metavar="FILE",
@@ -629,9 +641,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("sil", help="software in the loop: tturt-sim + tturt-controller over LCM")
     p.add_argument("--duration", type=float, default=30.0, help="s of closed loop (default: 30)")
     p.add_argument("--tilt-duration", type=float, default=simulate_default("tilt_duration"),
-                   help="s (default: the scenario's, %(default)s for the paper's)")
+                   help="s (default: the scenario's, %(default)g for the paper's)")
     p.add_argument("--rate", type=float, default=default(100.0),
-                   help="controller rate, Hz (default: %(default)s, or a scenario file's 1 / control_period)")
+                   help="controller rate, Hz (default: %(default)g, or a scenario file's 1 / control_period)")
     p.add_argument("--controller", choices=sorted(CONTROLLERS), default=simulate_default("controller"),
                    help="(default: the scenario's, %(default)s for the paper's)")
     p.add_argument("--switching-policy", choices=list(SWITCHING_POLICIES), default=None, metavar="NAME",

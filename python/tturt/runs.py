@@ -31,7 +31,7 @@ from .scenarios import SCENARIOS
 SCHEMA_VERSION = 1
 
 #: simulate()'s arguments that say how to record a run, not what the run is.
-_NOT_SPEC = ("record_every",)
+_NOT_SPEC = ("record_every", "progress")
 _SIGNATURE = inspect.signature(simulation.simulate)
 _SIGNATURE = _SIGNATURE.replace(parameters=[p for n, p in _SIGNATURE.parameters.items() if n not in _NOT_SPEC])
 _PAPER = SCENARIOS["simulation"]

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 
 import contextlib
+import math
 import dataclasses
 import ctypes
 import select
@@ -135,13 +136,17 @@ class SilOptions:
             config.controller = controller
             config.rate = 100.0 if self.rate is None else float(self.rate)
         else:  # a scenario file says what the controller is
+            vehicle_limit = config.controller.max_thrust
             config.controller = scenario.controller
+            if not math.isfinite(config.controller.max_thrust):  # a simulation's ideal thrusters: not on a vehicle
+                config.controller.max_thrust = vehicle_limit
             config.spread_ticks_from_rate = True
             config.rate = 1.0 / scenario.controller.control_period if self.rate is None else float(self.rate)
         config.validate()
         summary = {"controller": _name(config.controller.law, CONTROLLERS),
                    "switching_policy": config.switching_policy, "tilt_duration": config.controller.tilt_duration,
-                   "rate": config.rate, "eta_d": list(scenario.eta_d), "vehicle": scenario.vehicle.to_dict()}
+                   "rate": config.rate, "eta_d": list(scenario.eta_d), "vehicle": scenario.vehicle.to_dict(),
+                   "max_thrust": config.controller.max_thrust}
         return scenario.to_yaml(SIL_HEADER), _node.format_controller_config(config), summary
 
 
@@ -374,6 +379,7 @@ def _report(options, summary, eta_d, start, states, counts, last, codes) -> dict
         "rate": summary["rate"],
         "plant": dict(options.plant),
         "vehicle": summary["vehicle"],
+        "max_thrust": summary["max_thrust"],
         "duration": options.duration,
         "lcm_url": options.lcm_url,
         "converged": result.converged,

@@ -37,7 +37,7 @@ def as_vector(name: str, value: Any, size: int = 6) -> np.ndarray:
     if array.shape != (size,):
         raise ValueError(f"{name} must have shape ({size},), got {array.shape}")
     if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} must be finite, got {array.tolist()}")
+        raise ValueError(f"{name} must be finite, got {shortest_list(array)}")
     return array
 
 
@@ -57,6 +57,11 @@ def shortest(value: float) -> str:
     """A number in its shortest exact form for messages: -3, 0.1, 1e+20, inf."""
     text = repr(float(value))
     return text[:-2] if text.endswith(".0") else text
+
+
+def shortest_list(values) -> str:
+    """Numbers in their shortest exact form for messages: [1, 0.5, inf], not [1.0, 0.5, inf]."""
+    return "[" + ", ".join(shortest(v) for v in np.asarray(values, dtype=float).ravel()) + "]"
 
 
 def as_number(name: str, value: Any) -> float:
@@ -300,6 +305,7 @@ def simulate(
     vehicle: str | Mapping[str, Any] | _core.VehicleParams | None = None,
     scenario: str | Mapping[str, Any] | _core.Scenario | None = None,
     record_every: int = 1,
+    progress: Any = None,
 ) -> SimulationResult:
     """Simulate the switching controller from rest at `eta0` to the set point `eta_d`.
 
@@ -338,7 +344,9 @@ def simulate(
     _core.Scenario: the run's base. The arguments given besides it override its values;
     those not given keep them.
     record_every: keep every Nth tick's row (0: none, the metrics only); the metrics
-    always use every tick.
+    always use every tick. progress: called as progress(ticks_done, ticks_total) every
+    _core.PROGRESS_TICKS ticks during the run (a progress bar); returning False stops it
+    (RuntimeError), an exception it raises (KeyboardInterrupt) ends the run with it.
 
     Raises ValueError for any bad argument, naming it. The result carries the run's
     specification (`result.spec`, a tturt.RunSpec) from which it can be rerun exactly.
@@ -472,7 +480,10 @@ def prepare(**kwargs) -> Prepared:
 
 
 def _run(prepared: Prepared) -> SimulationResult:
-    log = _core.simulate(*prepared.core_args)
+    progress = prepared.args.get("progress")
+    if progress is not None and not callable(progress):
+        raise ValueError(f"progress must be callable as progress(done, total), got {progress!r}")
+    log = _core.simulate(*prepared.core_args, progress)
     return _result(log, prepared)
 
 
@@ -487,7 +498,7 @@ def _set_noise(name):
         except (TypeError, ValueError) as exc:
             raise ValueError(f"{name} must be finite: one number or 6, got {value!r}") from exc
         if np.any(std < 0.0):
-            raise ValueError(f"{name} must be >= 0, got {np.asarray(value).tolist()}")
+            raise ValueError(f"{name} must be >= 0, got {shortest_list(value)}")
         setattr(sc.simulation.noise, name.split("_noise")[0] + "_std", std)
     return apply
 
@@ -504,7 +515,7 @@ def _set_model_error(sc, value):
             raise ValueError(f"model_error has unknown key {key!r}; use 'mass' and 'damping' (6 factors each)")
         factors = as_vector(f"model_error[{key!r}]", factors)
         if np.any(factors <= 0.0):
-            raise ValueError(f"model_error[{key!r}] factors must be > 0, got {factors.tolist()}")
+            raise ValueError(f"model_error[{key!r}] factors must be > 0, got {shortest_list(factors)}")
         setattr(error, key, factors)
     sc.model_error = error
 

@@ -4,7 +4,9 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <limits>
+#include <stdexcept>
 
 #include "tturt/controller.hpp"
 #include "tturt/plant.hpp"
@@ -115,12 +117,24 @@ std::int64_t WholeTicks(const char* field, double duration, double period);
 /// kMaxRecordBytes. Returns the number of ticks; throws std::invalid_argument naming the field.
 std::int64_t CheckSimulationTiming(double control_period, const SimulationParams& sim);
 
+/// Told the ticks done of the total every kProgressTicks ticks; returning false stops the
+/// run (Simulate then throws SimulationCancelled). For progress bars and Ctrl-C.
+using SimulationProgress = std::function<bool(std::int64_t done, std::int64_t total)>;
+constexpr std::int64_t kProgressTicks = 100000;  ///< about 20 ms of work
+
+/// Thrown by Simulate when its progress callback asks to stop.
+class SimulationCancelled : public std::runtime_error {
+ public:
+  SimulationCancelled() : std::runtime_error("simulation cancelled") {}
+};
+
 /// Runs the closed loop from rest at eta0 towards the constant set point eta_d.
 /// Throws std::invalid_argument for non-finite eta0/eta_d, bad timing or bad params,
 /// and, before allocating, for a record larger than kMaxRecordBytes (naming t_end and
 /// record_every, and the size it would need).
 SimulationLog Simulate(const PlantParams& plant, const SwitchingController& controller,
-                       const Vector6& eta0, const Vector6& eta_d, const SimulationParams& sim);
+                       const Vector6& eta0, const Vector6& eta_d, const SimulationParams& sim,
+                       const SimulationProgress& progress = {});
 
 /// Pose and velocity of the bare loop below.
 struct BareState {
