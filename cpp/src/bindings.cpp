@@ -10,6 +10,7 @@
 #include "tturt/names.hpp"
 #include "tturt/scenario.hpp"
 #include "tturt/yaml_io.hpp"
+#include "bind_util.hpp"
 #include "validate.hpp"
 #include "tturt/controller.hpp"
 #include "tturt/policy.hpp"
@@ -139,11 +140,7 @@ void AddFiles(py::class_<T, Extra...>& cls, bool complete) {
                   py::arg("path"), py::arg("search_dirs") = std::vector<std::string>{})
       .def_static("describe", [] {
         T value{};
-        py::list rows;
-        for (const FieldDoc& d : yaml_io::Describe([&](Archive* a) { value.Serialize(a); }))
-          rows.append(py::dict(py::arg("path") = d.path, py::arg("kind") = d.kind, py::arg("default") = d.value,
-                               py::arg("unit") = d.unit, py::arg("doc") = d.doc));
-        return rows;
+        return bind::FieldDocRows(yaml_io::Describe([&](Archive* a) { value.Serialize(a); }));
       }, "The reference of every field: [{path, kind, default, unit, doc}].");
   if (!complete) return;
   cls.def("__eq__", [](const T& a, const T& b) { return DumpYaml(a) == DumpYaml(b); }, py::is_operator())

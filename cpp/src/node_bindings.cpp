@@ -5,6 +5,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "bind_util.hpp"
 #include "tturt/node/config.hpp"
 #include "tturt/node/controller_node.hpp"
 #include "tturt/node/sim_node.hpp"
@@ -70,11 +71,7 @@ PYBIND11_MODULE(_node, m) {
   m.def("describe_controller_config", [] {
     ControllerNodeConfig config;
     config.Validate();
-    py::list rows;
-    for (const FieldDoc& d : yaml_io::Describe([&](Archive* a) { config.Serialize(a); }))
-      rows.append(py::dict(py::arg("path") = d.path, py::arg("kind") = d.kind, py::arg("default") = d.value,
-                           py::arg("unit") = d.unit, py::arg("doc") = d.doc));
-    return rows;
+    return bind::FieldDocRows(yaml_io::Describe([&](Archive* a) { config.Serialize(a); }));
   }, "The reference of every key of the daemon's configuration: [{path, kind, default, unit, doc}].");
   m.def("default_controller_config", [] {
     ControllerNodeConfig c;

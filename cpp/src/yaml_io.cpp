@@ -43,6 +43,18 @@ std::string Join(const std::vector<std::string>& items, const char* separator = 
   return out;
 }
 
+std::vector<std::string> AllNames(const std::vector<EnumName>& names) {
+  std::vector<std::string> out;
+  for (const EnumName& n : names) out.push_back(n.name);
+  return out;
+}
+
+std::string NameOf(const std::vector<EnumName>& names, int value) {
+  for (const EnumName& n : names)
+    if (n.value == value) return n.name;
+  return "?";
+}
+
 std::string Quoted(const std::vector<EnumName>& names) {
   std::vector<std::string> out;
   for (const EnumName& n : names) out.push_back(std::string("\"") + n.name + '"');
@@ -485,14 +497,8 @@ class Writer final : public Archive {
     --depth_;
   }
   void VisitEnum(const FieldInfo& f, int* v, const std::vector<EnumName>& names) override {
-    std::string name = "?";
-    std::vector<std::string> all;
-    for (const EnumName& e : names) {
-      if (e.value == *v) name = e.name;
-      all.push_back(e.name);
-    }
-    const std::string doc = std::string(f.doc) + " (" + Join(all, ", ") + ")";
-    Line({f.name, f.unit, doc.c_str()}, name);
+    const std::string doc = std::string(f.doc) + " (" + Join(AllNames(names)) + ")";
+    Line({f.name, f.unit, doc.c_str()}, NameOf(names, *v));
   }
 
  protected:
@@ -565,13 +571,7 @@ class Documenter final : public Archive {
     }
   }
   void VisitEnum(const FieldInfo& f, int* v, const std::vector<EnumName>& names) override {
-    std::string name = "?";
-    std::vector<std::string> all;
-    for (const EnumName& e : names) {
-      if (e.value == *v) name = e.name;
-      all.push_back(e.name);
-    }
-    Row(f, "one of " + Join(all, ", "), name);
+    Row(f, "one of " + Join(AllNames(names)), NameOf(names, *v));
   }
 
  protected:
