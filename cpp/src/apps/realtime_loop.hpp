@@ -3,6 +3,7 @@
 // executables include this; the core and the nodes never read a clock.
 #pragma once
 
+#include <alloca.h>
 #include <poll.h>
 #include <pthread.h>
 #include <sched.h>
@@ -14,6 +15,7 @@
 #include <sys/prctl.h>
 
 #include <cerrno>
+#include <cstddef>
 #include <csignal>
 #include <cstdint>
 #include <cstdio>
@@ -64,19 +66,28 @@ inline bool StopWithParent() {
   return getppid() == parent;  // it died before the prctl took effect
 }
 
-/// Asks for SCHED_FIFO; says once if it is not permitted and runs anyway. Call before
-/// creating lcm::LCM, so that its receive thread is real-time too.
+/// Asks for SCHED_FIFO for the calling thread only; says once if it is not permitted and
+/// runs anyway. Call after creating lcm::LCM and subscribing: its receive thread then
+/// stays at normal priority, so a flood of foreign packets cannot starve the loop.
 inline void SetUpRealtimeScheduling(const char* name, bool wanted, int priority, bool quiet) {
   prctl(PR_SET_TIMERSLACK, 1UL);  // wake at the deadline, not up to 50 us after it
   if (!wanted) return;
   sched_param param{};
   param.sched_priority = priority;
-  if (sched_setscheduler(0, SCHED_FIFO, &param) == 0) {
-    if (!quiet) std::fprintf(stderr, "%s: SCHED_FIFO priority %d\n", name, priority);
+  const int error = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);
+  if (error == 0) {
+    if (!quiet) std::fprintf(stderr, "%s: SCHED_FIFO priority %d (the control loop's thread)\n", name, priority);
   } else {
     std::fprintf(stderr, "%s: real-time scheduling not permitted (%s), running at normal priority\n", name,
-                 std::strerror(errno));
+                 std::strerror(error));
   }
+}
+
+/// Touches `bytes` of stack now, so that the loop's deepest calls do not fault pages in
+/// later (they are locked by LockMemory's MCL_CURRENT).
+inline void PrefaultStack(std::size_t bytes = 256 * 1024) {
+  volatile unsigned char* block = static_cast<volatile unsigned char*>(alloca(bytes));
+  for (std::size_t i = 0; i < bytes; i += 4096) block[i] = 0;
 }
 
 /// True when locking all present and future memory cannot starve later allocations: an
@@ -90,18 +101,21 @@ inline bool CanLockAllMemory() {
   return (data[CAP_IPC_LOCK / 32].effective & (1U << (CAP_IPC_LOCK % 32))) != 0;
 }
 
-/// Locks memory (no page faults in the loop) where that is safe; says once if it is not.
-/// Call after the set-up, before the loop: under a finite RLIMIT_MEMLOCK without
-/// CAP_IPC_LOCK, mlockall(MCL_FUTURE) would make later allocations fail, so it is skipped.
+/// Locks the memory mapped now (MCL_CURRENT: code, data, the prefaulted stack, what the
+/// set-up allocated) where that is permitted; says once if it is not. Future mappings
+/// are not locked: a foreign packet that makes LCM allocate (a huge declared fragmented
+/// message) must neither grow locked memory nor fault it all in (with MCL_FUTURE every
+/// such buffer was committed: 145 MB resident under a fragment-header flood).
 inline void LockMemory(const char* name, bool wanted, bool quiet) {
   if (!wanted) return;
+  PrefaultStack();
   if (!CanLockAllMemory()) {
     std::fprintf(stderr, "%s: memory locking not permitted (no CAP_IPC_LOCK, finite RLIMIT_MEMLOCK), not locked\n",
                  name);
-  } else if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+  } else if (mlockall(MCL_CURRENT) != 0) {
     std::fprintf(stderr, "%s: memory locking failed (%s), not locked\n", name, std::strerror(errno));
   } else if (!quiet) {
-    std::fprintf(stderr, "%s: memory locked\n", name);
+    std::fprintf(stderr, "%s: memory locked (what is mapped at start)\n", name);
   }
 }
 

@@ -14,6 +14,9 @@
 namespace {
 
 constexpr const char* kName = "tturt-controller";
+// Messages LCM queues per channel between two loop iterations: a few ticks' worth; a
+// flood beyond it is dropped by LCM, not stored.
+constexpr int kQueueCapacity = 8;
 
 // The policy names come from the registry (policy.hpp).
 std::string PolicyNames() {
@@ -124,13 +127,16 @@ int main(int argc, char** argv) {
 
   apps::InstallStopHandlers();
   if (stop_with_parent && !apps::StopWithParent()) return 0;
-  apps::SetUpRealtimeScheduling(kName, config.realtime, config.priority, quiet);
+  // LCM (and its receive thread) first, at normal priority: a flood of foreign packets
+  // then costs that thread's time, never the real-time loop's. Only this thread, the
+  // control loop, is made SCHED_FIFO, after LCM's threads exist.
   lcm::LCM lc(config.lcm_url);
   if (!apps::OpenLcm(lc, kName, config.lcm_url)) return 2;
   node::ControllerNode controller(config);
   Handlers handlers{&controller};
-  lc.subscribe(config.channels.state, &Handlers::OnState, &handlers);
-  lc.subscribe(config.channels.setpoint, &Handlers::OnSetpoint, &handlers);
+  lc.subscribe(config.channels.state, &Handlers::OnState, &handlers)->setQueueCapacity(kQueueCapacity);
+  lc.subscribe(config.channels.setpoint, &Handlers::OnSetpoint, &handlers)->setQueueCapacity(kQueueCapacity);
+  apps::SetUpRealtimeScheduling(kName, config.realtime, config.priority, quiet);
   apps::LockMemory(kName, config.realtime, quiet);
   if (!quiet)
     std::fprintf(stderr,

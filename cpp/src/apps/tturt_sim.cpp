@@ -180,12 +180,12 @@ int main(int argc, char** argv) {
 
   apps::InstallStopHandlers();
   if (stop_with_parent && !apps::StopWithParent()) return 0;
-  apps::SetUpRealtimeScheduling(kName, realtime, 40, quiet);
-  lcm::LCM lc(url);
+  lcm::LCM lc(url);  // before SCHED_FIFO: LCM's receive thread stays at normal priority
   if (!apps::OpenLcm(lc, kName, url)) return 2;
   node::SimNode sim(config);
   Handlers handlers{&sim};
-  lc.subscribe(thrust_channel, &Handlers::OnThrust, &handlers);
+  lc.subscribe(thrust_channel, &Handlers::OnThrust, &handlers)->setQueueCapacity(8);
+  apps::SetUpRealtimeScheduling(kName, realtime, 40, quiet);
   apps::LockMemory(kName, realtime, quiet);
   if (!quiet)
     std::fprintf(stderr, "%s: plant at %g Hz, states at %g Hz on %s (%s), thrust from %s\n", kName,
