@@ -101,6 +101,14 @@ channels:
 limits:
   # s: an older state means zero thrust from the next tick
   state_timeout: 0.1
+  # the state's utime is this computer's monotonic clock: the measurement's age decides staleness (FAULT_STATE_DELAYED), states stamped ahead of now are refused; false: the arrival time decides
+  state_clock_shared: true
+  # s: with a shared clock: a state stamped further ahead of now is refused
+  max_state_lead: 0.05
+  # m: a state further from the fresh state in force than twice its speed over the time between them, plus this, is refused
+  jump_position: 0.05
+  # rad: the same for the angles (twice the body rate, plus this) (here 5 deg)
+  jump_angle: 0.08726646259971647
   # m, m, m: set points outside the box [x, y, z] (earth frame, NED) are rejected
   workspace_min: [-10, -10, 0]
   # m, m, m: upper corner of the box, each > workspace_min
@@ -109,7 +117,7 @@ limits:
   max_setpoint_tilt: 1.0471975511965976
   # m: largest |x|, |y|, |z| of an accepted state
   max_state_distance: 1000
-  # rad: largest |roll|, |pitch| of an accepted state (here 85 deg)
+  # rad: largest |pitch| of an accepted state, at most 85 deg (the Euler singularity); any roll and yaw (here 85 deg)
   max_state_tilt: 1.4835298641951802
   # m/s: largest |u|, |v|, |w| of an accepted state
   max_state_speed: 10

@@ -14,7 +14,16 @@ SIM = tturt.SCENARIOS["simulation"]
 MS = 1000  # us
 
 
-def make_node(text=""):
+#: The tests below use small made-up utimes and poses that jump: they judge staleness by
+#: arrival and take any jump (the clock and jump checks have tests of their own, with
+#: make_node(text, legacy=False)).
+LEGACY_LIMITS = "  state_clock_shared: false\n  jump_position: 1000\n  jump_angle: 6.28\n"
+
+
+def make_node(text="", legacy=True):
+    if legacy:
+        text = text.replace("limits:\n", "limits:\n" + LEGACY_LIMITS) if "limits:\n" in text \
+            else text + "limits:\n" + LEGACY_LIMITS
     return _node.ControllerNode(_node.parse_controller_config(text))
 
 
@@ -120,7 +129,6 @@ def test_stale_state_zeroes_thrust_from_the_next_tick_and_recovers():
     (dict(alpha=math.nan), "rejected_states"),
     (dict(alpha=7.0), "rejected_states"),                           # not a tilt angle
     (dict(eta=[0, 0, 0, 0, 0, 1e300]), "rejected_states"),          # heading beyond any sane winding
-    (dict(utime=0), "rejected_states"),                             # older than the state in force
 ])
 def test_bad_states_are_rejected_counted_and_never_used(bad, counter):
     node = make_node("controller:\n  tilt_duration: 0.0\n")
@@ -213,7 +221,7 @@ def test_a_replayed_state_does_not_keep_the_controller_fresh():
         node.on_state_packet(frozen, k * 10 * MS)
     assert list(tick(node, 100 * MS).thrust) == [0.0] * 4
     s = status(node, 100 * MS)
-    assert s.faults & Status.FAULT_STATE_STALE and s.rejected_states == 9
+    assert s.faults & Status.FAULT_STATE_STALE and s.duplicate_states == 9 and s.rejected_states == 0
 
 
 def test_no_thrust_until_the_servo_has_arrived():
@@ -233,11 +241,81 @@ def test_a_source_whose_clock_stepped_back_is_taken_again_once_stale():
     node = make_node("limits:\n  state_timeout: 0.05\ncontroller:\n  tilt_duration: 0.0\n")
     node.on_setpoint_packet(setpoint_packet([0.5, 0, 0, 0, 0, 0]), 0)
     node.on_state_packet(state_packet(np.zeros(6), utime=10_000), 0)
-    node.on_state_packet(state_packet(np.zeros(6), utime=500), 10 * MS)  # older, while fresh: refused
-    assert status(node, 10 * MS).rejected_states == 1
-    node.on_state_packet(state_packet(np.zeros(6), utime=10_000), 80 * MS)  # stale now, same utime: refused
-    assert status(node, 80 * MS).rejected_states == 2
+    node.on_state_packet(state_packet(np.zeros(6), utime=500), 10 * MS)  # older, while fresh: not used
+    assert status(node, 10 * MS).reordered_states == 1
+    node.on_state_packet(state_packet(np.zeros(6), utime=10_000), 80 * MS)  # stale now, same utime: not used
+    assert status(node, 80 * MS).duplicate_states == 1
     node.on_state_packet(state_packet(np.zeros(6), utime=600), 90 * MS)  # stale, a restarted clock: taken
     s = status(node, 90 * MS)
-    assert s.rejected_states == 2 and s.states_received == 2
+    assert s.rejected_states == 0 and s.states_received == 2
     assert any(tick(node, 91 * MS).thrust)
+
+
+# --- freshness and plausibility on the shared monotonic clock (issue 9) -------------
+
+def shared_node(text="controller:\n  tilt_duration: 0.0\n"):
+    """A node with the defaults: utime is the controller's own monotonic clock."""
+    node = make_node(text, legacy=False)
+    node.on_setpoint_packet(setpoint_packet([0.5, 0, 0, 0, 0, 0]), 0)
+    return node
+
+
+def test_duplicates_and_reordered_states_are_counted_apart_from_bad_input():
+    node = shared_node()
+    node.on_state_packet(state_packet(np.zeros(6), utime=1000 * MS), 1000 * MS)
+    node.on_state_packet(state_packet(np.zeros(6), utime=1000 * MS), 1001 * MS)  # the datagram again
+    node.on_state_packet(state_packet(np.zeros(6), utime=990 * MS), 1002 * MS)  # an older one, late
+    s = status(node, 1003 * MS)
+    assert (s.duplicate_states, s.reordered_states, s.rejected_states, s.states_received) == (1, 1, 0, 1)
+    assert not s.faults & Status.FAULT_BAD_INPUT  # harmless: not a fault
+
+
+def test_the_measurements_age_decides_staleness_and_delay_is_flagged():
+    node = shared_node()
+    # Arrives now, but was measured 150 ms ago: older than the 100 ms timeout.
+    node.on_state_packet(state_packet(np.zeros(6), utime=850 * MS), 1000 * MS)
+    assert list(tick(node, 1001 * MS).thrust) == [0.0] * 4
+    s = status(node, 1001 * MS)
+    assert s.faults & Status.FAULT_STATE_DELAYED and s.faults & Status.FAULT_STATE_STALE
+    assert s.mode == Status.MODE_FAULT and abs(s.state_delay - 0.15) < 1e-9
+    node.on_state_packet(state_packet(np.zeros(6), utime=1000 * MS), 1010 * MS)  # 10 ms old: fine
+    assert any(tick(node, 1011 * MS).thrust)
+    assert not status(node, 1011 * MS).faults & (Status.FAULT_STATE_DELAYED | Status.FAULT_STATE_STALE)
+
+
+def test_a_state_stamped_in_the_future_never_locks_out_the_true_source():
+    """Before: one state stamped INT64_MAX was taken, and every true state after it was
+    refused as older until it went stale."""
+    node = shared_node()
+    node.on_state_packet(state_packet(np.zeros(6), utime=1000 * MS), 1000 * MS)
+    node.on_state_packet(state_packet(np.zeros(6), utime=2**63 - 1), 1001 * MS)
+    node.on_state_packet(state_packet(np.zeros(6), utime=1002 * MS), 1002 * MS)
+    s = status(node, 1003 * MS)
+    assert s.rejected_states == 1 and s.states_received == 2  # the next true state was taken at once
+    assert any(tick(node, 1003 * MS).thrust)
+
+
+def test_fuzzed_states_that_fit_the_box_are_not_obeyed():
+    """Random poses within the sanity bounds, each with a fresh stamp: a pose may move only
+    as far as the velocity allows, so the fuzz is refused and the true state stays."""
+    rng = np.random.default_rng(5)
+    node = shared_node()
+    node.on_state_packet(state_packet(np.zeros(6), utime=1000 * MS), 1000 * MS)
+    for k in range(1, 2001):
+        now = (1000 + k) * MS // 1  # a fuzzed state every ms, stamped now
+        fuzz = np.concatenate([rng.uniform(-50, 50, 3), rng.uniform(-1.4, 1.4, 3)])
+        node.on_state_packet(state_packet(fuzz, nu=rng.uniform(-0.5, 0.5, 6), utime=now), now)
+        if k % 10 == 0:  # the true source at 100 Hz, at rest
+            node.on_state_packet(state_packet(np.zeros(6), utime=now + 1), now + 1)
+    s = status(node, 3002 * MS)
+    assert s.rejected_states >= 1990 and s.states_received == 201
+    assert not s.faults & Status.FAULT_STATE_STALE
+
+
+def test_any_roll_and_yaw_are_accepted_pitch_up_to_85_degrees():
+    node = shared_node()
+    for k, pose in enumerate(([0, 0, 0, math.pi, 0, 0], [0, 0, 0, -2.0, 0, 3.0], [0, 0, 0, 0, math.radians(84), 0])):
+        node.on_state_packet(state_packet(pose, utime=(1000 + 200 * k) * MS), (1000 + 200 * k) * MS)
+    assert status(node, 1401 * MS).states_received == 3
+    node.on_state_packet(state_packet([0, 0, 0, 0, math.radians(86), 0], utime=1600 * MS), 1600 * MS)
+    assert status(node, 1601 * MS).rejected_states == 1

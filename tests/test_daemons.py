@@ -4,6 +4,7 @@ import math
 import shutil
 import signal
 import subprocess
+import time
 
 import numpy as np
 import pytest
@@ -165,7 +166,7 @@ class Vehicle:
 
     def send_states(self, seconds, rate=100.0):
         for _ in range(int(seconds * rate)):
-            self.state.utime += 10000
+            self.state.utime = int(time.monotonic() * 1e6)  # the controller's own clock (CLOCK_MONOTONIC)
             self.bus.publish("TTURT_STATE", self.state)
             self.bus.pump(1.0 / rate)
 

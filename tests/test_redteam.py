@@ -26,3 +26,18 @@ def test_a_fragment_header_flood_neither_grows_memory_nor_starves_the_loop(tmp_p
     # seconds the flood cost before.
     assert report["longest_gap_ms"] < 500.0, report
     assert proc.returncode in (0, 1), proc.stderr
+
+
+def test_saturated_thrust_never_exceeds_the_limit_by_even_an_ulp():
+    """f * (max / peak) rounds above max for about 14 % of random commands (60.00000000000001
+    N against 60 N, seen in the fuzz); the limit must hold exactly."""
+    import numpy as np
+
+    from tturt import _core
+
+    rng = np.random.default_rng(0)
+    for f in rng.uniform(-500.0, 500.0, (20000, 4)):
+        out = _core.saturate_thrust(f, 60.0)
+        assert np.abs(out).max() <= 60.0
+        expected = f * min(1.0, 60.0 / np.abs(f).max())
+        np.testing.assert_allclose(out, expected, rtol=1e-15, atol=0)  # the direction kept

@@ -109,3 +109,27 @@ def test_sim_config_errors_name_the_field():
         _node.make_sim_config(plant(), np.array([0, 0, 0, 0, math.nan, 0.0]))
     with pytest.raises(ValueError, match="sensor_delay"):
         _node.make_sim_config(plant(), np.zeros(6), sensor_delay=-1.0)
+
+
+@pytest.mark.parametrize("roll_deg", [90, 120, 180])
+def test_the_daemons_right_the_vehicle_from_any_roll(roll_deg):
+    """Before, states beyond 85 deg of roll were refused and no thrust was ever
+    commanded; the Euler singularity is at 90 deg of pitch only. The daemons' logic in a
+    loop on the shared clock (the defaults: age by utime, jump checks on) rights it, and
+    so does tturt.simulate."""
+    eta0 = [0.0, 0.0, 0.3, math.radians(roll_deg), 0.0, 0.0]
+    eta_d = [0.0, 0.0, 0.3, 0.0, 0.0, 0.0]
+    controller = _node.ControllerNode(_node.parse_controller_config("controller:\n  policy: paper\n"))
+    sim = _node.SimNode(_node.make_sim_config(plant(), np.array(eta0)))
+    controller.on_setpoint_packet(_node.encode_setpoint(0, np.array(eta_d)), 0)
+    for k in range(4000):  # 40 s
+        now = k * 10 * MS
+        [state] = sim.sample(now)
+        controller.on_state_packet(state, now)
+        sim.on_thrust_packet(controller.tick(now))
+        for _ in range(10):
+            sim.advance()
+    status = msgs.controller_status_t.decode(controller.status(40_000 * MS))
+    assert status.rejected_states == 0 and status.states_received == 4000
+    assert max(abs(tturt._core.wrap_angle(a)) for a in sim.eta[3:]) < math.radians(2.0), sim.eta
+    assert tturt.simulate(eta0, eta_d, max_thrust=60.0, t_end=40.0).converged

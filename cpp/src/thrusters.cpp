@@ -15,7 +15,9 @@ void ThrusterParams::Validate() const {
 Vector4 SaturateThrust(const Vector4& f, double max_thrust) {
   const double peak = f.cwiseAbs().maxCoeff();
   if (!(peak > max_thrust)) return f;
-  return f * (max_thrust / peak);
+  // f_i * (max / peak) can round to one ulp above max for the largest f_i: clamp it, so
+  // that |f_i| <= max_thrust holds exactly (the direction changes by at most an ulp).
+  return (f * (max_thrust / peak)).cwiseMax(-max_thrust).cwiseMin(max_thrust);
 }
 
 Vector4 ThrustRate(const ThrusterParams& params, const Vector4& command, const Vector4& actual) {

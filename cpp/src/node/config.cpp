@@ -62,13 +62,26 @@ void Channels::Serialize(Archive* a) {
 
 void Limits::Serialize(Archive* a) {
   a->Visit({"state_timeout", "s", "an older state means zero thrust from the next tick"}, &state_timeout);
+  a->Visit({"state_clock_shared", "",
+            "the state's utime is this computer's monotonic clock: the measurement's age decides staleness "
+            "(FAULT_STATE_DELAYED), states stamped ahead of now are refused; false: the arrival time decides"},
+           &state_clock_shared);
+  a->Visit({"max_state_lead", "s", "with a shared clock: a state stamped further ahead of now is refused"},
+           &max_state_lead);
+  a->Visit({"jump_position", "m",
+            "a state further from the fresh state in force than twice its speed over the time between them, "
+            "plus this, is refused"},
+           &jump_position);
+  a->Visit({"jump_angle", "rad", "the same for the angles (twice the body rate, plus this)"}, &jump_angle);
   a->Visit({"workspace_min", "m, m, m", "set points outside the box [x, y, z] (earth frame, NED) are rejected"},
            &workspace_min);
   a->Visit({"workspace_max", "m, m, m", "upper corner of the box, each > workspace_min"}, &workspace_max);
   a->Visit({"max_setpoint_tilt", "rad", "largest |roll|, |pitch| of a set point, in (0, 85 deg]"},
            &max_setpoint_tilt);
   a->Visit({"max_state_distance", "m", "largest |x|, |y|, |z| of an accepted state"}, &max_state_distance);
-  a->Visit({"max_state_tilt", "rad", "largest |roll|, |pitch| of an accepted state"}, &max_state_tilt);
+  a->Visit({"max_state_tilt", "rad",
+            "largest |pitch| of an accepted state, at most 85 deg (the Euler singularity); any roll and yaw"},
+           &max_state_tilt);
   a->Visit({"max_state_speed", "m/s", "largest |u|, |v|, |w| of an accepted state"}, &max_state_speed);
   a->Visit({"max_state_rate", "rad/s", "largest |p|, |q|, |r| of an accepted state"}, &max_state_rate);
 }
@@ -125,6 +138,9 @@ void ControllerNodeConfig::Validate() {
         Fail(name, "must not contain whitespace, got \"" + value + "\"");
     }
     detail::RequirePositive("limits.state_timeout", limits.state_timeout);
+    detail::RequireNonNegative("limits.max_state_lead", limits.max_state_lead);
+    detail::RequireNonNegative("limits.jump_position", limits.jump_position);
+    detail::RequireNonNegative("limits.jump_angle", limits.jump_angle);
     for (int k = 0; k < 3; ++k) {
       const std::string axis = std::string("[") + "xyz"[k] + "]";
       detail::RequireFinite("limits.workspace_min" + axis, limits.workspace_min(k));

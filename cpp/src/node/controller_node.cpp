@@ -26,24 +26,51 @@ ControllerNode::ControllerNode(ControllerNodeConfig config)
   command_.configuration = msgs::thrust_command_t::CONFIGURATION_HORIZONTAL;
 }
 
-bool ControllerNode::StateAcceptable(const VehicleState& s, std::int64_t now_us) const {
+double ControllerNode::StateAge(std::int64_t now_us) const {
+  const std::int64_t since = config_.limits.state_clock_shared ? state_.utime : state_received_us_;
+  return static_cast<double>(now_us - since) * 1e-6;
+}
+
+bool ControllerNode::StateFresh(std::int64_t now_us) const {
+  return state_received_us_ >= 0 && StateAge(now_us) <= config_.limits.state_timeout;
+}
+
+ControllerNode::Verdict ControllerNode::JudgeState(const VehicleState& s, std::int64_t now_us) const {
   const Limits& l = config_.limits;
-  if (!AllFinite(s.eta) || !AllFinite(s.nu) || !std::isfinite(s.alpha)) return false;
+  if (!AllFinite(s.eta) || !AllFinite(s.nu) || !std::isfinite(s.alpha)) return Verdict::kReject;
+  // A stamp from the future (shared clock) is a forgery or a broken clock: taking it
+  // would lock the true source out until it went stale.
+  if (l.state_clock_shared && static_cast<double>(s.utime - now_us) > l.max_state_lead * 1e6) return Verdict::kReject;
+  // Not a tilt angle at all (a servo merely off its mark is the tilt gate's business).
+  constexpr double kAlphaMargin = 20.0 * kDegree;
+  if (s.alpha < -kAlphaMargin || s.alpha > kPi / 2 + kAlphaMargin) return Verdict::kReject;
+  if (std::abs(s.eta(kRoll)) > 1e6 || std::abs(s.eta(kYaw)) > 1e6) return Verdict::kReject;  // any angle, sane numbers
+  if (s.eta.head<3>().cwiseAbs().maxCoeff() > l.max_state_distance) return Verdict::kReject;
+  if (std::abs(s.eta(kPitch)) > l.max_state_tilt) return Verdict::kReject;  // ZYX Euler singularity at 90 deg
+  if (s.nu.head<3>().cwiseAbs().maxCoeff() > l.max_state_speed) return Verdict::kReject;
+  if (s.nu.tail<3>().cwiseAbs().maxCoeff() > l.max_state_rate) return Verdict::kReject;
+  if (state_received_us_ < 0) return Verdict::kAccept;
+  const bool fresh = StateFresh(now_us);
   // Time must move on: a replayed or frozen navigation output is not a fresh state. Once
   // the state in force has gone stale, a source whose clock stepped back (a restart, a
   // clock correction) may start over, but the very same utime never counts again.
-  if (state_received_us_ >= 0 && s.utime <= state_.utime) {
-    const bool stale = static_cast<double>(now_us - state_received_us_) > l.state_timeout * 1e6;
-    if (s.utime == state_.utime || !stale) return false;
+  if (s.utime == state_.utime) return Verdict::kDuplicate;
+  if (s.utime < state_.utime && fresh) return Verdict::kReordered;
+  if (fresh && s.utime > state_.utime) {
+    // The pose may move only as far as the velocities allow over the time between the
+    // two measurements (twice the larger one, for a margin), plus a tolerance.
+    const double dt = static_cast<double>(s.utime - state_.utime) * 1e-6;
+    const double speed = std::max(s.nu.head<3>().norm(), state_.nu.head<3>().norm());
+    const double rate = std::max(s.nu.tail<3>().norm(), state_.nu.tail<3>().norm());
+    const double moved = (s.eta.head<3>() - state_.eta.head<3>()).norm();
+    double turned = 0.0;
+    for (int i = kRoll; i <= kYaw; ++i) turned = std::max(turned, std::abs(WrapAngle(s.eta(i) - state_.eta(i))));
+    // Euler rates exceed the body rates by up to 1/cos(pitch).
+    const double euler = rate / std::max(0.05, std::cos(std::max(std::abs(s.eta(kPitch)), std::abs(state_.eta(kPitch)))));
+    if (moved > 2.0 * speed * dt + l.jump_position || turned > 2.0 * euler * dt + l.jump_angle)
+      return Verdict::kReject;
   }
-  // Not a tilt angle at all (a servo merely off its mark is the tilt gate's business).
-  constexpr double kAlphaMargin = 20.0 * kDegree;
-  if (s.alpha < -kAlphaMargin || s.alpha > kPi / 2 + kAlphaMargin) return false;
-  if (std::abs(s.eta(kYaw)) > 1e6) return false;  // an unwrapped heading, but a sane number
-  if (s.eta.head<3>().cwiseAbs().maxCoeff() > l.max_state_distance) return false;
-  if (std::abs(s.eta(kRoll)) > l.max_state_tilt || std::abs(s.eta(kPitch)) > l.max_state_tilt) return false;
-  if (s.nu.head<3>().cwiseAbs().maxCoeff() > l.max_state_speed) return false;
-  return s.nu.tail<3>().cwiseAbs().maxCoeff() <= l.max_state_rate;
+  return Verdict::kAccept;
 }
 
 bool ControllerNode::SetpointAcceptable(const Setpoint& s) const {
@@ -78,14 +105,30 @@ bool Admit(const void* data, std::size_t size, Check&& acceptable, std::int64_t&
 }  // namespace
 
 void ControllerNode::OnStatePacket(const void* data, std::size_t size, std::int64_t now_us) {
-  VehicleState state;
-  if (!Admit<msgs::vehicle_state_t>(data, size, [&](const VehicleState& s) { return StateAcceptable(s, now_us); },
-                                    rejected_packets_, rejected_states_, state)) {
+  msgs::vehicle_state_t msg;
+  if (!Decode(data, size, msg)) {
+    ++rejected_packets_;
     bad_input_since_status_ = true;
     return;
   }
+  const VehicleState state = FromMessage(msg);
+  switch (JudgeState(state, now_us)) {
+    case Verdict::kDuplicate:  // harmless (a repeated datagram): counted apart, not bad input
+      ++duplicate_states_;
+      return;
+    case Verdict::kReordered:
+      ++reordered_states_;
+      return;
+    case Verdict::kReject:
+      ++rejected_states_;
+      bad_input_since_status_ = true;
+      return;
+    case Verdict::kAccept:
+      break;
+  }
   state_ = state;
   state_received_us_ = now_us;
+  state_delay_ = config_.limits.state_clock_shared ? static_cast<double>(now_us - state.utime) * 1e-6 : -1.0;
   ++states_received_;
 }
 
@@ -105,9 +148,12 @@ std::int32_t ControllerNode::Faults(std::int64_t now_us) const {
   std::int32_t faults = 0;
   if (state_received_us_ < 0) faults |= StatusMsg::FAULT_NO_STATE;
   if (setpoint_received_us_ < 0) faults |= StatusMsg::FAULT_NO_SETPOINT;
-  if (state_received_us_ >= 0 &&
-      static_cast<double>(now_us - state_received_us_) > config_.limits.state_timeout * 1e6)
+  if (state_received_us_ >= 0 && !StateFresh(now_us)) {
     faults |= StatusMsg::FAULT_STATE_STALE;
+    // It arrived within the timeout, but was measured before it: transport delay.
+    if (static_cast<double>(now_us - state_received_us_) <= config_.limits.state_timeout * 1e6)
+      faults |= StatusMsg::FAULT_STATE_DELAYED;
+  }
   if (bad_input_since_status_) faults |= StatusMsg::FAULT_BAD_INPUT;
   if (stats_.missed_since_status) faults |= StatusMsg::FAULT_DEADLINE_MISS;
   if (tilt_mismatch_since_status_) faults |= StatusMsg::FAULT_TILT_MISMATCH;
@@ -176,6 +222,9 @@ msgs::controller_status_t ControllerNode::Status(std::int64_t now_us) {
   s.rejected_packets = rejected_packets_;
   s.rejected_states = rejected_states_;
   s.rejected_setpoints = rejected_setpoints_;
+  s.duplicate_states = duplicate_states_;
+  s.reordered_states = reordered_states_;
+  s.state_delay = state_delay_;
   bad_input_since_status_ = false;
   tilt_mismatch_since_status_ = false;
   stats_.missed_since_status = false;

@@ -1,5 +1,7 @@
 #include "tturt/node/sim_node.hpp"
 
+#include <algorithm>
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -78,7 +80,10 @@ std::vector<msgs::vehicle_state_t> SimNode::Sample(std::int64_t now_us) {
   if (steps_ % steps_per_sample_ == 0 && sampled_step_ != steps_) {
     sampled_step_ = steps_;
     VehicleState sample;
-    sample.utime = now_us;
+    // Strictly increasing stamps: after a stall the catch-up steps come within the same
+    // microsecond, and a repeated utime would look like a duplicate to the controller.
+    sample.utime = std::max(now_us, last_utime_ + 1);
+    last_utime_ = sample.utime;
     sample.eta = state_.eta;
     sample.nu = state_.nu;
     sample.alpha = plant_.TiltAngle(state_, t);

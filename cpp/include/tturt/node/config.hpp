@@ -34,13 +34,23 @@ struct Channels {
 /// by the controller's output stage (controller.max_thrust, controller.max_tilt_error).
 struct Limits {
   double state_timeout = 0.1;   ///< s: an older state means zero thrust from the next tick
+  /// The state's utime is this computer's monotonic clock (tturt-sim, a navigation filter
+  /// on this computer): the measurement's age decides staleness, and a state stamped more
+  /// than max_state_lead ahead of now is refused. False: the arrival time decides (a
+  /// sender whose clock differs).
+  bool state_clock_shared = true;
+  double max_state_lead = 0.05;  ///< s
+  /// A state whose pose moved further from the fresh state in force than its velocity
+  /// allows over the time between them (twice the larger speed, plus these) is refused.
+  double jump_position = 0.05;         ///< m
+  double jump_angle = 5.0 * kDegree;   ///< rad
   /// Set points outside this box (earth frame, m) are rejected.
   Vector3 workspace_min = Vector3(-10.0, -10.0, 0.0);  // z = 0: the surface (NED)
   Vector3 workspace_max = Vector3(10.0, 10.0, 50.0);
   double max_setpoint_tilt = 60.0 * kDegree;  ///< rad: |roll|, |pitch| of a set point
   /// States outside these bounds are rejected (a navigation fault, not a pose to fight).
   double max_state_distance = 1000.0;         ///< m, |x|, |y|, |z|
-  double max_state_tilt = kMaxPitch;     ///< rad, |roll| and |pitch| (Euler singularity)
+  double max_state_tilt = kMaxPitch;     ///< rad, |pitch| (the ZYX Euler singularity); any roll and yaw
   double max_state_speed = 10.0;              ///< m/s, |u|, |v|, |w|
   double max_state_rate = 10.0;               ///< rad/s, |p|, |q|, |r|
 

@@ -19,9 +19,11 @@ class ControllerNode {
   explicit ControllerNode(ControllerNodeConfig config);
 
   /// A packet from the state channel, received at monotonic time now_us. Undecodable
-  /// packets, states that are non-finite or out of the configured range, and states
-  /// whose utime does not advance (replayed or frozen; once stale, an older but new
-  /// utime starts over) are rejected and counted; they never reach the controller.
+  /// packets, states that are non-finite or out of the configured range, stamped ahead
+  /// of now (shared clock), or whose pose jumps further than their velocity allows, are
+  /// rejected and counted. States whose utime does not advance are not used either:
+  /// duplicates and reordered states are counted apart (harmless); once the state in
+  /// force is stale, an older but new utime starts over. None ever reaches the controller.
   void OnStatePacket(const void* data, std::size_t size, std::int64_t now_us);
   /// A packet from the set point channel; set points outside the workspace are rejected.
   void OnSetpointPacket(const void* data, std::size_t size, std::int64_t now_us);
@@ -45,7 +47,10 @@ class ControllerNode {
 
 
  private:
-  bool StateAcceptable(const VehicleState& s, std::int64_t now_us) const;
+  enum class Verdict { kAccept, kReject, kDuplicate, kReordered };
+  Verdict JudgeState(const VehicleState& s, std::int64_t now_us) const;
+  bool StateFresh(std::int64_t now_us) const;  // the state in force is within the timeout
+  double StateAge(std::int64_t now_us) const;  // s: by its utime (shared clock) or its arrival
   bool SetpointAcceptable(const Setpoint& s) const;
   std::int32_t Faults(std::int64_t now_us) const;
 
@@ -68,6 +73,8 @@ class ControllerNode {
 
   std::int64_t states_received_ = 0, setpoints_received_ = 0;
   std::int64_t rejected_packets_ = 0, rejected_states_ = 0, rejected_setpoints_ = 0;
+  std::int64_t duplicate_states_ = 0, reordered_states_ = 0;
+  double state_delay_ = -1.0;  // s, the state in force's age on arrival (shared clock)
   bool bad_input_since_status_ = false;
   LoopStats stats_;
 };

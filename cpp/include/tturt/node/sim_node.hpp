@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <deque>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -60,6 +61,7 @@ class SimNode {
   PlantState state_;
   std::int64_t steps_ = 0;
   std::int64_t sampled_step_ = -1;
+  std::int64_t last_utime_ = std::numeric_limits<std::int64_t>::min() + 1;  // of the last sample
   std::int64_t steps_per_sample_;
   Vector4 thrust_ = Vector4::Zero();
   double command_time_ = -1.0;  // sim time of the last accepted command
