@@ -123,3 +123,7 @@ limits:
   max_state_speed: 10
   # rad/s: largest |p|, |q|, |r| of an accepted state
   max_state_rate: 10
+  # control ticks each thrust command is valid for: the thrusters stop this soon after the last one
+  command_validity_ticks: 3
+  # s: after a thrust command from another controller on the thrust channel, no thrust for this long
+  second_controller_hold: 1

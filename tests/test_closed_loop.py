@@ -66,8 +66,9 @@ def test_instant_tilts_converge_to_the_set_point():
 
 
 def test_divergence_is_flagged_not_silent():
-    # A pitch set point beyond the model's Euler-angle domain drives the state out of it.
-    r = tturt.simulate(np.zeros(6), [0, 0, 0, 0, 1.55, 0], tilt_duration=0.0, t_end=20.0)
+    # A pitching moment beyond what the thrusters can hold drives the state out of the
+    # model's Euler-angle domain (a set point there is refused up front).
+    r = tturt.simulate(np.zeros(6), np.zeros(6), tilt_duration=0.0, t_end=20.0, body_wrench=[0, 0, 0, 0, 400.0, 0])
     assert r.diverged and not r.converged
     assert math.isinf(r.final_max_dimless) and math.isinf(r.mean_error_norm)
     k = int(round(r.diverged_at / 0.01))

@@ -253,3 +253,101 @@ def test_reprs_and_messages_print_numbers_in_their_shortest_form():
     with pytest.raises(ValueError) as info:
         tturt.simulate(SIM.eta0, SIM.eta_d, tilt_duration=-1.0)
     assert str(info.value) == "tilt_duration must be finite and >= 0, got -1"
+
+
+# --- found by a fresh-clone review -------------------------------------------------
+
+def test_a_vehicle_file_is_held_by_content_so_an_edited_file_does_not_change_a_spec(tmp_path):
+    path = tmp_path / "boat.yaml"
+    path.write_text(tturt.simulation.load_vehicle("tturt-long").to_yaml())
+    spec = tturt.RunSpec(vehicle=str(path), t_end=2.0)
+    assert isinstance(spec.vehicle, dict) and spec.vehicle["length"] == 0.9
+    key = spec.key()
+    path.write_text(path.read_text().replace("length: 0.9", "length: 1.2"))
+    assert tturt.RunSpec(vehicle=str(path), t_end=2.0).key() != key  # a new study, not a resumed one
+    assert spec.scenario_of().vehicle.length == 0.9
+    assert tturt.RunSpec(vehicle="tturt-long").vehicle == "tturt-long"  # shipped ones by name
+
+
+def test_a_long_metrics_only_run_is_not_refused_for_a_record_it_will_not_keep(tmp_path):
+    spec = tturt.RunSpec(t_end=2e5)  # 2e7 ticks: a full record would need 3.7 GiB
+    with pytest.raises(ValueError, match="would need"):
+        spec.run(record_every=1)
+    proc = tturt_cli("simulate", "--t-end", "2e5", "--record-every", "0", "--plot", "", "--quiet",
+                     "--write-spec", tmp_path / "long.yaml")
+    assert "would need" not in proc.stderr and proc.returncode in (0, 3), proc.stderr
+
+
+def test_the_command_line_reads_run_specifications_of_tturt_0_1(tmp_path):
+    old = tmp_path / "old.json"
+    old.write_text(json.dumps({"eta0": list(SIM.eta0), "eta_d": list(SIM.eta_d), "controller": "pd",
+                               "tilt_duration": 0.3, "t_end": 20.0}))
+    for option in ("--spec", "--scenario"):
+        proc = tturt_cli("simulate", option, old, "--plot", "", "--json", tmp_path / "r.json")
+        assert proc.returncode in (0, 3), proc.stderr
+        assert json.loads((tmp_path / "r.json").read_text())["controller"] == "pd"
+    proc = tturt_cli("sweep", "--scenario", old, "--durations", "0.3", "--quiet", "--variants", "pd")
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_a_scenario_without_start_or_set_point_takes_the_papers(tmp_path):
+    path = tmp_path / "min.yaml"
+    path.write_text("controller: {law: pd}\n")
+    scenario = tturt.simulation.load_scenario(path)
+    assert list(scenario.eta0) == list(SIM.eta0) and list(scenario.eta_d) == list(SIM.eta_d)
+    assert tturt.simulate(scenario=path, t_end=5.0).mean_error_norm > 1.0  # not a run from zero to zero
+
+
+def test_overriding_the_policy_of_a_scenario_keeps_its_option_values(tmp_path):
+    path = tturt.RunSpec(switching_policy="predictive", policy_options={"gate": 0.2}).save(tmp_path / "p.yaml")
+    scenario = tturt.RunSpec(scenario=path, switching_policy="rate-gate").scenario_of()
+    assert scenario.controller.policy.option("gate") == 0.2
+
+
+def test_a_map_over_a_scenario_keeps_its_gains_and_length_unless_given(tmp_path):
+    from tturt import cli, stability_map
+
+    gains = {"kp": [2 * k for k in _core.Gains.table1().kp]}
+    path = tturt.RunSpec(gains=gains, t_end=30.0).save(tmp_path / "g.yaml")
+    args = cli.build_parser().parse_args(["map", "--scenario", str(path), "--starts", "2", "--durations", "0.6",
+                                          "--out", str(tmp_path / "m")])
+    settings = stability_map.settings_from_args(args).checked()
+    spec = stability_map.make_specs(settings, stability_map.make_starts(settings)[0])[("pdsmc", "paper", 0.6)][0]
+    assert settings.t_end == 30.0 and settings.gains == stability_map.SCENARIO_GAINS
+    assert list(spec.scenario_of().controller.gains.kp) == gains["kp"]
+
+
+def test_scenario_readers_give_a_toml_file_its_hint(tmp_path):
+    path = tmp_path / "old.toml"
+    path.write_text("[loop]\nrate = 100\n")
+    with pytest.raises(ValueError, match="a TOML file; parameter files are YAML"):
+        tturt.simulation.load_scenario(path)
+    proc = subprocess.run([daemon("tturt-sim"), "--config", str(path), "--duration", "0.1"], capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 2 and "a TOML file" in proc.stderr
+
+
+def test_python_takes_the_papers_scenarios_by_name():
+    assert tturt.simulate(scenario="experiment", t_end=2.0).spec.scenario_of().vehicle.cg_offset[2] == 0.01
+
+
+def test_one_bound_for_the_tilt_gate_and_the_cg_offset_wherever_they_are_read(tmp_path):
+    with pytest.raises(ValueError, match="max_tilt_error must be in|max_tilt_error: must be in"):
+        tturt.simulate(SIM.eta0, SIM.eta_d, max_tilt_error=5.0)
+    path = tmp_path / "cg.yaml"
+    path.write_text("vehicle:\n  cg_offset: [5, 0, 0]\n")
+    with pytest.raises(ValueError, match="cg.yaml:2: vehicle.cg_offset\\[0\\]: must be within the vehicle's size"):
+        tturt.simulation.load_scenario(path)
+    with pytest.raises(ValueError, match="eta_d"):
+        tturt.simulate(SIM.eta0, [0, 0, 0, 0, math.radians(90), 0])
+
+
+def test_a_diverging_sil_is_a_result_with_exit_3_not_a_process_failure(tmp_path):
+    from lcm_helpers import unique_url
+
+    path = tturt.RunSpec(body_wrench=[0, 0, 0, 0, 400.0, 0]).save(tmp_path / "tumble.yaml")  # pitched past 85 deg
+    proc = tturt_cli("sil", "--scenario", path, "--duration", "8", "--quiet", "--no-realtime", "--lcm-url", unique_url(),
+                     "--json", tmp_path / "r.json")
+    assert proc.returncode == 3, proc.stderr
+    report = json.loads((tmp_path / "r.json").read_text())
+    assert report["diverged_at"] is not None and not report["converged"]

@@ -46,6 +46,9 @@ void ControllerParams::Validate(const VehicleParams& model) const {
   if (std::isnan(max_thrust) || !(max_thrust > 0.0))
     detail::Fail("max_thrust", "must be > 0 (inf for no limit), got " + detail::Num(max_thrust));
   detail::RequirePositive("max_tilt_error", max_tilt_error);
+  if (max_tilt_error > 45.0 * kDegree)  // the same bound wherever the controller runs
+    detail::Fail("max_tilt_error", "must be in (0, 45 deg] = (0, " + detail::Num(45.0 * kDegree) + "] rad, got " +
+                                       detail::Num(max_tilt_error));
   policy.Validate();
   if (policy.kind == SwitchingPolicy::kPredictive && policy.rollout_step > control_period * 1e6)
     detail::Fail("policy_options.rollout_step", "must be <= 1e6 control periods");

@@ -131,10 +131,12 @@ PYBIND11_MODULE(_node, m) {
     return py::make_tuple(s.utime, s.eta_d);
   }, py::arg("data"));
   m.def("encode_thrust_command", [](std::int64_t utime, std::int64_t state_utime, const Vector4& thrust,
-                                    double alpha_command, Configuration configuration, bool tilting) {
-    return ToBytes(ToMessage(ThrustCommand{utime, state_utime, thrust, alpha_command, configuration, tilting}));
+                                    double alpha_command, Configuration configuration, bool tilting,
+                                    std::int32_t valid_us, std::int64_t source) {
+    return ToBytes(ToMessage(
+        ThrustCommand{utime, state_utime, thrust, alpha_command, configuration, tilting, valid_us, source}));
   }, py::arg("utime"), py::arg("state_utime"), py::arg("thrust"), py::arg("alpha_command"), py::arg("configuration"),
-        py::arg("tilting"));
+        py::arg("tilting"), py::arg("valid_us") = 0, py::arg("source") = 0);
   m.def("decode_thrust_command", [](const py::bytes& data) {
     const ThrustCommand c = FromMessage(FromBytes<msgs::thrust_command_t>(data, "thrust_command_t"));
     return py::make_tuple(c.utime, c.state_utime, c.thrust, c.alpha_command, c.configuration, c.tilting);
@@ -142,7 +144,11 @@ PYBIND11_MODULE(_node, m) {
 
   // --- controller node -----------------------------------------------------
   py::class_<ControllerNode>(m, "ControllerNode", "tturt-controller's logic: packets in, packets out.")
-      .def(py::init<ControllerNodeConfig>(), py::arg("config"))
+      .def(py::init<ControllerNodeConfig, std::int64_t>(), py::arg("config"), py::arg("source_id") = 1)
+      .def("on_thrust_packet", [](ControllerNode& n, const py::bytes& data, std::int64_t now_us) {
+        const std::string s = data;
+        n.OnThrustPacket(s.data(), s.size(), now_us);
+      }, py::arg("data"), py::arg("now_us"))
       .def("on_state_packet", [](ControllerNode& n, const py::bytes& data, std::int64_t now_us) {
         const std::string s = data;
         n.OnStatePacket(s.data(), s.size(), now_us);
@@ -196,6 +202,8 @@ PYBIND11_MODULE(_node, m) {
       .def_property_readonly("time", &SimNode::time)
       .def_property_readonly("eta", [](const SimNode& n) { return Vector6(n.state().eta); })
       .def_property_readonly("nu", [](const SimNode& n) { return Vector6(n.state().nu); })
+      .def_property_readonly("applied_thrust", [](const SimNode& n) { return Vector4(n.applied_thrust()); },
+                             "the thrust the plant gets now, N (zero once the last command expired)")
       .def_property_readonly("commands_received", &SimNode::commands_received)
       .def_property_readonly("rejected_packets", &SimNode::rejected_packets);
 }

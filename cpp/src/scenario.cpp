@@ -47,12 +47,13 @@ void Scenario::Validate() const {
   Prefixed("plant.thrusters.", [&] { plant.thrusters.Validate(); });
   Prefixed("plant.servo.", [&] { plant.servo.Validate(); });
   Prefixed("plant.disturbance.", [&] { plant.disturbance.Validate(); });
+  detail::RequirePositive("control_period", controller.control_period);  // before the controller's checks use it
   Prefixed("controller.", [&] { controller.Validate(vehicle); });
   detail::RequireFinite("eta0", eta0);
   if (std::abs(eta0(kPitch)) >= kMaxPitch) detail::Fail("eta0", "|theta| must be < 85 deg");
   detail::RequireFinite("eta_d", eta_d);
-  detail::RequirePositive("control_period", controller.control_period);
-  Prefixed("simulation.", [&] { (void)CheckSimulationTiming(controller.control_period, simulation); });
+  if (std::abs(eta_d(kPitch)) >= kMaxPitch) detail::Fail("eta_d", "|theta| must be < 85 deg (the Euler singularity)");
+  Prefixed("simulation.", [&] { (void)CheckSimulationTiming(controller.control_period, simulation, false); });
   Prefixed("sensors.", [&] { sensors.Validate(); });
 }
 

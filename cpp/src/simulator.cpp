@@ -85,7 +85,7 @@ std::string Bytes(std::int64_t bytes) {
 
 }  // namespace
 
-std::int64_t CheckSimulationTiming(double control_period, const SimulationParams& sim) {
+std::int64_t CheckSimulationTiming(double control_period, const SimulationParams& sim, bool record) {
   const double dt = control_period;
   detail::RequirePositive("control_period", dt);
   detail::RequirePositive("step", sim.step);
@@ -97,7 +97,7 @@ std::int64_t CheckSimulationTiming(double control_period, const SimulationParams
   if (n > 100'000'000) detail::Fail("t_end", "too many ticks (> 1e8)");
   const std::int64_t every = sim.record_every;
   const std::int64_t rows = every == 0 || n == 0 ? 0 : 1 + (n - 1) / every;  // ticks 0, N, 2N, ... < n
-  if (rows * kRecordBytesPerTick > kMaxRecordBytes)
+  if (record && rows * kRecordBytesPerTick > kMaxRecordBytes)
     detail::Fail("record_every",
                  "the record of t_end = " + detail::Num(sim.t_end) + " s at record_every = " +
                      std::to_string(every) + " (" + std::to_string(rows) + " rows of " +

@@ -28,6 +28,13 @@ void VehicleParams::Validate() const {
   RequirePositive("dry_mass", dry_mass);
   RequireNonNegative("gravity", gravity);
   RequireFinite("cg_offset", cg_offset);
+  // The centre of gravity lies within the hull: an offset larger than the vehicle is a
+  // typo (centimetres for metres), whichever tool reads it.
+  const double size = std::max(length, width);
+  for (int i = 0; i < 3; ++i)
+    if (std::abs(cg_offset(i)) > size)
+      detail::Fail("cg_offset[" + std::to_string(i) + "]", "must be within the vehicle's size (" + detail::Num(size) +
+                                                              " m), got " + detail::Num(cg_offset(i)) + " m");
 }
 
 void Disturbance::Validate() const {

@@ -5,6 +5,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -81,7 +82,32 @@ std::string yaml_io::ReadText(const std::string& path) {
 namespace {
 using yaml_io::ReadText;
 
+}  // namespace
+
+bool yaml_io::LooksLikeToml(const std::string& text) {
+  std::size_t start = 0;
+  while (start < text.size()) {
+    std::size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    std::string line = text.substr(start, end - start);
+    start = end + 1;
+    line.erase(0, line.find_first_not_of(" \t\r\xef\xbb\xbf"));
+    line.erase(line.find_last_not_of(" \t\r") + 1);
+    if (line.empty() || line[0] == '#') continue;
+    if (line.size() < 3 || line.front() != '[' || line.back() != ']') return false;
+    const std::string name = line.substr(1, line.size() - 2);
+    return std::all_of(name.begin(), name.end(),
+                       [](unsigned char c) { return std::isalnum(c) || c == '_' || c == '-' || c == '.' || c == '['; });
+  }
+  return false;
+}
+
+namespace {
+
 YAML::Node Parse(const std::string& text, const std::string& source) {
+  if (yaml_io::LooksLikeToml(text))
+    throw ParamError(source + ": a TOML file; parameter files are YAML (tturt config migrate converts a "
+                              "tturt-controller configuration of tturt 0.1)");
   if (text.size() > yaml_io::kMaxFileBytes)
     throw ParamError(source + ": " + std::to_string(text.size()) + " bytes; a parameter file is at most " +
                      std::to_string(yaml_io::kMaxFileBytes) + " bytes");
@@ -425,8 +451,9 @@ class Reader final : public Archive {
           if (entry.path().extension() == ".yaml") shipped.push_back(entry.path().stem().string());
       }
       std::sort(shipped.begin(), shipped.end());
-      Fail(n, path, "no shipped file '" + name + "'" + (shipped.empty() ? "" : " (shipped: " + Join(shipped) + ")") +
-                        "; give a file name ending in .yaml");
+      Fail(n, path, "expected a mapping of its keys, or a file holding one: '" + name +
+                        "' is neither a file name ending in .yaml nor a shipped file" +
+                        (shipped.empty() ? "" : " (shipped: " + Join(shipped) + ")"));
     }
     const fs::path p = fs::path(name).is_absolute() ? fs::path(name) : fs::path(frames_.back().dir) / name;
     std::error_code ec;

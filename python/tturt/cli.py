@@ -347,8 +347,8 @@ def _angles_from_degrees(values):
 
 def base_spec_options(args) -> dict:
     """The run's base: a paper scenario's start, set point and options, or a scenario file."""
-    if is_scenario_file(args.scenario):
-        return {"scenario": args.scenario}
+    if is_scenario_file(args.scenario):  # a scenario file, or a run specification of tturt 0.1
+        return RunSpec.load(args.scenario).kwargs()
     scenario = SCENARIOS[args.scenario]
     return {"eta0": scenario.eta0, "eta_d": scenario.eta_d, **scenario.options}
 
@@ -358,7 +358,7 @@ def spec_from_args(args) -> RunSpec:
     --spec FILE's) with the options given on the command line."""
     check_pose("--eta0", args.eta0)
     check_pose("--eta-d", args.eta_d)
-    options = base_spec_options(args) if not args.spec else {"scenario": args.spec}
+    options = base_spec_options(args) if not args.spec else RunSpec.load(args.spec).kwargs()
     if args.eta0 is not None:
         options["eta0"] = _angles_from_degrees(args.eta0)
     if args.eta_d is not None:
@@ -511,6 +511,10 @@ def cmd_sil(args) -> int:
             json.dump(report, f, indent=2)
     if args.plot:
         _plot_log(args.log, args.plot)
+    if report.get("diverged_at") is not None:  # tturt-sim stopped as its vehicle left the model's domain
+        print(f"tturt sil: diverged at t = {report['diverged_at']:.1f} s (the simulated vehicle left the "
+              "model's domain)", file=sys.stderr)
+        return EXIT_NOT_CONVERGED
     if any(code != 0 for code in report["exit_codes"].values()):
         print(f"tturt sil: a process failed: {report['exit_codes']}", file=sys.stderr)
         return 1

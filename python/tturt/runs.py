@@ -117,7 +117,8 @@ class _RunSpecMethods:
         for name in _SIGNATURE.parameters:
             object.__setattr__(self, name, _frozen(getattr(self, name)))
         object.__setattr__(self, "scenario", _complete_scenario(self.scenario))
-        simulation.prepare(**self.kwargs())  # every value checked, nothing run
+        object.__setattr__(self, "vehicle", _vehicle_value(self.vehicle))
+        simulation.prepare(**self.kwargs(), record_every=0)  # every value checked, nothing run (nor recorded)
 
     __hash__ = None  # dict fields (gains, policy_options, model_error) are not hashable
 
@@ -133,6 +134,7 @@ class _RunSpecMethods:
         for name in _SIGNATURE.parameters:
             object.__setattr__(spec, name, _frozen(arguments.get(name, _DEFAULTS[name])))
         object.__setattr__(spec, "scenario", _complete_scenario(arguments.get("scenario")))
+        object.__setattr__(spec, "vehicle", _vehicle_value(arguments.get("vehicle")))
         spec.__dict__["_given"] = frozenset(arguments if given is None else given) & frozenset(_SIGNATURE.parameters)
         return spec
 
@@ -143,11 +145,18 @@ class _RunSpecMethods:
     @classmethod
     def from_scenario(cls, scenario: str = "simulation", **overrides) -> "RunSpec":
         """The paper's scenario `scenario` (start, set point, CG offset), or a scenario
-        file, with overrides."""
+        file (or a run specification of tturt 0.1), with overrides."""
         if scenario not in SCENARIOS and (str(scenario).endswith((".yaml", ".yml", ".json")) or "/" in str(scenario)):
-            return cls(scenario=scenario, **overrides)
+            base = cls.load(scenario)
+            return cls(**{**base.kwargs(), **overrides})
         spec = simulation.choice("scenario", scenario, SCENARIOS)
         return cls(**{"eta0": spec.eta0, "eta_d": spec.eta_d, **spec.options, **overrides})
+
+    def __repr__(self) -> str:
+        """The fields given (with a scenario, the others are the scenario's, not these
+        defaults: see scenario_of())."""
+        shown = self.kwargs() if self.scenario is not None else {n: getattr(self, n) for n in _SIGNATURE.parameters}
+        return "RunSpec(" + ", ".join(f"{k}={v!r}" for k, v in shown.items()) + ")"
 
     def kwargs(self) -> dict:
         """simulate()'s arguments of this run: the fields given (all of them without a
@@ -242,6 +251,16 @@ _SCENARIO_KEYS = frozenset(_core.Scenario().to_dict())
 SCENARIO_HEADER = ("tturt scenario: one closed-loop run, every field (units and meanings in the comments,\n"
                    "docs/parameters.md). Read by tturt simulate/sweep/map/sil --scenario, tturt-sim --config\n"
                    "and tturt.RunSpec.load; a missing key keeps its default.")
+
+
+def _vehicle_value(vehicle: Any) -> Any:
+    """What a spec holds of a vehicle: a shipped one's name, else its complete mapping
+    (a spec never depends on a file that may change)."""
+    if vehicle is None or isinstance(vehicle, str) and vehicle in simulation.VEHICLES:
+        return vehicle
+    if isinstance(vehicle, dict) and set(vehicle) == set(_core.VehicleParams().to_dict()):
+        return vehicle
+    return _frozen(simulation.load_vehicle(vehicle).to_dict())
 
 
 def _complete_scenario(scenario: Any) -> dict | None:

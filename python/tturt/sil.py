@@ -336,14 +336,20 @@ def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = N
             setpoint.eta_d = list(eta_d)
             start = time.monotonic()
             next_setpoint = start
+            diverged_at = None
             while (elapsed := time.monotonic() - start) < options.duration:
                 if time.monotonic() >= next_setpoint:  # latched by the controller; resent for late joiners
                     setpoint.utime = int(time.monotonic() * 1e6)
                     lc.publish(CHANNELS["setpoint"], setpoint.encode())
                     next_setpoint += 1.0
                 for p in processes.values():
+                    if not p.alive() and p.name == "tturt-sim" and DIVERGED in p.output():
+                        diverged_at = elapsed  # the vehicle left the model's domain: a result, not a failure
+                        break
                     if not p.alive():
                         raise fail(f"{p.name} died with {p.popen.returncode} at t = {elapsed:.1f} s")
+                if diverged_at is not None:
+                    break
                 pump(min(0.1, max(0.0, options.duration - elapsed)))
                 if on_progress is not None:
                     on_progress(min(elapsed, options.duration))
@@ -355,10 +361,14 @@ def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = N
         finally:
             for subscription in subscriptions:
                 lc.unsubscribe(subscription)
-    return _report(options, summary, eta_d, start, states, counts, last, codes)
+    return _report(options, summary, eta_d, start, states, counts, last, codes, diverged_at)
 
 
-def _report(options, summary, eta_d, start, states, counts, last, codes) -> dict:
+#: What tturt-sim says when the simulated vehicle leaves the model's domain.
+DIVERGED = "left the model's domain"
+
+
+def _report(options, summary, eta_d, start, states, counts, last, codes, diverged_at=None) -> dict:
     end = start + options.duration  # not the states heard after the controller stopped
     controlled = [(t - start, eta, nu) for t, eta, nu in states if start <= t <= end]
     t = np.array([row[0] for row in controlled])
@@ -382,7 +392,8 @@ def _report(options, summary, eta_d, start, states, counts, last, codes) -> dict
         "max_thrust": summary["max_thrust"],
         "duration": options.duration,
         "lcm_url": options.lcm_url,
-        "converged": result.converged,
+        "converged": result.converged and diverged_at is None,
+        "diverged_at": diverged_at,  # s after the set point, when tturt-sim's vehicle left the model's domain
         "final_max_dimless": result.final_max_dimless,
         "mean_error_norm": result.mean_error_norm,
         "switches": int(status.switches),

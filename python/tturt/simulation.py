@@ -448,6 +448,12 @@ def load_scenario(source: Any) -> _core.Scenario:
 
     if isinstance(source, _core.Scenario):
         return source
+    from .scenarios import SCENARIOS
+
+    if isinstance(source, str) and source in SCENARIOS:  # one of the paper's, by name
+        from .runs import RunSpec
+
+        return RunSpec.from_scenario(source).scenario_of()
     if isinstance(source, (str, Path)):
         path = Path(source)
         text = _core.read_yaml_file(str(path))
@@ -540,7 +546,7 @@ def _set_tilt_duration(sc, value):
 
 
 def _set_policy(sc, value):
-    sc.controller.policy = make_policy(value, None)
+    sc.controller.policy = make_policy(value, None, sc.controller.policy)  # the base's option values stay
 
 
 def _set_policy_options(sc, value):

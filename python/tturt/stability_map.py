@@ -153,7 +153,11 @@ class MapSettings:
                 noise = None
         if not isinstance(self.gains, str) or not self.gains:
             raise ValueError(f"gains must be 'table1', 'tuned' or a gains JSON file, got {self.gains!r}")
-        simulation.make_gains(_gains_value(self.gains))  # a file that cannot be read, a bad key
+        if self.gains == SCENARIO_GAINS:
+            if self.scenario is None:
+                raise ValueError(f"gains {SCENARIO_GAINS!r} takes the scenario's: give a scenario too")
+        else:
+            simulation.make_gains(_gains_value(self.gains))  # a file that cannot be read, a bad key
         if self.scenario is not None:
             simulation.load_scenario(self.scenario)  # a readable, valid file, or a ValueError naming it
         if self.vehicle is not None:
@@ -182,6 +186,10 @@ def _eta_d(settings: MapSettings) -> tuple:
     if settings.scenario is None:
         return tuple(SCENARIOS["simulation"].eta_d)
     return tuple(float(v) for v in simulation.load_scenario(settings.scenario).eta_d)
+
+
+#: MapSettings.gains of a map whose runs keep their scenario file's gains.
+SCENARIO_GAINS = "scenario"
 
 
 def _gains_value(gains: str):
@@ -231,11 +239,13 @@ def make_specs(settings: MapSettings, starts: Sequence[Start]) -> dict[tuple, li
     of each cell and each start's first spec are checked in full; the rest combine
     checked values (RunSpec.checked, which saves ~0.4 ms per spec on big maps)."""
     s = settings
-    common = {"eta_d": _eta_d(s), "t_end": s.t_end, "gains": _gains_value(s.gains)}
+    common = {"eta_d": _eta_d(s), "t_end": s.t_end}
+    if s.gains != SCENARIO_GAINS:
+        common["gains"] = _gains_value(s.gains)
     if s.scenario is not None:  # loaded once: every spec holds the same complete mapping
         common["scenario"] = RunSpec(scenario=s.scenario).scenario
-    if s.vehicle is not None:
-        common["vehicle"] = s.vehicle
+    if s.vehicle is not None:  # by content (a file may change), a shipped one by name
+        common["vehicle"] = RunSpec(vehicle=s.vehicle).vehicle
     if s.current is not None:
         common["current"] = s.current
     if s.eta_noise is not None:
@@ -615,11 +625,19 @@ def format_table(document: dict) -> str:
 
 
 def settings_from_args(args) -> MapSettings:
+    from .cli import given
+
+    t_end, gains = args.t_end, args.gains
+    if args.scenario is not None:  # the scenario's own, unless given on the command line
+        if not given(t_end):
+            t_end = simulation.load_scenario(args.scenario).simulation.t_end
+        if not given(gains):
+            gains = SCENARIO_GAINS
     return MapSettings(controllers=tuple(args.controllers), switching_policies=tuple(args.switching_policies),
-                       durations=tuple(args.durations), starts=args.starts, seed=args.seed, t_end=args.t_end,
+                       durations=tuple(args.durations), starts=args.starts, seed=args.seed, t_end=t_end,
                        position=args.position, angle=args.angle, model_error=args.model_error,
                        current=None if args.current is None else tuple(args.current),
-                       eta_noise=None if args.eta_noise is None else tuple(args.eta_noise), gains=args.gains,
+                       eta_noise=None if args.eta_noise is None else tuple(args.eta_noise), gains=gains,
                        scenario=args.scenario, vehicle=args.vehicle)
 
 
@@ -678,7 +696,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=1, metavar="N",
                    help="seed of the starts; model errors use seed + 1000, the sensor noise one seed per start "
                         "derived from it (default: %(default)s)")
-    p.add_argument("--t-end", type=float, default=60.0, metavar="S", help="simulated time per run, s (default: %(default)g)")
+    from .cli import default
+
+    p.add_argument("--t-end", type=float, default=default(60.0), metavar="S",
+                   help="simulated time per run, s (default: %(default)g, or a --scenario's)")
     p.add_argument("--position", type=float, default=0.5, metavar="M",
                    help="start x, y, z uniform within +-M metres (default: %(default)g)")
     p.add_argument("--angle", type=float, default=30.0, metavar="DEG",
@@ -696,7 +717,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--switching-policies", nargs="*", default=list(DEFAULT_POLICIES), metavar="NAME",
                    help=f"switching policies: {', '.join(SWITCHING_POLICIES)} "
                         f"(default: {_format_list(DEFAULT_POLICIES)})")
-    p.add_argument("--gains", default="table1", metavar="NAME|FILE", help="'table1', 'tuned' or a gains JSON file (default: %(default)s)")
+    p.add_argument("--gains", default=default("table1"), metavar="NAME|FILE",
+                   help="'table1', 'tuned' or a gains JSON file (default: %(default)s, or a --scenario's)")
     p.add_argument("--scenario", metavar="FILE", help="a scenario file (YAML): the base of every run, its set "
                    "point, vehicle, plant and controller; the map varies the start, controller, policy and tilt "
                    "(default: the paper's simulation set point)")

@@ -39,8 +39,9 @@ struct Scenario {
   PlantParams plant;
   /// The controller; its control_period is the scenario's control_period.
   ControllerParams controller;
-  Vector6 eta0 = Vector6::Zero();  ///< start pose at rest, m and rad
-  Vector6 eta_d = Vector6::Zero();  ///< set point, m and rad
+  /// Start pose at rest, m and rad; default: the paper's simulation scenario's.
+  Vector6 eta0 = (Vector6() << 0.3, -0.3, 0.0, 30.0 * kDegree, -30.0 * kDegree, 30.0 * kDegree).finished();
+  Vector6 eta_d = (Vector6() << 0.0, 0.0, 0.3, 0.0, 0.0, 0.0).finished();  ///< set point, m and rad (the paper's)
   SimulationParams simulation;
   SensorParams sensors;
 

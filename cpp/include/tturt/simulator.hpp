@@ -115,7 +115,9 @@ std::int64_t WholeTicks(const char* field, double duration, double period);
 /// The timing and record checks of Simulate, without running: step > 0 divides the
 /// control period, t_end a whole number of periods (at most 1e8 ticks), the record within
 /// kMaxRecordBytes. Returns the number of ticks; throws std::invalid_argument naming the field.
-std::int64_t CheckSimulationTiming(double control_period, const SimulationParams& sim);
+/// record: also the record's size (Simulate; a scenario is checked without, since how a
+/// run is recorded is chosen when it runs).
+std::int64_t CheckSimulationTiming(double control_period, const SimulationParams& sim, bool record = true);
 
 /// Told the ticks done of the total every kProgressTicks ticks; returning false stops the
 /// run (Simulate then throws SimulationCancelled). For progress bars and Ctrl-C.

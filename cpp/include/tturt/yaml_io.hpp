@@ -53,6 +53,8 @@ constexpr std::size_t kMaxFileBytes = std::size_t{1} << 20;
 /// file names in it are taken from `base_dir`. Throws ParamError.
 ReadReport Read(const std::string& text, const std::string& source, const Visitor& visit,
                 const ReadOptions& options = {}, const std::string& base_dir = ".");
+/// True for a TOML text (the first line that is not a comment is a `[table]` header).
+bool LooksLikeToml(const std::string& text);
 /// The text of the file at `path`: at most kMaxFileBytes, not a folder. Throws ParamError.
 std::string ReadText(const std::string& path);
 /// Reads the file at `path` (at most kMaxFileBytes). Throws ParamError.

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <exception>
 #include <optional>
+#include <random>
 #include <string>
 
 #include "args.hpp"
@@ -54,6 +55,9 @@ struct Handlers {
   }
   void OnSetpoint(const lcm::ReceiveBuffer* buffer, const std::string&) {
     node->OnSetpointPacket(buffer->data, buffer->data_size, tturt::apps::MonotonicMicros());
+  }
+  void OnThrust(const lcm::ReceiveBuffer* buffer, const std::string&) {  // a second controller?
+    node->OnThrustPacket(buffer->data, buffer->data_size, tturt::apps::MonotonicMicros());
   }
 };
 
@@ -132,10 +136,15 @@ int main(int argc, char** argv) {
   // control loop, is made SCHED_FIFO, after LCM's threads exist.
   lcm::LCM lc(config.lcm_url);
   if (!apps::OpenLcm(lc, kName, config.lcm_url)) return 2;
-  node::ControllerNode controller(config);
+  // A random id for this process's commands: another controller's show as a fault.
+  std::random_device entropy;
+  const std::int64_t source_id =
+      static_cast<std::int64_t>((static_cast<std::uint64_t>(entropy()) << 32 | entropy()) >> 1) + 1;
+  node::ControllerNode controller(config, source_id);
   Handlers handlers{&controller};
   lc.subscribe(config.channels.state, &Handlers::OnState, &handlers)->setQueueCapacity(kQueueCapacity);
   lc.subscribe(config.channels.setpoint, &Handlers::OnSetpoint, &handlers)->setQueueCapacity(kQueueCapacity);
+  lc.subscribe(config.channels.thrust, &Handlers::OnThrust, &handlers)->setQueueCapacity(kQueueCapacity);
   apps::SetUpRealtimeScheduling(kName, config.realtime, config.priority, quiet);
   apps::LockMemory(kName, config.realtime, quiet);
   if (!quiet)

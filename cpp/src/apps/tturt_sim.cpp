@@ -9,6 +9,7 @@
 
 #include "args.hpp"
 #include "realtime_loop.hpp"
+#include "tturt/node/config.hpp"
 #include "tturt/node/sim_node.hpp"
 #include "tturt/names.hpp"
 #include "tturt/scenario.hpp"
@@ -36,7 +37,9 @@ constexpr const char* kUsage =
     "  --eta-noise M DEG         sensor noise std on eta, positions m and angles degrees (default none)\n"
     "  --nu-noise M_S DEG_S      sensor noise std on nu, m/s and deg/s (default none)\n"
     "  --seed N                  noise seed (default 0)\n"
-    "  --thrust-lag S --max-thrust N             thruster model (default ideal)\n"
+    "  --thrust-lag S            first-order thrust lag (default none)\n"
+    "  --max-thrust N            the thrusters' limit: every command is scaled within it (default 60, also\n"
+    "                            for a scenario whose thrusters are ideal: a forged command cannot exceed it)\n"
     "  --cg-offset X Y Z         m, at most 1 m (default 0)\n"
     "  --current N E D           earth-frame current, m/s (default 0)\n"
     "  --body-wrench X Y Z K M N constant body-frame disturbance, N and N m (default 0)\n"
@@ -151,6 +154,8 @@ int main(int argc, char** argv) {
       }
     }
     if (args.has("restrict-xy-in-vertical")) config.plant.restrict_xy_in_vertical = true;
+    // Real thrusters have a limit: the sim applies no command beyond it, whoever sent it.
+    if (!std::isfinite(config.plant.thrusters.max_thrust)) config.plant.thrusters.max_thrust = node::kThrusterLimit;
     if (args.has("command-timeout")) config.command_timeout = args.number("command-timeout");
     if (args.has("duration")) {
       duration = args.number("duration");

@@ -26,26 +26,6 @@ std::string FileFieldNames(std::string message) {
   return message;
 }
 
-// A TOML file of the releases before 0.2: its first line that is not a comment is a
-// `[table]` header (a YAML flow list such as `[1, 2]` has commas or no name).
-bool LooksLikeToml(const std::string& text) {
-  std::size_t start = 0;
-  while (start < text.size()) {
-    std::size_t end = text.find('\n', start);
-    if (end == std::string::npos) end = text.size();
-    std::string line = text.substr(start, end - start);
-    start = end + 1;
-    line.erase(0, line.find_first_not_of(" \t\r\xef\xbb\xbf"));
-    line.erase(line.find_last_not_of(" \t\r") + 1);
-    if (line.empty() || line[0] == '#') continue;
-    if (line.size() < 3 || line.front() != '[' || line.back() != ']') return false;
-    const std::string name = line.substr(1, line.size() - 2);
-    return std::all_of(name.begin(), name.end(),
-                       [](unsigned char c) { return std::isalnum(c) || c == '_' || c == '-' || c == '.' || c == '['; });
-  }
-  return false;
-}
-
 std::string TomlHint(const std::string& source) {
   return source + ": a TOML configuration (before tturt 0.2); the configuration is YAML now: convert it with "
                   "`tturt config migrate " + source + " > config.yaml`";
@@ -84,6 +64,12 @@ void Limits::Serialize(Archive* a) {
            &max_state_tilt);
   a->Visit({"max_state_speed", "m/s", "largest |u|, |v|, |w| of an accepted state"}, &max_state_speed);
   a->Visit({"max_state_rate", "rad/s", "largest |p|, |q|, |r| of an accepted state"}, &max_state_rate);
+  a->Visit({"command_validity_ticks", "",
+            "control ticks each thrust command is valid for: the thrusters stop this soon after the last one"},
+           &command_validity_ticks);
+  a->Visit({"second_controller_hold", "s",
+            "after a thrust command from another controller on the thrust channel, no thrust for this long"},
+           &second_controller_hold);
 }
 
 void ControllerNodeConfig::Serialize(Archive* a) {
@@ -106,7 +92,7 @@ void ControllerNodeConfig::Serialize(Archive* a) {
 ControllerParams DefaultNodeControllerParams() {
   ControllerParams params;
   params.policy.kind = SwitchingPolicy::kPredictive;
-  params.max_thrust = 60.0;  // N: TTURT's thrusters
+  params.max_thrust = kThrusterLimit;
   return params;
 }
 
@@ -141,6 +127,9 @@ void ControllerNodeConfig::Validate() {
     detail::RequireNonNegative("limits.max_state_lead", limits.max_state_lead);
     detail::RequireNonNegative("limits.jump_position", limits.jump_position);
     detail::RequireNonNegative("limits.jump_angle", limits.jump_angle);
+    if (limits.command_validity_ticks < 1 || limits.command_validity_ticks > 1000)
+      Fail("limits.command_validity_ticks", "must be 1 to 1000, got " + std::to_string(limits.command_validity_ticks));
+    detail::RequireNonNegative("limits.second_controller_hold", limits.second_controller_hold);
     for (int k = 0; k < 3; ++k) {
       const std::string axis = std::string("[") + "xyz"[k] + "]";
       detail::RequireFinite("limits.workspace_min" + axis, limits.workspace_min(k));
@@ -212,7 +201,7 @@ void ControllerNodeConfig::Validate() {
 ControllerNodeConfig ParseControllerConfig(const std::string& text, const std::string& source,
                                            std::optional<SwitchingPolicy> switching_policy,
                                            const std::string& base_dir, const ReadOptions& options) {
-  if (LooksLikeToml(text)) throw ConfigError(TomlHint(source));
+  if (yaml_io::LooksLikeToml(text)) throw ConfigError(TomlHint(source));
   ControllerNodeConfig config;
   const ReadReport report =
       yaml_io::Read(text, source, [&](Archive* a) { config.Serialize(a); }, options, base_dir);

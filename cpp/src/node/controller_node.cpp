@@ -19,10 +19,11 @@ bool AllFinite(const Vector6& v) { return v.allFinite(); }
 
 }  // namespace
 
-ControllerNode::ControllerNode(ControllerNodeConfig config)
+ControllerNode::ControllerNode(ControllerNodeConfig config, std::int64_t source_id)
     : config_(Validated(std::move(config))),
       controller_(config_.controller, config_.model),
-      status_every_(std::max<std::int64_t>(1, std::llround(config_.rate / config_.EffectiveStatusRate()))) {
+      status_every_(std::max<std::int64_t>(1, std::llround(config_.rate / config_.EffectiveStatusRate()))),
+      source_id_(source_id) {
   command_.configuration = msgs::thrust_command_t::CONFIGURATION_HORIZONTAL;
 }
 
@@ -132,6 +133,13 @@ void ControllerNode::OnStatePacket(const void* data, std::size_t size, std::int6
   ++states_received_;
 }
 
+void ControllerNode::OnThrustPacket(const void* data, std::size_t size, std::int64_t now_us) {
+  msgs::thrust_command_t msg;
+  if (!Decode(data, size, msg) || msg.source == source_id_) return;  // garbage is the bus's, ours is ours
+  ++foreign_commands_;
+  foreign_heard_us_ = now_us;
+}
+
 void ControllerNode::OnSetpointPacket(const void* data, std::size_t size, std::int64_t now_us) {
   Setpoint setpoint;
   if (!Admit<msgs::setpoint_t>(data, size, [this](const Setpoint& s) { return SetpointAcceptable(s); },
@@ -157,12 +165,16 @@ std::int32_t ControllerNode::Faults(std::int64_t now_us) const {
   if (bad_input_since_status_) faults |= StatusMsg::FAULT_BAD_INPUT;
   if (stats_.missed_since_status) faults |= StatusMsg::FAULT_DEADLINE_MISS;
   if (tilt_mismatch_since_status_) faults |= StatusMsg::FAULT_TILT_MISMATCH;
+  if (foreign_heard_us_ >= 0 &&
+      static_cast<double>(now_us - foreign_heard_us_) <= config_.limits.second_controller_hold * 1e6)
+    faults |= StatusMsg::FAULT_SECOND_CONTROLLER;
   return faults;
 }
 
 const msgs::thrust_command_t& ControllerNode::Tick(std::int64_t now_us) {
   const std::int64_t tick = ticks_++;
-  const std::int32_t blocking = StatusMsg::FAULT_NO_STATE | StatusMsg::FAULT_NO_SETPOINT | StatusMsg::FAULT_STATE_STALE;
+  const std::int32_t blocking = StatusMsg::FAULT_NO_STATE | StatusMsg::FAULT_NO_SETPOINT |
+                                StatusMsg::FAULT_STATE_STALE | StatusMsg::FAULT_SECOND_CONTROLLER;
   active_ = !stopped_ && (Faults(now_us) & blocking) == 0;
   ThrustCommand command;
   command.utime = now_us;
@@ -179,6 +191,9 @@ const msgs::thrust_command_t& ControllerNode::Tick(std::int64_t now_us) {
   command.configuration = controller_state_.configuration;
   command.tilting = controller_state_.tilting && tick < controller_state_.tilt_end_tick;
   command.alpha_command = ConfigurationAngle(controller_state_.configuration);
+  command.valid_us = static_cast<std::int32_t>(
+      std::llround(config_.limits.command_validity_ticks * 1e6 / config_.rate));
+  command.source = source_id_;
   command_ = ToMessage(command);
   return command_;
 }
@@ -225,6 +240,7 @@ msgs::controller_status_t ControllerNode::Status(std::int64_t now_us) {
   s.duplicate_states = duplicate_states_;
   s.reordered_states = reordered_states_;
   s.state_delay = state_delay_;
+  s.foreign_commands = foreign_commands_;
   bad_input_since_status_ = false;
   tilt_mismatch_since_status_ = false;
   stats_.missed_since_status = false;
@@ -238,6 +254,7 @@ msgs::thrust_command_t ControllerNode::StopCommand(std::int64_t now_us) {
   command.utime = now_us;
   command.configuration = controller_state_.configuration;
   command.alpha_command = ConfigurationAngle(controller_state_.configuration);
+  command.source = source_id_;
   command_ = ToMessage(command);
   return command_;
 }

@@ -70,6 +70,10 @@ void SimNode::OnThrustPacket(const void* data, std::size_t size) {
   }
   thrust_ = command.thrust;
   command_time_ = time();
+  // The command's own validity (a few control ticks), never longer than the timeout: a
+  // controller that dies stops the thrusters within a few of its ticks.
+  command_validity_ = command.valid_us > 0 ? std::min(command.valid_us * 1e-6, config_.command_timeout)
+                                           : config_.command_timeout;
   ++commands_received_;
   plant_.CommandTilt(state_, command.alpha_command, time());
 }
@@ -100,11 +104,15 @@ std::vector<msgs::vehicle_state_t> SimNode::Sample(std::int64_t now_us) {
   return out;
 }
 
+Vector4 SimNode::applied_thrust() const {
+  // A silent controller (crashed, unplugged) must not leave the thrusters running.
+  const bool fresh = command_time_ >= 0.0 && time() - command_time_ <= command_validity_ + 1e-12;
+  return fresh ? thrust_ : Vector4::Zero();
+}
+
 void SimNode::Advance() {
   const double t = time();
-  // A silent controller (crashed, unplugged) must not leave the thrusters running.
-  const bool fresh = command_time_ >= 0.0 && t - command_time_ <= config_.command_timeout;
-  plant_.Step(state_, fresh ? thrust_ : Vector4::Zero(), t, config_.step);
+  plant_.Step(state_, applied_thrust(), t, config_.step);
   ++steps_;
   if (!Plant::Healthy(state_)) throw std::runtime_error("the simulated vehicle left the model's domain");
 }

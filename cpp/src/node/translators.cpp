@@ -58,6 +58,8 @@ msgs::thrust_command_t ToMessage(const ThrustCommand& command) {
   msg.alpha_command = command.alpha_command;
   msg.configuration = static_cast<std::int8_t>(command.configuration);
   msg.tilting = command.tilting;
+  msg.valid_us = command.valid_us;
+  msg.source = command.source;
   return msg;
 }
 
@@ -71,6 +73,8 @@ ThrustCommand FromMessage(const msgs::thrust_command_t& msg) {
       msg.configuration == msgs::thrust_command_t::CONFIGURATION_VERTICAL ? Configuration::kVertical
                                                                            : Configuration::kHorizontal;
   command.tilting = msg.tilting;
+  command.valid_us = msg.valid_us;
+  command.source = msg.source;
   return command;
 }
 

@@ -53,9 +53,17 @@ struct Limits {
   double max_state_tilt = kMaxPitch;     ///< rad, |pitch| (the ZYX Euler singularity); any roll and yaw
   double max_state_speed = 10.0;              ///< m/s, |u|, |v|, |w|
   double max_state_rate = 10.0;               ///< rad/s, |p|, |q|, |r|
+  /// Control ticks each thrust command is valid for (thrust_command_t.valid_us): the
+  /// thrusters stop this soon after the last command.
+  std::int32_t command_validity_ticks = 3;
+  /// s: after a thrust command from another controller, no thrust for this long.
+  double second_controller_hold = 1.0;
 
   void Serialize(Archive* a);
 };
+
+/// N: TTURT's thrusters, the limit of both daemons unless configured otherwise.
+constexpr double kThrusterLimit = 60.0;
 
 /// The daemon's controller defaults: the core's ControllerParams with the predictive
 /// switching policy (the best measured: it converges with tilts of up to 3.5 s where the

@@ -15,8 +15,9 @@ namespace tturt::node {
 
 class ControllerNode {
  public:
-  /// Validates a copy of `config` (throws ConfigError).
-  explicit ControllerNode(ControllerNodeConfig config);
+  /// Validates a copy of `config` (throws ConfigError). source_id: this controller's id
+  /// in its thrust commands (the shell draws a random one per process).
+  explicit ControllerNode(ControllerNodeConfig config, std::int64_t source_id = 1);
 
   /// A packet from the state channel, received at monotonic time now_us. Undecodable
   /// packets, states that are non-finite or out of the configured range, stamped ahead
@@ -25,6 +26,10 @@ class ControllerNode {
   /// duplicates and reordered states are counted apart (harmless); once the state in
   /// force is stale, an older but new utime starts over. None ever reaches the controller.
   void OnStatePacket(const void* data, std::size_t size, std::int64_t now_us);
+  /// A packet from the thrust channel: this controller's own commands come back (ignored);
+  /// one from another source means a second controller: no thrust until none has been
+  /// heard for limits.second_controller_hold (FAULT_SECOND_CONTROLLER).
+  void OnThrustPacket(const void* data, std::size_t size, std::int64_t now_us);
   /// A packet from the set point channel; set points outside the workspace are rejected.
   void OnSetpointPacket(const void* data, std::size_t size, std::int64_t now_us);
 
@@ -74,6 +79,9 @@ class ControllerNode {
   std::int64_t states_received_ = 0, setpoints_received_ = 0;
   std::int64_t rejected_packets_ = 0, rejected_states_ = 0, rejected_setpoints_ = 0;
   std::int64_t duplicate_states_ = 0, reordered_states_ = 0;
+  std::int64_t source_id_;
+  std::int64_t foreign_commands_ = 0;
+  std::int64_t foreign_heard_us_ = -1;  // the last command of another controller
   double state_delay_ = -1.0;  // s, the state in force's age on arrival (shared clock)
   bool bad_input_since_status_ = false;
   LoopStats stats_;

@@ -53,6 +53,8 @@ class SimNode {
   double time() const { return static_cast<double>(steps_) * config_.step; }  ///< s
   const PlantState& state() const { return state_; }
   std::int64_t commands_received() const { return commands_received_; }
+  /// The thrust command in force at the present time (zero once it has expired), N.
+  Vector4 applied_thrust() const;
   std::int64_t rejected_packets() const { return rejected_packets_; }
 
  private:
@@ -65,6 +67,7 @@ class SimNode {
   std::int64_t steps_per_sample_;
   Vector4 thrust_ = Vector4::Zero();
   double command_time_ = -1.0;  // sim time of the last accepted command
+  double command_validity_ = 0.0;  // s that command is applied (its valid_us, at most command_timeout)
   std::int64_t commands_received_ = 0, rejected_packets_ = 0;
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};

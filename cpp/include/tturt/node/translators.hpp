@@ -33,6 +33,8 @@ struct ThrustCommand {
   double alpha_command = 0.0;        ///< rad
   Configuration configuration = Configuration::kHorizontal;
   bool tilting = false;
+  std::int32_t valid_us = 0;   ///< how long the thruster side may apply it (0: its own timeout)
+  std::int64_t source = 0;     ///< the sending controller's id
 };
 
 msgs::vehicle_state_t ToMessage(const VehicleState& state);
