@@ -128,3 +128,87 @@ def test_two_controller_processes_on_one_bus_both_stop_thrusting():
             p.wait(10)
     flag = msgs.controller_status_t.FAULT_SECOND_CONTROLLER
     assert len(faults) >= 40 and sum(bool(f & flag) for f in faults[-20:]) >= 18, faults
+
+
+# --- fault injection in tturt-sim: the daemons' logic in a deterministic loop --------
+
+def closed_loop(seconds=40.0, config="controller:\n  policy: paper\n", **faults):
+    """ControllerNode and SimNode closed on the shared clock, 100 Hz, states through the
+    injected link faults; returns (controller status, sim)."""
+    import numpy as np
+
+    import tturt
+    from tturt import _node, msgs
+
+    paper = tturt.SCENARIOS["simulation"]
+    controller = _node.ControllerNode(_node.parse_controller_config(config))
+    sim = _node.SimNode(_node.make_sim_config(tturt.PlantParams(), np.array(paper.eta0), **faults))
+    controller.on_setpoint_packet(_node.encode_setpoint(0, np.array(paper.eta_d)), 0)
+    for k in range(int(round(seconds * 1000))):  # 1 ms physics steps; the controller ticks every 10
+        now = k * 1000
+        for state in sim.sample(now):
+            controller.on_state_packet(state, now)
+        if k % 10 == 0:
+            sim.on_thrust_packet(controller.tick(now))
+        sim.advance()
+    return msgs.controller_status_t.decode(controller.status(int(seconds * 1e6))), sim
+
+
+def converged(sim) -> bool:
+    import numpy as np
+
+    import tturt
+
+    d = tturt.simulation.dimensionless_errors(np.array(sim.eta).reshape(1, 6), tturt.SCENARIOS["simulation"].eta_d)
+    return bool(np.max(d) < 1.0)
+
+
+def test_it_converges_with_30_percent_of_the_states_lost():
+    status, sim = closed_loop(loss=0.3, fault_seed=4)
+    assert 0.25 < sim.lost / 4000 < 0.35 and status.states_received == 4000 - sim.lost
+    assert converged(sim) and status.rejected_states == 0
+
+
+def test_it_converges_with_50_ms_of_delay_and_flags_a_delay_beyond_the_timeout():
+    status, sim = closed_loop(sensor_delay=0.05)
+    assert converged(sim) and abs(status.state_delay - 0.05) < 1e-3
+    status, sim = closed_loop(seconds=2.0, sensor_delay=0.15)  # older than the 0.1 s timeout on arrival
+    from tturt import msgs
+
+    assert status.faults & msgs.controller_status_t.FAULT_STATE_DELAYED and not status.active
+
+
+def test_duplicates_reordering_and_bursts_are_counted_as_documented():
+    status, sim = closed_loop(seconds=10.0, duplicate=0.2, fault_seed=9)
+    assert sim.duplicated > 100 and status.duplicate_states == sim.duplicated  # each one seen and set apart
+    status, sim = closed_loop(seconds=10.0, reorder=0.1, fault_seed=9)
+    # Each delayed state arrives after the next one (older than the state in force), unless
+    # that next one was delayed too (two in a row: the first is then not overtaken).
+    assert sim.reordered > 50 and 0.8 * sim.reordered <= status.reordered_states <= sim.reordered
+    status, sim = closed_loop(seconds=20.0, duplicate=0.2, reorder=0.1, burst=0.01, burst_length=20, fault_seed=9)
+    heard = status.states_received + status.duplicate_states + status.reordered_states
+    in_flight = 2000 + sim.duplicated - sim.lost - heard  # still delayed at the end: a state and its copy at most
+    assert sim.lost > 100 and 0 <= in_flight <= 2  # every other message is one of these
+    assert status.rejected_states == 0 and not status.faults & 8  # none of it is bad input
+
+
+def test_the_faults_are_seeded():
+    a = closed_loop(seconds=5.0, loss=0.2, duplicate=0.1, fault_seed=1)[1]
+    b = closed_loop(seconds=5.0, loss=0.2, duplicate=0.1, fault_seed=1)[1]
+    c = closed_loop(seconds=5.0, loss=0.2, duplicate=0.1, fault_seed=2)[1]
+    assert (a.lost, a.duplicated, list(a.eta)) == (b.lost, b.duplicated, list(b.eta))
+    assert (a.lost, a.duplicated) != (c.lost, c.duplicated)
+
+
+def test_sil_forwards_the_link_faults_to_tturt_sim():
+    from lcm_helpers import unique_url
+    from tturt.sil import SilOptions, run_sil
+
+    options = SilOptions(duration=6.0, lcm_url=unique_url(), sensors={"faults": {"loss": 0.3, "duplicate": 0.1,
+                                                                                 "seed": 3}})
+    scenario_text, _, _ = options.scenario_files()
+    assert "loss: 0.3" in scenario_text and "duplicate: 0.1" in scenario_text
+    report = run_sil(options)
+    assert report["exit_codes"] == {"tturt-controller": 0, "tturt-sim": 0}
+    states = report["messages"]["TTURT_STATE"]
+    assert 350 < states < 650  # 100 Hz for 6 s and more, 30 % lost, 10 % twice

@@ -170,8 +170,10 @@ PYBIND11_MODULE(_node, m) {
   // --- sim node ------------------------------------------------------------
   m.def("make_sim_config", [](const PlantParams& plant, const Vector6& eta0, double step, double sensor_rate,
                               double sensor_delay, const Vector6& eta_std, const Vector6& nu_std, std::uint64_t seed,
-                              double command_timeout) {
+                              double command_timeout, double loss, double burst, std::int64_t burst_length,
+                              double duplicate, double reorder, std::uint64_t fault_seed) {
     SimNodeConfig c;
+    c.faults = {loss, burst, burst_length, duplicate, reorder, fault_seed};
     c.plant = plant;
     c.eta0 = eta0;
     c.step = step;
@@ -185,7 +187,9 @@ PYBIND11_MODULE(_node, m) {
     return c;
   }, py::arg("plant"), py::arg("eta0"), py::arg("step") = 0.001, py::arg("sensor_rate") = 100.0,
         py::arg("sensor_delay") = 0.0, py::arg("eta_std") = Vector6::Zero(), py::arg("nu_std") = Vector6::Zero(),
-        py::arg("seed") = 0, py::arg("command_timeout") = 0.5);
+        py::arg("seed") = 0, py::arg("command_timeout") = 0.5, py::arg("loss") = 0.0, py::arg("burst") = 0.0,
+        py::arg("burst_length") = 10, py::arg("duplicate") = 0.0, py::arg("reorder") = 0.0,
+        py::arg("fault_seed") = 0);
   py::class_<SimNodeConfig>(m, "SimNodeConfig");
   py::class_<SimNode>(m, "SimNode", "tturt-sim's logic: thrust packets in, state packets out.")
       .def(py::init<const SimNodeConfig&>(), py::arg("config"))
@@ -205,5 +209,8 @@ PYBIND11_MODULE(_node, m) {
       .def_property_readonly("applied_thrust", [](const SimNode& n) { return Vector4(n.applied_thrust()); },
                              "the thrust the plant gets now, N (zero once the last command expired)")
       .def_property_readonly("commands_received", &SimNode::commands_received)
+      .def_property_readonly("lost", &SimNode::lost, "states lost by the injected link faults")
+      .def_property_readonly("duplicated", &SimNode::duplicated)
+      .def_property_readonly("reordered", &SimNode::reordered)
       .def_property_readonly("rejected_packets", &SimNode::rejected_packets);
 }

@@ -27,10 +27,22 @@ void ModelError::Validate() const {
   detail::RequirePositive("damping", damping);
 }
 
+void LinkFaults::Validate() const {
+  for (const auto& [name, p] : {std::pair<const char*, double>{"loss", loss}, {"burst", burst},
+                                {"duplicate", duplicate}, {"reorder", reorder}})
+    if (!(p >= 0.0 && p <= 1.0)) detail::Fail(name, "must be a probability in [0, 1], got " + detail::Num(p));
+  if (burst_length < 1) detail::Fail("burst_length", "must be >= 1, got " + std::to_string(burst_length));
+}
+
 void SensorParams::Validate() const {
   detail::RequirePositive("rate", rate);
   detail::RequireNonNegative("delay", delay);
   detail::RequirePositive("command_timeout", command_timeout);
+  try {
+    faults.Validate();
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("faults.") + e.what());
+  }
 }
 
 PlantParams Scenario::Plant() const {

@@ -157,6 +157,16 @@ void SensorParams::Serialize(Archive* a) {
   a->Visit({"delay", "s", "transport delay of the state messages"}, &delay);
   a->Visit({"command_timeout", "s", "without a thrust command for this long the thrust falls to zero"},
            &command_timeout);
+  a->Visit({"faults", "", "faults injected into the state messages (seeded), for tests of the link"}, &faults);
+}
+
+void LinkFaults::Serialize(Archive* a) {
+  a->Visit({"loss", "", "probability that a state message is lost"}, &loss);
+  a->Visit({"burst", "", "probability that a burst of burst_length lost messages starts"}, &burst);
+  a->Visit({"burst_length", "", "messages lost in a burst"}, &burst_length);
+  a->Visit({"duplicate", "", "probability that a message is sent twice"}, &duplicate);
+  a->Visit({"reorder", "", "probability that a message is overtaken by the next one"}, &reorder);
+  a->Visit({"seed", "", "seed of the fault generator"}, &seed);
 }
 
 }  // namespace tturt

@@ -323,6 +323,24 @@ def plant_options_from_args(args) -> dict:
     return options
 
 
+def sensor_options_from_args(args) -> dict:
+    """tturt sil's state delay and link faults, for the scenario's sensors section."""
+    sensors, faults = {}, {}
+    if args.sensor_delay is not None:
+        sensors["delay"] = args.sensor_delay
+    for dest, key in (("loss", "loss"), ("duplicate", "duplicate"), ("reorder", "reorder"), ("fault_seed", "seed")):
+        if getattr(args, dest) is not None:
+            faults[key] = getattr(args, dest)
+    if args.burst is not None:
+        faults["burst"], length = args.burst
+        if length != int(length) or length < 1:
+            raise ValueError(f"--burst: N must be a whole number >= 1, got {length:g}")
+        faults["burst_length"] = int(length)
+    if faults:
+        sensors["faults"] = faults
+    return sensors
+
+
 def add_plant_options(parser: argparse.ArgumentParser) -> None:
     """The disturbance and thruster options, by the same names in simulate and sweep (and tturt-sim)."""
     parser.add_argument("--max-thrust", type=float, default=simulate_default("max_thrust"),
@@ -488,7 +506,7 @@ def cmd_sil(args) -> int:
         check_output_file(path, option)
     options = SilOptions(duration=args.duration, scenario=args.scenario, lcm_url=args.lcm_url, log=args.log,
                          realtime=not args.no_realtime, switching_policy=args.switching_policy,
-                         plant=plant_options_from_args(args),
+                         plant=plant_options_from_args(args), sensors=sensor_options_from_args(args),
                          **{name: getattr(args, name) for name in ("tilt_duration", "rate", "controller")
                             if given(getattr(args, name))})
     options.validate()  # bad values: ValueError (exit 2), before any process
@@ -654,6 +672,15 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"tturt-controller's switching policy: {', '.join(SWITCHING_POLICIES)} "
                         f"(default: a scenario file's, else the controller's own, {default_switching_policy()})")
     add_scenario_options(p, "the run, passed whole to both daemons")
+    p.add_argument("--sensor-delay", type=float, metavar="S", help="transport delay of the states, s (default: the "
+                   "scenario's, 0)")
+    p.add_argument("--loss", type=float, metavar="P", help="tturt-sim loses each state with probability P (default: 0)")
+    p.add_argument("--burst", type=float, nargs=2, metavar=("P", "N"),
+                   help="a burst of N lost states starts with probability P (default: none)")
+    p.add_argument("--duplicate", type=float, metavar="P", help="states sent twice with probability P (default: 0)")
+    p.add_argument("--reorder", type=float, metavar="P",
+                   help="states overtaken by the next one with probability P (default: 0)")
+    p.add_argument("--fault-seed", type=int, metavar="N", help="seed of the injected faults (default: 0)")
     p.add_argument("--lcm-url", default=None,
                    help="default: a private URL per run, a random port in {}-{}, so concurrent runs do "
                         "not interfere (never the vehicle's port)".format(*_core_names()["sil_ports"]))

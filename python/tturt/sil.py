@@ -22,6 +22,7 @@ from typing import Callable
 
 import numpy as np
 
+from . import _core
 from .daemons import executable
 from .lcmlog import CHANNELS
 from .scenarios import SCENARIOS
@@ -84,6 +85,9 @@ class SilOptions:
     #: simulate()'s plant arguments (vehicle, cg_offset, current, body_wrench, max_thrust,
     #: thrust_time_constant, failed_thrusters, eta_noise_std, ...) over the scenario's
     plant: dict = field(default_factory=dict)
+    #: the scenario's sensors section over its own: delay (s) and link faults (loss,
+    #: burst, burst_length, duplicate, reorder, seed), injected by tturt-sim
+    sensors: dict = field(default_factory=dict)
 
     def validate(self) -> None:
         as_duration("duration", self.duration, positive=True)
@@ -123,6 +127,16 @@ class SilOptions:
         scenario = self.spec().scenario_of()
         if self.sensor_rate is not None:
             scenario.sensors.rate = float(self.sensor_rate)
+        if self.sensors:  # through the description: names and values checked as in a file
+            sensors = {**scenario.sensors.to_dict(), **self.sensors}
+            sensors["faults"] = {**scenario.sensors.to_dict()["faults"], **self.sensors.get("faults", {})}
+            from .simulation import _json_text
+
+            scenario.sensors = _core.SensorParams.from_yaml(_json_text(sensors), "sensors")
+            try:
+                scenario.validate()
+            except ValueError as exc:
+                raise ValueError(f"sensors: {exc}") from None
         config = _node.default_controller_config()
         config.model = scenario.vehicle
         if self.scenario in SCENARIOS:  # the paper's: the daemon's own controller, these options over it

@@ -20,11 +20,25 @@ struct ModelError {
   void Serialize(Archive* a);
 };
 
+/// Faults tturt-sim injects into its state messages, seeded (for tests of the link).
+struct LinkFaults {
+  double loss = 0.0;          ///< probability that a state is lost
+  double burst = 0.0;         ///< probability that a loss of burst_length states starts
+  std::int64_t burst_length = 10;
+  double duplicate = 0.0;     ///< probability that a state is sent twice
+  double reorder = 0.0;       ///< probability that a state is overtaken by the next one
+  std::uint64_t seed = 0;
+
+  void Validate() const;
+  void Serialize(Archive* a);
+};
+
 /// The state messages of tturt-sim (the in-process simulator senses at every tick).
 struct SensorParams {
   double rate = 100.0;            ///< Hz
   double delay = 0.0;             ///< s, transport delay
   double command_timeout = 0.5;   ///< s without a thrust command -> zero thrust
+  LinkFaults faults;
 
   void Validate() const;
   void Serialize(Archive* a);

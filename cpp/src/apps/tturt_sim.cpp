@@ -46,6 +46,11 @@ constexpr const char* kUsage =
     "  --failed-thrusters LIST   failed thrusters, indices 0..3, e.g. 0 2 or 0,2 (default none)\n"
     "  --restrict-xy-in-vertical the paper's simplification\n"
     "  --command-timeout S       zero thrust when no command arrives for S (default 0.5)\n"
+    "  --loss P                  state messages lost with probability P (default 0)\n"
+    "  --burst P N               a burst of N lost messages starts with probability P (default none)\n"
+    "  --duplicate P             messages sent twice with probability P (default 0)\n"
+    "  --reorder P               messages overtaken by the next one with probability P (default 0)\n"
+    "  --fault-seed N            seed of the injected faults (default 0)\n"
     "  --duration S              stop after S > 0 of simulated time (default: until SIGINT/SIGTERM)\n"
     "  --realtime                ask for SCHED_FIFO and locked memory\n"
     "  --stop-with-parent        stop when the starting process dies\n"
@@ -75,7 +80,8 @@ int main(int argc, char** argv) {
                            {"eta-noise", 2}, {"nu-noise", 2}, {"seed", 1}, {"thrust-lag", 1}, {"max-thrust", 1},
                            {"cg-offset", 3}, {"current", 3}, {"body-wrench", 6}, {"failed-thrusters", -1},
                            {"restrict-xy-in-vertical", 0},
-                           {"command-timeout", 1}, {"duration", 1}, {"realtime", 0}, {"quiet", 0}, {"stop-with-parent", 0}, {"help", 0}});
+                           {"command-timeout", 1}, {"loss", 1}, {"burst", 2}, {"duplicate", 1}, {"reorder", 1},
+                           {"fault-seed", 1}, {"duration", 1}, {"realtime", 0}, {"quiet", 0}, {"stop-with-parent", 0}, {"help", 0}});
     if (args.has("help")) {
       std::fputs(kUsage, stdout);
       return 0;
@@ -157,6 +163,14 @@ int main(int argc, char** argv) {
     // Real thrusters have a limit: the sim applies no command beyond it, whoever sent it.
     if (!std::isfinite(config.plant.thrusters.max_thrust)) config.plant.thrusters.max_thrust = node::kThrusterLimit;
     if (args.has("command-timeout")) config.command_timeout = args.number("command-timeout");
+    if (args.has("loss")) config.faults.loss = args.number("loss");
+    if (args.has("burst")) {
+      config.faults.burst = args.number("burst", 0);
+      config.faults.burst_length = static_cast<std::int64_t>(args.number("burst", 1));
+    }
+    if (args.has("duplicate")) config.faults.duplicate = args.number("duplicate");
+    if (args.has("reorder")) config.faults.reorder = args.number("reorder");
+    if (args.has("fault-seed")) config.faults.seed = static_cast<std::uint64_t>(args.number("fault-seed"));
     if (args.has("duration")) {
       duration = args.number("duration");
       if (!(duration > 0.0))

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include <cmath>
+#include <iterator>
 #include <stdexcept>
 #include <string>
 
@@ -25,6 +26,11 @@ void SimNodeConfig::Validate() const {
   WholeTicks("sensor_rate (its period / step)", 1.0 / sensor_rate, step);
   detail::RequireNonNegative("sensor_delay", sensor_delay);
   detail::RequirePositive("command_timeout", command_timeout);
+  try {
+    faults.Validate();
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("faults.") + e.what());
+  }
 }
 
 SimNodeConfig SimNodeConfig::FromScenario(const Scenario& scenario) {
@@ -36,6 +42,7 @@ SimNodeConfig SimNodeConfig::FromScenario(const Scenario& scenario) {
   config.sensor_rate = scenario.sensors.rate;
   config.sensor_delay = scenario.sensors.delay;
   config.command_timeout = scenario.sensors.command_timeout;
+  config.faults = scenario.sensors.faults;
   return config;
 }
 
@@ -52,7 +59,8 @@ SimNode::SimNode(const SimNodeConfig& config)
     : config_(Validated(config)),
       plant_(config_.plant),
       steps_per_sample_(std::llround(1.0 / (config_.sensor_rate * config_.step))),
-      rng_(config_.noise.seed) {
+      rng_(config_.noise.seed),
+      fault_rng_(config_.faults.seed) {
   state_.eta = config_.eta0;
 }
 
@@ -95,13 +103,41 @@ std::vector<msgs::vehicle_state_t> SimNode::Sample(std::int64_t now_us) {
       if (config_.noise.eta_std(i) > 0.0) sample.eta(i) += config_.noise.eta_std(i) * normal_(rng_);
       if (config_.noise.nu_std(i) > 0.0) sample.nu(i) += config_.noise.nu_std(i) * normal_(rng_);
     }
-    delayed_.push_back({t + config_.sensor_delay, ToMessage(sample)});
+    Release(t + config_.sensor_delay, ToMessage(sample));
   }
   while (!delayed_.empty() && delayed_.front().release_time <= t + 1e-12) {
     out.push_back(delayed_.front().msg);
     delayed_.pop_front();
   }
   return out;
+}
+
+void SimNode::Release(double when, const msgs::vehicle_state_t& msg) {
+  const LinkFaults& f = config_.faults;
+  // One draw per decision, always in this order: the faults are a function of the seed.
+  const double lose = uniform_(fault_rng_), burst = uniform_(fault_rng_), twice = uniform_(fault_rng_),
+               late = uniform_(fault_rng_);
+  if (burst_left_ > 0 || burst < f.burst || lose < f.loss) {
+    if (burst_left_ > 0) --burst_left_;
+    else if (burst < f.burst) burst_left_ = f.burst_length - 1;
+    ++lost_;
+    return;
+  }
+  // Overtaken: released after the next sample (one sample period later, plus a little).
+  if (late < f.reorder) {
+    when += 1.0 / config_.sensor_rate + 0.5 * config_.step;
+    ++reordered_;
+  }
+  const auto insert = [&](const msgs::vehicle_state_t& m) {
+    auto it = delayed_.end();
+    while (it != delayed_.begin() && std::prev(it)->release_time > when) --it;  // kept in release order
+    delayed_.insert(it, {when, m});
+  };
+  insert(msg);
+  if (twice < f.duplicate) {
+    insert(msg);
+    ++duplicated_;
+  }
 }
 
 Vector4 SimNode::applied_thrust() const {

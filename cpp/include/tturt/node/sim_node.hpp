@@ -25,6 +25,7 @@ struct SimNodeConfig {
   double sensor_delay = 0.0;          ///< s, transport delay of the state messages
   SensorNoise noise;                  ///< Gaussian noise on the published eta and nu
   double command_timeout = 0.5;       ///< s without a thrust command -> zero thrust
+  LinkFaults faults;                  ///< loss, bursts, duplicates, reordering of the states
 
   /// Throws std::invalid_argument naming the field.
   void Validate() const;
@@ -53,6 +54,10 @@ class SimNode {
   double time() const { return static_cast<double>(steps_) * config_.step; }  ///< s
   const PlantState& state() const { return state_; }
   std::int64_t commands_received() const { return commands_received_; }
+  /// Faults injected so far: states lost, sent twice, overtaken.
+  std::int64_t lost() const { return lost_; }
+  std::int64_t duplicated() const { return duplicated_; }
+  std::int64_t reordered() const { return reordered_; }
   /// The thrust command in force at the present time (zero once it has expired), N.
   Vector4 applied_thrust() const;
   std::int64_t rejected_packets() const { return rejected_packets_; }
@@ -64,6 +69,12 @@ class SimNode {
   std::int64_t steps_ = 0;
   std::int64_t sampled_step_ = -1;
   std::int64_t last_utime_ = std::numeric_limits<std::int64_t>::min() + 1;  // of the last sample
+  /// Queues a sampled message for release at sim time `when`, through the link faults.
+  void Release(double when, const msgs::vehicle_state_t& msg);
+  std::mt19937_64 fault_rng_;
+  std::uniform_real_distribution<double> uniform_{0.0, 1.0};
+  std::int64_t burst_left_ = 0;
+  std::int64_t lost_ = 0, duplicated_ = 0, reordered_ = 0;
   std::int64_t steps_per_sample_;
   Vector4 thrust_ = Vector4::Zero();
   double command_time_ = -1.0;  // sim time of the last accepted command
