@@ -167,3 +167,39 @@ def test_sil_options_take_a_registry_policy_or_the_controllers_default():
         SilOptions(switching_policy=name).validate()
     with pytest.raises(ValueError, match="switching_policy 'mpc'"):
         SilOptions(switching_policy="mpc").validate()
+
+
+# --- lockstep: the real daemons over real LCM, deterministic --------------------------
+
+@pytest.mark.parametrize("overrides", [
+    dict(tilt_duration=2.0, switching_policy="predictive"),
+    dict(vehicle="tturt-long", tilt_duration=1.2, switching_policy="rate-gate", current=[0.05, 0, 0]),
+])
+def test_a_lockstep_sil_is_tturt_simulate(tmp_path, overrides):
+    """tturt-controller --lockstep ticks on each state, tturt-sim --lockstep waits for each
+    command: the run is the one tturt.simulate makes, to 1e-9, whatever the machine's load."""
+    import tturt
+    from tturt.sil import SilOptions, run_sil
+
+    path = tturt.RunSpec(max_thrust=60.0, t_end=40.0, **overrides).save(tmp_path / "s.yaml")
+    start = time.monotonic()
+    report = run_sil(SilOptions(scenario=str(path), duration=40.0, lockstep=True, realtime=False,
+                                lcm_url=unique_url()))
+    wall = time.monotonic() - start
+    reference = tturt.simulate(scenario=path)
+    assert report["messages"]["TTURT_STATE"] == 4000 and report["exit_codes"] == {"tturt-controller": 0,
+                                                                                   "tturt-sim": 0}
+    assert report["converged"] == reference.converged
+    assert abs(report["mean_error_norm"] - reference.mean_error_norm) < 1e-9
+    assert abs(report["final_max_dimless"] - reference.final_max_dimless) < 1e-9
+    assert report["switches"] == reference.switches
+    assert wall < 40.0  # faster than real time (about 2 s here)
+
+
+def test_tturt_sil_lockstep_on_the_command_line(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "tturt.cli", "sil", "--lockstep", "--duration", "20", "--quiet",
+                           "--no-realtime", "--lcm-url", unique_url(), "--json", str(tmp_path / "r.json")],
+                          capture_output=True, text=True, timeout=120)
+    report = json.loads((tmp_path / "r.json").read_text())
+    assert report["lockstep"] and report["messages"]["TTURT_STATE"] == 2000, proc.stderr
+    assert proc.returncode in (0, 3)

@@ -507,6 +507,7 @@ def cmd_sil(args) -> int:
     options = SilOptions(duration=args.duration, scenario=args.scenario, lcm_url=args.lcm_url, log=args.log,
                          realtime=not args.no_realtime, switching_policy=args.switching_policy,
                          plant=plant_options_from_args(args), sensors=sensor_options_from_args(args),
+                         lockstep=args.lockstep,
                          **{name: getattr(args, name) for name in ("tilt_duration", "rate", "controller")
                             if given(getattr(args, name))})
     options.validate()  # bad values: ValueError (exit 2), before any process
@@ -681,6 +682,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--reorder", type=float, metavar="P",
                    help="states overtaken by the next one with probability P (default: 0)")
     p.add_argument("--fault-seed", type=int, metavar="N", help="seed of the injected faults (default: 0)")
+    p.add_argument("--lockstep", action="store_true",
+                   help="the controller ticks on each state, the simulator waits for each command: deterministic, "
+                        "faster than real time, the run tturt simulate makes (default: both on their clocks)")
     p.add_argument("--lcm-url", default=None,
                    help="default: a private URL per run, a random port in {}-{}, so concurrent runs do "
                         "not interfere (never the vehicle's port)".format(*_core_names()["sil_ports"]))

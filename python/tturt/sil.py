@@ -85,6 +85,9 @@ class SilOptions:
     #: simulate()'s plant arguments (vehicle, cg_offset, current, body_wrench, max_thrust,
     #: thrust_time_constant, failed_thrusters, eta_noise_std, ...) over the scenario's
     plant: dict = field(default_factory=dict)
+    #: lockstep: tturt-controller ticks on each state, tturt-sim waits for each command:
+    #: deterministic, faster than real time, the same run as tturt.simulate
+    lockstep: bool = False
     #: the scenario's sensors section over its own: delay (s) and link faults (loss,
     #: burst, burst_length, duplicate, reorder, seed), injected by tturt-sim
     sensors: dict = field(default_factory=dict)
@@ -273,7 +276,7 @@ def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = N
         try:
             if channel == CHANNELS["state"]:
                 msg = msgs.vehicle_state_t.decode(data)
-                states.append((time.monotonic(), np.array(msg.eta), np.array(msg.nu)))
+                states.append((time.monotonic(), np.array(msg.eta), np.array(msg.nu), msg.utime))
             elif channel == CHANNELS["status"]:
                 last["status"] = msgs.controller_status_t.decode(data)
             elif channel == CHANNELS["thrust"]:
@@ -282,6 +285,8 @@ def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = N
             last["undecodable"] += 1
 
     subscriptions = [lc.subscribe(channel, on_message) for channel in CHANNELS.values()]
+    for subscription in subscriptions:  # a lockstep run outpaces the pump: keep every message
+        subscription.set_queue_capacity(100_000)
 
     def pump(seconds: float) -> None:
         """Handle messages for `seconds` without ever blocking past it."""
@@ -329,11 +334,14 @@ def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = N
             (folder / "controller.yaml").write_text(config_text)
             sim_args = [programs["tturt-sim"], "--config", str(folder / "scenario.yaml"), "--lcm-url",
                         options.lcm_url, "--quiet", "--stop-with-parent"]
-            processes["tturt-sim"] = _Process("tturt-sim", sim_args, folder)
             controller_args = [programs["tturt-controller"], "--config", str(folder / "controller.yaml"),
                                "--lcm-url", options.lcm_url, "--quiet", "--stop-with-parent"]
             if not options.realtime:
                 controller_args.append("--no-realtime")
+            if options.lockstep:
+                return _run_lockstep(options, summary, eta_d, processes, folder, sim_args, controller_args, lc, pump,
+                                     fail, shut_down, states, counts, last, on_progress, subscriptions)
+            processes["tturt-sim"] = _Process("tturt-sim", sim_args, folder)
             processes["tturt-controller"] = _Process("tturt-controller", controller_args, folder)
 
             # Both daemons up: states flowing and the controller's status heard.
@@ -382,9 +390,56 @@ def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = N
 DIVERGED = "left the model's domain"
 
 
+def _run_lockstep(options, summary, eta_d, processes, folder, sim_args, controller_args, lc, pump, fail, shut_down,
+                  states, counts, last, on_progress, subscriptions) -> dict:
+    """The lockstep SIL: tturt-controller ticks on each state at its utime, tturt-sim steps
+    on once that tick's command is back. No wall clock decides anything: the run is
+    deterministic and as fast as the round trips allow."""
+    from . import msgs
+
+    try:
+        processes["tturt-controller"] = _Process("tturt-controller", controller_args + ["--lockstep"], folder)
+        setpoint = msgs.setpoint_t()
+        setpoint.eta_d = list(eta_d)
+        for _ in range(5):  # latched before the first state (LCM on one host: one would do)
+            lc.publish(CHANNELS["setpoint"], setpoint.encode())
+            pump(0.1)
+        processes["tturt-sim"] = _Process("tturt-sim", sim_args + ["--lockstep", "--duration", repr(float(options.duration))],
+                                          folder)
+        deadline = time.monotonic() + LOCKSTEP_TIMEOUT_FACTOR * options.duration + STARTUP_TIMEOUT
+        diverged_at = None
+        while processes["tturt-sim"].alive():
+            if time.monotonic() > deadline:
+                raise fail(f"the lockstep run took longer than {deadline:.0f} s")
+            if not processes["tturt-controller"].alive():
+                raise fail(f"tturt-controller died with {processes['tturt-controller'].popen.returncode}")
+            pump(0.05)
+            if on_progress is not None and states:
+                on_progress(min(states[-1][3] * 1e-6, options.duration))
+        pump(0.3)  # the last states and commands
+        sim = processes["tturt-sim"]
+        if sim.popen.returncode != 0 and DIVERGED in sim.output():
+            diverged_at = states[-1][3] * 1e-6 if states else 0.0
+        elif sim.popen.returncode != 0:
+            raise fail(f"tturt-sim exited with {sim.popen.returncode}")
+        codes = shut_down()
+    except BaseException:
+        with contextlib.suppress(SilError):
+            shut_down()
+        raise
+    return _report(options, summary, eta_d, None, states, counts, last, codes, diverged_at)
+
+
+#: A lockstep run may take this many times its simulated duration of wall time (loaded machine).
+LOCKSTEP_TIMEOUT_FACTOR = 10.0
+
+
 def _report(options, summary, eta_d, start, states, counts, last, codes, diverged_at=None) -> dict:
-    end = start + options.duration  # not the states heard after the controller stopped
-    controlled = [(t - start, eta, nu) for t, eta, nu in states if start <= t <= end]
+    if start is None:  # lockstep: the simulated time of each state, every one of them
+        controlled = [(utime * 1e-6, eta, nu) for _, eta, nu, utime in states if utime * 1e-6 < options.duration - 1e-9]
+    else:
+        end = start + options.duration  # not the states heard after the controller stopped
+        controlled = [(t - start, eta, nu) for t, eta, nu, _ in states if start <= t <= end]
     t = np.array([row[0] for row in controlled])
     eta = np.array([row[1] for row in controlled]).reshape(-1, 6)
     dimless = dimensionless_errors(eta, eta_d)
@@ -406,6 +461,7 @@ def _report(options, summary, eta_d, start, states, counts, last, codes, diverge
         "max_thrust": summary["max_thrust"],
         "duration": options.duration,
         "lcm_url": options.lcm_url,
+        "lockstep": options.lockstep,
         "converged": result.converged and diverged_at is None,
         "diverged_at": diverged_at,  # s after the set point, when tturt-sim's vehicle left the model's domain
         "final_max_dimless": result.final_max_dimless,

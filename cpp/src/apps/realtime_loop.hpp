@@ -129,6 +129,17 @@ inline bool OpenLcm(lcm::LCM& lc, const char* name, const std::string& url) {
   return false;
 }
 
+/// Handles LCM messages until g_stop (the triggered, lockstep mode: the handlers do the
+/// work), waking at least every 100 ms to check it.
+inline void RunTriggered(lcm::LCM& lc) {
+  const int fd = lc.getFileno();
+  while (!g_stop) {
+    timespec ts{0, 100000000L};
+    pollfd p{fd, POLLIN, 0};
+    if (ppoll(&p, 1, &ts, &g_wait_mask) > 0 && (p.revents & POLLIN)) lc.handleTimeout(0);
+  }
+}
+
 /// What the loop measured for the tick it is about to run.
 struct TickTiming {
   std::int64_t now_us;           ///< wake-up time, monotonic

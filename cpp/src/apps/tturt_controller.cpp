@@ -1,6 +1,7 @@
 // tturt-controller: the switching PD / PD-SMC in a fixed-rate loop over LCM.
 // Subscribes to the state and set point channels, publishes thrust every tick and
 // status at the status rate; on SIGINT/SIGTERM publishes an all-zero thrust and exits 0.
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <optional>
@@ -45,19 +46,43 @@ std::string Usage() {
          "  --no-realtime      do not ask for SCHED_FIFO and locked memory\n"
          "  --print-config     print the effective configuration as YAML and exit\n"
          "  --quiet            report problems only (no start, stop and success notices)\n"
-         "  --stop-with-parent stop (zero thrust, exit) when the starting process dies\n";
+         "  --stop-with-parent stop (zero thrust, exit) when the starting process dies\n"
+         "  --lockstep         triggered mode for a lockstep SIL: one tick per state, at the state's utime\n"
+         "                     (the simulator's clock), no clock of its own; never on a vehicle\n";
 }
 
 struct Handlers {
   tturt::node::ControllerNode* node;
+  // Lockstep: each state is a tick at its own utime (the simulator's clock).
+  lcm::LCM* lc = nullptr;
+  const tturt::node::ControllerNodeConfig* config = nullptr;
+  std::int64_t lockstep_now = -1;  // before the first state (utime 0)
+
+  std::int64_t Now() const { return lc ? std::max<std::int64_t>(lockstep_now, 0) : tturt::apps::MonotonicMicros(); }
   void OnState(const lcm::ReceiveBuffer* buffer, const std::string&) {
-    node->OnStatePacket(buffer->data, buffer->data_size, tturt::apps::MonotonicMicros());
+    if (lc) {
+      tturt::msgs::vehicle_state_t msg;
+      if (!tturt::node::Decode(buffer->data, buffer->data_size, msg) || msg.utime <= lockstep_now) {
+        node->OnStatePacket(buffer->data, buffer->data_size, lockstep_now);  // counted, no tick
+        return;
+      }
+      lockstep_now = msg.utime;
+    }
+    node->OnStatePacket(buffer->data, buffer->data_size, Now());
+    if (lc) {
+      const tturt::msgs::thrust_command_t& command = node->Tick(lockstep_now);
+      lc->publish(config->channels.thrust, &command);
+      if (node->StatusDue()) {
+        const tturt::msgs::controller_status_t status = node->Status(lockstep_now);
+        lc->publish(config->channels.status, &status);
+      }
+    }
   }
   void OnSetpoint(const lcm::ReceiveBuffer* buffer, const std::string&) {
-    node->OnSetpointPacket(buffer->data, buffer->data_size, tturt::apps::MonotonicMicros());
+    node->OnSetpointPacket(buffer->data, buffer->data_size, Now());
   }
   void OnThrust(const lcm::ReceiveBuffer* buffer, const std::string&) {  // a second controller?
-    node->OnThrustPacket(buffer->data, buffer->data_size, tturt::apps::MonotonicMicros());
+    node->OnThrustPacket(buffer->data, buffer->data_size, Now());
   }
 };
 
@@ -104,12 +129,12 @@ tturt::node::ControllerNodeConfig ReadConfig(const tturt::apps::Args& args) {
 int main(int argc, char** argv) {
   using namespace tturt;
   node::ControllerNodeConfig config;
-  bool quiet = false, stop_with_parent = false;
+  bool quiet = false, stop_with_parent = false, lockstep = false;
   try {
     const apps::Args args(argc, argv,
                           {{"config", 1}, {"vehicle", 1}, {"lcm-url", 1}, {"rate", 1}, {"controller", 1}, {"tilt-duration", 1},
                            {"switching-policy", 1}, {"no-realtime", 0}, {"print-config", 0}, {"quiet", 0},
-                           {"stop-with-parent", 0}, {"help", 0}});
+                           {"stop-with-parent", 0}, {"lockstep", 0}, {"help", 0}});
     if (args.has("help")) {
       std::fputs(Usage().c_str(), stdout);
       return 0;
@@ -117,6 +142,7 @@ int main(int argc, char** argv) {
     config = ReadConfig(args);
     quiet = args.has("quiet");
     stop_with_parent = args.has("stop-with-parent");
+    lockstep = args.has("lockstep");
     if (args.has("print-config")) {
       std::fputs(node::FormatControllerConfig(config).c_str(), stdout);
       return 0;
@@ -142,6 +168,10 @@ int main(int argc, char** argv) {
       static_cast<std::int64_t>((static_cast<std::uint64_t>(entropy()) << 32 | entropy()) >> 1) + 1;
   node::ControllerNode controller(config, source_id);
   Handlers handlers{&controller};
+  if (lockstep) {
+    handlers.lc = &lc;
+    handlers.config = &config;
+  }
   lc.subscribe(config.channels.state, &Handlers::OnState, &handlers)->setQueueCapacity(kQueueCapacity);
   lc.subscribe(config.channels.setpoint, &Handlers::OnSetpoint, &handlers)->setQueueCapacity(kQueueCapacity);
   lc.subscribe(config.channels.thrust, &Handlers::OnThrust, &handlers)->setQueueCapacity(kQueueCapacity);
@@ -155,7 +185,8 @@ int main(int argc, char** argv) {
                  config.controller.tilt_duration, config.lcm_url.c_str(), config.channels.state.c_str(),
                  config.channels.setpoint.c_str(), config.channels.thrust.c_str(), config.channels.status.c_str());
 
-  apps::RunFixedRate(lc, config.rate, [&](const apps::TickTiming& timing) {
+  if (lockstep) apps::RunTriggered(lc);  // ticks come with the states
+  else apps::RunFixedRate(lc, config.rate, [&](const apps::TickTiming& timing) {
     const std::int64_t start = apps::MonotonicNanos();
     const msgs::thrust_command_t& command = controller.Tick(timing.now_us);
     const double compute_us = static_cast<double>(apps::MonotonicNanos() - start) / 1e3;
@@ -168,7 +199,7 @@ int main(int argc, char** argv) {
   });
 
   // Stopped by a signal: leave the thrusters off.
-  const std::int64_t now = apps::MonotonicMicros();
+  const std::int64_t now = handlers.Now();
   const msgs::thrust_command_t stop = controller.StopCommand(now);
   lc.publish(config.channels.thrust, &stop);
   const msgs::controller_status_t status = controller.Status(now);

@@ -6,6 +6,8 @@
 #include <exception>
 #include <map>
 #include <string>
+#include <stdexcept>
+#include <vector>
 
 #include "args.hpp"
 #include "realtime_loop.hpp"
@@ -52,6 +54,8 @@ constexpr const char* kUsage =
     "  --reorder P               messages overtaken by the next one with probability P (default 0)\n"
     "  --fault-seed N            seed of the injected faults (default 0)\n"
     "  --duration S              stop after S > 0 of simulated time (default: until SIGINT/SIGTERM)\n"
+    "  --lockstep                no wall clock: publish each state (utime = simulated time), wait for the\n"
+    "                            thrust command of that tick (tturt-controller --lockstep), then step on\n"
     "  --realtime                ask for SCHED_FIFO and locked memory\n"
     "  --stop-with-parent        stop when the starting process dies\n"
     "  --quiet\n"
@@ -59,10 +63,36 @@ constexpr const char* kUsage =
 
 struct Handlers {
   tturt::node::SimNode* sim;
+  std::int64_t last_command_utime = -1;  // lockstep: the tick the last command answered
   void OnThrust(const lcm::ReceiveBuffer* buffer, const std::string&) {
+    tturt::msgs::thrust_command_t msg;
+    if (tturt::node::Decode(buffer->data, buffer->data_size, msg)) last_command_utime = msg.utime;
     sim->OnThrustPacket(buffer->data, buffer->data_size);
   }
 };
+
+// Lockstep: no wall clock. Each state goes out stamped with the simulated time; the sim
+// steps on once the command of that tick (its utime) has come back.
+void RunLockstep(lcm::LCM& lc, tturt::node::SimNode& sim, Handlers& handlers, const std::string& state_channel,
+                 double duration) {
+  using namespace tturt;
+  constexpr std::int64_t kCommandTimeoutNs = 10'000'000'000LL;  // a controller that never answers: an error
+  while (!apps::g_stop && !(duration >= 0.0 && sim.time() >= duration - 1e-9)) {
+    const std::int64_t now_us = std::llround(sim.time() * 1e6);
+    const std::vector<msgs::vehicle_state_t> states = sim.Sample(now_us);
+    for (const msgs::vehicle_state_t& msg : states) lc.publish(state_channel, &msg);
+    if (!states.empty()) {
+      const std::int64_t wanted = states.back().utime, give_up = apps::MonotonicNanos() + kCommandTimeoutNs;
+      while (handlers.last_command_utime < wanted && !apps::g_stop) {
+        if (apps::MonotonicNanos() > give_up)
+          throw std::runtime_error("no thrust command for the state at t = " + std::to_string(sim.time()) +
+                                   " s within 10 s (is tturt-controller running with --lockstep?)");
+        lc.handleTimeout(100);
+      }
+    }
+    sim.Advance();
+  }
+}
 
 }  // namespace
 
@@ -72,7 +102,7 @@ int main(int argc, char** argv) {
   std::string url = names::kSimulatorUrl, state_channel = names::kStateChannel,
               thrust_channel = names::kThrustChannel;
   double duration = -1.0;
-  bool quiet = false, realtime = false, stop_with_parent = false;
+  bool quiet = false, realtime = false, stop_with_parent = false, lockstep = false;
   try {
     const apps::Args args(argc, argv,
                           {{"config", 1}, {"vehicle", 1}, {"lcm-url", 1}, {"state-channel", 1}, {"thrust-channel", 1}, {"eta0", 6},
@@ -81,7 +111,7 @@ int main(int argc, char** argv) {
                            {"cg-offset", 3}, {"current", 3}, {"body-wrench", 6}, {"failed-thrusters", -1},
                            {"restrict-xy-in-vertical", 0},
                            {"command-timeout", 1}, {"loss", 1}, {"burst", 2}, {"duplicate", 1}, {"reorder", 1},
-                           {"fault-seed", 1}, {"duration", 1}, {"realtime", 0}, {"quiet", 0}, {"stop-with-parent", 0}, {"help", 0}});
+                           {"fault-seed", 1}, {"lockstep", 0}, {"duration", 1}, {"realtime", 0}, {"quiet", 0}, {"stop-with-parent", 0}, {"help", 0}});
     if (args.has("help")) {
       std::fputs(kUsage, stdout);
       return 0;
@@ -180,6 +210,7 @@ int main(int argc, char** argv) {
     quiet = args.has("quiet");
     realtime = args.has("realtime");
     stop_with_parent = args.has("stop-with-parent");
+    lockstep = args.has("lockstep");
     config.Validate();
   } catch (const std::exception& e) {
     // The core names its fields; say the option that set it instead.
@@ -212,7 +243,8 @@ int main(int argc, char** argv) {
 
   int status = 0;
   try {
-    apps::RunFixedRate(lc, 1.0 / config.step, [&](const apps::TickTiming& timing) {
+    if (lockstep) RunLockstep(lc, sim, handlers, state_channel, duration);
+    else apps::RunFixedRate(lc, 1.0 / config.step, [&](const apps::TickTiming& timing) {
       // Behind the wall clock after an overrun: catch up, so simulated time keeps pace.
       // Each catch-up step is stamped with its own deadline, so utimes keep advancing.
       const std::int64_t step_us = static_cast<std::int64_t>(config.step * 1e6 + 0.5);
