@@ -127,3 +127,7 @@ limits:
   command_validity_ticks: 3
   # s: after a thrust command from another controller on the thrust channel, no thrust for this long
   second_controller_hold: 1
+  # m/s: how fast the tracked set point may move towards the one received (.inf: at once)
+  setpoint_speed: 0.5
+  # rad/s: the same for each angle
+  setpoint_turn_rate: 0.5235987755982988

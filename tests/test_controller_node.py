@@ -17,7 +17,8 @@ MS = 1000  # us
 #: The tests below use small made-up utimes and poses that jump: they judge staleness by
 #: arrival and take any jump (the clock and jump checks have tests of their own, with
 #: make_node(text, legacy=False)).
-LEGACY_LIMITS = "  state_clock_shared: false\n  jump_position: 1000\n  jump_angle: 6.28\n"
+LEGACY_LIMITS = ("  state_clock_shared: false\n  jump_position: 1000\n  jump_angle: 6.28\n"
+                 "  setpoint_speed: .inf\n  setpoint_turn_rate: .inf\n")
 
 
 def make_node(text="", legacy=True):

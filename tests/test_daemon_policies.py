@@ -492,7 +492,8 @@ def test_the_predictive_node_is_tturt_simulate_tick_by_tick(rate, spread):
     one; at 1 kHz its default spread of 10 ticks is simulate's with spread_ticks = 10."""
     tilt, t_end = 2.0, 30.0
     etas, thrusts, status = closed_loop(f"loop:\n  rate: {rate:g}\ncontroller:\n  max_thrust: 1e6\n"
-                                        f"  tilt_duration: {tilt}\n", tilt, t_end, rate, rate)
+                                        f"  tilt_duration: {tilt}\nlimits:\n  setpoint_speed: .inf\n"
+                                        "  setpoint_turn_rate: .inf\n", tilt, t_end, rate, rate)
     reference = tturt.simulate(SIM.eta0, SIM.eta_d, tilt_duration=tilt, t_end=t_end, control_period=1.0 / rate,
                                switching_policy="predictive",
                                policy_options=None if spread is None else {"spread_ticks": spread})

@@ -174,10 +174,11 @@ class Vehicle:
 @pytest.fixture
 def controller(request, tmp_path):
     """A running tturt-controller. Its state timeout is 1 s unless the test is about
-    staleness, so a scheduling pause of the test process cannot zero the thrust."""
+    staleness, so a scheduling pause of the test process cannot zero the thrust; the set
+    point acts at once (no rate limit), so that a command can be compared with one before."""
     timeout = getattr(request, "param", 1.0)
     config = tmp_path / "controller.yaml"
-    config.write_text(f"limits:\n  state_timeout: {timeout}\n")
+    config.write_text(f"limits:\n  state_timeout: {timeout}\n  setpoint_speed: .inf\n  setpoint_turn_rate: .inf\n")
     url = unique_url()
     vehicle = Vehicle(url)
     process = start("tturt-controller", "--config", str(config), "--lcm-url", url, "--tilt-duration", "0.0",

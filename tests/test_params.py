@@ -345,7 +345,7 @@ def test_one_bound_for_the_tilt_gate_and_the_cg_offset_wherever_they_are_read(tm
 def test_a_diverging_sil_is_a_result_with_exit_3_not_a_process_failure(tmp_path):
     from lcm_helpers import unique_url
 
-    path = tturt.RunSpec(body_wrench=[0, 0, 0, 0, 400.0, 0]).save(tmp_path / "tumble.yaml")  # pitched past 85 deg
+    path = tturt.RunSpec(eta0=[0.0] * 6, body_wrench=[0, 0, 0, 0, 2000.0, 0]).save(tmp_path / "tumble.yaml")  # past 85 deg of pitch
     proc = tturt_cli("sil", "--scenario", path, "--duration", "8", "--quiet", "--no-realtime", "--lcm-url", unique_url(),
                      "--json", tmp_path / "r.json")
     assert proc.returncode == 3, proc.stderr

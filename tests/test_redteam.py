@@ -212,3 +212,30 @@ def test_sil_forwards_the_link_faults_to_tturt_sim():
     assert report["exit_codes"] == {"tturt-controller": 0, "tturt-sim": 0}
     states = report["messages"]["TTURT_STATE"]
     assert 350 < states < 650  # 100 Hz for 6 s and more, 30 % lost, 10 % twice
+
+
+def test_a_forged_set_point_far_away_moves_the_tracked_one_at_the_limited_speed():
+    """Before, any set point inside the workspace was obeyed at once (a forged one put the
+    vehicle 10.7 m off); the tracked set point now moves at limits.setpoint_speed."""
+    import numpy as np
+
+    import tturt
+    from tturt import _node, msgs
+
+    paper = tturt.SCENARIOS["simulation"]
+    controller = _node.ControllerNode(_node.parse_controller_config("controller:\n  policy: paper\n"))
+    sim = _node.SimNode(_node.make_sim_config(tturt.PlantParams(), np.array(paper.eta_d)))  # at the set point
+    controller.on_setpoint_packet(_node.encode_setpoint(0, np.array(paper.eta_d)), 0)
+    path = []
+    for k in range(1000):  # 10 s; after 1 s a forged set point 9 m away
+        if k == 100:
+            controller.on_setpoint_packet(_node.encode_setpoint(0, np.array([9.0, 0, 0.3, 0, 0, 0])), k * 10_000)
+        for state in sim.sample(k * 10_000):
+            controller.on_state_packet(state, k * 10_000)
+        sim.on_thrust_packet(controller.tick(k * 10_000))
+        for _ in range(10):
+            sim.advance()
+        path.append(sim.eta[0])
+    # 9 s at 0.5 m/s after the forged set point: at most 4.5 m, however hard the law pulls.
+    assert path[-1] < 4.5 + 0.3 and path[199] < 0.5 + 0.3
+    assert max(np.diff(path)) < 0.5 * 0.01 * 3  # never faster than the tracked set point, by much

@@ -184,7 +184,7 @@ def test_a_lockstep_sil_is_tturt_simulate(tmp_path, overrides):
     path = tturt.RunSpec(max_thrust=60.0, t_end=40.0, **overrides).save(tmp_path / "s.yaml")
     start = time.monotonic()
     report = run_sil(SilOptions(scenario=str(path), duration=40.0, lockstep=True, realtime=False,
-                                lcm_url=unique_url()))
+                                setpoint_rate_limit=False, lcm_url=unique_url()))
     wall = time.monotonic() - start
     reference = tturt.simulate(scenario=path)
     assert report["messages"]["TTURT_STATE"] == 4000 and report["exit_codes"] == {"tturt-controller": 0,
@@ -203,3 +203,16 @@ def test_tturt_sil_lockstep_on_the_command_line(tmp_path):
     report = json.loads((tmp_path / "r.json").read_text())
     assert report["lockstep"] and report["messages"]["TTURT_STATE"] == 2000, proc.stderr
     assert proc.returncode in (0, 3)
+
+
+def test_the_real_daemons_right_the_vehicle_from_roll_180(tmp_path):
+    """Before, states beyond 85 deg of roll were refused and nothing was ever commanded."""
+    import math
+
+    import tturt
+    from tturt.sil import SilOptions, run_sil
+
+    path = tturt.RunSpec(eta0=[0.0, 0.0, 0.3, math.pi, 0.0, 0.0], eta_d=[0.0, 0.0, 0.3, 0.0, 0.0, 0.0],
+                         max_thrust=60.0).save(tmp_path / "upside_down.yaml")
+    report = run_sil(SilOptions(scenario=str(path), duration=40.0, lockstep=True, realtime=False, lcm_url=unique_url()))
+    assert report["rejected"]["states"] == 0 and report["converged"], report

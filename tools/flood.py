@@ -18,17 +18,12 @@ import argparse
 import json
 import socket
 import struct
-import subprocess
 import sys
 import time
 from pathlib import Path
 
-import lcm
-
+from daemon_harness import daemons, memory_kb
 from tturt import msgs
-from tturt.daemons import executable
-from tturt.scenarios import SCENARIOS
-from tturt.sil import private_sil_url
 
 MAGIC_LONG = 0x4C433033  # "LC03": LCM's fragmented-message header
 
@@ -36,15 +31,6 @@ MAGIC_LONG = 0x4C433033  # "LC03": LCM's fragmented-message header
 def fragment_header(seqno: int, declared: int, channel: bytes) -> bytes:
     """The first fragment of a message of `declared` bytes, of which nothing else comes."""
     return struct.pack(">IIIIHH", MAGIC_LONG, seqno, declared, 0, 0, max(2, declared // 65000)) + channel + b"\0" + b"x" * 40
-
-
-def memory_kb(pid: int) -> dict:
-    out = {}
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        key, _, value = line.partition(":")
-        if key in ("VmRSS", "VmHWM", "VmLck"):
-            out[key] = int(value.split()[0])
-    return out
 
 
 def main(argv=None) -> int:
@@ -56,18 +42,6 @@ def main(argv=None) -> int:
     p.add_argument("--json", help="write the report here")
     args = p.parse_args(argv)
 
-    url = private_sil_url()
-    group, port = url.split("//")[1].split("?")[0].split(":")
-    scenario = SCENARIOS["simulation"]
-    sim = subprocess.Popen([str(executable("tturt-sim")), "--lcm-url", url, "--quiet",
-                            "--eta0", *[repr(v if i < 3 else v * 180 / 3.141592653589793)
-                                        for i, v in enumerate(scenario.eta0)]],
-                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    ctl_args = [str(executable("tturt-controller")), "--lcm-url", url, "--quiet"]
-    if args.no_realtime:
-        ctl_args.append("--no-realtime")
-    ctl = subprocess.Popen(ctl_args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    lc = lcm.LCM(url)
     active = []  # controller tick times (us) of active commands
 
     def on_thrust(channel, data):
@@ -75,18 +49,16 @@ def main(argv=None) -> int:
         if msg.state_utime:
             active.append(msg.utime)
 
-    lc.subscribe("TTURT_THRUST", on_thrust)
-    setpoint = msgs.setpoint_t()
-    setpoint.eta_d = list(scenario.eta_d)
+    with daemons(realtime=not args.no_realtime) as (url, lc, sim, ctl, publish_setpoint):
+        group, port = url.split("//")[1].split("?")[0].split(":")
+        lc.subscribe("TTURT_THRUST", on_thrust)
 
-    def pump(seconds):
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            setpoint.utime = int(time.monotonic() * 1e6)
-            lc.publish("TTURT_SETPOINT", setpoint.encode())
-            lc.handle_timeout(20)
+        def pump(seconds):
+            end = time.monotonic() + seconds
+            while time.monotonic() < end:
+                publish_setpoint()
+                lc.handle_timeout(20)
 
-    try:
         pump(3.0)  # settle: active commands flowing
         before = memory_kb(ctl.pid)
         sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -102,14 +74,6 @@ def main(argv=None) -> int:
         pump(3.0)  # what the flood left behind
         end_us = int(time.monotonic() * 1e6)
         after = memory_kb(ctl.pid)
-    finally:
-        for proc in (ctl, sim):
-            proc.terminate()
-        for proc in (ctl, sim):
-            try:
-                proc.wait(10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
     # Controller tick times share this host's monotonic clock: the stretches without an
     # active command from just before the flood to the end of the observation.
     during = [t for t in active if t >= flood_start_us - 200_000]

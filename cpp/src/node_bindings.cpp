@@ -85,6 +85,16 @@ PYBIND11_MODULE(_node, m) {
       .def_readwrite("spread_ticks_from_rate", &ControllerNodeConfig::spread_ticks_from_rate,
                      "true while controller.policy.spread_ticks follows the rate")
       .def("validate", &ControllerNodeConfig::Validate, "Checks every field; sets control_period = 1 / rate.")
+      .def_property("setpoint_rate_limit",
+                    [](const ControllerNodeConfig& c) {
+                      return std::isfinite(c.limits.setpoint_speed) || std::isfinite(c.limits.setpoint_turn_rate);
+                    },
+                    [](ControllerNodeConfig& c, bool on) {
+                      const Limits defaults;
+                      c.limits.setpoint_speed = on ? defaults.setpoint_speed : INFINITY;
+                      c.limits.setpoint_turn_rate = on ? defaults.setpoint_turn_rate : INFINITY;
+                    },
+                    "limits.setpoint_speed / setpoint_turn_rate in force (False: .inf, the set point at once)")
       .def_readwrite("status_rate", &ControllerNodeConfig::status_rate, "Hz")
       .def_readwrite("realtime", &ControllerNodeConfig::realtime)
       .def_readwrite("priority", &ControllerNodeConfig::priority)

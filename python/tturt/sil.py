@@ -88,6 +88,9 @@ class SilOptions:
     #: lockstep: tturt-controller ticks on each state, tturt-sim waits for each command:
     #: deterministic, faster than real time, the same run as tturt.simulate
     lockstep: bool = False
+    #: the daemon's limits on how fast the tracked set point moves (limits.setpoint_speed,
+    #: setpoint_turn_rate); False: none, the set point at once, as tturt.simulate does
+    setpoint_rate_limit: bool = True
     #: the scenario's sensors section over its own: delay (s) and link faults (loss,
     #: burst, burst_length, duplicate, reorder, seed), injected by tturt-sim
     sensors: dict = field(default_factory=dict)
@@ -159,6 +162,8 @@ class SilOptions:
                 config.controller.max_thrust = vehicle_limit
             config.spread_ticks_from_rate = True
             config.rate = 1.0 / scenario.controller.control_period if self.rate is None else float(self.rate)
+        if not self.setpoint_rate_limit:
+            config.setpoint_rate_limit = False
         config.validate()
         summary = {"controller": _name(config.controller.law, CONTROLLERS),
                    "switching_policy": config.switching_policy, "tilt_duration": config.controller.tilt_duration,
@@ -401,7 +406,10 @@ def _run_lockstep(options, summary, eta_d, processes, folder, sim_args, controll
         processes["tturt-controller"] = _Process("tturt-controller", controller_args + ["--lockstep"], folder)
         setpoint = msgs.setpoint_t()
         setpoint.eta_d = list(eta_d)
-        for _ in range(5):  # latched before the first state (LCM on one host: one would do)
+        deadline = time.monotonic() + STARTUP_TIMEOUT
+        while last["status"] is None or last["status"].setpoints_received < 1:  # latched before the first state
+            if time.monotonic() > deadline or not processes["tturt-controller"].alive():
+                raise fail(f"tturt-controller did not take the set point within {STARTUP_TIMEOUT} s")
             lc.publish(CHANNELS["setpoint"], setpoint.encode())
             pump(0.1)
         processes["tturt-sim"] = _Process("tturt-sim", sim_args + ["--lockstep", "--duration", repr(float(options.duration))],

@@ -80,6 +80,10 @@ struct Handlers {
   }
   void OnSetpoint(const lcm::ReceiveBuffer* buffer, const std::string&) {
     node->OnSetpointPacket(buffer->data, buffer->data_size, Now());
+    if (lc) {  // lockstep: say at once that it is latched, so that the run can start
+      const tturt::msgs::controller_status_t status = node->Status(Now());
+      lc->publish(config->channels.status, &status);
+    }
   }
   void OnThrust(const lcm::ReceiveBuffer* buffer, const std::string&) {  // a second controller?
     node->OnThrustPacket(buffer->data, buffer->data_size, Now());

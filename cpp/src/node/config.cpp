@@ -70,6 +70,9 @@ void Limits::Serialize(Archive* a) {
   a->Visit({"second_controller_hold", "s",
             "after a thrust command from another controller on the thrust channel, no thrust for this long"},
            &second_controller_hold);
+  a->Visit({"setpoint_speed", "m/s",
+            "how fast the tracked set point may move towards the one received (.inf: at once)"}, &setpoint_speed);
+  a->Visit({"setpoint_turn_rate", "rad/s", "the same for each angle"}, &setpoint_turn_rate);
 }
 
 void ControllerNodeConfig::Serialize(Archive* a) {
@@ -130,6 +133,9 @@ void ControllerNodeConfig::Validate() {
     if (limits.command_validity_ticks < 1 || limits.command_validity_ticks > 1000)
       Fail("limits.command_validity_ticks", "must be 1 to 1000, got " + std::to_string(limits.command_validity_ticks));
     detail::RequireNonNegative("limits.second_controller_hold", limits.second_controller_hold);
+    if (!(limits.setpoint_speed > 0.0)) Fail("limits.setpoint_speed", "must be > 0 (.inf: no limit), got " + Num(limits.setpoint_speed));
+    if (!(limits.setpoint_turn_rate > 0.0))
+      Fail("limits.setpoint_turn_rate", "must be > 0 (.inf: no limit), got " + Num(limits.setpoint_turn_rate));
     for (int k = 0; k < 3; ++k) {
       const std::string axis = std::string("[") + "xyz"[k] + "]";
       detail::RequireFinite("limits.workspace_min" + axis, limits.workspace_min(k));

@@ -180,8 +180,9 @@ const msgs::thrust_command_t& ControllerNode::Tick(std::int64_t now_us) {
   command.utime = now_us;
   if (active_) {
     // The controller's output stage applies controller.max_thrust and the tilt gate.
+    MoveReference();
     const ControllerOutput out =
-        controller_.Step(controller_state_, tick, state_.eta, state_.nu, setpoint_.eta_d, state_.alpha);
+        controller_.Step(controller_state_, tick, state_.eta, state_.nu, reference_, state_.alpha);
     tilt_mismatch_since_status_ = tilt_mismatch_since_status_ || out.tilt_mismatch;
     command.thrust = out.thrust;
     command.state_utime = state_.utime;
@@ -196,6 +197,27 @@ const msgs::thrust_command_t& ControllerNode::Tick(std::int64_t now_us) {
   command.source = source_id_;
   command_ = ToMessage(command);
   return command_;
+}
+
+void ControllerNode::MoveReference() {
+  const Limits& l = config_.limits;
+  if (!std::isfinite(l.setpoint_speed) && !std::isfinite(l.setpoint_turn_rate)) {
+    reference_ = setpoint_.eta_d;  // no limit: the set point as received, bit for bit
+    return;
+  }
+  if (!reference_set_) {  // from where the vehicle is when control starts
+    reference_ = state_.eta;
+    reference_set_ = true;
+  }
+  const double dt = 1.0 / config_.rate;
+  const Vector3 to_go = setpoint_.eta_d.head<3>() - reference_.head<3>();
+  const double reach = l.setpoint_speed * dt;
+  reference_.head<3>() = to_go.norm() <= reach ? Vector3(setpoint_.eta_d.head<3>())
+                                               : Vector3(reference_.head<3>() + to_go * (reach / to_go.norm()));
+  for (int i = kRoll; i <= kYaw; ++i) {
+    const double turn = WrapAngle(setpoint_.eta_d(i) - reference_(i)), step = l.setpoint_turn_rate * dt;
+    reference_(i) = std::abs(turn) <= step ? setpoint_.eta_d(i) : reference_(i) + std::copysign(step, turn);
+  }
 }
 
 void ControllerNode::RecordTiming(double period_error_us, double compute_us, std::int64_t missed_deadlines) {

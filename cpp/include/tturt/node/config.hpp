@@ -58,6 +58,10 @@ struct Limits {
   std::int32_t command_validity_ticks = 3;
   /// s: after a thrust command from another controller, no thrust for this long.
   double second_controller_hold = 1.0;
+  /// How fast the set point the controller tracks may move towards the one received: a
+  /// forged or mistyped set point cannot yank the vehicle. .inf: no limit.
+  double setpoint_speed = 0.5;               ///< m/s
+  double setpoint_turn_rate = 30.0 * kDegree;  ///< rad/s, each angle
 
   void Serialize(Archive* a);
 };

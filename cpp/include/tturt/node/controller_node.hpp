@@ -34,7 +34,9 @@ class ControllerNode {
   void OnSetpointPacket(const void* data, std::size_t size, std::int64_t now_us);
 
   /// One control tick at monotonic time now_us: zero thrust unless a set point and a
-  /// state younger than limits.state_timeout are at hand, and zero while the measured
+  /// state younger than limits.state_timeout are at hand (the set point tracked moves
+  /// towards the one received at limits.setpoint_speed and setpoint_turn_rate, from the
+  /// pose at the first active tick), and zero while the measured
   /// tilt angle is off the configuration's by more than limits.max_tilt_error;
   /// otherwise the switching controller's thrust, scaled to limits.max_thrust.
   const msgs::thrust_command_t& Tick(std::int64_t now_us);
@@ -80,6 +82,9 @@ class ControllerNode {
   std::int64_t rejected_packets_ = 0, rejected_states_ = 0, rejected_setpoints_ = 0;
   std::int64_t duplicate_states_ = 0, reordered_states_ = 0;
   std::int64_t source_id_;
+  Vector6 reference_ = Vector6::Zero();  // the set point tracked: towards setpoint_ at the limited rates
+  bool reference_set_ = false;
+  void MoveReference();
   std::int64_t foreign_commands_ = 0;
   std::int64_t foreign_heard_us_ = -1;  // the last command of another controller
   double state_delay_ = -1.0;  // s, the state in force's age on arrival (shared clock)

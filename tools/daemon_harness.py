@@ -1,0 +1,58 @@
+"""What tools/flood.py and tools/soak.py share: tturt-sim and tturt-controller on a
+private loopback URL with the paper's set point, and the memory of a process."""
+from __future__ import annotations
+
+import contextlib
+import math
+import subprocess
+import time
+from pathlib import Path
+
+import lcm
+
+from tturt import msgs
+from tturt.daemons import executable
+from tturt.scenarios import SCENARIOS
+from tturt.sil import private_sil_url
+
+
+def memory_kb(pid: int) -> dict:
+    """VmRSS, VmHWM (peak) and VmLck of a process, kB."""
+    out = {}
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        key, _, value = line.partition(":")
+        if key in ("VmRSS", "VmHWM", "VmLck"):
+            out[key] = int(value.split()[0])
+    return out
+
+
+@contextlib.contextmanager
+def daemons(rate: float = 100.0, realtime: bool = True):
+    """Yields (url, lc, sim, controller, publish_setpoint); stops both on exit."""
+    url = private_sil_url()
+    scenario = SCENARIOS["simulation"]
+    sim = subprocess.Popen([str(executable("tturt-sim")), "--lcm-url", url, "--quiet", "--sensor-rate", repr(rate),
+                            "--eta0", *[repr(v if i < 3 else math.degrees(v)) for i, v in enumerate(scenario.eta0)]],
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    args = [str(executable("tturt-controller")), "--lcm-url", url, "--quiet", "--rate", repr(rate)]
+    if not realtime:
+        args.append("--no-realtime")
+    controller = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    lc = lcm.LCM(url)
+    setpoint = msgs.setpoint_t()
+    setpoint.eta_d = list(scenario.eta_d)
+
+    def publish_setpoint():
+        setpoint.utime = int(time.monotonic() * 1e6)
+        lc.publish("TTURT_SETPOINT", setpoint.encode())
+
+    try:
+        yield url, lc, sim, controller, publish_setpoint
+    finally:
+        for proc in (controller, sim):
+            proc.terminate()
+        for proc in (controller, sim):
+            try:
+                proc.wait(10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
