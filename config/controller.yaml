@@ -80,6 +80,10 @@ loop:
   realtime: true
   # SCHED_FIFO priority, 1 to 99
   priority: 50
+  # us: sleep until this long before each deadline, then spin to it: less wake-up jitter for a core's time (0: sleep to the deadline)
+  spin_us: 0
+  # pin the loop's thread to this core (-1: no pinning; LCM's thread is never pinned)
+  cpu: -1
 
 # LCM transport
 lcm:

@@ -330,3 +330,25 @@ def test_a_daemon_started_with_stop_with_parent_stops_when_its_parent_is_killed(
     assert wait_gone(url), "the controller outlived its parent"
     bus.pump(0.3)
     assert list(bus.received["TTURT_THRUST"][-1][1].thrust) == [0.0] * 4  # it stopped the orderly way
+
+
+def test_the_loop_can_spin_before_its_deadlines_and_be_pinned_to_a_core(tmp_path):
+    config = tmp_path / "c.yaml"
+    config.write_text("loop:\n  rate: 1000\n  spin_us: 300\n  cpu: 0\n")
+    url = unique_url()
+    bus = Bus(url)
+    bus.listen("TTURT_STATUS", msgs.controller_status_t)
+    process = start("tturt-controller", "--config", str(config), "--lcm-url", url, "--no-realtime")
+    try:
+        assert bus.wait_for(lambda: len(bus.received["TTURT_STATUS"]) >= 10, timeout=15.0)
+        status = bus.received["TTURT_STATUS"][-1][1]
+        assert status.ticks > 900 and status.period_error_p99_us < 5000.0
+    finally:
+        code, output = stop(process)
+    assert code == 0 and "loop pinned to core 0" in output, output
+    for text, message in (("loop:\n  spin_us: -1\n", "loop.spin_us: must be in [0, 5000] us"),
+                          ("loop:\n  cpu: -2\n", "loop.cpu: must be -1 (none) or a core number")):
+        config.write_text(text)
+        proc = subprocess.run([str(executable("tturt-controller")), "--config", str(config)], capture_output=True,
+                              text=True, timeout=30)
+        assert proc.returncode == 2 and message in proc.stderr, proc.stderr

@@ -27,8 +27,9 @@ def memory_kb(pid: int) -> dict:
 
 
 @contextlib.contextmanager
-def daemons(rate: float = 100.0, realtime: bool = True):
-    """Yields (url, lc, sim, controller, publish_setpoint); stops both on exit."""
+def daemons(rate: float = 100.0, realtime: bool = True, config: str | None = None):
+    """Yields (url, lc, sim, controller, publish_setpoint); stops both on exit. config:
+    a tturt-controller configuration file."""
     url = private_sil_url()
     scenario = SCENARIOS["simulation"]
     sim = subprocess.Popen([str(executable("tturt-sim")), "--lcm-url", url, "--quiet", "--sensor-rate", repr(rate),
@@ -37,6 +38,8 @@ def daemons(rate: float = 100.0, realtime: bool = True):
     args = [str(executable("tturt-controller")), "--lcm-url", url, "--quiet", "--rate", repr(rate)]
     if not realtime:
         args.append("--no-realtime")
+    if config is not None:
+        args += ["--config", config]
     controller = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     lc = lcm.LCM(url)
     setpoint = msgs.setpoint_t()

@@ -28,12 +28,19 @@ def main(argv=None) -> int:
     p.add_argument("--rate", type=float, default=1000.0, help="controller and state rate, Hz (default: %(default)g)")
     p.add_argument("--sample", type=float, default=5.0, help="s between samples (default: %(default)g)")
     p.add_argument("--no-realtime", action="store_true", help="controller without SCHED_FIFO and mlock")
+    p.add_argument("--spin-us", type=float, default=0.0, help="the controller's loop.spin_us (default: 0)")
+    p.add_argument("--cpu", type=int, default=-1, help="the controller's loop.cpu (default: -1, none)")
     p.add_argument("--json", help="write the samples and the summary here")
     args = p.parse_args(argv)
+    import tempfile
+
+    config = Path(tempfile.mkdtemp(prefix="tturt-soak-")) / "controller.yaml"
+    config.write_text(f"loop:\n  spin_us: {args.spin_us!r}\n  cpu: {args.cpu}\n")
 
     last = {}
     samples = []
-    with daemons(rate=args.rate, realtime=not args.no_realtime) as (url, lc, sim, ctl, publish_setpoint):
+    with daemons(rate=args.rate, realtime=not args.no_realtime, config=str(config)) as (url, lc, sim, ctl,
+                                                                                        publish_setpoint):
         lc.subscribe("TTURT_STATUS", lambda channel, data: last.__setitem__("status", Status.decode(data)))
         start = time.monotonic()
         next_sample = start + 2.0
@@ -56,6 +63,7 @@ def main(argv=None) -> int:
     bad_faults = [x["faults"] & ~Status.FAULT_DEADLINE_MISS for x in samples if x["mode"] != Status.MODE_ACTIVE
                   and x["t"] > 5.0]
     summary = {"duration_s": args.duration, "rate_hz": args.rate, "realtime": not args.no_realtime,
+               "spin_us": args.spin_us, "cpu": args.cpu,
                "controller_rss_mb": [min(x["controller_rss_kb"] for x in samples) / 1024,
                                      max(x["controller_rss_kb"] for x in samples) / 1024],
                "rss_growth_after_60s_mb": growth, "ticks": final["ticks"],

@@ -14,6 +14,7 @@
 #include <unistd.h>
 #include <sys/prctl.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstddef>
 #include <csignal>
@@ -83,6 +84,17 @@ inline void SetUpRealtimeScheduling(const char* name, bool wanted, int priority,
   }
 }
 
+/// Pins the calling thread (the loop's) to `cpu` (-1: nothing); says so, or why not.
+inline void PinToCpu(const char* name, int cpu, bool quiet) {
+  if (cpu < 0) return;
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(cpu, &set);
+  const int error = pthread_setaffinity_np(pthread_self(), sizeof set, &set);
+  if (error != 0) std::fprintf(stderr, "%s: cannot pin the loop to core %d (%s)\n", name, cpu, std::strerror(error));
+  else if (!quiet) std::fprintf(stderr, "%s: loop pinned to core %d\n", name, cpu);
+}
+
 /// Touches `bytes` of stack now, so that the loop's deepest calls do not fault pages in
 /// later (they are locked by LockMemory's MCL_CURRENT).
 inline void PrefaultStack(std::size_t bytes = 256 * 1024) {
@@ -150,16 +162,19 @@ struct TickTiming {
 /// Runs tick(TickTiming) at absolute deadlines k * period from the start until
 /// g_stop, handling every LCM message that arrives in between. A tick that overruns
 /// skips the deadlines already past (they are counted, not run late in a burst).
+/// spin_us > 0: sleep only until spin_us before each deadline, then poll without
+/// sleeping until it (less wake-up jitter, a core's time).
 template <typename Tick>
-void RunFixedRate(lcm::LCM& lc, double rate_hz, Tick&& tick) {
+void RunFixedRate(lcm::LCM& lc, double rate_hz, Tick&& tick, double spin_us = 0.0) {
   const std::int64_t period = static_cast<std::int64_t>(1e9 / rate_hz + 0.5);
+  const std::int64_t spin = static_cast<std::int64_t>(spin_us * 1e3);
   const int fd = lc.getFileno();
   std::int64_t deadline = MonotonicNanos() + period;
   std::int64_t missed = 0;
   while (!g_stop) {
     std::int64_t now = MonotonicNanos();
     while (now < deadline && !g_stop) {
-      const std::int64_t wait = deadline - now;
+      const std::int64_t wait = std::max<std::int64_t>(0, deadline - now - spin);
       timespec ts{static_cast<time_t>(wait / 1000000000LL), static_cast<long>(wait % 1000000000LL)};
       pollfd p{fd, POLLIN, 0};
       if (ppoll(&p, 1, &ts, &g_wait_mask) > 0 && (p.revents & POLLIN)) lc.handleTimeout(0);

@@ -180,6 +180,7 @@ int main(int argc, char** argv) {
   lc.subscribe(config.channels.setpoint, &Handlers::OnSetpoint, &handlers)->setQueueCapacity(kQueueCapacity);
   lc.subscribe(config.channels.thrust, &Handlers::OnThrust, &handlers)->setQueueCapacity(kQueueCapacity);
   apps::SetUpRealtimeScheduling(kName, config.realtime, config.priority, quiet);
+  apps::PinToCpu(kName, config.cpu, quiet);
   apps::LockMemory(kName, config.realtime, quiet);
   if (!quiet)
     std::fprintf(stderr,
@@ -200,7 +201,7 @@ int main(int argc, char** argv) {
       const msgs::controller_status_t status = controller.Status(timing.now_us);
       lc.publish(config.channels.status, &status);
     }
-  });
+  }, config.spin_us);
 
   // Stopped by a signal: leave the thrusters off.
   const std::int64_t now = handlers.Now();

@@ -84,6 +84,11 @@ void ControllerNodeConfig::Serialize(Archive* a) {
     a->Visit({"status_rate", "Hz", "status messages, <= rate; 0: 10 Hz or the rate if lower"}, &status_rate);
     a->Visit({"realtime", "", "try SCHED_FIFO scheduling at `priority` and mlockall"}, &realtime);
     a->Visit({"priority", "", "SCHED_FIFO priority, 1 to 99"}, &priority);
+    a->Visit({"spin_us", "us",
+              "sleep until this long before each deadline, then spin to it: less wake-up jitter for a core's "
+              "time (0: sleep to the deadline)"},
+             &spin_us);
+    a->Visit({"cpu", "", "pin the loop's thread to this core (-1: no pinning; LCM's thread is never pinned)"}, &cpu);
   });
   a->Group({"lcm", "", "LCM transport"}, [&] {
     a->Visit({"url", "", "LCM provider URL (udpm://group:port?ttl=N; ttl=0 stays on this host)"}, &lcm_url);
@@ -113,6 +118,9 @@ void ControllerNodeConfig::Validate() {
     if (!(status_rate >= 0.0 && status_rate <= rate))  // 0: the default, see EffectiveStatusRate
       Fail("loop.status_rate",
            "must be >= 0 and <= loop.rate (" + Num(rate) + " Hz), got " + Num(status_rate));
+    if (!(spin_us >= 0.0 && spin_us <= 5000.0))
+      Fail("loop.spin_us", "must be in [0, 5000] us, got " + Num(spin_us));
+    if (cpu < -1 || cpu > 1023) Fail("loop.cpu", "must be -1 (none) or a core number, got " + std::to_string(cpu));
     if (priority < 1 || priority > 99)
       Fail("loop.priority", "must be in [1, 99], got " + std::to_string(priority));
     if (lcm_url.empty()) Fail("lcm.url", "must not be empty");

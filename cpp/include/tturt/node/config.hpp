@@ -109,6 +109,11 @@ struct ControllerNodeConfig {
   double status_rate = 0.0;
   bool realtime = true;         ///< try SCHED_FIFO + mlockall (loop.realtime)
   int priority = 50;            ///< SCHED_FIFO priority 1..99 (loop.priority)
+  /// us: sleep until this long before each deadline, then spin to it (0: sleep to the
+  /// deadline). Trades a core's time for less wake-up jitter (loop.spin_us).
+  double spin_us = 0.0;
+  /// The core the loop's thread is pinned to (-1: none; LCM's thread is never pinned).
+  int cpu = -1;
   std::string lcm_url = names::kVehicleUrl;  ///< lcm.url
   Channels channels;            ///< channels
   Limits limits;                ///< limits
