@@ -116,8 +116,9 @@ set_target_properties(tturt_node PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_options(tturt_node PRIVATE -Wall -Wextra -Wpedantic)
 
 pybind11_add_module(_node cpp/src/node_bindings.cpp)
-target_link_libraries(_node PRIVATE tturt_node)
-set_target_properties(_node PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib")
+target_link_libraries(_node PRIVATE tturt_node lcm)  # lcm: tturt._node.Listener
+# liblcm in <site-packages>/lib (the lcm wheel), libyaml-cpp in <site-packages>/cmeel.prefix/lib.
+set_target_properties(_node PROPERTIES INSTALL_RPATH "$ORIGIN/../lib;$ORIGIN/../cmeel.prefix/lib")
 install(TARGETS _node LIBRARY DESTINATION tturt)
 
 # --- The executables: thin shells (LCM loop, clock, signals) around the nodes ---

@@ -239,3 +239,81 @@ def test_a_forged_set_point_far_away_moves_the_tracked_one_at_the_limited_speed(
     # 9 s at 0.5 m/s after the forged set point: at most 4.5 m, however hard the law pulls.
     assert path[-1] < 4.5 + 0.3 and path[199] < 0.5 + 0.3
     assert max(np.diff(path)) < 0.5 * 0.01 * 3  # never faster than the tracked set point, by much
+
+
+# --- no datagram crashes a tturt tool ------------------------------------------------
+
+def _crash_datagrams(port: int) -> None:
+    """A normal state, then a datagram that ends in the channel name with no NUL: lcm 1.5.3's
+    Python subscriber segfaults on the second one (the C library refuses it)."""
+    import socket
+    import struct
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_TTL, 0)
+        s.sendto(struct.pack(">II", 0x4C433032, 1) + b"TTURT_STATE\0" + b"x" * 40, ("239.255.76.67", port))
+        s.sendto(struct.pack(">II", 0x4C433032, 2) + b"TTURT_STATE", ("239.255.76.67", port))
+
+
+def test_the_crash_datagrams_really_crash_a_plain_python_subscriber():
+    """The attack is real: without tturt's listener a Python subscriber dies (SIGSEGV)."""
+    import time
+
+    from lcm_helpers import unique_url
+
+    url = unique_url()
+    port = int(url.split(":")[2].split("?")[0])
+    code = "\n".join([
+        "import lcm, time",
+        f"lc = lcm.LCM({url!r})",
+        "lc.subscribe('TTURT_STATE', lambda c, d: None)",
+        "print('ready', flush=True)",
+        "end = time.time() + 10",
+        "while time.time() < end: lc.handle_timeout(50)",
+        "print('survived', flush=True)"])
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    assert proc.stdout.readline().strip() == "ready"  # subscribed, however loaded the machine
+    deadline = time.monotonic() + 8.0
+    while proc.poll() is None and time.monotonic() < deadline:
+        _crash_datagrams(port)
+        time.sleep(0.1)
+    proc.stdout.close()
+    assert proc.wait(20) == -11  # killed by the datagram: SIGSEGV
+
+
+def test_tturt_s_listener_and_the_sil_survive_the_crash_datagrams():
+    import time
+
+    from lcm_helpers import unique_url
+    from tturt.daemons import LcmBus
+    from tturt.sil import SilOptions, run_sil
+
+    url = unique_url()
+    port = int(url.split(":")[2].split("?")[0])
+    bus = LcmBus(url)
+    heard = []
+    bus.subscribe("TTURT_STATE", lambda channel, data: heard.append(data))
+    _crash_datagrams(port)
+    bus.publish("TTURT_STATE", b"after")
+    deadline = time.monotonic() + 5.0
+    while b"after" not in heard and time.monotonic() < deadline:
+        bus.handle_timeout(50)
+    assert heard[0].endswith(b"x" * 40) and b"after" in heard  # the first taken, the bad one refused, then on
+
+    import threading
+
+    done = threading.Event()
+
+    def attack():
+        while not done.wait(0.05):
+            _crash_datagrams(port)
+
+    thread = threading.Thread(target=attack, daemon=True)
+    thread.start()
+    try:
+        report = run_sil(SilOptions(duration=5.0, lcm_url=url, realtime=False))
+    finally:
+        done.set()
+        thread.join(5.0)
+    assert report["exit_codes"] == {"tturt-controller": 0, "tturt-sim": 0}
+    assert report["undecodable"] > 10  # the good-looking half of each pair: heard, counted, not fatal

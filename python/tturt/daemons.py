@@ -64,3 +64,46 @@ def controller_main() -> None:
 
 def sim_main() -> None:
     _exec("tturt-sim")
+
+
+class _Subscription:
+    def __init__(self, channel, handler):
+        self.channel, self.handler = channel, handler
+
+    def set_queue_capacity(self, capacity: int) -> None:
+        """The C++ listener keeps up to 100,000 messages per channel already."""
+
+
+class LcmBus:
+    """The calls of lcm.LCM a live Python listener makes (subscribe, handle_timeout,
+    publish, fileno), through tturt._node.Listener, LCM's C++ API: lcm 1.5.3's Python
+    binding segfaults on a datagram whose channel name has no terminating NUL, and any
+    process on the bus can send one."""
+
+    def __init__(self, url: str):
+        from . import _node
+
+        self._listener = _node.Listener(url)
+        self._handlers: dict = {}
+
+    def subscribe(self, channel: str, handler) -> _Subscription:
+        self._listener.subscribe(channel)
+        subscription = _Subscription(channel, handler)
+        self._handlers.setdefault(channel, []).append(subscription)
+        return subscription
+
+    def unsubscribe(self, subscription: _Subscription) -> None:
+        self._handlers.get(subscription.channel, []).remove(subscription)
+
+    def handle_timeout(self, timeout_ms: int) -> int:
+        messages = self._listener.poll(int(timeout_ms))
+        for channel, data in messages:
+            for subscription in list(self._handlers.get(channel, [])):
+                subscription.handler(channel, data)
+        return len(messages)
+
+    def publish(self, channel: str, data: bytes) -> None:
+        self._listener.publish(channel, data)
+
+    def fileno(self) -> int:
+        return self._listener.fileno()

@@ -228,10 +228,11 @@ class _Process:
 
 
 def open_lcm(url: str):
-    import lcm
+    """The SIL's bus: LCM's C++ API under Python (daemons.LcmBus), which no datagram crashes."""
+    from .daemons import LcmBus
 
     try:
-        return lcm.LCM(url)
+        return LcmBus(url)
     except RuntimeError as exc:
         raise SilError(f"cannot open LCM at {url!r} ({exc}). For udpm:// the host needs a multicast "
                        "route, e.g. as root: ip route add 224.0.0.0/4 dev lo") from exc
