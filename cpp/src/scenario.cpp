@@ -8,19 +8,7 @@
 
 namespace tturt {
 
-namespace {
-
-// Runs `check`, prefixing the field named by its std::invalid_argument with `prefix`.
-template <class F>
-void Prefixed(const char* prefix, F&& check) {
-  try {
-    check();
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(std::string(prefix) + e.what());
-  }
-}
-
-}  // namespace
+using detail::Prefixed;
 
 void ModelError::Validate() const {
   detail::RequirePositive("mass", mass);
@@ -38,11 +26,7 @@ void SensorParams::Validate() const {
   detail::RequirePositive("rate", rate);
   detail::RequireNonNegative("delay", delay);
   detail::RequirePositive("command_timeout", command_timeout);
-  try {
-    faults.Validate();
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(std::string("faults.") + e.what());
-  }
+  Prefixed("faults.", [&] { faults.Validate(); });
 }
 
 PlantParams Scenario::Plant() const {

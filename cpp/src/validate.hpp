@@ -35,6 +35,17 @@ inline void RequireNonNegative(const std::string& field, double value) {
   if (!(value >= 0.0)) Fail(field, "must be >= 0, got " + Num(value));
 }
 
+/// Runs `check`, prefixing the field its std::invalid_argument names with `prefix`
+/// ("tilt_duration: ..." -> "plant.servo.tilt_duration: ...").
+template <class Check>
+void Prefixed(const std::string& prefix, Check&& check) {
+  try {
+    check();
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(prefix + e.what());
+  }
+}
+
 template <typename Derived>
 void RequireFinite(const std::string& field, const Derived& v) {
   for (Eigen::Index i = 0; i < v.size(); ++i) RequireFinite(field + "[" + std::to_string(i) + "]", v(i));

@@ -26,11 +26,7 @@ void SimNodeConfig::Validate() const {
   WholeTicks("sensor_rate (its period / step)", 1.0 / sensor_rate, step);
   detail::RequireNonNegative("sensor_delay", sensor_delay);
   detail::RequirePositive("command_timeout", command_timeout);
-  try {
-    faults.Validate();
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(std::string("faults.") + e.what());
-  }
+  detail::Prefixed("faults.", [&] { faults.Validate(); });
 }
 
 SimNodeConfig SimNodeConfig::FromScenario(const Scenario& scenario) {
