@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from .scenarios import DEG, PAPER_TILT_DURATIONS, SCENARIOS
-from .simulation import CONTROLLERS, CONVERGENCE_WINDOW, SWITCHING_FUNCTIONS, SWITCHING_POLICIES
+from .simulation import NAMES, CONTROLLERS, CONVERGENCE_WINDOW, SWITCHING_FUNCTIONS, SWITCHING_POLICIES
 from .runs import RunSpec, check_output_folder, to_json
 from .sweep import (DEFAULT_VARIANTS, SWEEP_TILT_DURATIONS, check_variant, parse_variant, sweep, variant_key,
                     variant_label)
@@ -70,12 +70,6 @@ def simulate_default(name: str):
     from .simulation import simulate
 
     return default(inspect.signature(simulate).parameters[name].default)
-
-
-def _core_names() -> dict:
-    from . import _core
-
-    return _core.NAMES
 
 
 def scenario_argument(text: str) -> str:
@@ -687,7 +681,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "faster than real time, the run tturt simulate makes (default: both on their clocks)")
     p.add_argument("--lcm-url", default=None,
                    help="default: a private URL per run, a random port in {}-{}, so concurrent runs do "
-                        "not interfere (never the vehicle's port)".format(*_core_names()["sil_ports"]))
+                        "not interfere (never the vehicle's port)".format(*NAMES["sil_ports"]))
     p.add_argument("--log", metavar="FILE", help="record every channel with lcm-logger")
     p.add_argument("--json", metavar="FILE", help="write the run's report")
     p.add_argument("--plot", metavar="FILE", help="with --log: plot the logged run")

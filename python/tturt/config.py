@@ -286,7 +286,7 @@ def _table(rows: list[dict]) -> str:
 def reference_markdown() -> str:
     """docs/parameters.md, from the core's descriptions (a test keeps the file equal to it)."""
     from . import _core, _node
-    from .simulation import SEARCH_DIRS, VEHICLES
+    from .simulation import VEHICLES
 
     return "\n".join([
         "# Parameter files",

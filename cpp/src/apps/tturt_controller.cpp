@@ -51,6 +51,14 @@ std::string Usage() {
          "                     (the simulator's clock), no clock of its own; never on a vehicle\n";
 }
 
+// The status message when one is due after the tick just run (both loops).
+void PublishStatusIfDue(tturt::node::ControllerNode& node, lcm::LCM& lc, const std::string& channel,
+                        std::int64_t now_us) {
+  if (!node.StatusDue()) return;
+  const tturt::msgs::controller_status_t status = node.Status(now_us);
+  lc.publish(channel, &status);
+}
+
 struct Handlers {
   tturt::node::ControllerNode* node;
   // Lockstep: each state is a tick at its own utime (the simulator's clock).
@@ -72,10 +80,7 @@ struct Handlers {
     if (lc) {
       const tturt::msgs::thrust_command_t& command = node->Tick(lockstep_now);
       lc->publish(config->channels.thrust, &command);
-      if (node->StatusDue()) {
-        const tturt::msgs::controller_status_t status = node->Status(lockstep_now);
-        lc->publish(config->channels.status, &status);
-      }
+      PublishStatusIfDue(*node, *lc, config->channels.status, lockstep_now);
     }
   }
   void OnSetpoint(const lcm::ReceiveBuffer* buffer, const std::string&) {
@@ -197,10 +202,7 @@ int main(int argc, char** argv) {
     const double compute_us = static_cast<double>(apps::MonotonicNanos() - start) / 1e3;
     lc.publish(config.channels.thrust, &command);
     controller.RecordTiming(timing.period_error_us, compute_us, timing.missed_deadlines);
-    if (controller.StatusDue()) {
-      const msgs::controller_status_t status = controller.Status(timing.now_us);
-      lc.publish(config.channels.status, &status);
-    }
+    PublishStatusIfDue(controller, lc, config.channels.status, timing.now_us);
   }, config.spin_us);
 
   // Stopped by a signal: leave the thrusters off.
