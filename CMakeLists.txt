@@ -105,6 +105,7 @@ endif()
 
 # --- The daemons' logic: the core plus messages, still no clock and no socket --
 add_library(tturt_node STATIC
+  cpp/src/node/signing.cpp
   cpp/src/node/config.cpp
   cpp/src/node/translators.cpp
   cpp/src/node/loop_stats.cpp
@@ -114,6 +115,21 @@ target_link_libraries(tturt_node PUBLIC tturt_core tturt_params tturt_msgs)
 target_include_directories(tturt_node PRIVATE cpp/src)
 set_target_properties(tturt_node PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_options(tturt_node PRIVATE -Wall -Wextra -Wpedantic)
+# Signed messages (node/signing.hpp) use OpenSSL's libcrypto (Debian: libssl-dev) where
+# it is found; without it the daemons build and run unsigned and refuse a key file.
+option(TTURT_SIGNING "sign messages with OpenSSL's libcrypto when it is found" ON)
+if(TTURT_SIGNING)
+  find_package(OpenSSL 3.0 COMPONENTS Crypto)
+endif()
+if(TTURT_SIGNING AND OPENSSL_CRYPTO_LIBRARY)
+  target_link_libraries(tturt_node PRIVATE OpenSSL::Crypto)
+  target_compile_definitions(tturt_node PRIVATE TTURT_HAVE_OPENSSL=1)
+  message(STATUS "tturt: message signing with ${OPENSSL_CRYPTO_LIBRARY} (OpenSSL ${OPENSSL_VERSION})")
+else()
+  target_compile_definitions(tturt_node PRIVATE TTURT_HAVE_OPENSSL=0)
+  message(WARNING "tturt: building WITHOUT message signing: OpenSSL's libcrypto >= 3.0 was not found "
+                  "(or TTURT_SIGNING is OFF). Debian: apt install libssl-dev, then rebuild.")
+endif()
 
 pybind11_add_module(_node cpp/src/node_bindings.cpp)
 target_link_libraries(_node PRIVATE tturt_node lcm)  # lcm: tturt._node.Listener

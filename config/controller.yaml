@@ -135,3 +135,12 @@ limits:
   setpoint_speed: 0.5
   # rad/s: the same for each angle
   setpoint_turn_rate: 0.5235987755982988
+
+# signed messages (HMAC-SHA256, after MAVLink 2): off without a key file
+signing:
+  # the shared secret key (64 hex digits, mode 600; `openssl rand -hex 32`), relative to this file; empty: messages are neither signed nor checked
+  key_file: ""
+  # 0 to 255: this sender's link; signatures are checked per (channel, link id)
+  link_id: 0
+  # s: a signed message whose timestamp is further than this from this host's wall clock is refused (the hosts' clocks must agree well within it)
+  max_age: 0.5

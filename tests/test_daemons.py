@@ -269,6 +269,22 @@ def test_a_stop_signal_sends_zero_thrust_last_and_exits_0(controller, sig):
     assert vehicle.status[-1][1].mode == Status.MODE_STOPPED
 
 
+@pytest.mark.lcm
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_a_lockstep_sim_waiting_for_its_command_stops_on_a_signal(sig):
+    """No controller answers: the sim waits for the first tick's command. A stop signal
+    ends it at once (it used to stay blocked, the signal pending, until its 10 s gave up)."""
+    url = unique_url()
+    bus = Bus(url)
+    bus.listen("TTURT_STATE", msgs.vehicle_state_t)
+    sim = start("tturt-sim", "--lcm-url", url, "--lockstep")
+    assert bus.wait_for(lambda: bus.received["TTURT_STATE"], timeout=20)
+    sent = time.monotonic()
+    code, output = stop(sim, sig=sig, timeout=5)
+    assert code == 0 and time.monotonic() - sent < 5, output
+    assert "no thrust command" not in output
+
+
 def test_sim_publishes_states_and_follows_thrust_and_tilt():
     url = unique_url()
     bus = Bus(url)

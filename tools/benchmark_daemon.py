@@ -49,8 +49,17 @@ def loop_timing(rate: float, seconds: float, url: str, policy: str, tilt_duratio
                                    "compute_p50_us", "compute_p99_us", "compute_max_us", "controller_ticks")}
 
 
-def latency(seconds: float, url: str, rate: float, lead_us: float, policy: str) -> dict:
+def latency(seconds: float, url: str, rate: float, lead_us: float, policy: str, key_file: str | None = None) -> dict:
+    from tturt import _node
+
     lc = lcm.LCM(url)
+    # With a key: this script signs its states and set point as the vehicle's navigation
+    # would, and the controller checks them and signs its commands.
+    link = _node.SignedLink(key_file or "", link_id=9)
+
+    def publish(channel, data):
+        lc.publish(channel, link.seal(channel, data, time.time_ns() // 1000))
+
     received: dict[int, float] = {}
     ticks: list[int] = []
 
@@ -67,7 +76,8 @@ def latency(seconds: float, url: str, rate: float, lead_us: float, policy: str) 
     except (PermissionError, OSError):
         print("  (benchmark not permitted SCHED_FIFO: its own jitter is in the figures)")
     controller = subprocess.Popen([str(executable("tturt-controller")), "--lcm-url", url, "--rate", str(rate),
-                                   "--tilt-duration", "0", "--switching-policy", policy, "--quiet"],
+                                   "--tilt-duration", "0", "--switching-policy", policy, "--quiet",
+                                   *(["--key-file", key_file] if key_file else [])],
                                   stdout=subprocess.DEVNULL,
                                   stderr=subprocess.DEVNULL, start_new_session=True)
     sent: dict[int, float] = {}
@@ -83,7 +93,7 @@ def latency(seconds: float, url: str, rate: float, lead_us: float, policy: str) 
                 lc.handle_timeout(0)
         if not ticks:
             raise RuntimeError("no thrust command from tturt-controller")
-        lc.publish("TTURT_SETPOINT", sp.encode())
+        publish("TTURT_SETPOINT", sp.encode())
         end = time.monotonic() + seconds
         while time.monotonic() < end:
             # Next tick after the newest one heard, on the shared monotonic clock.
@@ -96,7 +106,7 @@ def latency(seconds: float, url: str, rate: float, lead_us: float, policy: str) 
                     lc.handle_timeout(0)
             state.utime = int(time.monotonic() * 1e6)
             sent[state.utime] = time.monotonic()
-            lc.publish("TTURT_STATE", state.encode())
+            publish("TTURT_STATE", state.encode())
             # Hear the answer (and the ticks) for about one period before the next state.
             hear_until = time.monotonic() + 0.6 * period_us / 1e6
             while (wait := hear_until - time.monotonic()) > 0:
@@ -111,7 +121,7 @@ def latency(seconds: float, url: str, rate: float, lead_us: float, policy: str) 
             pass
     values = np.array([(received[u] - t) * 1e6 for u, t in sent.items() if u in received])
     lost = len(sent) - len(values)
-    return {"switching_policy": policy, "states": len(sent), "answered": len(values), "unanswered": lost,
+    return {"switching_policy": policy, "signed": bool(key_file), "states": len(sent), "answered": len(values), "unanswered": lost,
             "lead_us": lead_us,
             "latency_p50_us": float(np.percentile(values, 50)), "latency_p99_us": float(np.percentile(values, 99)),
             "latency_max_us": float(values.max())}
@@ -132,6 +142,8 @@ def main(argv=None) -> int:
                         help="switching policy of the latency run (default: %(default)s)")
     parser.add_argument("--lead", type=float, default=200.0, help="us before the tick a state is sent")
     parser.add_argument("--lcm-url", default="udpm://239.255.76.67:7671?ttl=0")
+    parser.add_argument("--key-file", metavar="FILE",
+                        help="sign the latency run's messages with this key (tturt-controller --key-file)")
     parser.add_argument("--json", metavar="FILE")
     args = parser.parse_args(argv)
 
@@ -164,7 +176,7 @@ def main(argv=None) -> int:
         print(f"state-to-thrust latency at 1 kHz ({args.latency_policy}) for {args.latency_seconds:g} s, states "
               f"{args.lead:g} us before each tick ...", flush=True)
         results["latency"] = lat = latency(args.latency_seconds, args.lcm_url, 1000.0, args.lead,
-                                           args.latency_policy)
+                                           args.latency_policy, args.key_file)
         print(f"  p50 {lat['latency_p50_us']:.0f} us, p99 {lat['latency_p99_us']:.0f} us, "
               f"max {lat['latency_max_us']:.0f} us ({lat['answered']} of {lat['states']} states answered)")
         checks.append((f"state-to-thrust latency p99 < {TARGETS['latency_p99_us']:g} us", lat["latency_p99_us"],

@@ -12,6 +12,7 @@
 #include "bind_util.hpp"
 #include "tturt/node/config.hpp"
 #include "tturt/node/controller_node.hpp"
+#include "tturt/node/signing.hpp"
 #include "tturt/node/sim_node.hpp"
 #include "tturt/node/translators.hpp"
 #include "tturt/policy.hpp"
@@ -227,6 +228,15 @@ PYBIND11_MODULE(_node, m) {
         const std::string s = data;
         n.OnSetpointPacket(s.data(), s.size(), now_us);
       }, py::arg("data"), py::arg("now_us"))
+      .def("authenticate", [](ControllerNode& n, const std::string& channel, const py::bytes& data,
+                              std::int64_t wall_us) -> std::optional<py::bytes> {
+        const std::string s = data;
+        std::size_t size = 0;
+        if (!n.Authenticate(channel, s.data(), s.size(), wall_us, &size)) return std::nullopt;
+        return py::bytes(s.data(), size);
+      }, py::arg("channel"), py::arg("data"), py::arg("wall_us"),
+           "With signing configured: the message without its signature, or None when refused (counted). "
+           "Without: the packet unchanged.")
       .def("tick", [](ControllerNode& n, std::int64_t now_us) { return ToBytes(n.Tick(now_us)); }, py::arg("now_us"),
            "One control tick; returns the encoded thrust_command_t.")
       .def("record_timing", &ControllerNode::RecordTiming, py::arg("period_error_us"), py::arg("compute_us"),
@@ -236,6 +246,44 @@ PYBIND11_MODULE(_node, m) {
            py::arg("now_us"), "Encoded controller_status_t.")
       .def("stop_command", [](ControllerNode& n, std::int64_t now_us) { return ToBytes(n.StopCommand(now_us)); },
            py::arg("now_us"));
+
+  // --- signed messages -----------------------------------------------------
+  m.attr("SIGNING_AVAILABLE") = SigningAvailable();
+  m.attr("SIGNATURE_BYTES") = kSignatureBytes;
+  py::class_<SignedLink>(m, "SignedLink",
+                         "One end of the signed links (HMAC-SHA256 trailer, after MAVLink 2): seals what it sends, "
+                         "opens what it receives; the daemons' own implementation.")
+      .def(py::init([](const std::string& key_file, int link_id, double max_age) {
+             return SignedLink(SigningConfig{key_file, link_id, max_age});
+           }),
+           py::arg("key_file"), py::arg("link_id") = 0, py::arg("max_age") = 0.5,
+           "key_file: 64 hex digits, mode 600 (empty: off). ValueError for a bad key file.")
+      .def_property_readonly("enabled", &SignedLink::enabled)
+      .def("seal", [](SignedLink& l, const std::string& channel, const py::bytes& payload, std::int64_t wall_us) {
+        const std::string s = payload;
+        const std::vector<std::uint8_t>& out = l.Seal(channel, s.data(), s.size(), wall_us);
+        return py::bytes(reinterpret_cast<const char*>(out.data()), out.size());
+      }, py::arg("channel"), py::arg("payload"), py::arg("wall_us"),
+           "The encoded message as sent on `channel` at wall-clock time wall_us (us): signed when enabled.")
+      .def("open", [](SignedLink& l, const std::string& channel, const py::bytes& data, std::int64_t wall_us) {
+        const std::string s = data;
+        std::size_t size = 0;
+        const SignatureVerdict v = l.Open(channel, s.data(), s.size(), wall_us, &size);
+        return py::make_tuple(ToString(v), v == SignatureVerdict::kAccepted ? py::object(py::bytes(s.data(), size))
+                                                                           : py::object(py::none()));
+      }, py::arg("channel"), py::arg("data"), py::arg("wall_us"),
+           "(verdict, message): 'accepted' and the message without its signature, or 'unsigned', "
+           "'bad_signature', 'replayed', 'old' and None.")
+      .def_property_readonly("counts", [](const SignedLink& l) {
+        const SignatureCounts& c = l.counts();
+        py::dict d;
+        d["accepted"] = c.accepted;
+        d["unsigned"] = c.unsigned_messages;
+        d["bad_signature"] = c.bad_signature;
+        d["replayed"] = c.replayed;
+        d["old"] = c.old;
+        return d;
+      }, "messages opened, by verdict");
 
   // --- sim node ------------------------------------------------------------
   m.def("make_sim_config", [](const PlantParams& plant, const Vector6& eta0, double step, double sensor_rate,

@@ -35,6 +35,14 @@ inline std::int64_t MonotonicNanos() {
 
 inline std::int64_t MonotonicMicros() { return MonotonicNanos() / 1000; }
 
+/// The wall clock, us: the time base of message signatures (hosts agree on it, not on
+/// their monotonic clocks).
+inline std::int64_t RealtimeMicros() {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1000000LL + ts.tv_nsec / 1000;
+}
+
 /// Set by SIGINT / SIGTERM.
 inline volatile std::sig_atomic_t g_stop = 0;
 /// The signal mask to wait with: SIGINT and SIGTERM are blocked everywhere else, so

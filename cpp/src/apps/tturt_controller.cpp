@@ -7,6 +7,7 @@
 #include <optional>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "args.hpp"
 #include "realtime_loop.hpp"
@@ -31,7 +32,8 @@ std::string PolicyNames() {
 std::string Usage() {
   return std::string("usage: tturt-controller [--config FILE] [--vehicle FILE] [--lcm-url URL] [--rate HZ]\n"
          "                        [--controller pd|pdsmc] [--tilt-duration S] [--switching-policy NAME]\n"
-         "                        [--no-realtime] [--print-config] [--quiet] [--stop-with-parent]\n"
+         "                        [--key-file FILE] [--no-realtime] [--print-config] [--quiet]\n"
+         "                        [--stop-with-parent] [--lockstep]\n"
          "  --config FILE      YAML configuration (template: config/controller.yaml; every key in\n"
          "                     docs/parameters.md); built-in defaults otherwise\n"
          "  --vehicle FILE     the controller's vehicle model: a YAML file or a shipped name (tturt,\n"
@@ -43,6 +45,8 @@ std::string Usage() {
          "  --switching-policy NAME\n"
          "                     overrides controller.policy.name (the file's policy options must then be\n"
          "                     options of NAME): " + PolicyNames() + "\n"
+         "  --key-file FILE    overrides signing.key_file: sign what it sends, accept only messages signed\n"
+         "                     with this key (64 hex digits, mode 600; e.g. openssl rand -hex 32)\n"
          "  --no-realtime      do not ask for SCHED_FIFO and locked memory\n"
          "  --print-config     print the effective configuration as YAML and exit\n"
          "  --quiet            report problems only (no start, stop and success notices)\n"
@@ -52,11 +56,17 @@ std::string Usage() {
 }
 
 // The status message when one is due after the tick just run (both loops).
+// Every message goes out through the node's link: signed when signing is configured.
+template <typename Msg>
+void Publish(tturt::node::ControllerNode& node, lcm::LCM& lc, const std::string& channel, const Msg& msg) {
+  const std::vector<std::uint8_t>& bytes = node.Seal(channel, msg, tturt::apps::RealtimeMicros());
+  lc.publish(channel, bytes.data(), static_cast<unsigned int>(bytes.size()));
+}
+
 void PublishStatusIfDue(tturt::node::ControllerNode& node, lcm::LCM& lc, const std::string& channel,
                         std::int64_t now_us) {
   if (!node.StatusDue()) return;
-  const tturt::msgs::controller_status_t status = node.Status(now_us);
-  lc.publish(channel, &status);
+  Publish(node, lc, channel, node.Status(now_us));
 }
 
 struct Handlers {
@@ -67,31 +77,37 @@ struct Handlers {
   std::int64_t lockstep_now = -1;  // before the first state (utime 0)
 
   std::int64_t Now() const { return lc ? std::max<std::int64_t>(lockstep_now, 0) : tturt::apps::MonotonicMicros(); }
-  void OnState(const lcm::ReceiveBuffer* buffer, const std::string&) {
+  // The message without its signature, or false when the signature is refused (counted).
+  bool Admit(const lcm::ReceiveBuffer* buffer, const std::string& channel, std::size_t* size) const {
+    return node->Authenticate(channel, buffer->data, buffer->data_size, tturt::apps::RealtimeMicros(), size);
+  }
+  void OnState(const lcm::ReceiveBuffer* buffer, const std::string& channel) {
+    std::size_t size = 0;
+    if (!Admit(buffer, channel, &size)) return;
     if (lc) {
       tturt::msgs::vehicle_state_t msg;
-      if (!tturt::node::Decode(buffer->data, buffer->data_size, msg) || msg.utime <= lockstep_now) {
-        node->OnStatePacket(buffer->data, buffer->data_size, lockstep_now);  // counted, no tick
+      if (!tturt::node::Decode(buffer->data, size, msg) || msg.utime <= lockstep_now) {
+        node->OnStatePacket(buffer->data, size, lockstep_now);  // counted, no tick
         return;
       }
       lockstep_now = msg.utime;
     }
-    node->OnStatePacket(buffer->data, buffer->data_size, Now());
+    node->OnStatePacket(buffer->data, size, Now());
     if (lc) {
-      const tturt::msgs::thrust_command_t& command = node->Tick(lockstep_now);
-      lc->publish(config->channels.thrust, &command);
+      Publish(*node, *lc, config->channels.thrust, node->Tick(lockstep_now));
       PublishStatusIfDue(*node, *lc, config->channels.status, lockstep_now);
     }
   }
-  void OnSetpoint(const lcm::ReceiveBuffer* buffer, const std::string&) {
-    node->OnSetpointPacket(buffer->data, buffer->data_size, Now());
-    if (lc) {  // lockstep: say at once that it is latched, so that the run can start
-      const tturt::msgs::controller_status_t status = node->Status(Now());
-      lc->publish(config->channels.status, &status);
-    }
+  void OnSetpoint(const lcm::ReceiveBuffer* buffer, const std::string& channel) {
+    std::size_t size = 0;
+    if (!Admit(buffer, channel, &size)) return;
+    node->OnSetpointPacket(buffer->data, size, Now());
+    if (lc) Publish(*node, *lc, config->channels.status, node->Status(Now()));  // lockstep: latched, the run can start
   }
-  void OnThrust(const lcm::ReceiveBuffer* buffer, const std::string&) {  // a second controller?
-    node->OnThrustPacket(buffer->data, buffer->data_size, Now());
+  void OnThrust(const lcm::ReceiveBuffer* buffer, const std::string& channel) {  // a second controller?
+    std::size_t size = 0;
+    if (!Admit(buffer, channel, &size)) return;  // a forged command cannot stop this controller
+    node->OnThrustPacket(buffer->data, size, Now());
   }
 };
 
@@ -129,6 +145,7 @@ tturt::node::ControllerNodeConfig ReadConfig(const tturt::apps::Args& args) {
     if (!known) throw std::invalid_argument("--controller: expected pd or pdsmc, got '" + law + "'");
   }
   if (args.has("no-realtime")) config.realtime = false;
+  if (args.has("key-file")) config.signing.key_file = args.str("key-file");
   config.Validate();
   return config;
 }
@@ -143,7 +160,7 @@ int main(int argc, char** argv) {
     const apps::Args args(argc, argv,
                           {{"config", 1}, {"vehicle", 1}, {"lcm-url", 1}, {"rate", 1}, {"controller", 1}, {"tilt-duration", 1},
                            {"switching-policy", 1}, {"no-realtime", 0}, {"print-config", 0}, {"quiet", 0},
-                           {"stop-with-parent", 0}, {"lockstep", 0}, {"help", 0}});
+                           {"stop-with-parent", 0}, {"lockstep", 0}, {"key-file", 1}, {"help", 0}});
     if (args.has("help")) {
       std::fputs(Usage().c_str(), stdout);
       return 0;
@@ -175,7 +192,14 @@ int main(int argc, char** argv) {
   std::random_device entropy;
   const std::int64_t source_id =
       static_cast<std::int64_t>((static_cast<std::uint64_t>(entropy()) << 32 | entropy()) >> 1) + 1;
-  node::ControllerNode controller(config, source_id);
+  std::optional<node::ControllerNode> node;
+  try {
+    node.emplace(config, source_id);  // reads the key file, if one is configured
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "%s: config error: %s\n", kName, e.what());
+    return 2;
+  }
+  node::ControllerNode& controller = *node;
   Handlers handlers{&controller};
   if (lockstep) {
     handlers.lc = &lc;
@@ -200,17 +224,16 @@ int main(int argc, char** argv) {
     const std::int64_t start = apps::MonotonicNanos();
     const msgs::thrust_command_t& command = controller.Tick(timing.now_us);
     const double compute_us = static_cast<double>(apps::MonotonicNanos() - start) / 1e3;
-    lc.publish(config.channels.thrust, &command);
+    Publish(controller, lc, config.channels.thrust, command);
     controller.RecordTiming(timing.period_error_us, compute_us, timing.missed_deadlines);
     PublishStatusIfDue(controller, lc, config.channels.status, timing.now_us);
   }, config.spin_us);
 
   // Stopped by a signal: leave the thrusters off.
   const std::int64_t now = handlers.Now();
-  const msgs::thrust_command_t stop = controller.StopCommand(now);
-  lc.publish(config.channels.thrust, &stop);
+  Publish(controller, lc, config.channels.thrust, controller.StopCommand(now));
   const msgs::controller_status_t status = controller.Status(now);
-  lc.publish(config.channels.status, &status);
+  Publish(controller, lc, config.channels.status, status);
   if (!quiet) std::fprintf(stderr, "%s: stopped after %lld ticks, zero thrust sent\n", kName,
                            static_cast<long long>(status.ticks));
   return 0;

@@ -12,6 +12,7 @@
 #include "args.hpp"
 #include "realtime_loop.hpp"
 #include "tturt/node/config.hpp"
+#include "tturt/node/signing.hpp"
 #include "tturt/node/sim_node.hpp"
 #include "tturt/names.hpp"
 #include "tturt/scenario.hpp"
@@ -58,16 +59,28 @@ constexpr const char* kUsage =
     "                            thrust command of that tick (tturt-controller --lockstep), then step on\n"
     "  --realtime                ask for SCHED_FIFO and locked memory\n"
     "  --stop-with-parent        stop when the starting process dies\n"
+    "  --key-file FILE           sign the states and accept only thrust commands signed with this key\n"
+    "                            (64 hex digits, mode 600; e.g. openssl rand -hex 32)\n"
+    "  --link-id N               this sender's signing link id, 0..255 (default 0)\n"
     "  --quiet\n"
     "Angles on every command line are in degrees. Exit codes: 0 stopped, 1 failed, 2 bad input.\n";
 
 struct Handlers {
   tturt::node::SimNode* sim;
+  tturt::node::SignedLink* link;  // signs the states, checks the commands (or neither, off)
   std::int64_t last_command_utime = -1;  // lockstep: the tick the last command answered
-  void OnThrust(const lcm::ReceiveBuffer* buffer, const std::string&) {
+  void OnThrust(const lcm::ReceiveBuffer* buffer, const std::string& channel) {
+    std::size_t size = 0;
+    if (link->Open(channel, buffer->data, buffer->data_size, tturt::apps::RealtimeMicros(), &size) !=
+        tturt::node::SignatureVerdict::kAccepted)
+      return;  // counted by the link: a forged command never reaches the thrusters
     tturt::msgs::thrust_command_t msg;
-    if (tturt::node::Decode(buffer->data, buffer->data_size, msg)) last_command_utime = msg.utime;
-    sim->OnThrustPacket(buffer->data, buffer->data_size);
+    if (tturt::node::Decode(buffer->data, size, msg)) last_command_utime = msg.utime;
+    sim->OnThrustPacket(buffer->data, size);
+  }
+  void Publish(lcm::LCM& lc, const std::string& channel, const tturt::msgs::vehicle_state_t& msg) {
+    const std::vector<std::uint8_t>& bytes = link->Seal(channel, msg, tturt::apps::RealtimeMicros());
+    lc.publish(channel, bytes.data(), static_cast<unsigned int>(bytes.size()));
   }
 };
 
@@ -80,14 +93,18 @@ void RunLockstep(lcm::LCM& lc, tturt::node::SimNode& sim, Handlers& handlers, co
   while (!apps::g_stop && !(duration >= 0.0 && sim.time() >= duration - 1e-9)) {
     const std::int64_t now_us = std::llround(sim.time() * 1e6);
     const std::vector<msgs::vehicle_state_t> states = sim.Sample(now_us);
-    for (const msgs::vehicle_state_t& msg : states) lc.publish(state_channel, &msg);
+    for (const msgs::vehicle_state_t& msg : states) handlers.Publish(lc, state_channel, msg);
     if (!states.empty()) {
       const std::int64_t wanted = states.back().utime, give_up = apps::MonotonicNanos() + kCommandTimeoutNs;
       while (handlers.last_command_utime < wanted && !apps::g_stop) {
         if (apps::MonotonicNanos() > give_up)
           throw std::runtime_error("no thrust command for the state at t = " + std::to_string(sim.time()) +
                                    " s within 10 s (is tturt-controller running with --lockstep?)");
-        lc.handleTimeout(100);
+        // ppoll with the wait mask: SIGINT/SIGTERM are blocked everywhere else, so a wait
+        // through lc.handleTimeout would never see a stop signal.
+        timespec ts{0, 100000000L};
+        pollfd p{lc.getFileno(), POLLIN, 0};
+        if (ppoll(&p, 1, &ts, &apps::g_wait_mask) > 0 && (p.revents & POLLIN)) lc.handleTimeout(0);
       }
     }
     sim.Advance();
@@ -102,6 +119,8 @@ int main(int argc, char** argv) {
   std::string url = names::kSimulatorUrl, state_channel = names::kStateChannel,
               thrust_channel = names::kThrustChannel;
   double duration = -1.0;
+  node::SigningConfig signing;
+  node::SignedLink link;
   bool quiet = false, realtime = false, stop_with_parent = false, lockstep = false;
   try {
     const apps::Args args(argc, argv,
@@ -111,7 +130,7 @@ int main(int argc, char** argv) {
                            {"cg-offset", 3}, {"current", 3}, {"body-wrench", 6}, {"failed-thrusters", -1},
                            {"restrict-xy-in-vertical", 0},
                            {"command-timeout", 1}, {"loss", 1}, {"burst", 2}, {"duplicate", 1}, {"reorder", 1},
-                           {"fault-seed", 1}, {"lockstep", 0}, {"duration", 1}, {"realtime", 0}, {"quiet", 0}, {"stop-with-parent", 0}, {"help", 0}});
+                           {"fault-seed", 1}, {"lockstep", 0}, {"duration", 1}, {"realtime", 0}, {"quiet", 0}, {"stop-with-parent", 0}, {"key-file", 1}, {"link-id", 1}, {"help", 0}});
     if (args.has("help")) {
       std::fputs(kUsage, stdout);
       return 0;
@@ -211,13 +230,22 @@ int main(int argc, char** argv) {
     realtime = args.has("realtime");
     stop_with_parent = args.has("stop-with-parent");
     lockstep = args.has("lockstep");
+    if (args.has("key-file")) signing.key_file = args.str("key-file");
+    if (args.has("link-id")) {
+      const double id = args.number("link-id");
+      if (!(id >= 0.0 && id <= 255.0 && id == std::floor(id)))
+        throw std::invalid_argument("--link-id: must be an integer 0 to 255, got " + args.str("link-id"));
+      signing.link_id = static_cast<int>(id);
+    }
     config.Validate();
+    link = node::SignedLink(signing);  // reads and checks the key file now: a bad one is bad input
   } catch (const std::exception& e) {
     // The core names its fields; say the option that set it instead.
     static const std::map<std::string, std::string> kOptions = {
         {"time_constant", "--thrust-lag"},     {"max_thrust", "--max-thrust"},   {"sensor_rate", "--sensor-rate"},
         {"sensor_delay", "--sensor-delay"},    {"tilt_duration", "--tilt-duration"}, {"step", "--step"},
-        {"command_timeout", "--command-timeout"}, {"eta0", "--eta0"}};
+        {"command_timeout", "--command-timeout"}, {"eta0", "--eta0"}, {"signing.key_file", "--key-file"},
+        {"signing.link_id", "--link-id"}};
     std::string message = e.what();
     const std::size_t colon = message.find(':');
     if (colon != std::string::npos) {
@@ -233,13 +261,14 @@ int main(int argc, char** argv) {
   lcm::LCM lc(url);  // before SCHED_FIFO: LCM's receive thread stays at normal priority
   if (!apps::OpenLcm(lc, kName, url)) return 2;
   node::SimNode sim(config);
-  Handlers handlers{&sim};
+  Handlers handlers{&sim, &link};
   lc.subscribe(thrust_channel, &Handlers::OnThrust, &handlers)->setQueueCapacity(8);
   apps::SetUpRealtimeScheduling(kName, realtime, 40, quiet);
   apps::LockMemory(kName, realtime, quiet);
   if (!quiet)
-    std::fprintf(stderr, "%s: plant at %g Hz, states at %g Hz on %s (%s), thrust from %s\n", kName,
-                 1.0 / config.step, config.sensor_rate, url.c_str(), state_channel.c_str(), thrust_channel.c_str());
+    std::fprintf(stderr, "%s: plant at %g Hz, states at %g Hz on %s (%s), thrust from %s%s\n", kName,
+                 1.0 / config.step, config.sensor_rate, url.c_str(), state_channel.c_str(), thrust_channel.c_str(),
+                 link.enabled() ? ", signed" : "");
 
   int status = 0;
   try {
@@ -250,7 +279,7 @@ int main(int argc, char** argv) {
       const std::int64_t step_us = static_cast<std::int64_t>(config.step * 1e6 + 0.5);
       for (std::int64_t k = 0; k <= timing.missed_deadlines; ++k) {
         const std::int64_t stamp = timing.now_us - (timing.missed_deadlines - k) * step_us;
-        for (const msgs::vehicle_state_t& msg : sim.Sample(stamp)) lc.publish(state_channel, &msg);
+        for (const msgs::vehicle_state_t& msg : sim.Sample(stamp)) handlers.Publish(lc, state_channel, msg);
         sim.Advance();
       }
       if (duration >= 0.0 && sim.time() >= duration - 1e-9) apps::g_stop = 1;
@@ -259,8 +288,14 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%s: stopped: %s at t = %.3f s\n", kName, e.what(), sim.time());
     status = 1;
   }
-  if (!quiet)
+  if (!quiet) {
     std::fprintf(stderr, "%s: stopped at t = %.3f s after %lld thrust commands (%lld rejected)\n", kName, sim.time(),
                  static_cast<long long>(sim.commands_received()), static_cast<long long>(sim.rejected_packets()));
+    const node::SignatureCounts& c = link.counts();
+    if (link.enabled())
+      std::fprintf(stderr, "%s: refused by signature: %lld unsigned, %lld bad, %lld replayed, %lld old\n", kName,
+                   static_cast<long long>(c.unsigned_messages), static_cast<long long>(c.bad_signature),
+                   static_cast<long long>(c.replayed), static_cast<long long>(c.old));
+  }
   return status;
 }

@@ -95,6 +95,7 @@ void ControllerNodeConfig::Serialize(Archive* a) {
   });
   a->Visit({"channels", "", "LCM channel names (non-empty, no whitespace)"}, &channels);
   a->Visit({"limits", "", "what the controller accepts"}, &limits);
+  a->Visit({"signing", "", "signed messages (HMAC-SHA256, after MAVLink 2): off without a key file"}, &signing);
 }
 
 ControllerParams DefaultNodeControllerParams() {
@@ -134,6 +135,7 @@ void ControllerNodeConfig::Validate() {
       if (std::any_of(value.begin(), value.end(), [](unsigned char c) { return std::isspace(c); }))
         Fail(name, "must not contain whitespace, got \"" + value + "\"");
     }
+    signing.Validate();
     detail::RequirePositive("limits.state_timeout", limits.state_timeout);
     detail::RequireNonNegative("limits.max_state_lead", limits.max_state_lead);
     detail::RequireNonNegative("limits.jump_position", limits.jump_position);
@@ -220,6 +222,9 @@ ControllerNodeConfig ParseControllerConfig(const std::string& text, const std::s
   const ReadReport report =
       yaml_io::Read(text, source, [&](Archive* a) { config.Serialize(a); }, options, base_dir);
   config.spread_ticks_from_rate = !report.Has("controller.policy.spread_ticks");
+  // A key file named in a file is found beside it, like a vehicle file.
+  if (config.signing.enabled() && std::filesystem::path(config.signing.key_file).is_relative())
+    config.signing.key_file = (std::filesystem::path(base_dir) / config.signing.key_file).lexically_normal().string();
   // An override keeps the file's option values. An option the file changes from its default
   // that the new policy does not have is an error (a setting that would be lost); options
   // left at their defaults (the template writes them all) are not.

@@ -23,7 +23,8 @@ ControllerNode::ControllerNode(ControllerNodeConfig config, std::int64_t source_
     : config_(Validated(std::move(config))),
       controller_(config_.controller, config_.model),
       status_every_(std::max<std::int64_t>(1, std::llround(config_.rate / config_.EffectiveStatusRate()))),
-      source_id_(source_id) {
+      source_id_(source_id),
+      link_(config_.signing) {
   command_.configuration = msgs::thrust_command_t::CONFIGURATION_HORIZONTAL;
 }
 
@@ -152,6 +153,13 @@ void ControllerNode::OnSetpointPacket(const void* data, std::size_t size, std::i
   ++setpoints_received_;
 }
 
+bool ControllerNode::Authenticate(std::string_view channel, const void* data, std::size_t size, std::int64_t wall_us,
+                                  std::size_t* payload_size) {
+  if (link_.Open(channel, data, size, wall_us, payload_size) == SignatureVerdict::kAccepted) return true;
+  unauthenticated_since_status_ = true;
+  return false;
+}
+
 std::int32_t ControllerNode::Faults(std::int64_t now_us) const {
   std::int32_t faults = 0;
   if (state_received_us_ < 0) faults |= StatusMsg::FAULT_NO_STATE;
@@ -165,6 +173,7 @@ std::int32_t ControllerNode::Faults(std::int64_t now_us) const {
   if (bad_input_since_status_) faults |= StatusMsg::FAULT_BAD_INPUT;
   if (stats_.missed_since_status) faults |= StatusMsg::FAULT_DEADLINE_MISS;
   if (tilt_mismatch_since_status_) faults |= StatusMsg::FAULT_TILT_MISMATCH;
+  if (unauthenticated_since_status_) faults |= StatusMsg::FAULT_UNAUTHENTICATED;
   if (foreign_heard_us_ >= 0 &&
       static_cast<double>(now_us - foreign_heard_us_) <= config_.limits.second_controller_hold * 1e6)
     faults |= StatusMsg::FAULT_SECOND_CONTROLLER;
@@ -263,7 +272,13 @@ msgs::controller_status_t ControllerNode::Status(std::int64_t now_us) {
   s.reordered_states = reordered_states_;
   s.state_delay = state_delay_;
   s.foreign_commands = foreign_commands_;
+  const SignatureCounts& signatures = link_.counts();
+  s.unsigned_messages = signatures.unsigned_messages;
+  s.bad_signatures = signatures.bad_signature;
+  s.replayed_messages = signatures.replayed;
+  s.old_messages = signatures.old;
   bad_input_since_status_ = false;
+  unauthenticated_since_status_ = false;
   tilt_mismatch_since_status_ = false;
   stats_.missed_since_status = false;
   return s;

@@ -10,6 +10,7 @@
 
 #include "tturt/controller.hpp"
 #include "tturt/names.hpp"
+#include "tturt/node/signing.hpp"
 #include "tturt/yaml_io.hpp"
 #include "tturt/types.hpp"
 #include "tturt/vehicle.hpp"
@@ -117,13 +118,14 @@ struct ControllerNodeConfig {
   std::string lcm_url = names::kVehicleUrl;  ///< lcm.url
   Channels channels;            ///< channels
   Limits limits;                ///< limits
+  SigningConfig signing;        ///< signing: signed messages (off without a key file)
 
   /// Checks every field and the controller's params (Q condition included); sets
   /// controller.control_period = 1 / rate (so calling it again after changing the rate
   /// is right). Throws ConfigError naming the field.
   void Validate();
 
-  /// The one description of the file: vehicle, controller, loop, lcm, channels, limits.
+  /// The one description of the file: vehicle, controller, loop, lcm, channels, limits, signing.
   void Serialize(Archive* a);
 
   /// The status rate in force: status_rate, or min(10 Hz, rate) when it is 0.

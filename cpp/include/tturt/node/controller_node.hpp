@@ -9,6 +9,7 @@
 #include "tturt/controller.hpp"
 #include "tturt/node/config.hpp"
 #include "tturt/node/loop_stats.hpp"
+#include "tturt/node/signing.hpp"
 #include "tturt/node/translators.hpp"
 
 namespace tturt::node {
@@ -32,6 +33,20 @@ class ControllerNode {
   void OnThrustPacket(const void* data, std::size_t size, std::int64_t now_us);
   /// A packet from the set point channel; set points outside the workspace are rejected.
   void OnSetpointPacket(const void* data, std::size_t size, std::int64_t now_us);
+
+  /// With signing configured (signing.key_file): checks the signature of a packet heard
+  /// on `channel` at wall-clock time wall_us (signing.hpp). True, with *payload_size the
+  /// size of the message without its signature, when it is authentic; false otherwise
+  /// (counted by kind, FAULT_UNAUTHENTICATED): the shell then drops the packet. Without
+  /// signing: true, the whole packet.
+  bool Authenticate(std::string_view channel, const void* data, std::size_t size, std::int64_t wall_us,
+                    std::size_t* payload_size);
+  /// A message as this controller sends it on `channel`: encoded, and signed when signing
+  /// is configured. The buffer is reused by the next call.
+  template <typename Msg>
+  const std::vector<std::uint8_t>& Seal(std::string_view channel, const Msg& msg, std::int64_t wall_us) {
+    return link_.Seal(channel, msg, wall_us);
+  }
 
   /// One control tick at monotonic time now_us: zero thrust unless a set point and a
   /// state younger than limits.state_timeout are at hand (the set point tracked moves
@@ -89,6 +104,8 @@ class ControllerNode {
   std::int64_t foreign_heard_us_ = -1;  // the last command of another controller
   double state_delay_ = -1.0;  // s, the state in force's age on arrival (shared clock)
   bool bad_input_since_status_ = false;
+  SignedLink link_;
+  bool unauthenticated_since_status_ = false;
   LoopStats stats_;
 };
 
