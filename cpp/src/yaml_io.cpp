@@ -139,7 +139,7 @@ class Reader final : public Archive {
 
   void Root(const YAML::Node& node, const std::string& source, const std::string& dir, const Visitor& visit) {
     if (node.IsNull()) {  // an empty file: every default
-      frames_.push_back({YAML::Node(YAML::NodeType::Map), "", source, dir, {}});
+      frames_.push_back({YAML::Node(YAML::NodeType::Map), "", source, dir, {}, {}});
     } else {
       if (!node.IsMap())
         throw ParamError(source + ":" + std::to_string(node.Mark().line + 1) +
@@ -336,7 +336,7 @@ class Reader final : public Archive {
   }
 
   void Push(const YAML::Node& node, const std::string& path, const std::string& source, const std::string& dir) {
-    frames_.push_back({node, path, source, dir, {}});
+    frames_.push_back({node, path, source, dir, {}, {}});
     CheckDuplicates(node, path);
   }
 

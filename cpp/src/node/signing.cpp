@@ -136,6 +136,8 @@ SignedLink::SignedLink(const SigningConfig& config) {
                                OSSL_PARAM_construct_end()};
   if (!mac_->ctx || EVP_MAC_init(mac_->ctx, key.data(), key.size(), params) != 1)
     throw std::runtime_error("signing: libcrypto could not set up HMAC-SHA256");
+#else
+  (void)key;  // unreachable: Validate refuses a key file in a build without libcrypto
 #endif
   encoded_.reserve(4096);
   sealed_.reserve(4096 + kSignatureBytes);
