@@ -8,9 +8,7 @@ import signal
 import subprocess
 import time
 
-import lcm
-
-from tturt.daemons import executable
+from tturt.daemons import LcmBus, executable
 
 _ports = itertools.count(20000 + (os.getpid() % 2000) * 8)
 
@@ -21,10 +19,11 @@ def unique_url() -> str:
 
 
 class Bus:
-    """An LCM instance recording (receive time, decoded message) per listened channel."""
+    """An LCM instance recording (receive time, decoded message) per listened channel.
+    Through tturt.daemons.LcmBus (LCM's C++ API): no datagram can crash a test."""
 
     def __init__(self, url: str):
-        self.lc = lcm.LCM(url)
+        self.lc = LcmBus(url)
         self.received: dict[str, list] = {}
         self._decoders = {}
         self._subs = []

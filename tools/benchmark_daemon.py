@@ -29,10 +29,9 @@ import time
 
 import numpy as np
 
-import lcm
 
 from tturt import msgs
-from tturt.daemons import executable
+from tturt.daemons import LcmBus, executable
 from tturt.sil import SilOptions, run_sil
 
 # The targets, at 1 kHz (compute: of the plain controller, the paper's rule).
@@ -52,7 +51,7 @@ def loop_timing(rate: float, seconds: float, url: str, policy: str, tilt_duratio
 def latency(seconds: float, url: str, rate: float, lead_us: float, policy: str, key_file: str | None = None) -> dict:
     from tturt import _node
 
-    lc = lcm.LCM(url)
+    lc = LcmBus(url)  # LCM's C++ API: no datagram crashes it
     # With a key: this script signs its states and set point as the vehicle's navigation
     # would, and the controller checks them and signs its commands.
     link = _node.SignedLink(key_file or "", link_id=9)

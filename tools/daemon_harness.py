@@ -8,10 +8,9 @@ import subprocess
 import time
 from pathlib import Path
 
-import lcm
 
 from tturt import msgs
-from tturt.daemons import executable
+from tturt.daemons import LcmBus, executable
 from tturt.scenarios import SCENARIOS
 from tturt.sil import private_sil_url
 
@@ -41,7 +40,7 @@ def daemons(rate: float = 100.0, realtime: bool = True, config: str | None = Non
     if config is not None:
         args += ["--config", config]
     controller = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    lc = lcm.LCM(url)
+    lc = LcmBus(url)  # LCM's C++ API: no datagram crashes it
     setpoint = msgs.setpoint_t()
     setpoint.eta_d = list(scenario.eta_d)
 
