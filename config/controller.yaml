@@ -121,7 +121,7 @@ limits:
   max_setpoint_tilt: 1.0471975511965976
   # m: largest |x|, |y|, |z| of an accepted state
   max_state_distance: 1000
-  # rad: largest |pitch| of an accepted state, at most 85 deg (the Euler singularity); any roll and yaw (here 85 deg)
+  # rad: largest |pitch| the switching controller takes, 10 to 85 deg (the Euler singularity is at 90); beyond, up to 90 deg, pitch alone is controlled back to 5 deg inside it; any roll and yaw (here 85 deg)
   max_state_tilt: 1.4835298641951802
   # m/s: largest |u|, |v|, |w| of an accepted state
   max_state_speed: 10

@@ -125,7 +125,7 @@ def test_stale_state_zeroes_thrust_from_the_next_tick_and_recovers():
     (dict(eta=[0, 0, 0, 0, 0, math.inf]), "rejected_states"),
     (dict(nu=[0, 0, 0, 0, 0, -math.inf]), "rejected_states"),
     (dict(eta=[5000.0, 0, 0, 0, 0, 0]), "rejected_states"),          # beyond max_state_distance
-    (dict(eta=[0, 0, 0, 0, 1.5, 0]), "rejected_states"),             # pitch at the Euler singularity
+    (dict(eta=[0, 0, 0, 0, 1.6, 0]), "rejected_states"),             # beyond 90 deg: not a ZYX pitch
     (dict(nu=[50.0, 0, 0, 0, 0, 0]), "rejected_states"),             # beyond max_state_speed
     (dict(alpha=math.nan), "rejected_states"),
     (dict(alpha=7.0), "rejected_states"),                           # not a tilt angle
@@ -313,10 +313,80 @@ def test_fuzzed_states_that_fit_the_box_are_not_obeyed():
     assert not s.faults & Status.FAULT_STATE_STALE
 
 
-def test_any_roll_and_yaw_are_accepted_pitch_up_to_85_degrees():
+def test_any_roll_and_yaw_are_accepted_and_pitch_up_to_90_degrees():
     node = shared_node()
-    for k, pose in enumerate(([0, 0, 0, math.pi, 0, 0], [0, 0, 0, -2.0, 0, 3.0], [0, 0, 0, 0, math.radians(84), 0])):
+    poses = ([0, 0, 0, math.pi, 0, 0], [0, 0, 0, -2.0, 0, 3.0], [0, 0, 0, 0, math.radians(84), 0],
+             [0, 0, 0, 0, math.radians(89), 0], [0, 0, 0, 2.5, -math.pi / 2, -1.0])
+    for k, pose in enumerate(poses):
         node.on_state_packet(state_packet(pose, utime=(1000 + 200 * k) * MS), (1000 + 200 * k) * MS)
-    assert status(node, 1401 * MS).states_received == 3
-    node.on_state_packet(state_packet([0, 0, 0, 0, math.radians(86), 0], utime=1600 * MS), 1600 * MS)
-    assert status(node, 1601 * MS).rejected_states == 1
+    assert status(node, 2001 * MS).states_received == 5
+    node.on_state_packet(state_packet([0, 0, 0, 0, math.radians(91), 0], utime=2200 * MS), 2200 * MS)
+    assert status(node, 2201 * MS).rejected_states == 1  # not a ZYX pitch at all
+
+
+def body_wrench(command):
+    """B(alpha_command) f: what the thrusters exert, from the independent NumPy model."""
+    import reference_model as ref
+
+    return ref.thrust_matrix(command.alpha_command) @ np.array(command.thrust)
+
+
+def test_near_pitch_90_only_pitch_is_controlled_back_towards_level_after_a_tilt_to_vertical():
+    node = make_node(legacy=False)  # T_tilt 0.6 s
+    node.on_setpoint_packet(setpoint_packet(), 0)
+    pose = np.array([0.0, 0.0, 1.0, 0.3, math.radians(88), -0.4])  # roll and yaw: whatever the filter says
+    nu = np.array([0, 0, 0, 0, 0.05, 0])
+    commands = []
+    for k in range(100):  # 1 s at 100 Hz; T_tilt 0.6 s
+        now = (1000 + 10 * k) * MS
+        alpha = 0.0 if k < 61 else math.pi / 2  # the servo arrives when the tilt ends
+        node.on_state_packet(state_packet(pose, nu=nu, utime=now, alpha=alpha), now)
+        commands.append(tick(node, now))
+    s = status(node, 2000 * MS)
+    assert s.faults & Status.FAULT_PITCH_RECOVERY and s.rejected_states == 0 and s.active
+    assert s.configuration == msgs.thrust_command_t.CONFIGURATION_VERTICAL
+    assert all(c.tilting and not any(c.thrust) for c in commands[:60])  # thrust off while tilting
+    for c in commands[61:]:
+        wrench = body_wrench(c)
+        assert wrench[4] < -10.0  # nose down: towards level
+        assert np.allclose(np.delete(wrench, 4), 0.0, atol=1e-9)  # nothing but the pitch moment
+        assert max(abs(f) for f in c.thrust) <= 60.0
+
+
+def test_from_pitch_89_the_closed_loop_recovers_and_then_holds_the_set_point():
+    """The node against the independent NumPy model (pure pitch motion is regular at any
+    pitch: phi = r = 0), from 89 deg nose up at rest, thrusters horizontal."""
+    import reference_model as ref
+
+    node = make_node(legacy=False)
+    eta = np.array([0.0, 0.0, 1.0, 0.0, math.radians(89), 0.0])
+    nu, alpha, command = np.zeros(6), 0.0, None
+    node.on_setpoint_packet(setpoint_packet(np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])), 0)
+    dt, rate = 0.001, math.pi / 2 / 0.6  # the servo: T_tilt for 90 deg
+    recovered_at, pitch = None, []
+    for step in range(30_000):  # 30 s
+        t_us = 1_000_000 + step * 1000
+        if step % 10 == 0:
+            node.on_state_packet(_node.encode_vehicle_state(t_us, eta, nu, alpha), t_us)
+            command = msgs.thrust_command_t.decode(node.tick(t_us))
+            if recovered_at is None and not status(node, t_us).faults & Status.FAULT_PITCH_RECOVERY:
+                recovered_at = step * dt
+        alpha += float(np.clip(command.alpha_command - alpha, -rate * dt, rate * dt))
+        tau = ref.thrust_matrix(alpha) @ np.array(command.thrust)
+
+        def f(x):
+            return np.concatenate([ref.jacobian(x[:6]) @ x[6:], ref.nu_dot(x[:6], x[6:], tau)])
+
+        x = np.concatenate([eta, nu])  # RK4
+        k1 = f(x)
+        k2 = f(x + dt / 2 * k1)
+        k3 = f(x + dt / 2 * k2)
+        k4 = f(x + dt * k3)
+        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        eta, nu = x[:6], x[6:]
+        pitch.append(math.degrees(eta[4]))
+    s = status(node, 31_000_000)
+    assert recovered_at is not None and recovered_at < 10.0, recovered_at  # under 80 deg within 10 s
+    assert s.rejected_states == 0 and s.active
+    assert max(abs(p) for p in pitch[-5000:]) < 2.0  # then the switching controller holds level
+    assert abs(eta[2] - 1.0) < 0.1

@@ -231,6 +231,41 @@ ControllerOutput SwitchingController::StepSwitching(SwitchingState& state, Predi
   return out;
 }
 
+ControllerOutput SwitchingController::StepPitchRecovery(ControllerState& state, std::int64_t tick, const Vector6& eta,
+                                                        const Vector6& nu, double alpha) const {
+  state.prediction.running = false;  // rolled forward from a state the upset has made moot
+  if (state.tilting && tick >= state.tilt_end_tick) {
+    state.tilting = false;
+    state.arrival_tick = tick;
+  }
+  bool switched = false;
+  if (!state.tilting && state.configuration != Configuration::kVertical) {  // pitch is a vertical DOF
+    switched = true;
+    state.configuration = Configuration::kVertical;
+    ++state.switches;
+    state.tilting = tilt_ticks_ > 0;
+    state.tilt_end_tick = tick + tilt_ticks_;
+    if (!state.tilting) state.arrival_tick = tick;
+  }
+  ControllerOutput out;
+  out.error = Error(eta, Vector6::Zero());
+  out.error.head<3>().setZero();  // only the attitude matters here
+  out.dimless = Dimensionless(out.error);
+  out.configuration = state.configuration;
+  out.tilting = state.tilting;
+  out.alpha_command = ConfigurationAngle(state.configuration);
+  if (state.tilting) return out;
+  const double theta = eta(kPitch), phi = eta(kRoll);
+  const double theta_dot = nu(4) * std::cos(phi) - nu(5) * std::sin(phi);  // well defined at any pitch
+  Vector6 tau_body = Vector6::Zero();
+  tau_body(4) = -(params_.gains.kp(kPitch) * theta + params_.gains.kd(kPitch) * theta_dot);
+  const Vector4 f = allocator_.PseudoInverse(out.alpha_command) * tau_body;
+  out.tau_eta(kPitch) = tau_body(4);
+  out.tilt_mismatch = !switched && !(std::abs(alpha - out.alpha_command) <= params_.max_tilt_error);
+  out.thrust = out.tilt_mismatch ? Vector4::Zero() : SaturateThrust(f, params_.max_thrust);
+  return out;
+}
+
 ControllerOutput SwitchingController::Step(ControllerState& state, std::int64_t tick, const Vector6& eta,
                                            const Vector6& nu, const Vector6& eta_d, double alpha) const {
   return StepSwitching(state, &state.prediction, tick, eta, nu, eta_d, alpha);

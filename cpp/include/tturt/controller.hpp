@@ -109,6 +109,14 @@ class SwitchingController {
   ControllerOutput Step(ControllerState& state, std::int64_t tick, const Vector6& eta, const Vector6& nu,
                         const Vector6& eta_d, double alpha) const;
 
+  /// Near pitch +-90 deg, where ZYX Euler angles (and so the law's J(eta)) are singular:
+  /// control of pitch alone, towards level. The thrusters tilt to (or finish their tilt
+  /// and return to) the vertical configuration, thrust off meanwhile; then a body-frame
+  /// pitch moment M = -(kp_theta theta + kd_theta theta_dot), the law's pitch gains, goes
+  /// through B(pi/2)^+ (no J: roll and yaw are ill-defined there) and the output stage.
+  /// A predictive evaluation under way is dropped. Step takes over from the same state.
+  ControllerOutput StepPitchRecovery(ControllerState& state, std::int64_t tick, const Vector6& eta, const Vector6& nu,
+                                     double alpha) const;
   /// Ticks a tilt keeps the thrust off: ceil(T_tilt / control_period), tolerance 1e-9.
   std::int64_t tilt_ticks() const { return tilt_ticks_; }
   const ControllerParams& params() const { return params_; }

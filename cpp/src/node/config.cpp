@@ -60,7 +60,8 @@ void Limits::Serialize(Archive* a) {
            &max_setpoint_tilt);
   a->Visit({"max_state_distance", "m", "largest |x|, |y|, |z| of an accepted state"}, &max_state_distance);
   a->Visit({"max_state_tilt", "rad",
-            "largest |pitch| of an accepted state, at most 85 deg (the Euler singularity); any roll and yaw"},
+            "largest |pitch| the switching controller takes, 10 to 85 deg (the Euler singularity is at 90); "
+            "beyond, up to 90 deg, pitch alone is controlled back to 5 deg inside it; any roll and yaw"},
            &max_state_tilt);
   a->Visit({"max_state_speed", "m/s", "largest |u|, |v|, |w| of an accepted state"}, &max_state_speed);
   a->Visit({"max_state_rate", "rad/s", "largest |p|, |q|, |r| of an accepted state"}, &max_state_rate);
@@ -159,9 +160,9 @@ void ControllerNodeConfig::Validate() {
       Fail("limits.max_setpoint_tilt", "must be in (0, 85 deg] = (0, " + Num(kMaxPitch) + "] rad, got " +
                                            Num(limits.max_setpoint_tilt));
     detail::RequirePositive("limits.max_state_distance", limits.max_state_distance);
-    if (!(limits.max_state_tilt > 0.0 && limits.max_state_tilt <= kMaxPitch))  // Euler singularity
-      Fail("limits.max_state_tilt", "must be in (0, 85 deg] = (0, " + Num(kMaxPitch) + "] rad, got " +
-                                        Num(limits.max_state_tilt));
+    if (!(limits.max_state_tilt >= 10.0 * kDegree && limits.max_state_tilt <= kMaxPitch))  // Euler singularity
+      Fail("limits.max_state_tilt", "must be in [10, 85 deg] = [" + Num(10.0 * kDegree) + ", " + Num(kMaxPitch) +
+                                        "] rad, got " + Num(limits.max_state_tilt));
     detail::RequirePositive("limits.max_state_speed", limits.max_state_speed);
     detail::RequirePositive("limits.max_state_rate", limits.max_state_rate);
     if (!(controller.max_thrust > 0.0 && std::isfinite(controller.max_thrust)))

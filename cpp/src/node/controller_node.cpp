@@ -48,7 +48,8 @@ ControllerNode::Verdict ControllerNode::JudgeState(const VehicleState& s, std::i
   if (s.alpha < -kAlphaMargin || s.alpha > kPi / 2 + kAlphaMargin) return Verdict::kReject;
   if (std::abs(s.eta(kRoll)) > 1e6 || std::abs(s.eta(kYaw)) > 1e6) return Verdict::kReject;  // any angle, sane numbers
   if (s.eta.head<3>().cwiseAbs().maxCoeff() > l.max_state_distance) return Verdict::kReject;
-  if (std::abs(s.eta(kPitch)) > l.max_state_tilt) return Verdict::kReject;  // ZYX Euler singularity at 90 deg
+  // ZYX pitch is within +-90 deg; beyond max_state_tilt, the pitch recovery takes it.
+  if (std::abs(s.eta(kPitch)) > kPi / 2 + 1e-9) return Verdict::kReject;
   if (s.nu.head<3>().cwiseAbs().maxCoeff() > l.max_state_speed) return Verdict::kReject;
   if (s.nu.tail<3>().cwiseAbs().maxCoeff() > l.max_state_rate) return Verdict::kReject;
   if (state_received_us_ < 0) return Verdict::kAccept;
@@ -66,7 +67,11 @@ ControllerNode::Verdict ControllerNode::JudgeState(const VehicleState& s, std::i
     const double rate = std::max(s.nu.tail<3>().norm(), state_.nu.tail<3>().norm());
     const double moved = (s.eta.head<3>() - state_.eta.head<3>()).norm();
     double turned = 0.0;
-    for (int i = kRoll; i <= kYaw; ++i) turned = std::max(turned, std::abs(WrapAngle(s.eta(i) - state_.eta(i))));
+    // Near pitch +-90 deg roll and yaw are ill-defined (a navigation filter may flip
+    // them at will): only pitch must move consistently there.
+    const bool singular = std::max(std::abs(s.eta(kPitch)), std::abs(state_.eta(kPitch))) > l.max_state_tilt;
+    for (int i = singular ? kPitch : kRoll; i <= (singular ? kPitch : kYaw); ++i)
+      turned = std::max(turned, std::abs(WrapAngle(s.eta(i) - state_.eta(i))));
     // Euler rates exceed the body rates by up to 1/cos(pitch).
     const double euler = rate / std::max(0.05, std::cos(std::max(std::abs(s.eta(kPitch)), std::abs(state_.eta(kPitch)))));
     if (moved > 2.0 * speed * dt + l.jump_position || turned > 2.0 * euler * dt + l.jump_angle)
@@ -174,6 +179,7 @@ std::int32_t ControllerNode::Faults(std::int64_t now_us) const {
   if (stats_.missed_since_status) faults |= StatusMsg::FAULT_DEADLINE_MISS;
   if (tilt_mismatch_since_status_) faults |= StatusMsg::FAULT_TILT_MISMATCH;
   if (unauthenticated_since_status_) faults |= StatusMsg::FAULT_UNAUTHENTICATED;
+  if (recovering_) faults |= StatusMsg::FAULT_PITCH_RECOVERY;
   if (foreign_heard_us_ >= 0 &&
       static_cast<double>(now_us - foreign_heard_us_) <= config_.limits.second_controller_hold * 1e6)
     faults |= StatusMsg::FAULT_SECOND_CONTROLLER;
@@ -187,11 +193,16 @@ const msgs::thrust_command_t& ControllerNode::Tick(std::int64_t now_us) {
   active_ = !stopped_ && (Faults(now_us) & blocking) == 0;
   ThrustCommand command;
   command.utime = now_us;
+  // Pitch recovery from beyond limits.max_state_tilt until kRecoveryHysteresis inside it.
+  const double pitch = std::abs(state_.eta(kPitch));
+  if (pitch > config_.limits.max_state_tilt) recovering_ = true;
+  else if (pitch < config_.limits.max_state_tilt - kRecoveryHysteresis) recovering_ = false;
   if (active_) {
     // The controller's output stage applies controller.max_thrust and the tilt gate.
-    MoveReference();
+    if (!recovering_) MoveReference();
     const ControllerOutput out =
-        controller_.Step(controller_state_, tick, state_.eta, state_.nu, reference_, state_.alpha);
+        recovering_ ? controller_.StepPitchRecovery(controller_state_, tick, state_.eta, state_.nu, state_.alpha)
+                    : controller_.Step(controller_state_, tick, state_.eta, state_.nu, reference_, state_.alpha);
     tilt_mismatch_since_status_ = tilt_mismatch_since_status_ || out.tilt_mismatch;
     command.thrust = out.thrust;
     command.state_utime = state_.utime;

@@ -51,7 +51,9 @@ struct Limits {
   double max_setpoint_tilt = 60.0 * kDegree;  ///< rad: |roll|, |pitch| of a set point
   /// States outside these bounds are rejected (a navigation fault, not a pose to fight).
   double max_state_distance = 1000.0;         ///< m, |x|, |y|, |z|
-  double max_state_tilt = kMaxPitch;     ///< rad, |pitch| (the ZYX Euler singularity); any roll and yaw
+  /// rad, |pitch| the switching controller takes (10 to 85 deg: the ZYX Euler singularity
+  /// is at 90); beyond, up to 90 deg, the pitch recovery. Any roll and yaw.
+  double max_state_tilt = kMaxPitch;
   double max_state_speed = 10.0;              ///< m/s, |u|, |v|, |w|
   double max_state_rate = 10.0;               ///< rad/s, |p|, |q|, |r|
   /// Control ticks each thrust command is valid for (thrust_command_t.valid_us): the

@@ -48,12 +48,18 @@ class ControllerNode {
     return link_.Seal(channel, msg, wall_us);
   }
 
+  /// Pitch recovery ends this far inside limits.max_state_tilt (no chatter at the edge).
+  static constexpr double kRecoveryHysteresis = 5.0 * kDegree;
+
   /// One control tick at monotonic time now_us: zero thrust unless a set point and a
   /// state younger than limits.state_timeout are at hand (the set point tracked moves
   /// towards the one received at limits.setpoint_speed and setpoint_turn_rate, from the
   /// pose at the first active tick), and zero while the measured
   /// tilt angle is off the configuration's by more than limits.max_tilt_error;
-  /// otherwise the switching controller's thrust, scaled to limits.max_thrust.
+  /// otherwise the switching controller's thrust, scaled to limits.max_thrust. With the
+  /// state's |pitch| beyond limits.max_state_tilt (up to 90 deg), pitch alone is
+  /// controlled back towards level (FAULT_PITCH_RECOVERY) until it is
+  /// kRecoveryHysteresis inside it; the set point then applies again.
   const msgs::thrust_command_t& Tick(std::int64_t now_us);
 
   /// Timing of the tick just run, measured by the shell.
@@ -106,6 +112,7 @@ class ControllerNode {
   bool bad_input_since_status_ = false;
   SignedLink link_;
   bool unauthenticated_since_status_ = false;
+  bool recovering_ = false;  // pitch recovery (SwitchingController::StepPitchRecovery) in force
   LoopStats stats_;
 };
 
