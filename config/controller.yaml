@@ -82,6 +82,8 @@ loop:
   priority: 50
   # us: sleep until this long before each deadline, then spin to it: less wake-up jitter for a core's time (0: sleep to the deadline)
   spin_us: 0
+  # tick as soon as each new state is accepted (latency: the compute time), not at the clock's deadlines; the clock ticks when no state has come for 1.5 periods. The states must come at the loop rate
+  tick_on_state: false
   # pin the loop's thread to this core (-1: no pinning; LCM's thread is never pinned)
   cpu: -1
 

@@ -270,6 +270,46 @@ def test_a_stop_signal_sends_zero_thrust_last_and_exits_0(controller, sig):
 
 
 @pytest.mark.lcm
+@pytest.mark.parametrize("tick_on_state", [False, True])
+def test_ticking_on_each_state_answers_it_at_once_and_the_clock_takes_over_without_states(tmp_path, tick_on_state):
+    """loop.tick_on_state: each state gets its own command within a fraction of the
+    period (at the clock's deadlines, half a period on average); without states the
+    clock still ticks, so staleness zeroes the thrust."""
+    config = tmp_path / "controller.yaml"
+    config.write_text(f"loop:\n  rate: 50\n  tick_on_state: {str(tick_on_state).lower()}\n"
+                      "limits:\n  state_timeout: 1.0\n")
+    url = unique_url()
+    vehicle = Vehicle(url)
+    process = start("tturt-controller", "--config", str(config), "--lcm-url", url, "--quiet", "--no-realtime")
+    try:
+        assert vehicle.bus.wait_for(lambda: len(vehicle.status) > 0, timeout=15.0), "no status from the controller"
+        vehicle.send_setpoint([0.0, 0.0, 0.5, 0.0, 0.0, 0.0])
+        sent, rng = [], np.random.default_rng(0)
+        for _ in range(100):  # about 2 s at 50 Hz, at random phases of the controller's clock
+            vehicle.state.utime = int(time.monotonic() * 1e6)
+            sent.append(vehicle.state.utime)
+            vehicle.bus.publish("TTURT_STATE", vehicle.state)
+            vehicle.bus.pump(rng.uniform(0.015, 0.025))
+        answered = {}
+        for _, c in vehicle.thrust:
+            answered.setdefault(c.state_utime, c.utime)
+        delays = [answered[u] - u for u in sent[10:] if u in answered]
+        assert len(delays) >= 80  # nearly every state has a command computed from it
+        if tick_on_state:
+            assert np.median(delays) < 3000  # us: at once, not at the next deadline (10 ms on average)
+        else:
+            assert np.median(delays) > 3000
+        ticks = len(vehicle.thrust)
+        vehicle.bus.pump(1.5)  # no states: the clock ticks (every 1.5 periods), the state goes stale
+        assert len(vehicle.thrust) - ticks >= 40
+        assert vehicle.status[-1][1].faults & msgs.controller_status_t.FAULT_STATE_STALE
+        assert not nonzero(vehicle.thrust[-1][1])
+    finally:
+        code, output = stop(process)
+    assert code == 0, output
+
+
+@pytest.mark.lcm
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
 def test_a_lockstep_sim_waiting_for_its_command_stops_on_a_signal(sig):
     """No controller answers: the sim waits for the first tick's command. A stop signal

@@ -48,7 +48,8 @@ def loop_timing(rate: float, seconds: float, url: str, policy: str, tilt_duratio
                                    "compute_p50_us", "compute_p99_us", "compute_max_us", "controller_ticks")}
 
 
-def latency(seconds: float, url: str, rate: float, lead_us: float, policy: str, key_file: str | None = None) -> dict:
+def latency(seconds: float, url: str, rate: float, lead_us: float, policy: str, key_file: str | None = None,
+            tick_on_state: bool = False) -> dict:
     from tturt import _node
 
     lc = LcmBus(url)  # LCM's C++ API: no datagram crashes it
@@ -74,7 +75,13 @@ def latency(seconds: float, url: str, rate: float, lead_us: float, policy: str, 
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(40))
     except (PermissionError, OSError):
         print("  (benchmark not permitted SCHED_FIFO: its own jitter is in the figures)")
-    controller = subprocess.Popen([str(executable("tturt-controller")), "--lcm-url", url, "--rate", str(rate),
+    import tempfile
+
+    config = tempfile.NamedTemporaryFile("w", suffix=".yaml", delete=False)
+    config.write(f"loop:\n  tick_on_state: {str(tick_on_state).lower()}\n")
+    config.close()
+    controller = subprocess.Popen([str(executable("tturt-controller")), "--config", config.name,
+                                   "--lcm-url", url, "--rate", str(rate),
                                    "--tilt-duration", "0", "--switching-policy", policy, "--quiet",
                                    *(["--key-file", key_file] if key_file else [])],
                                   stdout=subprocess.DEVNULL,
@@ -94,10 +101,13 @@ def latency(seconds: float, url: str, rate: float, lead_us: float, policy: str, 
             raise RuntimeError("no thrust command from tturt-controller")
         publish("TTURT_SETPOINT", sp.encode())
         end = time.monotonic() + seconds
+        target = time.monotonic()
         while time.monotonic() < end:
-            # Next tick after the newest one heard, on the shared monotonic clock.
-            last_tick = ticks[-1] / 1e6
-            target = last_tick + period_us / 1e6 - lead_us / 1e6
+            if tick_on_state:  # the controller ticks on each state: states at the rate, any phase
+                target += period_us / 1e6
+            else:  # the next tick after the newest one heard, on the shared monotonic clock
+                last_tick = ticks[-1] / 1e6
+                target = last_tick + period_us / 1e6 - lead_us / 1e6
             while target < time.monotonic():
                 target += period_us / 1e6
             while (wait := target - time.monotonic()) > 0:
@@ -114,13 +124,14 @@ def latency(seconds: float, url: str, rate: float, lead_us: float, policy: str, 
     finally:
         controller.send_signal(signal.SIGTERM)
         controller.wait(10)
+        os.unlink(config.name)
         try:
             os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
         except OSError:
             pass
     values = np.array([(received[u] - t) * 1e6 for u, t in sent.items() if u in received])
     lost = len(sent) - len(values)
-    return {"switching_policy": policy, "signed": bool(key_file), "states": len(sent), "answered": len(values), "unanswered": lost,
+    return {"switching_policy": policy, "signed": bool(key_file), "tick_on_state": tick_on_state, "states": len(sent), "answered": len(values), "unanswered": lost,
             "lead_us": lead_us,
             "latency_p50_us": float(np.percentile(values, 50)), "latency_p99_us": float(np.percentile(values, 99)),
             "latency_max_us": float(values.max())}
@@ -141,6 +152,8 @@ def main(argv=None) -> int:
                         help="switching policy of the latency run (default: %(default)s)")
     parser.add_argument("--lead", type=float, default=200.0, help="us before the tick a state is sent")
     parser.add_argument("--lcm-url", default="udpm://239.255.76.67:7671?ttl=0")
+    parser.add_argument("--tick-on-state", action="store_true",
+                        help="the latency run's controller ticks on each state (loop.tick_on_state)")
     parser.add_argument("--key-file", metavar="FILE",
                         help="sign the latency run's messages with this key (tturt-controller --key-file)")
     parser.add_argument("--json", metavar="FILE")
@@ -175,7 +188,7 @@ def main(argv=None) -> int:
         print(f"state-to-thrust latency at 1 kHz ({args.latency_policy}) for {args.latency_seconds:g} s, states "
               f"{args.lead:g} us before each tick ...", flush=True)
         results["latency"] = lat = latency(args.latency_seconds, args.lcm_url, 1000.0, args.lead,
-                                           args.latency_policy, args.key_file)
+                                           args.latency_policy, args.key_file, args.tick_on_state)
         print(f"  p50 {lat['latency_p50_us']:.0f} us, p99 {lat['latency_p99_us']:.0f} us, "
               f"max {lat['latency_max_us']:.0f} us ({lat['answered']} of {lat['states']} states answered)")
         checks.append((f"state-to-thrust latency p99 < {TARGETS['latency_p99_us']:g} us", lat["latency_p99_us"],

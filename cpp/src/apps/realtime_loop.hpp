@@ -160,6 +160,25 @@ inline void RunTriggered(lcm::LCM& lc) {
   }
 }
 
+/// The state-triggered loop (loop.tick_on_state): the handlers tick on each new state
+/// and return the time of that tick through `last_tick_ns`; when no tick has happened
+/// for `quiet_ns`, `clock_tick(now_ns)` runs one from the clock.
+template <typename ClockTick>
+void RunStateTriggered(lcm::LCM& lc, const std::int64_t& last_tick_ns, std::int64_t quiet_ns, ClockTick&& clock_tick) {
+  const int fd = lc.getFileno();
+  while (!g_stop) {
+    const std::int64_t due = last_tick_ns + quiet_ns, now = MonotonicNanos();
+    if (now >= due) {
+      clock_tick(now);
+      continue;
+    }
+    const std::int64_t wait = due - now;
+    timespec ts{static_cast<time_t>(wait / 1000000000LL), static_cast<long>(wait % 1000000000LL)};
+    pollfd p{fd, POLLIN, 0};
+    if (ppoll(&p, 1, &ts, &g_wait_mask) > 0 && (p.revents & POLLIN)) lc.handleTimeout(0);
+  }
+}
+
 /// What the loop measured for the tick it is about to run.
 struct TickTiming {
   std::int64_t now_us;           ///< wake-up time, monotonic

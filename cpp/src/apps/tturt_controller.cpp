@@ -2,6 +2,7 @@
 // Subscribes to the state and set point channels, publishes thrust every tick and
 // status at the status rate; on SIGINT/SIGTERM publishes an all-zero thrust and exits 0.
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <optional>
@@ -71,10 +72,27 @@ void PublishStatusIfDue(tturt::node::ControllerNode& node, lcm::LCM& lc, const s
 
 struct Handlers {
   tturt::node::ControllerNode* node;
+  lcm::LCM* bus = nullptr;
+  const tturt::node::ControllerNodeConfig* config = nullptr;
   // Lockstep: each state is a tick at its own utime (the simulator's clock).
   lcm::LCM* lc = nullptr;
-  const tturt::node::ControllerNodeConfig* config = nullptr;
   std::int64_t lockstep_now = -1;  // before the first state (utime 0)
+  // loop.tick_on_state: a tick per new state (at most one per half period), else the clock's.
+  bool tick_on_state = false;
+  std::int64_t last_tick_ns = 0;
+
+  void TickNow(std::int64_t now_ns, bool from_clock) {
+    const double period_ns = 1e9 / config->rate;
+    const double interval = last_tick_ns > 0 ? static_cast<double>(now_ns - last_tick_ns) : period_ns;
+    last_tick_ns = now_ns;
+    const std::int64_t start = tturt::apps::MonotonicNanos();
+    const tturt::msgs::thrust_command_t& command = node->Tick(now_ns / 1000);
+    const double compute_us = static_cast<double>(tturt::apps::MonotonicNanos() - start) / 1e3;
+    Publish(*node, *bus, config->channels.thrust, command);
+    // The period error is the tick interval's; a clock tick is a state that came late.
+    node->RecordTiming(std::abs(interval - period_ns) / 1e3, compute_us, from_clock ? 1 : 0);
+    PublishStatusIfDue(*node, *bus, config->channels.status, now_ns / 1000);
+  }
 
   std::int64_t Now() const { return lc ? std::max<std::int64_t>(lockstep_now, 0) : tturt::apps::MonotonicMicros(); }
   // The message without its signature, or false when the signature is refused (counted).
@@ -92,7 +110,13 @@ struct Handlers {
       }
       lockstep_now = msg.utime;
     }
+    const std::int64_t accepted = node->states_received();
     node->OnStatePacket(buffer->data, size, Now());
+    if (tick_on_state && node->states_received() > accepted) {
+      const std::int64_t now = tturt::apps::MonotonicNanos();
+      if (static_cast<double>(now - last_tick_ns) >= 0.5e9 / config->rate) TickNow(now, false);
+      return;
+    }
     if (lc) {
       Publish(*node, *lc, config->channels.thrust, node->Tick(lockstep_now));
       PublishStatusIfDue(*node, *lc, config->channels.status, lockstep_now);
@@ -200,11 +224,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   node::ControllerNode& controller = *node;
-  Handlers handlers{&controller};
-  if (lockstep) {
-    handlers.lc = &lc;
-    handlers.config = &config;
-  }
+  Handlers handlers{&controller, &lc, &config};
+  if (lockstep) handlers.lc = &lc;
+  else handlers.tick_on_state = config.tick_on_state;
   lc.subscribe(config.channels.state, &Handlers::OnState, &handlers)->setQueueCapacity(kQueueCapacity);
   lc.subscribe(config.channels.setpoint, &Handlers::OnSetpoint, &handlers)->setQueueCapacity(kQueueCapacity);
   lc.subscribe(config.channels.thrust, &Handlers::OnThrust, &handlers)->setQueueCapacity(kQueueCapacity);
@@ -213,13 +235,16 @@ int main(int argc, char** argv) {
   apps::LockMemory(kName, config.realtime, quiet);
   if (!quiet)
     std::fprintf(stderr,
-                 "%s: %s, %s switching, at %g Hz, tilt %g s, on %s (state %s, set point %s -> thrust %s, status %s)\n",
+                 "%s: %s, %s switching, at %g Hz%s, tilt %g s, on %s (state %s, set point %s -> thrust %s, status %s)\n",
                  kName, config.controller.law == ControlLaw::kPD ? "PD" : "PD-SMC",
                  PolicyInfoOf(config.controller.policy.kind).name, config.rate,
-                 config.controller.tilt_duration, config.lcm_url.c_str(), config.channels.state.c_str(),
+                 config.tick_on_state && !lockstep ? " (ticking on each state)" : "", config.controller.tilt_duration, config.lcm_url.c_str(), config.channels.state.c_str(),
                  config.channels.setpoint.c_str(), config.channels.thrust.c_str(), config.channels.status.c_str());
 
   if (lockstep) apps::RunTriggered(lc);  // ticks come with the states
+  else if (config.tick_on_state)
+    apps::RunStateTriggered(lc, handlers.last_tick_ns, static_cast<std::int64_t>(1.5e9 / config.rate),
+                            [&](std::int64_t now_ns) { handlers.TickNow(now_ns, true); });
   else apps::RunFixedRate(lc, config.rate, [&](const apps::TickTiming& timing) {
     const std::int64_t start = apps::MonotonicNanos();
     const msgs::thrust_command_t& command = controller.Tick(timing.now_us);

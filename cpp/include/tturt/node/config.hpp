@@ -115,6 +115,11 @@ struct ControllerNodeConfig {
   /// us: sleep until this long before each deadline, then spin to it (0: sleep to the
   /// deadline). Trades a core's time for less wake-up jitter (loop.spin_us).
   double spin_us = 0.0;
+  /// Tick as soon as each new state is accepted (state-to-thrust latency: the compute
+  /// time) instead of at the clock's deadlines; the clock ticks anyway once no state has
+  /// come for 1.5 periods, so staleness still zeroes the thrust on time. The navigation
+  /// must publish at loop.rate: ticks are counted as control periods (loop.tick_on_state).
+  bool tick_on_state = false;
   /// The core the loop's thread is pinned to (-1: none; LCM's thread is never pinned).
   int cpu = -1;
   std::string lcm_url = names::kVehicleUrl;  ///< lcm.url

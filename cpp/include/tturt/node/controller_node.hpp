@@ -65,6 +65,9 @@ class ControllerNode {
   /// Timing of the tick just run, measured by the shell.
   void RecordTiming(double period_error_us, double compute_us, std::int64_t missed_deadlines);
 
+  /// States accepted so far (a shell ticking on each new state watches it).
+  std::int64_t states_received() const { return states_received_; }
+
   /// True when the tick just run should be followed by a status message.
   bool StatusDue() const;
   /// The status now; clears the "since the last status" fault flags.
