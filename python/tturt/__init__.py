@@ -28,7 +28,7 @@ from .scenarios import PAPER_TILT_DURATIONS, SCENARIOS, Scenario
 from .simulation import ALLOWABLE_DIMLESS, CONVERGENCE_WINDOW, SimulationResult, simulate
 from .sweep import Case, CaseResult, sweep
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"  # the one version source (pyproject.toml reads it)
 
 __all__ = [
     "ALLOWABLE_DIMLESS",
