@@ -51,11 +51,29 @@ def test_ticks_are_consistent(paper_sweep):
 
 
 def test_converged_is_the_last_ten_seconds_below_one(paper_sweep):
+    """The documented rule (README, docs/model.md): every |e_i| / ref_i below 1 over the
+    last 10 s. The same run cut at different t_end is the same trajectory, so cutting it
+    just before and just after 10 s past its last excursion above 1 moves that excursion
+    out of the window: the flag must flip there, and only a 10 s window (within a few
+    ticks) flips it there."""
+    for key in (("pdsmc", 1.2), ("pd", 0.9)):
+        full = paper_sweep[key]
+        excursions = np.flatnonzero(np.max(full.dimless, axis=1) >= 1.0)
+        assert full.converged and 5.0 < full.t[excursions[-1]] < 40.0, key  # a late last excursion
+        last = full.t[excursions[-1]]
+        cut = {}
+        for offset in (-0.05, 0.05):
+            t_end = round(last + 10.0 + offset, 2)
+            r = tturt.simulate(SIM.eta0, SIM.eta_d, controller=key[0], tilt_duration=key[1], t_end=t_end)
+            np.testing.assert_array_equal(r.eta, full.eta[:len(r.t)])  # the same trajectory, cut
+            cut[offset] = r.converged
+        assert cut == {-0.05: False, 0.05: True}, (key, last)
     for r in paper_sweep.values():
-        window = r.t >= r.t[-1] - tturt.CONVERGENCE_WINDOW + 1e-12
-        assert r.converged == bool(np.max(r.dimless[window]) < 1.0)
-        assert r.mean_error_norm == pytest.approx(np.mean(np.linalg.norm(r.dimless, axis=1)))
-        assert r.final_max_dimless == pytest.approx(np.max(r.dimless[-1]))
+        # The run's own metrics (accumulated in C++ over every tick) against its record.
+        assert r.mean_error_norm == pytest.approx(np.mean(np.linalg.norm(r.dimless, axis=1)), rel=1e-12)
+        assert r.final_max_dimless == pytest.approx(np.max(r.dimless[-1]), rel=1e-12)
+    # Both outcomes occur in the paper's sweep, so the flag is not constant.
+    assert {r.converged for r in paper_sweep.values()} == {True, False}
 
 
 def test_instant_tilts_converge_to_the_set_point():
@@ -91,10 +109,17 @@ def test_pdsmc_beats_pd_up_to_900_ms(paper_sweep):
 
 
 def test_slower_tilts_are_harder(paper_sweep):
+    """The paper's Fig 9 trend, with margins that are not knife-edge: the longest converging
+    tilt (1.2 s) costs clearly more than the shortest (0.3 s; measured +30 % PD, +165 %
+    PD-SMC), and at 1.5 s both laws fall into the roll/pitch limit cycle, not converging and
+    at least twice the error norm of any shorter tilt (measured 2.9 x and 3.4 x). The
+    step-by-step order is pinned by tests/test_golden.py against the README's table."""
     for controller in ("pd", "pdsmc"):
-        norms = [paper_sweep[(controller, d)].mean_error_norm for d in tturt.PAPER_TILT_DURATIONS]
-        assert all(a < b for a, b in zip(norms, norms[1:])), (controller, norms)
+        norms = {d: paper_sweep[(controller, d)].mean_error_norm for d in tturt.PAPER_TILT_DURATIONS}
+        assert norms[1.2] > 1.2 * norms[0.3], (controller, norms)
+        assert all(paper_sweep[(controller, d)].converged for d in tturt.PAPER_TILT_DURATIONS if d < 1.5), controller
         assert not paper_sweep[(controller, 1.5)].converged
+        assert norms[1.5] > 2.0 * max(norms[d] for d in tturt.PAPER_TILT_DURATIONS if d < 1.5), (controller, norms)
 
 
 def test_experiment_scenario_pdsmc_reduces_the_error_norm_at_300_ms():

@@ -82,7 +82,7 @@ def test_lcm_spy_gets_the_java_types_when_a_jdk_built_them():
     jar = message_jar()
     if jar is None:
         assert shutil.which("javac") is None, "a JDK is present but tturt_msgs.jar was not built"
-        return
+        pytest.skip("no JDK on this host (javac not found): tturt_msgs.jar is not built, nothing to check")
     import lcm
     from pathlib import Path
 

@@ -74,7 +74,8 @@ def test_deadband_keeps_the_configuration_while_the_other_half_is_small():
         out = step(c, state, 0, [0, 0, 0.04, 0, 0, 0])  # z error 0.4 references, nothing else
         assert not out.tilting and state.switches == 0, policy
         out = step(c, state, 1, [0, 0, 0.06, 0, 0, 0])  # 0.6 > deadband: the rules may leave
-        assert out.tilting or policy == "dwell", policy  # dwell: still within its minimum stay
+        # Every rule leaves at once, but dwell: it is still within its minimum stay.
+        assert out.tilting == (policy != "dwell"), policy
     # The paper's rule has no deadband.
     c = controller("paper")
     assert step(c, _core.ControllerState(), 0, [0, 0, 0.001, 0, 0, 0]).tilting

@@ -40,6 +40,43 @@ def variant_key(controller: str, policy: str, gains: str = "table1") -> str:
     return "-".join([controller] + ([policy] if policy != "paper" else []) + ([gains] if gains != "table1" else []))
 
 
+def milliseconds(seconds: float) -> str:
+    """A tilting duration in ms as text: '300', '1500', '300.4', '3500.125'. Whole
+    milliseconds without decimals (the names of tturt 0.1), others with the decimals they
+    need down to the microsecond, the resolution at which sweep() tells durations apart:
+    two distinct durations of a sweep never share it."""
+    text = f"{seconds * 1000.0:.3f}".rstrip("0").rstrip(".")
+    return "0" if text in ("", "-0") else text
+
+
+def duration_tag(seconds: float) -> str:
+    """A file-name-safe tag of a tilting duration: '300ms', '300.4ms' (see milliseconds)."""
+    return f"{milliseconds(seconds)}ms"
+
+
+def run_key(case: "Case") -> str:
+    """The key of a case's trajectory in runs.npz: 'pdsmc-predictive-tuned_1500ms'.
+    Distinct cases of one sweep have distinct keys."""
+    return f"{variant_key(*case.variant)}_{duration_tag(case.tilt_duration)}"
+
+
+#: The arrays of a trajectory that runs.npz keeps, as f"{run_key(case)}/{name}".
+TRAJECTORY_ARRAYS = ("t", "eta", "nu", "alpha", "thrust", "configuration", "tilting", "dimless")
+
+
+def trajectory_arrays(results: Sequence["CaseResult"]) -> dict:
+    """Every trajectory of a sweep, for np.savez (runs.npz): f"{run_key(case)}/{name}" ->
+    array. Raises if two cases would share a key (nothing computed is silently lost)."""
+    arrays = {}
+    for r in results:
+        key = run_key(r.case)
+        if f"{key}/t" in arrays:
+            raise ValueError(f"two runs of the sweep share the key {key!r}")
+        for name in TRAJECTORY_ARRAYS:
+            arrays[f"{key}/{name}"] = getattr(r.result, name)
+    return arrays
+
+
 def parse_variant(text: str) -> tuple[str, str, str]:
     """'pdsmc/predictive/tuned' ('pd' alone: the paper's rule; gains default to Table 1)
     -> (controller, policy, gains)."""
