@@ -62,10 +62,17 @@ def test_no_thrust_until_both_a_state_and_a_set_point():
     node.on_setpoint_packet(setpoint_packet(), 15 * MS)
     node.on_state_packet(state_packet(eta=[0.0, 0, 0.25, 0, 0, 0], utime=77), 18 * MS)
     cmd = tick(node, 20 * MS)
-    assert any(f != 0.0 for f in cmd.thrust) or cmd.tilting
-    assert cmd.state_utime == 77
+    # Only z is off (0.25 of 0.3 m): a vertical DOF, so the first active tick starts the
+    # tilt to vertical, thrust off; the command says which state it answers.
+    assert cmd.tilting and cmd.configuration == msgs.thrust_command_t.CONFIGURATION_VERTICAL
+    assert list(cmd.thrust) == [0.0] * 4 and cmd.state_utime == 77
     s = status(node, 20 * MS)
     assert s.mode == Status.MODE_ACTIVE and s.active and s.faults == 0
+    for k in range(1, 62):  # T_tilt 0.6 s at 100 Hz; the servo then reports vertical
+        now = (20 + 10 * k) * MS
+        node.on_state_packet(state_packet(eta=[0.0, 0, 0.25, 0, 0, 0], utime=77 + k, alpha=math.pi / 2), now)
+        cmd = tick(node, now)
+    assert not cmd.tilting and body_wrench(cmd)[2] > 1.0  # down (NED +z), towards the set point
 
 
 def test_thrust_is_the_switching_controllers():

@@ -143,7 +143,9 @@ void AddFiles(py::class_<T, Extra...>& cls, bool complete) {
         return bind::FieldDocRows(yaml_io::Describe([&](Archive* a) { value.Serialize(a); }));
       }, "The reference of every field: [{path, kind, default, unit, doc}].");
   if (!complete) return;
-  cls.def("__eq__", [](const T& a, const T& b) { return DumpYaml(a) == DumpYaml(b); }, py::is_operator())
+  cls.def("__eq__", [](const T& a, const py::object& other) {
+        return py::isinstance<T>(other) && DumpYaml(a) == DumpYaml(other.cast<const T&>());
+      }, py::arg("other"), py::is_operator())
       .def("__copy__", [](const T& v) { return T(v); })
       .def("__deepcopy__", [](const T& v, py::dict) { return T(v); }, py::arg("memo"))
       .def(py::pickle([](const T& v) { return DumpYaml(v); },
@@ -152,6 +154,23 @@ void AddFiles(py::class_<T, Extra...>& cls, bool complete) {
                         yaml_io::Read(text, "<pickle>", [&](Archive* a) { value.Serialize(a); });
                         return value;
                       }));
+}
+
+// Reads a pickled YAML text into `value` (its file's description).
+template <class T>
+void ReadPickled(const std::string& text, T& value) {
+  yaml_io::Read(text, "<pickle>", [&](Archive* a) { value.Serialize(a); });
+}
+
+// ==, copy and pickle through one state function (a tuple of plain values).
+template <class T, class... Extra, class Get, class Set>
+void AddStateMethods(py::class_<T, Extra...>& cls, Get get, Set set) {
+  cls.def("__eq__", [get](const T& a, const py::object& other) {
+        return py::isinstance<T>(other) && get(a).equal(get(other.cast<const T&>()));
+      }, py::arg("other"), py::is_operator())
+      .def("__copy__", [](const T& v) { return T(v); })
+      .def("__deepcopy__", [](const T& v, py::dict) { return T(v); }, py::arg("memo"))
+      .def(py::pickle(get, set));
 }
 
 }  // namespace
@@ -179,12 +198,12 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("dry_mass", &VehicleParams::dry_mass, "kg")
       .def_readwrite("gravity", &VehicleParams::gravity, "m/s^2")
       .def_readwrite("cg_offset", &VehicleParams::cg_offset, "r_g, CG relative to CB, body frame, m")
-      .def("validate", &VehicleParams::Validate);
+      .def("validate", &VehicleParams::Validate, "Raises ValueError naming the first bad field.");
   py::class_<Disturbance>(m, "Disturbance", "Plant disturbance: body wrench and earth-frame current.")
       .def(py::init<>())
       .def_readwrite("body_wrench", &Disturbance::body_wrench, "N, N m, body frame")
       .def_readwrite("current_ned", &Disturbance::current_ned, "m/s, earth frame")
-      .def("validate", &Disturbance::Validate);
+      .def("validate", &Disturbance::Validate, "Raises ValueError naming the first bad field.");
   m.def("rotation", &Rotation, py::arg("eta"), "R_zyx(phi, theta, psi), body -> earth.");
   m.def("angular_transform", &AngularTransform, py::arg("eta"), "T(phi, theta): body rates -> Euler rates.");
   m.def("jacobian", &Jacobian, py::arg("eta"), "J(eta) = blockdiag(R, T).");
@@ -203,22 +222,23 @@ PYBIND11_MODULE(_core, m) {
       .def(py::init<>())
       .def_readwrite("tilt_duration", &TiltServoParams::tilt_duration, "T_tilt for 90 deg, s")
       .def_readwrite("accel_fraction", &TiltServoParams::accel_fraction, "accel (= decel) share of T_tilt")
-      .def("validate", &TiltServoParams::Validate);
-  py::class_<TiltServoState>(m, "TiltServoState")
+      .def("validate", &TiltServoParams::Validate, "Raises ValueError naming the first bad field.");
+  py::class_<TiltServoState>(m, "TiltServoState", "Where a tilt move started and where it goes.")
       .def(py::init<>())
-      .def_readwrite("alpha_start", &TiltServoState::alpha_start)
-      .def_readwrite("alpha_end", &TiltServoState::alpha_end)
-      .def_readwrite("t_start", &TiltServoState::t_start);
+      .def_readwrite("alpha_start", &TiltServoState::alpha_start, "rad, the angle the move starts from")
+      .def_readwrite("alpha_end", &TiltServoState::alpha_end, "rad, the angle commanded")
+      .def_readwrite("t_start", &TiltServoState::t_start, "s, when the move started");
   py::class_<TiltServo>(m, "TiltServo", "The servo's motion as a pure function of time.")
       .def(py::init<const TiltServoParams&>(), py::arg("params"))
-      .def("command", &TiltServo::Command, py::arg("state"), py::arg("alpha_target"), py::arg("t"))
-      .def("angle", &TiltServo::Angle, py::arg("state"), py::arg("t"))
-      .def("rate", &TiltServo::Rate, py::arg("state"), py::arg("t"))
+      .def("command", &TiltServo::Command, py::arg("state"), py::arg("alpha_target"), py::arg("t"),
+           "A new move from the angle at t to alpha_target; returns the new state.")
+      .def("angle", &TiltServo::Angle, py::arg("state"), py::arg("t"), "rad at t")
+      .def("rate", &TiltServo::Rate, py::arg("state"), py::arg("t"), "rad/s at t")
       .def("progress", &TiltServo::Progress, py::arg("state"), py::arg("t"), "0 to 1 over the move")
-      .def("moving", &TiltServo::Moving, py::arg("state"), py::arg("t"))
-      .def("move_duration", &TiltServo::MoveDuration, py::arg("delta"))
-      .def("peak_rate", &TiltServo::PeakRate)
-      .def_property_readonly("params", &TiltServo::params);
+      .def("moving", &TiltServo::Moving, py::arg("state"), py::arg("t"), "True until the move ends")
+      .def("move_duration", &TiltServo::MoveDuration, py::arg("delta"), "s for a move of delta rad")
+      .def("peak_rate", &TiltServo::PeakRate, "rad/s at the middle of a 90 deg move")
+      .def_property_readonly("params", &TiltServo::params, "its TiltServoParams");
 
   // --- thrusters ------------------------------------------------------------
   py::class_<ThrusterParams>(m, "ThrusterParams", "Thruster limits, lag and failures.")
@@ -226,21 +246,21 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("max_thrust", &ThrusterParams::max_thrust, "f_max per thruster, N (inf: none)")
       .def_readwrite("time_constant", &ThrusterParams::time_constant, "first-order lag, s (0: none)")
       .def_readwrite("failed", &ThrusterParams::failed, "4 bools: failed thrusters give no thrust")
-      .def("validate", &ThrusterParams::Validate);
+      .def("validate", &ThrusterParams::Validate, "Raises ValueError naming the first bad field.");
   m.def("saturate_thrust", &SaturateThrust, py::arg("f"), py::arg("max_thrust"),
         "Scales f so max|f_i| <= max_thrust, keeping its direction.");
-  m.def("apply_failures", &ApplyFailures, py::arg("params"), py::arg("thrust"));
+  m.def("apply_failures", &ApplyFailures, py::arg("params"), py::arg("thrust"), "thrust with the failed thrusters' forces zero.");
 
   // --- controller -----------------------------------------------------------
   py::class_<Gains>(m, "Gains", "Per-DOF gains in eta order [x, y, z, roll, pitch, yaw].")
       .def(py::init(&Gains::Table1), "Table 1 of the paper.")
       .def(py::init<const Gains&>(), py::arg("other"), "A copy.")
       .def_static("table1", &Gains::Table1)
-      .def_readwrite("kp", &Gains::kp)
-      .def_readwrite("kd", &Gains::kd)
-      .def_readwrite("p", &Gains::p)
-      .def_readwrite("lambda_", &Gains::lambda)
-      .def_readwrite("a", &Gains::a);
+      .def_readwrite("kp", &Gains::kp, "K_p per DOF, eta order")
+      .def_readwrite("kd", &Gains::kd, "K_d per DOF, eta order")
+      .def_readwrite("p", &Gains::p, "P, the sliding term's gain per DOF")
+      .def_readwrite("lambda_", &Gains::lambda, "Lambda, the sliding surface's slope per DOF")
+      .def_readwrite("a", &Gains::a, "a, the switching function's width per DOF");
   py::enum_<SwitchingPolicy>(m, "SwitchingPolicy", "When to leave a configuration (policy.hpp).")
       .value("PAPER", SwitchingPolicy::kPaper)
       .value("HYSTERESIS", SwitchingPolicy::kHysteresis)
@@ -250,15 +270,15 @@ PYBIND11_MODULE(_core, m) {
   py::class_<PolicyParams>(m, "PolicyParams", "A switching policy and its options (set them with set_option).")
       .def(py::init<>())
       .def(py::init<const PolicyParams&>(), py::arg("other"), "A copy.")
-      .def_readwrite("kind", &PolicyParams::kind)
+      .def_readwrite("kind", &PolicyParams::kind, "the SwitchingPolicy (its options: option(), set_option())")
       .def("set_option", &SetPolicyOption, py::arg("key"), py::arg("value"),
            "Sets an option of the chosen policy; ValueError if it is not one of its options or out of range.")
       .def("option", [](const PolicyParams& p, const std::string& key) {
         for (const PolicyOption& o : PolicyInfoOf(p.kind).options)
           if (key == o.name) return p.*o.field;
         throw std::invalid_argument("policy_options." + key + ": not an option of this policy");
-      }, py::arg("key"))
-      .def("validate", &PolicyParams::Validate);
+      }, py::arg("key"), "The value of an option of the chosen policy; ValueError if it has none of that name.")
+      .def("validate", &PolicyParams::Validate, "Raises ValueError naming the first bad field.");
   m.def("switching_policies", [] {
     // The registry as plain data: name, doc and each option's name, unit, doc and default.
     py::list out;
@@ -274,21 +294,25 @@ PYBIND11_MODULE(_core, m) {
     }
     return out;
   }, "The registry of switching policies: [{name, kind, doc, options: [{name, unit, doc, default, whole}]}].");
-  m.def("policy_by_name", &PolicyByName, py::arg("name"));
+  m.def("policy_by_name", &PolicyByName, py::arg("name"), "The SwitchingPolicy of a registry name; ValueError listing the names.");
   m.def("paper_rule", &PaperRule, py::arg("dimless"), "Horizontal if max(d_x, d_y, d_psi) >= max(d_z, d_phi, d_theta).");
-  py::class_<Allocator>(m, "Allocator", "B_w(alpha)^+ J^T of the working thrusters.")
+  py::class_<Allocator>(m, "Allocator",
+                       "B_w(alpha)^+ J^T of the working thrusters. weak_singular_value: between the configurations, "
+                       "singular values below this fraction of the largest are dropped.")
       .def(py::init<double, double, const ThrusterSet&>(), py::arg("width") = 0.326, py::arg("length") = 0.755,
            py::arg("failed") = ThrusterSet{})
-      .def("allocate", &Allocator::Allocate, py::arg("alpha"), py::arg("eta"), py::arg("tau_eta"))
-      .def("pseudo_inverse", py::overload_cast<double>(&Allocator::PseudoInverse, py::const_), py::arg("alpha"))
-      .def_property_readonly("failed", &Allocator::failed)
-      .def_property_readonly_static("weak_singular_value", [](py::object) { return Allocator::kWeakSingularValue; });
-  py::class_<ControllerParams>(m, "ControllerParams")
+      .def("allocate", &Allocator::Allocate, py::arg("alpha"), py::arg("eta"), py::arg("tau_eta"),
+           "f = B_w(alpha)^+ J(eta)^T tau_eta, N")
+      .def("pseudo_inverse", py::overload_cast<double>(&Allocator::PseudoInverse, py::const_), py::arg("alpha"),
+           "B_w(alpha)^+, 4x6 (a failed thruster's row is zero)")
+      .def_property_readonly("failed", &Allocator::failed, "4 bools: the thrusters left out");
+  m.attr("Allocator").attr("weak_singular_value") = Allocator::kWeakSingularValue;
+  py::class_<ControllerParams>(m, "ControllerParams", "The switching controller: law, gains, policy, output stage (a scenario's controller section).")
       .def(py::init<>())
-      .def_readwrite("law", &ControllerParams::law)
-      .def_readwrite("switching_function", &ControllerParams::switching_function)
-      .def_readwrite("gains", &ControllerParams::gains)
-      .def_readwrite("policy", &ControllerParams::policy)
+      .def_readwrite("law", &ControllerParams::law, "ControlLaw: PD or PD-SMC")
+      .def_readwrite("switching_function", &ControllerParams::switching_function, "replaces sign(s) in PD-SMC's sliding term")
+      .def_readwrite("gains", &ControllerParams::gains, "the law's Gains, eta order")
+      .def_readwrite("policy", &ControllerParams::policy, "PolicyParams: when to switch configuration")
       .def_readwrite("tilt_control", &ControllerParams::tilt_control, "control through B(alpha)^+ while tilting")
       .def_readwrite("failed_thrusters", &ControllerParams::failed_thrusters, "4 bools: not allocated")
       .def_readwrite("tilt_duration", &ControllerParams::tilt_duration, "s")
@@ -297,89 +321,94 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("angle_reference", &ControllerParams::angle_reference, "rad")
       .def_readwrite("max_thrust", &ControllerParams::max_thrust, "output stage, N per thruster (inf: none)")
       .def_readwrite("max_tilt_error", &ControllerParams::max_tilt_error, "output stage tilt gate, rad")
-      .def("validate", &ControllerParams::Validate, py::arg("model"));
-  py::class_<ControllerState>(m, "ControllerState")
+      .def("validate", &ControllerParams::Validate, py::arg("model"),
+           "Raises ValueError naming the first bad field (gains against eq. 18 with the model's mass).");
+  py::class_<ControllerState>(m, "ControllerState", "The controller's mutable state, owned by the caller (step() updates it).")
       .def(py::init<>())
-      .def_readwrite("configuration", &ControllerState::configuration)
-      .def_readwrite("tilting", &ControllerState::tilting)
-      .def_readwrite("tilt_end_tick", &ControllerState::tilt_end_tick)
-      .def_readwrite("switches", &ControllerState::switches)
-      .def_readwrite("arrival_tick", &ControllerState::arrival_tick)
-      .def_readwrite("hold_until_tick", &ControllerState::hold_until_tick)
+      .def_readwrite("configuration", &ControllerState::configuration, "the configuration in force, or being tilted to")
+      .def_readwrite("tilting", &ControllerState::tilting, "a tilt is under way (thrust off)")
+      .def_readwrite("tilt_end_tick", &ControllerState::tilt_end_tick, "first tick at which control resumes")
+      .def_readwrite("switches", &ControllerState::switches, "tilts started")
+      .def_readwrite("arrival_tick", &ControllerState::arrival_tick, "tick the last tilt ended (0 at the start)")
+      .def_readwrite("hold_until_tick", &ControllerState::hold_until_tick, "the policy is not asked before this tick")
       .def_property_readonly("evaluations", [](const ControllerState& s) { return s.prediction.evaluations; },
                              "predictive evaluations completed")
-      .def_property_readonly("evaluating", [](const ControllerState& s) { return s.prediction.running; });
-  py::class_<ControllerOutput>(m, "ControllerOutput")
-      .def_readonly("thrust", &ControllerOutput::thrust)
-      .def_readonly("configuration", &ControllerOutput::configuration)
-      .def_readonly("tilting", &ControllerOutput::tilting)
-      .def_readonly("tilt_mismatch", &ControllerOutput::tilt_mismatch)
-      .def_readonly("alpha_command", &ControllerOutput::alpha_command)
-      .def_readonly("error", &ControllerOutput::error)
-      .def_readonly("dimless", &ControllerOutput::dimless)
-      .def_readonly("tau_eta", &ControllerOutput::tau_eta);
+      .def_property_readonly("evaluating", [](const ControllerState& s) { return s.prediction.running; },
+                             "a predictive evaluation is under way");
+  py::class_<ControllerOutput>(m, "ControllerOutput", "What one control tick computed.")
+      .def_readonly("thrust", &ControllerOutput::thrust, "f, N, thrusters 1..4, after the output stage")
+      .def_readonly("configuration", &ControllerOutput::configuration, "the configuration in force, or being tilted to")
+      .def_readonly("tilting", &ControllerOutput::tilting, "a tilt is under way (thrust zero)")
+      .def_readonly("tilt_mismatch", &ControllerOutput::tilt_mismatch, "the tilt gate held the thrust at zero")
+      .def_readonly("alpha_command", &ControllerOutput::alpha_command, "rad, the tilt angle to command to the servo")
+      .def_readonly("error", &ControllerOutput::error, "e = eta_d - eta, angles wrapped to (-pi, pi]")
+      .def_readonly("dimless", &ControllerOutput::dimless, "|e_i| / ref_i")
+      .def_readonly("tau_eta", &ControllerOutput::tau_eta, "the law's earth-frame generalised force (N, N m)");
   py::class_<SwitchingController>(m, "SwitchingController", "Switching PD / PD-SMC (validated at construction).")
       .def(py::init<const ControllerParams&, const VehicleParams&>(), py::arg("params"), py::arg("model"))
       .def("step", &SwitchingController::Step, py::arg("state"), py::arg("tick"), py::arg("eta"), py::arg("nu"),
            py::arg("eta_d"), py::arg("alpha"), "One control tick at the measured tilt angle alpha; updates state.")
-      .def_property_readonly("tilt_ticks", &SwitchingController::tilt_ticks)
-      .def_property_readonly("params", &SwitchingController::params)
-      .def_static("error", &SwitchingController::Error, py::arg("eta"), py::arg("eta_d"))
-      .def("dimensionless", &SwitchingController::Dimensionless, py::arg("error"))
-      .def_static("wanted_configuration", &SwitchingController::WantedConfiguration, py::arg("dimless"))
+      .def_property_readonly("tilt_ticks", &SwitchingController::tilt_ticks, "ticks a tilt keeps the thrust off")
+      .def_property_readonly("params", &SwitchingController::params, "its ControllerParams")
+      .def_static("error", &SwitchingController::Error, py::arg("eta"), py::arg("eta_d"), "eta_d - eta, angles wrapped")
+      .def("dimensionless", &SwitchingController::Dimensionless, py::arg("error"), "|e_i| / ref_i")
+      .def_static("wanted_configuration", &SwitchingController::WantedConfiguration, py::arg("dimless"),
+                  "the paper's rule")
       .def("control_force", &SwitchingController::ControlForce, py::arg("configuration"), py::arg("e"),
-           py::arg("e_dot"))
-      .def("allocate", &SwitchingController::Allocate, py::arg("configuration"), py::arg("eta"), py::arg("tau_eta"));
-  m.def("switching_function_value", &SwitchingFunctionValue, py::arg("kind"), py::arg("s"), py::arg("a"));
+           py::arg("e_dot"), "tau_eta of the law on the configuration's DOFs, zero on the others")
+      .def("allocate", &SwitchingController::Allocate, py::arg("configuration"), py::arg("eta"), py::arg("tau_eta"),
+           "f = B_w(alpha_cfg)^+ J(eta)^T tau_eta, before the output stage");
+  m.def("switching_function_value", &SwitchingFunctionValue, py::arg("kind"), py::arg("s"), py::arg("a"),
+        "phi(s, a): what replaces sign(s)");
   m.def("wrap_angle", &WrapAngle, py::arg("angle"), "Wraps to (-pi, pi].");
 
   // --- plant and simulator --------------------------------------------------
-  py::class_<PlantParams>(m, "PlantParams")
+  py::class_<PlantParams>(m, "PlantParams", "The simulated vehicle: dynamics, thrusters, tilt servo, disturbance.")
       .def(py::init<>())
-      .def_readwrite("vehicle", &PlantParams::vehicle)
-      .def_readwrite("thrusters", &PlantParams::thrusters)
-      .def_readwrite("servo", &PlantParams::servo)
-      .def_readwrite("disturbance", &PlantParams::disturbance)
+      .def_readwrite("vehicle", &PlantParams::vehicle, "VehicleParams of the simulated vehicle")
+      .def_readwrite("thrusters", &PlantParams::thrusters, "ThrusterParams: limit, lag, failures")
+      .def_readwrite("servo", &PlantParams::servo, "TiltServoParams: the tilt profile")
+      .def_readwrite("disturbance", &PlantParams::disturbance, "Disturbance: body wrench and current")
       .def_readwrite("restrict_xy_in_vertical", &PlantParams::restrict_xy_in_vertical,
                      "the paper's simplification: u = v = 0, x, y held while commanded vertical")
-      .def("validate", &PlantParams::Validate);
-  py::class_<PlantState>(m, "PlantState")
+      .def("validate", &PlantParams::Validate, "Raises ValueError naming the first bad field.");
+  py::class_<PlantState>(m, "PlantState", "The plant's state: pose, velocity, thrust, servo.")
       .def(py::init<>())
-      .def_readwrite("eta", &PlantState::eta)
-      .def_readwrite("nu", &PlantState::nu)
-      .def_readwrite("thrust", &PlantState::thrust)
-      .def_readwrite("servo", &PlantState::servo);
+      .def_readwrite("eta", &PlantState::eta, "pose, m and rad (NED, ZYX Euler)")
+      .def_readwrite("nu", &PlantState::nu, "body velocity, m/s and rad/s")
+      .def_readwrite("thrust", &PlantState::thrust, "N, the thrusters' actual forces (after lag and limit)")
+      .def_readwrite("servo", &PlantState::servo, "TiltServoState of the tilt");
   py::class_<Plant>(m, "Plant", "Dynamics + servo + thrusters, fixed-step RK4.")
       .def(py::init<const PlantParams&>(), py::arg("params"))
-      .def("command_tilt", &Plant::CommandTilt, py::arg("state"), py::arg("alpha"), py::arg("t"))
-      .def("step", &Plant::Step, py::arg("state"), py::arg("f_cmd"), py::arg("t"), py::arg("h"))
+      .def("command_tilt", &Plant::CommandTilt, py::arg("state"), py::arg("alpha"), py::arg("t"), "starts a tilt move to alpha at t")
+      .def("step", &Plant::Step, py::arg("state"), py::arg("f_cmd"), py::arg("t"), py::arg("h"), "one RK4 step of h from t with f_cmd")
       .def("advance", &Plant::Advance, py::arg("state"), py::arg("f_cmd"), py::arg("first_step"), py::arg("steps"),
            py::arg("h"), "`steps` steps with f_cmd held, step j from t = (first_step + j) h; = as many step() calls")
-      .def("tilt_angle", &Plant::TiltAngle, py::arg("state"), py::arg("t"))
-      .def_static("healthy", &Plant::Healthy, py::arg("state"));
-  py::class_<SensorNoise>(m, "SensorNoise")
+      .def("tilt_angle", &Plant::TiltAngle, py::arg("state"), py::arg("t"), "the servo's angle at t, rad")
+      .def_static("healthy", &Plant::Healthy, py::arg("state"), "finite and within the model's domain (|pitch| < 85 deg)");
+  py::class_<SensorNoise>(m, "SensorNoise", "Gaussian noise on the state the controller sees.")
       .def(py::init<>())
-      .def_readwrite("eta_std", &SensorNoise::eta_std)
-      .def_readwrite("nu_std", &SensorNoise::nu_std)
-      .def_readwrite("seed", &SensorNoise::seed);
-  py::class_<SimulationParams>(m, "SimulationParams")
+      .def_readwrite("eta_std", &SensorNoise::eta_std, "std of the Gaussian noise on eta, m and rad")
+      .def_readwrite("nu_std", &SensorNoise::nu_std, "std of the noise on nu, m/s and rad/s")
+      .def_readwrite("seed", &SensorNoise::seed, "seed of the noise's generator");
+  py::class_<SimulationParams>(m, "SimulationParams", "A closed-loop run's length, step, noise and convergence test.")
       .def(py::init<>())
       .def_readwrite("t_end", &SimulationParams::t_end, "s")
       .def_readwrite("step", &SimulationParams::step, "RK4 step, s")
-      .def_readwrite("noise", &SimulationParams::noise)
+      .def_readwrite("noise", &SimulationParams::noise, "SensorNoise on what the controller sees (the record keeps the true state)")
       .def_readwrite("convergence_window", &SimulationParams::convergence_window,
                      "s: converged looks at the ticks with t >= t_last - window + 1e-12")
       .def_readwrite("allowable_dimless", &SimulationParams::allowable_dimless,
                      "converged: every dimensionless error below this over the window")
       .def_readwrite("record_every", &SimulationParams::record_every,
                      "record every Nth control tick (0: none, metrics only)")
-      .def("validate", &SimulationParams::Validate);
+      .def("validate", &SimulationParams::Validate, "Raises ValueError naming the first bad field.");
   py::class_<SimulationMetrics>(m, "SimulationMetrics", "Run metrics of every control tick, computed in the run.")
       .def(py::init<>())
-      .def_readonly("converged", &SimulationMetrics::converged)
+      .def_readonly("converged", &SimulationMetrics::converged, "every dimensionless error below allowable_dimless over the convergence window")
       .def_readonly("final_max_dimless", &SimulationMetrics::final_max_dimless, "inf after a divergence")
       .def_readonly("mean_error_norm", &SimulationMetrics::mean_error_norm, "inf after a divergence")
-      .def_readonly("switches", &SimulationMetrics::switches)
+      .def_readonly("switches", &SimulationMetrics::switches, "configuration changes (tilts started)")
       .def_readonly("diverged_tick", &SimulationMetrics::diverged_tick, "first tick not simulated, or -1")
       .def(py::pickle(  // results carrying their metrics go to worker processes
           [](const SimulationMetrics& m) {
@@ -403,17 +432,17 @@ PYBIND11_MODULE(_core, m) {
       });
   py::class_<SimulationLog>(m, "SimulationLog",
                             "One row per recorded control tick (every record_every-th; docs/model.md, Timing).")
-      .def_readonly("t", &SimulationLog::t)
-      .def_readonly("eta", &SimulationLog::eta)
-      .def_readonly("nu", &SimulationLog::nu)
-      .def_readonly("alpha", &SimulationLog::alpha)
-      .def_readonly("thrust", &SimulationLog::thrust)
-      .def_readonly("configuration", &SimulationLog::configuration)
-      .def_readonly("tilting", &SimulationLog::tilting)
-      .def_readonly("dimless", &SimulationLog::dimless)
-      .def_readonly("switches", &SimulationLog::switches)
-      .def_readonly("diverged_tick", &SimulationLog::diverged_tick)
-      .def_readonly("rk4_steps", &SimulationLog::rk4_steps)
+      .def_readonly("t", &SimulationLog::t, "s, (N,)")
+      .def_readonly("eta", &SimulationLog::eta, "(N, 6) pose, m and rad")
+      .def_readonly("nu", &SimulationLog::nu, "(N, 6) body velocity")
+      .def_readonly("alpha", &SimulationLog::alpha, "(N,) measured tilt angle, rad")
+      .def_readonly("thrust", &SimulationLog::thrust, "(N, 4) thrust commanded, N")
+      .def_readonly("configuration", &SimulationLog::configuration, "(N,) 0 horizontal, 1 vertical")
+      .def_readonly("tilting", &SimulationLog::tilting, "(N,) a tilt under way")
+      .def_readonly("dimless", &SimulationLog::dimless, "(N, 6) |e_i| / ref_i")
+      .def_readonly("switches", &SimulationLog::switches, "tilts started in the run")
+      .def_readonly("diverged_tick", &SimulationLog::diverged_tick, "first tick not simulated (the model's domain left), or -1")
+      .def_readonly("rk4_steps", &SimulationLog::rk4_steps, "RK4 steps integrated")
       // A copy: a reference would keep the whole log (its arrays) alive as long as the metrics.
       .def_property_readonly("metrics", [](const SimulationLog& log) { return log.metrics; },
                              "SimulationMetrics of every tick, recorded or not");
@@ -475,28 +504,28 @@ PYBIND11_MODULE(_core, m) {
   py::register_exception<ParamError>(m, "ParamError", PyExc_ValueError);
   py::class_<ModelError>(m, "ModelError", "Factors on the simulated vehicle's M and D diagonals.")
       .def(py::init<>())
-      .def_readwrite("mass", &ModelError::mass)
-      .def_readwrite("damping", &ModelError::damping)
-      .def("validate", &ModelError::Validate);
+      .def_readwrite("mass", &ModelError::mass, "factors on the simulated M diagonal (the controller keeps the nominal)")
+      .def_readwrite("damping", &ModelError::damping, "factors on the simulated D diagonal")
+      .def("validate", &ModelError::Validate, "Raises ValueError naming the first bad field.");
   py::class_<SensorParams>(m, "SensorParams", "tturt-sim's state messages.")
       .def(py::init<>())
       .def_readwrite("rate", &SensorParams::rate, "Hz")
       .def_readwrite("delay", &SensorParams::delay, "s")
       .def_readwrite("command_timeout", &SensorParams::command_timeout, "s")
-      .def("validate", &SensorParams::Validate);
+      .def("validate", &SensorParams::Validate, "Raises ValueError naming the first bad field.");
   py::class_<Scenario> scenario(m, "Scenario", "A whole closed-loop run: vehicle, plant, controller, start, set point.");
   scenario.def(py::init<>())
       .def(py::init<const Scenario&>(), py::arg("other"), "A copy.")
-      .def_readwrite("vehicle", &Scenario::vehicle)
-      .def_readwrite("model_error", &Scenario::model_error)
-      .def_readwrite("plant", &Scenario::plant)
-      .def_readwrite("controller", &Scenario::controller)
-      .def_readwrite("eta0", &Scenario::eta0)
-      .def_readwrite("eta_d", &Scenario::eta_d)
-      .def_readwrite("simulation", &Scenario::simulation)
-      .def_readwrite("sensors", &Scenario::sensors)
+      .def_readwrite("vehicle", &Scenario::vehicle, "the nominal vehicle (the controller's model)")
+      .def_readwrite("model_error", &Scenario::model_error, "ModelError of the simulated vehicle")
+      .def_readwrite("plant", &Scenario::plant, "PlantParams: thrusters, servo, disturbance")
+      .def_readwrite("controller", &Scenario::controller, "ControllerParams")
+      .def_readwrite("eta0", &Scenario::eta0, "start pose at rest, m and rad")
+      .def_readwrite("eta_d", &Scenario::eta_d, "set point, m and rad")
+      .def_readwrite("simulation", &Scenario::simulation, "SimulationParams: duration, step, noise, convergence")
+      .def_readwrite("sensors", &Scenario::sensors, "SensorParams: tturt-sim's messages")
       .def("plant_params", &Scenario::Plant, "The simulated vehicle's PlantParams (model_error applied).")
-      .def("validate", &Scenario::Validate);
+      .def("validate", &Scenario::Validate, "Raises ValueError naming the first bad field.");
   m.def("load_scenario",
         [](const std::string& text, const std::string& source, const std::vector<std::string>& dirs,
            const std::string& base_dir) {
@@ -537,6 +566,42 @@ PYBIND11_MODULE(_core, m) {
     AddFiles(plant, false);  // its vehicle is described by the file around it
     auto controller = py::class_<ControllerParams>(m.attr("ControllerParams"));
     AddFiles(controller, false);  // control_period is the loop's
+    // Their files leave a part out (the vehicle, the loop's period): pickled with it.
+    AddStateMethods(plant, [](const PlantParams& v) { return py::make_tuple(DumpYaml(v.vehicle), DumpYaml(v)); },
+                    [](const py::tuple& s) {
+                      PlantParams v;
+                      ReadPickled(s[0].cast<std::string>(), v.vehicle);
+                      ReadPickled(s[1].cast<std::string>(), v);
+                      return v;
+                    });
+    AddStateMethods(controller, [](const ControllerParams& v) { return py::make_tuple(DumpYaml(v), v.control_period); },
+                    [](const py::tuple& s) {
+                      ControllerParams v;
+                      ReadPickled(s[0].cast<std::string>(), v);
+                      v.control_period = s[1].cast<double>();
+                      return v;
+                    });
+    auto policy = py::class_<PolicyParams>(m.attr("PolicyParams"));
+    AddStateMethods(policy, [](const PolicyParams& v) {
+                      py::dict options;  // every registry option: the other policies' too
+                      for (const PolicyInfo& info : SwitchingPolicies())
+                        for (const PolicyOption& o : info.options) options[o.name] = v.*o.field;
+                      return py::make_tuple(static_cast<int>(v.kind), options);
+                    },
+                    [](const py::tuple& s) {
+                      PolicyParams v;
+                      v.kind = static_cast<SwitchingPolicy>(s[0].cast<int>());
+                      const py::dict options = s[1].cast<py::dict>();
+                      for (const PolicyInfo& info : SwitchingPolicies())
+                        for (const PolicyOption& o : info.options)
+                          if (options.contains(o.name)) v.*o.field = options[py::str(o.name)].cast<double>();
+                      return v;
+                    });
+    policy.def("__repr__", [](const PolicyParams& v) {
+      std::string out = std::string("PolicyParams(") + PolicyInfoOf(v.kind).name;
+      for (const PolicyOption& o : PolicyInfoOf(v.kind).options) out += std::string(", ") + o.name + "=" + detail::Num(v.*o.field);
+      return out + ")";
+    });
   }
   m.def("read_yaml_file", &yaml_io::ReadText, py::arg("path"),
         "The text of a parameter file (at most 1 MiB, not a folder); ValueError otherwise.");
