@@ -26,19 +26,24 @@ def memory_kb(pid: int) -> dict:
 
 
 @contextlib.contextmanager
-def daemons(rate: float = 100.0, realtime: bool = True, config: str | None = None):
+def daemons(rate: float = 100.0, realtime: bool = True, config: str | None = None, key_file: str | None = None):
     """Yields (url, lc, sim, controller, publish_setpoint); stops both on exit. config:
-    a tturt-controller configuration file."""
+    a tturt-controller configuration file; key_file: both daemons and the set point signed."""
+    from tturt import _node
+
     url = private_sil_url()
     scenario = SCENARIOS["simulation"]
+    signing = ["--key-file", key_file] if key_file else []
     sim = subprocess.Popen([str(executable("tturt-sim")), "--lcm-url", url, "--quiet", "--sensor-rate", repr(rate),
-                            "--eta0", *[repr(v if i < 3 else math.degrees(v)) for i, v in enumerate(scenario.eta0)]],
+                            "--eta0", *[repr(v if i < 3 else math.degrees(v)) for i, v in enumerate(scenario.eta0)],
+                            *signing, "--link-id", "1"],
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    args = [str(executable("tturt-controller")), "--lcm-url", url, "--quiet", "--rate", repr(rate)]
+    args = [str(executable("tturt-controller")), "--lcm-url", url, "--quiet", "--rate", repr(rate), *signing]
     if not realtime:
         args.append("--no-realtime")
     if config is not None:
         args += ["--config", config]
+    link = _node.SignedLink(key_file or "", link_id=2)
     controller = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     lc = LcmBus(url)  # LCM's C++ API: no datagram crashes it
     setpoint = msgs.setpoint_t()
@@ -46,7 +51,7 @@ def daemons(rate: float = 100.0, realtime: bool = True, config: str | None = Non
 
     def publish_setpoint():
         setpoint.utime = int(time.monotonic() * 1e6)
-        lc.publish("TTURT_SETPOINT", setpoint.encode())
+        lc.publish("TTURT_SETPOINT", link.seal("TTURT_SETPOINT", setpoint.encode(), time.time_ns() // 1000))
 
     try:
         yield url, lc, sim, controller, publish_setpoint

@@ -30,6 +30,7 @@ def main(argv=None) -> int:
     p.add_argument("--no-realtime", action="store_true", help="controller without SCHED_FIFO and mlock")
     p.add_argument("--spin-us", type=float, default=0.0, help="the controller's loop.spin_us (default: 0)")
     p.add_argument("--cpu", type=int, default=-1, help="the controller's loop.cpu (default: -1, none)")
+    p.add_argument("--key-file", help="signed messages with this key (both daemons and the set point)")
     p.add_argument("--json", help="write the samples and the summary here")
     args = p.parse_args(argv)
     import tempfile
@@ -39,8 +40,8 @@ def main(argv=None) -> int:
 
     last = {}
     samples = []
-    with daemons(rate=args.rate, realtime=not args.no_realtime, config=str(config)) as (url, lc, sim, ctl,
-                                                                                        publish_setpoint):
+    with daemons(rate=args.rate, realtime=not args.no_realtime, config=str(config), key_file=args.key_file) as (
+            url, lc, sim, ctl, publish_setpoint):
         lc.subscribe("TTURT_STATUS", lambda channel, data: last.__setitem__("status", Status.decode(data)))
         start = time.monotonic()
         next_sample = start + 2.0
@@ -54,7 +55,9 @@ def main(argv=None) -> int:
                                 "deadline_misses": s.deadline_misses, "rejected_states": s.rejected_states,
                                 "rejected_packets": s.rejected_packets, "duplicate_states": s.duplicate_states,
                                 "reordered_states": s.reordered_states, "faults": s.faults, "mode": s.mode,
-                                "period_error_p99_us": s.period_error_p99_us, "compute_p99_us": s.compute_p99_us})
+                                "period_error_p99_us": s.period_error_p99_us, "compute_p99_us": s.compute_p99_us,
+                                "refused_signatures": s.unsigned_messages + s.bad_signatures + s.replayed_messages
+                                + s.old_messages})
                 next_sample += args.sample
                 print(json.dumps(samples[-1]), file=sys.stderr, flush=True)
     settled = [x for x in samples if x["t"] >= 60.0] or samples
@@ -63,14 +66,15 @@ def main(argv=None) -> int:
     bad_faults = [x["faults"] & ~Status.FAULT_DEADLINE_MISS for x in samples if x["mode"] != Status.MODE_ACTIVE
                   and x["t"] > 5.0]
     summary = {"duration_s": args.duration, "rate_hz": args.rate, "realtime": not args.no_realtime,
-               "spin_us": args.spin_us, "cpu": args.cpu,
+               "spin_us": args.spin_us, "cpu": args.cpu, "signed": bool(args.key_file),
                "controller_rss_mb": [min(x["controller_rss_kb"] for x in samples) / 1024,
                                      max(x["controller_rss_kb"] for x in samples) / 1024],
                "rss_growth_after_60s_mb": growth, "ticks": final["ticks"],
                "deadline_misses": final["deadline_misses"], "rejected_states": final["rejected_states"],
                "rejected_packets": final["rejected_packets"], "duplicate_states": final["duplicate_states"],
                "reordered_states": final["reordered_states"], "period_error_p99_us": final["period_error_p99_us"],
-               "compute_p99_us": final["compute_p99_us"], "samples_not_active": len(bad_faults)}
+               "compute_p99_us": final["compute_p99_us"], "samples_not_active": len(bad_faults),
+               "refused_signatures": final["refused_signatures"]}
     print(json.dumps(summary, indent=2))
     if args.json:
         Path(args.json).write_text(json.dumps({"summary": summary, "samples": samples}, indent=2))
