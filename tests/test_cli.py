@@ -51,6 +51,19 @@ def test_sweep_writes_results_and_figures(tmp_path):
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
 
 
+def test_sweep_keeps_every_run_of_durations_a_fraction_of_a_millisecond_apart(tmp_path):
+    """0.3 and 0.3004 s used to share the key pd_300ms: one trajectory and one figure were lost."""
+    out = tmp_path / "results"
+    proc = tturt_cli("sweep", "--durations", "0.3", "0.3004", "--variants", "pd", "--t-end", "5", "--out", str(out),
+                     "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    runs = np.load(out / "runs.npz")
+    assert {key.split("/")[0] for key in runs.files} == {"pd_300ms", "pd_300.4ms"}
+    assert not np.array_equal(runs["pd_300ms/configuration"], runs["pd_300.4ms/configuration"]) or \
+        not np.array_equal(runs["pd_300ms/eta"], runs["pd_300.4ms/eta"])
+    assert (out / "timeseries_300ms.png").exists() and (out / "timeseries_300.4ms.png").exists()
+
+
 def test_sweep_reads_a_gains_file_for_every_variant(tmp_path):
     import tturt
 
@@ -117,3 +130,73 @@ def test_bad_cli_input_exits_2_with_a_message(args, message):
     assert proc.returncode == 2
     assert message in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_simulate_out_writes_the_trajectory_the_metrics_and_the_scenario(tmp_path):
+    out = tmp_path / "run"
+    proc = tturt_cli("simulate", "--t-end", "8", "--tilt-duration", "0.9", "--eta-noise", "0.002", "0.2",
+                     "--seed", "3", "--thrust-lag", "0.05", "--max-thrust", "50", "--current", "0.05", "0", "0",
+                     "--failed-thrusters", "2", "--gains", "tuned", "--out", str(out), "--quiet")
+    assert proc.returncode in (0, 3), proc.stderr
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "run.png", "scenario.yaml", "trajectory.csv",
+                                                      "trajectory.npz"]
+    document = json.loads((out / "metrics.json").read_text())
+    spec = tturt.RunSpec.load(out / "metrics.json")  # the document reruns the run
+    result = spec.run()
+    assert result.metrics() == {k: (float(v) if v == "inf" else v) for k, v in document.items() if k in result.metrics()}
+    assert tturt.RunSpec.load(out / "scenario.yaml").run().metrics() == result.metrics()
+    trajectory = np.load(out / "trajectory.npz")
+    assert sorted(trajectory) == sorted(("t", "eta", "nu", "alpha", "thrust", "configuration", "tilting", "dimless"))
+    for name in trajectory:
+        np.testing.assert_array_equal(trajectory[name], getattr(result, name))
+    with open(out / "trajectory.csv") as f:
+        reader = csv.reader(f)
+        header = next(reader)
+        rows = np.array([[float(x) for x in row] for row in reader])
+    assert header[:8] == ["t", "eta_0", "eta_1", "eta_2", "eta_3", "eta_4", "eta_5", "nu_0"]
+    assert len(header) == 1 + 6 + 6 + 1 + 4 + 1 + 1 + 6 and len(rows) == 800
+    np.testing.assert_array_equal(rows[:, 1:7], result.eta)  # shortest exact form: bit for bit
+    np.testing.assert_array_equal(rows[:, header.index("tilting")], result.tilting)
+    # Everything that makes the run is in the document: the scenario with every parameter.
+    scenario = document["scenario"]
+    assert scenario["simulation"]["noise"]["seed"] == 3 and scenario["simulation"]["noise"]["eta_std"][0] == 0.002
+    assert scenario["plant"]["thrusters"]["time_constant"] == 0.05
+    assert scenario["plant"]["thrusters"]["failed"] == [2]
+    assert scenario["plant"]["disturbance"]["current_ned"] == [0.05, 0.0, 0.0]
+    assert scenario["controller"]["max_thrust"] == 50.0 and scenario["controller"]["tilt_duration"] == 0.9
+    assert scenario["controller"]["gains"]["kp"] == list(tturt.simulation.make_gains("tuned").kp)
+    assert document["kind"] == "tturt simulate" and document["tturt_version"] == tturt.__version__
+
+
+def test_simulate_json_reruns_through_the_command_line(tmp_path):
+    first, again = tmp_path / "a.json", tmp_path / "b.json"
+    proc = tturt_cli("simulate", "--t-end", "5", "--controller", "pd", "--seed", "2", "--nu-noise", "0.001", "0.1",
+                     "--plot", "", "--json", first)
+    assert proc.returncode in (0, 3), proc.stderr
+    proc = tturt_cli("simulate", "--scenario", first, "--plot", "", "--json", again)
+    assert proc.returncode in (0, 3), proc.stderr
+    a, b = json.loads(first.read_text()), json.loads(again.read_text())
+    assert a["mean_error_norm"] == b["mean_error_norm"] and a["scenario"] == b["scenario"]
+
+
+def test_simulate_out_with_metrics_only(tmp_path):
+    proc = tturt_cli("simulate", "--t-end", "2", "--record-every", "0", "--out", tmp_path / "m", "--quiet")
+    assert proc.returncode in (0, 3), proc.stderr
+    assert sorted(p.name for p in (tmp_path / "m").iterdir()) == ["metrics.json", "scenario.yaml"]
+    assert "no trajectory" in proc.stderr
+
+
+@pytest.mark.parametrize("args, message", [
+    (("simulate", "--out", "/etc/passwd"), "exists and is not a folder"),
+    (("replay", "/nonexistent/run.lcm"), "no such file"),
+    (("replay", "/etc"), "is a folder"),
+    (("replay", "/etc/passwd"), "not an LCM log"),
+    (("log", "export", "/nonexistent/run.lcm", "--csv", "/tmp"), "no such file"),
+    (("log", "export", "/etc/passwd", "--csv", "/tmp/tturt-export-test"), "not an LCM log"),
+    (("log", "metrics", "/etc/hostname"), "not an LCM log"),
+])
+def test_bad_log_and_output_input_exits_2_with_one_line(args, message):
+    proc = tturt_cli(*args)
+    assert proc.returncode == 2, proc.stderr
+    assert message in proc.stderr and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1

@@ -281,3 +281,49 @@ def test_signed_daemons_control_over_lcm_and_refuse_forgeries(key, tmp_path):
     assert last.unsigned_messages >= sent
     assert last.foreign_commands == 0
     assert last.active and max(last.dimless) < 0.3  # converged: within 0.03 m and 3 deg of the set point
+
+
+def tturt_cli(*args, timeout=300):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "tturt.cli", *args], capture_output=True, text=True, timeout=timeout)
+
+
+def test_tturt_key_new_writes_a_private_key_and_never_overwrites_one(tmp_path):
+    path = tmp_path / "link.key"
+    proc = tturt_cli("key", "new", str(path))
+    assert proc.returncode == 0, proc.stderr
+    assert path.stat().st_mode & 0o777 == 0o600
+    digits = [line for line in path.read_text().splitlines() if not line.startswith("#")]
+    assert len(digits) == 1 and len(bytes.fromhex(digits[0])) == 32
+    assert _node.SignedLink(str(path)).enabled  # what the daemons read
+    before = path.read_text()
+    again = tturt_cli("key", "new", str(path))
+    assert again.returncode == 2 and "never overwritten" in again.stderr and "Traceback" not in again.stderr
+    assert path.read_text() == before
+    missing = tturt_cli("key", "new", str(tmp_path / "no" / "such" / "k"))
+    assert missing.returncode == 2 and "does not exist" in missing.stderr
+
+
+@pytest.mark.lcm
+def test_a_signed_lockstep_sil_is_the_unsigned_run_and_refuses_nothing_genuine(tmp_path):
+    import json
+
+    key = tmp_path / "link.key"
+    assert tturt_cli("key", "new", str(key)).returncode == 0
+    reports = {}
+    for name, extra in (("signed", ["--key-file", str(key)]), ("unsigned", [])):
+        out = tmp_path / f"{name}.json"
+        proc = tturt_cli("sil", "--lockstep", "--duration", "30", "--quiet", "--json", str(out), *extra)
+        assert proc.returncode == 0, proc.stderr
+        reports[name] = json.loads(out.read_text())
+    signed, unsigned = reports["signed"], reports["unsigned"]
+    assert signed["signed"] and not unsigned["signed"]
+    assert signed["refused_by_signature"] == {"unsigned": 0, "bad": 0, "replayed": 0, "old": 0}
+    for key_ in ("final_max_dimless", "mean_error_norm", "switches", "converged"):
+        assert signed[key_] == unsigned[key_], key_  # signing changes nothing of the run
+    bad = tmp_path / "open.key"
+    write_key(bad, mode=0o644)
+    proc = tturt_cli("sil", "--lockstep", "--duration", "1", "--key-file", str(bad))
+    assert proc.returncode == 2 and "chmod 600" in proc.stderr and "Traceback" not in proc.stderr

@@ -39,8 +39,10 @@ def test_sil_converges_with_600_ms_tilting(sil_run):
     # stamps; a known fault of the sim, not of the controller): at most 1 %.
     assert report["rejected"]["packets"] == 0 and report["rejected"]["setpoints"] == 0
     assert report["rejected"]["states"] <= 0.01 * report["messages"]["TTURT_STATE"]
-    for key in ("deadline_misses", "period_error_p99_us"):
-        assert report[key] >= 0
+    # The loop's own timing: woken at its deadlines (p99 well inside the 10 ms period, not
+    # zero: a real clock), a deadline missed at most now and then (host stalls).
+    assert 0.0 < report["period_error_p99_us"] < 5000.0
+    assert report["deadline_misses"] < 0.05 * report["controller_ticks"]
     counts = report["messages"]
     # 100 Hz states and thrust, 10 Hz status, over at least the 30 s (loosely: shared cores).
     assert counts["TTURT_STATE"] > 2500 and counts["TTURT_THRUST"] > 2500
@@ -61,6 +63,43 @@ def test_the_log_decodes_with_tturt_msgs(sil_run):
     assert result.dimless[0].max() > 2.5 and result.dimless[-1].max() < 1.0  # from the start to the set point
     assert np.all(np.diff(log.state_t) >= 0)  # in order (a catch-up after an overrun may share a stamp)
     assert plot.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_the_logs_metrics_are_the_reports(sil_run):
+    """One run, one answer: the report's final_max_dimless was 0.0598 and the log's
+    0.0767 (read_log(...).as_result()), because the log's took every state the logger
+    heard (before the set point, and 0.3 s of drifting after the controller stopped) on
+    the logger's clock. Both are now tturt.metrics of the run's states: from the first
+    set point for --duration, timed by their utime."""
+    proc, report_path, log_path, _ = sil_run
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    report = json.loads(report_path.read_text())
+    log = read_log(log_path)
+    assert log.run_info["start_utime"] == report["start_utime"] and log.run_info["duration"] == 30.0
+    got = log.metrics()
+    result = log.as_result()
+    for key in ("converged", "final_max_dimless", "mean_error_norm"):
+        assert got[key] == report[key] == getattr(result, key), key
+    assert got["switches"] == report["switches"] == result.switches
+    assert got["states"] == report["states_in_run"] == len(result.t)
+    assert log.counts["TTURT_STATE"] > got["states"]  # the log holds states before and after the run
+
+
+def test_a_fixed_rate_log_replays_to_its_commands(sil_run):
+    """The controller ticked on its own clock: the replay ticks at the commands' utimes
+    with the state each was computed from (the log does not say when each message reached
+    the controller: a tick whose set point or state came within a few microseconds of it
+    could differ, and a tick the logger lost shifts the tick count; see docs/logs.md)."""
+    from tturt.replay import replay
+
+    proc, report_path, log_path, _ = sil_run
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    summary = replay(log_path).summary()
+    assert summary["mode"] == "fixed-rate" and summary["ticks"] > 2500
+    if summary["notes"]:  # messages lost by lcm-logger on a loaded host: the replay says so
+        assert summary["differing_ticks"] < 0.05 * summary["ticks"], summary
+    else:
+        assert summary["same"] and summary["largest_difference"] <= 1e-9, summary
 
 
 def test_log_plot_command(sil_run, tmp_path):

@@ -134,3 +134,70 @@ def test_the_daemons_right_the_vehicle_from_any_roll(roll_deg):
     assert status.rejected_states == 0 and status.states_received == 4000
     assert max(abs(tturt._core.wrap_angle(a)) for a in sim.eta[3:]) < math.radians(2.0), sim.eta
     assert tturt.simulate(eta0, eta_d, max_thrust=60.0, t_end=40.0).converged
+
+
+# --- sensor noise: one implementation (the core's NoiseSource) --------------------------
+
+def _loop_with_noise(eta_std, nu_std, seed, t_end=10.0, tilt=0.6):
+    """The nodes in a loop, tturt-sim's states noisy: the true states and the commands."""
+    controller = _node.ControllerNode(_node.parse_controller_config(
+        f"controller:\n  max_thrust: 1e6\n  tilt_duration: {tilt}\n  policy: paper\n"
+        "limits:\n  setpoint_speed: .inf\n  setpoint_turn_rate: .inf\n"))
+    sim = _node.SimNode(_node.make_sim_config(plant(tilt), np.array(SIM.eta0), eta_std=np.asarray(eta_std, float),
+                                              nu_std=np.asarray(nu_std, float), seed=seed))
+    controller.on_setpoint_packet(_node.encode_setpoint(0, np.array(SIM.eta_d)), 0)
+    true, measured, thrusts = [], [], []
+    for k in range(int(round(t_end / 0.01))):
+        now = k * 10 * MS
+        true.append(sim.eta)
+        [state] = sim.sample(now)
+        measured.append(msgs.vehicle_state_t.decode(state).eta)
+        controller.on_state_packet(state, now)
+        command = controller.tick(now)
+        sim.on_thrust_packet(command)
+        thrusts.append(msgs.thrust_command_t.decode(command).thrust)
+        for _ in range(10):
+            sim.advance()
+    status = msgs.controller_status_t.decode(controller.status(int(t_end * 1e6)))
+    assert status.rejected_states == 0  # noise within what the controller accepts
+    return np.array(true), np.array(measured), np.array(thrusts)
+
+
+ETA_STD = [0.003, 0.003, 0.003, 0.005, 0.005, 0.005]
+NU_STD = [0.002, 0.002, 0.002, 0.004, 0.004, 0.004]
+
+
+@pytest.mark.parametrize("eta_std, nu_std", [(ETA_STD, [0.0] * 6), (ETA_STD, NU_STD), ([0.0] * 6, NU_STD),
+                                             ([0.003, 0, 0.003, 0, 0.005, 0], [0, 0.002, 0, 0.004, 0, 0])])
+def test_one_seed_gives_the_same_noise_in_simulate_and_in_the_daemons(eta_std, nu_std):
+    """Sensor noise was coded twice, with draws in another order (tturt-sim drew only for
+    the components with noise): one seed gave other noise in simulate and in the SIL. Now
+    both call the core's NoiseSource: the closed loops are the same to 1e-12, so the
+    controller saw the same measurements at every tick."""
+    true, _, thrusts = _loop_with_noise(eta_std, nu_std, seed=11)
+    reference = tturt.simulate(SIM.eta0, SIM.eta_d, tilt_duration=0.6, t_end=10.0, eta_noise_std=eta_std,
+                               nu_noise_std=nu_std, seed=11)
+    np.testing.assert_allclose(true, reference.eta, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(thrusts, reference.thrust, rtol=0, atol=1e-9)
+    noiseless = tturt.simulate(SIM.eta0, SIM.eta_d, tilt_duration=0.6, t_end=10.0)
+    assert np.abs(noiseless.thrust - reference.thrust).max() > 1e-3  # the noise reached the controller
+
+
+def test_each_components_noise_is_its_own_draw_whatever_the_others():
+    """Twelve draws per measurement in a fixed order (eta_0, nu_0, ..., eta_5, nu_5), a
+    zero std adding nothing: the noise on eta does not depend on whether nu is noisy."""
+    def at_rest(eta_std, nu_std):
+        sim = _node.SimNode(_node.make_sim_config(plant(), np.zeros(6), eta_std=np.asarray(eta_std, float),
+                                                  nu_std=np.asarray(nu_std, float), seed=3))
+        out = []
+        for step in range(200):
+            out += [msgs.vehicle_state_t.decode(d) for d in sim.sample(step * MS)]
+            sim.advance()
+        return np.array([m.eta for m in out]), np.array([m.nu for m in out])
+
+    eta_only, _ = at_rest(ETA_STD, [0.0] * 6)
+    both_eta, both_nu = at_rest(ETA_STD, NU_STD)
+    _, nu_only = at_rest([0.0] * 6, NU_STD)
+    np.testing.assert_array_equal(eta_only, both_eta)
+    np.testing.assert_array_equal(nu_only, both_nu)
+    assert np.all(both_eta != 0.0) and np.all(both_nu != 0.0)

@@ -309,3 +309,53 @@ def test_run_metrics_edge_cases():
         _core.run_metrics(t, np.zeros((4, 6)))
     with pytest.raises(ValueError, match="convergence_window"):
         _core.run_metrics(t, dimless, convergence_window=-1.0)
+
+
+# --- tturt.metrics: the one implementation simulate, the SIL and logs share ---------------
+
+@pytest.mark.parametrize("kwargs", [dict(tilt_duration=0.6, t_end=30.0), dict(tilt_duration=1.5, t_end=30.0),
+                                    dict(tilt_duration=0.6, t_end=5.0, eta_noise_std=0.01, seed=2),
+                                    dict(tilt_duration=0.6, t_end=5.0, body_wrench=[0, 0, 0, 0, 3000.0, 0])])
+def test_the_metrics_of_simulates_arrays_are_simulates(kwargs):
+    """tturt.metrics.run_metrics of the rows simulate recorded gives the very numbers the
+    core computed during the run (a diverged run included)."""
+    from tturt import metrics
+
+    result = tturt.simulate(SIM.eta0, SIM.eta_d, **kwargs)
+    again = metrics.run_metrics(result.t, result.dimless, result.switches, result.diverged_at)
+    assert again == result.metrics()
+    rebuilt = tturt.SimulationResult(t=result.t, eta=result.eta, nu=result.nu, alpha=result.alpha,
+                                     thrust=result.thrust, configuration=result.configuration,
+                                     tilting=result.tilting, dimless=result.dimless, switches=result.switches,
+                                     diverged_at=result.diverged_at, rk4_steps=0)
+    assert rebuilt.metrics() == result.metrics()  # arrays recorded elsewhere: the same function
+
+
+def test_states_heard_over_lcm_give_simulates_metrics():
+    """A lockstep SIL's states are stamped with the simulated time in us: state_metrics of
+    them, from a set point at utime 0 for the run's duration, is simulate's."""
+    from tturt import metrics
+
+    result = tturt.simulate(SIM.eta0, SIM.eta_d, t_end=20.0)
+    utimes = np.round(result.t * 1e6).astype(np.int64)
+    got = metrics.state_metrics(utimes, result.eta, SIM.eta_d, start_utime=0, duration=20.0,
+                                switches=result.switches)
+    assert got.pop("states") == 2000
+    assert got["converged"] == result.converged and got["switches"] == result.switches
+    assert got["final_max_dimless"] == pytest.approx(result.final_max_dimless, rel=0, abs=1e-12)
+    assert got["mean_error_norm"] == pytest.approx(result.mean_error_norm, rel=0, abs=1e-12)
+    # States before the run's start and after its end are not the run.
+    late = metrics.state_metrics(utimes + 5_000_000, result.eta, SIM.eta_d, start_utime=5_000_000, duration=10.0)
+    early = metrics.run_metrics(result.t[:1000], result.dimless[:1000])
+    assert late["states"] == 1000 and late["mean_error_norm"] == pytest.approx(early["mean_error_norm"], abs=1e-12)
+
+
+def test_the_run_window_is_exact_to_the_microsecond():
+    from tturt import metrics
+
+    utimes = np.array([-1, 0, 1, 9_999_999, 10_000_000, 10_000_001])
+    np.testing.assert_array_equal(metrics.run_window(utimes, 0, 10.0), [0, 1, 1, 1, 0, 0])
+    np.testing.assert_array_equal(metrics.run_window(utimes, 0, end_utime=10_000_000), [0, 1, 1, 1, 1, 0])
+    np.testing.assert_array_equal(metrics.run_window(utimes, 1, None), [0, 0, 1, 1, 1, 1])
+    empty = metrics.run_metrics(np.zeros(0), np.zeros((0, 6)))
+    assert not empty["converged"] and math.isinf(empty["final_max_dimless"])

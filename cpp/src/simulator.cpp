@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <random>
 #include <string>
 
 #include "validate.hpp"
@@ -13,6 +12,22 @@ namespace tturt {
 void SensorNoise::Validate() const {
   detail::RequireNonNegative("noise.eta_std", eta_std);
   detail::RequireNonNegative("noise.nu_std", nu_std);
+}
+
+NoiseSource::NoiseSource(const SensorNoise& noise)
+    : eta_std_(noise.eta_std),
+      nu_std_(noise.nu_std),
+      enabled_(!noise.eta_std.isZero(0.0) || !noise.nu_std.isZero(0.0)),
+      rng_(noise.seed) {}
+
+void NoiseSource::Apply(Vector6& eta, Vector6& nu) {
+  if (!enabled_) return;
+  for (int i = 0; i < 6; ++i) {  // one draw per component, always in this order
+    const double eta_draw = normal_(rng_);
+    if (eta_std_(i) != 0.0) eta(i) += eta_std_(i) * eta_draw;
+    const double nu_draw = normal_(rng_);
+    if (nu_std_(i) != 0.0) nu(i) += nu_std_(i) * nu_draw;
+  }
 }
 
 std::int64_t WholeTicks(const char* field, double duration, double period) {
@@ -137,9 +152,8 @@ SimulationLog Simulate(const PlantParams& plant_params, const SwitchingControlle
   PlantState state;
   state.eta = eta0;
   ControllerState cstate;
-  const bool noisy = !sim.noise.eta_std.isZero(0.0) || !sim.noise.nu_std.isZero(0.0);
-  std::mt19937_64 rng(sim.noise.seed);
-  std::normal_distribution<double> normal(0.0, 1.0);
+  NoiseSource noise(sim.noise);  // the sensors' noise, as tturt-sim draws it
+  const bool noisy = noise.enabled();
   const double h = dt / static_cast<double>(substeps);
 
   // Metrics of every tick; the window is known before the run: the ticks with t >=
@@ -152,12 +166,7 @@ SimulationLog Simulate(const PlantParams& plant_params, const SwitchingControlle
   for (std::int64_t k = 0; k < n; ++k) {
     const double t = static_cast<double>(k) * dt;
     Vector6 eta_m = state.eta, nu_m = state.nu;
-    if (noisy) {
-      for (int i = 0; i < 6; ++i) {
-        eta_m(i) += sim.noise.eta_std(i) * normal(rng);
-        nu_m(i) += sim.noise.nu_std(i) * normal(rng);
-      }
-    }
+    noise.Apply(eta_m, nu_m);
     // The servo angle is measured exactly (only eta and nu are noisy).
     const double alpha = plant.TiltAngle(state, t);
     const ControllerOutput out = controller.Step(cstate, k, eta_m, nu_m, eta_d, alpha);

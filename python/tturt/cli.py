@@ -15,14 +15,13 @@ import numpy as np
 from .scenarios import DEG, PAPER_TILT_DURATIONS, SCENARIOS
 from .simulation import NAMES, CONTROLLERS, CONVERGENCE_WINDOW, SWITCHING_FUNCTIONS, SWITCHING_POLICIES
 from .runs import RunSpec, check_output_folder, to_json
-from .sweep import (DEFAULT_VARIANTS, SWEEP_TILT_DURATIONS, check_variant, parse_variant, sweep, variant_key,
-                    variant_label)
+from .sweep import DEFAULT_VARIANTS, SWEEP_TILT_DURATIONS, check_variant, parse_variant, sweep, trajectory_arrays
 
 #: Exit codes, the same for simulate, sweep, map and sil (documented in `tturt --help`).
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT, EXIT_NOT_CONVERGED = 0, 1, 2, 3
 EXIT_CODES = ("exit codes: 0 done (simulate, sil: converged; sweep, map, tune: every run made, non-convergence is "
-              "their result), 1 a process failed, 2 bad input (one line on stderr), 3 not converged or diverged "
-              "(simulate, sil)")
+              "their result; replay: the commands are the logged ones), 1 a process failed, 2 bad input (one line on "
+              "stderr), 3 not converged or diverged (simulate, sil), or commands that differ (replay)")
 MAX_POSITION = 1000.0  #: m: a larger start or set point on a command line is a typo (or radians for degrees)
 MAX_ANGLE_DEG = 360.0
 
@@ -127,7 +126,8 @@ def check_output_file(path, option: str, folder_ok: bool = False) -> None:
     text = str(path)
     target = Path(text)
     if target.is_dir() or text.endswith(("/", os.sep)) or target.name in ("", ".", ".."):
-        example = {"--plot": "run.png", "--log": "run.lcm", "--out": "run.png"}.get(option, "run.json")
+        example = {"--plot": "run.png", "--log": "run.lcm", "--out": "run.png", "--csv": "replay.csv"}.get(option,
+                                                                                                      "run.json")
         raise ValueError(f"{option} {text}: is a folder; give a file name, e.g. {option} {target / example}")
     parent = target.parent
     if not parent.is_dir():
@@ -207,25 +207,10 @@ def write_sweep_outputs(out: Path, scenario: str, results) -> list[Path]:
         json.dump({"runs": [{"controller": r.case.controller, "switching_policy": r.case.switching_policy,
                              "gains": r.case.gains, "tilt_duration": r.case.tilt_duration,
                              "wall_time_s": r.wall_time} for r in results]}, f, indent=2)
-    arrays = {}
-    for r in results:  # every trajectory, so nothing computed is lost
-        key = f"{variant_key(*r.case.variant)}_{r.case.tilt_duration * 1000:.0f}ms"
-        for name in ("t", "eta", "nu", "alpha", "thrust", "configuration", "tilting", "dimless"):
-            arrays[f"{key}/{name}"] = getattr(r.result, name)
-    np.savez_compressed(written[2], **arrays)
+    # Every trajectory, so nothing computed is lost (keys never collide: sweep.run_key).
+    np.savez_compressed(written[2], **trajectory_arrays(results))
 
-    eta_d = results[0].result.spec.scenario_of().eta_d  # the set point of every case
-    figures = {}
-    variants = list(dict.fromkeys(r.case.variant for r in results))
-    for variant in variants:
-        runs = {r.case.tilt_duration: r.result for r in results if r.case.variant == variant}
-        figures[f"fig5_phase_{variant_key(*variant)}.png"] = plots.phase_plot(
-            runs, f"{variant_label(*variant)}: dimensionless errors ({scenario} scenario)")
-    figures["fig9_error_norm.png"] = plots.error_norm_plot(records, f"Error norm vs tilting duration ({scenario})")
-    for duration in sorted({r.case.tilt_duration for r in results}):
-        runs = {variant_label(*r.case.variant): r.result for r in results if r.case.tilt_duration == duration}
-        figures[f"timeseries_{duration * 1000:.0f}ms.png"] = plots.time_series_plot(
-            runs, f"Tilting duration {duration * 1000:.0f} ms ({scenario})", eta_d)
+    figures = plots.sweep_figures(results, scenario)  # names never collide either
     for name, fig in figures.items():
         fig.savefig(out / name, dpi=110)
         written.append(out / name)
@@ -424,9 +409,39 @@ def _long_run_progress(spec, record_every: int = 1):
     return progress
 
 
+def run_document(spec, result) -> dict:
+    """What `tturt simulate --json` (and --out's metrics.json) writes: the run's spec (its
+    fields, as RunSpec.to_dict), its complete scenario (every parameter: vehicle, limits,
+    thrust lag, current, noise and seed, failed thrusters, gains, ...) and its metrics.
+    `tturt simulate --scenario FILE` and tturt.RunSpec.load rerun it exactly."""
+    from . import __version__
+    from .runs import SCHEMA_VERSION, SIMULATE_REPORT_KIND
+
+    return {"kind": SIMULATE_REPORT_KIND, "schema_version": SCHEMA_VERSION, "tturt_version": __version__,
+            **spec.to_dict(), "scenario": to_json(spec.scenario_of().to_dict()), **to_json(result.metrics())}
+
+
+def write_simulate_outputs(out: Path, spec, result, document: dict) -> list[Path]:
+    """--out DIR: trajectory.npz and trajectory.csv (the recorded rows), metrics.json (the
+    run's document) and scenario.yaml (the run's scenario file)."""
+    from .export import write_trajectory
+
+    written = []
+    if len(result.t):
+        written += write_trajectory(out, result)
+    with open(out / "metrics.json", "w") as f:
+        json.dump(document, f, indent=2)
+    written += [out / "metrics.json", spec.save(out / "scenario.yaml")]
+    return written
+
+
 def cmd_simulate(args) -> int:
     from . import plots
 
+    if args.out:
+        check_output_folder(args.out, "--out")
+        if not given(args.plot):  # the figure goes with the rest
+            args.plot = "" if args.record_every == 0 else str(Path(args.out) / "run.png")
     for option, path in (("--plot", args.plot), ("--json", args.json), ("--write-spec", args.write_spec)):
         check_output_file(path, option)  # before the run, not after it
     if args.record_every == 0 and args.plot:
@@ -442,9 +457,16 @@ def cmd_simulate(args) -> int:
             progress.bar.close()
     metrics = result.metrics()
     print(json.dumps(to_json(metrics), indent=2))
+    document = run_document(spec, result) if args.json or args.out else None
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({**spec.to_dict(), **to_json(metrics)}, f, indent=2)
+            json.dump(document, f, indent=2)
+    if args.out:
+        for path in write_simulate_outputs(Path(args.out), spec, result, document):
+            print(f"wrote {path}")
+        if not len(result.t):
+            print("tturt simulate: --record-every 0 kept no trajectory: the metrics and the scenario only",
+                  file=sys.stderr)
     if args.plot:
         scenario = spec.scenario_of().to_dict()
         controller = scenario["controller"]
@@ -489,6 +511,13 @@ def add_policy_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--gains", default=None, help="'table1' (default), 'tuned', or a gains JSON file")
 
 
+def cmd_key_new(args) -> int:
+    from .keys import new_key_file
+
+    print(f"wrote {new_key_file(args.file)} (mode 600): give it to tturt-controller and tturt-sim with --key-file")
+    return 0
+
+
 def cmd_sil(args) -> int:
     from tqdm import tqdm
 
@@ -501,7 +530,7 @@ def cmd_sil(args) -> int:
     options = SilOptions(duration=args.duration, scenario=args.scenario, lcm_url=args.lcm_url, log=args.log,
                          realtime=not args.no_realtime, switching_policy=args.switching_policy,
                          plant=plant_options_from_args(args), sensors=sensor_options_from_args(args),
-                         lockstep=args.lockstep,
+                         lockstep=args.lockstep, key_file=args.key_file,
                          **{name: getattr(args, name) for name in ("tilt_duration", "rate", "controller")
                             if given(getattr(args, name))})
     options.validate()  # bad values: ValueError (exit 2), before any process
@@ -518,7 +547,8 @@ def cmd_sil(args) -> int:
             print("tturt sil: interrupted; processes stopped, the controller first", file=sys.stderr)
             return 130
     report = to_json(report)
-    print(json.dumps(report, indent=2))
+    # stdout: the results; the file: everything, the scenario and configuration besides
+    print(json.dumps({k: v for k, v in report.items() if k not in ("spec", "controller_config")}, indent=2))
     if args.json:
         with open(args.json, "w") as f:
             json.dump(report, f, indent=2)
@@ -561,16 +591,81 @@ def cmd_spy(args) -> int:
     return spy(args.lcm_url)
 
 
-def cmd_log_plot(args) -> int:
-    path = Path(args.file)
+def _log_file(text: str) -> Path:
+    path = Path(text)
     if path.is_dir():
-        raise ValueError(f"{args.file}: is a folder, not an LCM log file")
+        raise ValueError(f"{text}: is a folder, not an LCM log file")
     if not path.is_file():
-        raise ValueError(f"{args.file}: no such file")
+        raise ValueError(f"{text}: no such file")
+    return path
+
+
+def cmd_log_plot(args) -> int:
+    path = _log_file(args.file)
     out = args.out or str(path.with_suffix(".png"))
     check_output_file(out, "--out")
     _plot_log(args.file, out)
     return 0
+
+
+def cmd_log_export(args) -> int:
+    from .lcmlog import export_csv
+
+    _log_file(args.file)
+    folder = check_output_folder(args.csv, "--csv")
+    written = export_csv(args.file, folder)
+    if not written["files"]:
+        raise ValueError(f"{args.file}: no message of a TTURT type to export")
+    for channel, (file, rows) in written["files"].items():
+        print(f"wrote {file} ({rows} rows, {channel})")
+    for channel, count in written["skipped"].items():
+        print(f"tturt log export: {channel}: {count} messages of no TTURT type, not exported", file=sys.stderr)
+    return EXIT_OK
+
+
+def cmd_log_metrics(args) -> int:
+    from .lcmlog import read_log
+
+    _log_file(args.file)
+    log = read_log(args.file)
+    try:
+        report = {"log": args.file, **log.metrics(), "run": log.run_bounds(), "messages": log.counts}
+    except ValueError as exc:
+        raise ValueError(f"{args.file}: {exc}") from None
+    print(json.dumps(to_json(report), indent=2))
+    return EXIT_OK
+
+
+def cmd_replay(args) -> int:
+    from .export import write_csv
+    from .replay import replay
+
+    _log_file(args.file)
+    if args.controller_config is not None and not Path(args.controller_config).is_file():
+        raise ValueError(f"--controller-config {args.controller_config}: no such file")
+    for option, path in (("--json", args.json), ("--csv", args.csv)):
+        check_output_file(path, option)
+    if not (args.tolerance >= 0.0 and math.isfinite(args.tolerance)):
+        raise ValueError(f"--tolerance must be finite and >= 0, got {args.tolerance:g}")
+    start = time.perf_counter()
+    result = replay(args.file, args.controller_config, tolerance=args.tolerance)
+    summary = {**result.summary(), "wall_time_s": time.perf_counter() - start}
+    print(json.dumps(to_json(summary), indent=2))
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(to_json(summary), f, indent=2)
+    if args.csv:
+        write_csv(args.csv, result.columns())
+        print(f"wrote {args.csv}", file=sys.stderr)  # stdout: the summary alone, JSON
+    ticks = summary["ticks"]
+    if summary["same"]:
+        print(f"tturt replay: the {ticks} commands are the logged ones (largest difference "
+              f"{summary['largest_difference']:.3g})", file=sys.stderr)
+        return EXIT_OK
+    first = summary["first_difference"]
+    print(f"tturt replay: {summary['differing_ticks']} of {ticks} commands differ, the first at tick {first['tick']} "
+          f"(t = {first['t']:.3f} s); largest difference {summary['largest_difference']:.3g}", file=sys.stderr)
+    return EXIT_NOT_CONVERGED
 
 
 def _positive_int(text: str) -> int:
@@ -641,9 +736,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar for a long run")
     p.add_argument("--record-every", type=int, default=1, metavar="N",
                    help="keep every Nth control tick's row (0: the metrics alone, no figure); for long runs")
-    p.add_argument("--plot", default="tturt_simulate.png", metavar="FILE",
-                   help="figure, a file name (a folder is refused; '' for none)")
-    p.add_argument("--json", metavar="FILE", help="write the run's options and metrics")
+    p.add_argument("--plot", default=default("tturt_simulate.png"), metavar="FILE",
+                   help="figure, a file name (a folder is refused; '' for none; with --out: DIR/run.png)")
+    p.add_argument("--json", metavar="FILE", help="write the run's spec, its complete scenario and its metrics "
+                   "(--scenario FILE reruns it)")
+    p.add_argument("--out", metavar="DIR", help="write trajectory.npz, trajectory.csv, metrics.json (as --json), "
+                   "scenario.yaml and run.png here")
     p.add_argument("--spec", metavar="FILE", help="the same as --scenario FILE (a scenario file, or a run "
                    "specification of tturt 0.1)")
     p.add_argument("--write-spec", metavar="FILE", help="write the run's scenario file (YAML; .json: JSON) before "
@@ -682,13 +780,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--lcm-url", default=None,
                    help="default: a private URL per run, a random port in {}-{}, so concurrent runs do "
                         "not interfere (never the vehicle's port)".format(*NAMES["sil_ports"]))
-    p.add_argument("--log", metavar="FILE", help="record every channel with lcm-logger")
-    p.add_argument("--json", metavar="FILE", help="write the run's report")
+    p.add_argument("--log", metavar="FILE", help="record the run as an LCM log, with its description for tturt "
+                   "replay (lcm-logger; a lockstep run: tturt sil itself, every message of the TTURT channels)")
+    p.add_argument("--json", metavar="FILE", help="write the run's report, with the scenario both daemons read "
+                   "(spec) and the controller's configuration (controller_config)")
     p.add_argument("--plot", metavar="FILE", help="with --log: plot the logged run")
+    p.add_argument("--key-file", metavar="FILE",
+                   help="signed messages (docs/signing.md): both daemons and the set points signed with this key "
+                        "(make one with tturt key new FILE)")
     p.add_argument("--no-realtime", action="store_true", help="controller at normal priority")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_plant_options(p)  # the simulated plant's (tturt-sim's), by simulate's names and units
     p.set_defaults(func=cmd_sil)
+
+    p = sub.add_parser("key", help="signing keys for signed messages (docs/signing.md)")
+    key_sub = p.add_subparsers(dest="key_command", required=True)
+    q = key_sub.add_parser("new", help="write a new random key (64 hex digits, mode 600); never overwrites a file")
+    q.add_argument("file")
+    q.set_defaults(func=cmd_key_new)
 
     from . import config, stability_map, tuning
 
@@ -706,9 +815,34 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("file")
     q.add_argument("--out", metavar="PNG", help="default: the log's name with .png")
     q.set_defaults(func=cmd_log_plot)
+    q = log_sub.add_parser("export", help="one CSV per channel: a header of field names, arrays as name_0..name_n")
+    q.add_argument("file")
+    q.add_argument("--csv", metavar="DIR", required=True, help="the folder to write CHANNEL.csv files into")
+    q.set_defaults(func=cmd_log_export)
+    q = log_sub.add_parser("metrics", help="the run's metrics (as tturt sil reports them) and where the run is")
+    q.add_argument("file")
+    q.set_defaults(func=cmd_log_metrics)
+
+    from .replay import DEFAULT_TOLERANCE
+
+    p = sub.add_parser("replay", help="feed a log's states and set points through the controller and compare its "
+                                      "commands with the logged ones",
+                       description="Replays an LCM log through tturt-controller's logic at the logged tick times "
+                                   "(no clock: faster than real time) and compares each command with the logged one. "
+                                   "Lockstep logs replay exactly; fixed-rate ones up to when each message reached "
+                                   "the controller, which is not logged (docs/logs.md).")
+    p.add_argument("file", metavar="LOG")
+    p.add_argument("--controller-config", metavar="FILE",
+                   help="replay with this configuration (tturt-controller --config's YAML) and show what it would "
+                        "have commanded given the same states (default: the one the log recorded, tturt sil's)")
+    p.add_argument("--tolerance", type=float, default=DEFAULT_TOLERANCE, metavar="X",
+                   help="N and rad: a smaller difference counts as the same command")
+    p.add_argument("--json", metavar="FILE", help="write the summary")
+    p.add_argument("--csv", metavar="FILE", help="write every tick's logged and replayed command")
+    p.set_defaults(func=cmd_replay)
     for action in parser._actions:
         if isinstance(action, argparse._SubParsersAction):
-            for name in ("simulate", "sweep", "sil", "map"):
+            for name in ("simulate", "sweep", "sil", "map", "replay"):
                 if name in action.choices and action.choices[name].epilog is None:
                     action.choices[name].epilog = EXIT_CODES
     _use_defaults_formatter(parser)

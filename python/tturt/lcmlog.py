@@ -1,22 +1,99 @@
-"""Reading an LCM log of a TTURT run (lcm-logger output) into arrays."""
+"""Reading an LCM log of a TTURT run (lcm-logger output): arrays, the run's metrics, CSV.
+
+A log holds every message heard, from before the set point was sent to after the
+controller stopped. `RunLog.metrics()` and `RunLog.as_result()` take the run itself
+(tturt.metrics.run_window): the states from the run's first set point for the run's
+duration, timed by their utime, which is exactly what the SIL's report measures. Logs of
+`tturt sil` say what the run was on RUN_CHANNEL (its start, duration, mode, the
+controller's configuration and the scenario: see docs/logs.md); for other logs the run is
+the states the controller answered while active.
+"""
 from __future__ import annotations
 
+import csv
+import json
+import re
+import struct
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Iterator
 
 import numpy as np
 
 from . import _core
-from .simulation import SimulationResult, dimensionless_errors
+from . import metrics as run_metrics
+from .simulation import SimulationResult
 
 #: The default LCM channels, from the core's registry of names.
 CHANNELS = dict(_core.NAMES["channels"])
+#: The channel on which tturt sil describes its run (a JSON document, not an LCM type),
+#: published for lcm-logger at the start and the end of a logged run.
+RUN_CHANNEL = "TTURT_SIL_RUN"
+#: What RUN_CHANNEL's documents say they are.
+RUN_KIND = "tturt sil run"
+#: A signed message's trailer: "TSG1", a link id, a timestamp and an HMAC (signing.hpp).
+SIGNATURE_MAGIC, SIGNATURE_BYTES = b"TSG1", 45
+
+
+def _message_types() -> dict:
+    from . import msgs
+
+    return {name: getattr(msgs, name) for name in ("vehicle_state_t", "setpoint_t", "thrust_command_t",
+                                                   "controller_status_t")}
+
+
+def decode(kind, data: bytes):
+    """The message of LCM type `kind` in `data` (a signature trailer allowed), and the
+    message's own bytes (without the trailer); ValueError if it is not one."""
+    try:
+        message = kind.decode(data)
+    except (ValueError, struct.error, EOFError) as exc:
+        raise ValueError(f"not a {kind.__name__}") from exc
+    size = len(message.encode())
+    if len(data) != size and not (len(data) == size + SIGNATURE_BYTES
+                                  and data[size:size + len(SIGNATURE_MAGIC)] == SIGNATURE_MAGIC):
+        raise ValueError(f"not a {kind.__name__}: {len(data)} bytes for a message of {size}")
+    return message, data[:size]
+
+
+def read_events(path: str | Path) -> Iterator[tuple[int, str, bytes]]:
+    """(logger timestamp in us, channel, data) of every event of an LCM log, in order;
+    ValueError (naming the file) for a file that is missing or not an LCM log."""
+    import lcm
+
+    path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"{path}: is a folder, not an LCM log file")
+    if not path.is_file():
+        raise ValueError(f"{path}: no such file")
+    try:
+        log = lcm.EventLog(str(path), "r")
+    except (IOError, OSError, ValueError) as exc:
+        raise ValueError(f"{path}: cannot read it as an LCM log ({exc})") from None
+    seen = 0
+    try:
+        for event in log:
+            seen += 1
+            yield event.timestamp, event.channel, event.data
+    except (IOError, OSError) as exc:
+        if seen == 0:
+            raise ValueError(f"{path}: not an LCM log (lcm-logger file): {exc}") from None
+        raise ValueError(f"{path}: a damaged LCM log after {seen} events: {exc}") from None
+    finally:
+        log.close()
+    if seen == 0:
+        size = path.stat().st_size
+        raise ValueError(f"{path}: an empty LCM log (no events)" if size == 0 else
+                         f"{path}: not an LCM log (lcm-logger file): no event in its {size} bytes")
 
 
 @dataclass
 class RunLog:
-    """Decoded messages; times in s from the first state, on the logger's receive clock
-    (one clock for every channel, whoever sent them)."""
+    """Decoded messages. `*_t`: s from the first state on the logger's receive clock (one
+    clock for every channel, whoever sent them); `*_utime`: the messages' own stamps, us
+    (tturt-sim's clock for states: the simulated time in a lockstep SIL, the monotonic
+    clock in a fixed-rate one; the controller's for commands)."""
 
     state_t: np.ndarray
     eta: np.ndarray
@@ -31,59 +108,145 @@ class RunLog:
     status: list = field(default_factory=list)  #: decoded controller_status_t
     counts: dict = field(default_factory=dict)  #: messages per channel
     undecodable: int = 0
+    state_utime: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    thrust_utime: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    #: the utime of the state each command was computed from (0: none, an inactive tick)
+    thrust_state_utime: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    alpha_command: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    thrust_valid_us: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  #: 0: a stop command
+    thrust_source: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    setpoint_utime: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    #: the run as tturt sil described it on RUN_CHANNEL (its last document), or None
+    run_info: dict | None = None
+    channels: dict = field(default_factory=lambda: dict(CHANNELS))
+    path: str | None = None
 
-    def as_result(self) -> SimulationResult:
-        """On the state's time base (thrust held from its last command), dimensionless
-        errors against the set point in force: the simulator's figures then apply."""
+    # --- the run ----------------------------------------------------------------------
+
+    def controller_source(self) -> int | None:
+        """The id of the controller that recorded the run: the source of most commands."""
+        if len(self.thrust_source) == 0:
+            return None
+        return int(Counter(self.thrust_source.tolist()).most_common(1)[0][0])
+
+    def own_commands(self) -> np.ndarray:
+        """The mask of the thrust commands of controller_source()."""
+        return self.thrust_source == self.controller_source()
+
+    def run_bounds(self) -> dict:
+        """Where the run is: {start_utime, duration, end_utime, how}. A tturt sil log says
+        (its first set point's utime and its duration); otherwise, or for a run cut short,
+        the states the controller answered while active (the first and the last state a
+        command was computed from)."""
+        info = self.run_info or {}
+        start, duration = info.get("start_utime"), info.get("duration")
+        if start is not None and duration is not None:
+            return {"start_utime": int(start), "duration": float(duration), "end_utime": None,
+                    "how": "the run's start and duration, as tturt sil recorded them"}
+        if len(self.state_utime) == 0:
+            raise ValueError("the log holds no states")
+        active = self.thrust_state_utime[self.own_commands()] if len(self.thrust_source) else np.zeros(0, np.int64)
+        active = active[active > 0]
+        if len(active) == 0:
+            raise ValueError("the log holds no thrust command computed from a state: the controller never controlled")
+        return {"start_utime": int(active[0] if start is None else start), "duration": None,
+                "end_utime": int(active[-1]),
+                "how": ("the states the controller answered while active (the log does not record its run)"
+                        if start is None else "the run's start, to the last state the controller answered "
+                        "(the run was cut short)")}
+
+    def window(self) -> np.ndarray:
+        """The mask of the run's states (tturt.metrics.run_window of run_bounds())."""
         if len(self.state_t) == 0 or len(self.setpoint_t) == 0:
             raise ValueError("the log holds no states or no set point")
-        hold = np.searchsorted(self.thrust_t, self.state_t, side="right") - 1
+        b = self.run_bounds()
+        mask = run_metrics.run_window(self.state_utime, b["start_utime"], b["duration"], b["end_utime"])
+        if not mask.any():
+            raise ValueError("the log holds no state of its run")
+        return mask
+
+    def _setpoints_in_force(self) -> np.ndarray:
+        """(N, 6) the set point in force at each state (the last one received before it)."""
+        sp = np.clip(np.searchsorted(self.setpoint_t, self.state_t, side="right") - 1, 0, None)
+        return self.eta_d[sp]
+
+    def switches(self) -> int:
+        """Tilts started: changes of configuration in the recording controller's commands."""
+        own = self.own_commands() if len(self.thrust_source) else np.zeros(0, bool)
+        return int(np.count_nonzero(np.diff(self.configuration[own].astype(int)))) if own.any() else 0
+
+    def diverged_at(self) -> float | None:
+        info = self.run_info or {}
+        return None if info.get("diverged_at") is None else float(info["diverged_at"])
+
+    def metrics(self) -> dict:
+        """The run's metrics, by tturt.metrics: the same numbers as the SIL's report of
+        the run that wrote the log (docs/logs.md), plus the number of states."""
+        mask = self.window()
+        b = self.run_bounds()
+        t = (self.state_utime[mask] - b["start_utime"]) * 1e-6
+        dimless = run_metrics.dimensionless_errors(self.eta[mask], self._setpoints_in_force()[mask])
+        return {**run_metrics.run_metrics(t, dimless, self.switches(), self.diverged_at()),
+                "states": int(np.count_nonzero(mask))}
+
+    def as_result(self) -> SimulationResult:
+        """The run (window()) as a SimulationResult: one row per state, t in s from the
+        run's start by the states' utimes, the thrust held from the last command before
+        each state (by utime), dimensionless errors against the set point in force. Its
+        metrics are metrics()'s; the simulator's figures apply."""
+        mask = self.window()
+        b = self.run_bounds()
+        own = self.own_commands() if len(self.thrust_source) else np.zeros(0, bool)
+        c_utime = self.thrust_utime[own]
+        hold = np.searchsorted(c_utime, self.state_utime[mask], side="right") - 1
         has_command = hold >= 0
         hold = np.clip(hold, 0, None)
-        thrust = np.where(has_command[:, None], self.thrust[hold] if len(self.thrust) else 0.0, 0.0)
-        configuration = np.where(has_command, self.configuration[hold] if len(self.thrust) else 0, 0)
-        tilting = np.where(has_command, self.tilting[hold] if len(self.thrust) else False, False)
-        sp = np.clip(np.searchsorted(self.setpoint_t, self.state_t, side="right") - 1, 0, None)
-        dimless = dimensionless_errors(self.eta, self.eta_d[sp])
-        switches = int(np.count_nonzero(np.diff(self.configuration.astype(int)))) if len(self.thrust) else 0
-        return SimulationResult(t=self.state_t, eta=self.eta, nu=self.nu, alpha=self.alpha, thrust=thrust,
+        n = int(np.count_nonzero(mask))
+        if own.any():
+            thrust = np.where(has_command[:, None], self.thrust[own][hold], 0.0)
+            configuration = np.where(has_command, self.configuration[own][hold], 0)
+            tilting = np.where(has_command, self.tilting[own][hold], False)
+        else:
+            thrust, configuration, tilting = np.zeros((n, 4)), np.zeros(n, np.int8), np.zeros(n, bool)
+        dimless = run_metrics.dimensionless_errors(self.eta[mask], self._setpoints_in_force()[mask])
+        return SimulationResult(t=(self.state_utime[mask] - b["start_utime"]) * 1e-6, eta=self.eta[mask],
+                                nu=self.nu[mask], alpha=self.alpha[mask], thrust=thrust,
                                 configuration=configuration.astype(np.int8), tilting=tilting.astype(bool),
-                                dimless=dimless, switches=switches, diverged_at=None, rk4_steps=0,
-                                options={"source": "lcm log"})
+                                dimless=dimless, switches=self.switches(), diverged_at=self.diverged_at(),
+                                rk4_steps=0, options={"source": "lcm log", "path": self.path})
+
+
+def _run_document(data: bytes) -> dict | None:
+    try:
+        document = json.loads(data.decode("utf-8"))
+    except (UnicodeDecodeError, ValueError):
+        return None
+    return document if isinstance(document, dict) and document.get("kind") == RUN_KIND else None
 
 
 def read_log(path: str | Path, channels: dict | None = None) -> RunLog:
-    """Decodes a log with tturt.msgs; raises ValueError if it is not an LCM log."""
-    import lcm
-
-    from . import msgs
-
+    """Decodes a log with tturt.msgs; raises ValueError (naming the file) if it is
+    missing, not an LCM log, or empty."""
     names = {**CHANNELS, **(channels or {})}
-    decoders = {names["state"]: msgs.vehicle_state_t, names["setpoint"]: msgs.setpoint_t,
-                names["thrust"]: msgs.thrust_command_t, names["status"]: msgs.controller_status_t}
+    types = _message_types()
+    decoders = {names["state"]: types["vehicle_state_t"], names["setpoint"]: types["setpoint_t"],
+                names["thrust"]: types["thrust_command_t"], names["status"]: types["controller_status_t"]}
     rows: dict[str, list] = {name: [] for name in decoders}
     counts: dict[str, int] = {}
     undecodable = 0
-    try:
-        log = lcm.EventLog(str(path), "r")
-    except (IOError, OSError, ValueError) as exc:
-        raise ValueError(f"cannot read LCM log {path}: {exc}") from exc
-    try:
-        for event in log:
-            counts[event.channel] = counts.get(event.channel, 0) + 1
-            decoder = decoders.get(event.channel)
-            if decoder is None:
-                continue
-            try:
-                rows[event.channel].append((event.timestamp, decoder.decode(event.data)))
-            except ValueError:
-                undecodable += 1
-    except (IOError, OSError) as exc:
-        raise ValueError(f"{path} is not a readable LCM log: {exc}") from exc
-    finally:
-        log.close()
-    if not counts:
-        raise ValueError(f"{path} holds no LCM events: not an lcm-logger file?")
+    run_info = None
+    for stamp, channel, data in read_events(path):
+        counts[channel] = counts.get(channel, 0) + 1
+        if channel == RUN_CHANNEL:
+            run_info = _run_document(data) or run_info
+            continue
+        decoder = decoders.get(channel)
+        if decoder is None:
+            continue
+        try:
+            rows[channel].append((stamp, decode(decoder, data)[0]))
+        except ValueError:
+            undecodable += 1
     states, setpoints = rows[names["state"]], rows[names["setpoint"]]
     thrusts, statuses = rows[names["thrust"]], rows[names["status"]]
     t0 = states[0][0] if states else 0
@@ -91,7 +254,7 @@ def read_log(path: str | Path, channels: dict | None = None) -> RunLog:
     def times(messages):
         return np.array([(stamp - t0) * 1e-6 for stamp, _ in messages], dtype=float)
 
-    def field_of(messages, name, width, dtype=float):
+    def field_of(messages, name, width=1, dtype=float):
         values = np.array([getattr(m, name) for _, m in messages], dtype=dtype)
         return values.reshape(-1, width) if width > 1 else values
 
@@ -99,7 +262,7 @@ def read_log(path: str | Path, channels: dict | None = None) -> RunLog:
         state_t=times(states),
         eta=field_of(states, "eta", 6),
         nu=field_of(states, "nu", 6),
-        alpha=field_of(states, "alpha", 1),
+        alpha=field_of(states, "alpha"),
         thrust_t=times(thrusts),
         thrust=field_of(thrusts, "thrust", 4),
         configuration=field_of(thrusts, "configuration", 1, np.int8),
@@ -109,4 +272,102 @@ def read_log(path: str | Path, channels: dict | None = None) -> RunLog:
         status=[m for _, m in statuses],
         counts=counts,
         undecodable=undecodable,
+        state_utime=field_of(states, "utime", 1, np.int64),
+        thrust_utime=field_of(thrusts, "utime", 1, np.int64),
+        thrust_state_utime=field_of(thrusts, "state_utime", 1, np.int64),
+        alpha_command=field_of(thrusts, "alpha_command"),
+        thrust_valid_us=field_of(thrusts, "valid_us", 1, np.int64),
+        thrust_source=field_of(thrusts, "source", 1, np.int64),
+        setpoint_utime=field_of(setpoints, "utime", 1, np.int64),
+        run_info=run_info,
+        channels=names,
+        path=str(path),
     )
+
+
+# --- CSV export ------------------------------------------------------------------------
+
+def message_columns(kind) -> list[str]:
+    """The CSV columns of LCM type `kind`: its fields in order, arrays as name_0..name_n."""
+    sample = kind()
+    columns = []
+    for name in kind.__slots__:
+        value = getattr(sample, name)
+        if isinstance(value, (list, tuple)):
+            columns += [f"{name}_{i}" for i in range(len(value))]
+        else:
+            columns.append(name)
+    return columns
+
+
+def message_row(message) -> list:
+    row = []
+    for name in type(message).__slots__:
+        value = getattr(message, name)
+        for item in (value if isinstance(value, (list, tuple)) else (value,)):
+            row.append(int(item) if isinstance(item, bool) else item)
+    return row
+
+
+def _file_name(channel: str, taken: set) -> str:
+    stem = re.sub(r"[^A-Za-z0-9_.-]", "_", channel).strip(".") or "channel"
+    name, n = f"{stem}.csv", 1
+    while name in taken:
+        n += 1
+        name = f"{stem}_{n}.csv"
+    taken.add(name)
+    return name
+
+
+def export_csv(path: str | Path, folder: str | Path) -> dict:
+    """Writes one CSV per channel of the log into `folder`: a header row of field names
+    (log_utime, the logger's receive time in us, and log_t, s from the log's first event,
+    then the message's fields, arrays as name_0..name_n), one row per message, numbers in
+    their shortest exact form. Messages are decoded by their type's fingerprint, whatever
+    the channel's name; tturt sil's run description goes to run.json. Returns
+    {"files": {channel: [file, rows]}, "skipped": {channel: messages}}."""
+    folder = Path(folder)
+    types = {kind._get_packed_fingerprint(): kind for kind in _message_types().values()}
+    writers: dict[str, tuple] = {}
+    skipped: dict[str, int] = {}
+    taken: set = {"run.json"}
+    files: dict[str, list] = {}
+    run_info = None
+    first = None
+    try:
+        for stamp, channel, data in read_events(path):
+            first = stamp if first is None else first
+            if channel == RUN_CHANNEL and (document := _run_document(data)) is not None:
+                run_info = document
+                continue
+            kind = types.get(bytes(data[:8]))
+            try:
+                message = decode(kind, data)[0] if kind is not None else None
+            except ValueError:
+                message = None
+            if message is None:
+                skipped[channel] = skipped.get(channel, 0) + 1
+                continue
+            key = (channel, kind)
+            if key not in writers:
+                clash = any(c == channel for c, _ in writers)  # one channel, two types: one file each
+                label = f"{channel} ({kind.__name__})" if clash else channel
+                name = _file_name(f"{channel}_{kind.__name__}" if clash else channel, taken)
+                handle = open(folder / name, "w", newline="")
+                writer = csv.writer(handle)
+                writer.writerow(["log_utime", "log_t", *message_columns(kind)])
+                writers[key] = (handle, writer, label)
+                files[label] = [str(folder / name), 0]
+            handle, writer, label = writers[key]
+            writer.writerow([stamp, (stamp - first) * 1e-6, *message_row(message)])
+            files[label][1] += 1
+    finally:
+        for handle, _, _ in writers.values():
+            handle.close()
+    if run_info is not None:
+        (folder / "run.json").write_text(json.dumps(run_info, indent=2) + "\n")
+        files[RUN_CHANNEL] = [str(folder / "run.json"), 1]
+    return {"files": files, "skipped": skipped}
+
+
+__all__ = ["CHANNELS", "RUN_CHANNEL", "RunLog", "decode", "export_csv", "read_events", "read_log"]

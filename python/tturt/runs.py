@@ -226,14 +226,16 @@ class _RunSpecMethods:
 
     @classmethod
     def load(cls, path) -> "RunSpec":
-        """A scenario file (YAML or JSON), or a run specification of tturt 0.1 (JSON of
-        simulate's arguments)."""
+        """A scenario file (YAML or JSON), what `tturt simulate --json` wrote, or a run
+        specification of tturt 0.1 (JSON of simulate's arguments)."""
         path = Path(path)
         text = _core.read_yaml_file(str(path))
         try:
             data = json.loads(text)
         except ValueError:
             data = None
+        if isinstance(data, dict) and data.get("kind") == SIMULATE_REPORT_KIND:  # tturt simulate --json: its spec
+            data = {k: v for k, v in data.items() if k not in _REPORT_KEYS}
         if isinstance(data, dict) and (data.get("kind") == "tturt.RunSpec" or isinstance(data.get("controller"), str)
                                        or set(data) - _SCENARIO_KEYS):
             if data.get("schema_version", SCHEMA_VERSION) != SCHEMA_VERSION:
@@ -246,6 +248,10 @@ class _RunSpecMethods:
         return simulation.simulate(**self.kwargs(), **options)
 
 
+#: `tturt simulate --json` writes a spec (its fields and complete scenario) with these keys beside it.
+SIMULATE_REPORT_KIND = "tturt simulate"
+_REPORT_KEYS = frozenset({"kind", "tturt_version", "converged", "final_max_dimless", "mean_error_norm", "switches",
+                          "diverged", "diverged_at"})
 #: The top-level keys of a scenario file.
 _SCENARIO_KEYS = frozenset(_core.Scenario().to_dict())
 SCENARIO_HEADER = ("tturt scenario: one closed-loop run, every field (units and meanings in the comments,\n"

@@ -24,10 +24,10 @@ import numpy as np
 
 from . import _core
 from .daemons import executable
-from .lcmlog import CHANNELS
+from . import metrics
+from .lcmlog import CHANNELS, RUN_CHANNEL, RUN_KIND
 from .scenarios import SCENARIOS
-from .simulation import (NAMES, CONTROLLERS, SWITCHING_POLICIES, SimulationResult, as_duration, choice,
-                         dimensionless_errors)
+from .simulation import NAMES, CONTROLLERS, SWITCHING_POLICIES, as_duration, choice
 
 #: The SIL's own port: never the vehicle's bus (7667), so a SIL started on the vehicle
 #: computer cannot feed simulated states to the real controller or thrusters.
@@ -54,6 +54,27 @@ def private_sil_url() -> str:
                 continue
         break
     return f"udpm://239.255.76.67:{port}?ttl=0"
+
+
+#: Bytes of socket receive buffer the SIL asks for on udpm (recv_buf_size): a lockstep run
+#: outpaces its passive listeners (tturt sil, lcm-logger) on a busy host, and the default
+#: (about 200 datagrams) overflows within tens of milliseconds; 4 MiB holds several seconds.
+SIL_RECEIVE_BUFFER = 4 << 20
+
+
+def with_receive_buffer(url: str) -> str:
+    """A udpm URL with recv_buf_size (SIL_RECEIVE_BUFFER, within the host's
+    net.core.rmem_max, so that LCM has no reason to warn), unless it sets one."""
+    if not url.startswith("udpm://") or "recv_buf_size" in url:
+        return url
+    size = SIL_RECEIVE_BUFFER
+    with contextlib.suppress(OSError, ValueError):
+        size = min(size, int(Path("/proc/sys/net/core/rmem_max").read_text()))
+    return f"{url}{'&' if '?' in url else '?'}recv_buf_size={size}"
+
+
+#: Signing link ids of the SIL's senders: replay windows are per (channel, link id).
+SIL_LINK_IDS = {"tturt-controller": 0, "tturt-sim": 1, "sil": 2}
 STARTUP_TIMEOUT = 20.0  # s: generous for a loaded 2-core machine
 STOP_TIMEOUT = 10.0
 _PR_SET_PDEATHSIG = 1
@@ -77,9 +98,12 @@ class SilOptions:
     #: one of the paper's scenarios, or a scenario file: the whole scenario goes to both
     #: daemons (tturt-sim --config, tturt-controller --config)
     scenario: str = "simulation"
-    #: None: a private URL per run (private_sil_url()); never the vehicle's bus (7667)
+    #: None: a private URL per run (private_sil_url()); never the vehicle's bus (7667). A
+    #: udpm URL gets recv_buf_size (with_receive_buffer) unless it sets one.
     lcm_url: str | None = None
-    log: str | None = None  #: lcm-logger output file
+    #: the run's LCM log (lcm-logger's; a lockstep run's written by run_sil itself), with
+    #: the run's description on RUN_CHANNEL (docs/logs.md)
+    log: str | None = None
     sensor_rate: float | None = None  #: Hz, tturt-sim state messages; None: the scenario's (100)
     realtime: bool = True  #: let tturt-controller ask for SCHED_FIFO
     #: simulate()'s plant arguments (vehicle, cg_offset, current, body_wrench, max_thrust,
@@ -94,6 +118,9 @@ class SilOptions:
     #: the scenario's sensors section over its own: delay (s) and link faults (loss,
     #: burst, burst_length, duplicate, reorder, seed), injected by tturt-sim
     sensors: dict = field(default_factory=dict)
+    #: signed messages (docs/signing.md): both daemons get this key file (--key-file) and
+    #: the SIL signs its set points with it (link id SIL_LINK_IDS["sil"]); None: unsigned
+    key_file: str | None = None
 
     def validate(self) -> None:
         as_duration("duration", self.duration, positive=True)
@@ -107,7 +134,15 @@ class SilOptions:
             choice("switching_policy", self.switching_policy, SWITCHING_POLICIES)
         if self.sensor_rate is not None:
             as_duration("sensor_rate", self.sensor_rate, positive=True)
+        if self.key_file is not None:
+            self.link()  # a missing, open or malformed key file: ValueError now, not a daemon's exit 2
         self.scenario_files()  # every value checked, before any process starts
+
+    def link(self):
+        """The SIL's own end of the signed links (off without a key file)."""
+        from . import _node
+
+        return _node.SignedLink(str(Path(self.key_file).resolve()) if self.key_file else "", SIL_LINK_IDS["sil"])
 
     def spec(self):
         """The run as a tturt.RunSpec: the scenario with these options over it."""
@@ -197,13 +232,33 @@ def _die_with_parent(sig: int):
     return set_death_signal
 
 
+def _niced(increment: int, then=None):
+    """preexec_fn: a lower scheduling priority (any user may lower their own), then `then`."""
+    import os
+
+    def lower():
+        os.nice(increment)
+        if then is not None:
+            then()
+
+    return lower
+
+
+#: A lockstep run is a round trip as fast as the two daemons go: on a busy host it would
+#: starve its passive listener (tturt sil, which records its log), whose socket buffer
+#: would then overflow. The daemons run this much nicer, so the listener comes first.
+LOCKSTEP_NICE = 10
+
+
 class _Process:
     """A child process with its output in a file, stopped by a signal and reaped."""
 
-    def __init__(self, name: str, argv: list[str], folder: Path, death_signal: int | None = None):
+    def __init__(self, name: str, argv: list[str], folder: Path, death_signal: int | None = None, nice: int = 0):
         self.name = name
         self.output_path = folder / f"{name}.log"
         preexec = None if death_signal is None else _die_with_parent(death_signal)
+        if nice:
+            preexec = _niced(nice, preexec)
         with open(self.output_path, "w") as output:  # the child keeps its own descriptor
             self.popen = subprocess.Popen(argv, stdout=output, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                           start_new_session=True, preexec_fn=preexec)
@@ -258,14 +313,27 @@ def _signals_interrupt():
             signal.signal(sig, handler)
 
 
+def run_document(options: "SilOptions", scenario_text: str, config_text: str, **run) -> bytes:
+    """What a logged SIL says of its run on RUN_CHANNEL, for `tturt replay` and the log's
+    metrics: the mode, the duration, the start (the first set point's utime; None until
+    it is sent), the scenario tturt-sim read and the configuration tturt-controller read."""
+    import json
+
+    from . import __version__
+
+    document = {"kind": RUN_KIND, "schema_version": 1, "tturt_version": __version__, "lockstep": options.lockstep,
+                "duration": options.duration, "start_utime": None, "diverged_at": None, "interrupted": False,
+                **run, "controller_config": config_text, "scenario": scenario_text}
+    return json.dumps(document).encode()
+
+
 def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = None) -> dict:
     """Runs the scenario through the real daemons; returns the run's report (see README).
     Raises SilError when a process fails; KeyboardInterrupt after stopping everything."""
     from . import msgs
 
     options.validate()
-    if options.lcm_url is None:
-        options = dataclasses.replace(options, lcm_url=private_sil_url())
+    options = dataclasses.replace(options, lcm_url=with_receive_buffer(options.lcm_url or private_sil_url()))
     scenario_text, config_text, summary = options.scenario_files()
     eta_d = np.asarray(summary["eta_d"], dtype=float)
     try:
@@ -273,12 +341,43 @@ def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = N
     except FileNotFoundError as exc:
         raise SilError(str(exc)) from exc
     lc = open_lcm(options.lcm_url)
+    link = options.link()
+
+    def publish_setpoint(setpoint) -> None:  # signed with a key file, on the wall clock (docs/signing.md)
+        lc.publish(CHANNELS["setpoint"], link.seal(CHANNELS["setpoint"], setpoint.encode(), time.time_ns() // 1000))
+
+    # A lockstep run's log is written here, from what this process hears (every message:
+    # its queues hold 100,000); lcm-logger's LCM queue of 30 messages overflows whenever a
+    # run that outpaces real time gets ahead of it on a busy host. A fixed-rate run's log is
+    # lcm-logger's (its own receive times, which replaying a fixed-rate log relies on).
+    recorder = None
+    if options.log and options.lockstep:
+        import lcm
+
+        try:
+            recorder = lcm.EventLog(str(options.log), "w", overwrite=True)
+        except (IOError, OSError, ValueError) as exc:
+            raise ValueError(f"--log {options.log}: cannot write it ({exc})") from None
+
+    def record(channel: str, data: bytes) -> None:
+        recorder.write_event(int(time.time() * 1e6), channel, data)
+
+    def describe_run(**run) -> None:
+        """The run's description, for its log: written into a lockstep log, published for
+        lcm-logger otherwise (nobody else listens to RUN_CHANNEL)."""
+        if recorder is not None:
+            record(RUN_CHANNEL, run_document(options, scenario_text, config_text, **run))
+        elif options.log:
+            lc.publish(RUN_CHANNEL, run_document(options, scenario_text, config_text, **run))
+
     counts = {name: 0 for name in CHANNELS.values()}
-    states: list[tuple[float, np.ndarray, np.ndarray]] = []
+    states: list[tuple[float, np.ndarray, np.ndarray, int]] = []  # (arrival, eta, nu, utime)
     last = {"status": None, "thrust": None, "undecodable": 0}
 
     def on_message(channel, data):
         counts[channel] = counts.get(channel, 0) + 1
+        if recorder is not None:
+            record(channel, data)
         try:
             if channel == CHANNELS["state"]:
                 msg = msgs.vehicle_state_t.decode(data)
@@ -327,13 +426,15 @@ def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = N
             raise SilError("\n".join(errors))
         return codes
 
+    start_utime = None  # the first set point's utime, once sent
     with tempfile.TemporaryDirectory(prefix="tturt-sil-") as folder, _signals_interrupt():
         folder = Path(folder)
         try:
-            if options.log:
+            if options.log and recorder is None:
                 processes["lcm-logger"] = _Process("lcm-logger", [
                     programs["lcm-logger"], "-f", "-q", f"--lcm-url={options.lcm_url}",
                     str(Path(options.log).resolve())], folder, death_signal=signal.SIGINT)
+                wait_for_logger(processes["lcm-logger"], Path(options.log), describe_run, pump, fail)
             # One scenario for both daemons: the plant's parts to tturt-sim, the vehicle
             # and the controller to tturt-controller.
             (folder / "scenario.yaml").write_text(scenario_text)
@@ -344,9 +445,16 @@ def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = N
                                "--lcm-url", options.lcm_url, "--quiet", "--stop-with-parent"]
             if not options.realtime:
                 controller_args.append("--no-realtime")
+            if options.key_file is not None:
+                key = str(Path(options.key_file).resolve())
+                sim_args += ["--key-file", key, "--link-id", str(SIL_LINK_IDS["tturt-sim"])]
+                controller_args += ["--key-file", key]
             if options.lockstep:
-                return _run_lockstep(options, summary, eta_d, processes, folder, sim_args, controller_args, lc, pump,
-                                     fail, shut_down, states, counts, last, on_progress, subscriptions)
+                codes, diverged_at = _run_lockstep(options, processes, folder, sim_args, controller_args,
+                                                   publish_setpoint, pump,
+                                                   fail, shut_down, states, last, on_progress, describe_run, eta_d)
+                return _report(options, summary, eta_d, 0, states, counts, last, codes, diverged_at, scenario_text,
+                               config_text)
             processes["tturt-sim"] = _Process("tturt-sim", sim_args, folder)
             processes["tturt-controller"] = _Process("tturt-controller", controller_args, folder)
 
@@ -362,13 +470,17 @@ def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = N
 
             setpoint = msgs.setpoint_t()
             setpoint.eta_d = list(eta_d)
-            start = time.monotonic()
+            # The run starts with its first set point: its utime, on the monotonic clock tturt-sim
+            # stamps its states with, is the start of the run's window (tturt.metrics.run_window).
+            start_utime = int(time.monotonic() * 1e6)
+            start = start_utime * 1e-6
+            describe_run(start_utime=start_utime)
             next_setpoint = start
             diverged_at = None
             while (elapsed := time.monotonic() - start) < options.duration:
                 if time.monotonic() >= next_setpoint:  # latched by the controller; resent for late joiners
-                    setpoint.utime = int(time.monotonic() * 1e6)
-                    lc.publish(CHANNELS["setpoint"], setpoint.encode())
+                    setpoint.utime = start_utime if next_setpoint == start else int(time.monotonic() * 1e6)
+                    publish_setpoint(setpoint)
                     next_setpoint += 1.0
                 for p in processes.values():
                     if not p.alive() and p.name == "tturt-sim" and DIVERGED in p.output():
@@ -381,45 +493,76 @@ def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = N
                 pump(min(0.1, max(0.0, options.duration - elapsed)))
                 if on_progress is not None:
                     on_progress(min(elapsed, options.duration))
+            describe_run(start_utime=start_utime, diverged_at=diverged_at)
             codes = shut_down()
         except BaseException:
+            with contextlib.suppress(Exception):
+                if not options.lockstep:  # the lockstep run has said so itself
+                    describe_run(start_utime=start_utime, duration=None, interrupted=True)
             with contextlib.suppress(SilError):
                 shut_down()
             raise
         finally:
             for subscription in subscriptions:
                 lc.unsubscribe(subscription)
-    return _report(options, summary, eta_d, start, states, counts, last, codes, diverged_at)
+            if recorder is not None:
+                recorder.close()
+    return _report(options, summary, eta_d, start_utime, states, counts, last, codes, diverged_at,
+                   scenario_text, config_text)
+
+
+def wait_for_logger(logger: "_Process", path: Path, describe_run, pump, fail) -> None:
+    """Until lcm-logger has written the run's first description: it then hears the bus,
+    and the log holds the run from its first message (`tturt replay` starts from a fresh
+    controller: it needs the controller's first tick)."""
+    marker = RUN_CHANNEL.encode()
+    deadline = time.monotonic() + STARTUP_TIMEOUT
+    while True:
+        describe_run()
+        pump(0.05)
+        with contextlib.suppress(OSError):
+            if marker in path.read_bytes():
+                return
+        if not logger.alive():
+            raise fail(f"lcm-logger exited with {logger.popen.returncode} at start")
+        if time.monotonic() > deadline:
+            raise fail(f"lcm-logger wrote nothing to {path} within {STARTUP_TIMEOUT} s")
 
 
 #: What tturt-sim says when the simulated vehicle leaves the model's domain.
 DIVERGED = "left the model's domain"
 
 
-def _run_lockstep(options, summary, eta_d, processes, folder, sim_args, controller_args, lc, pump, fail, shut_down,
-                  states, counts, last, on_progress, subscriptions) -> dict:
+def _run_lockstep(options, processes, folder, sim_args, controller_args, publish_setpoint, pump, fail, shut_down,
+                  states, last,
+                  on_progress, describe_run, eta_d) -> tuple[dict, float | None]:
     """The lockstep SIL: tturt-controller ticks on each state at its utime, tturt-sim steps
     on once that tick's command is back. No wall clock decides anything: the run is
-    deterministic and as fast as the round trips allow."""
+    deterministic and as fast as the round trips allow. Returns the exit codes and the
+    time of a divergence (None if none)."""
     from . import msgs
 
     try:
-        processes["tturt-controller"] = _Process("tturt-controller", controller_args + ["--lockstep"], folder)
+        processes["tturt-controller"] = _Process("tturt-controller", controller_args + ["--lockstep"], folder,
+                                                 nice=LOCKSTEP_NICE)
         setpoint = msgs.setpoint_t()
+        setpoint.utime = 0  # the simulated clock's start: the run's window starts here
         setpoint.eta_d = list(eta_d)
+        describe_run(start_utime=0)
         deadline = time.monotonic() + STARTUP_TIMEOUT
         while last["status"] is None or last["status"].setpoints_received < 1:  # latched before the first state
             if time.monotonic() > deadline or not processes["tturt-controller"].alive():
                 raise fail(f"tturt-controller did not take the set point within {STARTUP_TIMEOUT} s")
-            lc.publish(CHANNELS["setpoint"], setpoint.encode())
+            publish_setpoint(setpoint)
             pump(0.1)
         processes["tturt-sim"] = _Process("tturt-sim", sim_args + ["--lockstep", "--duration", repr(float(options.duration))],
-                                          folder)
-        deadline = time.monotonic() + LOCKSTEP_TIMEOUT_FACTOR * options.duration + STARTUP_TIMEOUT
+                                          folder, nice=LOCKSTEP_NICE)
+        allowed = LOCKSTEP_TIMEOUT_FACTOR * options.duration + STARTUP_TIMEOUT
+        deadline = time.monotonic() + allowed
         diverged_at = None
         while processes["tturt-sim"].alive():
             if time.monotonic() > deadline:
-                raise fail(f"the lockstep run took longer than {deadline:.0f} s")
+                raise fail(f"the lockstep run took longer than {allowed:.0f} s")
             if not processes["tturt-controller"].alive():
                 raise fail(f"tturt-controller died with {processes['tturt-controller'].popen.returncode}")
             pump(0.05)
@@ -431,33 +574,31 @@ def _run_lockstep(options, summary, eta_d, processes, folder, sim_args, controll
             diverged_at = states[-1][3] * 1e-6 if states else 0.0
         elif sim.popen.returncode != 0:
             raise fail(f"tturt-sim exited with {sim.popen.returncode}")
+        describe_run(start_utime=0, diverged_at=diverged_at)
         codes = shut_down()
     except BaseException:
+        with contextlib.suppress(Exception):
+            describe_run(start_utime=0, duration=None, interrupted=True)
         with contextlib.suppress(SilError):
             shut_down()
         raise
-    return _report(options, summary, eta_d, None, states, counts, last, codes, diverged_at)
+    return codes, diverged_at
 
 
 #: A lockstep run may take this many times its simulated duration of wall time (loaded machine).
 LOCKSTEP_TIMEOUT_FACTOR = 10.0
 
 
-def _report(options, summary, eta_d, start, states, counts, last, codes, diverged_at=None) -> dict:
-    if start is None:  # lockstep: the simulated time of each state, every one of them
-        controlled = [(utime * 1e-6, eta, nu) for _, eta, nu, utime in states if utime * 1e-6 < options.duration - 1e-9]
-    else:
-        end = start + options.duration  # not the states heard after the controller stopped
-        controlled = [(t - start, eta, nu) for t, eta, nu, _ in states if start <= t <= end]
-    t = np.array([row[0] for row in controlled])
-    eta = np.array([row[1] for row in controlled]).reshape(-1, 6)
-    dimless = dimensionless_errors(eta, eta_d)
-    n = len(t)
-    # The simulator's own metrics on the states heard (one definition of "converged").
-    result = SimulationResult(t=t, eta=eta, nu=np.array([row[2] for row in controlled]).reshape(-1, 6),
-                              alpha=np.zeros(n), thrust=np.zeros((n, 4)), configuration=np.zeros(n, np.int8),
-                              tilting=np.zeros(n, bool), dimless=dimless.reshape(-1, 6), switches=0,
-                              diverged_at=None, rk4_steps=0)
+def _report(options, summary, eta_d, start_utime, states, counts, last, codes, diverged_at=None,
+            scenario_text=None, config_text=None) -> dict:
+    """The run's report. Its metrics are tturt.metrics.state_metrics of the states heard:
+    those whose utime lies in [start_utime, start_utime + duration), timed by their utime
+    (lockstep: the simulated time; fixed rate: the monotonic clock of the set point's
+    utime), the very numbers RunLog.metrics() gives for the run's log."""
+    utimes = np.array([utime for _, _, _, utime in states], dtype=np.int64)
+    eta = np.array([row[1] for row in states]).reshape(-1, 6)
+    run = metrics.state_metrics(utimes, eta, eta_d, start_utime, duration=options.duration,
+                                diverged_at=diverged_at)
     status, thrust = last["status"], last["thrust"]
     return {
         "scenario": options.scenario,
@@ -471,11 +612,13 @@ def _report(options, summary, eta_d, start, states, counts, last, codes, diverge
         "duration": options.duration,
         "lcm_url": options.lcm_url,
         "lockstep": options.lockstep,
-        "converged": result.converged and diverged_at is None,
+        "converged": run["converged"],
         "diverged_at": diverged_at,  # s after the set point, when tturt-sim's vehicle left the model's domain
-        "final_max_dimless": result.final_max_dimless,
-        "mean_error_norm": result.mean_error_norm,
+        "final_max_dimless": run["final_max_dimless"],
+        "mean_error_norm": run["mean_error_norm"],
         "switches": int(status.switches),
+        "states_in_run": run["states"],
+        "start_utime": int(start_utime),
         "deadline_misses": int(status.deadline_misses),
         "period_error_p50_us": float(status.period_error_p50_us),
         "period_error_p99_us": float(status.period_error_p99_us),
@@ -488,12 +631,27 @@ def _report(options, summary, eta_d, start, states, counts, last, codes, diverge
         "final_thrust_zero": bool(thrust is not None and all(f == 0.0 for f in thrust.thrust)),
         "rejected": {"packets": int(status.rejected_packets), "states": int(status.rejected_states),
                      "setpoints": int(status.rejected_setpoints)},
+        "signed": options.key_file is not None,
+        "refused_by_signature": {"unsigned": int(status.unsigned_messages), "bad": int(status.bad_signatures),
+                                 "replayed": int(status.replayed_messages), "old": int(status.old_messages)},
         "messages": dict(counts),
         "undecodable": last["undecodable"],
         "exit_codes": codes,
         "log": options.log,
+        # Everything needed to rerun it: the scenario both daemons read (tturt-sim's file:
+        # tturt.RunSpec(scenario=report["spec"]) is the same run in tturt.simulate) and the
+        # controller's configuration (tturt-controller --config, tturt replay --controller-config).
+        "spec": None if scenario_text is None else _scenario_mapping(scenario_text),
+        "controller_config": config_text,
     }
 
+
+def _scenario_mapping(text: str) -> dict:
+    """The complete mapping of a scenario's YAML text."""
+    from .runs import to_json
+    from .simulation import SEARCH_DIRS
+
+    return to_json(_core.load_scenario(text, "scenario", SEARCH_DIRS).to_dict())
 
 
 __all__ = ["SIL_LCM_URL", "SIL_PORTS", "private_sil_url", "SilError", "SilOptions", "default_switching_policy", "run_sil"]

@@ -22,10 +22,9 @@ CONTROLLERS = {name: _core.ControlLaw(value) for name, value in NAMES["control_l
 SWITCHING_FUNCTIONS = {name: _core.SwitchingFunction(value) for name, value in NAMES["switching_functions"].items()}
 #: The switching policies of the core's registry, by name, and their options' defaults.
 SWITCHING_POLICIES = {entry["name"]: entry for entry in _core.switching_policies()}
-#: A run has converged when every dimensionless error stays below this ...
-ALLOWABLE_DIMLESS = 1.0
-#: ... over the last this many seconds of the run (or the whole run if shorter).
-CONVERGENCE_WINDOW = 10.0
+#: The metrics' constants and their one implementation (tturt.metrics, over the core's).
+from .metrics import ALLOWABLE_DIMLESS, CONVERGENCE_WINDOW, dimensionless_errors  # noqa: E402,F401
+from . import metrics as _metrics_module  # noqa: E402
 
 
 def as_vector(name: str, value: Any, size: int = 6) -> np.ndarray:
@@ -196,16 +195,6 @@ def make_gains(gains: Mapping[str, Sequence[float]] | _core.Gains | str | None,
     return result
 
 
-def dimensionless_errors(eta: np.ndarray, eta_d: np.ndarray) -> np.ndarray:
-    """(N, 6) |e_i| / ref_i of poses eta (N, 6) against set points eta_d ((6,) or (N, 6)),
-    by the controller's own definition (angles wrapped, default references)."""
-    reference = _core.SwitchingController(_core.ControllerParams(), _core.VehicleParams())
-    eta = np.asarray(eta, dtype=float).reshape(-1, 6)
-    eta_d = np.broadcast_to(np.asarray(eta_d, dtype=float), eta.shape)
-    rows = [reference.dimensionless(_core.SwitchingController.error(e, d)) for e, d in zip(eta, eta_d)]
-    return np.array(rows, dtype=float).reshape(-1, 6)
-
-
 @dataclass(frozen=True)
 class SimulationResult:
     """One row per recorded control tick (every record_every-th; the state at the tick
@@ -234,13 +223,11 @@ class SimulationResult:
     @functools.cached_property
     def _metrics(self):
         """The core's metrics: computed during the run over every tick (so also with
-        record_every > 1 or 0), or, for arrays recorded elsewhere (a log, the SIL), by the
-        core's run_metrics over those rows. One implementation either way."""
+        record_every > 1 or 0), or, for arrays recorded elsewhere, by tturt.metrics over
+        those rows. One implementation either way (docs/logs.md)."""
         if self.core_metrics is not None:
             return self.core_metrics
-        diverged_tick = -1 if self.diverged_at is None else len(self.t)
-        return _core.run_metrics(np.asarray(self.t, dtype=float), np.asarray(self.dimless, dtype=float).reshape(-1, 6),
-                                 int(self.switches), diverged_tick, CONVERGENCE_WINDOW, ALLOWABLE_DIMLESS)
+        return _metrics_module.core_metrics(self.t, self.dimless, self.switches, self.diverged_at is not None)
 
     @property
     def converged(self) -> bool:
@@ -263,14 +250,8 @@ class SimulationResult:
         return float(self._metrics.mean_error_norm)
 
     def metrics(self) -> dict:
-        return {
-            "converged": self.converged,
-            "final_max_dimless": self.final_max_dimless,
-            "mean_error_norm": self.mean_error_norm,
-            "switches": self.switches,
-            "diverged": self.diverged,
-            "diverged_at": self.diverged_at,
-        }
+        """converged, final_max_dimless, mean_error_norm, switches, diverged, diverged_at."""
+        return {**_metrics_module.as_dict(self._metrics, self.diverged_at), "switches": self.switches}
 
 
 def simulate(

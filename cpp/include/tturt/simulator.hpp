@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <random>
 #include <stdexcept>
 
 #include "tturt/controller.hpp"
@@ -21,6 +22,28 @@ struct SensorNoise {
 
   void Validate() const;
   void Serialize(Archive* a);
+};
+
+/// The sensor noise of a SensorNoise: its one implementation, shared by Simulate (the
+/// measurement of each control tick) and tturt-sim's SimNode (each state message), so
+/// that one seed gives the same noise in `tturt simulate` and in a SIL whose sensor rate
+/// is the control rate. A 64-bit Mersenne Twister seeded with `seed` and a standard normal
+/// distribution; each measurement takes 12 draws, in the order eta_0, nu_0, eta_1, nu_1,
+/// ..., eta_5, nu_5, scaled by the stds (a component whose std is zero is left as it is,
+/// its draw still taken), or none at all when every std is zero.
+class NoiseSource {
+ public:
+  explicit NoiseSource(const SensorNoise& noise);
+  /// False when every std is zero: measurements are then exact and take no draws.
+  bool enabled() const { return enabled_; }
+  /// Adds the next measurement's noise to eta (m, rad) and nu (m/s, rad/s), in place.
+  void Apply(Vector6& eta, Vector6& nu);
+
+ private:
+  Vector6 eta_std_, nu_std_;
+  bool enabled_;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> normal_{0.0, 1.0};
 };
 
 struct SimulationParams {

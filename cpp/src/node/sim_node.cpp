@@ -54,9 +54,9 @@ const SimNodeConfig& Validated(const SimNodeConfig& config) {
 SimNode::SimNode(const SimNodeConfig& config)
     : config_(Validated(config)),
       plant_(config_.plant),
+      fault_rng_(config_.faults.seed),
       steps_per_sample_(std::llround(1.0 / (config_.sensor_rate * config_.step))),
-      rng_(config_.noise.seed),
-      fault_rng_(config_.faults.seed) {
+      noise_(config_.noise) {
   state_.eta = config_.eta0;
 }
 
@@ -95,10 +95,7 @@ std::vector<msgs::vehicle_state_t> SimNode::Sample(std::int64_t now_us) {
     sample.eta = state_.eta;
     sample.nu = state_.nu;
     sample.alpha = plant_.TiltAngle(state_, t);
-    for (int i = 0; i < 6; ++i) {
-      if (config_.noise.eta_std(i) > 0.0) sample.eta(i) += config_.noise.eta_std(i) * normal_(rng_);
-      if (config_.noise.nu_std(i) > 0.0) sample.nu(i) += config_.noise.nu_std(i) * normal_(rng_);
-    }
+    noise_.Apply(sample.eta, sample.nu);  // the noise Simulate adds, draw for draw
     Release(t + config_.sensor_delay, ToMessage(sample));
   }
   while (!delayed_.empty() && delayed_.front().release_time <= t + 1e-12) {

@@ -23,7 +23,7 @@ struct SimNodeConfig {
   double step = 0.001;                ///< physics (RK4) step, s
   double sensor_rate = 100.0;         ///< Hz, state messages; step must divide its period
   double sensor_delay = 0.0;          ///< s, transport delay of the state messages
-  SensorNoise noise;                  ///< Gaussian noise on the published eta and nu
+  SensorNoise noise;                  ///< Gaussian noise on the published eta and nu (the core's NoiseSource)
   double command_timeout = 0.5;       ///< s without a thrust command -> zero thrust
   LinkFaults faults;                  ///< loss, bursts, duplicates, reordering of the states
 
@@ -80,8 +80,7 @@ class SimNode {
   double command_time_ = -1.0;  // sim time of the last accepted command
   double command_validity_ = 0.0;  // s that command is applied (its valid_us, at most command_timeout)
   std::int64_t commands_received_ = 0, rejected_packets_ = 0;
-  std::mt19937_64 rng_;
-  std::normal_distribution<double> normal_{0.0, 1.0};
+  NoiseSource noise_;  // the core's sensor noise, the very draws tturt.simulate makes
   struct Pending {
     double release_time;
     msgs::vehicle_state_t msg;
