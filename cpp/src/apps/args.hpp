@@ -14,13 +14,16 @@
 
 namespace tturt::apps {
 
-/// Where the shipped vehicle files are: <site-packages>/tturt/vehicles, beside the
-/// daemons' folder tturt/bin (`vehicle: tturt-long` in a file, --vehicle tturt-long).
+/// Where the shipped vehicle files are (`vehicle: tturt-long` in a file, --vehicle
+/// tturt-long): <site-packages>/tturt/vehicles, beside the daemons' folder tturt/bin
+/// (pip install .), then <prefix>/share/tturt/vehicles for daemons in <prefix>/bin (the
+/// build without Python, cmake --install).
 inline std::vector<std::string> ShippedDirs() {
   std::error_code ec;
   const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
   if (ec) return {};
-  return {(exe.parent_path().parent_path() / "vehicles").string()};
+  const std::filesystem::path root = exe.parent_path().parent_path();
+  return {(root / "vehicles").string(), (root / "share" / "tturt" / "vehicles").string()};
 }
 
 /// A shipped vehicle's file for a bare name (no '/', no extension), else `name` itself.

@@ -1,0 +1,60 @@
+# C++ tests (the build without Python: cmake -DTTURT_PYTHON=OFF, then ctest).
+#   tturt_tests       GoogleTest cases of the core, the parameter files and the node library
+#   tturt.install     cmake --install into <build>/cpp/tests/install
+#   tturt.installed_* the installed daemons run (RPATH) and find the shipped vehicles
+#   tturt.consumer    a C++ project built with find_package(tturt) against that install
+find_package(GTest 1.10 CONFIG QUIET)
+if(NOT GTest_FOUND)
+  find_package(GTest 1.10 MODULE)
+endif()
+if(NOT TARGET GTest::gtest_main)
+  message(FATAL_ERROR "tturt: GoogleTest not found (Debian: apt install libgtest-dev), "
+                      "or configure with -DBUILD_TESTING=OFF")
+endif()
+include(GoogleTest)
+
+add_executable(tturt_tests
+  test_vehicle.cpp
+  test_actuators.cpp
+  test_controller.cpp
+  test_simulate.cpp
+  test_params.cpp
+  test_node.cpp)
+target_link_libraries(tturt_tests PRIVATE tturt_node GTest::gtest_main)
+target_compile_definitions(tturt_tests PRIVATE TTURT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_options(tturt_tests PRIVATE -Wall -Wextra -Wpedantic)
+gtest_discover_tests(tturt_tests TEST_PREFIX "tturt." DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 120)
+
+# The installed tree, in the build directory (removed first: no stale files), then what
+# runs from it.
+set(_prefix ${CMAKE_CURRENT_BINARY_DIR}/install)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/install_tree.cmake
+     "file(REMOVE_RECURSE \"${_prefix}\")\n"
+     "execute_process(COMMAND \"${CMAKE_COMMAND}\" --install \"${PROJECT_BINARY_DIR}\" --prefix \"${_prefix}\"\n"
+     "                        --config \"\${CONFIG}\" RESULT_VARIABLE result)\n"
+     "if(result)\n  message(FATAL_ERROR \"cmake --install failed: \${result}\")\nendif()\n")
+add_test(NAME tturt.install COMMAND ${CMAKE_COMMAND} -DCONFIG=$<CONFIG> -P ${CMAKE_CURRENT_BINARY_DIR}/install_tree.cmake)
+set_tests_properties(tturt.install PROPERTIES FIXTURES_SETUP tturt_installed)
+
+set(_bin ${_prefix}/${CMAKE_INSTALL_BINDIR})
+set(_data ${_prefix}/${CMAKE_INSTALL_DATADIR}/tturt)
+# The shipped vehicle by name, the shipped configuration template: what a vehicle runs.
+add_test(NAME tturt.installed_controller
+         COMMAND ${_bin}/tturt-controller --config ${_data}/config/controller.yaml --vehicle tturt-long --print-config)
+set_tests_properties(tturt.installed_controller PROPERTIES FIXTURES_REQUIRED tturt_installed
+                     PASS_REGULAR_EXPRESSION "\n  length: 0\\.9\n")
+# Half a second of simulated time on LCM's in-process provider (no network needed).
+add_test(NAME tturt.installed_sim
+         COMMAND ${_bin}/tturt-sim --vehicle tturt-long --lcm-url memq:// --duration 0.5 --eta0 0 0 0 0 0 0)
+set_tests_properties(tturt.installed_sim PROPERTIES FIXTURES_REQUIRED tturt_installed TIMEOUT 30)
+
+# A C++ project of its own: find_package(tturt) with the install's prefix.
+set(_consumer_options -DCMAKE_PREFIX_PATH=${_prefix} -DCMAKE_BUILD_TYPE=$<CONFIG>)
+if(CMAKE_CXX_COMPILER)
+  list(APPEND _consumer_options -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER})
+endif()
+add_test(NAME tturt.consumer
+         COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test ${CMAKE_CURRENT_SOURCE_DIR}/consumer
+                 ${CMAKE_CURRENT_BINARY_DIR}/consumer --build-generator ${CMAKE_GENERATOR}
+                 --build-options ${_consumer_options} --test-command ${CMAKE_CTEST_COMMAND} --output-on-failure)
+set_tests_properties(tturt.consumer PROPERTIES FIXTURES_REQUIRED tturt_installed TIMEOUT 300)

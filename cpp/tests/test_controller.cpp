@@ -1,0 +1,187 @@
+// The control law, the switching rule and the switching controller's tick.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "test_util.hpp"
+#include "tturt/controller.hpp"
+#include "tturt/law.hpp"
+#include "tturt/policy.hpp"
+#include "tturt/vehicle.hpp"
+
+namespace tturt {
+namespace {
+
+using test::AllNear;
+using test::V6;
+
+// Dimensionless errors from hand-made ones: positions in references of 0.1 m, angles of 10 deg.
+Vector6 D(double x, double y, double z, double roll, double pitch, double yaw) { return V6(x, y, z, roll, pitch, yaw); }
+
+TEST(SwitchingRule, ThePapersRulePicksTheHalfWithTheLargerError) {
+  EXPECT_EQ(PaperRule(D(2.0, 0, 1.0, 0, 0, 0)), Configuration::kHorizontal);
+  EXPECT_EQ(PaperRule(D(0.5, 0, 1.0, 0, 0, 0)), Configuration::kVertical);
+  EXPECT_EQ(PaperRule(D(0, 0, 0, 0, 0, 3.0)), Configuration::kHorizontal);  // yaw is horizontal
+  EXPECT_EQ(PaperRule(D(0, 0, 0, 0, 3.0, 0)), Configuration::kVertical);    // pitch is vertical
+  EXPECT_EQ(PaperRule(D(0, 0, 0, 3.0, 0, 2.9)), Configuration::kVertical);  // roll is vertical
+  EXPECT_EQ(PaperRule(D(1.0, 0, 1.0, 0, 0, 0)), Configuration::kHorizontal);  // a tie: horizontal (H >= V)
+  EXPECT_EQ(PaperRule(Vector6::Zero()), Configuration::kHorizontal);
+  EXPECT_EQ(SwitchingController::WantedConfiguration(D(0, 0.2, 0.3, 0, 0, 0)), Configuration::kVertical);
+}
+
+TEST(SwitchingRule, OtherPoliciesHoldBackWhereThePapersWouldSwitch) {
+  SwitchingContext c{Configuration::kHorizontal, D(1.0, 0, 1.2, 0, 0, 0), Vector6::Zero(), 0.6, 1000, 0.01};
+  PolicyParams paper;
+  EXPECT_TRUE(RuleWantsSwitch(paper, c));
+  PolicyParams hysteresis;
+  hysteresis.kind = SwitchingPolicy::kHysteresis;  // margin 0.5: leave only above 1.5
+  EXPECT_FALSE(RuleWantsSwitch(hysteresis, c));
+  c.dimless(kZ) = 1.6;
+  EXPECT_TRUE(RuleWantsSwitch(hysteresis, c));
+  // The deadband: a vertical error of 0.3 references is left alone whatever the rule says.
+  c.dimless = D(0.1, 0, 0.3, 0, 0, 0);
+  EXPECT_TRUE(RuleWantsSwitch(paper, c));
+  EXPECT_FALSE(RuleWantsSwitch(hysteresis, c));
+  // The rate gate: stay while a horizontal DOF would coast over a tenth of a reference in one tilt.
+  PolicyParams gate;
+  gate.kind = SwitchingPolicy::kRateGate;
+  c.dimless = D(0.5, 0, 2.0, 0, 0, 0);
+  c.dimless_rate = D(0.5, 0, 0, 0, 0, 0);  // 0.5 references/s x 0.6 s = 0.3 > 0.1
+  EXPECT_FALSE(RuleWantsSwitch(gate, c));
+  c.dimless_rate(kX) = 0.1;  // 0.06 <= 0.1
+  EXPECT_TRUE(RuleWantsSwitch(gate, c));
+}
+
+TEST(Error, AnglesWrapTheShortWayRound) {
+  const Vector6 e = SwitchingController::Error(V6(1, 2, 3, 0, 0, 179 * kDegree), V6(0, 0, 0, 0, 0, -179 * kDegree));
+  EXPECT_TRUE(AllNear(e, V6(-1, -2, -3, 0, 0, 2 * kDegree), 1e-12));
+  EXPECT_DOUBLE_EQ(WrapAngle(kPi), kPi);  // (-pi, pi]
+  EXPECT_DOUBLE_EQ(WrapAngle(-kPi), kPi);
+  EXPECT_NEAR(WrapAngle(7 * kPi / 2), -kPi / 2, 1e-12);
+}
+
+TEST(Law, SwitchingFunctions) {
+  for (double a : {0.5, 3.0, 15.0}) {
+    EXPECT_EQ(SwitchingFunctionValue(SwitchingFunction::kSigmoid, 0.0, a), 0.0);
+    for (double s : {0.01, 0.3, 2.0, 50.0}) {
+      const double v = SwitchingFunctionValue(SwitchingFunction::kSigmoid, s, a);
+      EXPECT_GT(v, 0.0);
+      EXPECT_LE(v, 1.0);
+      EXPECT_NEAR(SwitchingFunctionValue(SwitchingFunction::kSigmoid, -s, a), -v, 1e-15);
+      EXPECT_NEAR(v, std::tanh(a * s / 2), 1e-12);  // 2 / (1 + e^-x) - 1 = tanh(x / 2)
+    }
+  }
+  EXPECT_EQ(SwitchingFunctionValue(SwitchingFunction::kSign, 0.0, 1.0), 0.0);
+  EXPECT_EQ(SwitchingFunctionValue(SwitchingFunction::kSign, -1e-300, 1.0), -1.0);
+  EXPECT_EQ(SwitchingFunctionValue(SwitchingFunction::kSaturation, 0.05, 10.0), 0.5);
+  EXPECT_EQ(SwitchingFunctionValue(SwitchingFunction::kSaturation, -3.0, 10.0), -1.0);
+}
+
+TEST(Law, PdIsRestoringAndDampingOnTheActiveDofsOnly) {
+  LawParams pd;
+  pd.law = ControlLaw::kPD;
+  const Gains g = Gains::Table1();
+  // Displaced +0.2 m in x from the set point (e = eta_d - eta = -0.2): pushed back, -x.
+  const Vector6 e = V6(-0.2, 0, 0.1, 0, 0, 0);
+  const Vector6 tau = ControlForce(pd, ConfigurationDofs(Configuration::kHorizontal), e, Vector6::Zero());
+  EXPECT_LT(tau(kX), 0.0);
+  EXPECT_DOUBLE_EQ(tau(kX), -0.2 * g.kp(kX));
+  EXPECT_EQ(tau(kZ), 0.0);  // z is vertical: idle in the horizontal configuration
+  // Moving away at 0.5 m/s (e_dot = -0.5): the damping opposes it.
+  const Vector6 damp = ControlForce(pd, AllDofs(), Vector6::Zero(), V6(-0.5, 0, 0, 0, 0, 0));
+  EXPECT_DOUBLE_EQ(damp(kX), -0.5 * g.kd(kX));
+}
+
+TEST(Law, PdSmcAddsTheSlidingTerm) {
+  LawParams smc;  // PD-SMC with the sigmoid, Table 1
+  const Gains& g = smc.gains;
+  const Vector6 e = V6(0, 0, 0.05, 0.1, -0.2, 0), e_dot = V6(0, 0, 0.01, -0.3, 0.05, 0);
+  const Vector6 tau = ControlForce(smc, ConfigurationDofs(Configuration::kVertical), e, e_dot);
+  for (int i : {kZ, kRoll, kPitch}) {
+    const double s = e_dot(i) + g.lambda(i) * e(i);
+    const double expected = g.kp(i) * e(i) + g.kd(i) * e_dot(i) + g.p(i) * (2.0 / (1.0 + std::exp(-g.a(i) * s)) - 1.0);
+    EXPECT_DOUBLE_EQ(tau(i), expected) << "dof " << i;
+  }
+  EXPECT_EQ(tau(kX), 0.0);
+  EXPECT_EQ(tau(kYaw), 0.0);
+}
+
+TEST(ControllerParams, RefuseGainsThatBreakTheStabilityCondition) {
+  const VehicleParams v;
+  ControllerParams ok;
+  EXPECT_NO_THROW(ok.Validate(v));
+  ControllerParams bad = ok;
+  bad.gains.kd(kY) = 0.5 * bad.gains.lambda(kY) * v.mass(kY);  // Kd - Lambda M < 0 (eq. 18)
+  try {
+    bad.Validate(v);
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("gains.kd"), std::string::npos) << e.what();
+  }
+  bad = ok;
+  bad.control_period = 0.0;
+  EXPECT_THROW(bad.Validate(v), std::invalid_argument);
+  EXPECT_THROW(SwitchingController(bad, v), std::invalid_argument);
+}
+
+class ControllerTick : public ::testing::Test {
+ protected:
+  ControllerParams params;
+  VehicleParams model;
+  ControllerState state;
+  Matrix64 B(double alpha) const { return ThrustMatrix(alpha, model.width, model.length); }
+};
+
+TEST_F(ControllerTick, TiltsWhenTheVerticalErrorDominatesAndThrustsOnlyOnArrival) {
+  const SwitchingController c(params, model);  // the paper's rule, T_tilt 0.6 s, 100 Hz
+  const Vector6 eta = Vector6::Zero(), eta_d = V6(0.01, 0, 0.3, 0, 0, 0);  // d_z = 3 > d_x = 0.1
+  ControllerOutput out = c.Step(state, 0, eta, Vector6::Zero(), eta_d, 0.0);
+  EXPECT_EQ(out.configuration, Configuration::kVertical);
+  EXPECT_TRUE(out.tilting);
+  EXPECT_EQ(out.alpha_command, kPi / 2);
+  EXPECT_EQ(out.thrust, Vector4::Zero());
+  EXPECT_EQ(state.switches, 1);
+  ASSERT_EQ(c.tilt_ticks(), 60);
+  for (std::int64_t k = 1; k < 60; ++k) {
+    out = c.Step(state, k, eta, Vector6::Zero(), eta_d, kPi / 2 * k / 60.0);
+    ASSERT_TRUE(out.tilting) << k;
+    ASSERT_EQ(out.thrust, Vector4::Zero()) << k;
+  }
+  out = c.Step(state, 60, eta, Vector6::Zero(), eta_d, kPi / 2);
+  EXPECT_FALSE(out.tilting);
+  EXPECT_FALSE(out.tilt_mismatch);
+  // Set point 0.3 m deeper (z down): the thrusters push down, +z, and nothing else.
+  const Vector6 wrench = B(kPi / 2) * out.thrust;
+  EXPECT_GT(wrench(kZ), 0.0);
+  EXPECT_NEAR(wrench(kRoll), 0.0, 1e-9);
+  EXPECT_NEAR(wrench(kPitch), 0.0, 1e-9);
+}
+
+TEST_F(ControllerTick, StaysHorizontalAndPushesBackTowardsTheSetPoint) {
+  params.law = ControlLaw::kPD;
+  const SwitchingController c(params, model);
+  const Vector6 eta = V6(0.2, 0, 0, 0, 0, 0);  // 0.2 m north of the set point
+  const ControllerOutput out = c.Step(state, 0, eta, Vector6::Zero(), Vector6::Zero(), 0.0);
+  EXPECT_EQ(out.configuration, Configuration::kHorizontal);
+  EXPECT_FALSE(out.tilting);
+  const Vector6 wrench = B(0.0) * out.thrust;
+  EXPECT_NEAR(wrench(kX), -0.2 * params.gains.kp(kX), 1e-9);  // restoring, and exactly Kp e
+  EXPECT_NEAR(wrench(kY), 0.0, 1e-9);
+  EXPECT_NEAR(wrench(kYaw), 0.0, 1e-9);
+}
+
+TEST_F(ControllerTick, TheTiltGateAndTheThrustLimit) {
+  params.max_thrust = 5.0;
+  const SwitchingController c(params, model);
+  const Vector6 eta = V6(2.0, 0, 0, 0, 0, 0);  // far off: a large command
+  // The thrusters are measured 10 deg off the horizontal (the gate is 5 deg): no thrust.
+  ControllerOutput out = c.Step(state, 0, eta, Vector6::Zero(), Vector6::Zero(), 10 * kDegree);
+  EXPECT_TRUE(out.tilt_mismatch);
+  EXPECT_EQ(out.thrust, Vector4::Zero());
+  out = c.Step(state, 1, eta, Vector6::Zero(), Vector6::Zero(), 3 * kDegree);
+  EXPECT_FALSE(out.tilt_mismatch);
+  EXPECT_EQ(out.thrust.cwiseAbs().maxCoeff(), 5.0);  // scaled to the limit exactly
+}
+
+}  // namespace
+}  // namespace tturt
