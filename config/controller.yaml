@@ -80,7 +80,7 @@ loop:
   realtime: true
   # SCHED_FIFO priority, 1 to 99
   priority: 50
-  # us: sleep until this long before each deadline, then spin to it: less wake-up jitter for a core's time (0: sleep to the deadline)
+  # us: sleep until this long before each deadline, then spin to it: less wake-up jitter for a core's time (0: sleep to the deadline); with tick_on_state, spin from this long before the next state is due
   spin_us: 0
   # tick as soon as each new state is accepted (latency: the compute time), not at the clock's deadlines; the clock ticks when no state has come for 1.5 periods. The states must come at the loop rate
   tick_on_state: false

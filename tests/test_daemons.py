@@ -270,13 +270,14 @@ def test_a_stop_signal_sends_zero_thrust_last_and_exits_0(controller, sig):
 
 
 @pytest.mark.lcm
-@pytest.mark.parametrize("tick_on_state", [False, True])
-def test_ticking_on_each_state_answers_it_at_once_and_the_clock_takes_over_without_states(tmp_path, tick_on_state):
+@pytest.mark.parametrize("tick_on_state, spin_us", [(False, 0), (True, 0), (True, 200)])
+def test_ticking_on_each_state_answers_it_at_once_and_the_clock_takes_over_without_states(tmp_path, tick_on_state,
+                                                                                          spin_us):
     """loop.tick_on_state: each state gets its own command within a fraction of the
     period (at the clock's deadlines, half a period on average); without states the
     clock still ticks, so staleness zeroes the thrust."""
     config = tmp_path / "controller.yaml"
-    config.write_text(f"loop:\n  rate: 50\n  tick_on_state: {str(tick_on_state).lower()}\n"
+    config.write_text(f"loop:\n  rate: 50\n  tick_on_state: {str(tick_on_state).lower()}\n  spin_us: {spin_us}\n"
                       "limits:\n  state_timeout: 1.0\n")
     url = unique_url()
     vehicle = Vehicle(url)

@@ -49,7 +49,7 @@ def loop_timing(rate: float, seconds: float, url: str, policy: str, tilt_duratio
 
 
 def latency(seconds: float, url: str, rate: float, lead_us: float, policy: str, key_file: str | None = None,
-            tick_on_state: bool = False) -> dict:
+            tick_on_state: bool = False, spin_us: float = 0.0) -> dict:
     from tturt import _node
 
     lc = LcmBus(url)  # LCM's C++ API: no datagram crashes it
@@ -78,7 +78,7 @@ def latency(seconds: float, url: str, rate: float, lead_us: float, policy: str, 
     import tempfile
 
     config = tempfile.NamedTemporaryFile("w", suffix=".yaml", delete=False)
-    config.write(f"loop:\n  tick_on_state: {str(tick_on_state).lower()}\n")
+    config.write(f"loop:\n  tick_on_state: {str(tick_on_state).lower()}\n  spin_us: {spin_us!r}\n")
     config.close()
     controller = subprocess.Popen([str(executable("tturt-controller")), "--config", config.name,
                                    "--lcm-url", url, "--rate", str(rate),
@@ -131,7 +131,8 @@ def latency(seconds: float, url: str, rate: float, lead_us: float, policy: str, 
             pass
     values = np.array([(received[u] - t) * 1e6 for u, t in sent.items() if u in received])
     lost = len(sent) - len(values)
-    return {"switching_policy": policy, "signed": bool(key_file), "tick_on_state": tick_on_state, "states": len(sent), "answered": len(values), "unanswered": lost,
+    return {"switching_policy": policy, "signed": bool(key_file), "tick_on_state": tick_on_state, "spin_us": spin_us,
+            "states": len(sent), "answered": len(values), "unanswered": lost,
             "lead_us": lead_us,
             "latency_p50_us": float(np.percentile(values, 50)), "latency_p99_us": float(np.percentile(values, 99)),
             "latency_max_us": float(values.max())}
@@ -152,6 +153,8 @@ def main(argv=None) -> int:
                         help="switching policy of the latency run (default: %(default)s)")
     parser.add_argument("--lead", type=float, default=200.0, help="us before the tick a state is sent")
     parser.add_argument("--lcm-url", default="udpm://239.255.76.67:7671?ttl=0")
+    parser.add_argument("--spin-us", type=float, default=0.0,
+                        help="the latency run's controller loop.spin_us (default: 0)")
     parser.add_argument("--tick-on-state", action="store_true",
                         help="the latency run's controller ticks on each state (loop.tick_on_state)")
     parser.add_argument("--key-file", metavar="FILE",
@@ -188,7 +191,7 @@ def main(argv=None) -> int:
         print(f"state-to-thrust latency at 1 kHz ({args.latency_policy}) for {args.latency_seconds:g} s, states "
               f"{args.lead:g} us before each tick ...", flush=True)
         results["latency"] = lat = latency(args.latency_seconds, args.lcm_url, 1000.0, args.lead,
-                                           args.latency_policy, args.key_file, args.tick_on_state)
+                                           args.latency_policy, args.key_file, args.tick_on_state, args.spin_us)
         print(f"  p50 {lat['latency_p50_us']:.0f} us, p99 {lat['latency_p99_us']:.0f} us, "
               f"max {lat['latency_max_us']:.0f} us ({lat['answered']} of {lat['states']} states answered)")
         checks.append((f"state-to-thrust latency p99 < {TARGETS['latency_p99_us']:g} us", lat["latency_p99_us"],

@@ -162,9 +162,13 @@ inline void RunTriggered(lcm::LCM& lc) {
 
 /// The state-triggered loop (loop.tick_on_state): the handlers tick on each new state
 /// and return the time of that tick through `last_tick_ns`; when no tick has happened
-/// for `quiet_ns`, `clock_tick(now_ns)` runs one from the clock.
+/// for `quiet_ns`, `clock_tick(now_ns)` runs one from the clock. spin_ns > 0: from
+/// spin_ns before the next state is expected (one period after the last tick) on, poll
+/// without sleeping (the wake-up latency of a sleeping thread off the state's answer, a
+/// core's time for it).
 template <typename ClockTick>
-void RunStateTriggered(lcm::LCM& lc, const std::int64_t& last_tick_ns, std::int64_t quiet_ns, ClockTick&& clock_tick) {
+void RunStateTriggered(lcm::LCM& lc, const std::int64_t& last_tick_ns, std::int64_t period_ns, std::int64_t quiet_ns,
+                       std::int64_t spin_ns, ClockTick&& clock_tick) {
   const int fd = lc.getFileno();
   while (!g_stop) {
     const std::int64_t due = last_tick_ns + quiet_ns, now = MonotonicNanos();
@@ -172,7 +176,8 @@ void RunStateTriggered(lcm::LCM& lc, const std::int64_t& last_tick_ns, std::int6
       clock_tick(now);
       continue;
     }
-    const std::int64_t wait = due - now;
+    const std::int64_t spin_from = last_tick_ns + period_ns - spin_ns;
+    const std::int64_t wait = spin_ns > 0 ? std::max<std::int64_t>(0, std::min(due, spin_from) - now) : due - now;
     timespec ts{static_cast<time_t>(wait / 1000000000LL), static_cast<long>(wait % 1000000000LL)};
     pollfd p{fd, POLLIN, 0};
     if (ppoll(&p, 1, &ts, &g_wait_mask) > 0 && (p.revents & POLLIN)) lc.handleTimeout(0);

@@ -243,7 +243,8 @@ int main(int argc, char** argv) {
 
   if (lockstep) apps::RunTriggered(lc);  // ticks come with the states
   else if (config.tick_on_state)
-    apps::RunStateTriggered(lc, handlers.last_tick_ns, static_cast<std::int64_t>(1.5e9 / config.rate),
+    apps::RunStateTriggered(lc, handlers.last_tick_ns, static_cast<std::int64_t>(1e9 / config.rate),
+                            static_cast<std::int64_t>(1.5e9 / config.rate), static_cast<std::int64_t>(config.spin_us * 1e3),
                             [&](std::int64_t now_ns) { handlers.TickNow(now_ns, true); });
   else apps::RunFixedRate(lc, config.rate, [&](const apps::TickTiming& timing) {
     const std::int64_t start = apps::MonotonicNanos();

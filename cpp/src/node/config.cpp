@@ -87,7 +87,8 @@ void ControllerNodeConfig::Serialize(Archive* a) {
     a->Visit({"priority", "", "SCHED_FIFO priority, 1 to 99"}, &priority);
     a->Visit({"spin_us", "us",
               "sleep until this long before each deadline, then spin to it: less wake-up jitter for a core's "
-              "time (0: sleep to the deadline)"},
+              "time (0: sleep to the deadline); with tick_on_state, spin from this long before the next state "
+              "is due"},
              &spin_us);
     a->Visit({"tick_on_state", "",
               "tick as soon as each new state is accepted (latency: the compute time), not at the clock's deadlines; "
