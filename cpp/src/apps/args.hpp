@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <map>
 #include <stdexcept>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -30,12 +31,19 @@ inline std::vector<std::string> ShippedDirs() {
 inline std::string ShippedOrPath(const std::string& name) {
   const std::filesystem::path path(name);
   if (name.find('/') != std::string::npos || !path.extension().empty()) return name;
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(path, ec)) return name;  // a file of that name here
+  std::set<std::string> shipped;
   for (const std::string& dir : ShippedDirs()) {
     const std::filesystem::path candidate = std::filesystem::path(dir) / (name + ".yaml");
-    std::error_code ec;
     if (std::filesystem::is_regular_file(candidate, ec)) return candidate.string();
+    for (const auto& entry : std::filesystem::directory_iterator(dir, ec))
+      if (entry.path().extension() == ".yaml") shipped.insert(entry.path().stem().string());
   }
-  return name;
+  std::string names;
+  for (const std::string& s : shipped) names += (names.empty() ? "" : ", ") + s;
+  throw std::invalid_argument("--vehicle: no shipped vehicle '" + name + "'; choose one of " +
+                              (names.empty() ? std::string("(none found)") : names) + " or give a YAML file");
 }
 
 
