@@ -359,3 +359,16 @@ def test_the_run_window_is_exact_to_the_microsecond():
     np.testing.assert_array_equal(metrics.run_window(utimes, 1, None), [0, 0, 1, 1, 1, 1])
     empty = metrics.run_metrics(np.zeros(0), np.zeros((0, 6)))
     assert not empty["converged"] and math.isinf(empty["final_max_dimless"])
+
+
+def test_dimensionless_errors_of_many_rows_are_the_controllers_row_by_row():
+    from tturt import _core, metrics
+
+    rng = np.random.default_rng(11)
+    eta = rng.uniform(-4.0, 4.0, (500, 6))  # angles beyond pi: wrapped
+    eta_d = rng.uniform(-1.0, 1.0, 6)
+    reference = _core.SwitchingController(_core.ControllerParams(), _core.VehicleParams())
+    rows = [reference.dimensionless(_core.SwitchingController.error(e, eta_d)) for e in eta]
+    assert np.array_equal(metrics.dimensionless_errors(eta, eta_d), np.array(rows))
+    with pytest.raises(ValueError, match="eta_d: 3 rows for 500 poses"):
+        _core.dimensionless_errors(eta, eta[:3], reference)

@@ -459,6 +459,21 @@ PYBIND11_MODULE(_core, m) {
         "The benchmark's scalar limit: `steps` bare RK4 steps of the default vehicle from (eta0, nu0) under the\n"
         "constant body force/moment tau (no servo, thrusters, controller or record), `repeats` times over from\n"
         "the same start; returns the final (eta, nu).");
+  m.def("dimensionless_errors",
+        [](const Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>& eta,
+           const Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>& eta_d, const SwitchingController& c) {
+          if (eta.rows() != eta_d.rows())
+            throw std::invalid_argument("eta_d: " + std::to_string(eta_d.rows()) + " rows for " +
+                                        std::to_string(eta.rows()) + " poses");
+          Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor> out(eta.rows(), 6);
+          for (Eigen::Index k = 0; k < eta.rows(); ++k)  // the controller's own definition, row by row
+            out.row(k) = c.Dimensionless(SwitchingController::Error(eta.row(k).transpose(), eta_d.row(k).transpose()))
+                             .transpose();
+          return out;
+        },
+        py::arg("eta"), py::arg("eta_d"), py::arg("controller"),
+        "(N, 6) |e_i| / ref_i of poses eta (N, 6) against set points eta_d (N, 6), by the controller's\n"
+        "Dimensionless(Error(...)), in one call.");
   m.def("run_metrics", &RunMetrics, py::arg("t"), py::arg("dimless"), py::arg("switches") = 0,
         py::arg("diverged_tick") = -1, py::arg("convergence_window") = 10.0, py::arg("allowable_dimless") = 1.0,
         "The metrics of recorded ticks t (N,) and their dimensionless errors (N, 6): what simulate computes\n"

@@ -1692,6 +1692,11 @@ def damping_matrix(params: VehicleParams, nu: typing.Annotated[numpy.typing.Arra
     """
     D(nu) (A.4).
     """
+def dimensionless_errors(eta: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 6]"], eta_d: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 6]"], controller: SwitchingController) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 6]"]:
+    """
+    (N, 6) |e_i| / ref_i of poses eta (N, 6) against set points eta_d (N, 6), by the controller's
+    Dimensionless(Error(...)), in one call.
+    """
 def eta_dot(eta: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], nu: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
     """
     J(eta) nu.

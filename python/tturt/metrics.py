@@ -26,6 +26,7 @@ docs/logs.md has the definitions and what each recorder counts.
 """
 from __future__ import annotations
 
+import functools
 from typing import Sequence
 
 import numpy as np
@@ -43,11 +44,15 @@ METRIC_KEYS = ("converged", "final_max_dimless", "mean_error_norm", "switches", 
 def dimensionless_errors(eta, eta_d) -> np.ndarray:
     """(N, 6) |e_i| / ref_i of poses eta (N, 6) against set points eta_d ((6,) or (N, 6)),
     by the controller's own definition (angles wrapped, default references)."""
-    reference = _core.SwitchingController(_core.ControllerParams(), _core.VehicleParams())
-    eta = np.asarray(eta, dtype=float).reshape(-1, 6)
-    eta_d = np.broadcast_to(np.asarray(eta_d, dtype=float), eta.shape)
-    rows = [reference.dimensionless(_core.SwitchingController.error(e, d)) for e, d in zip(eta, eta_d)]
-    return np.array(rows, dtype=float).reshape(-1, 6)
+    eta = np.ascontiguousarray(eta, dtype=float).reshape(-1, 6)
+    eta_d = np.ascontiguousarray(np.broadcast_to(np.asarray(eta_d, dtype=float), eta.shape))
+    return _core.dimensionless_errors(eta, eta_d, _reference_controller())
+
+
+@functools.lru_cache(maxsize=1)
+def _reference_controller():
+    """The default references (0.1 m, 10 deg), as every controller of the defaults has them."""
+    return _core.SwitchingController(_core.ControllerParams(), _core.VehicleParams())
 
 
 def core_metrics(t, dimless, switches: int = 0, diverged: bool = False):
