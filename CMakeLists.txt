@@ -219,6 +219,7 @@ foreach(_app tturt-controller tturt-sim)
   add_executable(${_app} cpp/src/apps/${_source}.cpp)
   target_link_libraries(${_app} PRIVATE tturt_node lcm)
   target_compile_options(${_app} PRIVATE -Wall -Wextra -Wpedantic)
+  target_compile_definitions(${_app} PRIVATE TTURT_VERSION="${PROJECT_VERSION}")  # --version
   if(TTURT_PYTHON)
     set_target_properties(${_app} PROPERTIES INSTALL_RPATH "$ORIGIN/../../lib;$ORIGIN/../../cmeel.prefix/lib")
     install(TARGETS ${_app} RUNTIME DESTINATION tturt/bin)

@@ -105,6 +105,16 @@ def test_the_vehicle_file_is_read_relative_to_the_config(tmp_path):
         proc.stderr
 
 
+@pytest.mark.parametrize("name", ["tturt-controller", "tturt-sim"])
+def test_the_daemons_tell_their_version(name):
+    import tturt
+    from tturt import _node
+
+    proc = run(name, "--version")
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == f"{name} {tturt.__version__} (message signing: {'yes' if _node.SIGNING_AVAILABLE else 'no'})"
+
+
 def test_missing_config_file_and_bad_options():
     proc = run("tturt-controller", "--config", "/nonexistent/controller.yaml")
     assert proc.returncode == 2 and "/nonexistent/controller.yaml" in proc.stderr

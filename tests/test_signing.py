@@ -327,3 +327,31 @@ def test_a_signed_lockstep_sil_is_the_unsigned_run_and_refuses_nothing_genuine(t
     write_key(bad, mode=0o644)
     proc = tturt_cli("sil", "--lockstep", "--duration", "1", "--key-file", str(bad))
     assert proc.returncode == 2 and "chmod 600" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_config_check_reads_the_key_file_as_the_daemon_does(tmp_path):
+    config = tmp_path / "controller.yaml"
+    config.write_text("signing:\n  key_file: nokey.key\n")
+    proc = tturt_cli("config", "check", str(config))
+    assert proc.returncode == 2 and "nokey.key: cannot read it" in proc.stderr and "Traceback" not in proc.stderr
+    write_key(tmp_path / "nokey.key")
+    proc = tturt_cli("config", "check", str(config))
+    assert proc.returncode == 0 and "signed with" in proc.stdout, proc.stderr
+
+
+def test_print_config_writes_a_key_path_that_works_from_anywhere(tmp_path):
+    """--print-config used to write --key-file's path as given (relative to the current
+    folder), which the written file then read relative to its own folder."""
+    import subprocess
+
+    from tturt.daemons import executable
+
+    write_key(tmp_path / "k1.key")
+    (tmp_path / "etc").mkdir()
+    printed = subprocess.run([str(executable("tturt-controller")), "--key-file", "k1.key", "--print-config"],
+                             cwd=tmp_path, capture_output=True, text=True, timeout=30)
+    assert printed.returncode == 0, printed.stderr
+    (tmp_path / "etc" / "controller.yaml").write_text(printed.stdout)
+    assert f"key_file: {tmp_path / 'k1.key'}" in printed.stdout
+    check = tturt_cli("config", "check", str(tmp_path / "etc" / "controller.yaml"))
+    assert check.returncode == 0, check.stderr

@@ -1,5 +1,6 @@
 """The two-process SIL over real udpm, as `tturt sil` runs it, and its LCM log."""
 import json
+import re
 import signal
 import subprocess
 import sys
@@ -34,6 +35,7 @@ def test_sil_converges_with_600_ms_tilting(sil_run):
     assert report["switches"] >= 2                     # it really switched configurations
     assert report["exit_codes"] == {"tturt-controller": 0, "tturt-sim": 0, "lcm-logger": 0}
     assert report["final_thrust_zero"] and report["final_mode"] == msgs.controller_status_t.MODE_STOPPED
+    assert report["final_mode_name"] == "STOPPED"
     # No garbage and no refused set point; a few states may be refused as not advancing
     # when tturt-sim catches up after a host stall on a loaded machine (its catch-up
     # stamps; a known fault of the sim, not of the controller): at most 1 %.
@@ -235,6 +237,24 @@ def test_a_lockstep_sil_is_tturt_simulate(tmp_path, overrides):
     assert wall < 40.0  # faster than real time (about 2 s here)
 
 
+def test_the_reports_spec_reruns_the_sil_run_in_simulate():
+    """The paper's scenario in the SIL runs the daemon's own controller (predictive, 60 N,
+    the SIL's duration): report["spec"] says so, and reruns the same run. It used to hold
+    tturt-sim's file only (the paper's rule, ideal thrusters, 60 s): another run."""
+    import tturt
+    from tturt.sil import SilOptions, run_sil
+
+    report = run_sil(SilOptions(duration=30.0, lockstep=True, realtime=False, setpoint_rate_limit=False,
+                                lcm_url=unique_url()))
+    assert report["spec"]["controller"]["policy"]["name"] == report["switching_policy"] == "predictive"
+    assert report["spec"]["controller"]["max_thrust"] == 60.0 and report["spec"]["simulation"]["t_end"] == 30.0
+    assert report["setpoint_rate_limit"] is False
+    rerun = tturt.RunSpec(scenario=report["spec"]).run()
+    assert rerun.switches == report["switches"]
+    assert abs(rerun.mean_error_norm - report["mean_error_norm"]) < 1e-9
+    assert abs(rerun.final_max_dimless - report["final_max_dimless"]) < 1e-9
+
+
 def test_tturt_sil_lockstep_on_the_command_line(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "tturt.cli", "sil", "--lockstep", "--duration", "20", "--quiet",
                            "--no-realtime", "--lcm-url", unique_url(), "--json", str(tmp_path / "r.json")],
@@ -255,3 +275,15 @@ def test_the_real_daemons_right_the_vehicle_from_roll_180(tmp_path):
                          max_thrust=60.0).save(tmp_path / "upside_down.yaml")
     report = run_sil(SilOptions(scenario=str(path), duration=40.0, lockstep=True, realtime=False, lcm_url=unique_url()))
     assert report["rejected"]["states"] == 0 and report["converged"], report
+
+
+@pytest.mark.parametrize("options, message", [
+    (dict(lcm_url="memq://"), "a udpm:// (or tcpq://) URL, got 'memq://'"),
+    (dict(lcm_url="garbage"), "a udpm:// (or tcpq://) URL, got 'garbage'"),
+    (dict(duration=1e12, lockstep=True), "duration: at most 100000 s"),
+])
+def test_sil_options_that_cannot_work_are_refused_before_any_process(options, message):
+    from tturt.sil import SilOptions, run_sil
+
+    with pytest.raises(ValueError, match=re.escape(message)):
+        run_sil(SilOptions(**options))

@@ -214,8 +214,12 @@ def cmd_show(args) -> int:
 
 
 def cmd_check(args) -> int:
+    from . import _node
+
     config = _load(args.file, args.switching_policy)
-    print(f"{args.file}: ok ({config.switching_policy} policy, {config.rate:g} Hz)")
+    _node.ControllerNode(config)  # what the daemon builds from it: its signing key file is read too
+    signed = f", signed with {config.signing['key_file']}" if config.signing["key_file"] else ""
+    print(f"{args.file}: ok ({config.switching_policy} policy, {config.rate:g} Hz{signed})")
     return 0
 
 

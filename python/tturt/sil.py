@@ -76,6 +76,7 @@ def with_receive_buffer(url: str) -> str:
 #: Signing link ids of the SIL's senders: replay windows are per (channel, link id).
 SIL_LINK_IDS = {"tturt-controller": 0, "tturt-sim": 1, "sil": 2}
 STARTUP_TIMEOUT = 20.0  # s: generous for a loaded 2-core machine
+MAX_DURATION = 1e5  # s of run (28 h): its states are kept in memory (about 1 GB at 100 Hz)
 STOP_TIMEOUT = 10.0
 _PR_SET_PDEATHSIG = 1
 
@@ -124,6 +125,12 @@ class SilOptions:
 
     def validate(self) -> None:
         as_duration("duration", self.duration, positive=True)
+        if float(self.duration) > MAX_DURATION:
+            raise ValueError(f"duration: at most {MAX_DURATION:g} s (a SIL run keeps its states in memory), "
+                             f"got {self.duration!r}")
+        if self.lcm_url is not None and not str(self.lcm_url).startswith(("udpm://", "tcpq://")):
+            raise ValueError(f"lcm_url: the daemons are processes of their own: a udpm:// (or tcpq://) URL, got "
+                             f"{self.lcm_url!r}")
         if self.tilt_duration is not None:
             as_duration("tilt_duration", self.tilt_duration)
         if self.rate is not None and not (1.0 <= float(self.rate) <= 2000.0):
@@ -200,14 +207,23 @@ class SilOptions:
         if not self.setpoint_rate_limit:
             config.setpoint_rate_limit = False
         config.validate()
+        # The run as tturt.simulate would make it: tturt-sim's scenario with the controller
+        # tturt-controller runs (its policy, thrust limit, period) and the run's length.
+        run = _core.Scenario(scenario)
+        run.controller = config.controller
+        run.simulation.t_end = float(self.duration)
         summary = {"controller": _name(config.controller.law, CONTROLLERS),
                    "switching_policy": config.switching_policy, "tilt_duration": config.controller.tilt_duration,
                    "rate": config.rate, "eta_d": list(scenario.eta_d), "vehicle": scenario.vehicle.to_dict(),
-                   "max_thrust": config.controller.max_thrust}
+                   "max_thrust": config.controller.max_thrust, "setpoint_rate_limit": config.setpoint_rate_limit,
+                   "run_scenario": run.to_yaml(RUN_HEADER)}
         return scenario.to_yaml(SIL_HEADER), _node.format_controller_config(config), summary
 
 
 SIL_HEADER = "The scenario of a tturt sil run (tturt-sim --config)."
+RUN_HEADER = ("A tturt sil run as a scenario: tturt-sim's, with tturt-controller's controller and the run's "
+              "duration (tturt simulate --scenario FILE makes the same run when the daemon's set-point rate "
+              "limit is off).")
 
 
 def _name(value, names: dict) -> str:
@@ -288,9 +304,9 @@ def open_lcm(url: str):
 
     try:
         return LcmBus(url)
-    except RuntimeError as exc:
-        raise SilError(f"cannot open LCM at {url!r} ({exc}). For udpm:// the host needs a multicast "
-                       "route, e.g. as root: ip route add 224.0.0.0/4 dev lo") from exc
+    except RuntimeError:
+        raise SilError(f"cannot open LCM at {url!r}: check the URL; for udpm:// the host needs a multicast "
+                       "route, e.g. as root: ip route add 224.0.0.0/4 dev lo") from None
 
 
 @contextlib.contextmanager
@@ -628,6 +644,8 @@ def _report(options, summary, eta_d, start_utime, states, counts, last, codes, d
         "compute_max_us": float(status.compute_max_us),
         "controller_ticks": int(status.ticks),
         "final_mode": int(status.mode),
+        "final_mode_name": next((name[len("MODE_"):] for name, value in vars(type(status)).items()
+                                 if name.startswith("MODE_") and value == status.mode), "?"),
         "final_thrust_zero": bool(thrust is not None and all(f == 0.0 for f in thrust.thrust)),
         "rejected": {"packets": int(status.rejected_packets), "states": int(status.rejected_states),
                      "setpoints": int(status.rejected_setpoints)},
@@ -638,10 +656,14 @@ def _report(options, summary, eta_d, start_utime, states, counts, last, codes, d
         "undecodable": last["undecodable"],
         "exit_codes": codes,
         "log": options.log,
-        # Everything needed to rerun it: the scenario both daemons read (tturt-sim's file:
-        # tturt.RunSpec(scenario=report["spec"]) is the same run in tturt.simulate) and the
-        # controller's configuration (tturt-controller --config, tturt replay --controller-config).
-        "spec": None if scenario_text is None else _scenario_mapping(scenario_text),
+        # Everything needed to rerun it: the run as a scenario (tturt-sim's, with the
+        # controller tturt-controller ran and the duration: tturt.RunSpec(scenario=
+        # report["spec"]) is the same run in tturt.simulate when setpoint_rate_limit is
+        # off; the daemon's limit on how fast the set point moves has no counterpart in
+        # simulate) and the controller's configuration (tturt-controller --config,
+        # tturt replay --controller-config).
+        "spec": None if scenario_text is None else _scenario_mapping(summary["run_scenario"]),
+        "setpoint_rate_limit": summary["setpoint_rate_limit"],
         "controller_config": config_text,
     }
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <optional>
 #include <random>
 #include <string>
@@ -47,11 +48,13 @@ std::string Usage() {
          "                     overrides controller.policy.name (the file's policy options must then be\n"
          "                     options of NAME): " + PolicyNames() + "\n"
          "  --key-file FILE    overrides signing.key_file: sign what it sends, accept only messages signed\n"
-         "                     with this key (64 hex digits, mode 600; e.g. openssl rand -hex 32)\n"
+         "                     with this key (64 hex digits, mode 600: tturt key new FILE, or\n"
+         "                     (umask 077; openssl rand -hex 32 > FILE))\n"
          "  --no-realtime      do not ask for SCHED_FIFO and locked memory\n"
          "  --print-config     print the effective configuration as YAML and exit\n"
          "  --quiet            report problems only (no start, stop and success notices)\n"
          "  --stop-with-parent stop (zero thrust, exit) when the starting process dies\n"
+         "  --version          print the version and whether this build signs messages\n"
          "  --lockstep         triggered mode for a lockstep SIL: one tick per state, at the state's utime\n"
          "                     (the simulator's clock), no clock of its own; never on a vehicle\n";
 }
@@ -169,7 +172,9 @@ tturt::node::ControllerNodeConfig ReadConfig(const tturt::apps::Args& args) {
     if (!known) throw std::invalid_argument("--controller: expected pd or pdsmc, got '" + law + "'");
   }
   if (args.has("no-realtime")) config.realtime = false;
-  if (args.has("key-file")) config.signing.key_file = args.str("key-file");
+  // Absolute: --print-config then writes a file that finds its key wherever it is kept.
+  if (args.has("key-file"))
+    config.signing.key_file = std::filesystem::absolute(args.str("key-file")).lexically_normal().string();
   config.Validate();
   return config;
 }
@@ -184,9 +189,13 @@ int main(int argc, char** argv) {
     const apps::Args args(argc, argv,
                           {{"config", 1}, {"vehicle", 1}, {"lcm-url", 1}, {"rate", 1}, {"controller", 1}, {"tilt-duration", 1},
                            {"switching-policy", 1}, {"no-realtime", 0}, {"print-config", 0}, {"quiet", 0},
-                           {"stop-with-parent", 0}, {"lockstep", 0}, {"key-file", 1}, {"help", 0}});
+                           {"stop-with-parent", 0}, {"lockstep", 0}, {"key-file", 1}, {"help", 0}, {"version", 0}});
     if (args.has("help")) {
       std::fputs(Usage().c_str(), stdout);
+      return 0;
+    }
+    if (args.has("version")) {
+      std::printf("%s %s (message signing: %s)\n", kName, TTURT_VERSION, node::SigningAvailable() ? "yes" : "no");
       return 0;
     }
     config = ReadConfig(args);
@@ -235,11 +244,12 @@ int main(int argc, char** argv) {
   apps::LockMemory(kName, config.realtime, quiet);
   if (!quiet)
     std::fprintf(stderr,
-                 "%s: %s, %s switching, at %g Hz%s, tilt %g s, on %s (state %s, set point %s -> thrust %s, status %s)\n",
+                 "%s: %s, %s switching, at %g Hz%s, tilt %g s, on %s (state %s, set point %s -> thrust %s, status %s)%s\n",
                  kName, config.controller.law == ControlLaw::kPD ? "PD" : "PD-SMC",
                  PolicyInfoOf(config.controller.policy.kind).name, config.rate,
                  config.tick_on_state && !lockstep ? " (ticking on each state)" : "", config.controller.tilt_duration, config.lcm_url.c_str(), config.channels.state.c_str(),
-                 config.channels.setpoint.c_str(), config.channels.thrust.c_str(), config.channels.status.c_str());
+                 config.channels.setpoint.c_str(), config.channels.thrust.c_str(), config.channels.status.c_str(),
+                 config.signing.enabled() ? ", signed" : "");
 
   if (lockstep) apps::RunTriggered(lc);  // ticks come with the states
   else if (config.tick_on_state)
@@ -260,7 +270,12 @@ int main(int argc, char** argv) {
   Publish(controller, lc, config.channels.thrust, controller.StopCommand(now));
   const msgs::controller_status_t status = controller.Status(now);
   Publish(controller, lc, config.channels.status, status);
-  if (!quiet) std::fprintf(stderr, "%s: stopped after %lld ticks, zero thrust sent\n", kName,
-                           static_cast<long long>(status.ticks));
+  if (!quiet) {
+    std::fprintf(stderr, "%s: stopped after %lld ticks, zero thrust sent\n", kName, static_cast<long long>(status.ticks));
+    if (config.signing.enabled())
+      std::fprintf(stderr, "%s: refused by signature: %lld unsigned, %lld bad, %lld replayed, %lld old\n", kName,
+                   static_cast<long long>(status.unsigned_messages), static_cast<long long>(status.bad_signatures),
+                   static_cast<long long>(status.replayed_messages), static_cast<long long>(status.old_messages));
+  }
   return 0;
 }

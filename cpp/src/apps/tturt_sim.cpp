@@ -60,9 +60,10 @@ constexpr const char* kUsage =
     "  --realtime                ask for SCHED_FIFO and locked memory\n"
     "  --stop-with-parent        stop when the starting process dies\n"
     "  --key-file FILE           sign the states and accept only thrust commands signed with this key\n"
-    "                            (64 hex digits, mode 600; e.g. openssl rand -hex 32)\n"
+    "                            (64 hex digits, mode 600: tturt key new FILE)\n"
     "  --link-id N               this sender's signing link id, 0..255 (default 0)\n"
     "  --quiet\n"
+    "  --version                 print the version and whether this build signs messages\n"
     "Angles on every command line are in degrees. Exit codes: 0 stopped, 1 failed, 2 bad input.\n";
 
 struct Handlers {
@@ -130,9 +131,13 @@ int main(int argc, char** argv) {
                            {"cg-offset", 3}, {"current", 3}, {"body-wrench", 6}, {"failed-thrusters", -1},
                            {"restrict-xy-in-vertical", 0},
                            {"command-timeout", 1}, {"loss", 1}, {"burst", 2}, {"duplicate", 1}, {"reorder", 1},
-                           {"fault-seed", 1}, {"lockstep", 0}, {"duration", 1}, {"realtime", 0}, {"quiet", 0}, {"stop-with-parent", 0}, {"key-file", 1}, {"link-id", 1}, {"help", 0}});
+                           {"fault-seed", 1}, {"lockstep", 0}, {"duration", 1}, {"realtime", 0}, {"quiet", 0}, {"stop-with-parent", 0}, {"key-file", 1}, {"link-id", 1}, {"help", 0}, {"version", 0}});
     if (args.has("help")) {
       std::fputs(kUsage, stdout);
+      return 0;
+    }
+    if (args.has("version")) {
+      std::printf("%s %s (message signing: %s)\n", kName, TTURT_VERSION, node::SigningAvailable() ? "yes" : "no");
       return 0;
     }
     if (args.has("config")) {

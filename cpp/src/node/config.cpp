@@ -230,7 +230,8 @@ ControllerNodeConfig ParseControllerConfig(const std::string& text, const std::s
   config.spread_ticks_from_rate = !report.Has("controller.policy.spread_ticks");
   // A key file named in a file is found beside it, like a vehicle file.
   if (config.signing.enabled() && std::filesystem::path(config.signing.key_file).is_relative())
-    config.signing.key_file = (std::filesystem::path(base_dir) / config.signing.key_file).lexically_normal().string();
+    config.signing.key_file =
+        std::filesystem::absolute(std::filesystem::path(base_dir) / config.signing.key_file).lexically_normal().string();
   // An override keeps the file's option values. An option the file changes from its default
   // that the new policy does not have is an error (a setting that would be lost); options
   // left at their defaults (the template writes them all) are not.
