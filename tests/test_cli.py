@@ -200,3 +200,90 @@ def test_bad_log_and_output_input_exits_2_with_one_line(args, message):
     assert proc.returncode == 2, proc.stderr
     assert message in proc.stderr and "Traceback" not in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
+
+
+# --- what every --scenario FILE takes (fresh-clone review) ---------------------------------
+
+#: The keys of a simulate report that are its metrics, not the run's fields.
+METRICS = {"converged", "final_max_dimless", "mean_error_norm", "switches", "diverged", "diverged_at"}
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    path = tmp_path_factory.mktemp("report") / "rep.json"
+    proc = tturt_cli("simulate", "--t-end", "3", "--plot", "", "--json", path)
+    assert proc.returncode in (0, 3), proc.stderr
+    return path
+
+
+def test_a_simulate_report_holds_no_null_the_scenario_reader_would_read(report):
+    document = json.loads(report.read_text())
+    assert [k for k, v in document.items() if v is None and k not in METRICS] == []
+
+
+@pytest.mark.parametrize("with_nulls", [False, True], ids=["report", "report-of-tturt-0.2-with-nulls"])
+def test_every_tool_takes_a_simulate_report_as_its_scenario(report, tmp_path, with_nulls):
+    path = report
+    if with_nulls:  # as simulate wrote it before: the unset fields as null
+        document = json.loads(report.read_text())
+        document.update(gains=None, model_error=None, policy_options=None, cg_offset=None, current=None)
+        path = tmp_path / "old.json"
+        path.write_text(json.dumps(document))
+    scenario = json.loads(report.read_text())["scenario"]
+    runs = [("simulate", "--scenario", path, "--plot", ""),
+            ("sweep", "--scenario", path, "--durations", "0.6", "--controllers", "pdsmc", "--quiet"),
+            ("map", "--scenario", path, "--starts", "1", "--durations", "0.6", "--controllers", "pdsmc",
+             "--switching-policies", "paper", "--workers", "1", "--out", tmp_path / "map", "--quiet")]
+    for args in runs:
+        proc = tturt_cli(*args)
+        assert proc.returncode in (0, 3), (args[0], proc.stderr)
+        assert "no value" not in proc.stderr and "Traceback" not in proc.stderr, (args[0], proc.stderr)
+    assert json.loads((tmp_path / "map" / "map.json").read_text())["settings"]["t_end"] == 3
+    # The library's readers are the same one: RunSpec.load, simulate(scenario=...), tturt sil's.
+    assert tturt.RunSpec.load(path).scenario_of().to_dict() == tturt.RunSpec(scenario=str(path)).scenario_of().to_dict()
+    assert tturt.simulate(scenario=str(path)).spec.scenario_of().simulation.t_end == scenario["simulation"]["t_end"]
+    from tturt.sil import SilOptions
+
+    sim_yaml, _, _ = SilOptions(duration=1.0, scenario=str(path)).scenario_files()
+    assert "t_end" in sim_yaml
+
+
+@pytest.mark.parametrize("text", ["", "# nothing but a comment\n\n", "{}\n", "---\n"])
+def test_an_empty_scenario_is_run_with_one_warning(tmp_path, text):
+    name = "empty.json" if text.startswith("{") else "empty.yaml"
+    path = tmp_path / name
+    path.write_text(text)
+    proc = tturt_cli("simulate", "--scenario", path, "--t-end", "1", "--plot", "")
+    assert proc.returncode in (0, 3), proc.stderr
+    warnings = [line for line in proc.stderr.splitlines() if "warning" in line]
+    assert warnings == [f"tturt: warning: {path}: an empty scenario: the defaults"], proc.stderr
+    # sweep reads it once per run: still one line
+    proc = tturt_cli("sweep", "--scenario", path, "--t-end", "1", "--durations", "0.3", "0.6", "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr.splitlines() == [f"tturt: warning: {path}: an empty scenario: the defaults"]
+
+
+def test_a_scenario_with_content_gives_no_warning(tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text("# a comment\nsimulation:\n  t_end: 1\n")
+    proc = tturt_cli("simulate", "--scenario", path, "--plot", "")
+    assert proc.returncode in (0, 3) and "warning" not in proc.stderr, proc.stderr
+
+
+def test_the_comparison_names_the_durations_where_a_controller_diverged():
+    from tturt.cli import format_comparison
+
+    def record(controller, duration, norm, diverged=False):
+        return {"controller": controller, "tilt_duration": duration, "mean_error_norm": norm, "diverged": diverged,
+                "switching_policy": "paper", "gains": "table1"}
+
+    records = [record("pd", 0.3, 1.0), record("pdsmc", 0.3, 0.5),
+               record("pd", 2.5, float("inf"), True), record("pdsmc", 2.5, 0.4),
+               record("pd", 3.0, 2.0), record("pdsmc", 3.0, float("inf"), True),
+               record("pd", 3.5, float("nan"), True), record("pdsmc", 3.5, float("inf"), True)]
+    lines = format_comparison(records).splitlines()
+    assert [line.split()[0] for line in lines] == ["300", "2500", "3000", "3500"]
+    assert "-50% vs PD" in lines[0]
+    assert lines[1].endswith("2500 ms: n/a (PD diverged)")
+    assert lines[2].endswith("3000 ms: n/a (PD-SMC diverged)")
+    assert lines[3].endswith("3500 ms: n/a (PD and PD-SMC diverged)")

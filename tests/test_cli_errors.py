@@ -21,6 +21,8 @@ def _cases(tmp):
     folder = tmp / "folder"
     folder.mkdir()
     none = ("--plot", "")
+    not_utf8 = tmp / "bin.yaml"
+    not_utf8.write_bytes(b"\xff\xfe\x00")
     sim, ctl = str(executable("tturt-sim")), str(executable("tturt-controller"))
     tturt = [sys.executable, "-m", "tturt.cli"]
     cases = [
@@ -82,6 +84,40 @@ def _cases(tmp):
         ("controller-missing-config", [ctl, "--config", "/nonexistent/c.yaml", "--no-realtime"], 2, "c.yaml"),
         ("controller-unknown-law", [ctl, "--controller", "pid", "--no-realtime"], 2, "pid"),
         ("controller-tilt-negative", [ctl, "--tilt-duration", "-1", "--no-realtime"], 2, "tilt_duration"),
+        # Scenario files that are not text, folders (fresh-clone review)
+        ("scenario-not-utf8", [*tturt, "simulate", "--scenario", str(not_utf8), *none], 2,
+         "bin.yaml: not UTF-8 text (byte 0xff at position 0)"),
+        ("sweep-scenario-not-utf8", [*tturt, "sweep", "--scenario", str(not_utf8), "--quiet"], 2, "bin.yaml: not UTF-8"),
+        ("map-scenario-not-utf8", [*tturt, "map", "--scenario", str(not_utf8), "--quiet"], 2, "bin.yaml: not UTF-8"),
+        ("scenario-a-folder", [*tturt, "simulate", "--scenario", str(folder), *none], 2,
+         "folder: is a folder, not a scenario file"),
+        ("scenario-a-folder-no-slash", [*tturt, "simulate", "--scenario", "folder", *none], 2, "is a folder"),
+        ("map-scenario-a-folder", [*tturt, "map", "--scenario", str(folder), "--quiet"], 2, "is a folder"),
+        # Milliseconds for seconds: the option named, the unit said
+        ("tilt-duration-in-ms", [*tturt, "simulate", "--tilt-duration", "900", *none], 2,
+         "--tilt-duration 900: 900 s is over 60 s; durations are in seconds (0.9 for 900 ms)"),
+        ("sweep-durations-in-ms", [*tturt, "sweep", "--durations", "0.3", "900", "--quiet"], 2,
+         "--durations 900: 900 s is over 60 s; durations are in seconds"),
+        ("map-durations-in-ms", [*tturt, "map", "--durations", "900", "--quiet"], 2, "--durations 900: 900 s"),
+        ("tune-durations-in-ms", [*tturt, "tune", "--durations", "900", "--quiet"], 2, "--durations 900: 900 s"),
+        ("sil-tilt-duration-in-ms", [*tturt, "sil", "--tilt-duration", "900", "--quiet"], 2,
+         "--tilt-duration 900: 900 s"),
+        # A typo in a subcommand's option: that subcommand's --help
+        ("simulate-option-typo", [*tturt, "simulate", "--tilt-duraton", "1"], 2,
+         "tturt simulate: error: unrecognized arguments: --tilt-duraton 1 (see tturt simulate --help)"),
+        ("sweep-option-typo", [*tturt, "sweep", "--durationz", "1"], 2, "(see tturt sweep --help)"),
+        ("map-option-typo", [*tturt, "map", "--startz", "1"], 2, "(see tturt map --help)"),
+        ("tune-option-typo", [*tturt, "tune", "--bogus"], 2, "(see tturt tune --help)"),
+        ("sil-option-typo", [*tturt, "sil", "--bogus"], 2, "(see tturt sil --help)"),
+        ("replay-option-typo", [*tturt, "replay", str(garbage), "--bogus"], 2, "(see tturt replay --help)"),
+        ("log-plot-option-typo", [*tturt, "log", "plot", str(garbage), "--bogus"], 2, "(see tturt log plot --help)"),
+        ("key-new-option-typo", [*tturt, "key", "new", "k", "--bogus"], 2, "(see tturt key new --help)"),
+        ("config-option-typo", [*tturt, "config", "check", str(not_utf8), "--bogus"], 2, "(see tturt config check"),
+        ("spy-option-typo", [*tturt, "spy", "--bogus"], 2, "(see tturt spy --help)"),
+        # A key file's name that is a folder's
+        ("key-new-empty-name", [*tturt, "key", "new", ""], 2, "'': is a folder, not a key file"),
+        ("key-new-dot-slash", [*tturt, "key", "new", "./"], 2, "./: is a folder, not a key file"),
+        ("key-new-a-folder", [*tturt, "key", "new", str(folder)], 2, "folder: is a folder"),
     ]
     return cases
 

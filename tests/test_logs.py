@@ -4,6 +4,7 @@ metrics, `tturt replay`, `tturt log export`. The SIL's own logs are tested in
 test_replay.py and test_sil.py."""
 import csv
 import json
+import re
 import math
 import subprocess
 import sys
@@ -307,3 +308,61 @@ def test_replay_refuses_a_missing_configuration_file(logs, tmp_path):
     bad.write_text("controller:\n  tilt_duraton: 1\n")
     proc = tturt_cli("replay", logs["lockstep"][0], "--controller-config", bad)
     assert proc.returncode == 2 and "tilt_duraton" in proc.stderr and "Traceback" not in proc.stderr
+
+
+# --- damaged logs: read what is readable, say what is not (fresh-clone review) --------------
+
+def damaged_logs(source, tmp_path):
+    data = source.read_bytes()
+    appended = tmp_path / "appended.lcm"
+    appended.write_bytes(data + np.random.default_rng(0).bytes(3000))
+    cut = tmp_path / "cut.lcm"
+    cut.write_bytes(data[:-37])  # the last event cut short
+    return {"appended": (appended, 3000), "cut": (cut, None)}
+
+
+@pytest.mark.parametrize("case", ["appended", "cut"])
+def test_a_damaged_log_is_read_up_to_its_damage_with_one_warning(logs, tmp_path, case):
+    source = logs["lockstep_info"][0]
+    path, lost = damaged_logs(source, tmp_path)[case]
+    whole = read_log(source)
+    with pytest.warns(tturt.simulation.InputWarning, match="could not be read"):
+        damaged = read_log(path)
+    assert len(damaged.state_t) >= len(whole.state_t) - 1 and len(damaged.thrust_t) >= len(whole.thrust_t) - 1
+    for args, code in ((("log", "metrics", path), 0), (("log", "export", path, "--csv", tmp_path / "csv"), 0),
+                       (("log", "plot", path, "--out", tmp_path / "p.png"), 0), (("replay", path), 0)):
+        proc = tturt_cli(*args)
+        assert proc.returncode == code, (args, proc.stderr)
+        assert "Invalid header" not in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+        warnings = [line for line in proc.stderr.splitlines() if "warning" in line]
+        assert len(warnings) == 1, (args, proc.stderr)
+        assert warnings[0].startswith(f"tturt: warning: {path}: a damaged or cut LCM log: ")
+        unread = int(re.search(r"LCM log: (\d+) of its (\d+) bytes could not be read", warnings[0]).group(1))
+        # LCM's reader also drops the event just before the damage (it checks the header after it).
+        assert unread >= (lost or 1) and unread < (lost or 0) + 2000
+
+
+def test_a_whole_log_gives_no_warning_and_the_events_lcm_reads(logs, recwarn):
+    from tturt.lcmlog import read_events
+
+    path = logs["fixed_info"][0]
+    ours = list(read_events(path))
+    theirs = [(e.timestamp, e.channel, e.data) for e in lcm.EventLog(str(path), "r")]
+    assert ours == theirs and not [w for w in recwarn if "could not be read" in str(w.message)]
+    proc = tturt_cli("log", "metrics", path)
+    assert proc.returncode == 0 and proc.stderr == "", proc.stderr
+
+
+def test_damage_between_events_is_skipped_to_the_next_event(logs, tmp_path):
+    from tturt.lcmlog import read_events
+
+    source = logs["lockstep"][0]
+    events = [(e.timestamp, e.channel, e.data) for e in lcm.EventLog(str(source), "r")]
+    data = source.read_bytes()
+    first = 4 + 8 + 8 + 4 + 4 + len(events[0][1]) + len(events[0][2])  # where the second event starts
+    path = tmp_path / "middle.lcm"
+    path.write_bytes(data[:first] + b"\x00junk" * 20 + data[first:])
+    with pytest.warns(tturt.simulation.InputWarning, match=r"\d+ of its \d+ bytes could not be read"):
+        read = list(read_events(path))
+    # LCM's reader skips to the next event; the one before the damage goes with it.
+    assert read[-(len(events) - 2):] == events[2:] and len(events) - 2 <= len(read) <= len(events)

@@ -287,3 +287,19 @@ def test_sil_options_that_cannot_work_are_refused_before_any_process(options, me
 
     with pytest.raises(ValueError, match=re.escape(message)):
         run_sil(SilOptions(**options))
+
+
+def test_tturt_sil_on_the_command_line_reruns_in_simulate_from_its_report(tmp_path):
+    """`tturt sil --lockstep --no-setpoint-rate-limit --json R` then `tturt simulate
+    --scenario` of R's spec: the same run."""
+    import tturt
+
+    out = tmp_path / "r.json"
+    proc = subprocess.run([sys.executable, "-m", "tturt.cli", "sil", "--lockstep", "--no-setpoint-rate-limit",
+                           "--duration", "20", "--quiet", "--json", str(out)], capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode in (0, 3), proc.stderr
+    report = json.loads(out.read_text())
+    assert report["setpoint_rate_limit"] is False
+    rerun = tturt.RunSpec(scenario=report["spec"]).run()
+    assert rerun.switches == report["switches"] and abs(rerun.mean_error_norm - report["mean_error_norm"]) < 1e-9

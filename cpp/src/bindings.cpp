@@ -514,6 +514,7 @@ PYBIND11_MODULE(_core, m) {
         "total) is called every PROGRESS_TICKS ticks (with the GIL) and stops the run by returning False\n"
         "(RuntimeError) or raising (that exception, e.g. KeyboardInterrupt).");
   m.attr("PROGRESS_TICKS") = kProgressTicks;
+  m.attr("MAX_TILT_DURATION") = kMaxTiltDuration;  // s, the longest T_tilt any part takes
 
   // --- scenarios and parameter files -------------------------------------------
   py::register_exception<ParamError>(m, "ParamError", PyExc_ValueError);

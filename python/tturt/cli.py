@@ -8,10 +8,12 @@ import math
 import os
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
 
+from . import _core
 from .scenarios import DEG, PAPER_TILT_DURATIONS, SCENARIOS
 from .simulation import NAMES, CONTROLLERS, CONVERGENCE_WINDOW, SWITCHING_FUNCTIONS, SWITCHING_POLICIES
 from .runs import RunSpec, check_output_folder, to_json
@@ -76,7 +78,9 @@ def scenario_argument(text: str) -> str:
     if text in SCENARIOS:
         return text
     path = Path(text)
-    if path.suffix in (".yaml", ".yml", ".json") or os.sep in text:
+    if path.suffix in (".yaml", ".yml", ".json") or os.sep in text or path.is_dir():
+        if path.is_dir():
+            raise argparse.ArgumentTypeError(f"{text}: is a folder, not a scenario file")
         if not path.is_file():
             raise argparse.ArgumentTypeError(f"{text}: no such scenario file")
         return text
@@ -91,7 +95,8 @@ def is_scenario_file(name: str) -> bool:
 def add_scenario_options(parser: argparse.ArgumentParser, what: str = "start and set point") -> None:
     parser.add_argument("--scenario", type=scenario_argument, default=default("simulation"), metavar="NAME|FILE",
                         help=f"{what}: one of the paper's scenarios ({', '.join(sorted(SCENARIOS))}), or a scenario "
-                             "file (YAML, see tturt simulate --write-spec and docs/parameters.md); the options "
+                             "file (YAML or JSON, see tturt simulate --write-spec and docs/parameters.md), or a "
+                             "tturt simulate --json report; the options "
                              "given besides it override it (default: %(default)s)")
     from .simulation import VEHICLES
 
@@ -134,6 +139,18 @@ def check_output_file(path, option: str, folder_ok: bool = False) -> None:
         raise ValueError(f"{option} {text}: the folder {parent} does not exist")
     if not os.access(parent, os.W_OK) or (target.exists() and not os.access(target, os.W_OK)):
         raise ValueError(f"{option} {text}: not writable")
+
+
+#: s: the longest tilting duration the core takes (its registry: kMaxTiltDuration).
+MAX_TILT_DURATION = _core.MAX_TILT_DURATION
+
+
+def check_tilt_duration(option: str, value) -> None:
+    """A tilting duration from a command line: one over the core's limit is most likely
+    milliseconds for seconds, said with the option's name (not the core's field's)."""
+    if value is not None and math.isfinite(value) and value > MAX_TILT_DURATION:
+        raise ValueError(f"{option} {value:g}: {value:g} s is over {MAX_TILT_DURATION:g} s; durations are in "
+                         f"seconds ({value / 1000:g} for {value:g} ms)")
 
 
 def check_pose(option: str, values) -> None:
@@ -179,9 +196,16 @@ def format_comparison(records: list[dict]) -> str:
     lines = []
     for duration in sorted({r["tilt_duration"] for r in records}):
         pd, smc = by_key.get(("pd", duration)), by_key.get(("pdsmc", duration))
-        if pd and smc and math.isfinite(pd["mean_error_norm"]) and math.isfinite(smc["mean_error_norm"]):
-            change = 100.0 * (smc["mean_error_norm"] / pd["mean_error_norm"] - 1.0)
-            lines.append(f"  {duration * 1000:5.0f} ms: PD-SMC error norm {change:+.0f}% vs PD")
+        if not (pd and smc):
+            continue
+        failed = [name for name, r in (("PD", pd), ("PD-SMC", smc))
+                  if r["diverged"] or not math.isfinite(r["mean_error_norm"])]
+        if failed or not pd["mean_error_norm"] > 0:
+            why = f"{' and '.join(failed)} diverged" if failed else "PD's error norm is 0"
+            lines.append(f"  {duration * 1000:5.0f} ms: n/a ({why})")
+            continue
+        change = 100.0 * (smc["mean_error_norm"] / pd["mean_error_norm"] - 1.0)
+        lines.append(f"  {duration * 1000:5.0f} ms: PD-SMC error norm {change:+.0f}% vs PD")
     return "\n".join(lines)
 
 
@@ -228,6 +252,8 @@ def cmd_sweep(args) -> int:
         variants = list(dict.fromkeys((c, p, args.gains) for c, p, _ in variants))
         for variant in variants:
             check_variant(*variant)
+    for duration in args.durations:
+        check_tilt_duration("--durations", duration)
     if args.out:
         check_output_folder(args.out, "--out")  # before the runs, not after
     t_end = args.t_end if given(args.t_end) or args.scenario in SCENARIOS else \
@@ -355,6 +381,8 @@ def spec_from_args(args) -> RunSpec:
     --spec FILE's) with the options given on the command line."""
     check_pose("--eta0", args.eta0)
     check_pose("--eta-d", args.eta_d)
+    if given(args.tilt_duration):
+        check_tilt_duration("--tilt-duration", args.tilt_duration)
     options = base_spec_options(args) if not args.spec else RunSpec.load(args.spec).kwargs()
     if args.eta0 is not None:
         options["eta0"] = _angles_from_degrees(args.eta0)
@@ -417,8 +445,11 @@ def run_document(spec, result) -> dict:
     from . import __version__
     from .runs import SCHEMA_VERSION, SIMULATE_REPORT_KIND
 
+    # The spec's fields that are None (simulate's "the scenario's") are left out: the
+    # complete scenario beside them says what they were, and a reader finds no null.
+    fields = {k: v for k, v in spec.to_dict().items() if v is not None}
     return {"kind": SIMULATE_REPORT_KIND, "schema_version": SCHEMA_VERSION, "tturt_version": __version__,
-            **spec.to_dict(), "scenario": to_json(spec.scenario_of().to_dict()), **to_json(result.metrics())}
+            **fields, "scenario": to_json(spec.scenario_of().to_dict()), **to_json(result.metrics())}
 
 
 def write_simulate_outputs(out: Path, spec, result, document: dict) -> list[Path]:
@@ -527,10 +558,13 @@ def cmd_sil(args) -> int:
         raise ValueError("--plot plots the run's log: give --log FILE too")
     for option, path in (("--log", args.log), ("--json", args.json), ("--plot", args.plot)):
         check_output_file(path, option)
+    if given(args.tilt_duration):
+        check_tilt_duration("--tilt-duration", args.tilt_duration)
     options = SilOptions(duration=args.duration, scenario=args.scenario, lcm_url=args.lcm_url, log=args.log,
                          realtime=not args.no_realtime, switching_policy=args.switching_policy,
                          plant=plant_options_from_args(args), sensors=sensor_options_from_args(args),
                          lockstep=args.lockstep, key_file=args.key_file,
+                         setpoint_rate_limit=not args.no_setpoint_rate_limit,
                          **{name: getattr(args, name) for name in ("tilt_duration", "rate", "controller")
                             if given(getattr(args, name))})
     options.validate()  # bad values: ValueError (exit 2), before any process
@@ -785,6 +819,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", metavar="FILE", help="write the run's report, with the scenario both daemons read "
                    "(spec) and the controller's configuration (controller_config)")
     p.add_argument("--plot", metavar="FILE", help="with --log: plot the logged run")
+    p.add_argument("--no-setpoint-rate-limit", action="store_true",
+                   help="the controller takes the set point at once (limits.setpoint_speed, setpoint_turn_rate .inf), "
+                        "as tturt simulate does: a lockstep run is then the report's spec in simulate")
     p.add_argument("--key-file", metavar="FILE",
                    help="signed messages (docs/signing.md): both daemons and the set points signed with this key "
                         "(make one with tturt key new FILE)")
@@ -855,6 +892,24 @@ class Parser(argparse.ArgumentParser):
     def error(self, message):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
+    def parse_args(self, args=None, namespace=None):
+        """argparse's, but an unknown option is told by the subcommand it was given to
+        (`tturt simulate: error: unrecognized arguments: ... (see tturt simulate --help)`)."""
+        parsed, extras = self.parse_known_args(args, namespace)
+        if extras:
+            self.chosen(parsed).error(f"unrecognized arguments: {' '.join(extras)}")
+        return parsed
+
+    def chosen(self, parsed) -> argparse.ArgumentParser:
+        """The (sub)command parser that `parsed` went to last: tturt log plot's, say."""
+        parser: argparse.ArgumentParser = self
+        while True:
+            action = next((a for a in parser._actions if isinstance(a, argparse._SubParsersAction)), None)
+            name = getattr(parsed, action.dest, None) if action is not None else None
+            if name not in (action.choices if action is not None else {}):
+                return parser
+            parser = action.choices[name]
+
 
 class DefaultsHelpFormatter(argparse.HelpFormatter):
     """Every option's default in --help, unless its text already states it."""
@@ -888,6 +943,31 @@ def main(argv=None) -> int:
     process failure; a closed pipe (`| head`) ends quietly. TTURT_DEBUG=1 shows tracebacks."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    with warnings.catch_warnings():
+        _show_input_warnings()
+        return _main(parser, args)
+
+
+def _show_input_warnings() -> None:
+    """InputWarnings (an empty scenario, a log with an unreadable end) as one line each on
+    stderr, each once, however often the input is read; other warnings as Python shows them."""
+    from .simulation import InputWarning
+
+    shown: set = set()
+    python_show = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if not issubclass(category, InputWarning):
+            return python_show(message, category, filename, lineno, file, line)
+        if str(message) not in shown:
+            shown.add(str(message))
+            print(f"tturt: warning: {message}", file=sys.stderr)
+
+    warnings.simplefilter("always", InputWarning)
+    warnings.showwarning = show
+
+
+def _main(parser, args) -> int:
     try:
         code = args.func(args)
         sys.stdout.flush()  # a closed pipe shows here, inside the handler

@@ -14,7 +14,12 @@ class KeyFileError(ValueError):
 def new_key_file(path: str | os.PathLike) -> Path:
     """Writes a new random key to `path` with mode 600 (created so: never readable by
     others, not even for a moment). Refuses an existing file."""
+    text = os.fspath(path)
     path = Path(path)
+    if path.is_dir() or text == "" or text.endswith(("/", os.sep)) or path.name in ("", ".", ".."):
+        what = "is a folder" if path.is_dir() or text == "" else "names a folder (it ends in /)"
+        raise KeyFileError(f"{text or repr(text)}: {what}, not a key file; give a file name, e.g. "
+                           f"{path / 'tturt.key'}")
     if not path.parent.is_dir():
         raise KeyFileError(f"{path}: folder {path.parent} does not exist")
     try:

@@ -10,10 +10,14 @@ the states the controller answered while active.
 """
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
+import os
 import re
 import struct
+import sys
+import tempfile
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -57,35 +61,87 @@ def decode(kind, data: bytes):
     return message, data[:size]
 
 
+#: The bytes of an event's header in an LCM log (sync word, event number, timestamp,
+#: channel and data lengths): an event takes this plus its channel and data.
+_EVENT_HEADER_BYTES = 4 + 8 + 8 + 4 + 4
+#: The sync word that starts every event of an LCM log (LCM's eventlog format).
+_SYNC = b"\xed\xa1\xda\x01"
+
+
+@contextlib.contextmanager
+def _quiet_c_stderr():
+    """Holds back what C code writes on stderr (lcm.EventLog's reader prints `Invalid
+    header after log data` on damage; the warning below says it better), then passes on
+    anything else it wrote."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as held:
+        os.dup2(held.fileno(), 2)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            held.seek(0)
+            other = [line for line in held.read().decode("utf-8", "replace").splitlines()
+                     if line.strip() and "Invalid header" not in line]
+            for line in other:
+                print(line, file=sys.stderr)
+
+
 def read_events(path: str | Path) -> Iterator[tuple[int, str, bytes]]:
-    """(logger timestamp in us, channel, data) of every event of an LCM log, in order;
-    ValueError (naming the file) for a file that is missing or not an LCM log."""
+    """(logger timestamp in us, channel, data) of every event of an LCM log, in order,
+    read with lcm.EventLog; ValueError (naming the file) for a file that is missing or not
+    an LCM log. LCM's reader stops at the first damaged header (and drops the event
+    before it, whose end it cannot vouch for); it is resumed at the next event's sync
+    word. What could not be read (garbage appended, an event cut short, a damaged stretch)
+    is told once, by an InputWarning naming the file and the bytes."""
+    import warnings
+
     import lcm
+
+    from .simulation import InputWarning
 
     path = Path(path)
     if path.is_dir():
         raise ValueError(f"{path}: is a folder, not an LCM log file")
     if not path.is_file():
         raise ValueError(f"{path}: no such file")
-    try:
-        log = lcm.EventLog(str(path), "r")
-    except (IOError, OSError, ValueError) as exc:
-        raise ValueError(f"{path}: cannot read it as an LCM log ({exc})") from None
-    seen = 0
-    try:
-        for event in log:
-            seen += 1
-            yield event.timestamp, event.channel, event.data
-    except (IOError, OSError) as exc:
-        if seen == 0:
-            raise ValueError(f"{path}: not an LCM log (lcm-logger file): {exc}") from None
-        raise ValueError(f"{path}: a damaged LCM log after {seen} events: {exc}") from None
-    finally:
-        log.close()
-    if seen == 0:
-        size = path.stat().st_size
-        raise ValueError(f"{path}: an empty LCM log (no events)" if size == 0 else
-                         f"{path}: not an LCM log (lcm-logger file): no event in its {size} bytes")
+    size = path.stat().st_size
+    if size == 0:
+        raise ValueError(f"{path}: an empty LCM log (no events)")
+    events, read = [], 0  # read: bytes of the whole events returned
+    with open(path, "rb") as file:
+        blob = file.read()  # only to find where the next event starts after damage
+    with _quiet_c_stderr():
+        try:
+            log = lcm.EventLog(str(path), "r")
+        except (IOError, OSError, ValueError) as exc:
+            raise ValueError(f"{path}: cannot read it as an LCM log ({exc})") from None
+        try:
+            resume = 0  # where LCM's reader was last known to be at an event's start
+            while True:
+                try:
+                    event = log.read_next_event()
+                except (IOError, OSError):
+                    event = None
+                if event is None:  # the end, or damage: LCM's reader stops at the first bad header
+                    resume = blob.find(_SYNC, resume + 1)
+                    if resume < 0:
+                        break
+                    log.seek(resume)  # the next event's sync word: LCM reads on from there
+                    continue
+                events.append((event.timestamp, event.channel, event.data))
+                read += _EVENT_HEADER_BYTES + len(event.channel.encode()) + len(event.data)
+                resume = log.tell()
+        finally:
+            log.close()
+    if not events:
+        raise ValueError(f"{path}: not an LCM log (lcm-logger file): no event in its {size} bytes")
+    if read < size:
+        warnings.warn(f"{path}: a damaged or cut LCM log: {size - read} of its {size} bytes could not be read; "
+                      f"read the {len(events)} whole events", InputWarning, stacklevel=2)
+    yield from events
 
 
 @dataclass

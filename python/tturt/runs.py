@@ -227,21 +227,11 @@ class _RunSpecMethods:
     @classmethod
     def load(cls, path) -> "RunSpec":
         """A scenario file (YAML or JSON), what `tturt simulate --json` wrote, or a run
-        specification of tturt 0.1 (JSON of simulate's arguments)."""
-        path = Path(path)
-        text = _core.read_yaml_file(str(path))
-        try:
-            data = json.loads(text)
-        except ValueError:
-            data = None
-        if isinstance(data, dict) and data.get("kind") == SIMULATE_REPORT_KIND:  # tturt simulate --json: its spec
-            data = {k: v for k, v in data.items() if k not in _REPORT_KEYS}
-        if isinstance(data, dict) and (data.get("kind") == "tturt.RunSpec" or isinstance(data.get("controller"), str)
-                                       or set(data) - _SCENARIO_KEYS):
-            if data.get("schema_version", SCHEMA_VERSION) != SCHEMA_VERSION:
-                raise ValueError(f"{path}: schema_version {data['schema_version']!r} is not {SCHEMA_VERSION}")
-            return cls.from_dict(data, str(path))
-        return cls(scenario=simulation.load_scenario(path))
+        specification of tturt 0.1 (JSON of simulate's arguments): read_run_file's."""
+        data, scenario = read_run_file(path)
+        if data is not None:
+            return cls.from_dict(data, str(Path(path)))
+        return cls(scenario=scenario)
 
     def run(self, **options) -> simulation.SimulationResult:
         """tturt.simulate of this spec; the result carries it (result.spec)."""
@@ -257,6 +247,39 @@ _SCENARIO_KEYS = frozenset(_core.Scenario().to_dict())
 SCENARIO_HEADER = ("tturt scenario: one closed-loop run, every field (units and meanings in the comments,\n"
                    "docs/parameters.md). Read by tturt simulate/sweep/map/sil --scenario, tturt-sim --config\n"
                    "and tturt.RunSpec.load; a missing key keeps its default.")
+
+
+def read_run_file(path) -> tuple[dict | None, Any]:
+    """The one reader of every `--scenario FILE` (simulate, sweep, map, sil, RunSpec.load,
+    tturt.simulate(scenario=FILE)): (its run specification's fields, None) for what
+    `tturt simulate --json` wrote or a run specification of tturt 0.1, (None, the
+    _core.Scenario) for a scenario file (YAML or JSON). ValueError naming the file; an
+    empty scenario file gives an InputWarning (it is the defaults)."""
+    path = Path(path)
+    text = simulation.read_file_text(path, "scenario file")
+    try:
+        data = json.loads(text)
+    except ValueError:
+        data = None
+    if isinstance(data, dict) and data.get("kind") == SIMULATE_REPORT_KIND:  # tturt simulate --json: its spec
+        data = {k: v for k, v in data.items() if k not in _REPORT_KEYS}
+    if isinstance(data, dict) and (data.get("kind") == "tturt.RunSpec" or isinstance(data.get("controller"), str)
+                                   or set(data) - _SCENARIO_KEYS):
+        if data.get("schema_version", SCHEMA_VERSION) != SCHEMA_VERSION:
+            raise ValueError(f"{path}: schema_version {data['schema_version']!r} is not {SCHEMA_VERSION}")
+        return data, None
+    if simulation.is_empty_document(text):
+        import warnings
+
+        warnings.warn(f"{path}: an empty scenario: the defaults", simulation.InputWarning, stacklevel=3)
+    return None, _core.load_scenario(text, str(path), simulation.SEARCH_DIRS, str(path.parent))
+
+
+def load_scenario_file(path) -> Any:
+    """The whole run a scenario file (or a simulate report, a tturt 0.1 run spec) describes,
+    as a _core.Scenario: what simulate and sweep run, map and sil take as their base."""
+    data, scenario = read_run_file(path)
+    return RunSpec.from_dict(data, str(Path(path))).scenario_of() if data is not None else scenario
 
 
 def _vehicle_value(vehicle: Any) -> Any:

@@ -140,16 +140,51 @@ def random_model_errors(count: int, seed: int, size: float = 0.2) -> list:
 GAIN_SETS = ("table1", "tuned")
 
 
+class InputWarning(UserWarning):
+    """Input that is read, but likely not what was meant (an empty scenario file, a log
+    whose end cannot be read): the command line prints it as one line on stderr."""
+
+
+def not_utf8(path, exc: UnicodeDecodeError, what: str = "a scenario file is YAML or JSON text") -> ValueError:
+    """The error of a file that is not UTF-8 text, naming it."""
+    return ValueError(f"{path}: not UTF-8 text (byte 0x{exc.object[exc.start]:02x} at position {exc.start}); {what}")
+
+
+def read_file_text(path, what: str = "scenario file") -> str:
+    """The text of a parameter file (YAML or JSON, at most 1 MiB): ValueError naming the
+    file if it is a folder, missing, too large or not UTF-8 text."""
+    from pathlib import Path
+
+    path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"{path}: is a folder, not a {what}")
+    try:
+        return _core.read_yaml_file(str(path))  # "X: cannot read: No such file or directory", ...
+    except UnicodeDecodeError as exc:
+        raise not_utf8(path, exc, f"a {what} is YAML or JSON text") from None
+
+
+def is_empty_document(text: str) -> bool:
+    """True for YAML or JSON text that holds nothing: blank, comments only, {} or null."""
+    body = [line.strip() for line in text.lstrip("\ufeff").splitlines()]
+    body = [line for line in body if line and not line.startswith("#") and line not in ("---", "...")]
+    return not body or body in (["{}"], ["null"], ["Null"], ["NULL"], ["~"])
+
+
 def read_json(path) -> Any:
     """The JSON document in `path`, or a ValueError naming the file (and the line)."""
     import json
     from pathlib import Path
 
     path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"{path}: is a folder, not a JSON file")
     try:
-        text = path.read_text()
+        text = path.read_bytes().decode("utf-8")
     except OSError as exc:
         raise ValueError(f"cannot read {path}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise not_utf8(path, exc, "a JSON file is text") from None
     try:
         return json.loads(text)
     except json.JSONDecodeError as exc:
@@ -435,10 +470,10 @@ def load_scenario(source: Any) -> _core.Scenario:
         from .runs import RunSpec
 
         return RunSpec.from_scenario(source).scenario_of()
-    if isinstance(source, (str, Path)):
-        path = Path(source)
-        text = _core.read_yaml_file(str(path))
-        return _core.load_scenario(text, str(path), SEARCH_DIRS, str(path.parent))
+    if isinstance(source, (str, Path)):  # every kind of scenario file: the one reader of them
+        from .runs import load_scenario_file
+
+        return load_scenario_file(source)
     if isinstance(source, Mapping):
         return _core.load_scenario(_json_text(source), "scenario", SEARCH_DIRS)
     raise ValueError(f"scenario must be a scenario file, a mapping or a tturt._core.Scenario, got {source!r}")

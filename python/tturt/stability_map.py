@@ -44,7 +44,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from . import simulation
-from .runs import RunSpec, check_output_folder, from_json, run_many, to_json
+from .runs import RunSpec, check_output_folder, from_json, load_scenario_file, run_many, to_json
 from .scenarios import SCENARIOS
 from .simulation import CONTROLLERS, CONVERGENCE_WINDOW, GAIN_SETS, SWITCHING_POLICIES
 
@@ -159,7 +159,7 @@ class MapSettings:
         else:
             simulation.make_gains(_gains_value(self.gains))  # a file that cannot be read, a bad key
         if self.scenario is not None:
-            simulation.load_scenario(self.scenario)  # a readable, valid file, or a ValueError naming it
+            load_scenario_file(self.scenario)  # a readable, valid file, or a ValueError naming it
         if self.vehicle is not None:
             simulation.load_vehicle(self.vehicle)
         return dataclasses.replace(self, controllers=controllers, switching_policies=policies,
@@ -185,7 +185,7 @@ def _eta_d(settings: MapSettings) -> tuple:
     """The set point of every run: the scenario file's, or the paper's simulation one."""
     if settings.scenario is None:
         return tuple(SCENARIOS["simulation"].eta_d)
-    return tuple(float(v) for v in simulation.load_scenario(settings.scenario).eta_d)
+    return tuple(float(v) for v in load_scenario_file(settings.scenario).eta_d)
 
 
 #: MapSettings.gains of a map whose runs keep their scenario file's gains.
@@ -243,7 +243,7 @@ def make_specs(settings: MapSettings, starts: Sequence[Start]) -> dict[tuple, li
     if s.gains != SCENARIO_GAINS:
         common["gains"] = _gains_value(s.gains)
     if s.scenario is not None:  # loaded once: every spec holds the same complete mapping
-        common["scenario"] = RunSpec(scenario=s.scenario).scenario
+        common["scenario"] = RunSpec(scenario=load_scenario_file(s.scenario)).scenario
     if s.vehicle is not None:  # by content (a file may change), a shipped one by name
         common["vehicle"] = RunSpec(vehicle=s.vehicle).vehicle
     if s.current is not None:
@@ -625,12 +625,15 @@ def format_table(document: dict) -> str:
 
 
 def settings_from_args(args) -> MapSettings:
-    from .cli import given
+    from .cli import check_tilt_duration, given
+
+    for duration in args.durations:
+        check_tilt_duration("--durations", duration)
 
     t_end, gains = args.t_end, args.gains
     if args.scenario is not None:  # the scenario's own, unless given on the command line
         if not given(t_end):
-            t_end = simulation.load_scenario(args.scenario).simulation.t_end
+            t_end = load_scenario_file(args.scenario).simulation.t_end
         if not given(gains):
             gains = SCENARIO_GAINS
     return MapSettings(controllers=tuple(args.controllers), switching_policies=tuple(args.switching_policies),
@@ -719,7 +722,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                         f"(default: {_format_list(DEFAULT_POLICIES)})")
     p.add_argument("--gains", default=default("table1"), metavar="NAME|FILE",
                    help="'table1', 'tuned' or a gains JSON file (default: %(default)s, or a --scenario's)")
-    p.add_argument("--scenario", metavar="FILE", help="a scenario file (YAML): the base of every run, its set "
+    p.add_argument("--scenario", metavar="FILE", help="a scenario file (YAML or JSON, or a tturt simulate --json "
+                   "report: what simulate and sweep take): the base of every run, its set "
                    "point, vehicle, plant and controller; the map varies the start, controller, policy and tilt "
                    "(default: the paper's simulation set point)")
     from .simulation import VEHICLES

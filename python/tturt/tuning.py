@@ -839,6 +839,10 @@ def yaml_gains(gains: dict, comment: str = "") -> str:
 # --- the command --------------------------------------------------------------------------
 
 def _settings_from_args(args) -> TuneSettings:
+    from .cli import check_tilt_duration
+
+    for duration in args.durations:
+        check_tilt_duration("--durations", duration)
     return TuneSettings(method=args.method, optimizer=args.optimizer, policy=args.policy,
                         durations=tuple(args.durations), starts=args.starts, seed=args.seed,
                         validation_starts=args.validation_starts, validation_seed=args.validation_seed,
