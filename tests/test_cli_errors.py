@@ -66,6 +66,8 @@ def _cases(tmp):
         ("sim-vehicle-unknown", [sim, "--vehicle", "nope"], 2, "no shipped vehicle 'nope'; choose one of tturt, "),
         ("controller-vehicle-unknown", [ctl, "--vehicle", "nope", "--print-config"], 2,
          "no shipped vehicle 'nope'; choose one of tturt, "),
+        ("sweep-option-prefix", [*tturt, "sweep", "--duration", "0.3"], 2, "unrecognized arguments: --duration"),
+        ("simulate-option-prefix", [*tturt, "simulate", "--tilt", "0.3"], 2, "unrecognized arguments: --tilt"),
         ("sim-duration-negative", [sim, "--duration", "-1"], 2, "--duration"),
         ("sim-duration-zero", [sim, "--duration", "0"], 2, "--duration"),
         ("sim-duration-text", [sim, "--duration", "soon"], 2, "--duration"),

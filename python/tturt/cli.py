@@ -887,7 +887,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 class Parser(argparse.ArgumentParser):
-    """argparse with one-line errors: `tturt simulate: error: ... (see tturt simulate --help)`."""
+    """argparse with one-line errors: `tturt simulate: error: ... (see tturt simulate --help)`,
+    and no abbreviated options (`--duration` is not `--durations`: a typo is an error)."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
 
     def error(self, message):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
