@@ -121,9 +121,9 @@ def test_log_plot_rejects_a_file_that_is_not_a_log(tmp_path):
     assert proc.returncode == 2 and "not.lcmlog" in proc.stderr and "Traceback" not in proc.stderr
 
 
-def _start_sil(url, log):
+def _start_sil(url, log, *extra):
     proc = subprocess.Popen([sys.executable, "-m", "tturt.cli", "sil", "--duration", "120", "--lcm-url", url,
-                             "--log", str(log), "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             "--log", str(log), "--quiet", *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, stdin=subprocess.DEVNULL)
     end = time.monotonic() + 30.0
     while time.monotonic() < end and (not log.exists() or log.stat().st_size < 200000):
@@ -133,12 +133,16 @@ def _start_sil(url, log):
 
 
 def test_a_terminated_sil_stops_everything_with_zero_thrust_last(tmp_path):
-    url, log = unique_url(), tmp_path / "stopped.lcmlog"
-    proc = _start_sil(url, log)
+    url, log, report = unique_url(), tmp_path / "stopped.lcmlog", tmp_path / "stopped.json"
+    proc = _start_sil(url, log, "--json", str(report))
     proc.send_signal(signal.SIGTERM)
     _, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr
     assert "Traceback" not in stderr
+    # The run so far is reported, marked interrupted (no report was written before).
+    partial = json.loads(report.read_text())
+    assert partial["interrupted"] is True and partial["exit_codes"]["tturt-controller"] == 0
+    assert partial["messages"]["TTURT_STATE"] > 100 and partial["final_thrust_zero"]
     assert wait_gone(url), "daemons left running"
     messages = read_log(log)
     assert len(messages.thrust_t) > 100

@@ -577,8 +577,15 @@ def cmd_sil(args) -> int:
         except SilError as exc:
             print(f"tturt sil: {exc}", file=sys.stderr)
             return 1
-        except KeyboardInterrupt:
-            print("tturt sil: interrupted; processes stopped, the controller first", file=sys.stderr)
+        except KeyboardInterrupt as exc:
+            bar.close()  # the message on a line of its own, not after the progress bar
+            partial = getattr(exc, "report", None)
+            if args.json and partial is not None:
+                with open(args.json, "w") as f:
+                    json.dump(to_json(partial), f, indent=2)
+            print("tturt sil: interrupted; processes stopped, the controller first"
+                  + (f"; the run so far in {args.json} (interrupted: true)" if args.json and partial else ""),
+                  file=sys.stderr)
             return 130
     report = to_json(report)
     # stdout: the results; the file: everything, the scenario and configuration besides

@@ -345,7 +345,9 @@ def run_document(options: "SilOptions", scenario_text: str, config_text: str, **
 
 def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = None) -> dict:
     """Runs the scenario through the real daemons; returns the run's report (see README).
-    Raises SilError when a process fails; KeyboardInterrupt after stopping everything."""
+    Raises SilError when a process fails; KeyboardInterrupt after stopping everything,
+    with the report of the run so far as its `report` attribute (marked interrupted) once
+    the run had started."""
     from . import msgs
 
     options.validate()
@@ -511,12 +513,18 @@ def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = N
                     on_progress(min(elapsed, options.duration))
             describe_run(start_utime=start_utime, diverged_at=diverged_at)
             codes = shut_down()
-        except BaseException:
+        except BaseException as exc:
             with contextlib.suppress(Exception):
                 if not options.lockstep:  # the lockstep run has said so itself
                     describe_run(start_utime=start_utime, duration=None, interrupted=True)
+            codes = {}
             with contextlib.suppress(SilError):
-                shut_down()
+                codes = shut_down()
+            if isinstance(exc, KeyboardInterrupt) and start_utime is not None and last["status"] is not None:
+                # The run so far, for the caller to keep (tturt sil --json writes it).
+                with contextlib.suppress(Exception):
+                    exc.report = {**_report(options, summary, eta_d, start_utime, states, counts, last, codes,
+                                            None, scenario_text, config_text), "interrupted": True}
             raise
         finally:
             for subscription in subscriptions:
