@@ -307,3 +307,10 @@ def test_tturt_sil_on_the_command_line_reruns_in_simulate_from_its_report(tmp_pa
     assert report["setpoint_rate_limit"] is False
     rerun = tturt.RunSpec(scenario=report["spec"]).run()
     assert rerun.switches == report["switches"] and abs(rerun.mean_error_norm - report["mean_error_norm"]) < 1e-9
+    # The report itself is a scenario for every tool that takes one.
+    simulate = subprocess.run([sys.executable, "-m", "tturt.cli", "simulate", "--scenario", str(out), "--plot", "",
+                               "--json", str(tmp_path / "s.json")], capture_output=True, text=True, timeout=300)
+    assert simulate.returncode in (0, 3), simulate.stderr
+    again = json.loads((tmp_path / "s.json").read_text())
+    assert again["switches"] == report["switches"]
+    assert abs(again["mean_error_norm"] - report["mean_error_norm"]) < 1e-9

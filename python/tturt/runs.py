@@ -240,6 +240,8 @@ class _RunSpecMethods:
 
 #: `tturt simulate --json` writes a spec (its fields and complete scenario) with these keys beside it.
 SIMULATE_REPORT_KIND = "tturt simulate"
+#: The kind of tturt sil's report (--json): its `spec` is the run as a scenario.
+SIL_REPORT_KIND = "tturt sil"
 _REPORT_KEYS = frozenset({"kind", "tturt_version", "converged", "final_max_dimless", "mean_error_norm", "switches",
                           "diverged", "diverged_at"})
 #: The top-level keys of a scenario file.
@@ -253,7 +255,7 @@ def read_run_file(path) -> tuple[dict | None, Any]:
     """The one reader of every `--scenario FILE` (simulate, sweep, map, sil, RunSpec.load,
     tturt.simulate(scenario=FILE)): (its run specification's fields, None) for what
     `tturt simulate --json` wrote or a run specification of tturt 0.1, (None, the
-    _core.Scenario) for a scenario file (YAML or JSON). ValueError naming the file; an
+    _core.Scenario) for a scenario file (YAML or JSON) or tturt sil's report (its spec). ValueError naming the file; an
     empty scenario file gives an InputWarning (it is the defaults)."""
     path = Path(path)
     text = simulation.read_file_text(path, "scenario file")
@@ -261,6 +263,11 @@ def read_run_file(path) -> tuple[dict | None, Any]:
         data = json.loads(text)
     except ValueError:
         data = None
+    if isinstance(data, dict) and data.get("kind") == SIL_REPORT_KIND:  # tturt sil --json: its spec
+        if not isinstance(data.get("spec"), dict):
+            raise ValueError(f"{path}: a tturt sil report without its spec (the run as a scenario)")
+        return None, _core.load_scenario(json.dumps(data["spec"]), f"{path} (spec)", simulation.SEARCH_DIRS,
+                                         str(path.parent))
     if isinstance(data, dict) and data.get("kind") == SIMULATE_REPORT_KIND:  # tturt simulate --json: its spec
         data = {k: v for k, v in data.items() if k not in _REPORT_KEYS}
     if isinstance(data, dict) and (data.get("kind") == "tturt.RunSpec" or isinstance(data.get("controller"), str)

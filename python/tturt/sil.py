@@ -26,6 +26,7 @@ from . import _core
 from .daemons import executable
 from . import metrics
 from .lcmlog import CHANNELS, RUN_CHANNEL, RUN_KIND
+from .runs import SIL_REPORT_KIND
 from .scenarios import SCENARIOS
 from .simulation import NAMES, CONTROLLERS, SWITCHING_POLICIES, as_duration, choice
 
@@ -626,6 +627,7 @@ def _report(options, summary, eta_d, start_utime, states, counts, last, codes, d
     status, thrust = last["status"], last["thrust"]
     return {
         "scenario": options.scenario,
+        "kind": SIL_REPORT_KIND,
         "controller": summary["controller"],
         "switching_policy": summary["switching_policy"],
         "tilt_duration": summary["tilt_duration"],
