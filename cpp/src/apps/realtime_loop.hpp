@@ -25,6 +25,8 @@
 #include <lcm/lcm-cpp.hpp>
 #include <string>
 
+#include "tturt/node/signing.hpp"
+
 namespace tturt::apps {
 
 inline std::int64_t MonotonicNanos() {
@@ -137,6 +139,13 @@ inline void LockMemory(const char* name, bool wanted, bool quiet) {
   } else if (!quiet) {
     std::fprintf(stderr, "%s: memory locked (what is mapped at start)\n", name);
   }
+}
+
+/// The stop notice of a daemon with signing: what its signature checks refused.
+inline void PrintSignatureRefusals(const char* name, const node::SignatureCounts& c) {
+  std::fprintf(stderr, "%s: refused by signature: %lld unsigned, %lld bad, %lld replayed, %lld old\n", name,
+               static_cast<long long>(c.unsigned_messages), static_cast<long long>(c.bad_signature),
+               static_cast<long long>(c.replayed), static_cast<long long>(c.old));
 }
 
 /// Opens LCM or explains why not (a malformed URL, or udpm without a multicast route).

@@ -78,7 +78,7 @@ struct Handlers {
   lcm::LCM* bus = nullptr;
   const tturt::node::ControllerNodeConfig* config = nullptr;
   // Lockstep: each state is a tick at its own utime (the simulator's clock).
-  lcm::LCM* lc = nullptr;
+  bool lockstep = false;
   std::int64_t lockstep_now = -1;  // before the first state (utime 0)
   // loop.tick_on_state: a tick per new state (at most one per half period), else the clock's.
   bool tick_on_state = false;
@@ -97,7 +97,7 @@ struct Handlers {
     PublishStatusIfDue(*node, *bus, config->channels.status, now_ns / 1000);
   }
 
-  std::int64_t Now() const { return lc ? std::max<std::int64_t>(lockstep_now, 0) : tturt::apps::MonotonicMicros(); }
+  std::int64_t Now() const { return lockstep ? std::max<std::int64_t>(lockstep_now, 0) : tturt::apps::MonotonicMicros(); }
   // The message without its signature, or false when the signature is refused (counted).
   bool Admit(const lcm::ReceiveBuffer* buffer, const std::string& channel, std::size_t* size) const {
     return node->Authenticate(channel, buffer->data, buffer->data_size, tturt::apps::RealtimeMicros(), size);
@@ -105,7 +105,7 @@ struct Handlers {
   void OnState(const lcm::ReceiveBuffer* buffer, const std::string& channel) {
     std::size_t size = 0;
     if (!Admit(buffer, channel, &size)) return;
-    if (lc) {
+    if (lockstep) {
       tturt::msgs::vehicle_state_t msg;
       if (!tturt::node::Decode(buffer->data, size, msg) || msg.utime <= lockstep_now) {
         node->OnStatePacket(buffer->data, size, lockstep_now);  // counted, no tick
@@ -120,16 +120,16 @@ struct Handlers {
       if (static_cast<double>(now - last_tick_ns) >= 0.5e9 / config->rate) TickNow(now, false);
       return;
     }
-    if (lc) {
-      Publish(*node, *lc, config->channels.thrust, node->Tick(lockstep_now));
-      PublishStatusIfDue(*node, *lc, config->channels.status, lockstep_now);
+    if (lockstep) {
+      Publish(*node, *bus, config->channels.thrust, node->Tick(lockstep_now));
+      PublishStatusIfDue(*node, *bus, config->channels.status, lockstep_now);
     }
   }
   void OnSetpoint(const lcm::ReceiveBuffer* buffer, const std::string& channel) {
     std::size_t size = 0;
     if (!Admit(buffer, channel, &size)) return;
     node->OnSetpointPacket(buffer->data, size, Now());
-    if (lc) Publish(*node, *lc, config->channels.status, node->Status(Now()));  // lockstep: latched, the run can start
+    if (lockstep) Publish(*node, *bus, config->channels.status, node->Status(Now()));  // lockstep: latched, the run can start
   }
   void OnThrust(const lcm::ReceiveBuffer* buffer, const std::string& channel) {  // a second controller?
     std::size_t size = 0;
@@ -234,8 +234,8 @@ int main(int argc, char** argv) {
   }
   node::ControllerNode& controller = *node;
   Handlers handlers{&controller, &lc, &config};
-  if (lockstep) handlers.lc = &lc;
-  else handlers.tick_on_state = config.tick_on_state;
+  handlers.lockstep = lockstep;
+  handlers.tick_on_state = !lockstep && config.tick_on_state;
   lc.subscribe(config.channels.state, &Handlers::OnState, &handlers)->setQueueCapacity(kQueueCapacity);
   lc.subscribe(config.channels.setpoint, &Handlers::OnSetpoint, &handlers)->setQueueCapacity(kQueueCapacity);
   lc.subscribe(config.channels.thrust, &Handlers::OnThrust, &handlers)->setQueueCapacity(kQueueCapacity);
@@ -273,9 +273,8 @@ int main(int argc, char** argv) {
   if (!quiet) {
     std::fprintf(stderr, "%s: stopped after %lld ticks, zero thrust sent\n", kName, static_cast<long long>(status.ticks));
     if (config.signing.enabled())
-      std::fprintf(stderr, "%s: refused by signature: %lld unsigned, %lld bad, %lld replayed, %lld old\n", kName,
-                   static_cast<long long>(status.unsigned_messages), static_cast<long long>(status.bad_signatures),
-                   static_cast<long long>(status.replayed_messages), static_cast<long long>(status.old_messages));
+      apps::PrintSignatureRefusals(kName, {0, status.unsigned_messages, status.bad_signatures,
+                                           status.replayed_messages, status.old_messages});
   }
   return 0;
 }

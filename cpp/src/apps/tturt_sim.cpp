@@ -296,11 +296,7 @@ int main(int argc, char** argv) {
   if (!quiet) {
     std::fprintf(stderr, "%s: stopped at t = %.3f s after %lld thrust commands (%lld rejected)\n", kName, sim.time(),
                  static_cast<long long>(sim.commands_received()), static_cast<long long>(sim.rejected_packets()));
-    const node::SignatureCounts& c = link.counts();
-    if (link.enabled())
-      std::fprintf(stderr, "%s: refused by signature: %lld unsigned, %lld bad, %lld replayed, %lld old\n", kName,
-                   static_cast<long long>(c.unsigned_messages), static_cast<long long>(c.bad_signature),
-                   static_cast<long long>(c.replayed), static_cast<long long>(c.old));
+    if (link.enabled()) apps::PrintSignatureRefusals(kName, link.counts());
   }
   return status;
 }
