@@ -58,7 +58,7 @@ def latency(seconds: float, url: str, rate: float, lead_us: float, policy: str, 
     link = _node.SignedLink(key_file or "", link_id=9)
 
     def publish(channel, data):
-        lc.publish(channel, link.seal(channel, data, time.time_ns() // 1000))
+        lc.publish(channel, data, link)
 
     received: dict[int, float] = {}
     ticks: list[int] = []

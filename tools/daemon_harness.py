@@ -51,7 +51,7 @@ def daemons(rate: float = 100.0, realtime: bool = True, config: str | None = Non
 
     def publish_setpoint():
         setpoint.utime = int(time.monotonic() * 1e6)
-        lc.publish("TTURT_SETPOINT", link.seal("TTURT_SETPOINT", setpoint.encode(), time.time_ns() // 1000))
+        lc.publish("TTURT_SETPOINT", setpoint.encode(), link)
 
     try:
         yield url, lc, sim, controller, publish_setpoint

@@ -102,7 +102,13 @@ class LcmBus:
                 subscription.handler(channel, data)
         return len(messages)
 
-    def publish(self, channel: str, data: bytes) -> None:
+    def publish(self, channel: str, data: bytes, link=None) -> None:
+        """Sends data on channel; with a tturt._node.SignedLink, sealed at the wall clock's
+        now (the time base of signatures, docs/signing.md)."""
+        if link is not None:
+            import time
+
+            data = link.seal(channel, data, time.time_ns() // 1000)
         self._listener.publish(channel, data)
 
     def fileno(self) -> int:

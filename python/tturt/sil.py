@@ -363,7 +363,7 @@ def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = N
     link = options.link()
 
     def publish_setpoint(setpoint) -> None:  # signed with a key file, on the wall clock (docs/signing.md)
-        lc.publish(CHANNELS["setpoint"], link.seal(CHANNELS["setpoint"], setpoint.encode(), time.time_ns() // 1000))
+        lc.publish(CHANNELS["setpoint"], setpoint.encode(), link)
 
     # A lockstep run's log is written here, from what this process hears (every message:
     # its queues hold 100,000); lcm-logger's LCM queue of 30 messages overflows whenever a
