@@ -255,6 +255,8 @@ if(NOT TTURT_PYTHON)
   # The shipped vehicles (`--vehicle tturt-long`): the daemons look in
   # <prefix>/share/tturt/vehicles (cpp/src/apps/args.hpp). The configuration template too.
   install(DIRECTORY python/tturt/vehicles/ DESTINATION ${TTURT_INSTALL_DATADIR}/vehicles FILES_MATCHING PATTERN "*.yaml")
+  # The controller presets (`controller: real-water`), looked up beside the vehicles.
+  install(DIRECTORY python/tturt/presets/ DESTINATION ${TTURT_INSTALL_DATADIR}/presets FILES_MATCHING PATTERN "*.yaml")
   install(FILES config/controller.yaml DESTINATION ${TTURT_INSTALL_DATADIR}/config)
 
   install(EXPORT tturtTargets NAMESPACE tturt:: DESTINATION ${TTURT_INSTALL_CMAKEDIR})

@@ -185,7 +185,7 @@ def test_toml_digit_separators_are_read_as_toml_reads_them():
 
 def test_switching_policy_and_its_options_land_in_controller_policy():
     text, config = migrated_config('[controller]\nswitching_policy = "rate-gate"\n[policy]\ngate = 0.2\n')
-    assert config.switching_policy == "rate-gate" and config.policy_options == {"deadband": 0.4, "gate": 0.2}
+    assert config.switching_policy == "rate-gate" and config.policy_options == {"deadband": 0.4, "gate": 0.2, "danger": 0.0}
     policy = text[text.index("\n  policy:\n"):]
     assert re.search(r"^    name: rate-gate$", policy, re.M) and re.search(r"^    gate: 0.2$", policy, re.M)
 

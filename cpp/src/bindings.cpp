@@ -261,6 +261,33 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("p", &Gains::p, "P, the sliding term's gain per DOF")
       .def_readwrite("lambda_", &Gains::lambda, "Lambda, the sliding surface's slope per DOF")
       .def_readwrite("a", &Gains::a, "a, the switching function's width per DOF");
+  py::class_<LawTerms>(m, "LawTerms", "The disturbance-rejection terms of a law (law.hpp); all off by default.")
+      .def(py::init<>())
+      .def(py::init<const LawTerms&>(), py::arg("other"), "A copy.")
+      .def_readwrite("integral_rate", &LawTerms::integral_rate, "1/s: Ki = integral_rate * Kp (0: no integral)")
+      .def_readwrite("integral_force_limit", &LawTerms::integral_force_limit, "N: clamp of the x, y, z integrals")
+      .def_readwrite("integral_moment_limit", &LawTerms::integral_moment_limit, "N m: clamp of the angle integrals")
+      .def_readwrite("restoring", &LawTerms::restoring, "feed forward g(eta) of the controller's model")
+      .def_readwrite("observer_bandwidth", &LawTerms::observer_bandwidth, "rad/s: the disturbance observer's (0: off)")
+      .def("validate", &LawTerms::Validate, "Raises ValueError naming the first bad field.");
+  py::class_<LawState>(m, "LawState", "The law's memory: its integral and the disturbance observer.")
+      .def(py::init<>())
+      .def_readwrite("integral", &LawState::integral, "I, earth frame, N and N m")
+      .def_readwrite("momentum", &LawState::momentum, "the observer's integral, body frame, N s and N m s")
+      .def_readwrite("disturbance", &LawState::disturbance, "d_hat, the estimated body-frame disturbance wrench, N and N m")
+      .def_readwrite("thrust", &LawState::thrust, "the last tick's command, N")
+      .def_readwrite("alpha", &LawState::alpha, "rad, the tilt angle it acted at")
+      .def_readwrite("started", &LawState::started, "the observer has a first measurement");
+  m.def("laws", [] {
+    py::list out;
+    for (const LawInfo& info : Laws()) {
+      py::list terms;
+      for (const char* t : info.terms) terms.append(t);
+      out.append(py::dict(py::arg("name") = info.name, py::arg("kind") = info.kind, py::arg("display") = info.display,
+                          py::arg("doc") = info.doc, py::arg("sliding") = info.sliding, py::arg("terms") = terms));
+    }
+    return out;
+  }, "The registry of control laws: [{name, kind, display, doc, sliding, terms}].");
   py::enum_<SwitchingPolicy>(m, "SwitchingPolicy", "When to leave a configuration (policy.hpp).")
       .value("PAPER", SwitchingPolicy::kPaper)
       .value("HYSTERESIS", SwitchingPolicy::kHysteresis)
@@ -312,6 +339,7 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("law", &ControllerParams::law, "ControlLaw: PD or PD-SMC")
       .def_readwrite("switching_function", &ControllerParams::switching_function, "replaces sign(s) in PD-SMC's sliding term")
       .def_readwrite("gains", &ControllerParams::gains, "the law's Gains, eta order")
+      .def_readwrite("law_terms", &ControllerParams::law_terms, "LawTerms: integral, restoring, observer")
       .def_readwrite("policy", &ControllerParams::policy, "PolicyParams: when to switch configuration")
       .def_readwrite("tilt_control", &ControllerParams::tilt_control, "control through B(alpha)^+ while tilting")
       .def_readwrite("failed_thrusters", &ControllerParams::failed_thrusters, "4 bools: not allocated")
@@ -331,6 +359,7 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("switches", &ControllerState::switches, "tilts started")
       .def_readwrite("arrival_tick", &ControllerState::arrival_tick, "tick the last tilt ended (0 at the start)")
       .def_readwrite("hold_until_tick", &ControllerState::hold_until_tick, "the policy is not asked before this tick")
+      .def_readwrite("law", &ControllerState::law, "LawState: the law's integral and observer")
       .def_property_readonly("evaluations", [](const ControllerState& s) { return s.prediction.evaluations; },
                              "predictive evaluations completed")
       .def_property_readonly("evaluating", [](const ControllerState& s) { return s.prediction.running; },
@@ -381,7 +410,10 @@ PYBIND11_MODULE(_core, m) {
   py::class_<Plant>(m, "Plant", "Dynamics + servo + thrusters, fixed-step RK4.")
       .def(py::init<const PlantParams&>(), py::arg("params"))
       .def("command_tilt", &Plant::CommandTilt, py::arg("state"), py::arg("alpha"), py::arg("t"), "starts a tilt move to alpha at t")
-      .def("step", &Plant::Step, py::arg("state"), py::arg("f_cmd"), py::arg("t"), py::arg("h"), "one RK4 step of h from t with f_cmd")
+      .def("step", py::overload_cast<PlantState&, const Vector4&, double, double>(&Plant::Step, py::const_), py::arg("state"), py::arg("f_cmd"), py::arg("t"), py::arg("h"), "one RK4 step of h from t with f_cmd")
+      .def("step", py::overload_cast<PlantState&, const Vector4&, double, double, const Vector6&>(&Plant::Step, py::const_),
+           py::arg("state"), py::arg("f_cmd"), py::arg("t"), py::arg("h"), py::arg("body_wrench"),
+           "the same step with body_wrench (N, N m) in place of the disturbance's (the predictive rollouts')")
       .def("advance", &Plant::Advance, py::arg("state"), py::arg("f_cmd"), py::arg("first_step"), py::arg("steps"),
            py::arg("h"), "`steps` steps with f_cmd held, step j from t = (first_step + j) h; = as many step() calls")
       .def("tilt_angle", &Plant::TiltAngle, py::arg("state"), py::arg("t"), "the servo's angle at t, rad")
@@ -570,6 +602,8 @@ PYBIND11_MODULE(_core, m) {
     AddFiles(thrusters, true);
     auto gains = py::class_<Gains>(m.attr("Gains"));
     AddFiles(gains, true);
+    auto law_terms = py::class_<LawTerms>(m.attr("LawTerms"));
+    AddFiles(law_terms, true);
     auto noise = py::class_<SensorNoise>(m.attr("SensorNoise"));
     AddFiles(noise, true);
     auto sim = py::class_<SimulationParams>(m.attr("SimulationParams"));

@@ -49,6 +49,19 @@ void ControllerParams::Validate(const VehicleParams& model) const {
   if (max_tilt_error > 45.0 * kDegree)  // the same bound wherever the controller runs
     detail::Fail("max_tilt_error", "must be in (0, 45 deg] = (0, " + detail::Num(45.0 * kDegree) + "] rad, got " +
                                        detail::Num(max_tilt_error));
+  law_terms.Validate();
+  const LawInfo& info = LawInfoOf(law);
+  const auto carries = [&](const char* key) {
+    return std::any_of(info.terms.begin(), info.terms.end(), [&](const char* t) { return std::string(t) == key; });
+  };
+  const std::pair<const char*, bool> used[] = {{"integral_rate", law_terms.integral()},
+                                               {"restoring", law_terms.restoring},
+                                               {"observer_bandwidth", law_terms.observer()}};
+  for (const auto& [key, on] : used)
+    if (on && !carries(key))
+      detail::Fail(std::string("law_terms.") + key, std::string("law '") + info.name + "' cannot carry this term");
+  if (!info.sliding && switching_function != SwitchingFunction::kSigmoid)
+    detail::Fail("switching_function", std::string("law '") + info.name + "' has no sliding term");
   policy.Validate();
   if (policy.kind == SwitchingPolicy::kPredictive && policy.rollout_step > control_period * 1e6)
     detail::Fail("policy_options.rollout_step", "must be <= 1e6 control periods");
@@ -67,9 +80,10 @@ double WrapAngle(double angle) {
   return w;
 }
 
-// The predictive policy's model of the closed loop: the same law, allocator and output
-// stage with the rate gate for a rule, ticking at rollout_step, against a Plant of the
-// controller's nominal vehicle (no disturbance: the controller cannot know it).
+// The predictive policy's model of the closed loop: the same law (its state copied),
+// allocator and output stage with the rate gate for a rule, ticking at rollout_step,
+// against a Plant of the controller's nominal vehicle pushed by the disturbance observer's
+// estimate at the evaluation's start (none without an observer).
 struct SwitchingController::Rollout {
   SwitchingController controller;
   Plant plant;
@@ -100,17 +114,17 @@ struct SwitchingController::Rollout {
                        static_cast<std::int64_t>(p.policy.spread_ticks)) {}
 
   // Up to `budget` rollout ticks of branch b; returns the ticks done.
-  std::int64_t Advance(RolloutBranch& b, std::int64_t budget, const Vector6& eta_d) const {
+  std::int64_t Advance(RolloutBranch& b, std::int64_t budget, const Vector6& eta_d, const Vector6& wrench) const {
     const double h = controller.params().control_period;
     std::int64_t done = 0;
     for (; done < budget && b.tick < horizon_ticks && std::isfinite(b.cost); ++done, ++b.tick) {
       const double t = static_cast<double>(b.tick) * h;
       PlantState& s = b.plant;
       const ControllerOutput out =
-          controller.StepSwitching(b.control, nullptr, b.tick, s.eta, s.nu, eta_d, plant.TiltAngle(s, t));
+          controller.StepSwitching(b.control, b.law, nullptr, b.tick, s.eta, s.nu, eta_d, plant.TiltAngle(s, t));
       plant.CommandTilt(s, out.alpha_command, t);
       b.cost += out.dimless.norm();
-      plant.Step(s, out.thrust, t, h);
+      plant.Step(s, out.thrust, t, h, wrench);
       if (!Plant::Healthy(s)) b.cost = std::numeric_limits<double>::infinity();
     }
     return done;
@@ -150,8 +164,9 @@ Vector4 SwitchingController::Allocate(Configuration configuration, const Vector6
   return allocator_.Allocate(ConfigurationAngle(configuration), eta, tau_eta);
 }
 
-bool SwitchingController::Predict(PredictionState& p, const SwitchingState& state, bool due, std::int64_t tick,
-                                  const Vector6& eta, const Vector6& nu, const Vector6& eta_d) const {
+bool SwitchingController::Predict(PredictionState& p, const SwitchingState& state, const LawState& law, bool due,
+                                  std::int64_t tick, const Vector6& eta, const Vector6& nu,
+                                  const Vector6& eta_d) const {
   const Rollout& r = *rollout_;
   if (!p.running) {
     if (!due || tick < p.next_tick) return false;
@@ -163,7 +178,9 @@ bool SwitchingController::Predict(PredictionState& p, const SwitchingState& stat
       b.plant.nu = nu;
       b.plant.servo.alpha_start = b.plant.servo.alpha_end = alpha;
       b.control.configuration = state.configuration;
+      b.law = law;
     }
+    p.wrench = params_.law_terms.observer() ? law.disturbance : Vector6::Zero();
     SwitchingState& now = p.branch[0].control;  // switch now: the tilt starts at rollout tick 0
     now.configuration = Other(state.configuration);
     now.tilting = r.controller.tilt_ticks() > 0;
@@ -174,7 +191,7 @@ bool SwitchingController::Predict(PredictionState& p, const SwitchingState& stat
     p.start_tick = tick;
   }
   std::int64_t budget = r.steps_per_tick;
-  for (RolloutBranch& b : p.branch) budget -= r.Advance(b, budget, eta_d);
+  for (RolloutBranch& b : p.branch) budget -= r.Advance(b, budget, eta_d, p.wrench);
   const auto finished = [&](const RolloutBranch& b) { return b.tick >= r.horizon_ticks || !std::isfinite(b.cost); };
   if (!finished(p.branch[0]) || !finished(p.branch[1])) return false;
   p.running = false;
@@ -183,13 +200,16 @@ bool SwitchingController::Predict(PredictionState& p, const SwitchingState& stat
   return p.branch[0].cost < p.branch[1].cost;
 }
 
-ControllerOutput SwitchingController::StepSwitching(SwitchingState& state, PredictionState* prediction,
-                                                    std::int64_t tick, const Vector6& eta, const Vector6& nu,
-                                                    const Vector6& eta_d, double alpha) const {
+ControllerOutput SwitchingController::StepSwitching(SwitchingState& state, LawState& law,
+                                                    PredictionState* prediction, std::int64_t tick,
+                                                    const Vector6& eta, const Vector6& nu, const Vector6& eta_d,
+                                                    double alpha) const {
   ControllerOutput out;
   out.error = Error(eta, eta_d);
   out.dimless = Dimensionless(out.error);
   const Vector6 e_dot = -EtaDot(eta, nu);
+  const LawParams law_params = params_.Law();
+  UpdateObserver(law_params, model_, law, eta, nu, params_.control_period);
   bool switched = false;
   if (state.tilting && tick >= state.tilt_end_tick) {
     state.tilting = false;
@@ -200,7 +220,11 @@ ControllerOutput SwitchingController::StepSwitching(SwitchingState& state, Predi
                                    params_.tilt_duration, tick - state.arrival_tick, params_.control_period};
     bool leave = RuleWantsSwitch(params_.policy, context);
     if (params_.policy.kind == SwitchingPolicy::kPredictive)
-      leave = prediction != nullptr && Predict(*prediction, state, leave, tick, eta, nu, eta_d);
+      leave = prediction != nullptr && Predict(*prediction, state, law, leave, tick, eta, nu, eta_d);
+    if (!leave && InDanger(params_.policy, context)) {  // whatever the gate or the prediction says
+      leave = true;
+      if (prediction != nullptr) prediction->running = false;
+    }
     if (leave) {
       switched = true;
       state.configuration = Other(state.configuration);
@@ -215,10 +239,14 @@ ControllerOutput SwitchingController::StepSwitching(SwitchingState& state, Predi
   out.alpha_command = ConfigurationAngle(state.configuration);
   Vector4 f = Vector4::Zero();
   if (!state.tilting) {
-    out.tau_eta = ControlForce(state.configuration, out.error, e_dot);
+    const DofMask active = ConfigurationDofs(state.configuration);
+    out.tau_eta = tturt::ControlForce(law_params, active, out.error, e_dot) +
+                  TermsForce(law_params, model_, law, active, true, out.error, eta, params_.control_period);
     f = allocator_.Allocate(out.alpha_command, eta, out.tau_eta);
   } else if (params_.tilt_control) {
-    out.tau_eta = tturt::ControlForce(params_.Law(), AllDofs(), out.error, e_dot);
+    // The integral is frozen through the tilt (its half may change under way).
+    out.tau_eta = tturt::ControlForce(law_params, AllDofs(), out.error, e_dot) +
+                  TermsForce(law_params, model_, law, AllDofs(), false, out.error, eta, params_.control_period);
     f = allocator_.Allocate(alpha, eta, out.tau_eta);
   }
   // Output stage. The tilt gate: thrust only where the thrusters really point. An instant
@@ -228,12 +256,16 @@ ControllerOutput SwitchingController::StepSwitching(SwitchingState& state, Predi
   out.tilt_mismatch = !state.tilting && !instant_switch &&
                       !(std::abs(alpha - out.alpha_command) <= params_.max_tilt_error);
   out.thrust = out.tilt_mismatch ? Vector4::Zero() : SaturateThrust(f, params_.max_thrust);
+  law.thrust = out.thrust;
+  law.alpha = alpha;
   return out;
 }
 
 ControllerOutput SwitchingController::StepPitchRecovery(ControllerState& state, std::int64_t tick, const Vector6& eta,
                                                         const Vector6& nu, double alpha) const {
   state.prediction.running = false;  // rolled forward from a state the upset has made moot
+  state.law.started = false;         // the observer resumes from its estimate afterwards
+  state.law.thrust.setZero();
   if (state.tilting && tick >= state.tilt_end_tick) {
     state.tilting = false;
     state.arrival_tick = tick;
@@ -268,7 +300,7 @@ ControllerOutput SwitchingController::StepPitchRecovery(ControllerState& state, 
 
 ControllerOutput SwitchingController::Step(ControllerState& state, std::int64_t tick, const Vector6& eta,
                                            const Vector6& nu, const Vector6& eta_d, double alpha) const {
-  return StepSwitching(state, &state.prediction, tick, eta, nu, eta_d, alpha);
+  return StepSwitching(state, state.law, &state.prediction, tick, eta, nu, eta_d, alpha);
 }
 
 }  // namespace tturt

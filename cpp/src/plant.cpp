@@ -59,6 +59,14 @@ void Rk4Steps(const VehicleParams& v, const Vector3& current_ned, const Vector6&
   }
 }
 
+// No entry is -0.0: then B f + wrench = wrench exactly for f = 0, whatever B (a sum of
+// signed zeros plus w is w for w != 0, and +0 for w = +0).
+bool NoNegativeZero(const Vector6& wrench) {
+  for (int i = 0; i < 6; ++i)
+    if (wrench(i) == 0.0 && std::signbit(wrench(i))) return false;
+  return true;
+}
+
 }  // namespace
 
 void PlantParams::Validate() const {
@@ -74,16 +82,11 @@ Plant::Plant(const PlantParams& params)
       lag_(params.thrusters.time_constant > 0.0),
       cg_(detail::HasCgOffset(params.vehicle)),
       current_(detail::HasCurrent(params.disturbance.current_ned)),
-      zero_thrust_is_wrench_(true),
+      zero_thrust_is_wrench_(NoNegativeZero(params.disturbance.body_wrench)),
       b_horizontal_(ThrustMatrix(ConfigurationAngle(Configuration::kHorizontal), params.vehicle.width,
                                  params.vehicle.length)),
       b_vertical_(ThrustMatrix(ConfigurationAngle(Configuration::kVertical), params.vehicle.width,
-                               params.vehicle.length)) {
-  for (int i = 0; i < 6; ++i) {
-    const double w = params_.disturbance.body_wrench(i);
-    if (w == 0.0 && std::signbit(w)) zero_thrust_is_wrench_ = false;
-  }
-}
+                               params.vehicle.length)) {}
 
 void Plant::CommandTilt(PlantState& state, double alpha, double t) const {
   servo_.Command(state.servo, alpha, t);
@@ -97,33 +100,38 @@ const Matrix64& Plant::RestingThrustMatrix(double alpha, Matrix64& scratch) cons
 }
 
 void Plant::Step(PlantState& s, const Vector4& f_cmd, double t, double h) const {
-  Run(s, f_cmd, 1, h, [t](std::int64_t) { return t; });
+  Run(s, f_cmd, 1, h, [t](std::int64_t) { return t; }, params_.disturbance.body_wrench, zero_thrust_is_wrench_);
+}
+
+void Plant::Step(PlantState& s, const Vector4& f_cmd, double t, double h, const Vector6& body_wrench) const {
+  Run(s, f_cmd, 1, h, [t](std::int64_t) { return t; }, body_wrench, NoNegativeZero(body_wrench));
 }
 
 void Plant::Advance(PlantState& s, const Vector4& f_cmd, std::int64_t first_step, std::int64_t steps,
                     double h) const {
-  Run(s, f_cmd, steps, h, [first_step, h](std::int64_t j) { return static_cast<double>(first_step + j) * h; });
+  Run(s, f_cmd, steps, h, [first_step, h](std::int64_t j) { return static_cast<double>(first_step + j) * h; },
+      params_.disturbance.body_wrench, zero_thrust_is_wrench_);
 }
 
 template <class Time>
-void Plant::Run(PlantState& s, const Vector4& f_cmd_raw, std::int64_t steps, double h, const Time& time) const {
+void Plant::Run(PlantState& s, const Vector4& f_cmd_raw, std::int64_t steps, double h, const Time& time,
+               const Vector6& wrench, bool zero_thrust_is_wrench) const {
   if (steps <= 0) return;
   const Vector4 f_cmd = SaturateThrust(f_cmd_raw, params_.thrusters.max_thrust);
   if (lag_) {
-    for (std::int64_t j = 0; j < steps; ++j) StepLagged(s, f_cmd, time(j), h);
+    for (std::int64_t j = 0; j < steps; ++j) StepLagged(s, f_cmd, time(j), h, wrench);
     return;
   }
   // Without a lag the thrust is f_cmd at once and the held wrench B f + body wrench
   // changes only with B.
   const VehicleParams& v = params_.vehicle;
   const Vector3& current = params_.disturbance.current_ned;
-  const Vector6& wrench = params_.disturbance.body_wrench;
   const Vector4 f = ApplyFailures(params_.thrusters, f_cmd);
   const bool restricted =
       params_.restrict_xy_in_vertical && s.servo.alpha_end == ConfigurationAngle(Configuration::kVertical);
   // With zero thrust (the controller's while tilting) the wrench is the body wrench
   // whatever B, at rest or during a move alike.
-  if (zero_thrust_is_wrench_ && (f.array() == 0.0).all()) {
+  if (zero_thrust_is_wrench && (f.array() == 0.0).all()) {
     detail::DispatchModel(cg_, current_, [&](auto cg, auto cur) {
       Rk4Steps<decltype(cg)::value, decltype(cur)::value>(v, current, wrench, wrench, wrench, h, steps, restricted,
                                                           s);
@@ -155,11 +163,10 @@ void Plant::Run(PlantState& s, const Vector4& f_cmd_raw, std::int64_t steps, dou
   s.thrust = f_cmd;
 }
 
-void Plant::StepLagged(PlantState& s, const Vector4& f_cmd, double t, double h) const {
+void Plant::StepLagged(PlantState& s, const Vector4& f_cmd, double t, double h, const Vector6& wrench) const {
   const VehicleParams& v = params_.vehicle;
   const ThrusterParams& thr = params_.thrusters;
   const Vector3& current = params_.disturbance.current_ned;
-  const Vector6& wrench = params_.disturbance.body_wrench;
   const bool restricted =
       params_.restrict_xy_in_vertical && s.servo.alpha_end == ConfigurationAngle(Configuration::kVertical);
   const double x_held = s.eta(kX), y_held = s.eta(kY);

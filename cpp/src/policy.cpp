@@ -12,6 +12,9 @@ namespace {
 using Bound = PolicyOption::Bound;
 const PolicyOption kDeadband{"deadband", &PolicyParams::deadband, Bound::kNonNegative, "references",
                              "stay while the other half's largest dimensionless error is below this"};
+const PolicyOption kDanger{"danger", &PolicyParams::danger, Bound::kNonNegative, "references",
+                           "leave, whatever else says, when the other half's error projected over one tilt "
+                           "exceeds this (0: off)"};
 const PolicyOption kGate{"gate", &PolicyParams::gate, Bound::kPositive, "references",
                          "do not leave while a DOF of this half would coast more than this during one tilt"};
 
@@ -19,19 +22,19 @@ const PolicyOption kGate{"gate", &PolicyParams::gate, Bound::kPositive, "referen
 
 const std::vector<PolicyInfo>& SwitchingPolicies() {
   static const std::vector<PolicyInfo> kPolicies = {
-      {"paper", SwitchingPolicy::kPaper, "the paper's rule: the half with the larger dimensionless error", {}},
+      {"paper", SwitchingPolicy::kPaper, "the paper's rule: the half with the larger dimensionless error", {kDanger}},
       {"hysteresis", SwitchingPolicy::kHysteresis,
        "leave when the other half's error exceeds (1 + margin) times this half's",
-       {kDeadband, {"margin", &PolicyParams::margin, Bound::kNonNegative, "", "relative margin the other half must exceed"}}},
+       {kDeadband, kDanger, {"margin", &PolicyParams::margin, Bound::kNonNegative, "", "relative margin the other half must exceed"}}},
       {"dwell", SwitchingPolicy::kDwell, "the paper's rule after a minimum stay in each configuration",
-       {kDeadband, {"dwell_factor", &PolicyParams::dwell_factor, Bound::kNonNegative, "x T_tilt", "minimum stay after arriving"}}},
+       {kDeadband, kDanger, {"dwell_factor", &PolicyParams::dwell_factor, Bound::kNonNegative, "x T_tilt", "minimum stay after arriving"}}},
       {"rate-gate", SwitchingPolicy::kRateGate,
        "the paper's rule, but never leave while a DOF of this half would coast more than `gate` during a tilt",
-       {kDeadband, kGate}},
+       {kDeadband, kGate, kDanger}},
       {"predictive", SwitchingPolicy::kPredictive,
        "when the rate gate would leave, roll the controller's model forward along 'switch now' and 'stay, then "
        "the rate gate', and leave only if switching now is better",
-       {kDeadband, kGate,
+       {kDeadband, kGate, kDanger,
         {"horizon", &PolicyParams::horizon, Bound::kPositive, "s", "rollout length after one tilt (T_tilt + horizon)"},
         {"period", &PolicyParams::period, Bound::kPositive, "s", "time between evaluations"},
         {"stay", &PolicyParams::stay, Bound::kPositive, "s", "how long the 'stay' branch holds before the rate gate decides"},
@@ -133,6 +136,14 @@ bool RuleWantsSwitch(const PolicyParams& p, const SwitchingContext& c) {
       break;
   }
   return paper;
+}
+
+bool InDanger(const PolicyParams& p, const SwitchingContext& c) {
+  if (!(p.danger > 0.0)) return false;
+  // The error as it is, not projected over a tilt: a half running away faster than a tilt
+  // lasts is lost to a tilt too (measured: projecting it rolled hulls over at 4 s tilts).
+  const double other = HalfError(c.dimless, Other(c.configuration));
+  return other > p.danger && other > HalfError(c.dimless, c.configuration);
 }
 
 }  // namespace tturt

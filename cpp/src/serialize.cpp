@@ -19,8 +19,11 @@ namespace tturt {
 namespace names {
 
 const std::vector<EnumName>& ControlLaws() {
-  static const std::vector<EnumName> kNames = {{"pd", static_cast<int>(ControlLaw::kPD)},
-                                               {"pdsmc", static_cast<int>(ControlLaw::kPDSMC)}};
+  static const std::vector<EnumName> kNames = [] {
+    std::vector<EnumName> out;
+    for (const LawInfo& info : Laws()) out.push_back({info.name, static_cast<int>(info.kind)});
+    return out;
+  }();
   return kNames;
 }
 
@@ -94,6 +97,21 @@ void Gains::Serialize(Archive* a) {
   a->Visit({"a", "s/m, s/m, s/m, s/rad, s/rad, s/rad", "slope of the switching function"}, &this->a);
 }
 
+void LawTerms::Serialize(Archive* a) {
+  a->Visit({"integral_rate", "1/s", "integral action: Ki = integral_rate * Kp per DOF, only on the actuated DOFs "
+                                    "outside tilts (0: none)"},
+           &integral_rate);
+  a->Visit({"integral_force_limit", "N", "anti-windup clamp of the x, y, z integrals"}, &integral_force_limit);
+  a->Visit({"integral_moment_limit", "N m", "anti-windup clamp of the roll, pitch, yaw integrals"},
+           &integral_moment_limit);
+  a->Visit({"restoring", "", "feed forward the restoring force g(eta) of the controller's model (its cg_offset)"},
+           &restoring);
+  a->Visit({"observer_bandwidth", "rad/s",
+            "disturbance observer: estimate the body-frame disturbance wrench and feed it forward on the actuated "
+            "DOFs, g(eta) with it (0: off)"},
+           &observer_bandwidth);
+}
+
 void ControllerParams::Serialize(Archive* a) {
   a->VisitEnum({"law", "", "control law"}, &law, names::ControlLaws());
   a->VisitEnum({"switching_function", "", "phi(s) of the sliding term (sigmoid: the paper's eq. 15)"},
@@ -114,6 +132,9 @@ void ControllerParams::Serialize(Archive* a) {
             "output stage, tilt gate: thrust only while the measured tilt is this close to the configuration's"},
            &max_tilt_error);
   a->Visit({"gains", "", "per-DOF gains, eta order [x, y, z, roll, pitch, yaw]"}, &gains);
+  a->Visit({"law_terms", "", "the law's disturbance rejection: integral, restoring force, observer (all off: the "
+                             "paper's law)"},
+           &law_terms);
 }
 
 void SensorNoise::Serialize(Archive* a) {

@@ -597,6 +597,150 @@ class Gains:
     @p.setter
     def p(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> None:
         ...
+class LawTerms:
+    """
+    The disturbance-rejection terms of a law (law.hpp); all off by default.
+    """
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    @staticmethod
+    def describe() -> list:
+        """
+        The reference of every field: [{path, kind, default, unit, doc}].
+        """
+    @staticmethod
+    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = []) -> LawTerms:
+        ...
+    @staticmethod
+    def from_yaml(text: str, source: str = '<yaml>', search_dirs: collections.abc.Sequence[str] = [], base_dir: str = '.') -> LawTerms:
+        """
+        Reads YAML over the defaults (not validated); ValueError naming source, line and field.
+        """
+    def __copy__(self) -> LawTerms:
+        ...
+    def __deepcopy__(self, memo: dict) -> LawTerms:
+        ...
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> str:
+        ...
+    @typing.overload
+    def __init__(self) -> None:
+        ...
+    @typing.overload
+    def __init__(self, other: LawTerms) -> None:
+        """
+        A copy.
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: str) -> None:
+        ...
+    def to_dict(self) -> dict:
+        """
+        Every field as nested dicts and lists, the keys of the YAML file.
+        """
+    def to_yaml(self, header: str = '') -> str:
+        """
+        Every field as YAML, with units and meanings as comments.
+        """
+    def validate(self) -> None:
+        """
+        Raises ValueError naming the first bad field.
+        """
+    @property
+    def integral_force_limit(self) -> float:
+        """
+        N: clamp of the x, y, z integrals
+        """
+    @integral_force_limit.setter
+    def integral_force_limit(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def integral_moment_limit(self) -> float:
+        """
+        N m: clamp of the angle integrals
+        """
+    @integral_moment_limit.setter
+    def integral_moment_limit(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def integral_rate(self) -> float:
+        """
+        1/s: Ki = integral_rate * Kp (0: no integral)
+        """
+    @integral_rate.setter
+    def integral_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def observer_bandwidth(self) -> float:
+        """
+        rad/s: the disturbance observer's (0: off)
+        """
+    @observer_bandwidth.setter
+    def observer_bandwidth(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def restoring(self) -> bool:
+        """
+        feed forward g(eta) of the controller's model
+        """
+    @restoring.setter
+    def restoring(self, arg0: bool) -> None:
+        ...
+class LawState:
+    """
+    The law's memory: its integral and the disturbance observer.
+    """
+    def __init__(self) -> None:
+        ...
+    @property
+    def alpha(self) -> float:
+        """
+        rad, the tilt angle it acted at
+        """
+    @alpha.setter
+    def alpha(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def disturbance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        d_hat, the estimated body-frame disturbance wrench, N and N m
+        """
+    @disturbance.setter
+    def disturbance(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> None:
+        ...
+    @property
+    def integral(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        I, earth frame, N and N m
+        """
+    @integral.setter
+    def integral(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> None:
+        ...
+    @property
+    def momentum(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        the observer's integral, body frame, N s and N m s
+        """
+    @momentum.setter
+    def momentum(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> None:
+        ...
+    @property
+    def started(self) -> bool:
+        """
+        the observer has a first measurement
+        """
+    @started.setter
+    def started(self, arg0: bool) -> None:
+        ...
+    @property
+    def thrust(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"]:
+        """
+        the last tick's command, N
+        """
+    @thrust.setter
+    def thrust(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"]) -> None:
+        ...
 class SwitchingPolicy:
     """
     When to leave a configuration (policy.hpp).
@@ -803,6 +947,14 @@ class ControllerParams:
     def law(self, arg0: ControlLaw) -> None:
         ...
     @property
+    def law_terms(self) -> LawTerms:
+        """
+        LawTerms: integral, restoring, observer
+        """
+    @law_terms.setter
+    def law_terms(self, arg0: LawTerms) -> None:
+        ...
+    @property
     def max_thrust(self) -> float:
         """
         output stage, N per thruster (inf: none)
@@ -897,6 +1049,14 @@ class ControllerState:
         """
     @hold_until_tick.setter
     def hold_until_tick(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def law(self) -> LawState:
+        """
+        LawState: the law's integral and observer
+        """
+    @law.setter
+    def law(self, arg0: LawState) -> None:
         ...
     @property
     def switches(self) -> int:
@@ -1149,9 +1309,15 @@ class Plant:
         """
         starts a tilt move to alpha at t
         """
+    @typing.overload
     def step(self, state: PlantState, f_cmd: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"], t: typing.SupportsFloat | typing.SupportsIndex, h: typing.SupportsFloat | typing.SupportsIndex) -> None:
         """
         one RK4 step of h from t with f_cmd
+        """
+    @typing.overload
+    def step(self, state: PlantState, f_cmd: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"], t: typing.SupportsFloat | typing.SupportsIndex, h: typing.SupportsFloat | typing.SupportsIndex, body_wrench: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> None:
+        """
+        the same step with body_wrench (N, N m) in place of the disturbance's (the predictive rollouts')
         """
     def tilt_angle(self, state: PlantState, t: typing.SupportsFloat | typing.SupportsIndex) -> float:
         """
@@ -1708,6 +1874,10 @@ def jacobian(eta: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1
 def kinetic_energy(params: VehicleParams, nu: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> float:
     """
     0.5 nu^T M nu, J.
+    """
+def laws() -> list:
+    """
+    The registry of control laws: [{name, kind, display, doc, sliding, terms}].
     """
 def load_scenario(text: str, source: str = '<scenario>', search_dirs: collections.abc.Sequence[str] = [], base_dir: str = '.') -> Scenario:
     """

@@ -15,7 +15,8 @@ import numpy as np
 
 from . import _core
 from .scenarios import DEG, PAPER_TILT_DURATIONS, SCENARIOS
-from .simulation import NAMES, CONTROLLERS, CONVERGENCE_WINDOW, SWITCHING_FUNCTIONS, SWITCHING_POLICIES
+from .simulation import NAMES, CONTROLLERS, CONVERGENCE_WINDOW, LAW_DISPLAY, LAW_TERMS, PRESETS, SWITCHING_FUNCTIONS, SWITCHING_POLICIES
+from .water import WATERS
 from .runs import RunSpec, check_output_folder, to_json
 from .sweep import DEFAULT_VARIANTS, SWEEP_TILT_DURATIONS, check_variant, parse_variant, sweep, trajectory_arrays
 
@@ -173,7 +174,7 @@ def format_table(records: list[dict]) -> str:
     rows = [TABLE_COLUMNS]
     for r in records:
         rows.append((
-            {"pd": "PD", "pdsmc": "PD-SMC"}.get(r["controller"], r["controller"]),
+            LAW_DISPLAY.get(r["controller"], r["controller"]),
             r.get("switching_policy", "paper"),
             r.get("gains", "table1"),
             f"{r['tilt_duration'] * 1000:.0f}",
@@ -244,7 +245,8 @@ def write_sweep_outputs(out: Path, scenario: str, results) -> list[Path]:
 def cmd_sweep(args) -> int:
     from tqdm import tqdm
 
-    options = {name: getattr(args, name) for name in ("t_end", "restrict_xy_in_vertical") if given(getattr(args, name))}
+    options = {name: getattr(args, name) for name in ("t_end", "restrict_xy_in_vertical", "water")
+               if given(getattr(args, name))}
     options.update(plant_options_from_args(args))
     variants = ([(c, "paper", "table1") for c in args.controllers] if args.controllers
                 else [parse_variant(v) for v in args.variants])
@@ -400,6 +402,11 @@ def spec_from_args(args) -> RunSpec:
         options["nu_noise_std"] = noise_std("--nu-noise", args.nu_noise)
     if args.policy_option:
         options["policy_options"] = _policy_options(args.policy_option)
+    if args.law_term:
+        options["law_terms"] = _law_terms(args.law_term)
+    for dest in ("preset", "water"):
+        if given(getattr(args, dest)):
+            options[dest] = getattr(args, dest)
     options.update(plant_options_from_args(args))
     return RunSpec(**options)
 
@@ -528,8 +535,41 @@ def _policy_options(items) -> dict:
     return options
 
 
+def _law_terms(items) -> dict:
+    """["observer_bandwidth=1", "restoring=true"] -> the law_terms mapping (the core checks the values)."""
+    terms = {}
+    for item in items or ():
+        key, sep, value = (part.strip() for part in item.partition("="))
+        if not sep or not key or not value:
+            raise ValueError(f"--law-term expects KEY=VALUE, got {item!r}")
+        if key not in LAW_TERMS:
+            raise ValueError(f"--law-term {key}: unknown law term; the terms: {', '.join(LAW_TERMS)}")
+        if isinstance(LAW_TERMS[key], bool):
+            if value.lower() not in ("true", "false", "1", "0"):
+                raise ValueError(f"--law-term {key}: expects true or false, got {value!r}")
+            terms[key] = value.lower() in ("true", "1")
+        else:
+            try:
+                terms[key] = float(value)
+            except ValueError:
+                raise ValueError(f"--law-term {key}: expects a number, got {value!r}") from None
+    return terms
+
+
+def add_water_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--water", choices=list(WATERS), default=simulate_default("water"),
+                        help="the plant's conditions: still (the paper's) or realistic (60 N thrusters with a "
+                             "0.15 s lag, a current, a bottom-heavy CG, noise, model error; drawn from --seed; "
+                             "the options given override them; docs/real-water.md) (default: %(default)s)")
+
+
 def add_policy_options(parser: argparse.ArgumentParser) -> None:
     names = ", ".join(SWITCHING_POLICIES)
+    parser.add_argument("--preset", metavar="NAME|FILE",
+                        help=f"a controller preset ({', '.join(PRESETS)}, or a YAML file): law, terms, policy, "
+                             "tilt control and gains; the options given override it")
+    parser.add_argument("--law-term", action="append", metavar="KEY=VALUE",
+                        help=f"a term of the law, repeatable ({', '.join(LAW_TERMS)})")
     parser.add_argument("--switching-policy", choices=list(SWITCHING_POLICIES),
                         default=simulate_default("switching_policy"), metavar="NAME",
                         help=f"when to switch configurations: {names} (default: %(default)s)")
@@ -752,6 +792,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask scheduler (the distributed extra)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_plant_options(p)
+    add_water_option(p)
     add_restrict_option(p)
     p.set_defaults(func=cmd_sweep)
 
@@ -789,6 +830,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "running it: every parameter of the run, for --scenario, tturt-sim --config, RunSpec.load")
     add_restrict_option(p)
     add_policy_options(p)
+    add_water_option(p)
     p.set_defaults(func=cmd_simulate)
 
     from .daemons import DEFAULT_LCM_URL

@@ -108,3 +108,16 @@ def state_metrics(utimes, eta, eta_d, start_utime: int, switches: int = 0, durat
 
 __all__ = ["ALLOWABLE_DIMLESS", "CONVERGENCE_WINDOW", "METRIC_KEYS", "as_dict", "core_metrics",
            "dimensionless_errors", "run_metrics", "run_window", "state_metrics"]
+
+
+def steady_offsets(t, eta, eta_d, window: float = CONVERGENCE_WINDOW) -> np.ndarray:
+    """(6,) |mean of e_i| over the ticks in the last `window` s (t (N,) s, poses eta (N, 6)
+    against the set point eta_d (6,)): the steady-state offset per DOF, m and rad (angle
+    errors wrapped). NaN with no ticks."""
+    t = np.asarray(t, dtype=float).reshape(-1)
+    eta = np.asarray(eta, dtype=float).reshape(-1, 6)
+    if len(t) == 0:
+        return np.full(6, np.nan)
+    e = np.asarray(eta_d, dtype=float).reshape(6) - eta[t >= t[-1] - window + 1e-12]
+    e[:, 3:] = np.angle(np.exp(1j * e[:, 3:]))
+    return np.abs(e.mean(axis=0))

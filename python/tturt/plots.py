@@ -17,9 +17,9 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-from .simulation import ALLOWABLE_DIMLESS, CONVERGENCE_WINDOW, SimulationResult
+from .simulation import ALLOWABLE_DIMLESS, CONVERGENCE_WINDOW, LAW_DISPLAY, SimulationResult
 
-LABELS = {"pd": "PD", "pdsmc": "PD-SMC"}
+LABELS = LAW_DISPLAY
 COORDINATES = ("x [m]", "y [m]", "z [m]", "roll [deg]", "pitch [deg]", "yaw [deg]")
 NAMES = ("x", "y", "z", "roll", "pitch", "yaw")
 #: The shaded allowable region, and the colours of the configurations.

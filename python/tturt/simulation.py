@@ -15,6 +15,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from . import _core
+from .water import WATERS, water_of
 
 #: The names every tool uses, from the core's one registry (names.hpp).
 NAMES = _core.NAMES
@@ -314,12 +315,15 @@ def simulate(
     restrict_xy_in_vertical: bool = False,
     switching_policy: str = "paper",
     policy_options: Mapping[str, float] | None = None,
+    law_terms: Mapping[str, float | bool] | None = None,
     tilt_control: bool = False,
     model_error: Mapping[str, Sequence[float]] | None = None,
     controller_failed_thrusters: Sequence[int] = (),
     max_tilt_error: float = math.radians(5.0),
     vehicle: str | Mapping[str, Any] | _core.VehicleParams | None = None,
     scenario: str | Mapping[str, Any] | _core.Scenario | None = None,
+    preset: str | None = None,
+    water: str = "still",
     record_every: int = 1,
     progress: Any = None,
 ) -> SimulationResult:
@@ -346,7 +350,9 @@ def simulate(
     while the thrusters are commanded vertical; off by default (full 6-DOF model).
     switching_policy: "paper" (default), "hysteresis", "dwell", "rate-gate" or
     "predictive" (see SWITCHING_POLICIES); policy_options: a dict of that policy's
-    documented options. tilt_control: control through B(alpha)^+ at the measured servo
+    documented options. law_terms: the law's disturbance rejection, a dict of
+    integral_rate (1/s), integral_force_limit (N), integral_moment_limit (N m), restoring
+    (bool) and observer_bandwidth (rad/s) (LAW_TERMS; all off by default). tilt_control: control through B(alpha)^+ at the measured servo
     angle while tilting (thrusters that may thrust while rotating). model_error:
     {"mass": [6 factors], "damping": [6 factors]} scaling the plant's M and D diagonals
     while the controller keeps the nominal model. controller_failed_thrusters: indices
@@ -359,6 +365,12 @@ def simulate(
     scenario: a scenario file (YAML, or JSON: what RunSpec.save writes), its mapping, or a
     _core.Scenario: the run's base. The arguments given besides it override its values;
     those not given keep them.
+    preset: a controller preset ("real-water", "real-water-tilt-control", see PRESETS, or
+    a YAML file): the law, its terms, the policy, tilt control and the gains recommended
+    for that hardware; the other arguments given override it.
+    water: "still" (the default) or "realistic" (tturt.water): the plant's conditions drawn
+    from `seed` for every plant argument not given (thrust limit and lag, current, CG
+    offset, sensor noise, model error).
     record_every: keep every Nth tick's row (0: none, the metrics only); the metrics
     always use every tick. progress: called as progress(ticks_done, ticks_total) every
     _core.PROGRESS_TICKS ticks during the run (a progress bar); returning False stops it
@@ -406,8 +418,38 @@ simulate = _explicit(simulate)
 #: The vehicles shipped with the package, by name: vehicles/<name>.yaml.
 VEHICLES_DIR = __import__("pathlib").Path(__file__).with_name("vehicles")
 VEHICLES = tuple(sorted(p.stem for p in VEHICLES_DIR.glob("*.yaml")))
-#: Where bare names in parameter files are looked up (`vehicle: tturt-long`).
-SEARCH_DIRS = [str(VEHICLES_DIR)]
+#: The controller presets shipped with the package, by name: presets/<name>.yaml.
+PRESETS_DIR = VEHICLES_DIR.with_name("presets")
+PRESETS = tuple(sorted(p.stem for p in PRESETS_DIR.glob("*.yaml")))
+#: What a preset sets of the controller (the hardware's tilt duration, limits and gate stay).
+PRESET_FIELDS = ("law", "switching_function", "gains", "law_terms", "policy", "tilt_control")
+#: Where bare names in parameter files are looked up (`vehicle: tturt-long`, `controller: real-water`).
+SEARCH_DIRS = [str(VEHICLES_DIR), str(PRESETS_DIR)]
+
+
+def load_preset(source: Any) -> _core.ControllerParams:
+    """A controller preset from a shipped name or a YAML file (ValueError naming `preset`)."""
+    from pathlib import Path
+
+    if not isinstance(source, (str, Path)):
+        raise ValueError(f"preset must be a preset name {list(PRESETS)} or a YAML file, got {source!r}")
+    text = str(source)
+    if text in PRESETS:
+        text = str(PRESETS_DIR / f"{text}.yaml")
+    elif "/" not in text and not Path(text).suffix:
+        raise ValueError(f"preset: unknown preset {text!r}; choose one of {', '.join(PRESETS)} or give a YAML file")
+    try:
+        return _core.ControllerParams.from_file(text, SEARCH_DIRS)
+    except ValueError as exc:
+        raise ValueError(f"preset: {exc}") from None
+
+
+def _set_preset(sc, value):
+    if value is None:
+        return
+    preset = load_preset(value)
+    for name in PRESET_FIELDS:
+        setattr(sc.controller, name, getattr(preset, name))
 
 
 def load_vehicle(source: Any, name: str = "vehicle") -> _core.VehicleParams:
@@ -571,6 +613,30 @@ def _set_policy_options(sc, value):
     sc.controller.policy = make_policy(_policy_name(sc.controller.policy), value, sc.controller.policy)
 
 
+#: Each law's display name, from the core's registry of laws (law.hpp).
+LAW_DISPLAY = {law["name"]: law["display"] for law in _core.laws()}
+#: The law's terms (a scenario's controller.law_terms) and their defaults.
+LAW_TERMS = {key: value for key, value in _core.LawTerms().to_dict().items()}
+
+
+def _set_law_terms(sc, value):
+    if value is None:
+        return
+    if not isinstance(value, Mapping):
+        raise ValueError(f"law_terms must be a mapping of {', '.join(LAW_TERMS)}, got {value!r}")
+    terms = _core.LawTerms(sc.controller.law_terms)
+    for key, item in value.items():
+        if key not in LAW_TERMS:
+            raise ValueError(f"law_terms.{key}: unknown law term; the terms: {', '.join(LAW_TERMS)}")
+        if isinstance(LAW_TERMS[key], bool):
+            item = as_bool(f"law_terms.{key}")(item)
+        else:
+            item = as_number(f"law_terms.{key}", item)
+        setattr(terms, key, item)
+    terms.validate()
+    sc.controller.law_terms = terms
+
+
 def _policy_name(policy) -> str:
     return next(name for name, entry in SWITCHING_POLICIES.items() if entry["kind"] == policy.kind)
 
@@ -615,6 +681,8 @@ def _set(path, convert):
 #: arguments to the scenario file's fields (docs/parameters.md), applied in this order.
 _APPLY = {
     "vehicle": lambda sc, v: setattr(sc, "vehicle", load_vehicle(v) if v is not None else _core.VehicleParams()),
+    "preset": _set_preset,
+    "water": lambda sc, v: None,  # drawn in _prepare, as the plant arguments it sets
     "eta0": _set_vector("eta0", "eta0"),
     "eta_d": _set_vector("eta_d", "eta_d"),
     "controller": _set("controller.law", lambda v: choice("controller", v, CONTROLLERS)),
@@ -640,6 +708,7 @@ _APPLY = {
     "restrict_xy_in_vertical": _set("plant.restrict_xy_in_vertical", as_bool("restrict_xy_in_vertical")),
     "switching_policy": _set_policy,
     "policy_options": _set_policy_options,
+    "law_terms": _set_law_terms,
     "tilt_control": _set("controller.tilt_control", as_bool("tilt_control")),
     "model_error": _set_model_error,
     "controller_failed_thrusters": _set("controller.failed_thrusters",
@@ -650,7 +719,7 @@ _APPLY = {
 
 
 def _prepare(arguments_given: tuple) -> Prepared:
-    a, given = arguments_given
+    a, given = _with_water(*arguments_given)
     base = a.get("scenario")
     sc = _core.Scenario() if base is None else _core.Scenario(load_scenario(base))  # a copy: the base is not changed
     if base is None:
@@ -669,6 +738,17 @@ def _prepare(arguments_given: tuple) -> Prepared:
     control = _core.SwitchingController(sc.controller, sc.vehicle)
     core_args = (sc.plant_params(), control, np.asarray(sc.eta0), np.asarray(sc.eta_d), sc.simulation)
     return Prepared(core_args, sc.controller.control_period, a, given, sc)
+
+
+def _with_water(a: dict, given: frozenset) -> tuple[dict, frozenset]:
+    """The arguments with water's draw (from `seed`) in place of the plant arguments not given."""
+    name = a.get("water", "still")
+    if "water" not in given or name == "still":
+        if not isinstance(name, str) or name not in WATERS:
+            water_of(str(name))  # the one message
+        return a, given
+    drawn = {k: v for k, v in water_of(name).conditions(as_seed(a.get("seed", 0))).items() if k not in given}
+    return {**a, **drawn}, given | frozenset(drawn)
 
 
 #: The scenario's field paths in the core's messages -> simulate()'s argument names.

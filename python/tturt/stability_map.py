@@ -46,7 +46,7 @@ import numpy as np
 from . import simulation
 from .runs import RunSpec, check_output_folder, from_json, load_scenario_file, run_many, to_json
 from .scenarios import SCENARIOS
-from .simulation import CONTROLLERS, CONVERGENCE_WINDOW, GAIN_SETS, SWITCHING_POLICIES
+from .simulation import CONTROLLERS, CONVERGENCE_WINDOW, LAW_DISPLAY, GAIN_SETS, SWITCHING_POLICIES
 
 #: Version of map.json's layout.
 SCHEMA_VERSION = 1
@@ -470,7 +470,7 @@ def _gains_label(gains: str) -> str:
 
 
 def _variant_label(controller: str, policy: str, gains: str | None = None) -> str:
-    law = {"pd": "PD", "pdsmc": "PD-SMC"}.get(controller, controller)
+    law = LAW_DISPLAY.get(controller, controller)
     label = f"{law}, {policy}" + ("'s rule" if policy == "paper" else "")
     return label if not gains else f"{label} ({_gains_label(gains)} gains)"
 

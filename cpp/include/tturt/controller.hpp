@@ -27,6 +27,7 @@ struct ControllerParams {
   ControlLaw law = ControlLaw::kPDSMC;
   SwitchingFunction switching_function = SwitchingFunction::kSigmoid;
   Gains gains = Gains::Table1();
+  LawTerms law_terms;            ///< disturbance rejection (default: none, the paper's law)
   PolicyParams policy;           ///< when to switch (default: the paper's rule)
   /// Control during a tilt through B(alpha)^+ at the measured servo angle, on all six
   /// DOFs, weak singular values dropped. Only for thrusters that may thrust while they
@@ -47,7 +48,7 @@ struct ControllerParams {
   /// paper's eq. 18 condition per DOF with D = 0 (worst case): Kd - Lambda M > 0 and
   /// Lambda Kp > 0, with Lambda > 0, a > 0 and P >= 0.
   void Validate(const VehicleParams& model) const;
-  LawParams Law() const { return {law, switching_function, gains}; }
+  LawParams Law() const { return {law, switching_function, gains, law_terms}; }
   /// Every field but control_period, which the loop running the controller sets (a
   /// scenario's simulation.control_period, the daemon's loop.rate).
   void Serialize(Archive* a);
@@ -67,6 +68,7 @@ struct SwitchingState {
 struct RolloutBranch {
   PlantState plant;
   SwitchingState control;
+  LawState law;
   std::int64_t tick = 0;  ///< rollout ticks done
   double cost = 0.0;      ///< summed 2-norm of the dimensionless error (inf: left the model's domain)
 };
@@ -78,10 +80,12 @@ struct PredictionState {
   std::int64_t next_tick = 0;   ///< earliest control tick of the next evaluation
   std::int64_t evaluations = 0;
   std::array<RolloutBranch, 2> branch;  ///< [0]: switch now, [1]: stay, then the rate gate
+  Vector6 wrench = Vector6::Zero();     ///< the disturbance estimate the rollouts carry (body frame)
 };
 
 /// The controller's mutable state (Pinocchio-style Data), owned by the caller.
 struct ControllerState : SwitchingState {
+  LawState law;
   PredictionState prediction;
 };
 
@@ -137,11 +141,12 @@ class SwitchingController {
  private:
   struct Rollout;  // the predictive policy's model of the closed loop
 
-  ControllerOutput StepSwitching(SwitchingState& state, PredictionState* prediction, std::int64_t tick,
-                                 const Vector6& eta, const Vector6& nu, const Vector6& eta_d, double alpha) const;
+  ControllerOutput StepSwitching(SwitchingState& state, LawState& law, PredictionState* prediction,
+                                 std::int64_t tick, const Vector6& eta, const Vector6& nu, const Vector6& eta_d,
+                                 double alpha) const;
   /// The predictive policy at a tick outside a tilt: true to switch now.
-  bool Predict(PredictionState& p, const SwitchingState& state, bool due, std::int64_t tick, const Vector6& eta,
-               const Vector6& nu, const Vector6& eta_d) const;
+  bool Predict(PredictionState& p, const SwitchingState& state, const LawState& law, bool due, std::int64_t tick,
+               const Vector6& eta, const Vector6& nu, const Vector6& eta_d) const;
 
   ControllerParams params_;
   VehicleParams model_;

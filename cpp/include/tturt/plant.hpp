@@ -46,6 +46,9 @@ class Plant {
   /// One RK4 step of length h (s) from time t (s), thrust command f_cmd (N) held.
   /// f_cmd is limited by SaturateThrust before it reaches the thrusters.
   void Step(PlantState& state, const Vector4& f_cmd, double t, double h) const;
+  /// The same step with `body_wrench` (N, N m, body frame) in place of the
+  /// disturbance's: the predictive rollouts' plant pushed by an estimate.
+  void Step(PlantState& state, const Vector4& f_cmd, double t, double h, const Vector6& body_wrench) const;
 
   /// `steps` RK4 steps of length h (s) with f_cmd (N) held over them all, step j from
   /// t = (first_step + j) h: exactly `Step(state, f_cmd, (first_step + j) * h, h)` for
@@ -66,9 +69,10 @@ class Plant {
  private:
   /// Step j of `steps` from time time(j): the common part of Step and Advance.
   template <class Time>
-  void Run(PlantState& state, const Vector4& f_cmd, std::int64_t steps, double h, const Time& time) const;
+  void Run(PlantState& state, const Vector4& f_cmd, std::int64_t steps, double h, const Time& time,
+           const Vector6& wrench, bool zero_thrust_is_wrench) const;
   /// One step with the thrust lag: the thrust is a state integrated with eta and nu.
-  void StepLagged(PlantState& state, const Vector4& f_cmd, double t, double h) const;
+  void StepLagged(PlantState& state, const Vector4& f_cmd, double t, double h, const Vector6& wrench) const;
   /// B(alpha) of a servo at rest at alpha: the cached one of a configuration, else
   /// computed into scratch.
   const Matrix64& RestingThrustMatrix(double alpha, Matrix64& scratch) const;

@@ -15,6 +15,9 @@
 //               evaluation every `period` s).
 // All but `paper` stay while the other half's largest error is below `deadband`
 // (no chatter at rest). The predictive policy's rollouts live in controller.cpp.
+// The danger override (every policy, off at danger = 0): leave whatever the rule, gate or
+// prediction says when the other half's largest error exceeds `danger` references and
+// this half's: no half is held idle while it runs away.
 #pragma once
 
 #include <string>
@@ -38,6 +41,7 @@ struct PolicyParams {
   double stay = 0.5;          ///< predictive: s the "stay" branch holds before the rule
   double rollout_step = 0.01; ///< predictive: s, control period and RK4 step of the rollouts
   double spread_ticks = 1.0;  ///< predictive: control ticks one evaluation is spread over (whole)
+  double danger = 0.0;        ///< every policy: the danger override's threshold, references (0: off)
 
   /// Throws std::invalid_argument naming the first bad option of the chosen policy.
   void Validate() const;
@@ -92,5 +96,9 @@ Configuration PaperRule(const Vector6& dimless);
 /// True when the rule of params.kind leaves the configuration in force at this tick.
 /// For kPredictive this is the rate gate's proposal (the rollouts decide).
 bool RuleWantsSwitch(const PolicyParams& params, const SwitchingContext& context);
+
+/// The danger override: true when params.danger > 0 and the other half's largest error
+/// exceeds both danger and this half's.
+bool InDanger(const PolicyParams& params, const SwitchingContext& context);
 
 }  // namespace tturt

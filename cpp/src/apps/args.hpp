@@ -19,12 +19,20 @@ namespace tturt::apps {
 /// tturt-long): <site-packages>/tturt/vehicles, beside the daemons' folder tturt/bin
 /// (pip install .), then <prefix>/share/tturt/vehicles for daemons in <prefix>/bin (the
 /// build without Python, cmake --install).
-inline std::vector<std::string> ShippedDirs() {
+inline std::vector<std::string> ShippedDirs(const char* what = "vehicles") {
   std::error_code ec;
   const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
   if (ec) return {};
   const std::filesystem::path root = exe.parent_path().parent_path();
-  return {(root / "vehicles").string(), (root / "share" / "tturt" / "vehicles").string()};
+  return {(root / what).string(), (root / "share" / "tturt" / what).string()};
+}
+
+/// Where bare names in parameter files are looked up: the shipped vehicles (`vehicle:
+/// tturt-long`), then the controller presets (`controller: real-water`).
+inline std::vector<std::string> SearchDirs() {
+  std::vector<std::string> dirs = ShippedDirs("vehicles");
+  for (std::string& dir : ShippedDirs("presets")) dirs.push_back(std::move(dir));
+  return dirs;
 }
 
 /// A shipped vehicle's file for a bare name (no '/', no extension), else `name` itself.

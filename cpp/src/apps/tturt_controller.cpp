@@ -151,7 +151,7 @@ tturt::node::ControllerNodeConfig ReadConfig(const tturt::apps::Args& args) {
   }
   // The override is applied before the file's policy options are checked against it.
   ControllerNodeConfig config = args.has("config") ? tturt::node::LoadControllerConfig(args.str("config"), policy,
-                                                                                     {tturt::apps::ShippedDirs()})
+                                                                                     {tturt::apps::SearchDirs()})
                                                    : ControllerNodeConfig{};
   if (policy && !args.has("config")) config.controller.policy.kind = *policy;
   if (args.has("lcm-url")) config.lcm_url = args.str("lcm-url");

@@ -144,7 +144,7 @@ int main(int argc, char** argv) {
       const std::string path = args.str("config");
       Scenario scenario;
       const ReadReport report =
-          yaml_io::ReadFile(path, [&](Archive* a) { scenario.Serialize(a); }, {apps::ShippedDirs()});
+          yaml_io::ReadFile(path, [&](Archive* a) { scenario.Serialize(a); }, {apps::SearchDirs()});
       try {
         scenario.Validate();
       } catch (const std::invalid_argument& e) {

@@ -1,0 +1,292 @@
+"""The law's disturbance-rejection terms (law.hpp): the observer, the restoring-force
+feed-forward and the integral, the law registry, the danger override, the presets and
+the realistic water, each against what it must do."""
+import math
+
+import numpy as np
+import pytest
+
+import tturt
+from tturt import _core
+from tturt.metrics import steady_offsets
+from tturt.water import WATERS, cases
+
+H, V = tturt.Configuration.HORIZONTAL, tturt.Configuration.VERTICAL
+DEG = math.pi / 180
+LEVEL = [0.0] * 6
+
+
+def terms(**values):
+    t = _core.LawTerms()
+    for key, value in values.items():
+        setattr(t, key, value)
+    return t
+
+
+def controller(policy="paper", **law_terms):
+    params = _core.ControllerParams()
+    params.policy = tturt.simulation.make_policy(policy, None)
+    params.law_terms = terms(**law_terms)
+    return _core.SwitchingController(params, _core.VehicleParams())
+
+
+def closed_loop(control, plant_params, eta0, eta_d, seconds):
+    """The controller against the plant at 100 Hz: the state and the controller's state."""
+    plant = _core.Plant(plant_params)
+    s = _core.PlantState()
+    s.eta = np.asarray(eta0, dtype=float)
+    state = _core.ControllerState()
+    steps = 10
+    for tick in range(int(round(seconds / 0.01))):
+        t = tick * 0.01
+        out = control.step(state, tick, s.eta, s.nu, np.asarray(eta_d, float), plant.tilt_angle(s, t))
+        plant.command_tilt(s, out.alpha_command, t)
+        plant.advance(s, out.thrust, tick * steps, steps, 0.001)
+    return s, state
+
+
+# --- the observer -------------------------------------------------------------------
+
+def test_the_observer_estimates_a_constant_body_wrench_on_every_dof():
+    wrench = np.array([6.0, -4.0, 3.0, 0.2, -0.3, 1.0])
+    plant = _core.PlantParams()
+    plant.disturbance.body_wrench = wrench
+    _, state = closed_loop(controller(observer_bandwidth=2.0), plant, LEVEL, LEVEL, 15.0)
+    # The model is the plant: the estimate converges to the wrench, actuated DOFs or not.
+    np.testing.assert_allclose(state.law.disturbance, wrench, atol=0.02 * np.abs(wrench).max())
+
+
+def test_without_the_observer_no_estimate_is_kept():
+    plant = _core.PlantParams()
+    plant.disturbance.body_wrench = np.array([6.0, 0, 0, 0, 0, 0])
+    _, state = closed_loop(controller(), plant, LEVEL, LEVEL, 2.0)
+    assert not state.law.started and np.all(state.law.disturbance == 0)
+
+
+def test_the_observer_removes_the_offset_of_a_constant_wrench():
+    wrench = [8.0, -5.0, 0.0, 0.0, 0.0, 1.5]
+    kw = dict(eta0=LEVEL, eta_d=LEVEL, body_wrench=wrench, t_end=40.0, controller="pd")
+    plain = tturt.simulate(**kw)
+    observed = tturt.simulate(**kw, law_terms={"observer_bandwidth": 1.0})
+    off_plain = steady_offsets(plain.t, plain.eta, LEVEL)
+    off_obs = steady_offsets(observed.t, observed.eta, LEVEL)
+    # PD alone leaves about F / Kp: 8 / 44.46 = 18 cm in x; the observer cancels it.
+    assert off_plain[0] > 0.1 and off_plain[5] > 5 * DEG
+    assert off_obs[0] < 0.005 and off_obs[1] < 0.005 and off_obs[5] < 0.2 * DEG
+
+
+# --- restoring-force compensation ---------------------------------------------------
+
+def test_restoring_compensation_removes_the_pitch_sag_of_a_bottom_heavy_hull():
+    eta_d = [0.0, 0.0, 0.0, 0.0, 20 * DEG, 0.0]
+    kw = dict(eta0=eta_d, eta_d=eta_d, cg_offset=[0.0, 0.0, 0.02], t_end=40.0)
+    plain = tturt.simulate(**kw)
+    compensated = tturt.simulate(**kw, law_terms={"restoring": True})
+    sag = steady_offsets(plain.t, plain.eta, eta_d)[4]
+    # W z_g sin(20 deg) / Kp_pitch = 560 * 0.02 * 0.34 / 43.43 = 5 deg without it.
+    assert sag > 3 * DEG
+    assert steady_offsets(compensated.t, compensated.eta, eta_d)[4] < 0.1 * DEG
+
+
+def test_restoring_compensation_is_g_of_the_controllers_model_on_the_active_dofs():
+    model = _core.VehicleParams()
+    model.cg_offset = np.array([0.0, 0.0, 0.01])
+    params = _core.ControllerParams()
+    params.law_terms = terms(restoring=True)
+    control = _core.SwitchingController(params, model)
+    eta = np.array([0, 0, 0, 10 * DEG, -15 * DEG, 0])
+    state = _core.ControllerState()
+    state.configuration = V
+    eta_d = eta + np.array([0, 0, 0.05, 0, 0, 0])  # the vertical half's error is the larger
+    out = control.step(state, 0, eta, np.zeros(6), eta_d, math.pi / 2)
+    g = _core.restoring(model, eta)
+    # tau_eta = J^-T g on z, roll, pitch; J^T tau_eta gives back g's body moments there.
+    j = _core.jacobian(eta)
+    assert out.tau_eta[0] == out.tau_eta[1] == out.tau_eta[5] == 0
+    assert not out.tilting
+    # No angle error: roll and pitch's tau_eta is the compensation alone, J^-T g's rows.
+    np.testing.assert_allclose(out.tau_eta[[3, 4]], np.linalg.solve(j.T, g)[[3, 4]], rtol=1e-12, atol=1e-14)
+    assert abs(out.tau_eta[3]) > 0.1 and abs(out.tau_eta[4]) > 0.1
+
+
+# --- the integral -------------------------------------------------------------------
+
+def test_the_integral_accumulates_on_active_dofs_only_and_is_clamped():
+    control = controller(integral_rate=0.5, integral_force_limit=0.3)
+    eta = np.zeros(6)
+    eta_d = np.array([0.01, 0, 0.02, 0, 0, 0])  # x (horizontal) and z (vertical) off, horizontal wins? no: z
+    state = _core.ControllerState()
+    state.configuration = H
+    eta_d = np.array([0.05, 0, 0.02, 0, 0, 0])  # H = 0.5 >= V = 0.2: stays horizontal
+    control.step(state, 0, eta, np.zeros(6), eta_d, 0.0)
+    kp = _core.Gains().kp
+    assert state.law.integral[0] == pytest.approx(0.01 * 0.5 * kp[0] * 0.05)
+    assert state.law.integral[2] == 0.0  # z is the vertical half's: frozen
+    for tick in range(1, 3000):
+        control.step(state, tick, eta, np.zeros(6), eta_d, 0.0)
+    assert state.law.integral[0] == pytest.approx(0.3)  # clamped at the limit
+
+
+def test_the_integral_is_frozen_during_a_tilt():
+    control = controller(integral_rate=0.5)
+    eta = np.zeros(6)
+    state = _core.ControllerState()
+    eta_d = np.array([0.05, 0, 0, 0, 0, 0])
+    for tick in range(10):
+        control.step(state, tick, eta, np.zeros(6), eta_d, 0.0)
+    before = np.array(state.law.integral)
+    eta_d_v = np.array([0.05, 0, 0.3, 0, 0, 0])  # V = 3 > H = 0.5: the paper's rule tilts
+    out = control.step(state, 10, eta, np.zeros(6), eta_d_v, 0.0)
+    assert out.tilting
+    for tick in range(11, 40):
+        assert control.step(state, tick, eta, np.zeros(6), eta_d_v, 0.0).tilting
+        np.testing.assert_array_equal(state.law.integral, before)
+
+
+def test_the_integral_removes_the_offset_of_a_constant_wrench():
+    wrench = [8.0, -5.0, 0.0, 0.0, 0.0, 1.0]
+    r = tturt.simulate(LEVEL, LEVEL, body_wrench=wrench, t_end=60.0, law_terms={"integral_rate": 0.3})
+    off = steady_offsets(r.t, r.eta, LEVEL)
+    assert off[0] < 0.01 and off[1] < 0.01 and off[5] < 0.5 * DEG
+
+
+# --- rollouts carry the estimate --------------------------------------------------------
+
+def test_the_plants_step_with_a_wrench_is_the_step_of_a_plant_with_that_disturbance():
+    wrench = np.array([3.0, -2.0, 1.0, 0.1, -0.2, 0.5])
+    pushed = _core.PlantParams()
+    pushed.disturbance.body_wrench = wrench
+    a, b = _core.Plant(_core.PlantParams()), _core.Plant(pushed)
+    sa, sb = _core.PlantState(), _core.PlantState()
+    f = np.array([10.0, -5.0, 3.0, 2.0])
+    for k in range(50):
+        a.step(sa, f, k * 1e-3, 1e-3, wrench)
+        b.step(sb, f, k * 1e-3, 1e-3)
+    np.testing.assert_array_equal(sa.eta, sb.eta)
+    np.testing.assert_array_equal(sa.nu, sb.nu)
+
+
+# --- the danger override --------------------------------------------------------------
+
+def test_the_danger_override_leaves_what_the_rate_gate_would_hold():
+    nu = np.array([0.5, 0, 0, 0, 0, 0])  # x coasting at 0.5 m/s: the rate gate holds horizontal
+    eta_d = np.array([0.0, 0, 0.35, 0, 0, 0])  # z off by 3.5 references, x by 0
+    for danger, leaves in ((0.0, False), (3.0, True), (4.0, False)):
+        params = _core.ControllerParams()
+        params.policy = tturt.simulation.make_policy("rate-gate", {"danger": danger})
+        control = _core.SwitchingController(params, _core.VehicleParams())
+        state = _core.ControllerState()
+        out = control.step(state, 0, np.zeros(6), nu, eta_d, 0.0)
+        assert out.tilting is leaves, danger
+
+
+def test_the_danger_override_is_an_option_of_every_policy():
+    for name, entry in tturt.simulation.SWITCHING_POLICIES.items():
+        assert "danger" in [o["name"] for o in entry["options"]], name
+
+
+# --- the registry of laws ------------------------------------------------------------
+
+def test_the_law_registry_is_the_one_name_table():
+    laws = _core.laws()
+    assert [law["name"] for law in laws] == list(_core.NAMES["control_laws"])
+    assert {law["name"]: law["display"] for law in laws} == {"pd": "PD", "pdsmc": "PD-SMC"}
+    for law in laws:
+        assert set(law["terms"]) <= set(tturt.simulation.LAW_TERMS)
+
+
+def test_a_sliding_option_on_a_law_without_a_sliding_term_is_refused():
+    with pytest.raises(ValueError, match="switching_function: law 'pd' has no sliding term"):
+        tturt.simulate(LEVEL, LEVEL, controller="pd", switching_function="sign", t_end=1.0)
+
+
+@pytest.mark.parametrize("value, why", [(-1.0, ">= 0"), (math.nan, "NaN"), (math.inf, "finite"), (50.0, "<= 20")])
+def test_bad_observer_bandwidths_are_refused_naming_the_term(value, why):
+    with pytest.raises(ValueError, match=f"law_terms.observer_bandwidth.*{why}"):
+        tturt.simulate(LEVEL, LEVEL, t_end=1.0, law_terms={"observer_bandwidth": value})
+
+
+@pytest.mark.parametrize("key", ["integral_rate", "integral_force_limit", "integral_moment_limit"])
+def test_negative_integral_terms_are_refused(key):
+    with pytest.raises(ValueError, match=f"law_terms.{key}"):
+        tturt.simulate(LEVEL, LEVEL, t_end=1.0, law_terms={key: -0.1})
+
+
+def test_unknown_law_terms_are_refused_listing_them():
+    with pytest.raises(ValueError, match="law_terms.integral: unknown law term; the terms: integral_rate"):
+        tturt.simulate(LEVEL, LEVEL, t_end=1.0, law_terms={"integral": 1.0})
+
+
+def test_a_bad_law_term_in_a_file_names_the_line(tmp_path):
+    path = tmp_path / "bad.yaml"
+    path.write_text("controller:\n  law_terms:\n    integral_rate: -1\n")
+    with pytest.raises(ValueError, match=r"bad.yaml:3: controller.law_terms.integral_rate: must be >= 0"):
+        tturt.simulate(scenario=str(path))
+
+
+# --- presets and water ----------------------------------------------------------------
+
+def test_presets_set_the_law_terms_and_policy_and_keep_the_hardware():
+    r = tturt.simulate(LEVEL, LEVEL, t_end=1.0, preset="real-water-tilt-control", tilt_duration=1.5,
+                       max_thrust=60.0)
+    c = r.spec.scenario_of().controller
+    assert c.tilt_control and c.law_terms.observer_bandwidth > 0 and c.policy.option("danger") > 0
+    assert c.tilt_duration == 1.5 and c.max_thrust == 60.0
+    # An option given besides the preset overrides it.
+    r = tturt.simulate(LEVEL, LEVEL, t_end=1.0, preset="real-water", switching_policy="rate-gate")
+    assert r.spec.scenario_of().controller.policy.kind == _core.SwitchingPolicy.RATE_GATE
+
+
+def test_a_scenario_names_a_preset_as_its_controller(tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text("controller: real-water\n")
+    c = tturt.RunSpec.load(path).scenario_of().controller
+    assert c.policy.kind == _core.SwitchingPolicy.PREDICTIVE and c.law_terms.observer_bandwidth == 1.0
+
+
+@pytest.mark.parametrize("kwargs, match", [({"preset": "murky"}, "preset: unknown preset 'murky'"),
+                                           ({"water": "murky"}, "water: unknown water 'murky'"),
+                                           ({"preset": "/no/such.yaml"}, "preset: .*no/such.yaml")])
+def test_unknown_presets_and_waters_are_refused(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        tturt.simulate(LEVEL, LEVEL, t_end=1.0, **kwargs)
+
+
+def test_realistic_water_draws_every_condition_from_the_seed_within_its_ranges():
+    water = WATERS["realistic"]
+    draws = [water.conditions(seed) for seed in range(200)]
+    speeds = [math.hypot(*d["current"][:2]) for d in draws]
+    assert min(speeds) >= 0.1 and max(speeds) <= 0.3 and max(speeds) - min(speeds) > 0.15
+    assert all(0.005 <= d["cg_offset"][2] <= 0.02 and max(map(abs, d["cg_offset"][:2])) <= 0.001 for d in draws)
+    assert all(0.8 <= f <= 1.2 for d in draws for f in d["model_error"]["mass"] + d["model_error"]["damping"])
+    assert all(d["max_thrust"] == 60.0 and d["thrust_time_constant"] == 0.15 for d in draws)
+    assert water.conditions(3) == water.conditions(3) and water.conditions(3) != water.conditions(4)
+
+
+def test_water_applies_the_draw_where_no_argument_is_given_and_reruns_exactly():
+    case = cases(1, 11)[0]
+    r = tturt.simulate(**case, water="realistic", current=[0.0, 0.0, 0.0], t_end=5.0)
+    scenario = r.spec.scenario_of()
+    assert list(scenario.plant.disturbance.current_ned) == [0.0, 0.0, 0.0]  # given: kept
+    assert scenario.plant.thrusters.max_thrust == 60.0 and scenario.vehicle.cg_offset[2] >= 0.005
+    again = r.spec.run()
+    np.testing.assert_array_equal(again.eta, r.eta)
+
+
+def test_cases_draw_level_and_pitched_set_points():
+    level, pitched = cases(20, 5, "level"), cases(20, 5, "pitched")
+    assert all(c["eta_d"][3] == 0 and c["eta_d"][4] == 0 for c in level)
+    assert all(abs(abs(c["eta_d"][4]) - 20 * DEG) < 1e-12 for c in pitched)
+    with pytest.raises(ValueError, match="setpoints"):
+        cases(1, 0, "upside-down")
+
+
+# --- the closed loop in real water, a small set with margins (tools/study_real_water.py has the big one)
+
+def test_the_tilt_control_preset_beats_the_paper_in_realistic_water():
+    work = cases(8, 20261220)
+    def rate(**opts):
+        return sum(tturt.simulate(**c, water="realistic", tilt_duration=0.6, record_every=0, **opts).converged
+                   for c in work)
+    paper, preset = rate(), rate(preset="real-water-tilt-control")
+    assert preset >= 6 and preset >= paper + 2, (paper, preset)

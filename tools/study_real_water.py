@@ -1,0 +1,126 @@
+"""Measures the real-water targets (issue 15) over random cases: docs/real-water.md.
+
+Each cell runs `--runs` cases (tturt.water.cases: a random start at rest to a random level
+or pitched set point) in realistic water (tturt.water: 60 N thrusters with a 0.15 s lag, a
+0.1-0.3 m/s current, a bottom-heavy CG, sensor noise, +-20 % model error), each case with
+its own seed, for each variant and tilt duration. It reports per cell: converged, diverged,
+the largest |roll| and |pitch| of any run, and the steady offsets of the converged runs
+(|mean error| over the last 10 s, the largest position and angle DOF of each run: median
+and worst). Then still water, random starts to random set points, for the presets.
+
+    python tools/study_real_water.py [--runs 50] [--seed 7] [--json out.json] [--quick]
+
+Check a result on a seed it was not looked at with: the shipped presets were chosen on
+seed 1000's 20 cases.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+from tqdm import tqdm
+
+import tturt
+from tturt.metrics import steady_offsets
+from tturt.water import cases
+
+VARIANTS = {  # label: simulate() keywords
+    "paper's rule, Table 1": {},
+    "predictive, Table 1": {"switching_policy": "predictive"},
+    "paper's rule + tilt_control": {"tilt_control": True},
+    "preset real-water": {"preset": "real-water"},
+    "preset real-water-tilt-control": {"preset": "real-water-tilt-control"},
+}
+REAL = [  # (setpoints, durations) per cell row
+    ("level", (0.6, 1.5, 3.0)),
+    ("pitched", (0.6, 1.5, 3.0)),
+]
+STILL_DURATIONS = (1.5, 2.0, 3.0, 4.0)
+
+
+def run_case(kwargs: dict) -> dict:
+    r = tturt.simulate(**kwargs, record_every=10)
+    attitude = np.degrees(np.abs(r.eta[:, 3:5])).max() if len(r.t) else math.inf
+    offsets = steady_offsets(r.t, r.eta, kwargs["eta_d"])
+    return {"converged": r.converged, "diverged": r.diverged, "max_tilt_deg": float(attitude),
+            "offset_cm": float(offsets[:3].max() * 100), "offset_deg": float(np.degrees(offsets[3:].max()))}
+
+
+def cell(label: str, options: dict, setpoints: str, duration: float, runs: int, seed: int, water: str,
+         pool: ThreadPoolExecutor) -> dict:
+    work = [dict(c, water=water, tilt_duration=duration, **options) for c in cases(runs, seed, setpoints)]
+    results = list(pool.map(run_case, work))
+    conv = [r for r in results if r["converged"]]
+    out = {"variant": label, "water": water, "setpoints": setpoints, "tilt_duration": duration, "runs": runs,
+           "converged": len(conv), "diverged": sum(r["diverged"] for r in results),
+           "max_tilt_deg": max(r["max_tilt_deg"] for r in results)}
+    for key in ("offset_cm", "offset_deg"):
+        values = [r[key] for r in conv]
+        out[key] = [float(np.median(values)), float(np.max(values))] if values else None
+    return out
+
+
+def fmt(c: dict) -> str:
+    pct = 100.0 * c["converged"] / c["runs"]
+    text = f"{pct:.0f} %"
+    if c["diverged"]:
+        text += f" ({c['diverged']} div.)"
+    return text
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=50, help="cases per cell")
+    ap.add_argument("--seed", type=int, default=7, help="seed of the cases")
+    ap.add_argument("--json", help="write every cell to this file")
+    ap.add_argument("--quick", action="store_true", help="10 runs per cell, presets only")
+    ap.add_argument("--workers", type=int, default=2)
+    args = ap.parse_args(argv)
+    if args.runs < 1:
+        ap.error("--runs must be >= 1")
+    runs = 10 if args.quick else args.runs
+    variants = {k: v for k, v in VARIANTS.items() if not args.quick or k.startswith("preset")}
+    jobs = [(label, opts, sp, T, "realistic") for sp, durations in REAL for T in durations
+            for label, opts in variants.items()]
+    jobs += [(label, opts, "level", T, "still") for T in STILL_DURATIONS
+             for label, opts in variants.items() if label.startswith("preset")]
+    cells = []
+    start = time.perf_counter()
+    with ThreadPoolExecutor(args.workers) as pool:
+        for label, opts, sp, T, water in tqdm(jobs, desc="cells", file=sys.stderr):
+            cells.append(cell(label, opts, sp, T, runs, args.seed, water, pool))
+    elapsed = time.perf_counter() - start
+    print(f"# real water, {runs} cases per cell, seed {args.seed} ({elapsed:.0f} s)\n")
+    for water in ("realistic", "still"):
+        for sp in ("level", "pitched"):
+            rows = [c for c in cells if c["water"] == water and c["setpoints"] == sp]
+            if not rows:
+                continue
+            durations = sorted({c["tilt_duration"] for c in rows})
+            print(f"## {water} water, {sp} set points: converged (diverged)\n")
+            print("| variant | " + " | ".join(f"{T:g} s" for T in durations) + " | max roll/pitch | offsets cm, deg (median / worst) |")
+            print("|---|" + "---|" * (len(durations) + 2))
+            for label in variants:
+                row = [c for c in rows if c["variant"] == label]
+                if not row:
+                    continue
+                by_t = {c["tilt_duration"]: c for c in row}
+                offs = [c for c in row if c["offset_cm"]]
+                off_text = ", ".join(f"{c['offset_cm'][0]:.1f}/{c['offset_cm'][1]:.1f} cm {c['offset_deg'][0]:.1f}/"
+                                     f"{c['offset_deg'][1]:.1f} deg" for c in offs[:1])
+                print(f"| {label} | " + " | ".join(fmt(by_t[T]) for T in durations) +
+                      f" | {max(c['max_tilt_deg'] for c in row):.0f} deg | {off_text} |")
+            print()
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"runs": runs, "seed": args.seed, "cells": cells}, f, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
