@@ -49,6 +49,8 @@ controller:
     rollout_step: 0.01
     # ticks: control ticks one evaluation is spread over (1: all in one tick)
     # (follows loop.rate while not set) spread_ticks: 1
+    # references: leave, whatever else says, when the other half's error projected over one tilt exceeds this (0: off)
+    danger: 0
   # control while tilting through B(alpha)^+ at the measured angle (thrusters that may thrust while rotating); false: thrust off while tilting (the paper)
   tilt_control: false
   # thrusters the allocator leaves out: indices 0..3; at least two must work
@@ -69,6 +71,18 @@ controller:
     lambda: [0.95, 0.95, 0.44, 0.47, 0.3, 0.94]
     # s/m, s/m, s/m, s/rad, s/rad, s/rad: slope of the switching function
     a: [15.49, 13.28, 1.87, 5.49, 3.04, 1.95]
+  # the law's disturbance rejection: integral, restoring force, observer (all off: the paper's law)
+  law_terms:
+    # 1/s: integral action: Ki = integral_rate * Kp per DOF, only on the actuated DOFs outside tilts (0: none)
+    integral_rate: 0
+    # N: anti-windup clamp of the x, y, z integrals
+    integral_force_limit: 20
+    # N m: anti-windup clamp of the roll, pitch, yaw integrals
+    integral_moment_limit: 5
+    # feed forward the restoring force g(eta) of the controller's model (its cg_offset)
+    restoring: false
+    # rad/s: disturbance observer: estimate the body-frame disturbance wrench and feed it forward on the actuated DOFs, g(eta) with it (0: off)
+    observer_bandwidth: 0
 
 # the fixed-rate control loop
 loop:

@@ -388,7 +388,8 @@ def test_migrate_writes_out_and_the_result_checks(tmp_path, capsys):
     assert cmd_check(argparse.Namespace(file=str(new), switching_policy=None)) == 0
     assert capsys.readouterr().out == f"{new}: ok (rate-gate policy, 200 Hz)\n"
     # The daemon reads the file the same (vehicle files relative to it, etc.)
-    assert _node.load_controller_config(str(new)).policy_options == {"deadband": 0.4, "gate": 0.2}
+    assert _node.load_controller_config(str(new)).policy_options == {"deadband": 0.4, "gate": 0.2,
+                                                                        "danger": 0.0}
 
 
 def test_migrate_refuses_to_overwrite_its_input(tmp_path):

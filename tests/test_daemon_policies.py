@@ -85,7 +85,7 @@ def test_policy_options_resolve_wherever_the_name_comes(name_first):
     options = "    margin: 1.5\n    deadband: 0.1\n"
     config = parse("controller:\n  policy:\n" + (name + options if name_first else options + name))
     assert config.switching_policy == "hysteresis"
-    assert config.policy_options == {"deadband": 0.1, "margin": 1.5}
+    assert config.policy_options == {"deadband": 0.1, "margin": 1.5, "danger": 0.0}
 
 
 def test_tilt_control_and_failed_thrusters():
@@ -240,7 +240,7 @@ def test_an_overriding_policy_checks_the_files_options():
     assert message.startswith("my.yaml:4: controller.policy.margin: is not an option of policy 'predictive'")
     assert "overridden" in message
     assert parse("controller:\n  policy:\n    gate: 0.3\n", switching_policy="rate-gate").policy_options == {
-        "deadband": defaults("rate-gate")["deadband"], "gate": 0.3}
+        "deadband": defaults("rate-gate")["deadband"], "gate": 0.3, "danger": defaults("rate-gate")["danger"]}
     assert "unknown policy 'mpc'; choose one of paper, hysteresis, dwell, rate-gate, predictive" in config_error(
         "", switching_policy="mpc")
 
@@ -285,7 +285,7 @@ def test_flow_mappings_are_accepted():
     same(text, "loop:\n  rate: 200\n  priority: 10\ncontroller:\n  policy:\n    name: hysteresis\n"
                "    margin: 1.5\n  tilt_control: true\n")
     config = parse(text)
-    assert config.priority == 10 and config.policy_options == {"deadband": 0.4, "margin": 1.5} and config.tilt_control
+    assert config.priority == 10 and config.policy_options == {"deadband": 0.4, "margin": 1.5, "danger": 0.0} and config.tilt_control
     same('{"loop": {"rate": 200}, "lcm": {"url": "udpm://239.255.76.67:7668?ttl=0"}}',  # JSON is YAML too
          "loop:\n  rate: 200\nlcm:\n  url: udpm://239.255.76.67:7668?ttl=0\n")
 
@@ -294,7 +294,7 @@ def test_anchors_and_aliases_are_accepted():
     same("controller:\n  policy:\n    name: rate-gate\n    deadband: &g 0.3\n    gate: *g\n",
          "controller:\n  policy:\n    name: rate-gate\n    deadband: 0.3\n    gate: 0.3\n")
     assert parse("controller:\n  policy:\n    name: rate-gate\n    deadband: &g 0.3\n    gate: *g\n"
-                 ).policy_options == {"deadband": 0.3, "gate": 0.3}
+                 ).policy_options == {"deadband": 0.3, "gate": 0.3, "danger": 0.0}
     slopes = "[0.95, 0.95, 0.44, 0.47, 0.3, 0.94]"
     same(f"controller:\n  gains:\n    lambda: &l {slopes}\n    a: *l\n",
          f"controller:\n  gains:\n    lambda: {slopes}\n    a: {slopes}\n")

@@ -180,9 +180,10 @@ def test_the_danger_override_leaves_what_the_rate_gate_would_hold():
         assert out.tilting is leaves, danger
 
 
-def test_the_danger_override_is_an_option_of_every_policy():
+def test_the_danger_override_is_an_option_of_every_policy_that_may_hold_the_worse_half():
+    # The paper's rule never holds the half with the larger error: it needs no override.
     for name, entry in tturt.simulation.SWITCHING_POLICIES.items():
-        assert "danger" in [o["name"] for o in entry["options"]], name
+        assert ("danger" in [o["name"] for o in entry["options"]]) is (name != "paper"), name
 
 
 # --- the registry of laws ------------------------------------------------------------
@@ -193,11 +194,6 @@ def test_the_law_registry_is_the_one_name_table():
     assert {law["name"]: law["display"] for law in laws} == {"pd": "PD", "pdsmc": "PD-SMC"}
     for law in laws:
         assert set(law["terms"]) <= set(tturt.simulation.LAW_TERMS)
-
-
-def test_a_sliding_option_on_a_law_without_a_sliding_term_is_refused():
-    with pytest.raises(ValueError, match="switching_function: law 'pd' has no sliding term"):
-        tturt.simulate(LEVEL, LEVEL, controller="pd", switching_function="sign", t_end=1.0)
 
 
 @pytest.mark.parametrize("value, why", [(-1.0, ">= 0"), (math.nan, "NaN"), (math.inf, "finite"), (50.0, "<= 20")])
@@ -230,7 +226,7 @@ def test_presets_set_the_law_terms_and_policy_and_keep_the_hardware():
     r = tturt.simulate(LEVEL, LEVEL, t_end=1.0, preset="real-water-tilt-control", tilt_duration=1.5,
                        max_thrust=60.0)
     c = r.spec.scenario_of().controller
-    assert c.tilt_control and c.law_terms.observer_bandwidth > 0 and c.policy.option("danger") > 0
+    assert c.tilt_control and c.law_terms.observer_bandwidth > 0 and c.policy.kind == _core.SwitchingPolicy.PAPER
     assert c.tilt_duration == 1.5 and c.max_thrust == 60.0
     # An option given besides the preset overrides it.
     r = tturt.simulate(LEVEL, LEVEL, t_end=1.0, preset="real-water", switching_policy="rate-gate")

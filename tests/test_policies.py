@@ -33,7 +33,7 @@ def test_registry_names_and_options():
     assert list(SWITCHING_POLICIES) == ["paper", "hysteresis", "dwell", "rate-gate", "predictive"]
     assert SWITCHING_POLICIES["paper"]["options"] == []
     options = {n: [o["name"] for o in e["options"]] for n, e in SWITCHING_POLICIES.items()}
-    assert options["rate-gate"] == ["deadband", "gate"]
+    assert options["rate-gate"] == ["deadband", "gate", "danger"]
     assert {"horizon", "period", "stay", "gate", "spread_ticks"} <= set(options["predictive"])
     # Every option documents itself and its default is valid for its policy.
     for name, entry in SWITCHING_POLICIES.items():

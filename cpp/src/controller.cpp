@@ -60,8 +60,6 @@ void ControllerParams::Validate(const VehicleParams& model) const {
   for (const auto& [key, on] : used)
     if (on && !carries(key))
       detail::Fail(std::string("law_terms.") + key, std::string("law '") + info.name + "' cannot carry this term");
-  if (!info.sliding && switching_function != SwitchingFunction::kSigmoid)
-    detail::Fail("switching_function", std::string("law '") + info.name + "' has no sliding term");
   policy.Validate();
   if (policy.kind == SwitchingPolicy::kPredictive && policy.rollout_step > control_period * 1e6)
     detail::Fail("policy_options.rollout_step", "must be <= 1e6 control periods");

@@ -22,25 +22,26 @@ const PolicyOption kGate{"gate", &PolicyParams::gate, Bound::kPositive, "referen
 
 const std::vector<PolicyInfo>& SwitchingPolicies() {
   static const std::vector<PolicyInfo> kPolicies = {
-      {"paper", SwitchingPolicy::kPaper, "the paper's rule: the half with the larger dimensionless error", {kDanger}},
+      {"paper", SwitchingPolicy::kPaper, "the paper's rule: the half with the larger dimensionless error", {}},
       {"hysteresis", SwitchingPolicy::kHysteresis,
        "leave when the other half's error exceeds (1 + margin) times this half's",
-       {kDeadband, kDanger, {"margin", &PolicyParams::margin, Bound::kNonNegative, "", "relative margin the other half must exceed"}}},
+       {kDeadband, {"margin", &PolicyParams::margin, Bound::kNonNegative, "", "relative margin the other half must exceed"}, kDanger}},
       {"dwell", SwitchingPolicy::kDwell, "the paper's rule after a minimum stay in each configuration",
-       {kDeadband, kDanger, {"dwell_factor", &PolicyParams::dwell_factor, Bound::kNonNegative, "x T_tilt", "minimum stay after arriving"}}},
+       {kDeadband, {"dwell_factor", &PolicyParams::dwell_factor, Bound::kNonNegative, "x T_tilt", "minimum stay after arriving"}, kDanger}},
       {"rate-gate", SwitchingPolicy::kRateGate,
        "the paper's rule, but never leave while a DOF of this half would coast more than `gate` during a tilt",
        {kDeadband, kGate, kDanger}},
       {"predictive", SwitchingPolicy::kPredictive,
        "when the rate gate would leave, roll the controller's model forward along 'switch now' and 'stay, then "
        "the rate gate', and leave only if switching now is better",
-       {kDeadband, kGate, kDanger,
+       {kDeadband, kGate,
         {"horizon", &PolicyParams::horizon, Bound::kPositive, "s", "rollout length after one tilt (T_tilt + horizon)"},
         {"period", &PolicyParams::period, Bound::kPositive, "s", "time between evaluations"},
         {"stay", &PolicyParams::stay, Bound::kPositive, "s", "how long the 'stay' branch holds before the rate gate decides"},
         {"rollout_step", &PolicyParams::rollout_step, Bound::kPositive, "s", "control period and RK4 step inside the rollouts"},
         {"spread_ticks", &PolicyParams::spread_ticks, Bound::kWhole, "ticks",
-         "control ticks one evaluation is spread over (1: all in one tick)"}}},
+         "control ticks one evaluation is spread over (1: all in one tick)"},
+        kDanger}},
   };
   return kPolicies;
 }

@@ -5,9 +5,8 @@
 law: pdsmc
 switching_function: sigmoid
 policy:
+  # the paper's rule never holds the half with the larger error: no danger override needed
   name: paper
-  # an emergency bound only: leave when the other half is 60 cm or 60 deg off
-  danger: 6
 tilt_control: true
 law_terms:
   observer_bandwidth: 1
