@@ -219,6 +219,13 @@ def test_sil_options_take_a_registry_policy_or_the_controllers_default():
 @pytest.mark.parametrize("overrides", [
     dict(tilt_duration=2.0, switching_policy="predictive"),
     dict(vehicle="tturt-long", tilt_duration=1.2, switching_policy="rate-gate", current=[0.05, 0, 0]),
+    # Real water (lag, a varying current, a bottom-heavy CG, model error) with the presets'
+    # observer. Without sensor noise: the report's metrics are of the states heard, which
+    # carry the noise, where simulate's are of the true states.
+    dict(water="realistic-varying", seed=5, preset="real-water", tilt_duration=0.6, eta_noise_std=0.0,
+         nu_noise_std=0.0),
+    dict(water="realistic", seed=6, preset="real-water-tilt-control", tilt_duration=1.5, eta_noise_std=0.0,
+         nu_noise_std=0.0),
 ])
 def test_a_lockstep_sil_is_tturt_simulate(tmp_path, overrides):
     """tturt-controller --lockstep ticks on each state, tturt-sim --lockstep waits for each

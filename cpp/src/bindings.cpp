@@ -199,10 +199,20 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("gravity", &VehicleParams::gravity, "m/s^2")
       .def_readwrite("cg_offset", &VehicleParams::cg_offset, "r_g, CG relative to CB, body frame, m")
       .def("validate", &VehicleParams::Validate, "Raises ValueError naming the first bad field.");
+  py::class_<CurrentVariation>(m, "CurrentVariation", "Gauss-Markov variation of the current's speed and heading.")
+      .def(py::init<>())
+      .def(py::init<const CurrentVariation&>(), py::arg("other"), "A copy.")
+      .def_readwrite("speed_std", &CurrentVariation::speed_std, "m/s, stationary std of the speed")
+      .def_readwrite("speed_time_constant", &CurrentVariation::speed_time_constant, "s")
+      .def_readwrite("direction_std", &CurrentVariation::direction_std, "rad, stationary std of the heading")
+      .def_readwrite("direction_time_constant", &CurrentVariation::direction_time_constant, "s")
+      .def_readwrite("seed", &CurrentVariation::seed, "seed of the draws")
+      .def("validate", &CurrentVariation::Validate, "Raises ValueError naming the first bad field.");
   py::class_<Disturbance>(m, "Disturbance", "Plant disturbance: body wrench and earth-frame current.")
       .def(py::init<>())
       .def_readwrite("body_wrench", &Disturbance::body_wrench, "N, N m, body frame")
-      .def_readwrite("current_ned", &Disturbance::current_ned, "m/s, earth frame")
+      .def_readwrite("current_ned", &Disturbance::current_ned, "m/s, earth frame: the mean")
+      .def_readwrite("variation", &Disturbance::variation, "CurrentVariation about current_ned")
       .def("validate", &Disturbance::Validate, "Raises ValueError naming the first bad field.");
   m.def("rotation", &Rotation, py::arg("eta"), "R_zyx(phi, theta, psi), body -> earth.");
   m.def("angular_transform", &AngularTransform, py::arg("eta"), "T(phi, theta): body rates -> Euler rates.");
@@ -334,6 +344,10 @@ PYBIND11_MODULE(_core, m) {
            "B_w(alpha)^+, 4x6 (a failed thruster's row is zero)")
       .def_property_readonly("failed", &Allocator::failed, "4 bools: the thrusters left out");
   m.attr("Allocator").attr("weak_singular_value") = Allocator::kWeakSingularValue;
+  py::class_<CurrentProcess>(m, "CurrentProcess", "The current met at each control tick (a varying one drawn from its seed).")
+      .def(py::init<const Disturbance&>(), py::arg("disturbance"))
+      .def_property_readonly("varying", &CurrentProcess::varying, "a variation is set")
+      .def("next", &CurrentProcess::Next, py::arg("dt"), "the current over the next dt s, m/s NED");
   py::class_<ControllerParams>(m, "ControllerParams", "The switching controller: law, gains, policy, output stage (a scenario's controller section).")
       .def(py::init<>())
       .def_readwrite("law", &ControllerParams::law, "ControlLaw: PD or PD-SMC")
@@ -414,6 +428,8 @@ PYBIND11_MODULE(_core, m) {
       .def("step", py::overload_cast<PlantState&, const Vector4&, double, double, const Vector6&>(&Plant::Step, py::const_),
            py::arg("state"), py::arg("f_cmd"), py::arg("t"), py::arg("h"), py::arg("body_wrench"),
            "the same step with body_wrench (N, N m) in place of the disturbance's (the predictive rollouts')")
+      .def("advance_in_current", &Plant::AdvanceInCurrent, py::arg("state"), py::arg("f_cmd"), py::arg("first_step"),
+           py::arg("steps"), py::arg("h"), py::arg("current_ned"), "advance() in this current (m/s, NED)")
       .def("advance", &Plant::Advance, py::arg("state"), py::arg("f_cmd"), py::arg("first_step"), py::arg("steps"),
            py::arg("h"), "`steps` steps with f_cmd held, step j from t = (first_step + j) h; = as many step() calls")
       .def("tilt_angle", &Plant::TiltAngle, py::arg("state"), py::arg("t"), "the servo's angle at t, rad")
@@ -596,6 +612,8 @@ PYBIND11_MODULE(_core, m) {
     AddFiles(vehicle, true);
     auto disturbance = py::class_<Disturbance>(m.attr("Disturbance"));
     AddFiles(disturbance, true);
+    auto variation = py::class_<CurrentVariation>(m.attr("CurrentVariation"));
+    AddFiles(variation, true);
     auto servo = py::class_<TiltServoParams>(m.attr("TiltServoParams"));
     AddFiles(servo, true);
     auto thrusters = py::class_<ThrusterParams>(m.attr("ThrusterParams"));

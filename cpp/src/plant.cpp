@@ -69,6 +69,33 @@ bool NoNegativeZero(const Vector6& wrench) {
 
 }  // namespace
 
+CurrentProcess::CurrentProcess(const Disturbance& d)
+    : variation_(d.variation),
+      vertical_(d.current_ned(2)),
+      mean_speed_(std::hypot(d.current_ned(0), d.current_ned(1))),
+      mean_heading_(std::atan2(d.current_ned(1), d.current_ned(0))),
+      speed_(mean_speed_),
+      heading_(mean_heading_),
+      varying_(d.variation.enabled()),
+      current_(d.current_ned),
+      rng_(d.variation.seed) {}
+
+const Vector3& CurrentProcess::Next(double dt) {
+  if (!varying_) return current_;
+  if (started_) {
+    // Exact Ornstein-Uhlenbeck step: x' = m + (x - m) e^(-dt/tau) + std sqrt(1 - e^(-2 dt/tau)) xi.
+    const auto step = [&](double x, double mean, double std, double tau) {
+      const double a = std::exp(-dt / tau);
+      return mean + (x - mean) * a + std * std::sqrt(1.0 - a * a) * normal_(rng_);
+    };
+    speed_ = std::max(0.0, step(speed_, mean_speed_, variation_.speed_std, variation_.speed_time_constant));
+    heading_ = step(heading_, mean_heading_, variation_.direction_std, variation_.direction_time_constant);
+  }
+  started_ = true;
+  current_ << speed_ * std::cos(heading_), speed_ * std::sin(heading_), vertical_;
+  return current_;
+}
+
 void PlantParams::Validate() const {
   vehicle.Validate();
   thrusters.Validate();
@@ -81,7 +108,7 @@ Plant::Plant(const PlantParams& params)
       servo_((params.Validate(), params.servo)),
       lag_(params.thrusters.time_constant > 0.0),
       cg_(detail::HasCgOffset(params.vehicle)),
-      current_(detail::HasCurrent(params.disturbance.current_ned)),
+      current_(detail::HasCurrent(params.disturbance.current_ned) || params.disturbance.variation.enabled()),
       zero_thrust_is_wrench_(NoNegativeZero(params.disturbance.body_wrench)),
       b_horizontal_(ThrustMatrix(ConfigurationAngle(Configuration::kHorizontal), params.vehicle.width,
                                  params.vehicle.length)),
@@ -100,32 +127,44 @@ const Matrix64& Plant::RestingThrustMatrix(double alpha, Matrix64& scratch) cons
 }
 
 void Plant::Step(PlantState& s, const Vector4& f_cmd, double t, double h) const {
-  Run(s, f_cmd, 1, h, [t](std::int64_t) { return t; }, params_.disturbance.body_wrench, zero_thrust_is_wrench_);
+  Run(s, f_cmd, 1, h, [t](std::int64_t) { return t; }, params_.disturbance.body_wrench, zero_thrust_is_wrench_,
+      params_.disturbance.current_ned);
 }
 
 void Plant::Step(PlantState& s, const Vector4& f_cmd, double t, double h, const Vector6& body_wrench) const {
-  Run(s, f_cmd, 1, h, [t](std::int64_t) { return t; }, body_wrench, NoNegativeZero(body_wrench));
+  Run(s, f_cmd, 1, h, [t](std::int64_t) { return t; }, body_wrench, NoNegativeZero(body_wrench),
+      params_.disturbance.current_ned);
+}
+
+void Plant::StepInCurrent(PlantState& s, const Vector4& f_cmd, double t, double h, const Vector3& current) const {
+  Run(s, f_cmd, 1, h, [t](std::int64_t) { return t; }, params_.disturbance.body_wrench, zero_thrust_is_wrench_,
+      current);
+}
+
+void Plant::AdvanceInCurrent(PlantState& s, const Vector4& f_cmd, std::int64_t first_step, std::int64_t steps,
+                             double h, const Vector3& current) const {
+  Run(s, f_cmd, steps, h, [first_step, h](std::int64_t j) { return static_cast<double>(first_step + j) * h; },
+      params_.disturbance.body_wrench, zero_thrust_is_wrench_, current);
 }
 
 void Plant::Advance(PlantState& s, const Vector4& f_cmd, std::int64_t first_step, std::int64_t steps,
                     double h) const {
   Run(s, f_cmd, steps, h, [first_step, h](std::int64_t j) { return static_cast<double>(first_step + j) * h; },
-      params_.disturbance.body_wrench, zero_thrust_is_wrench_);
+      params_.disturbance.body_wrench, zero_thrust_is_wrench_, params_.disturbance.current_ned);
 }
 
 template <class Time>
 void Plant::Run(PlantState& s, const Vector4& f_cmd_raw, std::int64_t steps, double h, const Time& time,
-               const Vector6& wrench, bool zero_thrust_is_wrench) const {
+               const Vector6& wrench, bool zero_thrust_is_wrench, const Vector3& current) const {
   if (steps <= 0) return;
   const Vector4 f_cmd = SaturateThrust(f_cmd_raw, params_.thrusters.max_thrust);
   if (lag_) {
-    for (std::int64_t j = 0; j < steps; ++j) StepLagged(s, f_cmd, time(j), h, wrench);
+    for (std::int64_t j = 0; j < steps; ++j) StepLagged(s, f_cmd, time(j), h, wrench, current);
     return;
   }
   // Without a lag the thrust is f_cmd at once and the held wrench B f + body wrench
   // changes only with B.
   const VehicleParams& v = params_.vehicle;
-  const Vector3& current = params_.disturbance.current_ned;
   const Vector4 f = ApplyFailures(params_.thrusters, f_cmd);
   const bool restricted =
       params_.restrict_xy_in_vertical && s.servo.alpha_end == ConfigurationAngle(Configuration::kVertical);
@@ -163,10 +202,10 @@ void Plant::Run(PlantState& s, const Vector4& f_cmd_raw, std::int64_t steps, dou
   s.thrust = f_cmd;
 }
 
-void Plant::StepLagged(PlantState& s, const Vector4& f_cmd, double t, double h, const Vector6& wrench) const {
+void Plant::StepLagged(PlantState& s, const Vector4& f_cmd, double t, double h, const Vector6& wrench,
+                       const Vector3& current) const {
   const VehicleParams& v = params_.vehicle;
   const ThrusterParams& thr = params_.thrusters;
-  const Vector3& current = params_.disturbance.current_ned;
   const bool restricted =
       params_.restrict_xy_in_vertical && s.servo.alpha_end == ConfigurationAngle(Configuration::kVertical);
   const double x_held = s.eta(kX), y_held = s.eta(kY);

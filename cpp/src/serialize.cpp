@@ -63,7 +63,18 @@ void VehicleParams::Serialize(Archive* a) {
 void Disturbance::Serialize(Archive* a) {
   a->Visit({"body_wrench", "N, N, N, N m, N m, N m", "constant body-frame force and moment added to the thrust"},
            &body_wrench);
-  a->Visit({"current_ned", "m/s, m/s, m/s", "constant irrotational ocean current, earth frame (NED)"}, &current_ned);
+  a->Visit({"current_ned", "m/s, m/s, m/s", "irrotational ocean current, earth frame (NED): its mean with a variation"},
+           &current_ned);
+  a->Visit({"variation", "", "Gauss-Markov variation of the current's horizontal speed and direction (none: constant)"},
+           &variation);
+}
+
+void CurrentVariation::Serialize(Archive* a) {
+  a->Visit({"speed_std", "m/s", "stationary standard deviation of the speed about its mean"}, &speed_std);
+  a->Visit({"speed_time_constant", "s", "correlation time of the speed"}, &speed_time_constant);
+  a->Visit({"direction_std", "rad", "stationary standard deviation of the heading about its mean"}, &direction_std);
+  a->Visit({"direction_time_constant", "s", "correlation time of the heading"}, &direction_time_constant);
+  a->Visit({"seed", "", "seed of the variation's draws"}, &seed);
 }
 
 void ThrusterParams::Serialize(Archive* a) {

@@ -153,6 +153,7 @@ SimulationLog Simulate(const PlantParams& plant_params, const SwitchingControlle
   state.eta = eta0;
   ControllerState cstate;
   NoiseSource noise(sim.noise);  // the sensors' noise, as tturt-sim draws it
+  CurrentProcess current(pp.disturbance);  // a varying current, as tturt-sim draws it
   const bool noisy = noise.enabled();
   const double h = dt / static_cast<double>(substeps);
 
@@ -192,7 +193,8 @@ SimulationLog Simulate(const PlantParams& plant_params, const SwitchingControlle
       ++row;
     }
 
-    plant.Advance(state, f_cmd, k * substeps, substeps, h);
+    if (current.varying()) plant.AdvanceInCurrent(state, f_cmd, k * substeps, substeps, h, current.Next(dt));
+    else plant.Advance(state, f_cmd, k * substeps, substeps, h);
     log.rk4_steps += substeps;
     if (progress && (k + 1) % kProgressTicks == 0 && !progress(k + 1, n)) {
       log.diverged_tick = -1;

@@ -37,9 +37,19 @@ void VehicleParams::Validate() const {
                                                               " m), got " + detail::Num(cg_offset(i)) + " m");
 }
 
+void CurrentVariation::Validate() const {
+  RequireNonNegative("variation.speed_std", speed_std);
+  RequirePositive("variation.speed_time_constant", speed_time_constant);
+  RequireNonNegative("variation.direction_std", direction_std);
+  RequirePositive("variation.direction_time_constant", direction_time_constant);
+  if (direction_std > kPi)
+    detail::Fail("variation.direction_std", "must be <= pi rad (180 deg), got " + detail::Num(direction_std));
+}
+
 void Disturbance::Validate() const {
   RequireFinite("body_wrench", body_wrench);
   RequireFinite("current_ned", current_ned);
+  variation.Validate();
 }
 
 namespace {

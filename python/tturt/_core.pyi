@@ -249,6 +249,96 @@ class VehicleParams:
     @width.setter
     def width(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
+class CurrentVariation:
+    """
+    Gauss-Markov variation of the current's speed and heading.
+    """
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    @staticmethod
+    def describe() -> list:
+        """
+        The reference of every field: [{path, kind, default, unit, doc}].
+        """
+    @staticmethod
+    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = []) -> CurrentVariation:
+        ...
+    @staticmethod
+    def from_yaml(text: str, source: str = '<yaml>', search_dirs: collections.abc.Sequence[str] = [], base_dir: str = '.') -> CurrentVariation:
+        """
+        Reads YAML over the defaults (not validated); ValueError naming source, line and field.
+        """
+    def __copy__(self) -> CurrentVariation:
+        ...
+    def __deepcopy__(self, memo: dict) -> CurrentVariation:
+        ...
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> str:
+        ...
+    @typing.overload
+    def __init__(self) -> None:
+        ...
+    @typing.overload
+    def __init__(self, other: CurrentVariation) -> None:
+        """
+        A copy.
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: str) -> None:
+        ...
+    def to_dict(self) -> dict:
+        """
+        Every field as nested dicts and lists, the keys of the YAML file.
+        """
+    def to_yaml(self, header: str = '') -> str:
+        """
+        Every field as YAML, with units and meanings as comments.
+        """
+    def validate(self) -> None:
+        """
+        Raises ValueError naming the first bad field.
+        """
+    @property
+    def direction_std(self) -> float:
+        """
+        rad, stationary std of the heading
+        """
+    @direction_std.setter
+    def direction_std(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def direction_time_constant(self) -> float:
+        """
+        s
+        """
+    @direction_time_constant.setter
+    def direction_time_constant(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def seed(self) -> int:
+        """
+        seed of the draws
+        """
+    @seed.setter
+    def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def speed_std(self) -> float:
+        """
+        m/s, stationary std of the speed
+        """
+    @speed_std.setter
+    def speed_std(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def speed_time_constant(self) -> float:
+        """
+        s
+        """
+    @speed_time_constant.setter
+    def speed_time_constant(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
 class Disturbance:
     """
     Plant disturbance: body wrench and earth-frame current.
@@ -304,10 +394,18 @@ class Disturbance:
     @property
     def current_ned(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
         """
-        m/s, earth frame
+        m/s, earth frame: the mean
         """
     @current_ned.setter
     def current_ned(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> None:
+        ...
+    @property
+    def variation(self) -> CurrentVariation:
+        """
+        CurrentVariation about current_ned
+        """
+    @variation.setter
+    def variation(self, arg0: CurrentVariation) -> None:
         ...
 class TiltServoParams:
     """
@@ -862,6 +960,21 @@ class Allocator:
         """
         4 bools: the thrusters left out
         """
+class CurrentProcess:
+    """
+    The current met at each control tick (a varying one drawn from its seed).
+    """
+    def __init__(self, disturbance: Disturbance) -> None:
+        ...
+    def next(self, dt: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        the current over the next dt s, m/s NED
+        """
+    @property
+    def varying(self) -> bool:
+        """
+        a variation is set
+        """
 class ControllerParams:
     """
     The switching controller: law, gains, policy, output stage (a scenario's controller section).
@@ -1304,6 +1417,10 @@ class Plant:
     def advance(self, state: PlantState, f_cmd: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"], first_step: typing.SupportsInt | typing.SupportsIndex, steps: typing.SupportsInt | typing.SupportsIndex, h: typing.SupportsFloat | typing.SupportsIndex) -> None:
         """
         `steps` steps with f_cmd held, step j from t = (first_step + j) h; = as many step() calls
+        """
+    def advance_in_current(self, state: PlantState, f_cmd: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"], first_step: typing.SupportsInt | typing.SupportsIndex, steps: typing.SupportsInt | typing.SupportsIndex, h: typing.SupportsFloat | typing.SupportsIndex, current_ned: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> None:
+        """
+        advance() in this current (m/s, NED)
         """
     def command_tilt(self, state: PlantState, alpha: typing.SupportsFloat | typing.SupportsIndex, t: typing.SupportsFloat | typing.SupportsIndex) -> None:
         """

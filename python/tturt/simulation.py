@@ -309,6 +309,7 @@ def simulate(
     cg_offset: Sequence[float] | None = None,
     body_wrench: Sequence[float] | None = None,
     current: Sequence[float] | None = None,
+    current_variation: Mapping[str, float] | None = None,
     eta_noise_std: float | Sequence[float] = 0.0,
     nu_noise_std: float | Sequence[float] = 0.0,
     seed: int = 0,
@@ -343,8 +344,10 @@ def simulate(
     max_thrust: N per thruster (direction-keeping scaling). thrust_time_constant:
     first-order lag, s. failed_thrusters: indices 0..3 giving no thrust.
     cg_offset: r_g, m (restoring moments), the vehicle's (the controller's model has it too).
-    body_wrench: constant body-frame disturbance, N and N m. current: constant earth-frame
-    current, m/s.
+    body_wrench: constant body-frame disturbance, N and N m. current: earth-frame
+    current, m/s (its mean with current_variation). current_variation: a Gauss-Markov
+    variation of its speed and heading, a dict of speed_std (m/s), speed_time_constant (s),
+    direction_std (rad), direction_time_constant (s) and seed (default: `seed`).
     eta_noise_std, nu_noise_std: Gaussian sensor noise seen by the controller.
     restrict_xy_in_vertical: the paper's simplification, x and y frozen (u = v = 0)
     while the thrusters are commanded vertical; off by default (full 6-DOF model).
@@ -619,6 +622,29 @@ LAW_DISPLAY = {law["name"]: law["display"] for law in _core.laws()}
 LAW_TERMS = {key: value for key, value in _core.LawTerms().to_dict().items()}
 
 
+#: The current's variation (a scenario's plant.disturbance.variation) and its defaults.
+CURRENT_VARIATION = _core.CurrentVariation().to_dict()
+
+
+def _set_current_variation(sc, value):
+    if value is None:
+        sc.plant.disturbance.variation = _core.CurrentVariation()
+        return
+    if not isinstance(value, Mapping):
+        raise ValueError(f"current_variation must be a mapping of {', '.join(CURRENT_VARIATION)}, got {value!r}")
+    variation = _core.CurrentVariation()
+    variation.seed = sc.simulation.noise.seed  # one seed, one run, unless given
+    for key, item in value.items():
+        if key not in CURRENT_VARIATION:
+            raise ValueError(f"current_variation.{key}: unknown; the keys: {', '.join(CURRENT_VARIATION)}")
+        setattr(variation, key, as_seed(item) if key == "seed" else as_number(f"current_variation.{key}", item))
+    try:
+        variation.validate()
+    except ValueError as exc:
+        raise ValueError(f"current_{exc}") from None
+    sc.plant.disturbance.variation = variation
+
+
 def _set_law_terms(sc, value):
     if value is None:
         return
@@ -705,6 +731,7 @@ _APPLY = {
     "eta_noise_std": _set_noise("eta_noise_std"),
     "nu_noise_std": _set_noise("nu_noise_std"),
     "seed": _set("simulation.noise.seed", as_seed),
+    "current_variation": _set_current_variation,
     "restrict_xy_in_vertical": _set("plant.restrict_xy_in_vertical", as_bool("restrict_xy_in_vertical")),
     "switching_policy": _set_policy,
     "policy_options": _set_policy_options,

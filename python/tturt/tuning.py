@@ -73,7 +73,8 @@ import numpy as np
 from . import _core
 from .runs import RunSpec, run_many
 from .scenarios import SCENARIOS
-from .simulation import CONVERGENCE_WINDOW, SWITCHING_POLICIES, as_vector, random_starts
+from .simulation import CONVERGENCE_WINDOW, SWITCHING_POLICIES, as_vector, load_preset, random_starts
+from .water import SETPOINTS, WATERS, cases
 
 METHODS = ("closed-loop", "paper")
 OPTIMIZERS = ("powell", "nelder-mead", "cma")
@@ -172,6 +173,11 @@ class TuneSettings:
     max_thrust: float = DEFAULTS["max_thrust"]  #: paper method: N, per thruster
     step_time: float = DEFAULTS["step_time"]  #: paper method: s, step response length
     workers: int | None = DEFAULTS["workers"]
+    #: closed loop: "realistic" tunes in real water (tturt.water): random starts to random
+    #: set points of `setpoints`, each drawing its conditions, instead of the paper's set point
+    water: str = "still"
+    setpoints: str = "level"
+    preset: str | None = None  #: the controller preset the runs use (its policy unless --policy)
 
     def check(self) -> "TuneSettings":
         def choose(name, value, options):
@@ -231,6 +237,12 @@ class TuneSettings:
             whole("workers", self.workers, 1)
         if self.optimizer == "cma" and self.method == "closed-loop":
             _cma()
+        choose("water", self.water, tuple(WATERS))
+        choose("setpoints", self.setpoints, SETPOINTS)
+        if self.preset is not None:
+            load_preset(self.preset)
+        if self.method == "paper" and (self.water != "still" or self.preset is not None):
+            raise ValueError("water and preset are for the closed-loop method (the paper's is per subsystem)")
         return self
 
     def as_dict(self) -> dict:
@@ -248,7 +260,10 @@ def _cma():
 # --- the closed-loop objective -----------------------------------------------------------
 
 def training_specs(settings: TuneSettings) -> list[RunSpec]:
-    """The paper's start plus `starts` random starts (seed), at each duration."""
+    """The paper's start plus `starts` random starts (seed), at each duration; in real
+    water, `starts` random cases (start, set point, conditions) of the seed."""
+    if settings.water != "still":
+        return _water_specs(settings.starts, settings.seed, settings, settings.policy)
     paper = SCENARIOS["simulation"]
     starts = [np.asarray(paper.eta0)] + random_starts(settings.starts, settings.seed)
     return _specs(starts, settings, settings.policy)
@@ -256,6 +271,8 @@ def training_specs(settings: TuneSettings) -> list[RunSpec]:
 
 def validation_specs(settings: TuneSettings, policy: str) -> list[RunSpec]:
     """`validation_starts` random starts of another seed, at each duration."""
+    if settings.water != "still":
+        return _water_specs(settings.validation_starts, settings.validation_seed, settings, policy)
     return _specs(random_starts(settings.validation_starts, settings.validation_seed), settings, policy)
 
 
@@ -263,6 +280,13 @@ def _specs(starts, settings: TuneSettings, policy: str) -> list[RunSpec]:
     eta_d = tuple(SCENARIOS["simulation"].eta_d)
     return [RunSpec(eta0=tuple(float(v) for v in s), eta_d=eta_d, tilt_duration=float(d), t_end=settings.t_end,
                     switching_policy=policy) for s in starts for d in settings.durations]
+
+
+def _water_specs(count: int, seed: int, settings: TuneSettings, policy: str) -> list[RunSpec]:
+    given_policy = {} if settings.preset is not None and policy == DEFAULTS["policy"] else {"switching_policy": policy}
+    preset = {} if settings.preset is None else {"preset": settings.preset}
+    return [RunSpec(**case, water=settings.water, tilt_duration=float(d), t_end=settings.t_end, **preset,
+                    **given_policy) for case in cases(count, seed, settings.setpoints) for d in settings.durations]
 
 
 def run_score(metrics: dict) -> float:
@@ -849,7 +873,7 @@ def _settings_from_args(args) -> TuneSettings:
                         validation_policies=tuple(args.validation_policies or ()), t_end=args.t_end,
                         max_evaluations=args.max_evaluations, tune=tuple(args.tune) if args.tune else None,
                         log_range=args.log_range, max_thrust=args.max_thrust, step_time=args.step_time,
-                        workers=args.workers)
+                        workers=args.workers, water=args.water, setpoints=args.setpoints, preset=args.preset)
 
 
 def cmd_tune(args, *, hook=None) -> int:
@@ -976,6 +1000,13 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="parallel runs on this machine (default: the CPU count, %(default)s)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask scheduler (the distributed extra)")
     p.add_argument("--scheduler-timeout", type=float, default=10.0, help="s to wait for it (default: %(default)s)")
+    p.add_argument("--water", default="still", choices=list(WATERS),
+                   help="closed loop: still (the paper's set point) or realistic (random cases in real water, "
+                        "tturt.water; --starts of them) (default: %(default)s)")
+    p.add_argument("--setpoints", default="level", choices=list(SETPOINTS),
+                   help="with --water realistic: level or pitched random set points (default: %(default)s)")
+    p.add_argument("--preset", metavar="NAME|FILE",
+                   help="the controller preset of the runs (its policy, unless --policy is given)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=cmd_tune)
     return p

@@ -14,6 +14,10 @@ conditions) with `cases`.
 - sensor noise of 0.005 m and 0.5 deg on the pose, 0.01 m/s and 0.5 deg/s on the rates;
 - model error: per-DOF factors uniform in [0.8, 1.2] on the plant's M and D.
 
+``realistic-varying`` is ``realistic`` with the current's speed and heading varying as
+first-order Gauss-Markov processes (uuv_simulator's current model): 0.05 m/s about the
+mean speed with a 30 s correlation time, 15 deg about the mean heading over 60 s.
+
 ``still`` is the paper's water: ideal thrusters, no current, CG at the CB, no noise.
 """
 from __future__ import annotations
@@ -40,6 +44,8 @@ class Water:
     eta_noise: tuple = (0.0, 0.0)         #: m, rad (standard deviations)
     nu_noise: tuple = (0.0, 0.0)          #: m/s, rad/s
     model_error: float = 0.0              #: factors on M and D in [1 - e, 1 + e]
+    #: the current's Gauss-Markov variation (speed_std m/s, direction_std rad, time constants s); None: constant
+    current_variation: dict | None = None
 
     def conditions(self, seed: int) -> dict:
         """tturt.simulate's plant arguments of one draw, from `seed`."""
@@ -58,6 +64,7 @@ class Water:
             "eta_noise_std": [self.eta_noise[0]] * 3 + [self.eta_noise[1]] * 3,
             "nu_noise_std": [self.nu_noise[0]] * 3 + [self.nu_noise[1]] * 3,
             "model_error": {"mass": [float(v) for v in mass], "damping": [float(v) for v in damping]},
+            **({"current_variation": dict(self.current_variation)} if self.current_variation else {}),
         }
 
 
@@ -70,6 +77,14 @@ WATERS = {
         max_thrust=60.0, thrust_time_constant=0.15, current_speed=(0.1, 0.3), cg_below=(0.005, 0.02),
         cg_side=0.001, eta_noise=(0.005, 0.5 * DEG), nu_noise=(0.01, 0.5 * DEG), model_error=0.2),
 }
+WATERS["realistic-varying"] = Water(
+    "realistic-varying",
+    WATERS["realistic"].description + ", the current's speed and heading varying (Gauss-Markov: 0.05 m/s over "
+    "30 s, 15 deg over 60 s)",
+    **{k: getattr(WATERS["realistic"], k) for k in ("max_thrust", "thrust_time_constant", "current_speed", "cg_below",
+                                                    "cg_side", "eta_noise", "nu_noise", "model_error")},
+    current_variation={"speed_std": 0.05, "speed_time_constant": 30.0, "direction_std": 15 * DEG,
+                       "direction_time_constant": 60.0})
 
 #: The kinds of set point the studies draw: level (roll and pitch 0, station keeping) or
 #: pitched (pitch +-20 deg).

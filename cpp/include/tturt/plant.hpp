@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <random>
 
 #include "tturt/thrusters.hpp"
 #include "tturt/tilt_servo.hpp"
@@ -25,6 +26,26 @@ struct PlantParams {
   /// Thrusters, servo, disturbance and restrict_xy_in_vertical; not the vehicle, which
   /// each file describes once at its top level (Scenario, the daemon configs).
   void Serialize(Archive* a);
+};
+
+/// The current a plant meets at each control tick: the disturbance's current_ned, varied
+/// by its CurrentVariation (seeded): what the simulator and tturt-sim both draw.
+class CurrentProcess {
+ public:
+  explicit CurrentProcess(const Disturbance& disturbance);
+  /// False without a variation: then the current is current_ned and no draws are made.
+  bool varying() const { return varying_; }
+  /// The current over the next dt seconds, m/s (NED): the mean at the first call, then
+  /// each process advanced exactly over dt.
+  const Vector3& Next(double dt);
+
+ private:
+  CurrentVariation variation_;
+  double vertical_, mean_speed_, mean_heading_, speed_, heading_;
+  bool varying_, started_ = false;
+  Vector3 current_;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> normal_{0.0, 1.0};
 };
 
 /// Everything that evolves in the plant.
@@ -57,6 +78,11 @@ class Plant {
   void Advance(PlantState& state, const Vector4& f_cmd, std::int64_t first_step, std::int64_t steps,
                double h) const;
 
+  /// Advance and Step in the current `current_ned` (m/s) instead of the disturbance's: a
+  /// CurrentProcess's draw. Bit for bit Advance / Step of a plant with that current.
+  void AdvanceInCurrent(PlantState& state, const Vector4& f_cmd, std::int64_t first_step, std::int64_t steps,
+                        double h, const Vector3& current_ned) const;
+  void StepInCurrent(PlantState& state, const Vector4& f_cmd, double t, double h, const Vector3& current_ned) const;
   /// Tilt angle at time t, rad.
   double TiltAngle(const PlantState& state, double t) const { return servo_.Angle(state.servo, t); }
 
@@ -70,9 +96,10 @@ class Plant {
   /// Step j of `steps` from time time(j): the common part of Step and Advance.
   template <class Time>
   void Run(PlantState& state, const Vector4& f_cmd, std::int64_t steps, double h, const Time& time,
-           const Vector6& wrench, bool zero_thrust_is_wrench) const;
+           const Vector6& wrench, bool zero_thrust_is_wrench, const Vector3& current) const;
   /// One step with the thrust lag: the thrust is a state integrated with eta and nu.
-  void StepLagged(PlantState& state, const Vector4& f_cmd, double t, double h, const Vector6& wrench) const;
+  void StepLagged(PlantState& state, const Vector4& f_cmd, double t, double h, const Vector6& wrench,
+                  const Vector3& current) const;
   /// B(alpha) of a servo at rest at alpha: the cached one of a configuration, else
   /// computed into scratch.
   const Matrix64& RestingThrustMatrix(double alpha, Matrix64& scratch) const;

@@ -33,6 +33,22 @@ struct VehicleParams {
   void Serialize(Archive* a);  ///< the one description of these fields (serialize.cpp)
 };
 
+/// A first-order Gauss-Markov variation of the current's horizontal speed and direction
+/// about their means (uuv_simulator's model of an ocean current): each an
+/// Ornstein-Uhlenbeck process x' = -(x - mean) / tau + noise of stationary std `*_std`,
+/// advanced exactly once per control tick from `seed`. All std 0: a constant current.
+struct CurrentVariation {
+  double speed_std = 0.0;                 ///< m/s, stationary std of the speed (kept >= 0)
+  double speed_time_constant = 30.0;      ///< s
+  double direction_std = 0.0;             ///< rad, stationary std of the heading
+  double direction_time_constant = 60.0;  ///< s
+  std::uint64_t seed = 0;
+
+  bool enabled() const { return speed_std > 0.0 || direction_std > 0.0; }
+  void Validate() const;
+  void Serialize(Archive* a);
+};
+
 /// External disturbance acting on the plant (never seen by the controller).
 struct Disturbance {
   /// Constant body-frame force/moment added to tau, [N, N, N, N m, N m, N m].
@@ -41,6 +57,8 @@ struct Disturbance {
   /// hydrodynamic and rigid-body terms are evaluated at the relative velocity
   /// nu_r = nu - [R^T v_c; 0] (Fossen 2011, Property 8.1).
   Vector3 current_ned = Vector3::Zero();
+  /// The current's variation about current_ned (none by default).
+  CurrentVariation variation;
 
   void Validate() const;
   void Serialize(Archive* a);

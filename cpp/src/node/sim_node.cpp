@@ -56,7 +56,9 @@ SimNode::SimNode(const SimNodeConfig& config)
       plant_(config_.plant),
       fault_rng_(config_.faults.seed),
       steps_per_sample_(std::llround(1.0 / (config_.sensor_rate * config_.step))),
-      noise_(config_.noise) {
+      noise_(config_.noise),
+      current_(config_.plant.disturbance),
+      current_now_(config_.plant.disturbance.current_ned) {
   state_.eta = config_.eta0;
 }
 
@@ -96,6 +98,7 @@ std::vector<msgs::vehicle_state_t> SimNode::Sample(std::int64_t now_us) {
     sample.nu = state_.nu;
     sample.alpha = plant_.TiltAngle(state_, t);
     noise_.Apply(sample.eta, sample.nu);  // the noise Simulate adds, draw for draw
+    if (current_.varying()) current_now_ = current_.Next(1.0 / config_.sensor_rate);  // until the next sample
     Release(t + config_.sensor_delay, ToMessage(sample));
   }
   while (!delayed_.empty() && delayed_.front().release_time <= t + 1e-12) {
@@ -141,7 +144,8 @@ Vector4 SimNode::applied_thrust() const {
 
 void SimNode::Advance() {
   const double t = time();
-  plant_.Step(state_, applied_thrust(), t, config_.step);
+  if (current_.varying()) plant_.StepInCurrent(state_, applied_thrust(), t, config_.step, current_now_);
+  else plant_.Step(state_, applied_thrust(), t, config_.step);
   ++steps_;
   if (!Plant::Healthy(state_)) throw std::runtime_error("the simulated vehicle left the model's domain");
 }

@@ -81,6 +81,8 @@ class SimNode {
   double command_validity_ = 0.0;  // s that command is applied (its valid_us, at most command_timeout)
   std::int64_t commands_received_ = 0, rejected_packets_ = 0;
   NoiseSource noise_;  // the core's sensor noise, the very draws tturt.simulate makes
+  CurrentProcess current_;  // a varying current, drawn once a sample as tturt.simulate draws it once a tick
+  Vector3 current_now_;
   struct Pending {
     double release_time;
     msgs::vehicle_state_t msg;
