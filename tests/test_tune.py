@@ -279,6 +279,8 @@ def test_optional_cma(tmp_path):
     (["--tune", "kp", "gamma"], "unknown gain 'gamma'"),
     (["--log-range", "0"], "log_range must be"),
     (["--t-end", "nan"], "t_end must be"),
+    (["--preset", "murky"], "preset: unknown preset 'murky'"),
+    (["--method", "paper", "--water", "realistic"], "water and preset are for the closed-loop method"),
 ])
 def test_bad_settings_are_refused_before_any_work(tmp_path, argv, message):
     def hook(*_):
@@ -287,6 +289,20 @@ def test_bad_settings_are_refused_before_any_work(tmp_path, argv, message):
     with pytest.raises(ValueError, match=message):
         run(["--out", str(tmp_path / "g.json"), *argv], hook=hook)
     assert not (tmp_path / "g.json").exists()
+
+
+def test_real_water_tuning_runs_random_cases_that_draw_their_conditions():
+    settings = tuning.TuneSettings(water="realistic", setpoints="pitched", preset="real-water", starts=3,
+                                   durations=(0.6, 1.5), validation_starts=2).check()
+    train, held_out = tuning.training_specs(settings), tuning.validation_specs(settings, settings.policy)
+    assert len(train) == 6 and len(held_out) == 4
+    assert all(s.water == "realistic" and s.preset == "real-water" for s in train + held_out)
+    assert all(abs(abs(s.eta_d[4]) - math.radians(20)) < 1e-12 for s in train)  # pitched set points
+    assert {s.seed for s in train}.isdisjoint({s.seed for s in held_out})  # held out: other cases
+    # The preset's policy stands unless another is named.
+    assert all(s.kwargs().get("switching_policy") is None for s in train)
+    assert tuning.training_specs(tuning.TuneSettings(water="realistic", preset="real-water", starts=1,
+                                                     policy="dwell").check())[0].switching_policy == "dwell"
 
 
 def test_empty_durations_are_refused():

@@ -9,6 +9,12 @@ the largest |roll| and |pitch| of any run, and the steady offsets of the converg
 and worst). Then still water, random starts to random set points, for the presets.
 
     python tools/study_real_water.py [--runs 50] [--seed 7] [--json out.json] [--quick]
+    python tools/study_real_water.py --envelope [--runs 20] [--figure docs/figures/current_envelope.png]
+
+--envelope measures the current envelope instead: for each preset, set-point kind and
+tilt duration, the largest current speed held (converged) in at least 90 % of the runs,
+every other condition realistic, the current's direction each case's own; it draws the
+envelope against the tilting duration.
 
 Check a result on a seed it was not looked at with: the shipped presets were chosen on
 seed 1000's 20 cases.
@@ -27,7 +33,7 @@ from tqdm import tqdm
 
 import tturt
 from tturt.metrics import steady_offsets
-from tturt.water import cases
+from tturt.water import WATERS, cases
 
 VARIANTS = {  # label: simulate() keywords
     "paper's rule, Table 1": {},
@@ -65,6 +71,68 @@ def cell(label: str, options: dict, setpoints: str, duration: float, runs: int, 
     return out
 
 
+ENVELOPE_SPEEDS = (0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3)
+ENVELOPE_DURATIONS = (0.6, 1.0, 1.5, 2.0, 3.0)
+ENVELOPE_SHARE = 0.9
+
+
+def at_speed(case: dict, speed: float) -> dict:
+    """A realistic case with its current's speed set to `speed` (its direction kept)."""
+    drawn = WATERS["realistic"].conditions(case["seed"])
+    n, e, _ = drawn["current"]
+    norm = math.hypot(n, e)
+    drawn["current"] = [speed * n / norm, speed * e / norm, 0.0]
+    return {**case, **drawn}
+
+
+def envelope(variants: dict, runs: int, seed: int, pool: ThreadPoolExecutor) -> list[dict]:
+    """Converged share per (variant, set points, duration, speed), and the envelope."""
+    rows = []
+    jobs = [(label, opts, sp, T) for label, opts in variants.items() for sp in ("level", "pitched")
+            for T in ENVELOPE_DURATIONS]
+    for label, opts, sp, T in tqdm(jobs, desc="envelope", file=sys.stderr):
+        work = [dict(at_speed(c, v), tilt_duration=T, record_every=0, **opts)
+                for v in ENVELOPE_SPEEDS for c in cases(runs, seed, sp)]
+        done = list(pool.map(lambda kw: tturt.simulate(**kw).converged, work))
+        shares = [float(np.mean(done[i * runs:(i + 1) * runs])) for i in range(len(ENVELOPE_SPEEDS))]
+        held = [v for v, share in zip(ENVELOPE_SPEEDS, shares) if share >= ENVELOPE_SHARE]
+        # The envelope: the largest speed below which every speed is held (None: not even still water).
+        limit = None
+        for v, share in zip(ENVELOPE_SPEEDS, shares):
+            if share < ENVELOPE_SHARE:
+                break
+            limit = v
+        rows.append({"variant": label, "setpoints": sp, "tilt_duration": T, "speeds": list(ENVELOPE_SPEEDS),
+                     "converged_share": shares, "envelope": limit, "held": held})
+    return rows
+
+
+def envelope_figure(rows: list[dict], runs: int, seed: int, path: str) -> None:
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(7.5, 4.2))
+    ax = fig.add_subplot()
+    styles = {"level": "-", "pitched": "--"}
+    for label in dict.fromkeys(r["variant"] for r in rows):
+        for sp in ("level", "pitched"):
+            mine = [r for r in rows if r["variant"] == label and r["setpoints"] == sp]
+            xs = [r["tilt_duration"] for r in mine]
+            ys = [np.nan if r["envelope"] is None else r["envelope"] for r in mine]
+            line, = ax.plot(xs, ys, styles[sp], marker="o", label=f"{label}, {sp}")
+            none = [x for x, r in zip(xs, mine) if r["envelope"] is None]  # not even still current
+            ax.plot(none, [-0.008] * len(none), "x", color=line.get_color(), clip_on=False)
+    ax.axhspan(0.1, 0.3, color="0.9", zorder=0, label="realistic currents")
+    ax.set_xlabel("tilting duration T_tilt, s")
+    ax.set_ylabel(f"largest current held in >= {ENVELOPE_SHARE:.0%} of runs, m/s")
+    ax.set_ylim(-0.012, max(ENVELOPE_SPEEDS) + 0.02)
+    ax.set_title(f"Current envelope in real water ({runs} cases per point, seed {seed}); "
+                 "x on the axis: not even without current", fontsize=9)
+    ax.legend(fontsize=7, loc="upper right")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
 def fmt(c: dict) -> str:
     pct = 100.0 * c["converged"] / c["runs"]
     text = f"{pct:.0f} %"
@@ -80,9 +148,31 @@ def main(argv=None) -> int:
     ap.add_argument("--json", help="write every cell to this file")
     ap.add_argument("--quick", action="store_true", help="10 runs per cell, presets only")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--envelope", action="store_true", help="measure the current envelope of the presets")
+    ap.add_argument("--figure", default="current_envelope.png", help="--envelope: the figure's file")
     args = ap.parse_args(argv)
     if args.runs < 1:
         ap.error("--runs must be >= 1")
+    if args.envelope:
+        presets = {k: v for k, v in VARIANTS.items() if k.startswith("preset")}
+        start = time.perf_counter()
+        with ThreadPoolExecutor(args.workers) as pool:
+            rows = envelope(presets, args.runs, args.seed, pool)
+        print(f"# current envelope, {args.runs} cases per point, seed {args.seed} "
+              f"({time.perf_counter() - start:.0f} s)\n")
+        print("| preset, set points | " + " | ".join(f"{T:g} s" for T in ENVELOPE_DURATIONS) + " |")
+        print("|---|" + "---|" * len(ENVELOPE_DURATIONS))
+        for label in presets:
+            for sp in ("level", "pitched"):
+                mine = [r for r in rows if r["variant"] == label and r["setpoints"] == sp]
+                print(f"| {label}, {sp} | " + " | ".join("none" if r["envelope"] is None else f"{r['envelope']:g} m/s"
+                                                         for r in mine) + " |")
+        envelope_figure(rows, args.runs, args.seed, args.figure)
+        print(f"\nwrote {args.figure}")
+        if args.json:
+            with open(args.json, "w") as f:
+                json.dump({"runs": args.runs, "seed": args.seed, "envelope": rows}, f, indent=1)
+        return 0
     runs = 10 if args.quick else args.runs
     variants = {k: v for k, v in VARIANTS.items() if not args.quick or k.startswith("preset")}
     jobs = [(label, opts, sp, T, "realistic") for sp, durations in REAL for T in durations
