@@ -300,7 +300,7 @@ def test_real_water_tuning_runs_random_cases_that_draw_their_conditions():
     assert all(abs(abs(s.eta_d[4]) - math.radians(20)) < 1e-12 for s in train)  # pitched set points
     assert {s.seed for s in train}.isdisjoint({s.seed for s in held_out})  # held out: other cases
     # The preset's policy stands unless another is named.
-    assert all(s.kwargs().get("switching_policy") is None for s in train)
+    assert settings.policy == "predictive" and all(s.switching_policy == "predictive" for s in train)
     assert tuning.training_specs(tuning.TuneSettings(water="realistic", preset="real-water", starts=1,
                                                      policy="dwell").check())[0].switching_policy == "dwell"
 

@@ -613,7 +613,7 @@ def _set_policy(sc, value):
 def _set_policy_options(sc, value):
     if value is None:
         return
-    sc.controller.policy = make_policy(_policy_name(sc.controller.policy), value, sc.controller.policy)
+    sc.controller.policy = make_policy(policy_name(sc.controller.policy), value, sc.controller.policy)
 
 
 #: Each law's display name, from the core's registry of laws (law.hpp).
@@ -663,7 +663,7 @@ def _set_law_terms(sc, value):
     sc.controller.law_terms = terms
 
 
-def _policy_name(policy) -> str:
+def policy_name(policy) -> str:
     return next(name for name, entry in SWITCHING_POLICIES.items() if entry["kind"] == policy.kind)
 
 

@@ -73,7 +73,7 @@ import numpy as np
 from . import _core
 from .runs import RunSpec, run_many
 from .scenarios import SCENARIOS
-from .simulation import CONVERGENCE_WINDOW, SWITCHING_POLICIES, as_vector, load_preset, random_starts
+from .simulation import CONVERGENCE_WINDOW, SWITCHING_POLICIES, as_vector, load_preset, policy_name, random_starts
 from .water import SETPOINTS, WATERS, cases
 
 METHODS = ("closed-loop", "paper")
@@ -240,7 +240,9 @@ class TuneSettings:
         choose("water", self.water, tuple(WATERS))
         choose("setpoints", self.setpoints, SETPOINTS)
         if self.preset is not None:
-            load_preset(self.preset)
+            preset_policy = policy_name(load_preset(self.preset).policy)
+            if self.policy == DEFAULTS["policy"]:  # not named: the preset's own
+                self.policy = preset_policy
         if self.method == "paper" and (self.water != "still" or self.preset is not None):
             raise ValueError("water and preset are for the closed-loop method (the paper's is per subsystem)")
         return self
@@ -283,10 +285,10 @@ def _specs(starts, settings: TuneSettings, policy: str) -> list[RunSpec]:
 
 
 def _water_specs(count: int, seed: int, settings: TuneSettings, policy: str) -> list[RunSpec]:
-    given_policy = {} if settings.preset is not None and policy == DEFAULTS["policy"] else {"switching_policy": policy}
     preset = {} if settings.preset is None else {"preset": settings.preset}
     return [RunSpec(**case, water=settings.water, tilt_duration=float(d), t_end=settings.t_end, **preset,
-                    **given_policy) for case in cases(count, seed, settings.setpoints) for d in settings.durations]
+                    switching_policy=policy) for case in cases(count, seed, settings.setpoints)
+            for d in settings.durations]
 
 
 def run_score(metrics: dict) -> float:
@@ -1006,7 +1008,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--setpoints", default="level", choices=list(SETPOINTS),
                    help="with --water realistic: level or pitched random set points (default: %(default)s)")
     p.add_argument("--preset", metavar="NAME|FILE",
-                   help="the controller preset of the runs (its policy, unless --policy is given)")
+                   help="the controller preset of the runs (and its policy, unless --policy names another "
+                        "than the default)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=cmd_tune)
     return p
