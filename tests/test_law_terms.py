@@ -286,3 +286,28 @@ def test_the_tilt_control_preset_beats_the_paper_in_realistic_water():
                    for c in work)
     paper, preset = rate(), rate(preset="real-water-tilt-control")
     assert preset >= 6 and preset >= paper + 2, (paper, preset)
+
+
+@pytest.mark.lcm
+def test_tturt_sil_runs_a_preset_in_realistic_water_as_simulate_does(tmp_path):
+    """The daemon runs the preset: a lockstep SIL of the paper's start with --preset and
+    --water is the simulate run of the same arguments (noise off: the SIL's metrics are of
+    the states heard)."""
+    import json
+    import subprocess
+    import sys
+
+    from lcm_helpers import unique_url
+
+    report = tmp_path / "r.json"
+    argv = [sys.executable, "-m", "tturt.cli", "sil", "--lockstep", "--no-realtime", "--no-setpoint-rate-limit",
+            "--duration", "20", "--preset", "real-water-tilt-control", "--water", "realistic", "--seed", "9",
+            "--eta-noise", "0", "0", "--tilt-duration", "1.5", "--lcm-url", unique_url(), "--json", str(report),
+            "--quiet"]
+    done = subprocess.run(argv, capture_output=True, text=True, timeout=120)
+    assert done.returncode in (0, 3), done.stderr
+    data = json.loads(report.read_text())
+    config = data["controller_config"]  # tturt-controller's configuration, as it read it
+    assert "\n  tilt_control: true\n" in config and "\n    observer_bandwidth: 1\n" in config
+    rerun = tturt.RunSpec(scenario=data["spec"]).run()
+    assert abs(rerun.mean_error_norm - data["mean_error_norm"]) < 1e-9

@@ -600,9 +600,11 @@ def cmd_sil(args) -> int:
         check_output_file(path, option)
     if given(args.tilt_duration):
         check_tilt_duration("--tilt-duration", args.tilt_duration)
+    plant = plant_options_from_args(args)
+    plant.update({name: getattr(args, name) for name in ("water", "seed") if given(getattr(args, name))})
     options = SilOptions(duration=args.duration, scenario=args.scenario, lcm_url=args.lcm_url, log=args.log,
-                         realtime=not args.no_realtime, switching_policy=args.switching_policy,
-                         plant=plant_options_from_args(args), sensors=sensor_options_from_args(args),
+                         realtime=not args.no_realtime, switching_policy=args.switching_policy, preset=args.preset,
+                         plant=plant, sensors=sensor_options_from_args(args),
                          lockstep=args.lockstep, key_file=args.key_file,
                          setpoint_rate_limit=not args.no_setpoint_rate_limit,
                          **{name: getattr(args, name) for name in ("tilt_duration", "rate", "controller")
@@ -848,6 +850,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"tturt-controller's switching policy: {', '.join(SWITCHING_POLICIES)} "
                         f"(default: a scenario file's, else the controller's own, {default_switching_policy()})")
     add_scenario_options(p, "the run, passed whole to both daemons")
+    p.add_argument("--preset", metavar="NAME|FILE",
+                   help=f"a controller preset ({', '.join(PRESETS)}, or a YAML file) for tturt-controller; "
+                        "--switching-policy overrides its policy")
+    add_water_option(p)
+    p.add_argument("--seed", type=int, default=simulate_default("seed"),
+                   help="seed of the sensor noise and of --water's draw (default: %(default)s)")
     p.add_argument("--sensor-delay", type=float, metavar="S", help="transport delay of the states, s (default: the "
                    "scenario's, 0)")
     p.add_argument("--loss", type=float, metavar="P", help="tturt-sim loses each state with probability P (default: 0)")

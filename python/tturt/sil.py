@@ -97,6 +97,8 @@ class SilOptions:
     #: a name of tturt.SWITCHING_POLICIES, given to tturt-controller as --switching-policy;
     #: None: a scenario file's, else the controller's default (see default_switching_policy())
     switching_policy: str | None = None
+    #: a controller preset (tturt.simulation.PRESETS, or a file) over the scenario's controller
+    preset: str | None = None
     #: one of the paper's scenarios, or a scenario file: the whole scenario goes to both
     #: daemons (tturt-sim --config, tturt-controller --config)
     scenario: str = "simulation"
@@ -109,7 +111,7 @@ class SilOptions:
     sensor_rate: float | None = None  #: Hz, tturt-sim state messages; None: the scenario's (100)
     realtime: bool = True  #: let tturt-controller ask for SCHED_FIFO
     #: simulate()'s plant arguments (vehicle, cg_offset, current, body_wrench, max_thrust,
-    #: thrust_time_constant, failed_thrusters, eta_noise_std, ...) over the scenario's
+    #: thrust_time_constant, failed_thrusters, eta_noise_std, water and seed, ...) over the scenario's
     plant: dict = field(default_factory=dict)
     #: lockstep: tturt-controller ticks on each state, tturt-sim waits for each command:
     #: deterministic, faster than real time, the same run as tturt.simulate
@@ -163,6 +165,8 @@ class SilOptions:
             options["controller"] = self.controller
         if self.switching_policy is not None:
             options["switching_policy"] = self.switching_policy
+        if self.preset is not None:
+            options["preset"] = self.preset
         if self.scenario in SCENARIOS:
             paper = SCENARIOS[self.scenario]
             return RunSpec(eta0=paper.eta0, eta_d=paper.eta_d, **{**paper.options, **options})
@@ -192,6 +196,11 @@ class SilOptions:
             controller = config.controller
             law = scenario.controller.law
             controller.law, controller.tilt_duration = law, scenario.controller.tilt_duration
+            if self.preset is not None:  # the preset's law, terms, policy, tilt control and gains
+                from .simulation import PRESET_FIELDS
+
+                for name in PRESET_FIELDS:
+                    setattr(controller, name, getattr(scenario.controller, name))
             if self.switching_policy is not None:
                 controller.policy = scenario.controller.policy
             if "max_thrust" in self.plant:
