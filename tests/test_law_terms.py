@@ -281,11 +281,62 @@ def test_cases_draw_level_and_pitched_set_points():
 
 def test_the_tilt_control_preset_beats_the_paper_in_realistic_water():
     work = cases(8, 20261220)
-    def rate(**opts):
-        return sum(tturt.simulate(**c, water="realistic", tilt_duration=0.6, record_every=0, **opts).converged
+    def rate(duration, **opts):
+        return sum(tturt.simulate(**c, water="realistic", tilt_duration=duration, record_every=0, **opts).converged
                    for c in work)
-    paper, preset = rate(), rate(preset="real-water-tilt-control")
-    assert preset >= 6 and preset >= paper + 2, (paper, preset)
+    # tools/study_real_water.py: 100 / 92 % against 32 / 6 % at 0.6 / 1.5 s over 50 cases.
+    for duration in (0.6, 1.5):
+        paper, preset = rate(duration), rate(duration, preset="real-water-tilt-control")
+        assert preset >= 6 and preset >= paper + 3, (duration, paper, preset)
+
+
+# --- continuous tilt -----------------------------------------------------------------
+
+def continuous(tilt_control=True):
+    params = _core.ControllerParams()
+    params.continuous_tilt, params.tilt_control = True, tilt_control
+    params.tilt_duration = 1.5
+    return _core.SwitchingController(params, _core.VehicleParams())
+
+
+def test_continuous_tilt_steps_towards_the_angle_that_makes_the_wrench():
+    control = continuous()
+    # z off by 3 references, x by 0.2: the vertical angle makes the larger part; the servo
+    # is sent one 15 deg step that way, and (tilt control) x is pushed while it moves.
+    state = _core.ControllerState()
+    out = control.step(state, 0, np.zeros(6), np.zeros(6), np.array([0.02, 0, 0.3, 0, 0, 0]), 0.0)
+    assert out.alpha_command == pytest.approx(15 * DEG) and out.tilting
+    assert np.abs(out.thrust).max() > 0
+    # Only x is off: the horizontal angle already makes it: no move.
+    state = _core.ControllerState()
+    out = control.step(state, 0, np.zeros(6), np.zeros(6), np.array([0.3, 0, 0, 0, 0, 0]), 0.0)
+    assert out.alpha_command == 0.0 and not out.tilting and state.switches == 0
+    # Arrived at 15 deg with z still off: the next step.
+    state = _core.ControllerState()
+    control.step(state, 0, np.zeros(6), np.zeros(6), np.array([0, 0, 0.3, 0, 0, 0]), 0.0)
+    out = control.step(state, 30, np.zeros(6), np.zeros(6), np.array([0, 0, 0.3, 0, 0, 0]), 15 * DEG)
+    assert out.alpha_command == pytest.approx(30 * DEG) and state.switches == 2
+
+
+def test_continuous_tilt_without_tilt_control_keeps_the_thrust_off_while_the_servo_moves():
+    control = continuous(tilt_control=False)
+    state = _core.ControllerState()
+    eta_d = np.array([0.02, 0, 0.3, 0, 0, 0])
+    out = control.step(state, 0, np.zeros(6), np.zeros(6), eta_d, 0.0)
+    assert out.tilting and np.all(out.thrust == 0)
+    out = control.step(state, 1, np.zeros(6), np.zeros(6), eta_d, 7 * DEG)  # under way
+    assert out.tilting and np.all(out.thrust == 0)
+    out = control.step(state, 30, np.zeros(6), np.zeros(6), eta_d, 15 * DEG)  # arrived: sent on at once
+    assert out.alpha_command == pytest.approx(30 * DEG) and np.all(out.thrust == 0)
+
+
+def test_continuous_tilt_holds_the_paper_scenario_in_still_water():
+    r = tturt.simulate(tturt.SCENARIOS["simulation"].eta0, tturt.SCENARIOS["simulation"].eta_d, tilt_duration=1.5,
+                       preset="real-water-tilt-control", max_thrust=60.0)
+    assert r.converged and not r.diverged
+    # The servo as a slow actuator: many 15 deg steps, and time spent between the configurations.
+    between = (r.alpha > 20 * DEG) & (r.alpha < 70 * DEG)
+    assert r.switches > 10 and 0.05 < between.mean() < 0.95
 
 
 @pytest.mark.lcm
@@ -311,3 +362,16 @@ def test_tturt_sil_runs_a_preset_in_realistic_water_as_simulate_does(tmp_path):
     assert "\n  tilt_control: true\n" in config and "\n    observer_bandwidth: 1\n" in config
     rerun = tturt.RunSpec(scenario=data["spec"]).run()
     assert abs(rerun.mean_error_norm - data["mean_error_norm"]) < 1e-9
+
+
+def test_the_tilt_control_presets_gains_are_the_bandwidth_design_it_states():
+    """Kp = M w^2, Kd = 2 zeta M w with w = 1 rad/s (positions), 2 rad/s (angles), zeta 0.9,
+    and Table 1's sliding term: the numbers in the file follow from the vehicle."""
+    gains = tturt.simulation.load_preset("real-water-tilt-control").gains
+    mass = np.array(_core.VehicleParams().mass)
+    w = np.array([1.0, 1.0, 1.0, 2.0, 2.0, 2.0])
+    np.testing.assert_allclose(gains.kp, mass * w**2, rtol=1e-4)
+    np.testing.assert_allclose(gains.kd, 2 * 0.9 * mass * w, rtol=1e-4)
+    table1 = _core.Gains()
+    for name in ("p", "lambda_", "a"):
+        np.testing.assert_array_equal(getattr(gains, name), getattr(table1, name))

@@ -148,13 +148,15 @@ def main(argv=None) -> int:
     ap.add_argument("--json", help="write every cell to this file")
     ap.add_argument("--quick", action="store_true", help="10 runs per cell, presets only")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--variants", nargs="+", metavar="LABEL", help=f"only these of {list(VARIANTS)}")
     ap.add_argument("--envelope", action="store_true", help="measure the current envelope of the presets")
     ap.add_argument("--figure", default="current_envelope.png", help="--envelope: the figure's file")
     args = ap.parse_args(argv)
     if args.runs < 1:
         ap.error("--runs must be >= 1")
     if args.envelope:
-        presets = {k: v for k, v in VARIANTS.items() if k.startswith("preset")}
+        presets = {k: v for k, v in VARIANTS.items() if k.startswith("preset") and (not args.variants or
+                                                                                    k in args.variants)}
         start = time.perf_counter()
         with ThreadPoolExecutor(args.workers) as pool:
             rows = envelope(presets, args.runs, args.seed, pool)
@@ -175,6 +177,11 @@ def main(argv=None) -> int:
         return 0
     runs = 10 if args.quick else args.runs
     variants = {k: v for k, v in VARIANTS.items() if not args.quick or k.startswith("preset")}
+    if args.variants:
+        unknown = sorted(set(args.variants) - set(VARIANTS))
+        if unknown:
+            ap.error(f"--variants: unknown {unknown}; choose from {list(VARIANTS)}")
+        variants = {k: v for k, v in variants.items() if k in args.variants}
     jobs = [(label, opts, sp, T, "realistic") for sp, durations in REAL for T in durations
             for label, opts in variants.items()]
     jobs += [(label, opts, "level", T, "still") for T in STILL_DURATIONS

@@ -356,6 +356,8 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("law_terms", &ControllerParams::law_terms, "LawTerms: integral, restoring, observer")
       .def_readwrite("policy", &ControllerParams::policy, "PolicyParams: when to switch configuration")
       .def_readwrite("tilt_control", &ControllerParams::tilt_control, "control through B(alpha)^+ while tilting")
+      .def_readwrite("continuous_tilt", &ControllerParams::continuous_tilt,
+                     "the servo as a slow actuator: no configurations, no policy")
       .def_readwrite("failed_thrusters", &ControllerParams::failed_thrusters, "4 bools: not allocated")
       .def_readwrite("tilt_duration", &ControllerParams::tilt_duration, "s")
       .def_readwrite("control_period", &ControllerParams::control_period, "s")
@@ -374,6 +376,7 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("arrival_tick", &ControllerState::arrival_tick, "tick the last tilt ended (0 at the start)")
       .def_readwrite("hold_until_tick", &ControllerState::hold_until_tick, "the policy is not asked before this tick")
       .def_readwrite("law", &ControllerState::law, "LawState: the law's integral and observer")
+      .def_readwrite("alpha_target", &ControllerState::alpha_target, "continuous tilt: the servo's target, rad")
       .def_property_readonly("evaluations", [](const ControllerState& s) { return s.prediction.evaluations; },
                              "predictive evaluations completed")
       .def_property_readonly("evaluating", [](const ControllerState& s) { return s.prediction.running; },

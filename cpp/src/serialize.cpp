@@ -135,6 +135,11 @@ void ControllerParams::Serialize(Archive* a) {
             "control while tilting through B(alpha)^+ at the measured angle (thrusters that may thrust while "
             "rotating); false: thrust off while tilting (the paper)"},
            &tilt_control);
+  a->Visit({"continuous_tilt", "",
+            "no configurations, no policy: whenever the servo rests it steps 15 deg towards the angle that best "
+            "makes the six-DOF wrench; the law acts through B(alpha)^+ at the measured angle (thrust off while "
+            "it moves unless tilt_control)"},
+           &continuous_tilt);
   a->Visit({"failed_thrusters", "", "thrusters the allocator leaves out: indices 0..3; at least two must work"},
            &failed_thrusters);
   a->Visit({"max_thrust", "N", "output stage: per-thruster limit, larger commands scaled keeping direction"},

@@ -1028,6 +1028,14 @@ class ControllerParams:
     def angle_reference(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
+    def continuous_tilt(self) -> bool:
+        """
+        the servo as a slow actuator: no configurations, no policy
+        """
+    @continuous_tilt.setter
+    def continuous_tilt(self, arg0: bool) -> None:
+        ...
+    @property
     def control_period(self) -> float:
         """
         s
@@ -1128,6 +1136,14 @@ class ControllerState:
     The controller's mutable state, owned by the caller (step() updates it).
     """
     def __init__(self) -> None:
+        ...
+    @property
+    def alpha_target(self) -> float:
+        """
+        continuous tilt: the servo's target, rad
+        """
+    @alpha_target.setter
+    def alpha_target(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def arrival_tick(self) -> int:

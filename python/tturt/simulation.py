@@ -318,6 +318,7 @@ def simulate(
     policy_options: Mapping[str, float] | None = None,
     law_terms: Mapping[str, float | bool] | None = None,
     tilt_control: bool = False,
+    continuous_tilt: bool = False,
     model_error: Mapping[str, Sequence[float]] | None = None,
     controller_failed_thrusters: Sequence[int] = (),
     max_tilt_error: float = math.radians(5.0),
@@ -355,8 +356,11 @@ def simulate(
     "predictive" (see SWITCHING_POLICIES); policy_options: a dict of that policy's
     documented options. law_terms: the law's disturbance rejection, a dict of
     integral_rate (1/s), integral_force_limit (N), integral_moment_limit (N m), restoring
-    (bool) and observer_bandwidth (rad/s) (LAW_TERMS; all off by default). tilt_control: control through B(alpha)^+ at the measured servo
-    angle while tilting (thrusters that may thrust while rotating). model_error:
+    (bool) and observer_bandwidth (rad/s) (LAW_TERMS; all off by default).
+    tilt_control: control through B(alpha)^+ at the measured servo angle while tilting
+    (thrusters that may thrust while rotating). continuous_tilt: no configurations; the servo
+    is a slow actuator stepped towards the angle that best makes the law's wrench (the
+    policy is not used; thrust off during each move unless tilt_control). model_error:
     {"mass": [6 factors], "damping": [6 factors]} scaling the plant's M and D diagonals
     while the controller keeps the nominal model. controller_failed_thrusters: indices
     the controller's allocator leaves out (the plant's failures are failed_thrusters).
@@ -425,7 +429,7 @@ VEHICLES = tuple(sorted(p.stem for p in VEHICLES_DIR.glob("*.yaml")))
 PRESETS_DIR = VEHICLES_DIR.with_name("presets")
 PRESETS = tuple(sorted(p.stem for p in PRESETS_DIR.glob("*.yaml")))
 #: What a preset sets of the controller (the hardware's tilt duration, limits and gate stay).
-PRESET_FIELDS = ("law", "switching_function", "gains", "law_terms", "policy", "tilt_control")
+PRESET_FIELDS = ("law", "switching_function", "gains", "law_terms", "policy", "tilt_control", "continuous_tilt")
 #: Where bare names in parameter files are looked up (`vehicle: tturt-long`, `controller: real-water`).
 SEARCH_DIRS = [str(VEHICLES_DIR), str(PRESETS_DIR)]
 
@@ -737,6 +741,7 @@ _APPLY = {
     "policy_options": _set_policy_options,
     "law_terms": _set_law_terms,
     "tilt_control": _set("controller.tilt_control", as_bool("tilt_control")),
+    "continuous_tilt": _set("controller.continuous_tilt", as_bool("continuous_tilt")),
     "model_error": _set_model_error,
     "controller_failed_thrusters": _set("controller.failed_thrusters",
                                         lambda v: thruster_set("controller_failed_thrusters", v)),

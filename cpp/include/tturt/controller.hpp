@@ -33,6 +33,13 @@ struct ControllerParams {
   /// DOFs, weak singular values dropped. Only for thrusters that may thrust while they
   /// rotate; off by default (the paper: thrust off while tilting).
   bool tilt_control = false;
+  /// Continuous tilt: no configurations and no policy. The servo is a slow actuator:
+  /// whenever it rests, the controller finds the angle of a 15 deg grid whose B(alpha)
+  /// best makes the law's six-DOF wrench (least squares per reference, roll and pitch
+  /// weighted 5x) and, if that is 20 % better than where it is, moves one grid step
+  /// towards it. The law acts on all six DOFs through B(alpha)^+ at the measured angle;
+  /// without tilt_control the thrust is off during each (short) move.
+  bool continuous_tilt = false;
   ThrusterSet failed_thrusters{};  ///< thrusters the allocator must not use
   double tilt_duration = 0.6;    ///< T_tilt, s (>= 0)
   double control_period = 0.01;  ///< s (> 0)
@@ -62,6 +69,7 @@ struct SwitchingState {
   std::int64_t switches = 0;         ///< number of tilts started
   std::int64_t arrival_tick = 0;     ///< tick the last tilt ended (0 at the start)
   std::int64_t hold_until_tick = 0;  ///< the policy is not asked before this tick
+  double alpha_target = 0.0;         ///< continuous tilt: the angle the servo is sent to, rad
 };
 
 /// One branch of a predictive evaluation: the controller's model rolled forward.
@@ -121,6 +129,10 @@ class SwitchingController {
   /// A predictive evaluation under way is dropped. Step takes over from the same state.
   ControllerOutput StepPitchRecovery(ControllerState& state, std::int64_t tick, const Vector6& eta, const Vector6& nu,
                                      double alpha) const;
+  /// The servo angle `state` commands, rad: its configuration's, or continuous tilt's target.
+  double CommandedAngle(const SwitchingState& state) const {
+    return params_.continuous_tilt ? state.alpha_target : ConfigurationAngle(state.configuration);
+  }
   /// Ticks a tilt keeps the thrust off: ceil(T_tilt / control_period), tolerance 1e-9.
   std::int64_t tilt_ticks() const { return tilt_ticks_; }
   const ControllerParams& params() const { return params_; }
@@ -144,6 +156,11 @@ class SwitchingController {
   ControllerOutput StepSwitching(SwitchingState& state, LawState& law, PredictionState* prediction,
                                  std::int64_t tick, const Vector6& eta, const Vector6& nu, const Vector6& eta_d,
                                  double alpha) const;
+  /// Continuous tilt's tick (ControllerParams::continuous_tilt).
+  ControllerOutput StepContinuous(SwitchingState& state, LawState& law, std::int64_t tick, const Vector6& eta,
+                                  const Vector6& nu, const Vector6& eta_d, double alpha) const;
+  /// The weighted least-squares residual of making body wrench w at tilt angle alpha.
+  double TiltResidual(double alpha, const Vector6& w) const;
   /// The predictive policy at a tick outside a tilt: true to switch now.
   bool Predict(PredictionState& p, const SwitchingState& state, const LawState& law, bool due, std::int64_t tick,
                const Vector6& eta, const Vector6& nu, const Vector6& eta_d) const;

@@ -210,8 +210,9 @@ const msgs::thrust_command_t& ControllerNode::Tick(std::int64_t now_us) {
   }
   // Inactive: thrust stays zero; a tilt under way completes on its tick count.
   command.configuration = controller_state_.configuration;
-  command.tilting = controller_state_.tilting && tick < controller_state_.tilt_end_tick;
-  command.alpha_command = ConfigurationAngle(controller_state_.configuration);
+  command.tilting = controller_state_.tilting &&
+                    (controller_.params().continuous_tilt || tick < controller_state_.tilt_end_tick);
+  command.alpha_command = controller_.CommandedAngle(controller_state_);
   command.valid_us = static_cast<std::int32_t>(
       std::llround(config_.limits.command_validity_ticks * 1e6 / config_.rate));
   command.source = source_id_;
@@ -301,7 +302,7 @@ msgs::thrust_command_t ControllerNode::StopCommand(std::int64_t now_us) {
   ThrustCommand command;
   command.utime = now_us;
   command.configuration = controller_state_.configuration;
-  command.alpha_command = ConfigurationAngle(controller_state_.configuration);
+  command.alpha_command = controller_.CommandedAngle(controller_state_);
   command.source = source_id_;
   command_ = ToMessage(command);
   return command_;
