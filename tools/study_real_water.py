@@ -96,12 +96,7 @@ def envelope(variants: dict, runs: int, seed: int, pool: ThreadPoolExecutor) -> 
         done = list(pool.map(lambda kw: tturt.simulate(**kw).converged, work))
         shares = [float(np.mean(done[i * runs:(i + 1) * runs])) for i in range(len(ENVELOPE_SPEEDS))]
         held = [v for v, share in zip(ENVELOPE_SPEEDS, shares) if share >= ENVELOPE_SHARE]
-        # The envelope: the largest speed below which every speed is held (None: not even still water).
-        limit = None
-        for v, share in zip(ENVELOPE_SPEEDS, shares):
-            if share < ENVELOPE_SHARE:
-                break
-            limit = v
+        limit = max(held) if held else None  # the largest speed held (the shares need not fall with speed)
         rows.append({"variant": label, "setpoints": sp, "tilt_duration": T, "speeds": list(ENVELOPE_SPEEDS),
                      "converged_share": shares, "envelope": limit, "held": held})
     return rows
@@ -126,7 +121,7 @@ def envelope_figure(rows: list[dict], runs: int, seed: int, path: str) -> None:
     ax.set_ylabel(f"largest current held in >= {ENVELOPE_SHARE:.0%} of runs, m/s")
     ax.set_ylim(-0.012, max(ENVELOPE_SPEEDS) + 0.02)
     ax.set_title(f"Current envelope in real water ({runs} cases per point, seed {seed}); "
-                 "x on the axis: not even without current", fontsize=9)
+                 "x on the axis: no speed held", fontsize=9)
     ax.legend(fontsize=7, loc="upper right")
     ax.grid(alpha=0.3)
     fig.tight_layout()
