@@ -132,6 +132,7 @@ struct SwitchingController::Rollout {
 SwitchingController::SwitchingController(const ControllerParams& params, const VehicleParams& model)
     : params_((params.Validate(model), params)),
       model_(model),
+      law_(params_.Law()),
       tilt_ticks_(CeilTicks(params.tilt_duration, params.control_period)),
       allocator_(model.width, model.length, params.failed_thrusters) {
   reference_ << params_.position_reference, params_.position_reference, params_.position_reference,
@@ -154,7 +155,7 @@ Vector6 SwitchingController::Dimensionless(const Vector6& error) const {
 
 Vector6 SwitchingController::ControlForce(Configuration configuration, const Vector6& e,
                                           const Vector6& e_dot) const {
-  return tturt::ControlForce(params_.Law(), ConfigurationDofs(configuration), e, e_dot);
+  return tturt::ControlForce(law_, ConfigurationDofs(configuration), e, e_dot);
 }
 
 Vector4 SwitchingController::Allocate(Configuration configuration, const Vector6& eta,
@@ -206,7 +207,7 @@ ControllerOutput SwitchingController::StepSwitching(SwitchingState& state, LawSt
   out.error = Error(eta, eta_d);
   out.dimless = Dimensionless(out.error);
   const Vector6 e_dot = -EtaDot(eta, nu);
-  const LawParams law_params = params_.Law();
+  const LawParams& law_params = law_;
   UpdateObserver(law_params, model_, law, eta, nu, params_.control_period);
   bool switched = false;
   if (state.tilting && tick >= state.tilt_end_tick) {
@@ -283,7 +284,7 @@ ControllerOutput SwitchingController::StepContinuous(SwitchingState& state, LawS
   out.error = Error(eta, eta_d);
   out.dimless = Dimensionless(out.error);
   const Vector6 e_dot = -EtaDot(eta, nu);
-  const LawParams law_params = params_.Law();
+  const LawParams& law_params = law_;
   UpdateObserver(law_params, model_, law, eta, nu, params_.control_period);
   // The integral stays frozen: no DOF is the configuration's own here.
   out.tau_eta = tturt::ControlForce(law_params, AllDofs(), out.error, e_dot) +

@@ -167,6 +167,7 @@ class SwitchingController {
 
   ControllerParams params_;
   VehicleParams model_;
+  LawParams law_;  // params_.Law(), formed once: not copied every tick
   Vector6 reference_;
   std::int64_t tilt_ticks_;
   std::int64_t period_ticks_ = 1;  // predictive: control ticks between evaluations
