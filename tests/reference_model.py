@@ -516,7 +516,8 @@ def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
                        failed=None, r_g=None, tau_dist=None, v_c=None, gains=None,
                        policy="paper", gate=0.1, deadband=0.25, tilt_control=False,
                        controller_failed=None, max_tilt_error=np.deg2rad(5.0),
-                       servo_tilt_duration=None):
+                       servo_tilt_duration=None, integral_rate=0.0, integral_limits=(20.0, 5.0),
+                       restoring_ff=False, observer_bandwidth=0.0, model_r_g=None, continuous_tilt=False):
     """Closed-loop simulation of the switching PD / PD-SMC, starting at rest.
 
     eta0, eta_d: (6,) initial and desired pose (m, rad).  controller: 'pdsmc' or
@@ -537,6 +538,24 @@ def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
         differs from the controller's T_tilt (None: the same).  A command while
         the servo still moves starts from the present angle, the move lasting
         servo_tilt_duration x |delta| / 90 deg.
+
+    Disturbance rejection (docs/real-water.md), on the DOFs the law acts on:
+      integral_rate (1/s): I_i += dt * integral_rate * Kp_i * e_i on the active
+        configuration's DOFs while not tilting, clamped at integral_limits
+        (N for x, y, z; N m for the angles), added to tau_eta; frozen otherwise.
+      restoring_ff: add J^-T g(eta) of the controller's model (CG model_r_g).
+      observer_bandwidth K (rad/s): generalised-momentum observer, p = M nu;
+        z_0 = p_0, then z += dt (M nu_dot_model + d_hat) with the last tick's
+        thrust at the last tick's measured angle, d_hat = K (p - z); the law adds
+        J^-T (g(eta) - d_hat) (g of model_r_g).
+
+    continuous_tilt: no configurations, no policy. The law (and terms, integral frozen) on
+      all six DOFs through B_w(alpha)^+ at the measured angle; whenever the servo is
+      within 0.5 deg of its target, the grid angles k * 15 deg (k = 0..6) are scored by
+      the residual |S (w - B_w P w)|, w = J^T tau_eta, S = 1 / (Kp ref) with roll and
+      pitch x 5; if the best scores below 0.8 x the target's, the target moves one step
+      towards it (a partial move of T x 15 / 90). Thrust off while the servo is away
+      from its target unless tilt_control; configuration reported: target >= 45 deg.
 
     Returns a dict of arrays, one row per control tick
     k = 0..N-1, N = round(t_end / dt_c):
@@ -567,6 +586,10 @@ def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
     config_pinv = [allocation_pinv(a, controller_failed) for a in ALPHA_OF_CONFIG]
 
     x = np.concatenate([eta0, np.zeros(6), np.zeros(4 if lag else 0)])
+    terms = dict(integral_rate=integral_rate, integral_limits=integral_limits, restoring_ff=restoring_ff,
+                 observer_bandwidth=observer_bandwidth, model_r_g=model_r_g)
+    law_state = {"I": np.zeros(6), "z": np.zeros(6), "d_hat": np.zeros(6), "f": np.zeros(4), "alpha": 0.0,
+                 "started": False}
     config = HORIZONTAL
     tilting = False
     resume_tick = 0
@@ -598,6 +621,43 @@ def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
         e = tracking_error(eta, eta_d)
         e_dot = tracking_error_rate(eta, nu)
         d = dimensionless_error(e)
+        if observer_bandwidth > 0.0:
+            _observe(eta, nu, dt_c, law_state, observer_bandwidth, model_r_g)
+
+        if continuous_tilt:
+            alpha_meas = servo_angle(k, 0.0)
+            tau_eta = control_law(e, e_dot, config, g, switching_function, active=all_dofs)
+            tau_eta = tau_eta + _terms_force(eta, e, all_dofs, False, dt_c, g, law_state, **terms)
+            grid_step = (np.pi / 2) / 6
+            target = servo_a1
+            if abs(alpha_meas - target) <= np.deg2rad(0.5):
+                angle = lambda i: np.pi / 2 if i == 6 else i * grid_step  # noqa: E731
+                here = int(round(target / grid_step))
+                w = jacobian(eta).T @ tau_eta
+                scale = g["Kp"] * DIMLESS_REF / np.array([1, 1, 1, 5.0, 5.0, 1])
+                score = [np.linalg.norm((w - working_thrust_matrix(angle(i), controller_failed)
+                                         @ (allocation_pinv(angle(i), controller_failed) @ w)) / scale)
+                         for i in range(7)]
+                best = min(range(7), key=lambda i: (score[i], i != here))
+                if best != here and score[best] < 0.8 * score[here]:
+                    new = angle(here + (1 if best > here else -1))
+                    servo_a0, servo_a1, servo_k0 = alpha_meas, new, k
+                    servo_T = T_servo * abs(new - alpha_meas) / (np.pi / 2)
+                    switches += 1
+            tilting = abs(alpha_meas - servo_a1) > np.deg2rad(0.5)
+            config = VERTICAL if int(round(servo_a1 / grid_step)) * 2 >= 6 else HORIZONTAL
+            f_cmd = np.zeros(4) if tilting and not tilt_control else saturate_thrust(
+                allocate_at(alpha_meas, eta, tau_eta, controller_failed), f_max)
+            law_state["f"], law_state["alpha"] = f_cmd, alpha_meas
+            out["eta"][k], out["nu"][k], out["alpha"][k], out["thrust"][k] = eta, nu, alpha_meas, f_cmd
+            out["configuration"][k], out["tilting"][k], out["dimless"][k] = config, tilting, d
+
+            def rhs_c(offset, xs, k=k, f_cmd=f_cmd):
+                return plant_derivative(xs, f_cmd, servo_angle(k, offset), **plant_kw)
+
+            for j in range(steps_per_tick):
+                x = rk4_step(rhs_c, x, j * h, h)
+            continue
 
         # Switching logic.
         if tilting and k >= resume_tick:
@@ -625,9 +685,11 @@ def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
         # Control law and allocation.
         if not tilting:
             tau_eta = control_law(e, e_dot, config, g, switching_function)
+            tau_eta = tau_eta + _terms_force(eta, e, ACTIVE_DOFS[config], True, dt_c, g, law_state, **terms)
             f_cmd = config_pinv[config] @ (jacobian(eta).T @ tau_eta)
         elif tilt_control:
             tau_eta = control_law(e, e_dot, config, g, switching_function, active=all_dofs)
+            tau_eta = tau_eta + _terms_force(eta, e, all_dofs, False, dt_c, g, law_state, **terms)
             f_cmd = allocate_at(alpha_meas, eta, tau_eta, controller_failed)
         else:
             f_cmd = np.zeros(4)
@@ -637,6 +699,7 @@ def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
         if mismatch:
             f_cmd = np.zeros(4)
 
+        law_state["f"], law_state["alpha"] = f_cmd, alpha_meas  # what the observer sees next tick
         out["eta"][k] = eta
         out["nu"][k] = nu
         out["alpha"][k] = alpha_meas
@@ -657,3 +720,32 @@ def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
 
     out["switches"] = switches
     return out
+
+
+def _terms_force(eta, e, active, integrate, dt_c, g, state, *, integral_rate, integral_limits, restoring_ff,
+                 observer_bandwidth, model_r_g):
+    """The disturbance-rejection terms' tau_eta (6,) on `active` DOFs; updates state["I"]."""
+    tau = np.zeros(6)
+    if integral_rate > 0.0:
+        limits = np.array([integral_limits[0]] * 3 + [integral_limits[1]] * 3)
+        if integrate:
+            state["I"][active] = np.clip(state["I"][active] + dt_c * integral_rate * g["Kp"][active] * e[active],
+                                         -limits[active], limits[active])
+        tau[active] += state["I"][active]
+    if restoring_ff or observer_bandwidth > 0.0:
+        w = restoring(eta, model_r_g)
+        if observer_bandwidth > 0.0:
+            w = w - state["d_hat"]
+        tau[active] += np.linalg.solve(jacobian(eta).T, w)[active]
+    return tau
+
+
+def _observe(eta, nu, dt_c, state, observer_bandwidth, model_r_g):
+    """One observer update from the last tick's thrust (state["f"]) at its angle (state["alpha"])."""
+    p = MASS * nu
+    if not state["started"]:
+        state["z"], state["started"] = p.copy(), True
+        return
+    modelled = MASS * nu_dot(eta, nu, thrust_matrix(state["alpha"]) @ state["f"], r_g=model_r_g)
+    state["z"] = state["z"] + dt_c * (modelled + state["d_hat"])
+    state["d_hat"] = observer_bandwidth * (p - state["z"])

@@ -26,6 +26,22 @@ CASES = {
     "tilt-0.305": (PAPER, dict(controller="pdsmc", tilt_duration=0.305, t_end=3.0)),
     "period-0.02-step-0.002": (PAPER, dict(controller="pdsmc", tilt_duration=0.6, t_end=4.0,
                                            control_period=0.02, step=0.002)),
+    # Real water's law terms: the observer (with g of the model's CG), the integral
+    # (frozen in tilts, clamped low enough to bite), restoring feed-forward; with tilt control.
+    "law-terms-observer-integral": (PAPER, dict(
+        controller="pdsmc", tilt_duration=0.6, t_end=4.0, max_thrust=30.0, thrust_time_constant=0.15,
+        cg_offset=[0.001, -0.001, 0.01], current=[0.2, -0.1, 0.0], body_wrench=[2.0, -1.0, 0.5, 0.1, -0.1, 0.3],
+        law_terms={"observer_bandwidth": 2.0, "integral_rate": 0.5, "integral_force_limit": 3.0,
+                   "integral_moment_limit": 0.5})),
+    "law-terms-restoring-tilt-control": (PAPER, dict(
+        controller="pdsmc", tilt_duration=0.9, t_end=4.0, tilt_control=True, cg_offset=[0.0, 0.0, 0.02],
+        law_terms={"restoring": True, "integral_rate": 0.3})),
+    # Continuous tilt, with tilt control and without (thrust off during each step).
+    "continuous-tilt": (PAPER, dict(
+        controller="pdsmc", tilt_duration=1.5, t_end=4.0, tilt_control=True, continuous_tilt=True,
+        max_thrust=40.0, cg_offset=[0.0, 0.0, 0.01], law_terms={"observer_bandwidth": 1.0})),
+    "continuous-tilt-thrust-off": (PAPER, dict(
+        controller="pdsmc", tilt_duration=0.6, t_end=4.0, continuous_tilt=True, max_thrust=60.0)),
 }
 
 #: tturt.simulate keyword -> simulate_reference keyword.
@@ -35,7 +51,12 @@ ARRAYS = ("t", "eta", "nu", "alpha", "thrust", "dimless")
 
 
 def reference_options(options):
-    out = {RENAMED.get(k, k): v for k, v in options.items() if k != "failed_thrusters"}
+    out = {RENAMED.get(k, k): v for k, v in options.items() if k not in ("failed_thrusters", "law_terms")}
+    terms = options.get("law_terms", {})
+    if terms:
+        out.update(integral_rate=terms.get("integral_rate", 0.0), restoring_ff=terms.get("restoring", False),
+                   observer_bandwidth=terms.get("observer_bandwidth", 0.0), model_r_g=options.get("cg_offset"),
+                   integral_limits=(terms.get("integral_force_limit", 20.0), terms.get("integral_moment_limit", 5.0)))
     if "failed_thrusters" in options:
         out["failed"] = [i in options["failed_thrusters"] for i in range(4)]
     return out
@@ -71,6 +92,9 @@ def test_configuration_and_tilting_identical(runs):
     case, options, ours, theirs = runs
     assert_array_equal(ours.configuration, theirs["configuration"])
     assert_array_equal(ours.tilting, theirs["tilting"])
+    if options.get("continuous_tilt"):  # moves are 15 deg steps, counted as switches by both
+        assert ours.switches == theirs["switches"] >= 3
+        return
     changes = np.count_nonzero(np.diff(np.concatenate([[rm.HORIZONTAL], theirs["configuration"]])))
     assert ours.switches == changes
     assert changes >= 1  # the run exercised at least one tilt
@@ -78,7 +102,11 @@ def test_configuration_and_tilting_identical(runs):
     assert np.count_nonzero(ours.tilting) <= changes * tilt_ticks
     if tilt_ticks > 0:
         assert np.any(ours.tilting)
-        assert_array_equal(ours.thrust[ours.tilting], 0.0)  # thrust off while tilting
+        if not options.get("tilt_control"):
+            assert_array_equal(ours.thrust[ours.tilting], 0.0)  # thrust off while tilting
+
+        else:
+            assert np.abs(ours.thrust[ours.tilting]).max() > 1.0  # control while tilting
     else:
         assert not np.any(ours.tilting)
 

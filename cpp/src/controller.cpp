@@ -274,10 +274,11 @@ double SwitchingController::TiltResidual(double alpha, const Vector6& w) const {
   return weighted.norm();
 }
 
-ControllerOutput SwitchingController::StepContinuous(SwitchingState& state, LawState& law, std::int64_t tick,
+ControllerOutput SwitchingController::StepContinuous(SwitchingState& state, LawState& law, std::int64_t /*tick*/,
                                                      const Vector6& eta, const Vector6& nu, const Vector6& eta_d,
                                                      double alpha) const {
-  constexpr double kStep = 15.0 * kDegree;  // the grid of target angles
+  constexpr long kSteps = 6;                // the grid of target angles: 0, 15, ..., 90 deg
+  constexpr double kStep = (kPi / 2) / kSteps;
   constexpr double kArrived = 0.5 * kDegree;
   constexpr double kBetter = 0.8;           // move only for a 20 % smaller residual
   ControllerOutput out;
@@ -291,23 +292,28 @@ ControllerOutput SwitchingController::StepContinuous(SwitchingState& state, LawS
                 TermsForce(law_params, model_, law, AllDofs(), false, out.error, eta, params_.control_period);
   const bool resting = std::abs(alpha - state.alpha_target) <= kArrived;
   if (resting) {
+    // Grid angles by index, so that the target never drifts by rounding (and the two
+    // configurations are exactly 0 and pi/2, where the allocator is exact).
+    const auto angle_of = [](long k) { return k == kSteps ? kPi / 2 : static_cast<double>(k) * kStep; };
+    const long here_k = std::lround(state.alpha_target / kStep);
     const Vector6 w = Jacobian(eta).transpose() * out.tau_eta;  // the body wrench asked for
-    double best_alpha = state.alpha_target, best = TiltResidual(state.alpha_target, w);
-    const double here = best;
-    for (int k = 0; k <= 6; ++k) {
-      const double candidate = k * kStep;
-      const double r = TiltResidual(candidate, w);
-      if (r < best) best = r, best_alpha = candidate;
+    const double here = TiltResidual(angle_of(here_k), w);
+    long best_k = here_k;
+    double best = here;
+    for (long k = 0; k <= kSteps; ++k) {
+      const double r = TiltResidual(angle_of(k), w);
+      if (r < best) best = r, best_k = k;
     }
-    if (best_alpha != state.alpha_target && best < kBetter * here) {
+    if (best_k != here_k && best < kBetter * here) {
       // One grid step towards the best angle: the servo moves as a slow actuator, and the
       // choice is made again from where it arrives.
-      state.alpha_target = std::clamp(state.alpha_target + (best_alpha > state.alpha_target ? kStep : -kStep), 0.0,
-                                      kPi / 2);
+      state.alpha_target = angle_of(here_k + (best_k > here_k ? 1 : -1));
       ++state.switches;
     }
   }
-  state.configuration = state.alpha_target >= 45.0 * kDegree ? Configuration::kVertical : Configuration::kHorizontal;
+  // Reported as the nearer configuration (45 deg and up: vertical).
+  state.configuration =
+      std::lround(state.alpha_target / kStep) * 2 >= kSteps ? Configuration::kVertical : Configuration::kHorizontal;
   state.tilting = std::abs(alpha - state.alpha_target) > kArrived;
   out.configuration = state.configuration;
   out.tilting = state.tilting;
@@ -318,7 +324,6 @@ ControllerOutput SwitchingController::StepContinuous(SwitchingState& state, LawS
                    : SaturateThrust(allocator_.Allocate(alpha, eta, out.tau_eta), params_.max_thrust);
   law.thrust = out.thrust;
   law.alpha = alpha;
-  (void)tick;
   return out;
 }
 
