@@ -189,12 +189,29 @@ def test_a_folder_of_another_study_is_refused_unless_forced(small, tmp_path):
     (["--eta-noise", "0.01", "-1"], "eta noise must be >= 0"),
     (["--gains", "/nonexistent/gains.json"], "gains: cannot read"),
     (["--workers", "0"], "--workers must be a whole number >= 1"),
+    (["--preset", "murky"], "preset: unknown preset 'murky'"),
 ])
 def test_bad_input_is_a_value_error_naming_it(tmp_path, argv, message):
     with pytest.raises(ValueError) as info:
         map_cli(*SMALL, *argv, "--out", tmp_path / "m")
     assert message in str(info.value)
     assert not (tmp_path / "m" / "runs.jsonl").exists()  # refused before running anything
+
+
+def test_a_real_water_map_draws_each_starts_conditions_and_runs_the_preset(tmp_path):
+    settings = smap.MapSettings(starts=3, durations=(0.6,), switching_policies=("paper",), t_end=10.0,
+                                water="realistic", preset="real-water-tilt-control").checked()
+    starts, _ = smap.make_starts(settings)
+    specs = smap.make_specs(settings, starts)[("pdsmc", "paper", 0.6)]
+    assert len({s.seed for s in specs}) == 3  # one draw per start
+    controllers = [s.scenario_of().controller for s in specs]
+    assert all(c.continuous_tilt and c.law_terms.observer_bandwidth > 0 for c in controllers)
+    plants = [s.scenario_of().plant for s in specs]
+    assert all(p.thrusters.max_thrust == 60.0 for p in plants)
+    assert len({tuple(p.disturbance.current_ned) for p in plants}) == 3
+    assert smap.MapSettings(water="realistic").checked().to_dict()["water"] == "realistic"
+    with pytest.raises(ValueError, match="water: unknown water 'murky'"):
+        smap.MapSettings(water="murky").checked()
 
 
 def test_an_output_path_that_is_a_file_is_refused(tmp_path):

@@ -47,6 +47,7 @@ from . import simulation
 from .runs import RunSpec, check_output_folder, from_json, load_scenario_file, run_many, to_json
 from .scenarios import SCENARIOS
 from .simulation import CONTROLLERS, CONVERGENCE_WINDOW, LAW_DISPLAY, GAIN_SETS, SWITCHING_POLICIES
+from .water import WATERS, water_of
 
 #: Version of map.json's layout.
 SCHEMA_VERSION = 1
@@ -110,6 +111,9 @@ class MapSettings:
     #: None: the paper's simulation scenario's set point over simulate's defaults
     scenario: str | None = None
     vehicle: str | None = None  #: a shipped vehicle's name or a vehicle file; None: the scenario's
+    #: tturt.water's conditions, drawn per start from its noise seed ("realistic": real water)
+    water: str = "still"
+    preset: str | None = None  #: a controller preset under every cell (the cells' policy axis over it)
 
     def checked(self) -> "MapSettings":
         """The same settings, validated (ValueError naming the setting), names deduplicated,
@@ -162,6 +166,9 @@ class MapSettings:
             load_scenario_file(self.scenario)  # a readable, valid file, or a ValueError naming it
         if self.vehicle is not None:
             simulation.load_vehicle(self.vehicle)
+        water_of(self.water)
+        if self.preset is not None:
+            simulation.load_preset(self.preset)
         return dataclasses.replace(self, controllers=controllers, switching_policies=policies,
                                    durations=tuple(durations), starts=int(starts), seed=seed, t_end=t_end,
                                    position=position, angle=angle, model_error=size, current=current,
@@ -178,7 +185,7 @@ class MapSettings:
                 "eta_noise": None if s.eta_noise is None else {"position_m": s.eta_noise[0],
                                                                 "angle_deg": s.eta_noise[1]},
                 "eta_d": list(_eta_d(s)), "error_bins": min(ERROR_BINS, s.starts),
-                "scenario": s.scenario, "vehicle": s.vehicle}
+                "scenario": s.scenario, "vehicle": s.vehicle, "water": s.water, "preset": s.preset}
 
 
 def _eta_d(settings: MapSettings) -> tuple:
@@ -229,7 +236,8 @@ def make_starts(settings: MapSettings) -> tuple[list[Start], list[float]]:
     edges = [float(e) for e in np.quantile(initial, np.linspace(0.0, 1.0, bins + 1))]
     index = np.clip(np.searchsorted(edges[1:-1], initial, side="right"), 0, bins - 1)
     starts = [Start(i, tuple(float(v) for v in pose), errors[i],
-                    noise_seed(s.seed, i) if s.eta_noise else None, float(initial[i]), int(index[i]))
+                    noise_seed(s.seed, i) if s.eta_noise or s.water != "still" else None, float(initial[i]),
+                    int(index[i]))
               for i, pose in enumerate(poses)]
     return starts, edges
 
@@ -246,6 +254,10 @@ def make_specs(settings: MapSettings, starts: Sequence[Start]) -> dict[tuple, li
         common["scenario"] = RunSpec(scenario=load_scenario_file(s.scenario)).scenario
     if s.vehicle is not None:  # by content (a file may change), a shipped one by name
         common["vehicle"] = RunSpec(vehicle=s.vehicle).vehicle
+    if s.water != "still":  # each start draws its conditions from its noise seed
+        common["water"] = s.water
+    if s.preset is not None:
+        common["preset"] = s.preset
     if s.current is not None:
         common["current"] = s.current
     if s.eta_noise is not None:
@@ -485,6 +497,10 @@ def _subtitle(document: dict) -> str:
         parts.append("current " + ", ".join(f"{v:g}" for v in s["current"]) + " m/s")
     if s["eta_noise"]:
         parts.append(f"noise {s['eta_noise']['position_m']:g} m, {s['eta_noise']['angle_deg']:g} deg")
+    if s.get("water", "still") != "still":
+        parts.append(f"{s['water']} water")
+    if s.get("preset"):
+        parts.append(f"preset {s['preset']}")
     parts.append(f"{s['t_end']:g} s runs")
     return ", ".join(parts)
 
@@ -641,7 +657,7 @@ def settings_from_args(args) -> MapSettings:
                        position=args.position, angle=args.angle, model_error=args.model_error,
                        current=None if args.current is None else tuple(args.current),
                        eta_noise=None if args.eta_noise is None else tuple(args.eta_noise), gains=gains,
-                       scenario=args.scenario, vehicle=args.vehicle)
+                       scenario=args.scenario, vehicle=args.vehicle, water=args.water, preset=args.preset)
 
 
 def cmd_map(args) -> int:
@@ -730,6 +746,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
     p.add_argument("--vehicle", metavar="NAME|FILE", help=f"the vehicle: {', '.join(VEHICLES)} or a vehicle file "
                    "(default: the scenario's, tturt)")
+    p.add_argument("--water", choices=list(WATERS), default="still",
+                   help="the plant's conditions, drawn per start (tturt.water; realistic: real water) "
+                        "(default: %(default)s)")
+    p.add_argument("--preset", metavar="NAME|FILE", help="a controller preset under every cell; the cells' "
+                   "controller and policy over it (default: none)")
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1, metavar="N",
                    help="parallel runs on this machine (default: %(default)s, the CPU count)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
