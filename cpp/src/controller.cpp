@@ -199,16 +199,26 @@ bool SwitchingController::Predict(PredictionState& p, const SwitchingState& stat
   return p.branch[0].cost < p.branch[1].cost;
 }
 
+Vector6 SwitchingController::BeginTick(ControllerOutput& out, LawState& law, const Vector6& eta, const Vector6& nu,
+                                       const Vector6& eta_d) const {
+  out.error = Error(eta, eta_d);
+  out.dimless = Dimensionless(out.error);
+  UpdateObserver(law_, model_, law, eta, nu, params_.control_period);
+  return -EtaDot(eta, nu);
+}
+
+Vector6 SwitchingController::LawForce(LawState& law, const DofMask& active, bool integrate, const Vector6& e,
+                                      const Vector6& e_dot, const Vector6& eta) const {
+  return tturt::ControlForce(law_, active, e, e_dot) +
+         TermsForce(law_, model_, law, active, integrate, e, eta, params_.control_period);
+}
+
 ControllerOutput SwitchingController::StepSwitching(SwitchingState& state, LawState& law,
                                                     PredictionState* prediction, std::int64_t tick,
                                                     const Vector6& eta, const Vector6& nu, const Vector6& eta_d,
                                                     double alpha) const {
   ControllerOutput out;
-  out.error = Error(eta, eta_d);
-  out.dimless = Dimensionless(out.error);
-  const Vector6 e_dot = -EtaDot(eta, nu);
-  const LawParams& law_params = law_;
-  UpdateObserver(law_params, model_, law, eta, nu, params_.control_period);
+  const Vector6 e_dot = BeginTick(out, law, eta, nu, eta_d);
   bool switched = false;
   if (state.tilting && tick >= state.tilt_end_tick) {
     state.tilting = false;
@@ -239,13 +249,11 @@ ControllerOutput SwitchingController::StepSwitching(SwitchingState& state, LawSt
   Vector4 f = Vector4::Zero();
   if (!state.tilting) {
     const DofMask active = ConfigurationDofs(state.configuration);
-    out.tau_eta = tturt::ControlForce(law_params, active, out.error, e_dot) +
-                  TermsForce(law_params, model_, law, active, true, out.error, eta, params_.control_period);
+    out.tau_eta = LawForce(law, active, true, out.error, e_dot, eta);
     f = allocator_.Allocate(out.alpha_command, eta, out.tau_eta);
   } else if (params_.tilt_control) {
     // The integral is frozen through the tilt (its half may change under way).
-    out.tau_eta = tturt::ControlForce(law_params, AllDofs(), out.error, e_dot) +
-                  TermsForce(law_params, model_, law, AllDofs(), false, out.error, eta, params_.control_period);
+    out.tau_eta = LawForce(law, AllDofs(), false, out.error, e_dot, eta);
     f = allocator_.Allocate(alpha, eta, out.tau_eta);
   }
   // Output stage. The tilt gate: thrust only where the thrusters really point. An instant
@@ -282,14 +290,9 @@ ControllerOutput SwitchingController::StepContinuous(SwitchingState& state, LawS
   constexpr double kArrived = 0.5 * kDegree;
   constexpr double kBetter = 0.8;           // move only for a 20 % smaller residual
   ControllerOutput out;
-  out.error = Error(eta, eta_d);
-  out.dimless = Dimensionless(out.error);
-  const Vector6 e_dot = -EtaDot(eta, nu);
-  const LawParams& law_params = law_;
-  UpdateObserver(law_params, model_, law, eta, nu, params_.control_period);
+  const Vector6 e_dot = BeginTick(out, law, eta, nu, eta_d);
   // The integral stays frozen: no DOF is the configuration's own here.
-  out.tau_eta = tturt::ControlForce(law_params, AllDofs(), out.error, e_dot) +
-                TermsForce(law_params, model_, law, AllDofs(), false, out.error, eta, params_.control_period);
+  out.tau_eta = LawForce(law, AllDofs(), false, out.error, e_dot, eta);
   const bool resting = std::abs(alpha - state.alpha_target) <= kArrived;
   if (resting) {
     // Grid angles by index, so that the target never drifts by rounding (and the two
