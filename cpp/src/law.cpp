@@ -103,7 +103,7 @@ Vector6 ControlForce(const LawParams& params, const DofMask& active, const Vecto
   for (int i = 0; i < 6; ++i) {
     if (active(i) == 0.0) continue;
     tau(i) = g.kp(i) * e(i) + g.kd(i) * e_dot(i);
-    if (params.law == ControlLaw::kPDSMC) {  // LawInfoOf(kPDSMC).sliding
+    if (params.law == ControlLaw::kPDSMC) {  // the registry's one sliding law (not looked up per DOF)
       const double s = e_dot(i) + g.lambda(i) * e(i);
       tau(i) += g.p(i) * SwitchingFunctionValue(params.switching_function, s, g.a(i));
     }
