@@ -16,6 +16,13 @@ def _multicast_problem():
     return None
 
 
+def pytest_collection_modifyitems(items):
+    # Every test over real LCM starts processes: out of the fast lane (-m "not slow").
+    for item in items:
+        if item.get_closest_marker("lcm") is not None:
+            item.add_marker(pytest.mark.slow)
+
+
 def pytest_runtest_setup(item):
     if item.get_closest_marker("lcm") is not None and (problem := _multicast_problem()):
         pytest.fail(problem, pytrace=False)

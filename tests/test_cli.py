@@ -17,6 +17,7 @@ def tturt_cli(*args, timeout=300):
                           timeout=timeout)
 
 
+@pytest.mark.slow
 def test_sweep_writes_results_and_figures(tmp_path):
     out = tmp_path / "results"
     proc = tturt_cli("sweep", "--durations", "0.3", "0.9", "--t-end", "20", "--out", str(out), "--quiet")
@@ -51,6 +52,7 @@ def test_sweep_writes_results_and_figures(tmp_path):
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
 
 
+@pytest.mark.slow
 def test_sweep_keeps_every_run_of_durations_a_fraction_of_a_millisecond_apart(tmp_path):
     """0.3 and 0.3004 s used to share the key pd_300ms: one trajectory and one figure were lost."""
     out = tmp_path / "results"
@@ -64,6 +66,7 @@ def test_sweep_keeps_every_run_of_durations_a_fraction_of_a_millisecond_apart(tm
     assert (out / "timeseries_300ms.png").exists() and (out / "timeseries_300.4ms.png").exists()
 
 
+@pytest.mark.slow
 def test_sweep_reads_a_gains_file_for_every_variant(tmp_path):
     import tturt
 
@@ -81,6 +84,7 @@ def test_sweep_reads_a_gains_file_for_every_variant(tmp_path):
     assert (out / "fig5_phase_pdsmc-rate-gate-mine.png").exists()
 
 
+@pytest.mark.slow
 def test_sweep_records_agree_with_the_library(tmp_path):
     import tturt
 
@@ -95,6 +99,7 @@ def test_sweep_records_agree_with_the_library(tmp_path):
     assert record["switches"] == direct.switches
 
 
+@pytest.mark.slow
 def test_simulate_command_plots_one_run(tmp_path):
     plot, report = tmp_path / "run.png", tmp_path / "run.json"
     proc = tturt_cli("simulate", "--controller", "pd", "--tilt-duration", "0.3", "--t-end", "5",
@@ -132,6 +137,7 @@ def test_bad_cli_input_exits_2_with_a_message(args, message):
     assert "Traceback" not in proc.stderr
 
 
+@pytest.mark.slow
 def test_simulate_out_writes_the_trajectory_the_metrics_and_the_scenario(tmp_path):
     out = tmp_path / "run"
     proc = tturt_cli("simulate", "--t-end", "8", "--tilt-duration", "0.9", "--eta-noise", "0.002", "0.2",
@@ -168,6 +174,7 @@ def test_simulate_out_writes_the_trajectory_the_metrics_and_the_scenario(tmp_pat
     assert document["kind"] == "tturt simulate" and document["tturt_version"] == tturt.__version__
 
 
+@pytest.mark.slow
 def test_simulate_json_reruns_through_the_command_line(tmp_path):
     first, again = tmp_path / "a.json", tmp_path / "b.json"
     proc = tturt_cli("simulate", "--t-end", "5", "--controller", "pd", "--seed", "2", "--nu-noise", "0.001", "0.1",
@@ -222,6 +229,7 @@ def test_a_simulate_report_holds_no_null_the_scenario_reader_would_read(report):
 
 
 @pytest.mark.parametrize("with_nulls", [False, True], ids=["report", "report-of-tturt-0.2-with-nulls"])
+@pytest.mark.slow
 def test_every_tool_takes_a_simulate_report_as_its_scenario(report, tmp_path, with_nulls):
     path = report
     if with_nulls:  # as simulate wrote it before: the unset fields as null
@@ -249,6 +257,7 @@ def test_every_tool_takes_a_simulate_report_as_its_scenario(report, tmp_path, wi
 
 
 @pytest.mark.parametrize("text", ["", "# nothing but a comment\n\n", "{}\n", "---\n"])
+@pytest.mark.slow
 def test_an_empty_scenario_is_run_with_one_warning(tmp_path, text):
     name = "empty.json" if text.startswith("{") else "empty.yaml"
     path = tmp_path / name

@@ -13,6 +13,7 @@ import pytest
 from tturt.daemons import executable
 
 TIMEOUT = 60  # s, per invocation: none of them runs long
+pytestmark = pytest.mark.slow  # a module fixture runs every invocation as a process
 
 
 def _cases(tmp):
@@ -155,6 +156,7 @@ def test_there_are_at_least_30_across_the_three_programs(tmp_path):
     assert programs == {"tturt", "tturt-sim", "tturt-controller"}
 
 
+@pytest.mark.slow
 def test_every_bad_invocation_is_one_line_and_its_exit_code(outcomes):
     problems = []
     for name, (proc, code, piece) in outcomes.items():

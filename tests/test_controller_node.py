@@ -360,6 +360,7 @@ def test_near_pitch_90_only_pitch_is_controlled_back_towards_level_after_a_tilt_
         assert max(abs(f) for f in c.thrust) <= 60.0
 
 
+@pytest.mark.slow
 def test_from_pitch_89_the_closed_loop_recovers_and_then_holds_the_set_point():
     """The node against the independent NumPy model (pure pitch motion is regular at any
     pitch: phi = r = 0), from 89 deg nose up at rest, thrusters horizontal."""

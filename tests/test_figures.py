@@ -155,6 +155,7 @@ def test_run_plot_holds_one_quantity_per_axis():
     assert render(fig)[:4] == b"\x89PNG"
 
 
+@pytest.mark.slow
 def test_run_plot_of_a_run_without_a_spec():
     """tturt log plot: a run read back from an LCM log has no spec; the defaults apply."""
     r = dataclasses.replace(tturt.simulate(SIM.eta0, SIM.eta_d, tilt_duration=0.3, t_end=3.0), spec=None)

@@ -216,6 +216,7 @@ def test_policies_table(readme):
 MAP_ROWS = {"paper's rule (Table 1)": ("paper", "table1"), "rate gate (Table 1)": ("rate-gate", "table1")}
 
 
+@pytest.mark.slow
 def test_map_table_subset(readme):
     from tturt.stability_map import MapSettings, run_map
 

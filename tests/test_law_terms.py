@@ -279,6 +279,7 @@ def test_cases_draw_level_and_pitched_set_points():
 
 # --- the closed loop in real water, a small set with margins (tools/study_real_water.py has the big one)
 
+@pytest.mark.slow
 def test_the_tilt_control_preset_beats_the_paper_in_realistic_water():
     work = cases(8, 20261220)
     def rate(duration, **opts):

@@ -289,6 +289,7 @@ def bad_logs(tmp_path):
 
 
 @pytest.mark.parametrize("case", ["missing", "folder", "empty", "garbage", "no_states"])
+@pytest.mark.slow
 def test_bad_logs_are_one_line_errors_with_exit_2(tmp_path, case):
     path, message = bad_logs(tmp_path)[case]
     for args in (("replay", path), ("log", "export", path, "--csv", tmp_path / "out"), ("log", "metrics", path),
@@ -322,6 +323,7 @@ def damaged_logs(source, tmp_path):
 
 
 @pytest.mark.parametrize("case", ["appended", "cut"])
+@pytest.mark.slow
 def test_a_damaged_log_is_read_up_to_its_damage_with_one_warning(logs, tmp_path, case):
     source = logs["lockstep_info"][0]
     path, lost = damaged_logs(source, tmp_path)[case]

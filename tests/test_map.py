@@ -138,6 +138,7 @@ def test_identical_maps_give_identical_bytes(small, tmp_path):
         assert (tmp_path / "b" / name).read_bytes() == (out / name).read_bytes(), name
 
 
+@pytest.mark.slow
 def test_a_rerun_resumes_and_runs_nothing_new(small, tmp_path, capsys):
     out, _ = small
     before = (out / "map.json").read_bytes()
@@ -222,6 +223,7 @@ def test_an_output_path_that_is_a_file_is_refused(tmp_path):
     assert str(path) in str(info.value)
 
 
+@pytest.mark.slow
 def test_a_scheduler_that_does_not_answer_is_a_clear_error(tmp_path):
     pytest.importorskip("distributed")
     with pytest.raises(ValueError, match="no Dask scheduler answered at tcp://127.0.0.1:9 within 1 s"):
@@ -230,6 +232,7 @@ def test_a_scheduler_that_does_not_answer_is_a_clear_error(tmp_path):
         map_cli(*SMALL, "--scheduler", "localhost", "--out", tmp_path / "m")
 
 
+@pytest.mark.slow
 def test_a_dask_cluster_gives_the_same_map(small, tmp_path):
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,

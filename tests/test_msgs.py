@@ -73,6 +73,7 @@ def test_a_thrust_command_is_not_a_state():
         _node.decode_vehicle_state(data)
 
 
+@pytest.mark.slow
 def test_lcm_spy_gets_the_java_types_when_a_jdk_built_them():
     import shutil
     import subprocess

@@ -89,6 +89,7 @@ def test_the_second_vehicle_runs_in_simulate_and_differs_from_tturt():
     assert as_mapping.metrics() == long.metrics()
 
 
+@pytest.mark.slow
 def test_the_second_vehicle_runs_in_simulate_and_sweep_on_the_command_line(tmp_path):
     proc = tturt_cli("simulate", "--vehicle", "tturt-long", "--switching-policy", "rate-gate", "--plot", "",
                      "--write-spec", tmp_path / "run.yaml")
@@ -115,6 +116,7 @@ def test_a_scenario_file_is_a_run_specification(tmp_path):
     assert tturt.simulate(scenario=scenario).metrics() == spec.run().metrics()
 
 
+@pytest.mark.slow
 def test_simulate_reads_a_scenario_file_and_options_given_override_it(tmp_path):
     path = tmp_path / "s.yaml"
     tturt.RunSpec(tilt_duration=1.5, t_end=20.0).save(path)
@@ -191,6 +193,7 @@ def test_sil_gives_the_whole_scenario_to_both_daemons(tmp_path):
     assert config.switching_policy == "predictive" and config.max_thrust == 60.0 and config.model.length == 0.9
 
 
+@pytest.mark.slow
 def test_the_second_vehicle_runs_in_sil():
     from tturt.sil import SilOptions, run_sil
 
@@ -269,6 +272,7 @@ def test_a_vehicle_file_is_held_by_content_so_an_edited_file_does_not_change_a_s
     assert tturt.RunSpec(vehicle="tturt-long").vehicle == "tturt-long"  # shipped ones by name
 
 
+@pytest.mark.slow
 def test_a_long_metrics_only_run_is_not_refused_for_a_record_it_will_not_keep(tmp_path):
     spec = tturt.RunSpec(t_end=2e5)  # 2e7 ticks: a full record would need 3.7 GiB
     with pytest.raises(ValueError, match="would need"):
@@ -278,6 +282,7 @@ def test_a_long_metrics_only_run_is_not_refused_for_a_record_it_will_not_keep(tm
     assert "would need" not in proc.stderr and proc.returncode in (0, 3), proc.stderr
 
 
+@pytest.mark.slow
 def test_the_command_line_reads_run_specifications_of_tturt_0_1(tmp_path):
     old = tmp_path / "old.json"
     old.write_text(json.dumps({"eta0": list(SIM.eta0), "eta_d": list(SIM.eta_d), "controller": "pd",

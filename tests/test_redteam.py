@@ -7,9 +7,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
+@pytest.mark.slow
 def test_a_fragment_header_flood_neither_grows_memory_nor_starves_the_loop(tmp_path):
     """20,000 first fragments of 64 MB messages that never complete: before, the
     controller (SCHED_FIFO, every future page locked) grew to 145 MB resident and stopped
@@ -103,6 +106,7 @@ def test_a_second_controller_on_the_thrust_channel_stops_the_thrust():
     assert any(msgs.thrust_command_t.decode(node.tick(2011 * ms)).thrust)
 
 
+@pytest.mark.slow
 def test_two_controller_processes_on_one_bus_both_stop_thrusting():
     import time
 
@@ -200,6 +204,7 @@ def test_the_faults_are_seeded():
     assert (a.lost, a.duplicated) != (c.lost, c.duplicated)
 
 
+@pytest.mark.slow
 def test_sil_forwards_the_link_faults_to_tturt_sim():
     from lcm_helpers import unique_url
     from tturt.sil import SilOptions, run_sil
@@ -282,6 +287,7 @@ def test_the_crash_datagrams_really_crash_a_plain_python_subscriber():
     assert proc.wait(20) == -11  # killed by the datagram: SIGSEGV
 
 
+@pytest.mark.slow
 def test_tturt_s_listener_and_the_sil_survive_the_crash_datagrams():
     import time
 

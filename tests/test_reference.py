@@ -70,6 +70,7 @@ def runs(request):
     return request.param, options, ours, theirs
 
 
+@pytest.mark.slow
 def test_same_ticks_and_no_divergence(runs):
     _, options, ours, theirs = runs
     n = round(options["t_end"] / options.get("control_period", 0.01))

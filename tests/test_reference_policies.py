@@ -91,6 +91,7 @@ def paper_rule_wants(dimless):
     return np.where(h >= v, rm.HORIZONTAL, rm.VERTICAL)
 
 
+@pytest.mark.slow
 def test_arrays_match_tick_by_tick(runs):
     _, options, _, ours, theirs = runs
     assert not ours.diverged

@@ -148,6 +148,7 @@ def test_identical_results_on_threads_processes_and_one_worker():
     assert threads == single == processes
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_gives_the_same_results():
     distributed = pytest.importorskip("distributed")
     specs = small_specs(4)
@@ -216,6 +217,7 @@ def test_duplicate_specs_run_once():
     assert math.isfinite(outcomes[2].metrics["mean_error_norm"])
 
 
+@pytest.mark.slow
 def test_a_scheduler_that_does_not_answer_is_a_clear_error_within_the_timeout():
     pytest.importorskip("distributed")
     import time

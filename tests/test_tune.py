@@ -209,6 +209,7 @@ def test_the_subsystem_rollout_is_the_cores_closed_loop_held_in_one_configuratio
     assert not response.diverged and np.all(np.abs(e[-1]) < 0.1 * np.abs(e[0])) and response.max_thrust > 0
 
 
+@pytest.mark.slow
 def test_the_paper_method_respects_its_constraints_on_a_tiny_budget(tmp_path):
     out = tmp_path / "paper.json"
     code = run(["--method", "paper", "--out", str(out), "--max-evaluations", "40", "--step-time", "10", *TINY])
@@ -343,6 +344,7 @@ def test_toml_is_refused_naming_yaml_before_any_work(tmp_path):
     assert not list(tmp_path.iterdir())
 
 
+@pytest.mark.slow
 def test_a_scheduler_that_does_not_answer_is_refused(tmp_path):
     pytest.importorskip("distributed")
     with pytest.raises(ValueError, match="no Dask scheduler answered at tcp://127.0.0.1:9"):

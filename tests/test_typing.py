@@ -19,6 +19,7 @@ from tturt import _core, _node
 ROOT = Path(__file__).resolve().parent.parent
 
 
+@pytest.mark.slow
 def test_the_installed_package_is_typed_and_its_stubs_match_the_build(tmp_path):
     pytest.importorskip("mypy", reason="mypy comes with the test extra: pip install '.[test]'")
     package = Path(tturt.__file__).parent
