@@ -626,22 +626,33 @@ LAW_DISPLAY = {law["name"]: law["display"] for law in _core.laws()}
 LAW_TERMS = {key: value for key, value in _core.LawTerms().to_dict().items()}
 
 
-#: The current's variation (a scenario's plant.disturbance.variation) and its defaults.
-CURRENT_VARIATION = _core.CurrentVariation().to_dict()
+def _struct_from(name: str, struct, value, noun: str, plural: str):
+    """`struct` (a core parameter struct) with the fields of the mapping `value` set, each
+    checked against its default's type; ValueError naming `name.key`. Not validated."""
+    defaults = struct.to_dict()
+    if not isinstance(value, Mapping):
+        raise ValueError(f"{name} must be a mapping of {', '.join(defaults)}, got {value!r}")
+    for key, item in value.items():
+        if key not in defaults:
+            raise ValueError(f"{name}.{key}: unknown {noun}; the {plural}: {', '.join(defaults)}")
+        default = defaults[key]
+        if isinstance(default, bool):
+            item = as_bool(f"{name}.{key}")(item)
+        elif isinstance(default, int):
+            item = as_seed(item)
+        else:
+            item = as_number(f"{name}.{key}", item)
+        setattr(struct, key, item)
+    return struct
 
 
 def _set_current_variation(sc, value):
     if value is None:
         sc.plant.disturbance.variation = _core.CurrentVariation()
         return
-    if not isinstance(value, Mapping):
-        raise ValueError(f"current_variation must be a mapping of {', '.join(CURRENT_VARIATION)}, got {value!r}")
-    variation = _core.CurrentVariation()
-    variation.seed = sc.simulation.noise.seed  # one seed, one run, unless given
-    for key, item in value.items():
-        if key not in CURRENT_VARIATION:
-            raise ValueError(f"current_variation.{key}: unknown; the keys: {', '.join(CURRENT_VARIATION)}")
-        setattr(variation, key, as_seed(item) if key == "seed" else as_number(f"current_variation.{key}", item))
+    base = _core.CurrentVariation()
+    base.seed = sc.simulation.noise.seed  # one seed, one run, unless given
+    variation = _struct_from("current_variation", base, value, "key", "keys")
     try:
         variation.validate()
     except ValueError as exc:
@@ -652,17 +663,7 @@ def _set_current_variation(sc, value):
 def _set_law_terms(sc, value):
     if value is None:
         return
-    if not isinstance(value, Mapping):
-        raise ValueError(f"law_terms must be a mapping of {', '.join(LAW_TERMS)}, got {value!r}")
-    terms = _core.LawTerms(sc.controller.law_terms)
-    for key, item in value.items():
-        if key not in LAW_TERMS:
-            raise ValueError(f"law_terms.{key}: unknown law term; the terms: {', '.join(LAW_TERMS)}")
-        if isinstance(LAW_TERMS[key], bool):
-            item = as_bool(f"law_terms.{key}")(item)
-        else:
-            item = as_number(f"law_terms.{key}", item)
-        setattr(terms, key, item)
+    terms = _struct_from("law_terms", _core.LawTerms(sc.controller.law_terms), value, "law term", "terms")
     terms.validate()
     sc.controller.law_terms = terms
 

@@ -22,6 +22,7 @@ mean speed with a 30 s correlation time, 15 deg about the mean heading over 60 s
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -77,12 +78,10 @@ WATERS = {
         max_thrust=60.0, thrust_time_constant=0.15, current_speed=(0.1, 0.3), cg_below=(0.005, 0.02),
         cg_side=0.001, eta_noise=(0.005, 0.5 * DEG), nu_noise=(0.01, 0.5 * DEG), model_error=0.2),
 }
-WATERS["realistic-varying"] = Water(
-    "realistic-varying",
-    WATERS["realistic"].description + ", the current's speed and heading varying (Gauss-Markov: 0.05 m/s over "
-    "30 s, 15 deg over 60 s)",
-    **{k: getattr(WATERS["realistic"], k) for k in ("max_thrust", "thrust_time_constant", "current_speed", "cg_below",
-                                                    "cg_side", "eta_noise", "nu_noise", "model_error")},
+WATERS["realistic-varying"] = dataclasses.replace(
+    WATERS["realistic"], name="realistic-varying",
+    description=WATERS["realistic"].description + ", the current's speed and heading varying (Gauss-Markov: "
+    "0.05 m/s over 30 s, 15 deg over 60 s)",
     current_variation={"speed_std": 0.05, "speed_time_constant": 30.0, "direction_std": 15 * DEG,
                        "direction_time_constant": 60.0})
 
