@@ -549,7 +549,7 @@ def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
         thrust at the last tick's measured angle, d_hat = K (p - z); the law adds
         J^-T (g(eta) - d_hat) (g of model_r_g).
 
-    continuous_tilt: no configurations, no policy. The law (and terms, integral frozen) on
+    continuous_tilt: no configurations, no policy. The law (and terms; the integral only while the servo rests) on
       all six DOFs through B_w(alpha)^+ at the measured angle; whenever the servo is
       within 0.5 deg of its target, the grid angles k * 15 deg (k = 0..6) are scored by
       the residual |S (w - B_w P w)|, w = J^T tau_eta, S = 1 / (Kp ref) with roll and
@@ -627,10 +627,12 @@ def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
         if continuous_tilt:
             alpha_meas = servo_angle(k, 0.0)
             tau_eta = control_law(e, e_dot, config, g, switching_function, active=all_dofs)
-            tau_eta = tau_eta + _terms_force(eta, e, all_dofs, False, dt_c, g, law_state, **terms)
             grid_step = (np.pi / 2) / 6
             target = servo_a1
-            if abs(alpha_meas - target) <= np.deg2rad(0.5):
+            resting = abs(alpha_meas - target) <= np.deg2rad(0.5)
+            # the integral on all six DOFs while the servo rests
+            tau_eta = tau_eta + _terms_force(eta, e, all_dofs, all_dofs & resting, dt_c, g, law_state, **terms)
+            if resting:
                 angle = lambda i: np.pi / 2 if i == 6 else i * grid_step  # noqa: E731
                 here = int(round(target / grid_step))
                 w = jacobian(eta).T @ tau_eta
@@ -685,11 +687,12 @@ def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
         # Control law and allocation.
         if not tilting:
             tau_eta = control_law(e, e_dot, config, g, switching_function)
-            tau_eta = tau_eta + _terms_force(eta, e, ACTIVE_DOFS[config], True, dt_c, g, law_state, **terms)
+            active = ACTIVE_DOFS[config]
+            tau_eta = tau_eta + _terms_force(eta, e, active, active, dt_c, g, law_state, **terms)
             f_cmd = config_pinv[config] @ (jacobian(eta).T @ tau_eta)
         elif tilt_control:
             tau_eta = control_law(e, e_dot, config, g, switching_function, active=all_dofs)
-            tau_eta = tau_eta + _terms_force(eta, e, all_dofs, False, dt_c, g, law_state, **terms)
+            tau_eta = tau_eta + _terms_force(eta, e, all_dofs, ~all_dofs, dt_c, g, law_state, **terms)
             f_cmd = allocate_at(alpha_meas, eta, tau_eta, controller_failed)
         else:
             f_cmd = np.zeros(4)
@@ -722,15 +725,14 @@ def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
     return out
 
 
-def _terms_force(eta, e, active, integrate, dt_c, g, state, *, integral_rate, integral_limits, restoring_ff,
+def _terms_force(eta, e, active, integrating, dt_c, g, state, *, integral_rate, integral_limits, restoring_ff,
                  observer_bandwidth, model_r_g):
-    """The disturbance-rejection terms' tau_eta (6,) on `active` DOFs; updates state["I"]."""
+    """The disturbance-rejection terms' tau_eta (6,) on `active` DOFs; updates state["I"] on `integrating`."""
     tau = np.zeros(6)
     if integral_rate > 0.0:
         limits = np.array([integral_limits[0]] * 3 + [integral_limits[1]] * 3)
-        if integrate:
-            state["I"][active] = np.clip(state["I"][active] + dt_c * integral_rate * g["Kp"][active] * e[active],
-                                         -limits[active], limits[active])
+        i = np.asarray(integrating, dtype=bool)
+        state["I"][i] = np.clip(state["I"][i] + dt_c * integral_rate * g["Kp"][i] * e[i], -limits[i], limits[i])
         tau[active] += state["I"][active]
     if restoring_ff or observer_bandwidth > 0.0:
         w = restoring(eta, model_r_g)

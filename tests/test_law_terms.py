@@ -331,6 +331,24 @@ def test_continuous_tilt_without_tilt_control_keeps_the_thrust_off_while_the_ser
     assert out.alpha_command == pytest.approx(30 * DEG) and np.all(out.thrust == 0)
 
 
+def test_continuous_tilt_integrates_on_all_six_dofs_while_the_servo_rests_and_freezes_while_it_moves():
+    params = _core.ControllerParams()
+    params.continuous_tilt, params.tilt_control, params.tilt_duration = True, True, 1.5
+    params.law_terms.integral_rate = 1.0
+    control = _core.SwitchingController(params, _core.VehicleParams())
+    state = _core.ControllerState()
+    eta_d = np.array([0.01, 0.01, 0.01, 0.01, 0.01, 0.01])  # small: the servo stays where it is
+    control.step(state, 0, np.zeros(6), np.zeros(6), eta_d, 0.0)
+    assert state.alpha_target == 0.0
+    # Resting at 0 deg: every DOF took this tick's error, z, roll and pitch (not reached at
+    # 0 deg) too: Ki e dt with Ki = Kp.
+    expected = params.control_period * params.gains.kp * eta_d
+    np.testing.assert_allclose(state.law.integral, expected, rtol=1e-12)
+    # Under way (measured 7 deg, target 0): frozen.
+    control.step(state, 1, np.zeros(6), np.zeros(6), eta_d, 7 * DEG)
+    np.testing.assert_allclose(state.law.integral, expected, rtol=1e-12)
+
+
 def test_continuous_tilt_holds_the_paper_scenario_in_still_water():
     r = tturt.simulate(tturt.SCENARIOS["simulation"].eta0, tturt.SCENARIOS["simulation"].eta_d, tilt_duration=1.5,
                        preset="real-water-tilt-control", max_thrust=60.0)

@@ -40,6 +40,12 @@ CASES = {
     "continuous-tilt": (PAPER, dict(
         controller="pdsmc", tilt_duration=1.5, t_end=4.0, tilt_control=True, continuous_tilt=True,
         max_thrust=40.0, cg_offset=[0.0, 0.0, 0.01], law_terms={"observer_bandwidth": 1.0})),
+    # its integral: on all six DOFs while the servo rests (clamped low enough to bite)
+    "continuous-tilt-integral": (PAPER, dict(
+        controller="pdsmc", tilt_duration=0.6, t_end=4.0, tilt_control=True, continuous_tilt=True,
+        max_thrust=40.0, cg_offset=[0.001, 0.0, 0.01], current=[0.15, 0.05, 0.0],
+        law_terms={"observer_bandwidth": 1.0, "integral_rate": 0.5, "integral_force_limit": 2.0,
+                   "integral_moment_limit": 0.3})),
     "continuous-tilt-thrust-off": (PAPER, dict(
         controller="pdsmc", tilt_duration=0.6, t_end=4.0, continuous_tilt=True, max_thrust=60.0)),
 }

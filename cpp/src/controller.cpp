@@ -207,10 +207,10 @@ Vector6 SwitchingController::BeginTick(ControllerOutput& out, LawState& law, con
   return -EtaDot(eta, nu);
 }
 
-Vector6 SwitchingController::LawForce(LawState& law, const DofMask& active, bool integrate, const Vector6& e,
-                                      const Vector6& e_dot, const Vector6& eta) const {
+Vector6 SwitchingController::LawForce(LawState& law, const DofMask& active, const DofMask& integrating,
+                                      const Vector6& e, const Vector6& e_dot, const Vector6& eta) const {
   return tturt::ControlForce(law_, active, e, e_dot) +
-         TermsForce(law_, model_, law, active, integrate, e, eta, params_.control_period);
+         TermsForce(law_, model_, law, active, integrating, e, eta, params_.control_period);
 }
 
 ControllerOutput SwitchingController::StepSwitching(SwitchingState& state, LawState& law,
@@ -249,11 +249,11 @@ ControllerOutput SwitchingController::StepSwitching(SwitchingState& state, LawSt
   Vector4 f = Vector4::Zero();
   if (!state.tilting) {
     const DofMask active = ConfigurationDofs(state.configuration);
-    out.tau_eta = LawForce(law, active, true, out.error, e_dot, eta);
+    out.tau_eta = LawForce(law, active, active, out.error, e_dot, eta);
     f = allocator_.Allocate(out.alpha_command, eta, out.tau_eta);
   } else if (params_.tilt_control) {
     // The integral is frozen through the tilt (its half may change under way).
-    out.tau_eta = LawForce(law, AllDofs(), false, out.error, e_dot, eta);
+    out.tau_eta = LawForce(law, AllDofs(), DofMask::Zero(), out.error, e_dot, eta);
     f = allocator_.Allocate(alpha, eta, out.tau_eta);
   }
   // Output stage. The tilt gate: thrust only where the thrusters really point. An instant
@@ -291,9 +291,14 @@ ControllerOutput SwitchingController::StepContinuous(SwitchingState& state, LawS
   constexpr double kBetter = 0.8;           // move only for a 20 % smaller residual
   ControllerOutput out;
   const Vector6 e_dot = BeginTick(out, law, eta, nu, eta_d);
-  // The integral stays frozen: no DOF is the configuration's own here.
-  out.tau_eta = LawForce(law, AllDofs(), false, out.error, e_dot, eta);
   const bool resting = std::abs(alpha - state.alpha_target) <= kArrived;
+  // The integral runs on all six DOFs while the servo rests, and is frozen while it moves.
+  // B(alpha) reaches only four: the others' integrals (clamped) enter the wrench whose best
+  // angle the servo seeks. Measured: integrating only the DOFs where diag(B B^+) >= 1/2
+  // left 1.6-1.8 cm and 0.5-0.9 deg of offset at 0.6 s tilts in real water, all six 0.6 cm
+  // and 0.3 deg.
+  const DofMask integrating = resting ? AllDofs() : DofMask::Zero();
+  out.tau_eta = LawForce(law, AllDofs(), integrating, out.error, e_dot, eta);
   if (resting) {
     // Grid angles by index, so that the target never drifts by rounding (and the two
     // configurations are exactly 0 and pi/2, where the allocator is exact).

@@ -131,7 +131,7 @@ void UpdateObserver(const LawParams& params, const VehicleParams& model, LawStat
 }
 
 Vector6 TermsForce(const LawParams& params, const VehicleParams& model, LawState& st, const DofMask& active,
-                   bool integrate, const Vector6& e, const Vector6& eta, double dt) {
+                   const DofMask& integrating, const Vector6& e, const Vector6& eta, double dt) {
   const LawTerms& t = params.terms;
   Vector6 tau = Vector6::Zero();
   if (!t.any()) return tau;
@@ -139,7 +139,7 @@ Vector6 TermsForce(const LawParams& params, const VehicleParams& model, LawState
     for (int i = 0; i < 6; ++i) {
       if (active(i) == 0.0) continue;  // the other half's integral stays as it was
       const double limit = i < 3 ? t.integral_force_limit : t.integral_moment_limit;
-      if (integrate) st.integral(i) = std::clamp(st.integral(i) + dt * t.integral_rate * params.gains.kp(i) * e(i),
+      if (integrating(i) != 0.0) st.integral(i) = std::clamp(st.integral(i) + dt * t.integral_rate * params.gains.kp(i) * e(i),
                                                  -limit, limit);
       tau(i) += st.integral(i);
     }

@@ -159,10 +159,10 @@ class SwitchingController {
   /// What every tick starts with: the errors into `out` and the observer's update; returns e_dot.
   Vector6 BeginTick(ControllerOutput& out, LawState& law, const Vector6& eta, const Vector6& nu,
                     const Vector6& eta_d) const;
-  /// tau_eta of the law and its terms on `active` (the integral takes this tick's error
-  /// when `integrate`).
-  Vector6 LawForce(LawState& law, const DofMask& active, bool integrate, const Vector6& e, const Vector6& e_dot,
-                   const Vector6& eta) const;
+  /// tau_eta of the law and its terms on `active` (the integral takes this tick's error on
+  /// the DOFs of `integrating`).
+  Vector6 LawForce(LawState& law, const DofMask& active, const DofMask& integrating, const Vector6& e,
+                   const Vector6& e_dot, const Vector6& eta) const;
   /// Continuous tilt's tick (ControllerParams::continuous_tilt).
   ControllerOutput StepContinuous(SwitchingState& state, LawState& law, std::int64_t tick, const Vector6& eta,
                                   const Vector6& nu, const Vector6& eta_d, double alpha) const;

@@ -107,9 +107,9 @@ Vector6 ControlForce(const LawParams& params, const DofMask& active, const Vecto
 void UpdateObserver(const LawParams& params, const VehicleParams& model, LawState& state, const Vector6& eta,
                     const Vector6& nu, double dt);
 
-/// The terms' share of tau_eta on the DOFs of `active` (earth frame). With `integrate`,
-/// the integral first takes this tick's error (dt s), clamped.
+/// The terms' share of tau_eta on the DOFs of `active` (earth frame). On the DOFs of
+/// `integrating` (within `active`) the integral first takes this tick's error (dt s), clamped.
 Vector6 TermsForce(const LawParams& params, const VehicleParams& model, LawState& state, const DofMask& active,
-                   bool integrate, const Vector6& e, const Vector6& eta, double dt);
+                   const DofMask& integrating, const Vector6& e, const Vector6& eta, double dt);
 
 }  // namespace tturt
