@@ -8,12 +8,16 @@ import pytest
 
 import tturt
 from tturt import _core
-from tturt.metrics import steady_offsets
 from tturt.water import WATERS, cases
 
 H, V = tturt.Configuration.HORIZONTAL, tturt.Configuration.VERTICAL
 DEG = math.pi / 180
 LEVEL = [0.0] * 6
+
+
+def offsets(result) -> np.ndarray:
+    """The run's steady offsets (m, rad), as the core computes them over every tick."""
+    return np.asarray(result.metrics()["steady_offset"])
 
 
 def terms(**values):
@@ -68,8 +72,8 @@ def test_the_observer_removes_the_offset_of_a_constant_wrench():
     kw = dict(eta0=LEVEL, eta_d=LEVEL, body_wrench=wrench, t_end=40.0, controller="pd")
     plain = tturt.simulate(**kw)
     observed = tturt.simulate(**kw, law_terms={"observer_bandwidth": 1.0})
-    off_plain = steady_offsets(plain.t, plain.eta, LEVEL)
-    off_obs = steady_offsets(observed.t, observed.eta, LEVEL)
+    off_plain = offsets(plain)
+    off_obs = offsets(observed)
     # PD alone leaves about F / Kp: 8 / 44.46 = 18 cm in x; the observer cancels it.
     assert off_plain[0] > 0.1 and off_plain[5] > 5 * DEG
     assert off_obs[0] < 0.005 and off_obs[1] < 0.005 and off_obs[5] < 0.2 * DEG
@@ -82,10 +86,10 @@ def test_restoring_compensation_removes_the_pitch_sag_of_a_bottom_heavy_hull():
     kw = dict(eta0=eta_d, eta_d=eta_d, cg_offset=[0.0, 0.0, 0.02], t_end=40.0)
     plain = tturt.simulate(**kw)
     compensated = tturt.simulate(**kw, law_terms={"restoring": True})
-    sag = steady_offsets(plain.t, plain.eta, eta_d)[4]
+    sag = offsets(plain)[4]
     # W z_g sin(20 deg) / Kp_pitch = 560 * 0.02 * 0.34 / 43.43 = 5 deg without it.
     assert sag > 3 * DEG
-    assert steady_offsets(compensated.t, compensated.eta, eta_d)[4] < 0.1 * DEG
+    assert offsets(compensated)[4] < 0.1 * DEG
 
 
 def test_restoring_compensation_is_g_of_the_controllers_model_on_the_active_dofs():
@@ -146,7 +150,7 @@ def test_the_integral_is_frozen_during_a_tilt():
 def test_the_integral_removes_the_offset_of_a_constant_wrench():
     wrench = [8.0, -5.0, 0.0, 0.0, 0.0, 1.0]
     r = tturt.simulate(LEVEL, LEVEL, body_wrench=wrench, t_end=60.0, law_terms={"integral_rate": 0.3})
-    off = steady_offsets(r.t, r.eta, LEVEL)
+    off = offsets(r)
     assert off[0] < 0.01 and off[1] < 0.01 and off[5] < 0.5 * DEG
 
 

@@ -192,8 +192,14 @@ def test_a_logs_metrics_are_those_of_its_run_not_of_every_state_heard(logs):
     in_run = (utimes >= start) & (utimes < start + 10_000_000)
     expected = metrics.run_metrics((utimes[in_run] - start) * 1e-6,
                                    metrics.dimensionless_errors(seen["eta"][in_run], SIM.eta_d), got["switches"])
+    offset = got["steady_offset"]
+    assert expected.pop("steady_offset") is None  # magnitudes alone give none
     assert {k: got[k] for k in expected} == expected and got["states"] == np.count_nonzero(in_run) == 1000
     assert got["switches"] >= 2
+    # The steady offset: |mean e| over the run's last 10 s, all of this 10 s run (NumPy, angles wrapped).
+    e = np.asarray(SIM.eta_d) - seen["eta"][in_run]
+    e[:, 3:] = np.angle(np.exp(1j * e[:, 3:]))
+    np.testing.assert_allclose(offset, np.abs(e.mean(axis=0)), rtol=1e-9, atol=1e-15)
     result = log.as_result()
     assert result.metrics() == {k: got[k] for k in result.metrics()}
     assert len(result.t) == 1000 and result.t[0] == pytest.approx(0.0071)  # the first state after the set point

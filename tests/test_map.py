@@ -64,6 +64,11 @@ def test_map_json_schema_and_keys(small):
         rows = list(csv.DictReader(f))
     assert len(rows) == 4 and list(rows[0]) == list(smap.CELL_KEYS)
     assert float(rows[2]["convergence_rate"]) == cells[2]["convergence_rate"]
+    with_offsets = [(row, cell) for row, cell in zip(rows, cells) if cell["median_offset_cm"] is not None]
+    assert with_offsets  # some cell converged
+    for row, cell in with_offsets:  # lists as space-separated numbers, as the error bins
+        assert [float(v) for v in row["median_offset_deg"].split()] == cell["median_offset_deg"]
+    assert "steady offset of the converged runs" in stdout
     # The table on stdout: one row per policy, one column per duration.
     assert "pdsmc/paper" in stdout and "pdsmc/rate-gate" in stdout and "1.5" in stdout
 
@@ -88,6 +93,14 @@ def test_cell_statistics_match_a_direct_computation(small):
         assert cell["median_error_norm"] == pytest.approx(np.median(norms), rel=1e-12)
         assert cell["p90_error_norm"] == pytest.approx(np.percentile(norms, 90), rel=1e-12)
         assert cell["p10_error_norm"] == pytest.approx(np.percentile(norms, 10), rel=1e-12)
+        # Offsets: per DOF, the median over the converged runs of |mean e| over the last 10 s.
+        offsets = np.array([r["steady_offset"] for r in runs if r["converged"]]).reshape(-1, 6)
+        if len(offsets):
+            np.testing.assert_allclose(cell["median_offset_cm"], 100 * np.median(offsets[:, :3], axis=0), rtol=1e-12)
+            np.testing.assert_allclose(cell["median_offset_deg"], np.degrees(np.median(offsets[:, 3:], axis=0)),
+                                       rtol=1e-12)
+        else:
+            assert cell["median_offset_cm"] is None and cell["median_offset_deg"] is None
         bins = [s["error_bin"] for s in document["starts"]]
         for b, rate in enumerate(cell["convergence_by_error_bin"]):
             members = [c for c, i in zip(converged, bins) if i == b]
@@ -207,6 +220,15 @@ def test_a_real_water_map_draws_each_starts_conditions_and_runs_the_preset(tmp_p
     assert len({s.seed for s in specs}) == 3  # one draw per start
     controllers = [s.scenario_of().controller for s in specs]
     assert all(c.continuous_tilt and c.law_terms.observer_bandwidth > 0 for c in controllers)
+    # The preset's gains unless gains are given (they were Table 1's, silently).
+    preset_kp = tturt.RunSpec(scenario="simulation", preset="real-water-tilt-control").scenario_of().controller.gains.kp
+    assert all(np.array_equal(c.gains.kp, preset_kp) for c in controllers) and settings.gains == smap.PRESET_GAINS
+    given = smap.MapSettings(starts=1, durations=(0.6,), switching_policies=("paper",), gains="table1",
+                             preset="real-water-tilt-control").checked()
+    table1 = smap.make_specs(given, smap.make_starts(given)[0])[("pdsmc", "paper", 0.6)][0]
+    assert not np.array_equal(table1.scenario_of().controller.gains.kp, preset_kp)
+    with pytest.raises(ValueError, match="gains 'preset' takes the preset's"):
+        smap.MapSettings(gains="preset").checked()
     plants = [s.scenario_of().plant for s in specs]
     assert all(p.thrusters.max_thrust == 60.0 for p in plants)
     assert len({tuple(p.disturbance.current_ned) for p in plants}) == 3

@@ -4,6 +4,7 @@ size refusal, and the benchmark's bare RK4 against the plant.
 
 The reference for the metrics is the array computation tturt.SimulationResult made
 from a full record (every tick), written out here once more."""
+import dataclasses
 import math
 import time
 
@@ -322,13 +323,18 @@ def test_the_metrics_of_simulates_arrays_are_simulates(kwargs):
     from tturt import metrics
 
     result = tturt.simulate(SIM.eta0, SIM.eta_d, **kwargs)
-    again = metrics.run_metrics(result.t, result.dimless, result.switches, result.diverged_at)
+    errors = metrics.tracking_errors(result.eta, SIM.eta_d)
+    again = metrics.run_metrics(result.t, result.dimless, result.switches, result.diverged_at, errors)
     assert again == result.metrics()
+    assert (result.metrics()["steady_offset"] is None) == result.diverged
     rebuilt = tturt.SimulationResult(t=result.t, eta=result.eta, nu=result.nu, alpha=result.alpha,
                                      thrust=result.thrust, configuration=result.configuration,
                                      tilting=result.tilting, dimless=result.dimless, switches=result.switches,
-                                     diverged_at=result.diverged_at, rk4_steps=0)
+                                     diverged_at=result.diverged_at, rk4_steps=0, options={"eta_d": SIM.eta_d})
     assert rebuilt.metrics() == result.metrics()  # arrays recorded elsewhere: the same function
+    # Without the set point only the errors' magnitudes are known: no steady offset.
+    bare = dataclasses.replace(rebuilt, options={})
+    assert bare.metrics()["steady_offset"] is None
 
 
 def test_states_heard_over_lcm_give_simulates_metrics():
@@ -372,3 +378,52 @@ def test_dimensionless_errors_of_many_rows_are_the_controllers_row_by_row():
     assert np.array_equal(metrics.dimensionless_errors(eta, eta_d), np.array(rows))
     with pytest.raises(ValueError, match="eta_d: 3 rows for 500 poses"):
         _core.dimensionless_errors(eta, eta[:3], reference)
+
+
+# --- the steady offset ----------------------------------------------------------------
+
+def numpy_offset(result, eta_d, window=10.0):
+    """|mean (eta_d - eta)| over t >= t_last - window, angles wrapped: from a full record."""
+    e = np.asarray(eta_d, dtype=float) - result.eta[result.t >= result.t[-1] - window + 1e-12]
+    e[:, 3:] = np.angle(np.exp(1j * e[:, 3:]))
+    return np.abs(e.mean(axis=0))
+
+
+@pytest.mark.parametrize("kwargs", [dict(), dict(water="realistic", seed=4, preset="real-water-tilt-control"),
+                                    dict(eta_noise_std=0.02, seed=5, cg_offset=[0.002, 0.0, 0.01])])
+def test_the_steady_offset_is_the_mean_error_of_the_last_ten_seconds(kwargs):
+    """The core's steady_offset (every tick, the true state) against NumPy on a full
+    record; recording nothing (record_every=0) changes nothing."""
+    full = tturt.simulate(SIM.eta0, SIM.eta_d, t_end=25.0, record_every=1, **kwargs)
+    offset = np.asarray(full.metrics()["steady_offset"])
+    np.testing.assert_allclose(offset, numpy_offset(full, SIM.eta_d), rtol=1e-9, atol=1e-15)
+    bare = tturt.simulate(SIM.eta0, SIM.eta_d, t_end=25.0, record_every=0, **kwargs)
+    assert bare.metrics()["steady_offset"] == full.metrics()["steady_offset"]
+
+
+def test_the_steady_offset_is_signed_mean_per_dof_of_the_window_only():
+    """Errors held over the window give |e| per DOF; an error that swings about zero gives
+    its mean, not its magnitude; ticks before the window do not count."""
+    t = np.arange(0, 20, 0.01)
+    errors = np.tile([0.02, -0.03, 0.0, 0.1, -0.05, 0.0], (len(t), 1))
+    errors[:, 5] = np.where(np.arange(len(t)) % 2 == 0, 0.2, -0.2)  # swings: mean 0
+    errors[t < 9.9, 0] = 5.0  # before the window
+    dimless = np.abs(errors) / np.array([0.1] * 3 + [math.radians(10)] * 3)
+    m = _core.run_metrics(t, dimless, errors=errors)
+    np.testing.assert_allclose(m.steady_offset, [0.02, 0.03, 0.0, 0.1, 0.05, 0.0], rtol=1e-12, atol=1e-15)
+    assert np.all(np.isnan(_core.run_metrics(t, dimless).steady_offset))  # magnitudes alone: none
+    assert np.all(np.isnan(_core.run_metrics(t, dimless, diverged_tick=5, errors=errors).steady_offset))
+
+
+def test_errors_of_the_wrong_length_are_refused_naming_them():
+    t = np.arange(0, 1, 0.01)
+    with pytest.raises(ValueError, match="errors: must have one row per tick"):
+        _core.run_metrics(t, np.zeros((len(t), 6)), errors=np.zeros((3, 6)))
+
+
+def test_the_steady_offset_survives_a_pickle():
+    import pickle
+
+    m = tturt.simulate(SIM.eta0, SIM.eta_d, t_end=12.0, record_every=0).core_metrics
+    again = pickle.loads(pickle.dumps(m))
+    assert np.array_equal(again.steady_offset, m.steady_offset) and np.all(np.isfinite(m.steady_offset))

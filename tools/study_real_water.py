@@ -32,7 +32,6 @@ import numpy as np
 from tqdm import tqdm
 
 import tturt
-from tturt.metrics import steady_offsets
 from tturt.water import WATERS, cases
 
 VARIANTS = {  # label: simulate() keywords
@@ -52,7 +51,7 @@ STILL_DURATIONS = (1.5, 2.0, 3.0, 4.0)
 def run_case(kwargs: dict) -> dict:
     r = tturt.simulate(**kwargs, record_every=10)
     attitude = np.degrees(np.abs(r.eta[:, 3:5])).max() if len(r.t) else math.inf
-    offsets = steady_offsets(r.t, r.eta, kwargs["eta_d"])
+    offsets = np.asarray(r.metrics()["steady_offset"] or [math.nan] * 6)  # of every tick, by the core
     return {"converged": r.converged, "diverged": r.diverged, "max_tilt_deg": float(attitude),
             "offset_cm": float(offsets[:3].max() * 100), "offset_deg": float(np.degrees(offsets[3:].max()))}
 

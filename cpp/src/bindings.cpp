@@ -461,18 +461,22 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("mean_error_norm", &SimulationMetrics::mean_error_norm, "inf after a divergence")
       .def_readonly("switches", &SimulationMetrics::switches, "configuration changes (tilts started)")
       .def_readonly("diverged_tick", &SimulationMetrics::diverged_tick, "first tick not simulated, or -1")
+      .def_readonly("steady_offset", &SimulationMetrics::steady_offset,
+                    "|mean e_i| over the convergence window, m and rad (NaN: diverged, or no signed errors)")
       .def(py::pickle(  // results carrying their metrics go to worker processes
           [](const SimulationMetrics& m) {
-            return py::make_tuple(m.converged, m.final_max_dimless, m.mean_error_norm, m.switches, m.diverged_tick);
+            return py::make_tuple(m.converged, m.final_max_dimless, m.mean_error_norm, m.switches, m.diverged_tick,
+                                  m.steady_offset);
           },
           [](const py::tuple& state) {
-            if (state.size() != 5) throw std::invalid_argument("SimulationMetrics: bad pickle state");
+            if (state.size() != 6) throw std::invalid_argument("SimulationMetrics: bad pickle state");
             SimulationMetrics m;
             m.converged = state[0].cast<bool>();
             m.final_max_dimless = state[1].cast<double>();
             m.mean_error_norm = state[2].cast<double>();
             m.switches = state[3].cast<std::int64_t>();
             m.diverged_tick = state[4].cast<std::int64_t>();
+            m.steady_offset = state[5].cast<Vector6>();
             return m;
           }))
       .def("__repr__", [](const SimulationMetrics& m) {
@@ -527,8 +531,23 @@ PYBIND11_MODULE(_core, m) {
         "Dimensionless(Error(...)), in one call.");
   m.def("run_metrics", &RunMetrics, py::arg("t"), py::arg("dimless"), py::arg("switches") = 0,
         py::arg("diverged_tick") = -1, py::arg("convergence_window") = 10.0, py::arg("allowable_dimless") = 1.0,
+        py::arg("errors") = RowMatrix<6>(0, 6),
         "The metrics of recorded ticks t (N,) and their dimensionless errors (N, 6): what simulate computes\n"
-        "on the fly, for states recorded elsewhere (diverged_tick >= 0: a divergence).");
+        "on the fly, for states recorded elsewhere (diverged_tick >= 0: a divergence). With the signed\n"
+        "errors (N, 6; m, rad), the steady offset too.");
+  m.def("tracking_errors",
+        [](const RowMatrix<6>& eta, const RowMatrix<6>& eta_d) {
+          if (eta.rows() != eta_d.rows())
+            throw std::invalid_argument("eta_d: " + std::to_string(eta_d.rows()) + " rows for " +
+                                        std::to_string(eta.rows()) + " poses");
+          RowMatrix<6> out(eta.rows(), 6);
+          for (Eigen::Index k = 0; k < eta.rows(); ++k)
+            out.row(k) = SwitchingController::Error(eta.row(k).transpose(), eta_d.row(k).transpose()).transpose();
+          return out;
+        },
+        py::arg("eta"), py::arg("eta_d"),
+        "(N, 6) e = eta_d - eta of poses eta (N, 6) against set points eta_d (N, 6), angles wrapped: the\n"
+        "controller's Error, row by row.");
   m.attr("RECORD_BYTES_PER_TICK") = kRecordBytesPerTick;
   m.attr("MAX_RECORD_BYTES") = kMaxRecordBytes;
   m.def("simulate",

@@ -51,10 +51,18 @@ void SimulationParams::Validate() const {
 MetricsAccumulator::MetricsAccumulator(double t_last, double convergence_window, double allowable_dimless)
     : window_start_(t_last - convergence_window + 1e-12), allowable_(allowable_dimless) {}
 
+void MetricsAccumulator::Add(double t, const Vector6& dimless, const Vector6& error) {
+  if (t >= window_start_) {
+    window_error_sum_ += error;
+    ++window_errors_;
+  }
+  Add(t, dimless);
+}
+
 void MetricsAccumulator::Add(double t, const Vector6& dimless) {
   const double tick_max = dimless.maxCoeff<Eigen::PropagateNaN>();
   if (t >= window_start_) {
-    window_seen_ = true;
+    ++window_ticks_;
     if (!std::isnan(window_max_) && !(tick_max <= window_max_)) window_max_ = tick_max;  // NaN sticks
   }
   last_max_ = tick_max;
@@ -71,24 +79,34 @@ SimulationMetrics MetricsAccumulator::Finish(std::int64_t switches, std::int64_t
   m.switches = switches;
   m.diverged_tick = diverged_tick;
   if (diverged_tick >= 0 || ticks_ == 0) return m;
-  m.converged = window_seen_ && window_max_ < allowable_;
+  m.converged = window_ticks_ > 0 && window_max_ < allowable_;
   m.final_max_dimless = last_max_;
   // An infinite or NaN norm: the plain sum is inf or NaN as NumPy's (the compensation, NaN).
   const double sum = std::isfinite(norm_sum_) ? norm_sum_ + norm_compensation_ : norm_sum_;
   m.mean_error_norm = sum / static_cast<double>(ticks_);
+  if (window_errors_ > 0 && window_errors_ == window_ticks_)  // every tick of the window came with its error
+    m.steady_offset = (window_error_sum_ / static_cast<double>(window_errors_)).cwiseAbs();
   return m;
 }
 
 SimulationMetrics RunMetrics(const Eigen::VectorXd& t, const RowMatrix<6>& dimless, std::int64_t switches,
-                             std::int64_t diverged_tick, double convergence_window, double allowable_dimless) {
+                             std::int64_t diverged_tick, double convergence_window, double allowable_dimless,
+                             const RowMatrix<6>& errors) {
   if (t.size() != dimless.rows())
     detail::Fail("dimless", "must have one row per tick: " + std::to_string(dimless.rows()) + " rows for " +
                                 std::to_string(t.size()) + " ticks");
+  const bool signed_errors = errors.rows() > 0;
+  if (signed_errors && errors.rows() != t.size())
+    detail::Fail("errors", "must have one row per tick (or none): " + std::to_string(errors.rows()) +
+                               " rows for " + std::to_string(t.size()) + " ticks");
   detail::RequirePositive("convergence_window", convergence_window);
   detail::RequirePositive("allowable_dimless", allowable_dimless);
   const Eigen::Index n = t.size();
   MetricsAccumulator metrics(n > 0 ? t(n - 1) : 0.0, convergence_window, allowable_dimless);
-  for (Eigen::Index k = 0; k < n; ++k) metrics.Add(t(k), dimless.row(k).transpose());
+  for (Eigen::Index k = 0; k < n; ++k) {
+    if (signed_errors) metrics.Add(t(k), dimless.row(k).transpose(), errors.row(k).transpose());
+    else metrics.Add(t(k), dimless.row(k).transpose());
+  }
   return metrics.Finish(switches, diverged_tick);
 }
 
@@ -177,9 +195,9 @@ SimulationLog Simulate(const PlantParams& plant_params, const SwitchingControlle
 
     // The true state's dimensionless error: without noise the controller saw the true
     // state, and its out.dimless is that very value (same functions, same input).
-    const Vector6 dimless =
-        noisy ? controller.Dimensionless(SwitchingController::Error(state.eta, eta_d)) : out.dimless;
-    metrics.Add(t, dimless);
+    const Vector6 error = noisy ? SwitchingController::Error(state.eta, eta_d) : out.error;
+    const Vector6 dimless = noisy ? controller.Dimensionless(error) : out.dimless;
+    metrics.Add(t, dimless, error);
 
     if (row < rows && k == row * every) {
       log.t(row) = t;

@@ -1616,7 +1616,7 @@ class SimulationMetrics:
     """
     Run metrics of every control tick, computed in the run.
     """
-    def __getstate__(self) -> tuple[bool, float, float, int, int]:
+    def __getstate__(self) -> tuple[bool, float, float, int, int, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]]:
         ...
     def __init__(self) -> None:
         ...
@@ -1643,6 +1643,11 @@ class SimulationMetrics:
     def mean_error_norm(self) -> float:
         """
         inf after a divergence
+        """
+    @property
+    def steady_offset(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        |mean e_i| over the convergence window, m and rad (NaN: diverged, or no signed errors)
         """
     @property
     def switches(self) -> int:
@@ -2036,10 +2041,11 @@ def rotation(eta: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1
     """
     R_zyx(phi, theta, psi), body -> earth.
     """
-def run_metrics(t: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], dimless: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 6]"], switches: typing.SupportsInt | typing.SupportsIndex = 0, diverged_tick: typing.SupportsInt | typing.SupportsIndex = -1, convergence_window: typing.SupportsFloat | typing.SupportsIndex = 10.0, allowable_dimless: typing.SupportsFloat | typing.SupportsIndex = 1.0) -> SimulationMetrics:
+def run_metrics(t: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], dimless: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 6]"], switches: typing.SupportsInt | typing.SupportsIndex = 0, diverged_tick: typing.SupportsInt | typing.SupportsIndex = -1, convergence_window: typing.SupportsFloat | typing.SupportsIndex = 10.0, allowable_dimless: typing.SupportsFloat | typing.SupportsIndex = 1.0, errors: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 6]"] = ...) -> SimulationMetrics:
     """
     The metrics of recorded ticks t (N,) and their dimensionless errors (N, 6): what simulate computes
-    on the fly, for states recorded elsewhere (diverged_tick >= 0: a divergence).
+    on the fly, for states recorded elsewhere (diverged_tick >= 0: a divergence). With the signed
+    errors (N, 6; m, rad), the steady offset too.
     """
 def saturate_thrust(f: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"], max_thrust: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"]:
     """
@@ -2062,6 +2068,11 @@ def switching_policies() -> list:
 def thrust_matrix(alpha: typing.SupportsFloat | typing.SupportsIndex, width: typing.SupportsFloat | typing.SupportsIndex = 0.326, length: typing.SupportsFloat | typing.SupportsIndex = 0.755) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 4]"]:
     """
     B(alpha), 6x4 (paper eq. 5).
+    """
+def tracking_errors(eta: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 6]"], eta_d: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 6]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 6]"]:
+    """
+    (N, 6) e = eta_d - eta of poses eta (N, 6) against set points eta_d (N, 6), angles wrapped: the
+    controller's Error, row by row.
     """
 def wrap_angle(angle: typing.SupportsFloat | typing.SupportsIndex) -> float:
     """

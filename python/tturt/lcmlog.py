@@ -241,8 +241,9 @@ class RunLog:
         mask = self.window()
         b = self.run_bounds()
         t = (self.state_utime[mask] - b["start_utime"]) * 1e-6
+        errors = run_metrics.tracking_errors(self.eta[mask], self._setpoints_in_force()[mask])
         dimless = run_metrics.dimensionless_errors(self.eta[mask], self._setpoints_in_force()[mask])
-        return {**run_metrics.run_metrics(t, dimless, self.switches(), self.diverged_at()),
+        return {**run_metrics.run_metrics(t, dimless, self.switches(), self.diverged_at(), errors),
                 "states": int(np.count_nonzero(mask))}
 
     def as_result(self) -> SimulationResult:
@@ -264,12 +265,16 @@ class RunLog:
             tilting = np.where(has_command, self.tilting[own][hold], False)
         else:
             thrust, configuration, tilting = np.zeros((n, 4)), np.zeros(n, np.int8), np.zeros(n, bool)
+        t = (self.state_utime[mask] - b["start_utime"]) * 1e-6
         dimless = run_metrics.dimensionless_errors(self.eta[mask], self._setpoints_in_force()[mask])
-        return SimulationResult(t=(self.state_utime[mask] - b["start_utime"]) * 1e-6, eta=self.eta[mask],
-                                nu=self.nu[mask], alpha=self.alpha[mask], thrust=thrust,
+        errors = run_metrics.tracking_errors(self.eta[mask], self._setpoints_in_force()[mask])
+        switches, diverged_at = self.switches(), self.diverged_at()
+        return SimulationResult(t=t, eta=self.eta[mask], nu=self.nu[mask], alpha=self.alpha[mask], thrust=thrust,
                                 configuration=configuration.astype(np.int8), tilting=tilting.astype(bool),
-                                dimless=dimless, switches=self.switches(), diverged_at=self.diverged_at(),
-                                rk4_steps=0, options={"source": "lcm log", "path": self.path})
+                                dimless=dimless, switches=switches, diverged_at=diverged_at,
+                                rk4_steps=0, options={"source": "lcm log", "path": self.path},
+                                core_metrics=run_metrics.core_metrics(t, dimless, switches, diverged_at is not None,
+                                                                      errors))
 
 
 def _run_document(data: bytes) -> dict | None:

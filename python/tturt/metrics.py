@@ -20,7 +20,10 @@ here: the same two steps, on arrays.
    - ``final_max_dimless``: ``max_i d_last,i`` (inf after a divergence);
    - ``mean_error_norm``: ``mean_k |d_k|_2`` over every tick (the paper's Fig 9 measure;
      inf after a divergence);
-   - ``switches``: configuration changes (tilts started), counted by whoever recorded them.
+   - ``switches``: configuration changes (tilts started), counted by whoever recorded them;
+   - ``steady_offset``: ``|mean_k e_k,i|`` over the ticks of the window, per DOF, m and rad
+     (e = eta_d - eta, angles wrapped): the steady-state offset; None after a divergence
+     or where only the errors' magnitudes are known.
 
 docs/logs.md has the definitions and what each recorder counts.
 """
@@ -38,7 +41,8 @@ ALLOWABLE_DIMLESS = 1.0
 #: ... over the last this many seconds of the run (or the whole run if shorter).
 CONVERGENCE_WINDOW = 10.0
 #: The keys of a metrics dict, in order.
-METRIC_KEYS = ("converged", "final_max_dimless", "mean_error_norm", "switches", "diverged", "diverged_at")
+METRIC_KEYS = ("converged", "final_max_dimless", "mean_error_norm", "switches", "diverged", "diverged_at",
+               "steady_offset")
 
 
 def dimensionless_errors(eta, eta_d) -> np.ndarray:
@@ -55,25 +59,38 @@ def _reference_controller():
     return _core.SwitchingController(_core.ControllerParams(), _core.VehicleParams())
 
 
-def core_metrics(t, dimless, switches: int = 0, diverged: bool = False):
-    """The core's SimulationMetrics of ticks at times t (N,) with errors dimless (N, 6)."""
+def tracking_errors(eta, eta_d) -> np.ndarray:
+    """(N, 6) e = eta_d - eta of poses eta (N, 6) against set points eta_d ((6,) or (N, 6)),
+    m and rad, angles wrapped: the controller's own definition."""
+    eta = np.ascontiguousarray(eta, dtype=float).reshape(-1, 6)
+    eta_d = np.ascontiguousarray(np.broadcast_to(np.asarray(eta_d, dtype=float), eta.shape))
+    return _core.tracking_errors(eta, eta_d)
+
+
+def core_metrics(t, dimless, switches: int = 0, diverged: bool = False, errors=None):
+    """The core's SimulationMetrics of ticks at times t (N,) with errors dimless (N, 6)
+    and, if given, their signed errors (N, 6; m, rad: the steady offset)."""
     t = np.ascontiguousarray(t, dtype=float).reshape(-1)
     dimless = np.ascontiguousarray(dimless, dtype=float).reshape(-1, 6)
+    errors = np.zeros((0, 6)) if errors is None else np.ascontiguousarray(errors, dtype=float).reshape(-1, 6)
     return _core.run_metrics(t, dimless, int(switches), len(t) if diverged else -1, CONVERGENCE_WINDOW,
-                             ALLOWABLE_DIMLESS)
+                             ALLOWABLE_DIMLESS, errors)
 
 
 def as_dict(metrics, diverged_at: float | None = None) -> dict:
     """A core SimulationMetrics as the dict every tool reports (METRIC_KEYS)."""
+    offset = np.asarray(metrics.steady_offset, dtype=float)
     return {"converged": bool(metrics.converged), "final_max_dimless": float(metrics.final_max_dimless),
             "mean_error_norm": float(metrics.mean_error_norm), "switches": int(metrics.switches),
-            "diverged": diverged_at is not None, "diverged_at": diverged_at}
+            "diverged": diverged_at is not None, "diverged_at": diverged_at,
+            "steady_offset": [float(v) for v in offset] if np.all(np.isfinite(offset)) else None}
 
 
-def run_metrics(t, dimless, switches: int = 0, diverged_at: float | None = None) -> dict:
+def run_metrics(t, dimless, switches: int = 0, diverged_at: float | None = None, errors=None) -> dict:
     """The metrics (METRIC_KEYS) of ticks at times t (N,) s with dimensionless errors
-    dimless (N, 6): the core's implementation, the one tturt.simulate runs."""
-    return as_dict(core_metrics(t, dimless, switches, diverged_at is not None), diverged_at)
+    dimless (N, 6) and, for the steady offset, their signed errors (N, 6; m, rad): the
+    core's implementation, the one tturt.simulate runs."""
+    return as_dict(core_metrics(t, dimless, switches, diverged_at is not None, errors), diverged_at)
 
 
 def run_window(utimes: Sequence[int], start_utime: int, duration: float | None = None,
@@ -102,22 +119,10 @@ def state_metrics(utimes, eta, eta_d, start_utime: int, switches: int = 0, durat
     eta_d = np.asarray(eta_d, dtype=float)
     targets = eta_d[mask] if eta_d.ndim == 2 else eta_d
     t = (utimes[mask] - int(start_utime)) * 1e-6
-    return {**run_metrics(t, dimensionless_errors(eta[mask], targets), switches, diverged_at),
+    return {**run_metrics(t, dimensionless_errors(eta[mask], targets), switches, diverged_at,
+                          tracking_errors(eta[mask], targets)),
             "states": int(np.count_nonzero(mask))}
 
 
 __all__ = ["ALLOWABLE_DIMLESS", "CONVERGENCE_WINDOW", "METRIC_KEYS", "as_dict", "core_metrics",
-           "dimensionless_errors", "run_metrics", "run_window", "state_metrics"]
-
-
-def steady_offsets(t, eta, eta_d, window: float = CONVERGENCE_WINDOW) -> np.ndarray:
-    """(6,) |mean of e_i| over the ticks in the last `window` s (t (N,) s, poses eta (N, 6)
-    against the set point eta_d (6,)): the steady-state offset per DOF, m and rad (angle
-    errors wrapped). NaN with no ticks."""
-    t = np.asarray(t, dtype=float).reshape(-1)
-    eta = np.asarray(eta, dtype=float).reshape(-1, 6)
-    if len(t) == 0:
-        return np.full(6, np.nan)
-    e = np.asarray(eta_d, dtype=float).reshape(6) - eta[t >= t[-1] - window + 1e-12]
-    e[:, 3:] = np.angle(np.exp(1j * e[:, 3:]))
-    return np.abs(e.mean(axis=0))
+           "dimensionless_errors", "run_metrics", "run_window", "state_metrics", "tracking_errors"]

@@ -25,6 +25,7 @@ from typing import Any, Callable, Iterable, Sequence
 import numpy as np
 
 from . import _core, simulation
+from .metrics import METRIC_KEYS
 from .scenarios import SCENARIOS
 
 #: Version of the files this module writes (spec files, runs.jsonl records).
@@ -242,8 +243,7 @@ class _RunSpecMethods:
 SIMULATE_REPORT_KIND = "tturt simulate"
 #: The kind of tturt sil's report (--json): its `spec` is the run as a scenario.
 SIL_REPORT_KIND = "tturt sil"
-_REPORT_KEYS = frozenset({"kind", "tturt_version", "converged", "final_max_dimless", "mean_error_norm", "switches",
-                          "diverged", "diverged_at"})
+_REPORT_KEYS = frozenset({"kind", "tturt_version", *METRIC_KEYS})
 #: The top-level keys of a scenario file.
 _SCENARIO_KEYS = frozenset(_core.Scenario().to_dict())
 SCENARIO_HEADER = ("tturt scenario: one closed-loop run, every field (units and meanings in the comments,\n"

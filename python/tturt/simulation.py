@@ -260,10 +260,13 @@ class SimulationResult:
     def _metrics(self):
         """The core's metrics: computed during the run over every tick (so also with
         record_every > 1 or 0), or, for arrays recorded elsewhere, by tturt.metrics over
-        those rows. One implementation either way (docs/logs.md)."""
+        those rows (the steady offset only where options give the set point, eta_d). One
+        implementation either way (docs/logs.md)."""
         if self.core_metrics is not None:
             return self.core_metrics
-        return _metrics_module.core_metrics(self.t, self.dimless, self.switches, self.diverged_at is not None)
+        eta_d = self.options.get("eta_d")
+        errors = None if eta_d is None else _metrics_module.tracking_errors(self.eta, eta_d)
+        return _metrics_module.core_metrics(self.t, self.dimless, self.switches, self.diverged_at is not None, errors)
 
     @property
     def converged(self) -> bool:

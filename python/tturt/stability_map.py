@@ -61,7 +61,8 @@ ERROR_BINS = 4
 #: Keys of every cell record, in this order (also map.csv's columns).
 CELL_KEYS = ("controller", "switching_policy", "gains", "tilt_duration", "runs", "converged_runs",
              "diverged_runs", "convergence_rate", "p10_error_norm", "median_error_norm", "p90_error_norm",
-             "median_final_max_dimless", "mean_switches", "convergence_by_error_bin")
+             "median_final_max_dimless", "mean_switches", "convergence_by_error_bin", "median_offset_cm",
+             "median_offset_deg")
 #: Maximum tilt of a start, degrees (85 deg pitch is where the model stops, see README).
 MAX_START_ANGLE_DEG = 85.0
 PNG_DPI = 110
@@ -106,7 +107,8 @@ class MapSettings:
     model_error: float = 0.0  #: size: per-DOF factors uniform in [1 - size, 1 + size] on M and D
     current: tuple | None = None  #: constant earth-frame current (N, E, D), m/s
     eta_noise: tuple | None = None  #: sensor noise std on eta: (position m, angle DEGREES)
-    gains: str = "table1"  #: "table1", "tuned" or a gains JSON file
+    #: "table1", "tuned" or a gains JSON file; None: the preset's with a preset, else "table1"
+    gains: str | None = None
     #: a scenario file: the base of every run (its set point, vehicle, plant, controller);
     #: None: the paper's simulation scenario's set point over simulate's defaults
     scenario: str | None = None
@@ -155,13 +157,19 @@ class MapSettings:
                 raise ValueError(f"eta noise must be >= 0, got {list(self.eta_noise)}")
             if max(noise) == 0:
                 noise = None
-        if not isinstance(self.gains, str) or not self.gains:
-            raise ValueError(f"gains must be 'table1', 'tuned' or a gains JSON file, got {self.gains!r}")
-        if self.gains == SCENARIO_GAINS:
+        gains = self.gains
+        if gains is None:
+            gains = PRESET_GAINS if self.preset is not None else "table1"
+        if not isinstance(gains, str) or not gains:
+            raise ValueError(f"gains must be 'table1', 'tuned' or a gains JSON file, got {gains!r}")
+        if gains == SCENARIO_GAINS:
             if self.scenario is None:
                 raise ValueError(f"gains {SCENARIO_GAINS!r} takes the scenario's: give a scenario too")
+        elif gains == PRESET_GAINS:
+            if self.preset is None:
+                raise ValueError(f"gains {PRESET_GAINS!r} takes the preset's: give a preset too")
         else:
-            simulation.make_gains(_gains_value(self.gains))  # a file that cannot be read, a bad key
+            simulation.make_gains(_gains_value(gains))  # a file that cannot be read, a bad key
         if self.scenario is not None:
             load_scenario_file(self.scenario)  # a readable, valid file, or a ValueError naming it
         if self.vehicle is not None:
@@ -172,7 +180,7 @@ class MapSettings:
         return dataclasses.replace(self, controllers=controllers, switching_policies=policies,
                                    durations=tuple(durations), starts=int(starts), seed=seed, t_end=t_end,
                                    position=position, angle=angle, model_error=size, current=current,
-                                   eta_noise=noise)
+                                   eta_noise=noise, gains=gains)
 
     def to_dict(self) -> dict:
         s = self
@@ -195,8 +203,10 @@ def _eta_d(settings: MapSettings) -> tuple:
     return tuple(float(v) for v in load_scenario_file(settings.scenario).eta_d)
 
 
-#: MapSettings.gains of a map whose runs keep their scenario file's gains.
+#: MapSettings.gains of a map whose runs keep their scenario file's gains ...
 SCENARIO_GAINS = "scenario"
+#: ... or their preset's (the default with a preset).
+PRESET_GAINS = "preset"
 
 
 def _gains_value(gains: str):
@@ -248,7 +258,7 @@ def make_specs(settings: MapSettings, starts: Sequence[Start]) -> dict[tuple, li
     checked values (RunSpec.checked, which saves ~0.4 ms per spec on big maps)."""
     s = settings
     common = {"eta_d": _eta_d(s), "t_end": s.t_end}
-    if s.gains != SCENARIO_GAINS:
+    if s.gains not in (SCENARIO_GAINS, PRESET_GAINS):
         common["gains"] = _gains_value(s.gains)
     if s.scenario is not None:  # loaded once: every spec holds the same complete mapping
         common["scenario"] = RunSpec(scenario=load_scenario_file(s.scenario)).scenario
@@ -324,7 +334,20 @@ def cell_record(controller: str, policy: str, gains: str, duration: float, runs:
         "median_final_max_dimless": quantile([m["final_max_dimless"] for m in runs], 0.5),
         "mean_switches": float(np.mean([m["switches"] for m in runs])),
         "convergence_by_error_bin": by_bin,
+        **median_offsets([m for m, c in zip(runs, converged) if c]),
     }
+
+
+def median_offsets(runs: Sequence[dict]) -> dict:
+    """median_offset_cm (x, y, z) and median_offset_deg (roll, pitch, yaw): the median per
+    DOF of the runs' steady offsets (None without a run that has one: runs stored before
+    tturt recorded them have none)."""
+    offsets = np.array([m["steady_offset"] for m in runs if m.get("steady_offset") is not None]).reshape(-1, 6)
+    if not len(offsets):
+        return {"median_offset_cm": None, "median_offset_deg": None}
+    median = np.median(offsets, axis=0)
+    return {"median_offset_cm": [float(v) for v in 100.0 * median[:3]],
+            "median_offset_deg": [float(v) for v in np.degrees(median[3:])]}
 
 
 DEFINITIONS = {
@@ -340,6 +363,9 @@ DEFINITIONS = {
     "model_error": "start i's model error: random_model_errors(starts, model_error_seed, model_error)[i], "
                    "the same in every cell",
     "noise_seed": "start i's sensor-noise seed (stability_map.noise_seed(seed, i)), the same in every cell",
+    "offsets": "median_offset_cm / median_offset_deg: per DOF (x, y, z / roll, pitch, yaw), the median over the "
+               "cell's converged runs of |mean e_i| over the last 10 s (the runs' steady_offset); null "
+               "without a converged run",
 }
 
 
@@ -459,7 +485,7 @@ def write_outputs(out, result: MapResult, figures: bool = True) -> list[Path]:
             row = []
             for key in CELL_KEYS:
                 value = cell[key]
-                if key == "convergence_by_error_bin":
+                if isinstance(value, list):  # the error bins, the offsets per DOF
                     value = " ".join("" if v is None else repr(v) for v in value)
                 row.append(to_json(value))
             writer.writerow(row)
@@ -478,7 +504,7 @@ def write_outputs(out, result: MapResult, figures: bool = True) -> list[Path]:
 # --- figures ------------------------------------------------------------------------
 
 def _gains_label(gains: str) -> str:
-    return {"table1": "Table 1", "tuned": "tuned"}.get(gains, Path(gains).stem)
+    return {"table1": "Table 1", "tuned": "tuned", PRESET_GAINS: "the preset's"}.get(gains, Path(gains).stem)
 
 
 def _variant_label(controller: str, policy: str, gains: str | None = None) -> str:
@@ -633,11 +659,32 @@ def format_table(document: dict) -> str:
     rows = [header]
     for controller, policy in _variants(document):
         rows.append([f"{controller}/{policy}"] + [f"{100.0 * rate[(controller, policy, d)]:.0f}%" for d in durations])
-    widths = [max(len(r[i]) for r in rows) for i in range(len(header))]
+    return _aligned(rows)
+
+
+def _aligned(rows: list) -> str:
+    """Rows of text as columns: the first left-aligned, the others right, a rule under the header."""
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
     lines = ["  ".join(cell.ljust(w) if i == 0 else cell.rjust(w) for i, (cell, w) in enumerate(zip(r, widths)))
              for r in rows]
     lines.insert(1, "-" * len(lines[0]))
     return "\n".join(lines)
+
+
+def format_offsets(document: dict) -> str:
+    """The converged runs' median steady offset per cell: its largest position DOF (cm)
+    and angle DOF (deg), "-" without a converged run."""
+    durations = sorted({c["tilt_duration"] for c in document["cells"]})
+    cells = {(c["controller"], c["switching_policy"], c["tilt_duration"]): c for c in document["cells"]}
+
+    def text(cell):
+        cm, deg = cell.get("median_offset_cm"), cell.get("median_offset_deg")
+        return "-" if cm is None or deg is None else f"{max(cm):.1f}/{max(deg):.1f}"
+
+    rows = [["cm/deg"] + [f"{d:g}" for d in durations]]
+    rows += [[f"{controller}/{policy}"] + [text(cells[(controller, policy, d)]) for d in durations]
+             for controller, policy in _variants(document)]
+    return _aligned(rows)
 
 
 def settings_from_args(args) -> MapSettings:
@@ -689,6 +736,9 @@ def cmd_map(args) -> int:
     print(f"converged = every dimensionless error < 1 over the last {CONVERGENCE_WINDOW:g} s; "
           "convergence rate per switching policy and tilting duration:\n")
     print(format_table(document))
+    print("\nsteady offset of the converged runs (median per DOF over the last 10 s; the largest position "
+          "DOF in cm / angle DOF in deg):\n")
+    print(format_offsets(document))
     timing = result.timing
     resumed = f", {timing['resumed']} of them resumed from {out / 'runs.jsonl'}" if timing["resumed"] else ""
     print(f"\n{timing['runs']} runs{resumed}, {wall:.1f} s wall "
@@ -736,8 +786,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--switching-policies", nargs="*", default=list(DEFAULT_POLICIES), metavar="NAME",
                    help=f"switching policies: {', '.join(SWITCHING_POLICIES)} "
                         f"(default: {_format_list(DEFAULT_POLICIES)})")
-    p.add_argument("--gains", default=default("table1"), metavar="NAME|FILE",
-                   help="'table1', 'tuned' or a gains JSON file (default: %(default)s, or a --scenario's)")
+    p.add_argument("--gains", default=None, metavar="NAME|FILE",
+                   help="'table1', 'tuned' or a gains JSON file (default: table1, the --preset's with a "
+                        "preset, or a --scenario's)")
     p.add_argument("--scenario", metavar="FILE", help="a scenario file (YAML or JSON, or a tturt simulate --json "
                    "report: what simulate and sweep take): the base of every run, its set "
                    "point, vehicle, plant and controller; the map varies the start, controller, policy and tilt "

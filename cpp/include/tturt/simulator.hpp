@@ -73,6 +73,10 @@ struct SimulationMetrics {
   double mean_error_norm = std::numeric_limits<double>::infinity();    ///< mean_k |d_k|_2 (inf: diverged)
   std::int64_t switches = 0;                                          ///< tilts started
   std::int64_t diverged_tick = -1;                                    ///< first tick not simulated, or -1
+  /// |mean_k e_k,i| over the convergence window: the steady offset per DOF, m and rad
+  /// (angle errors wrapped); NaN after a divergence, with a window holding no ticks, or
+  /// when the signed errors were not given.
+  Vector6 steady_offset = Vector6::Constant(std::numeric_limits<double>::quiet_NaN());
 };
 
 template <int Cols>
@@ -107,6 +111,8 @@ class MetricsAccumulator {
   MetricsAccumulator(double t_last, double convergence_window, double allowable_dimless);
   /// The tick at time t (s) with the dimensionless error dimless.
   void Add(double t, const Vector6& dimless);
+  /// ... and its signed error e = eta_d - eta (m, rad), for the steady offset.
+  void Add(double t, const Vector6& dimless, const Vector6& error);
   /// The metrics of the ticks added; a divergence (diverged_tick >= 0) or no ticks give
   /// converged false and infinite errors.
   SimulationMetrics Finish(std::int64_t switches, std::int64_t diverged_tick) const;
@@ -114,17 +120,20 @@ class MetricsAccumulator {
  private:
   double window_start_, allowable_;
   std::int64_t ticks_ = 0;
-  bool window_seen_ = false;
   double window_max_ = -std::numeric_limits<double>::infinity();
   double last_max_ = std::numeric_limits<double>::infinity();
   double norm_sum_ = 0.0, norm_compensation_ = 0.0;  // Neumaier's compensated sum
+  Vector6 window_error_sum_ = Vector6::Zero();
+  std::int64_t window_ticks_ = 0, window_errors_ = 0;  // ticks of the window, and those with a signed error
 };
 
-/// The metrics of recorded ticks t (N, s) with their dimensionless errors (N x 6), by
+/// The metrics of recorded ticks t (N, s) with their dimensionless errors (N x 6) and,
+/// when `errors` has N rows, their signed errors (m, rad; 0 rows: no steady offset), by
 /// the MetricsAccumulator. Throws std::invalid_argument for mismatched sizes or bad
 /// window/allowable.
 SimulationMetrics RunMetrics(const Eigen::VectorXd& t, const RowMatrix<6>& dimless, std::int64_t switches,
-                             std::int64_t diverged_tick, double convergence_window, double allowable_dimless);
+                             std::int64_t diverged_tick, double convergence_window, double allowable_dimless,
+                             const RowMatrix<6>& errors = RowMatrix<6>(0, 6));
 
 /// Bytes of the record of one tick (t, eta, nu, alpha, thrust, configuration, tilting,
 /// dimless), and the largest record Simulate allocates.
