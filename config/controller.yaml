@@ -19,7 +19,7 @@ vehicle:
   # m, m, m: r_g, centre of gravity below/beside the centre of buoyancy (body frame); 0: g(eta) = 0
   cg_offset: [0, 0, 0]
 
-# the switching controller
+# the switching controller (or a preset's name; or preset: NAME and keys over it)
 controller:
   # control law (pd, pdsmc)
   law: pdsmc

@@ -244,6 +244,51 @@ def test_a_scenario_names_a_preset_as_its_controller(tmp_path):
     assert c.policy.kind == _core.SwitchingPolicy.PREDICTIVE and c.law_terms.observer_bandwidth == 1.0
 
 
+PRESET_WITH_OVERRIDES = """controller:
+  preset: real-water-tilt-control
+  max_thrust: 50
+  gains:
+    kp: [1, 2, 3, 4, 5, 6]
+  law_terms:
+    integral_rate: 0.25
+"""
+
+
+def check_preset_with_overrides(c):
+    preset = tturt.simulation.load_preset("real-water-tilt-control")
+    assert c.max_thrust == 50 and list(c.gains.kp) == [1, 2, 3, 4, 5, 6] and c.law_terms.integral_rate == 0.25
+    # Everything else is the preset's, nested mappings merged key by key.
+    assert np.array_equal(c.gains.kd, preset.gains.kd) and np.array_equal(c.gains.p, preset.gains.p)
+    assert c.law_terms.observer_bandwidth == preset.law_terms.observer_bandwidth == 1.0
+    assert c.continuous_tilt and c.tilt_control
+
+
+def test_a_controller_mapping_takes_a_preset_and_overrides_its_keys(tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text(PRESET_WITH_OVERRIDES)
+    check_preset_with_overrides(tturt.RunSpec.load(path).scenario_of().controller)
+
+
+def test_the_daemons_file_takes_a_preset_with_overrides(tmp_path):
+    from tturt import _node
+
+    check_preset_with_overrides(_node.parse_controller_config(PRESET_WITH_OVERRIDES, "c.yaml").controller)
+
+
+@pytest.mark.parametrize("text, match", [
+    ("controller:\n  preset: real-watr\n", r"c.yaml:2: controller.preset: .*'real-watr' is neither"),
+    ("controller:\n  preset: [1]\n", r"c.yaml:2: controller.preset: expected the name of a preset"),
+    ("controller:\n  preset: real-water\n  max_thrst: 3\n", r"c.yaml:3: controller.max_thrst: unknown key "
+                                                             r"\(did you mean max_thrust\?\)"),
+    ("controller:\n  preset: real-water\n  law_terms:\n    observer_bandwidth: -1\n",
+     r"law_terms.observer_bandwidth")])
+def test_a_bad_preset_or_override_is_refused_naming_file_line_and_key(text, match):
+    from tturt import _node
+
+    with pytest.raises(Exception, match=match):
+        _node.parse_controller_config(text, "c.yaml")
+
+
 @pytest.mark.parametrize("kwargs, match", [({"preset": "murky"}, "preset: unknown preset 'murky'"),
                                            ({"water": "murky"}, "water: unknown water 'murky'"),
                                            ({"preset": "/no/such.yaml"}, "preset: .*no/such.yaml")])

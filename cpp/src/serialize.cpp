@@ -180,7 +180,8 @@ void Scenario::Serialize(Archive* a) {
   a->Visit({"vehicle", "", "the vehicle: the controller's model, and the plant's before model_error"}, &vehicle);
   a->Visit({"model_error", "", "how the simulated vehicle differs from the controller's model"}, &model_error);
   a->Visit({"plant", "", "the simulated vehicle's thrusters, servo and disturbances"}, &plant);
-  a->Visit({"controller", "", "the switching controller"}, &controller);
+  a->Visit({"controller", "", "the switching controller (or a preset's name; or preset: NAME and keys over it)"},
+           &controller);
   a->Visit({"eta0", "m, m, m, rad, rad, rad", "start pose at rest [x, y, z, roll, pitch, yaw], earth frame (NED)"},
            &eta0);
   a->Visit({"eta_d", "m, m, m, rad, rad, rad", "set point"}, &eta_d);

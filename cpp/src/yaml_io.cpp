@@ -262,22 +262,34 @@ class Reader final : public Archive {
     const YAML::Node n = Child(f);
     if (!n) return false;
     const std::string path = Path(f);
+    if (n.IsMap() && std::string(f.name) == "controller" && n[kPresetKey]) {
+      // `controller: {preset: NAME, KEY: VALUE...}`: the preset's file first, then the
+      // mapping's own keys over it (nested mappings merge key by key).
+      const YAML::Node name = n[kPresetKey];
+      if (!name.IsScalar() || name.Scalar().empty())
+        Fail(name, path + "." + kPresetKey,
+             std::string("expected the name of a preset or its file, got ") + KindOf(name));
+      pending_.push_back({n, path, frames_.back().source, frames_.back().dir, {kPresetKey}, {}});
+      PushFile(name, path, path + "." + kPresetKey);
+      return true;
+    }
     if (n.IsMap()) {
       Push(n, path, frames_.back().source, frames_.back().dir);
       return true;
     }
     if (n.IsScalar() && !n.Scalar().empty()) {  // the name of a file holding this struct
-      if (frames_.size() > 8) Fail(n, path, "files name each other more than 8 deep");
-      const std::string file = Resolve(n, path);
-      const YAML::Node included = Parse(ReadText(file), file);
-      if (!included.IsMap() && !included.IsNull())
-        throw ParamError(file + ":" + std::to_string(included.Mark().line + 1) + ": " + path +
-                         ": expected a mapping, got " + KindOf(included));
-      Push(included.IsNull() ? YAML::Node(YAML::NodeType::Map) : included, path, file,
-           fs::path(file).parent_path().string());
+      PushFile(n, path);
       return true;
     }
     Fail(n, path, std::string("expected a mapping or the name of a file, got ") + KindOf(n));
+  }
+  bool NextLayer() override {
+    if (pending_.empty() || pending_.back().path != frames_.back().path) return false;
+    Pop();  // the preset's layer: every key of its file known
+    frames_.push_back(std::move(pending_.back()));
+    pending_.pop_back();
+    CheckDuplicates(frames_.back().node, frames_.back().path);
+    return true;
   }
   void EndStruct() override { Pop(); }
 
@@ -338,6 +350,19 @@ class Reader final : public Archive {
   void Push(const YAML::Node& node, const std::string& path, const std::string& source, const std::string& dir) {
     frames_.push_back({node, path, source, dir, {}, {}});
     CheckDuplicates(node, path);
+  }
+
+  // The mapping that the file named by `name` holds, as the struct at `path` (`key`: the
+  // key that named it, for messages).
+  void PushFile(const YAML::Node& name, const std::string& path, const std::string& key = "") {
+    if (frames_.size() > 8) Fail(name, path, "files name each other more than 8 deep");
+    const std::string file = Resolve(name, key.empty() ? path : key);
+    const YAML::Node included = Parse(ReadText(file), file);
+    if (!included.IsMap() && !included.IsNull())
+      throw ParamError(file + ":" + std::to_string(included.Mark().line + 1) + ": " + path +
+                       ": expected a mapping, got " + KindOf(included));
+    Push(included.IsNull() ? YAML::Node(YAML::NodeType::Map) : included, path, file,
+         fs::path(file).parent_path().string());
   }
 
   // Every key of the mapping must have been visited: an unknown one is a typo, not a
@@ -461,9 +486,12 @@ class Reader final : public Archive {
     return p.string();
   }
 
+  static constexpr const char* kPresetKey = "preset";
+
   const ReadOptions& options_;
   ReadReport* report_;
   std::vector<Frame> frames_;
+  std::vector<Frame> pending_;  // a controller mapping's own keys, read over its preset
 };
 
 // ---------------------------------------------------------------------------------

@@ -53,11 +53,13 @@ class Archive {
   virtual void VisitEnum(const FieldInfo& field, int* value, const std::vector<EnumName>& names) = 0;
 
   /// A nested struct, as a mapping of its own fields (or, in files, the name of a file
-  /// holding that mapping).
+  /// holding that mapping). A reader may visit it in layers (a base file, then the
+  /// mapping's own keys over it: NextLayer).
   template <class T>
   void Visit(const FieldInfo& field, T* value) {
     if (BeginStruct(field)) {
-      value->Serialize(this);
+      do value->Serialize(this);
+      while (NextLayer());
       EndStruct();
     }
   }
@@ -66,7 +68,8 @@ class Archive {
   template <class Body>
   void Group(const FieldInfo& field, Body&& body) {
     if (BeginStruct(field)) {
-      body();
+      do body();
+      while (NextLayer());
       EndStruct();
     }
   }
@@ -82,6 +85,8 @@ class Archive {
  protected:
   /// False when the struct is absent (a reader keeps its defaults).
   virtual bool BeginStruct(const FieldInfo& field) = 0;
+  /// True to visit the struct begun once more, over what the last visit set.
+  virtual bool NextLayer() { return false; }
   virtual void EndStruct() = 0;
 };
 

@@ -79,7 +79,8 @@ void Limits::Serialize(Archive* a) {
 void ControllerNodeConfig::Serialize(Archive* a) {
   a->Visit({"vehicle", "", "the controller's model of the vehicle: a mapping, or a file (vehicles/tturt.yaml)"},
            &model);
-  a->Visit({"controller", "", "the switching controller"}, &controller);
+  a->Visit({"controller", "", "the switching controller (or a preset's name; or preset: NAME and keys over it)"},
+           &controller);
   a->Group({"loop", "", "the fixed-rate control loop"}, [&] {
     a->Visit({"rate", "Hz", "control loop rate, 1 to 2000; the control period is 1 / rate"}, &rate);
     a->Visit({"status_rate", "Hz", "status messages, <= rate; 0: 10 Hz or the rate if lower"}, &status_rate);
