@@ -85,6 +85,15 @@ def test_sweep_reads_a_gains_file_for_every_variant(tmp_path):
 
 
 @pytest.mark.slow
+def test_sweep_runs_a_preset_as_its_own_variant():
+    proc = tturt_cli("sweep", "--preset", "real-water", "--durations", "0.6", "--t-end", "5", "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    assert "predictive  preset" in proc.stdout and "beyond the paper" in proc.stdout
+    bad = tturt_cli("sweep", "--variants", "pdsmc/paper/preset", "--durations", "0.6", "--t-end", "1", "--quiet")
+    assert bad.returncode == 2 and "gains 'preset' takes the preset's" in bad.stderr
+
+
+@pytest.mark.slow
 def test_sweep_records_agree_with_the_library(tmp_path):
     import tturt
 

@@ -289,6 +289,25 @@ def test_a_bad_preset_or_override_is_refused_naming_file_line_and_key(text, matc
         _node.parse_controller_config(text, "c.yaml")
 
 
+def test_a_sweep_under_a_preset_runs_its_own_variant_with_its_gains_and_claims_nothing_of_the_paper():
+    from tturt.sweep import PRESET_GAINS, sweep
+
+    sim = tturt.SCENARIOS["simulation"]
+    [own] = sweep(tilt_durations=[0.6], t_end=5.0, preset="real-water")
+    assert own.case.variant == ("pdsmc", "predictive", PRESET_GAINS)
+    direct = tturt.simulate(sim.eta0, sim.eta_d, tilt_duration=0.6, t_end=5.0, preset="real-water")
+    assert own.result.metrics() == direct.metrics()
+    # A variant naming no gains takes the preset's; one naming Table 1 takes those.
+    mine, table1 = sweep(variants=[("pdsmc", "rate-gate"), ("pdsmc", "paper", "table1")], tilt_durations=[0.6],
+                         t_end=5.0, preset="real-water-tilt-control")
+    preset = tturt.simulation.load_preset("real-water-tilt-control")
+    assert np.array_equal(mine.result.spec.scenario_of().controller.gains.kp, preset.gains.kp)
+    assert not np.array_equal(table1.result.spec.scenario_of().controller.gains.kp, preset.gains.kp)
+    assert table1.record()["paper_claim"] == "beyond the paper"  # the paper's rule, but not its law
+    with pytest.raises(ValueError, match="gains 'preset' takes the preset's"):
+        sweep(variants=[("pdsmc", "paper", PRESET_GAINS)], tilt_durations=[0.6], t_end=1.0)
+
+
 @pytest.mark.parametrize("kwargs, match", [({"preset": "murky"}, "preset: unknown preset 'murky'"),
                                            ({"water": "murky"}, "water: unknown water 'murky'"),
                                            ({"preset": "/no/such.yaml"}, "preset: .*no/such.yaml")])

@@ -18,7 +18,8 @@ from .scenarios import DEG, PAPER_TILT_DURATIONS, SCENARIOS
 from .simulation import NAMES, CONTROLLERS, CONVERGENCE_WINDOW, LAW_DISPLAY, LAW_TERMS, PRESETS, SWITCHING_FUNCTIONS, SWITCHING_POLICIES
 from .water import WATERS
 from .runs import RunSpec, check_output_folder, to_json
-from .sweep import DEFAULT_VARIANTS, SWEEP_TILT_DURATIONS, check_variant, parse_variant, sweep, trajectory_arrays
+from .sweep import (DEFAULT_VARIANTS, PRESET_GAINS, SWEEP_TILT_DURATIONS, check_variant, parse_variant, preset_variant,
+                    sweep, trajectory_arrays)
 
 #: Exit codes, the same for simulate, sweep, map and sil (documented in `tturt --help`).
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT, EXIT_NOT_CONVERGED = 0, 1, 2, 3
@@ -245,15 +246,19 @@ def write_sweep_outputs(out: Path, scenario: str, results) -> list[Path]:
 def cmd_sweep(args) -> int:
     from tqdm import tqdm
 
-    options = {name: getattr(args, name) for name in ("t_end", "restrict_xy_in_vertical", "water")
+    options = {name: getattr(args, name) for name in ("t_end", "restrict_xy_in_vertical", "water", "preset")
                if given(getattr(args, name))}
     options.update(plant_options_from_args(args))
-    variants = ([(c, "paper", "table1") for c in args.controllers] if args.controllers
-                else [parse_variant(v) for v in args.variants])
+    if args.preset is not None and not given(args.variants):  # the preset's own variant, its gains
+        variants = [preset_variant(args.preset)]
+    else:
+        gains = "table1" if args.preset is None else PRESET_GAINS  # a variant naming none
+        variants = ([(c, "paper", gains) for c in args.controllers] if args.controllers
+                    else [parse_variant(v, gains) for v in args.variants])
     if args.gains:  # one gain set (a name or a file, e.g. tturt tune's) for every variant
         variants = list(dict.fromkeys((c, p, args.gains) for c, p, _ in variants))
         for variant in variants:
-            check_variant(*variant)
+            check_variant(*variant, preset=args.preset)
     for duration in args.durations:
         check_tilt_duration("--durations", duration)
     if args.out:
@@ -778,7 +783,7 @@ def build_parser() -> argparse.ArgumentParser:
                    metavar="SECONDS", help="tilting durations, s (default: %(default)s; the paper's: "
                    + " ".join(f"{d:g}" for d in PAPER_TILT_DURATIONS) + ")")
     p.add_argument("--variants", nargs="+", metavar="LAW[/POLICY]",
-                   default=["/".join(v) for v in DEFAULT_VARIANTS],
+                   default=default(["/".join(v) for v in DEFAULT_VARIANTS]),
                    help="controller/switching policy/gain set, e.g. pdsmc/predictive/tuned (default: %(default)s; "
                         f"laws: {', '.join(sorted(CONTROLLERS))}; policies: {', '.join(SWITCHING_POLICIES)}; "
                         "gains: table1, tuned)")
@@ -793,6 +798,10 @@ def build_parser() -> argparse.ArgumentParser:
                    "gains JSON file such as tturt tune writes (default: each variant's own)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask scheduler (the distributed extra)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--preset", metavar="NAME|FILE",
+                   help=f"a controller preset ({', '.join(PRESETS)}, or a YAML file) under every variant: the "
+                        "variants' law and policy over it, its gains unless a variant or --gains names some "
+                        "(default variant: the preset's own)")
     add_plant_options(p)
     add_water_option(p)
     add_restrict_option(p)

@@ -13,7 +13,8 @@ from typing import Any, Callable, Iterable, Sequence
 
 from .scenarios import PAPER_TILT_DURATIONS, SCENARIOS, paper_expects_convergence
 from .runs import RunSpec, run_many
-from .simulation import CONTROLLERS, GAIN_SETS, SWITCHING_POLICIES, SimulationResult, as_duration, choice, load_gains
+from .simulation import (CONTROLLERS, GAIN_SETS, LAW_DISPLAY, SWITCHING_POLICIES, SimulationResult, as_duration,
+                         choice, load_gains, load_preset, policy_name)
 
 #: The paper's tilting durations and beyond them, s.
 SWEEP_TILT_DURATIONS = PAPER_TILT_DURATIONS + (2.0, 2.5, 3.0, 3.5)
@@ -24,19 +25,21 @@ DEFAULT_VARIANTS = (("pd", "paper", "table1"), ("pdsmc", "paper", "table1"),
                     ("pdsmc", "predictive", "tuned"), ("pdsmc", "rate-gate", "tuned"))
 #: Kept for callers that name controllers only: each with the paper's rule.
 DEFAULT_CONTROLLERS = ("pd", "pdsmc")
+#: A variant's gain set under a preset (sweep(preset=...)): the preset's own gains.
+PRESET_GAINS = "preset"
 
 
 def variant_label(controller: str, policy: str, gains: str = "table1") -> str:
-    law = {"pd": "PD", "pdsmc": "PD-SMC"}.get(controller, controller)
+    law = LAW_DISPLAY.get(controller, controller)
     label = law if policy == "paper" else f"{law} + {policy}"
-    gains = Path(gains).stem if gains not in GAIN_SETS else gains
+    gains = Path(gains).stem if gains not in (*GAIN_SETS, PRESET_GAINS) else gains
     return label if gains == "table1" else f"{label} ({gains} gains)"
 
 
 def variant_key(controller: str, policy: str, gains: str = "table1") -> str:
     """A file-name-safe key: 'pdsmc' for the paper's rule and Table 1, else e.g.
     'pdsmc-predictive-tuned'."""
-    gains = Path(gains).stem if gains not in GAIN_SETS else gains  # a file: its name
+    gains = Path(gains).stem if gains not in (*GAIN_SETS, PRESET_GAINS) else gains  # a file: its name
     return "-".join([controller] + ([policy] if policy != "paper" else []) + ([gains] if gains != "table1" else []))
 
 
@@ -77,21 +80,24 @@ def trajectory_arrays(results: Sequence["CaseResult"]) -> dict:
     return arrays
 
 
-def parse_variant(text: str) -> tuple[str, str, str]:
-    """'pdsmc/predictive/tuned' ('pd' alone: the paper's rule; gains default to Table 1)
-    -> (controller, policy, gains)."""
+def parse_variant(text: str, gains: str = "table1") -> tuple[str, str, str]:
+    """'pdsmc/predictive/tuned' ('pd' alone: the paper's rule; gains default to `gains`,
+    Table 1's, or PRESET_GAINS under a preset) -> (controller, policy, gains)."""
     parts = text.split("/")
     if len(parts) > 3 or not parts[0]:
         raise ValueError(f"a variant is LAW[/POLICY[/GAINS]], e.g. pdsmc/predictive/tuned, got {text!r}")
-    controller, policy, gains = (parts + ["paper", "table1"][len(parts) - 1:])[:3]
-    check_variant(controller, policy, gains)
+    controller, policy, gains = (parts + ["paper", gains][len(parts) - 1:])[:3]
+    check_variant(controller, policy, gains, preset=True if gains == PRESET_GAINS else None)
     return controller, policy, gains
 
 
-def check_variant(controller: str, policy: str, gains: str) -> None:
+def check_variant(controller: str, policy: str, gains: str, preset: Any = None) -> None:
     choice("controller", controller, CONTROLLERS)
     choice("switching_policy", policy, SWITCHING_POLICIES)
-    if gains not in GAIN_SETS:
+    if gains == PRESET_GAINS:
+        if preset is None:
+            raise ValueError(f"gains {PRESET_GAINS!r} takes the preset's: give a preset too")
+    elif gains not in GAIN_SETS:
         if not Path(gains).is_file():
             raise ValueError(f"unknown gains {gains!r}; choose one of {list(GAIN_SETS)} or a gains JSON file")
         load_gains(gains)  # a readable gains file, or a ValueError naming it
@@ -120,7 +126,8 @@ class CaseResult:
         """The row of results.json / results.csv (deterministic: no timing)."""
         c = self.case
         paper = (c.switching_policy == "paper" and c.gains == "table1" and c.scenario in SCENARIOS
-                 and self.result.spec.vehicle in (None, "tturt"))  # the paper's claims are of its TTURT
+                 and self.result.spec.vehicle in (None, "tturt")  # the paper's claims are of its TTURT
+                 and self.result.spec.preset is None)  # and of its law
         scenario = self.result.spec.scenario_of()
         return {
             "scenario": c.scenario,
@@ -137,9 +144,18 @@ class CaseResult:
 
 
 def case_spec(case: Case, **options) -> RunSpec:
-    """The run of a case: its scenario (start, set point, CG offset), its variant, `options`."""
+    """The run of a case: its scenario (start, set point, CG offset), its variant, `options`
+    (with options' preset, a variant's gains PRESET_GAINS are the preset's)."""
+    gains = {} if case.gains == PRESET_GAINS else {"gains": case.gains}
     return RunSpec.from_scenario(case.scenario, controller=case.controller, tilt_duration=case.tilt_duration,
-                                 switching_policy=case.switching_policy, gains=case.gains, **options)
+                                 switching_policy=case.switching_policy, **gains, **options)
+
+
+def preset_variant(preset: Any) -> tuple[str, str, str]:
+    """The variant a preset is: its law, its policy, its gains (PRESET_GAINS)."""
+    params = load_preset(preset)
+    law = next(name for name, entry in CONTROLLERS.items() if entry == params.law)
+    return law, policy_name(params.policy), PRESET_GAINS
 
 
 def sweep(
@@ -156,7 +172,8 @@ def sweep(
     """Runs every (variant, tilt_duration) case of `scenario` (a paper scenario's name or
     a scenario file); returns them in
     variant-then-duration order. variants: (controller, switching policy[, gain set])
-    (default DEFAULT_VARIANTS); controllers: shorthand for each with the paper's rule.
+    (default DEFAULT_VARIANTS, or the preset's own with options' preset; a variant naming
+    no gains takes the preset's); controllers: shorthand for each with the paper's rule.
     executor: as tturt.run_many's (a Dask Client, say). on_done(runs done) for progress.
     `options` go to tturt.simulate (e.g. t_end)."""
     if scenario not in SCENARIOS:
@@ -169,15 +186,18 @@ def sweep(
         raise ValueError("give variants or controllers, not both")
     if controllers is not None:
         variants = [(c, "paper") for c in controllers]
-    variants = [tuple(v) + ("paper", "table1")[len(v) - 1:] if 1 <= len(v) < 3 else tuple(v)
-                for v in (DEFAULT_VARIANTS if variants is None else variants)]
+    preset = options.get("preset")
+    if variants is None:
+        variants = DEFAULT_VARIANTS if preset is None else [preset_variant(preset)]
+    gains = "table1" if preset is None else PRESET_GAINS  # a variant's, when it names none
+    variants = [tuple(v) + ("paper", gains)[len(v) - 1:] if 1 <= len(v) < 3 else tuple(v) for v in variants]
     variants = list(dict.fromkeys(variants))
     if not variants:
         raise ValueError("variants (or controllers) must not be empty")
     for variant in variants:
         if len(variant) != 3:
             raise ValueError(f"a variant is (controller, switching policy, gains), got {variant!r}")
-        check_variant(*variant)
+        check_variant(*variant, preset=preset)
     if not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers must be a whole number >= 1, got {workers!r}")
     cases = [Case(scenario, c, d, p, g) for c, p, g in variants for d in durations]
