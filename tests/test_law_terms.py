@@ -289,6 +289,19 @@ def test_a_bad_preset_or_override_is_refused_naming_file_line_and_key(text, matc
         _node.parse_controller_config(text, "c.yaml")
 
 
+def test_the_robust_gains_hold_with_real_thrusters_where_the_tuned_ones_diverge():
+    """issue 15: the tuned set (tuned with ideal thrusters) fails with a 0.15 s lag; the
+    robust set, tuned with 60 N, 0.15 s lag thrusters, holds in still water and with them
+    (8 random cases of a seed the set was not tuned on; margins well inside the study's
+    100 % and 2 %)."""
+    def converged(water, gains):
+        return sum(tturt.simulate(**c, water=water, gains=gains, switching_policy="predictive", tilt_duration=1.5,
+                                  t_end=40.0, record_every=0).converged for c in cases(8, 31, "level"))
+
+    assert converged("real-thrusters", "tuned") <= 2
+    assert converged("real-thrusters", "robust") >= 7 and converged("still", "robust") >= 7
+
+
 def test_a_sweep_under_a_preset_runs_its_own_variant_with_its_gains_and_claims_nothing_of_the_paper():
     from tturt.sweep import PRESET_GAINS, sweep
 

@@ -10,11 +10,14 @@ and worst). Then still water, random starts to random set points, for the preset
 
     python tools/study_real_water.py [--runs 50] [--seed 7] [--json out.json] [--quick]
     python tools/study_real_water.py --envelope [--runs 20] [--figure docs/figures/current_envelope.png]
+    python tools/study_real_water.py --gain-sets [--runs 50]
 
 --envelope measures the current envelope instead: for each preset, set-point kind and
 tilt duration, the largest current speed held (converged) in at least 90 % of the runs,
 every other condition realistic, the current's direction each case's own; it draws the
-envelope against the tilting duration.
+envelope against the tilting duration. --gain-sets runs the shipped gain sets (table1,
+tuned, robust) with the predictive policy and the rate gate in still water and with real
+thrusters alone (60 N, 0.15 s lag).
 
 Check a result on a seed it was not looked at with: the shipped presets were chosen on
 seed 1000's 20 cases.
@@ -127,6 +130,29 @@ def envelope_figure(rows: list[dict], runs: int, seed: int, path: str) -> None:
     fig.savefig(path, dpi=110)
 
 
+GAIN_SET_POLICIES = ("predictive", "rate-gate")
+GAIN_SET_DURATIONS = (1.5, 3.0)
+
+
+def gain_sets(runs: int, seed: int, pool: ThreadPoolExecutor) -> None:
+    """The shipped gain sets (PD-SMC, no preset) in still water and with real thrusters
+    (60 N, 0.15 s lag) alone: converged (diverged) over random level cases."""
+    print(f"# gain sets, {runs} random level cases per cell, seed {seed}\n")
+    print("| water | gains | policy | " + " | ".join(f"{T:g} s" for T in GAIN_SET_DURATIONS) + " |")
+    print("|---|---|---|" + "---|" * len(GAIN_SET_DURATIONS))
+    for water in ("still", "real-thrusters"):
+        for gains in tturt.simulation.GAIN_SETS:
+            for policy in GAIN_SET_POLICIES:
+                row = []
+                for T in GAIN_SET_DURATIONS:
+                    work = [dict(c, water=water, gains=gains, switching_policy=policy, tilt_duration=T,
+                                 record_every=0) for c in cases(runs, seed, "level")]
+                    done = list(pool.map(lambda kw: tturt.simulate(**kw), work))
+                    row.append(fmt({"runs": runs, "converged": sum(r.converged for r in done),
+                                    "diverged": sum(r.diverged for r in done)}))
+                print(f"| {water} | {gains} | {policy} | " + " | ".join(row) + " |", flush=True)
+
+
 def fmt(c: dict) -> str:
     pct = 100.0 * c["converged"] / c["runs"]
     text = f"{pct:.0f} %"
@@ -145,9 +171,14 @@ def main(argv=None) -> int:
     ap.add_argument("--variants", nargs="+", metavar="LABEL", help=f"only these of {list(VARIANTS)}")
     ap.add_argument("--envelope", action="store_true", help="measure the current envelope of the presets")
     ap.add_argument("--figure", default="current_envelope.png", help="--envelope: the figure's file")
+    ap.add_argument("--gain-sets", action="store_true", help="the shipped gain sets with real thrusters")
     args = ap.parse_args(argv)
     if args.runs < 1:
         ap.error("--runs must be >= 1")
+    if args.gain_sets:
+        with ThreadPoolExecutor(args.workers) as pool:
+            gain_sets(args.runs, args.seed, pool)
+        return 0
     if args.envelope:
         presets = {k: v for k, v in VARIANTS.items() if k.startswith("preset") and (not args.variants or
                                                                                     k in args.variants)}

@@ -138,7 +138,7 @@ def random_model_errors(count: int, seed: int, size: float = 0.2) -> list:
 
 
 #: Named gain sets shipped with the package (besides "table1", the paper's Table 1).
-GAIN_SETS = ("table1", "tuned")
+GAIN_SETS = ("table1", "tuned", "robust")
 
 
 class InputWarning(UserWarning):
@@ -340,7 +340,8 @@ def simulate(
     (thrust off meanwhile). t_end: s, a whole number of control periods.
     control_period: s. step: RK4 step, s, dividing control_period.
     switching_function: "sigmoid" (paper), "sign" or "saturation".
-    gains: "table1" (default), "tuned" (retuned on the closed loop, tools/tune_gains.py),
+    gains: "table1" (default), "tuned" (retuned on the closed loop, tools/tune_gains.py;
+      ideal thrusters only), "robust" (retuned with 60 N, 0.15 s lag thrusters),
     a JSON or YAML file, or kp, kd, p, lambda, a per DOF in eta order.
     accel_fraction: share of T_tilt spent accelerating (and decelerating).
     servo_tilt_duration: the plant servo's T_tilt if it differs from what the

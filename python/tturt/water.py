@@ -18,6 +18,8 @@ conditions) with `cases`.
 first-order Gauss-Markov processes (uuv_simulator's current model): 0.05 m/s about the
 mean speed with a 30 s correlation time, 15 deg about the mean heading over 60 s.
 
+``real-thrusters`` is still water with ``realistic``'s thrusters (60 N, 0.15 s lag) alone.
+
 ``still`` is the paper's water: ideal thrusters, no current, CG at the CB, no noise.
 """
 from __future__ import annotations
@@ -78,6 +80,9 @@ WATERS = {
         max_thrust=60.0, thrust_time_constant=0.15, current_speed=(0.1, 0.3), cg_below=(0.005, 0.02),
         cg_side=0.001, eta_noise=(0.005, 0.5 * DEG), nu_noise=(0.01, 0.5 * DEG), model_error=0.2),
 }
+WATERS["real-thrusters"] = Water(
+    "real-thrusters", "still water, but 60 N thrusters with a 0.15 s lag (the gains' test without a current)",
+    max_thrust=60.0, thrust_time_constant=0.15)
 WATERS["realistic-varying"] = dataclasses.replace(
     WATERS["realistic"], name="realistic-varying",
     description=WATERS["realistic"].description + ", the current's speed and heading varying (Gauss-Markov: "
