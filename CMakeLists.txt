@@ -1,9 +1,9 @@
 cmake_minimum_required(VERSION 3.18)
-# The one version: python/tturt/__init__.py's __version__ (pyproject.toml reads it too).
-file(STRINGS "${CMAKE_CURRENT_SOURCE_DIR}/python/tturt/__init__.py" _tturt_version_line REGEX "^__version__ *=")
+# The one version: python/tturt/_version.py's __version__ (pyproject.toml reads it too).
+file(STRINGS "${CMAKE_CURRENT_SOURCE_DIR}/python/tturt/_version.py" _tturt_version_line REGEX "^__version__ *=")
 string(REGEX MATCH "[0-9]+\\.[0-9]+(\\.[0-9]+)?" _tturt_version "${_tturt_version_line}")
 if(NOT _tturt_version)
-  message(FATAL_ERROR "tturt: no __version__ = \"X.Y.Z\" in python/tturt/__init__.py")
+  message(FATAL_ERROR "tturt: no __version__ = \"X.Y.Z\" in python/tturt/_version.py")
 endif()
 project(tturt VERSION ${_tturt_version} LANGUAGES CXX)
 

@@ -4,6 +4,7 @@ The C++ core (`tturt._core`) holds the model, the controller and the simulator;
 this package adds the `simulate` contract, the paper's scenarios and sweep, and plots.
 """
 from . import _core
+from ._version import __version__
 from ._core import (
     Configuration,
     ControlLaw,
@@ -28,7 +29,6 @@ from .scenarios import PAPER_TILT_DURATIONS, SCENARIOS, Scenario
 from .simulation import ALLOWABLE_DIMLESS, CONVERGENCE_WINDOW, SimulationResult, simulate
 from .sweep import Case, CaseResult, sweep
 
-__version__ = "0.3.0"  # the one version source (pyproject.toml reads it)
 
 __all__ = [
     "ALLOWABLE_DIMLESS",

@@ -13,11 +13,12 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _core
 from .scenarios import DEG, PAPER_TILT_DURATIONS, SCENARIOS
 from .simulation import NAMES, CONTROLLERS, CONVERGENCE_WINDOW, LAW_DISPLAY, LAW_TERMS, PRESETS, SWITCHING_FUNCTIONS, SWITCHING_POLICIES
 from .water import WATERS
 from .runs import RunSpec, check_output_folder, to_json
+from .cliargs import (MAX_ANGLE_DEG, MAX_POSITION, MAX_TILT_DURATION, check_output_file, check_pose,  # noqa: F401
+                      check_tilt_duration, default, given, simulate_default)
 from .sweep import (DEFAULT_VARIANTS, PRESET_GAINS, SWEEP_TILT_DURATIONS, check_variant, parse_variant, preset_variant,
                     sweep, trajectory_arrays)
 
@@ -26,55 +27,6 @@ EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT, EXIT_NOT_CONVERGED = 0, 1, 2, 3
 EXIT_CODES = ("exit codes: 0 done (simulate, sil: converged; sweep, map, tune: every run made, non-convergence is "
               "their result; replay: the commands are the logged ones), 1 a process failed, 2 bad input (one line on "
               "stderr), 3 not converged or diverged (simulate, sil), or commands that differ (replay)")
-MAX_POSITION = 1000.0  #: m: a larger start or set point on a command line is a typo (or radians for degrees)
-MAX_ANGLE_DEG = 360.0
-
-
-class _Default:
-    """A default argparse filled in: with a scenario file, only options given on the
-    command line override it (a value equal to the default, given, still does)."""
-
-
-class _DefaultFloat(float, _Default):
-    pass
-
-
-class _DefaultInt(int, _Default):
-    pass
-
-
-class _DefaultStr(str, _Default):
-    pass
-
-
-class _DefaultList(list, _Default):
-    pass
-
-
-def default(value):
-    """`value` marked as argparse's default (see given)."""
-    if isinstance(value, bool) or value is None:
-        return value
-    for kind, marked in ((float, _DefaultFloat), (int, _DefaultInt), (str, _DefaultStr), (list, _DefaultList)):
-        if isinstance(value, kind):
-            return marked(value)
-    raise TypeError(f"no default marker for {value!r}")
-
-
-def given(value) -> bool:
-    """True for an option set on the command line (a flag: set)."""
-    return value is not None and value is not False and not isinstance(value, _Default)
-
-
-def simulate_default(name: str):
-    """simulate()'s default of argument `name`, marked: the one place defaults are written."""
-    import inspect
-
-    from .simulation import simulate
-
-    return default(inspect.signature(simulate).parameters[name].default)
-
-
 def scenario_argument(text: str) -> str:
     """--scenario: a paper scenario's name or a scenario file (YAML or JSON)."""
     if text in SCENARIOS:
@@ -125,49 +77,6 @@ def option_message(message: str) -> str:
     return message
 
 
-def check_output_file(path, option: str, folder_ok: bool = False) -> None:
-    """Refuses an output file path that cannot be written, before any long work: a
-    folder, a missing parent folder, an unwritable place (ValueError naming the option)."""
-    if path is None or path == "":
-        return
-    text = str(path)
-    target = Path(text)
-    if target.is_dir() or text.endswith(("/", os.sep)) or target.name in ("", ".", ".."):
-        example = {"--plot": "run.png", "--log": "run.lcm", "--out": "run.png", "--csv": "replay.csv"}.get(option,
-                                                                                                      "run.json")
-        raise ValueError(f"{option} {text}: is a folder; give a file name, e.g. {option} {target / example}")
-    parent = target.parent
-    if not parent.is_dir():
-        raise ValueError(f"{option} {text}: the folder {parent} does not exist")
-    if not os.access(parent, os.W_OK) or (target.exists() and not os.access(target, os.W_OK)):
-        raise ValueError(f"{option} {text}: not writable")
-
-
-#: s: the longest tilting duration the core takes (its registry: kMaxTiltDuration).
-MAX_TILT_DURATION = _core.MAX_TILT_DURATION
-
-
-def check_tilt_duration(option: str, value) -> None:
-    """A tilting duration from a command line: one over the core's limit is most likely
-    milliseconds for seconds, said with the option's name (not the core's field's)."""
-    if value is not None and math.isfinite(value) and value > MAX_TILT_DURATION:
-        raise ValueError(f"{option} {value:g}: {value:g} s is over {MAX_TILT_DURATION:g} s; durations are in "
-                         f"seconds ({value / 1000:g} for {value:g} ms)")
-
-
-def check_pose(option: str, values) -> None:
-    """m and degrees from a command line: magnitudes that cannot be right are refused with a hint."""
-    if values is None:
-        return
-    for i, v in enumerate(values):
-        if not math.isfinite(v):
-            raise ValueError(f"{option}: value {i + 1} must be finite, got {v:g}")
-        if i < 3 and abs(v) > MAX_POSITION:
-            raise ValueError(f"{option}: position {v:g} m is over {MAX_POSITION:g} m; positions are in metres")
-        if i >= 3 and abs(v) > MAX_ANGLE_DEG:
-            raise ValueError(f"{option}: angle {v:g} deg exceeds {MAX_ANGLE_DEG:g} deg; angles are in degrees")
-
-
 TABLE_COLUMNS = ("controller", "switching", "gains", "T_tilt [ms]", "converged", "final max |d|", "mean |d| norm", "switches", "paper")
 
 
@@ -214,7 +123,7 @@ def format_comparison(records: list[dict]) -> str:
 def write_sweep_outputs(out: Path, scenario: str, results) -> list[Path]:
     from . import plots  # matplotlib only when figures are wanted
 
-    from . import __version__
+    from ._version import __version__
     from .runs import SCHEMA_VERSION
 
     out.mkdir(parents=True, exist_ok=True)
@@ -454,7 +363,7 @@ def run_document(spec, result) -> dict:
     fields, as RunSpec.to_dict), its complete scenario (every parameter: vehicle, limits,
     thrust lag, current, noise and seed, failed thrusters, gains, ...) and its metrics.
     `tturt simulate --scenario FILE` and tturt.RunSpec.load rerun it exactly."""
-    from . import __version__
+    from ._version import __version__
     from .runs import SCHEMA_VERSION, SIMULATE_REPORT_KIND
 
     # The spec's fields that are None (simulate's "the scenario's") are left out: the
@@ -770,7 +679,7 @@ def add_restrict_option(parser: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from . import __version__
+    from ._version import __version__
 
     parser = Parser(prog="tturt", description=__doc__ + " Angles on every command line are in "
                                      "degrees, positions in m, times in s.", epilog=EXIT_CODES)

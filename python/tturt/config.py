@@ -181,7 +181,7 @@ def _read_text(path: str) -> str:
 
 
 def cmd_migrate(args) -> int:
-    from .cli import check_output_file
+    from .cliargs import check_output_file
 
     if args.out is not None:
         check_output_file(args.out, "--out")  # before the work

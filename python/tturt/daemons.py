@@ -10,34 +10,32 @@ import os
 import sys
 from pathlib import Path
 
-import tturt
+from . import _core
 
 #: The vehicle's LCM URL, from the core's registry of names.
-DEFAULT_LCM_URL = tturt._core.NAMES["vehicle_url"]
+DEFAULT_LCM_URL = _core.NAMES["vehicle_url"]
+#: The package's folder: the daemons are in its bin/, lcm-spy's classes in its share/java/.
+PACKAGE_DIR = Path(__file__).resolve().parent
 
 
 def executable(name: str) -> Path:
     """Path of a tturt executable (`tturt-controller`, `tturt-sim`) or of an LCM tool."""
-    for folder in tturt.__path__:
-        candidate = Path(folder) / "bin" / name
-        if candidate.is_file():
-            return candidate
+    candidate = PACKAGE_DIR / "bin" / name
+    if candidate.is_file():
+        return candidate
     if name.startswith("lcm-"):
         import lcm  # the lcm wheel keeps its ELF tools in <site-packages>/bin
 
         candidate = Path(lcm.__file__).resolve().parent.parent / "bin" / name
         if candidate.is_file():
             return candidate
-    raise FileNotFoundError(f"{name} is not installed beside tturt ({list(tturt.__path__)}); reinstall with pip")
+    raise FileNotFoundError(f"{name} is not installed beside tturt ({PACKAGE_DIR}); reinstall with pip")
 
 
 def message_jar() -> Path | None:
     """The Java classes of tturt.msgs for lcm-spy, if the build had a JDK."""
-    for folder in tturt.__path__:
-        candidate = Path(folder) / "share" / "java" / "tturt_msgs.jar"
-        if candidate.is_file():
-            return candidate
-    return None
+    candidate = PACKAGE_DIR / "share" / "java" / "tturt_msgs.jar"
+    return candidate if candidate.is_file() else None
 
 
 def spy(lcm_url: str) -> int:

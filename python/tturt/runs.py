@@ -16,7 +16,6 @@ import dataclasses
 import hashlib
 import inspect
 import json
-import math
 import os
 import time
 from pathlib import Path
@@ -25,6 +24,7 @@ from typing import Any, Callable, Iterable, Sequence
 import numpy as np
 
 from . import _core, simulation
+from .jsonio import from_json, to_json  # noqa: F401 (tturt.runs.to_json, as before)
 from .metrics import METRIC_KEYS
 from .scenarios import SCENARIOS
 
@@ -52,30 +52,6 @@ def _frozen(value: Any) -> Any:
     if isinstance(value, _core.Gains):
         return {"kp": _frozen(value.kp), "kd": _frozen(value.kd), "p": _frozen(value.p),
                 "lambda": _frozen(value.lambda_), "a": _frozen(value.a)}
-    return value
-
-
-def to_json(value: Any) -> Any:
-    """JSON has no inf/nan: write them as the strings "inf", "-inf", "nan" (numpy scalars
-    as plain numbers). The one convention of every file tturt writes."""
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return "inf" if value > 0 else ("-inf" if value < 0 else "nan")
-    if isinstance(value, dict):
-        return {str(k): to_json(v) for k, v in value.items()}
-    if isinstance(value, (tuple, list)):
-        return [to_json(v) for v in value]
-    return value
-
-
-def from_json(value: Any) -> Any:
-    if isinstance(value, str) and value in ("inf", "-inf", "nan"):
-        return float(value)
-    if isinstance(value, dict):
-        return {k: from_json(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [from_json(v) for v in value]
     return value
 
 
@@ -529,3 +505,8 @@ def connect(scheduler: str, timeout: float = 10.0):
         return Client(scheduler, timeout=timeout)
     except (OSError, TimeoutError) as exc:
         raise ValueError(f"no Dask scheduler answered at {scheduler} within {timeout:g} s ({exc})") from None
+
+
+simulation.SPEC_LAYER = simulation.SpecLayer(
+    checked_spec=RunSpec.checked, named_scenario=lambda name: RunSpec.from_scenario(name).scenario_of(),
+    scenario_file=load_scenario_file)

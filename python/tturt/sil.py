@@ -183,9 +183,9 @@ class SilOptions:
         if self.sensors:  # through the description: names and values checked as in a file
             sensors = {**scenario.sensors.to_dict(), **self.sensors}
             sensors["faults"] = {**scenario.sensors.to_dict()["faults"], **self.sensors.get("faults", {})}
-            from .simulation import _json_text
+            from .jsonio import json_text
 
-            scenario.sensors = _core.SensorParams.from_yaml(_json_text(sensors), "sensors")
+            scenario.sensors = _core.SensorParams.from_yaml(json_text(sensors), "sensors")
             try:
                 scenario.validate()
             except ValueError as exc:
@@ -345,7 +345,7 @@ def run_document(options: "SilOptions", scenario_text: str, config_text: str, **
     it is sent), the scenario tturt-sim read and the configuration tturt-controller read."""
     import json
 
-    from . import __version__
+    from ._version import __version__
 
     document = {"kind": RUN_KIND, "schema_version": 1, "tturt_version": __version__, "lockstep": options.lockstep,
                 "duration": options.duration, "start_utime": None, "diverged_at": None, "interrupted": False,

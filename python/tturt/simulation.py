@@ -10,11 +10,12 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
 from . import _core
+from .jsonio import json_text
 from .water import WATERS, water_of
 
 #: The names every tool uses, from the core's one registry (names.hpp).
@@ -482,7 +483,7 @@ def load_vehicle(source: Any, name: str = "vehicle") -> _core.VehicleParams:
             except ValueError as exc:
                 raise ValueError(f"{name}: {exc}") from None
     elif isinstance(source, Mapping):
-        vehicle = _core.VehicleParams.from_yaml(_json_text(source), name)
+        vehicle = _core.VehicleParams.from_yaml(json_text(source), name)
     else:
         raise ValueError(f"{name} must be a vehicle name {list(VEHICLES)}, a YAML file or a mapping, got {source!r}")
     try:
@@ -492,22 +493,23 @@ def load_vehicle(source: Any, name: str = "vehicle") -> _core.VehicleParams:
     return vehicle
 
 
-def _json_text(mapping: Mapping) -> str:
-    """A mapping as JSON text, which the C++ YAML reader takes (inf as "inf")."""
-    import json
+@dataclass
+class SpecLayer:
+    """What the layer above this engine (tturt.runs: RunSpec and the scenario files) lends
+    it, registered by tturt.runs when it is imported (tturt's __init__ imports it first):
+    the run's specification of checked arguments (result.spec) and the readers of the
+    paper's scenarios by name and of scenario files. So the engine never imports upward."""
 
-    from .runs import to_json
+    checked_spec: Callable[[dict, frozenset], Any]
+    named_scenario: Callable[[str], _core.Scenario]
+    scenario_file: Callable[[Any], _core.Scenario]
 
-    def plain(value):
-        if isinstance(value, np.ndarray):
-            return value.tolist()
-        if isinstance(value, Mapping):
-            return {str(k): plain(v) for k, v in value.items()}
-        if isinstance(value, (list, tuple)):
-            return [plain(v) for v in value]
-        return value
 
-    return json.dumps(to_json(plain(mapping)))
+def _unregistered(*_args):
+    raise RuntimeError("tturt.runs is not imported: import tturt (it registers the spec layer)")
+
+
+SPEC_LAYER = SpecLayer(_unregistered, _unregistered, _unregistered)
 
 
 def load_scenario(source: Any) -> _core.Scenario:
@@ -520,15 +522,11 @@ def load_scenario(source: Any) -> _core.Scenario:
     from .scenarios import SCENARIOS
 
     if isinstance(source, str) and source in SCENARIOS:  # one of the paper's, by name
-        from .runs import RunSpec
-
-        return RunSpec.from_scenario(source).scenario_of()
+        return SPEC_LAYER.named_scenario(source)
     if isinstance(source, (str, Path)):  # every kind of scenario file: the one reader of them
-        from .runs import load_scenario_file
-
-        return load_scenario_file(source)
+        return SPEC_LAYER.scenario_file(source)
     if isinstance(source, Mapping):
-        return _core.load_scenario(_json_text(source), "scenario", SEARCH_DIRS)
+        return _core.load_scenario(json_text(source), "scenario", SEARCH_DIRS)
     raise ValueError(f"scenario must be a scenario file, a mapping or a tturt._core.Scenario, got {source!r}")
 
 
@@ -810,10 +808,8 @@ def _argument_names(message: str) -> str:
 
 
 def _result(log, prepared: Prepared) -> "SimulationResult":
-    from .runs import RunSpec
-
     a = prepared.args
-    spec = RunSpec.checked(a, prepared.given)  # prepare() has just checked every value
+    spec = SPEC_LAYER.checked_spec(a, prepared.given)  # prepare() has just checked every value
     fields = spec.kwargs() if a.get("scenario") is not None else {n: getattr(spec, n) for n in spec.fields()}
     options = {k: v for k, v in fields.items() if k not in ("eta0", "eta_d", "scenario") or k == "scenario" and v}
     options["eta0"], options["eta_d"] = list(prepared.scenario.eta0), list(prepared.scenario.eta_d)

@@ -417,7 +417,7 @@ def run_map(settings: MapSettings, out=None, *, workers: int | None = None, exec
                              starts, bins)
         record["keys"] = keys
         records.append(record)
-    from . import __version__
+    from ._version import __version__
 
     document = {
         "schema_version": SCHEMA_VERSION, "kind": "tturt.map", "tturt_version": __version__,
@@ -688,7 +688,7 @@ def format_offsets(document: dict) -> str:
 
 
 def settings_from_args(args) -> MapSettings:
-    from .cli import check_tilt_duration, given
+    from .cliargs import check_tilt_duration, given
 
     for duration in args.durations:
         check_tilt_duration("--durations", duration)
@@ -765,7 +765,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=1, metavar="N",
                    help="seed of the starts; model errors use seed + 1000, the sensor noise one seed per start "
                         "derived from it (default: %(default)s)")
-    from .cli import default
+    from .cliargs import default
 
     p.add_argument("--t-end", type=float, default=default(60.0), metavar="S",
                    help="simulated time per run, s (default: %(default)g, or a --scenario's)")

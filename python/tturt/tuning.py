@@ -649,7 +649,7 @@ class TuneResult:
 
 
 def _version() -> str:
-    from . import __version__
+    from ._version import __version__
 
     return __version__
 
@@ -865,7 +865,7 @@ def yaml_gains(gains: dict, comment: str = "") -> str:
 # --- the command --------------------------------------------------------------------------
 
 def _settings_from_args(args) -> TuneSettings:
-    from .cli import check_tilt_duration
+    from .cliargs import check_tilt_duration
 
     for duration in args.durations:
         check_tilt_duration("--durations", duration)

@@ -1,0 +1,102 @@
+"""The command-line options' shared helpers: argparse's defaults marked apart from values
+given, and the checks of paths, tilting durations and poses every command applies. Below
+the commands (tturt.cli, and the studies' parsers), above the engine (simulate's signature gives
+the defaults)."""
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+from . import _core
+
+MAX_POSITION = 1000.0  #: m: a larger start or set point on a command line is a typo (or radians for degrees)
+MAX_ANGLE_DEG = 360.0
+
+
+class _Default:
+    """A default argparse filled in: with a scenario file, only options given on the
+    command line override it (a value equal to the default, given, still does)."""
+
+
+class _DefaultFloat(float, _Default):
+    pass
+
+
+class _DefaultInt(int, _Default):
+    pass
+
+
+class _DefaultStr(str, _Default):
+    pass
+
+
+class _DefaultList(list, _Default):
+    pass
+
+
+def default(value):
+    """`value` marked as argparse's default (see given)."""
+    if isinstance(value, bool) or value is None:
+        return value
+    for kind, marked in ((float, _DefaultFloat), (int, _DefaultInt), (str, _DefaultStr), (list, _DefaultList)):
+        if isinstance(value, kind):
+            return marked(value)
+    raise TypeError(f"no default marker for {value!r}")
+
+
+def given(value) -> bool:
+    """True for an option set on the command line (a flag: set)."""
+    return value is not None and value is not False and not isinstance(value, _Default)
+
+
+def simulate_default(name: str):
+    """simulate()'s default of argument `name`, marked: the one place defaults are written."""
+    import inspect
+
+    from .simulation import simulate  # the engine, below every command
+
+    return default(inspect.signature(simulate).parameters[name].default)
+
+
+def check_output_file(path, option: str, folder_ok: bool = False) -> None:
+    """Refuses an output file path that cannot be written, before any long work: a
+    folder, a missing parent folder, an unwritable place (ValueError naming the option)."""
+    if path is None or path == "":
+        return
+    text = str(path)
+    target = Path(text)
+    if target.is_dir() or text.endswith(("/", os.sep)) or target.name in ("", ".", ".."):
+        example = {"--plot": "run.png", "--log": "run.lcm", "--out": "run.png", "--csv": "replay.csv"}.get(option,
+                                                                                                      "run.json")
+        raise ValueError(f"{option} {text}: is a folder; give a file name, e.g. {option} {target / example}")
+    parent = target.parent
+    if not parent.is_dir():
+        raise ValueError(f"{option} {text}: the folder {parent} does not exist")
+    if not os.access(parent, os.W_OK) or (target.exists() and not os.access(target, os.W_OK)):
+        raise ValueError(f"{option} {text}: not writable")
+
+
+#: s: the longest tilting duration the core takes (its registry: kMaxTiltDuration).
+MAX_TILT_DURATION = _core.MAX_TILT_DURATION
+
+
+def check_tilt_duration(option: str, value) -> None:
+    """A tilting duration from a command line: one over the core's limit is most likely
+    milliseconds for seconds, said with the option's name (not the core's field's)."""
+    if value is not None and math.isfinite(value) and value > MAX_TILT_DURATION:
+        raise ValueError(f"{option} {value:g}: {value:g} s is over {MAX_TILT_DURATION:g} s; durations are in "
+                         f"seconds ({value / 1000:g} for {value:g} ms)")
+
+
+def check_pose(option: str, values) -> None:
+    """m and degrees from a command line: magnitudes that cannot be right are refused with a hint."""
+    if values is None:
+        return
+    for i, v in enumerate(values):
+        if not math.isfinite(v):
+            raise ValueError(f"{option}: value {i + 1} must be finite, got {v:g}")
+        if i < 3 and abs(v) > MAX_POSITION:
+            raise ValueError(f"{option}: position {v:g} m is over {MAX_POSITION:g} m; positions are in metres")
+        if i >= 3 and abs(v) > MAX_ANGLE_DEG:
+            raise ValueError(f"{option}: angle {v:g} deg exceeds {MAX_ANGLE_DEG:g} deg; angles are in degrees")

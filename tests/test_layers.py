@@ -1,0 +1,60 @@
+"""The package's layers: import-linter's contract ([tool.importlinter] in pyproject.toml),
+and what that contract cannot see: a module's imports of the package root itself."""
+from __future__ import annotations
+
+import ast
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+import tturt
+
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGE = Path(tturt.__file__).resolve().parent
+#: What a module may take from the package root: the compiled modules and the version.
+FROM_ROOT = {"_core", "_node", "_version", "msgs", "__version__"}
+
+
+@pytest.mark.slow
+def test_the_layers_contract_holds():
+    """lint-imports on the installed package: no module imports a layer above its own."""
+    lint = shutil.which("lint-imports")
+    if lint is None:
+        pytest.fail("lint-imports is missing: pip install '.[test]' (import-linter)")
+    done = subprocess.run([lint, "--config", str(ROOT / "pyproject.toml")], capture_output=True, text=True,
+                          timeout=120, cwd=ROOT)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "1 kept, 0 broken" in done.stdout
+
+
+def root_imports(path: Path) -> list[str]:
+    """What the module at `path` imports of the package root (`import tturt`, `from tturt
+    import X`, `from . import X`), as names; a bare `import tturt` as "tturt"."""
+    names = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            names += ["tturt" for a in node.names if a.name == "tturt"]
+        elif isinstance(node, ast.ImportFrom):
+            if (node.level == 1 and node.module is None) or (node.level == 0 and node.module == "tturt"):
+                names += [a.name for a in node.names]
+    return names
+
+
+def test_no_module_reaches_the_layers_through_the_package_root():
+    """The contract ignores imports of the root (grimp's view of `from . import _core`), so
+    a module taking anything else from it (`import tturt; tturt.simulate(...)`) would
+    reach any layer unseen: none does."""
+    modules = sorted(p for p in PACKAGE.glob("*.py") if p.name != "__init__.py")
+    assert len(modules) > 15
+    # `from . import metrics` names a module: the contract sees it.
+    submodules = {p.stem for p in modules} | {p.name for p in PACKAGE.iterdir() if (p / "__init__.py").is_file()}
+    bad = {p.name: sorted(set(root_imports(p)) - FROM_ROOT - submodules) for p in modules}
+    assert {k: v for k, v in bad.items() if v} == {}
+
+
+def test_the_root_import_check_sees_what_it_must(tmp_path):
+    sample = tmp_path / "m.py"
+    sample.write_text("import tturt\nfrom . import _core, sweep\nfrom tturt import simulate\n")
+    assert sorted(root_imports(sample)) == ["_core", "simulate", "sweep", "tturt"]
