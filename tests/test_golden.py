@@ -1,9 +1,10 @@
-"""Golden regression of README.md's results: every number is computed here from the
-simulation and compared with the number as README.md prints it (the README is parsed,
-so a README that drifts from the code fails as surely as code that drifts from the
-README). Switch counts and converged / diverged flags are exact; a printed value must be
-the computed one rounded to the digits printed (within half a unit of its last digit,
-plus 1e-6 for float ties), since that is all the README states.
+"""Golden regression of the results the docs pages print (docs/results-paper.md,
+docs/beyond-the-paper.md, docs/studies.md): every number is computed here from the
+simulation and compared with the number as the page prints it (the pages are parsed, so
+a page that drifts from the code fails as surely as code that drifts from the page).
+Switch counts and converged / diverged flags are exact; a printed value must be the
+computed one rounded to the digits printed (within half a unit of its last digit, plus
+1e-6 for float ties), since that is all the page states.
 
 Covered in full (cheap: 60 s runs of about 10 ms each):
   - "The paper's simulation scenario, full coupled 6-DOF model": the table and the
@@ -27,21 +28,24 @@ import pytest
 import tturt
 from tturt.runs import RunSpec, run_many
 
-README = Path(__file__).resolve().parent.parent / "README.md"
+DOCS = Path(__file__).resolve().parent.parent / "docs"
+#: The pages whose tables this test pins, each a "# " page: a section ends at the next page.
+PAGES = ("results-paper.md", "beyond-the-paper.md", "studies.md")
 
 
-# --- reading the README ---------------------------------------------------------------
+# --- reading the pages ----------------------------------------------------------------
 
 @pytest.fixture(scope="module")
 def readme() -> str:
-    return README.read_text(encoding="utf-8")
+    """The results pages' text, one after the other."""
+    return "\n\n".join((DOCS / page).read_text(encoding="utf-8") for page in PAGES)
 
 
 def section(text: str, heading: str) -> str:
     """The text under the first heading line starting with `heading`, subsections
     included, up to the next heading of the same or a higher level."""
     match = re.search(rf"^(#+) {re.escape(heading)}.*$", text, re.M)
-    assert match, f"README.md has no heading starting with {heading!r}"
+    assert match, f"no heading starting with {heading!r} in docs/{{{', '.join(PAGES)}}}"
     rest = text[match.end():]
     end = re.search(rf"^#{{1,{len(match.group(1))}}} ", rest, re.M)
     return rest[:end.start()] if end else rest
@@ -72,9 +76,9 @@ def the_table(text: str, first_header: str) -> list[list[str]]:
 def check_printed(value: float, printed: str, what: str) -> None:
     """`printed` (e.g. '0.986', '11.5', '52') is `value` rounded to the printed digits."""
     decimals = len(printed.split(".")[1]) if "." in printed else 0
-    assert math.isfinite(value), f"{what}: computed {value}, README prints {printed}"
+    assert math.isfinite(value), f"{what}: computed {value}, the page prints {printed}"
     assert abs(value - float(printed)) <= 0.5 * 10.0 ** -decimals + 1e-6, \
-        f"{what}: computed {value:.6f}, README prints {printed}"
+        f"{what}: computed {value:.6f}, the page prints {printed}"
 
 
 LAWS = {"PD": "pd", "PD-SMC": "pdsmc"}
@@ -102,7 +106,7 @@ def test_paper_scenario_table(readme):
     rows = table[1:]
     cases = {(LAWS[r[0]], duration_ms(r[1])): dict(scenario="simulation", controller=LAWS[r[0]],
                                                    tilt_duration=duration_ms(r[1])) for r in rows}
-    # The README shows the paper's whole sweep: both laws at each of the paper's durations.
+    # The page shows the paper's whole sweep: both laws at each of the paper's durations.
     assert set(cases) == {(c, d) for c in ("pd", "pdsmc") for d in tturt.PAPER_TILT_DURATIONS}
     results = run(cases)
     for row in rows:
@@ -171,7 +175,7 @@ def test_experiment_scenario_percentages(readme):
 
 def variant_of(label: str) -> dict:
     """A row label of the policies' table -> RunSpec keywords (an unknown label fails: a row
-    the test does not understand is a README the test no longer covers)."""
+    the test does not understand is a page the test no longer covers)."""
     m = re.fullmatch(r"(PD-SMC|PD), paper's rule", label)
     if m:
         return dict(controller=LAWS[m.group(1)])

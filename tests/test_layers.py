@@ -58,3 +58,15 @@ def test_the_root_import_check_sees_what_it_must(tmp_path):
     sample = tmp_path / "m.py"
     sample.write_text("import tturt\nfrom . import _core, sweep\nfrom tturt import simulate\n")
     assert sorted(root_imports(sample)) == ["_core", "simulate", "sweep", "tturt"]
+
+
+def test_no_binding_imports_python_code_of_the_package():
+    """The compiled layer sits below the package: it may import its compiled siblings
+    (tturt._core, tturt._node), never a Python module of tturt."""
+    import re
+
+    sources = sorted((ROOT / "cpp" / "src").rglob("*.cpp"))
+    assert sources
+    imports = {p.name: re.findall(r'py::module_::import\("(tturt[^"]*)"\)', p.read_text()) for p in sources}
+    upward = {name: [m for m in found if m not in ("tturt._core", "tturt._node")] for name, found in imports.items()}
+    assert {k: v for k, v in upward.items() if v} == {}

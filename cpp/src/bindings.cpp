@@ -1,5 +1,6 @@
-// tturt._core: thin pybind11 bindings of the C++ core. No logic here: names and
-// arguments are the C++ ones in snake_case; std::invalid_argument -> ValueError.
+// tturt._core: thin pybind11 bindings of the C++ core. Names and arguments are the C++
+// ones in snake_case; std::invalid_argument -> ValueError. Beyond wrapping, only loops of
+// core functions over arrays (dimensionless_errors, tracking_errors) and pickling.
 #include <cmath>
 
 #include <pybind11/eigen.h>

@@ -1,11 +1,13 @@
 // tturt._node: thin pybind11 bindings of the daemons' logic (ControllerNode, SimNode,
 // config, translators), so tests drive them in-process with raw LCM packets and
-// explicit monotonic times: no sockets, no sleeping.
+// explicit monotonic times; and the live Listener (real LCM sockets) that tturt sil,
+// replay and the tests' harness read the bus with.
 #include <pybind11/eigen.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <lcm/lcm-cpp.hpp>
 #include <set>
 
@@ -104,9 +106,12 @@ class Listener {
   std::vector<std::pair<std::string, std::string>> queue_;
 };
 
-// The shipped vehicles' folder: tturt.simulation.SEARCH_DIRS.
+// The shipped vehicles' and presets' folders, beside this module in the package (as
+// tturt.simulation.SEARCH_DIRS has them): no Python module of the package is imported.
 std::vector<std::string> ShippedDirs() {
-  return py::module_::import("tturt.simulation").attr("SEARCH_DIRS").cast<std::vector<std::string>>();
+  const std::filesystem::path here =
+      std::filesystem::path(py::module_::import("tturt._node").attr("__file__").cast<std::string>()).parent_path();
+  return {(here / "vehicles").string(), (here / "presets").string()};
 }
 
 }  // namespace

@@ -1,6 +1,6 @@
 // The one description of every parameter struct: key, unit and meaning of each field.
 // Files are read and written from these visits, and docs/parameters.md is generated
-// from them (`tturt params --markdown`). Units are SI, angles in radians.
+// from them (`tturt config reference`). Units are SI, angles in radians.
 #include "tturt/serialize.hpp"
 
 #include "tturt/controller.hpp"

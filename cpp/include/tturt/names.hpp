@@ -1,6 +1,6 @@
 // The one registry of names and defaults that every tool spells the same way: control
 // laws, switching functions, switching policies (policy.hpp holds their options), LCM
-// channels and URLs. Python reads these through the bindings (tturt.names).
+// channels and URLs. Python reads these through the bindings (tturt._core.NAMES).
 #pragma once
 
 #include <vector>
