@@ -1,6 +1,7 @@
 """LCM message round trips: Python (tturt.msgs) and the C++ translators agree both ways."""
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,6 +10,33 @@ import tturt
 from tturt import _node, msgs
 
 RNG = np.random.default_rng(7)
+ROOT = Path(__file__).resolve().parent.parent
+
+
+MESSAGE_TYPES = ("vehicle_state_t", "setpoint_t", "thrust_command_t", "controller_status_t")
+#: LCM type -> a random value of it at its extremes' scale (every bit of the field used).
+DRAW = {"double": lambda: float(RNG.normal() * 1e3), "boolean": lambda: bool(RNG.integers(2)),
+        "int8_t": lambda: int(RNG.integers(-128, 128)), "int32_t": lambda: int(RNG.integers(-2**31, 2**31)),
+        "int64_t": lambda: int(RNG.integers(-2**63, 2**63))}
+
+
+@pytest.mark.parametrize("name", MESSAGE_TYPES)
+def test_every_field_of_every_type_survives_a_python_round_trip(name):
+    """Each field set to a random value of its type and size: decode(encode(m)) is m."""
+    kind = getattr(msgs, name)
+    message = kind()
+    for field, typename, dims in zip(kind.__slots__, kind.__typenames__, kind.__dimensions__):
+        value = [DRAW[typename]() for _ in range(dims[0])] if dims else DRAW[typename]()
+        setattr(message, field, value)
+    back = kind.decode(message.encode())
+    for field in kind.__slots__:
+        got, sent = getattr(back, field), getattr(message, field)
+        assert (list(got) if isinstance(sent, list) else got) == sent, field
+
+
+def test_the_message_types_are_all_tested():
+    on_disk = sorted(p.stem for p in (ROOT / "lcmtypes").glob("*.lcm"))
+    assert sorted(MESSAGE_TYPES) == on_disk
 
 
 def test_python_round_trip_of_every_type():

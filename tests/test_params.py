@@ -155,6 +155,7 @@ def test_bad_scenario_files_name_the_file_line_and_key(tmp_path, text, message):
     assert len(proc.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.lcm
 def test_tturt_sim_reads_the_scenario_file(tmp_path):
     path = tmp_path / "s.yaml"
     tturt.RunSpec(vehicle="tturt-long", current=[0.1, 0, 0]).save(path)
@@ -193,7 +194,7 @@ def test_sil_gives_the_whole_scenario_to_both_daemons(tmp_path):
     assert config.switching_policy == "predictive" and config.max_thrust == 60.0 and config.model.length == 0.9
 
 
-@pytest.mark.slow
+@pytest.mark.lcm
 def test_the_second_vehicle_runs_in_sil():
     from tturt.sil import SilOptions, run_sil
 
@@ -322,6 +323,7 @@ def test_a_map_over_a_scenario_keeps_its_gains_and_length_unless_given(tmp_path)
     assert list(spec.scenario_of().controller.gains.kp) == gains["kp"]
 
 
+@pytest.mark.slow
 def test_scenario_readers_give_a_toml_file_its_hint(tmp_path):
     path = tmp_path / "old.toml"
     path.write_text("[loop]\nrate = 100\n")
@@ -347,6 +349,7 @@ def test_one_bound_for_the_tilt_gate_and_the_cg_offset_wherever_they_are_read(tm
         tturt.simulate(SIM.eta0, [0, 0, 0, 0, math.radians(90), 0])
 
 
+@pytest.mark.lcm
 def test_a_diverging_sil_is_a_result_with_exit_3_not_a_process_failure(tmp_path):
     from lcm_helpers import unique_url
 

@@ -106,7 +106,7 @@ def test_a_second_controller_on_the_thrust_channel_stops_the_thrust():
     assert any(msgs.thrust_command_t.decode(node.tick(2011 * ms)).thrust)
 
 
-@pytest.mark.slow
+@pytest.mark.lcm
 def test_two_controller_processes_on_one_bus_both_stop_thrusting():
     import time
 
@@ -204,7 +204,7 @@ def test_the_faults_are_seeded():
     assert (a.lost, a.duplicated) != (c.lost, c.duplicated)
 
 
-@pytest.mark.slow
+@pytest.mark.lcm
 def test_sil_forwards_the_link_faults_to_tturt_sim():
     from lcm_helpers import unique_url
     from tturt.sil import SilOptions, run_sil
@@ -261,6 +261,7 @@ def _crash_datagrams(port: int) -> None:
         s.sendto(struct.pack(">II", 0x4C433032, 2) + b"TTURT_STATE", ("239.255.76.67", port))
 
 
+@pytest.mark.lcm
 def test_the_crash_datagrams_really_crash_a_plain_python_subscriber():
     """The attack is real: without tturt's listener a Python subscriber dies (SIGSEGV)."""
     import time
@@ -287,7 +288,7 @@ def test_the_crash_datagrams_really_crash_a_plain_python_subscriber():
     assert proc.wait(20) == -11  # killed by the datagram: SIGSEGV
 
 
-@pytest.mark.slow
+@pytest.mark.lcm
 def test_tturt_s_listener_and_the_sil_survive_the_crash_datagrams():
     import time
 

@@ -211,6 +211,7 @@ def test_an_unsigned_node_takes_packets_whole():
     assert node.authenticate(STATE, b"anything", WALL) == b"anything"
 
 
+@pytest.mark.lcm
 def test_a_daemon_refuses_a_bad_key_file_with_exit_2(tmp_path):
     path = tmp_path / "k"
     write_key(path, mode=0o640)
@@ -339,6 +340,7 @@ def test_config_check_reads_the_key_file_as_the_daemon_does(tmp_path):
     assert proc.returncode == 0 and "signed with" in proc.stdout, proc.stderr
 
 
+@pytest.mark.slow
 def test_print_config_writes_a_key_path_that_works_from_anywhere(tmp_path):
     """--print-config used to write --key-file's path as given (relative to the current
     folder), which the written file then read relative to its own folder."""

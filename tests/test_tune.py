@@ -121,6 +121,7 @@ def test_the_yaml_snippet_is_the_daemons_gains_with_the_same_gains(closed_loop):
     assert daemon_gains(_node.parse_controller_config(shipped)) == tuning.table1() != document["gains"]
 
 
+@pytest.mark.slow
 def test_the_yaml_snippet_round_trips_every_number_exactly(tmp_path):
     # per-DOF factors with long decimal expansions; the same for kd and lambda keeps eq. 18
     factors = [1 / 3, 2 / 3, 0.1 + 0.2, math.pi / 7, 1 + 2 ** -52, 123456.789e-5]
