@@ -228,3 +228,21 @@ def test_a_scheduler_that_does_not_answer_is_a_clear_error_within_the_timeout():
     assert time.monotonic() - start < 10.0
     with pytest.raises(ValueError, match="scheduler must be an address"):
         tturt.runs.connect("localhost")
+
+
+def test_runspec_declares_simulates_arguments_in_its_order_with_its_defaults():
+    """RunSpec is a declared dataclass; simulate is the engine's signature. They are one
+    description kept apart: every argument of simulate that says what the run is (not
+    record_every, progress) is a field, in the same order, with the same default (eta0
+    and eta_d default to the paper's start and set point instead of None)."""
+    import dataclasses
+    import inspect
+
+    arguments = {n: p.default for n, p in inspect.signature(tturt.simulate).parameters.items()
+                 if n not in ("record_every", "progress")}
+    fields = {f.name: f.default for f in dataclasses.fields(tturt.RunSpec)}
+    assert list(fields) == list(arguments)
+    paper = tturt.SCENARIOS["simulation"]
+    assert fields.pop("eta0") == tuple(paper.eta0) and fields.pop("eta_d") == tuple(paper.eta_d)
+    assert arguments.pop("eta0") is None and arguments.pop("eta_d") is None
+    assert fields == arguments

@@ -1,8 +1,8 @@
 """Run specifications and batches of runs.
 
 `RunSpec` is one complete, picklable and serialisable description of a run: its fields
-are `tturt.simulate`'s arguments, with the same names, units and defaults (it is built
-from simulate's signature, so the two cannot drift apart). Its file is a scenario
+are `tturt.simulate`'s arguments, with the same names, units and defaults (a test holds
+the two together). Its file is a scenario
 (YAML): the same file `tturt simulate --scenario`, sweep, map, sil and `tturt-sim
 --config` read. `run_many` runs a list of
 specs on threads (the core releases the GIL), processes, or a Dask cluster, in the
@@ -14,12 +14,12 @@ from __future__ import annotations
 import concurrent.futures as cf
 import dataclasses
 import hashlib
-import inspect
 import json
+import math
 import os
 import time
 from pathlib import Path
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -33,11 +33,7 @@ SCHEMA_VERSION = 1
 
 #: simulate()'s arguments that say how to record a run, not what the run is.
 _NOT_SPEC = ("record_every", "progress")
-_SIGNATURE = inspect.signature(simulation.simulate)
-_SIGNATURE = _SIGNATURE.replace(parameters=[p for n, p in _SIGNATURE.parameters.items() if n not in _NOT_SPEC])
 _PAPER = SCENARIOS["simulation"]
-_DEFAULTS = {name: p.default for name, p in _SIGNATURE.parameters.items()}
-_DEFAULTS.update(eta0=tuple(_PAPER.eta0), eta_d=tuple(_PAPER.eta_d))
 
 
 def _frozen(value: Any) -> Any:
@@ -76,7 +72,8 @@ _ALWAYS = ("eta0", "eta_d")
 _OMITTED_IF_NONE = ("vehicle", "scenario")
 
 
-class _RunSpecMethods:
+@dataclasses.dataclass(frozen=True, eq=False)
+class RunSpec:
     """One run: every argument of `tturt.simulate`, by the same name, in the same units.
 
         spec = tturt.RunSpec(eta0=[...], eta_d=[...], controller="pdsmc", tilt_duration=0.9, seed=3)
@@ -87,11 +84,48 @@ class _RunSpecMethods:
     eta0 and eta_d default to the paper's simulation scenario. With a scenario, the fields
     given override it and the others keep its values. Values are checked when the spec
     is made (ValueError naming the field); sequences are stored as tuples, a scenario as
-    its complete mapping (so a spec never depends on a file that may change).
+    its complete mapping (so a spec never depends on a file that may change). The fields
+    are declared here with simulate's defaults; tests/test_runs.py checks that they are
+    simulate's arguments, in its order, with its defaults.
     """
 
+    eta0: Sequence[float] = tuple(_PAPER.eta0)  #: m, rad (default: the paper's simulation start)
+    eta_d: Sequence[float] = tuple(_PAPER.eta_d)  #: m, rad (default: its set point)
+    controller: str = "pdsmc"
+    tilt_duration: float = 0.6
+    t_end: float = 60.0
+    control_period: float = 0.01
+    step: float = 0.001
+    switching_function: str = "sigmoid"
+    gains: Any = None
+    accel_fraction: float = 0.25
+    servo_tilt_duration: float | None = None
+    max_thrust: float = math.inf
+    thrust_time_constant: float = 0.0
+    failed_thrusters: Sequence[int] = ()
+    cg_offset: Sequence[float] | None = None
+    body_wrench: Sequence[float] | None = None
+    current: Sequence[float] | None = None
+    current_variation: Mapping[str, float] | None = None
+    eta_noise_std: Any = 0.0
+    nu_noise_std: Any = 0.0
+    seed: int = 0
+    restrict_xy_in_vertical: bool = False
+    switching_policy: str = "paper"
+    policy_options: Mapping[str, float] | None = None
+    law_terms: Mapping[str, Any] | None = None
+    tilt_control: bool = False
+    continuous_tilt: bool = False
+    model_error: Mapping[str, Sequence[float]] | None = None
+    controller_failed_thrusters: Sequence[int] = ()
+    max_tilt_error: float = math.radians(5.0)
+    vehicle: Any = None
+    scenario: Any = None
+    preset: str | None = None
+    water: str = "still"
+
     def __post_init__(self):
-        for name in _SIGNATURE.parameters:
+        for name in _FIELD_NAMES:
             object.__setattr__(self, name, _frozen(getattr(self, name)))
         object.__setattr__(self, "scenario", _complete_scenario(self.scenario))
         object.__setattr__(self, "vehicle", _vehicle_value(self.vehicle))
@@ -102,22 +136,22 @@ class _RunSpecMethods:
     @property
     def given(self) -> frozenset:
         """The fields set explicitly (with a scenario, only these override it)."""
-        return self.__dict__.get("_given", frozenset(_SIGNATURE.parameters))
+        return self.__dict__.get("_given", frozenset(_FIELD_NAMES))
 
     @classmethod
     def checked(cls, arguments: dict, given: Iterable[str] | None = None) -> "RunSpec":
         """The spec of simulate() arguments that prepare() has already checked."""
         spec = object.__new__(cls)
-        for name in _SIGNATURE.parameters:
+        for name in _FIELD_NAMES:
             object.__setattr__(spec, name, _frozen(arguments.get(name, _DEFAULTS[name])))
         object.__setattr__(spec, "scenario", _complete_scenario(arguments.get("scenario")))
         object.__setattr__(spec, "vehicle", _vehicle_value(arguments.get("vehicle")))
-        spec.__dict__["_given"] = frozenset(arguments if given is None else given) & frozenset(_SIGNATURE.parameters)
+        spec.__dict__["_given"] = frozenset(arguments if given is None else given) & frozenset(_FIELD_NAMES)
         return spec
 
     @classmethod
     def fields(cls) -> tuple[str, ...]:
-        return tuple(_SIGNATURE.parameters)
+        return tuple(_FIELD_NAMES)
 
     @classmethod
     def from_scenario(cls, scenario: str = "simulation", **overrides) -> "RunSpec":
@@ -132,18 +166,18 @@ class _RunSpecMethods:
     def __repr__(self) -> str:
         """The fields given (with a scenario, the others are the scenario's, not these
         defaults: see scenario_of())."""
-        shown = self.kwargs() if self.scenario is not None else {n: getattr(self, n) for n in _SIGNATURE.parameters}
+        shown = self.kwargs() if self.scenario is not None else {n: getattr(self, n) for n in _FIELD_NAMES}
         return "RunSpec(" + ", ".join(f"{k}={v!r}" for k, v in shown.items()) + ")"
 
     def kwargs(self) -> dict:
         """simulate()'s arguments of this run: the fields given (all of them without a
         scenario, eta0 and eta_d included)."""
         given = self.given if self.scenario is not None else self.given | set(_ALWAYS)
-        return {name: getattr(self, name) for name in _SIGNATURE.parameters if name in given}
+        return {name: getattr(self, name) for name in _FIELD_NAMES if name in given}
 
     def replace(self, **changes) -> "RunSpec":
         """A copy with `changes`: these fields become given, the others stay as they were."""
-        unknown = sorted(set(changes) - set(_SIGNATURE.parameters))
+        unknown = sorted(set(changes) - set(_FIELD_NAMES))
         if unknown:
             raise TypeError(f"RunSpec has no field {unknown[0]!r}")
         return type(self)(**{**self.kwargs(), **changes})
@@ -151,8 +185,8 @@ class _RunSpecMethods:
     def to_dict(self) -> dict:
         """JSON-ready: the fields (all of them without a scenario; with one, the scenario's
         mapping and the fields given), inf as "inf"."""
-        names = self.kwargs() if self.scenario is not None else {n: None for n in _SIGNATURE.parameters}
-        out = {name: getattr(self, name) for name in _SIGNATURE.parameters if name in names or name == "scenario"}
+        names = self.kwargs() if self.scenario is not None else {n: None for n in _FIELD_NAMES}
+        out = {name: getattr(self, name) for name in _FIELD_NAMES if name in names or name == "scenario"}
         return to_json({k: v for k, v in out.items() if not (k in _OMITTED_IF_NONE and v is None)})
 
     @classmethod
@@ -161,10 +195,10 @@ class _RunSpecMethods:
         if not isinstance(data, dict):
             raise ValueError(f"{source}: a run specification must be a JSON object, got {type(data).__name__}")
         data = {k: v for k, v in data.items() if k not in ("schema_version", "kind")}
-        unknown = sorted(set(data) - set(_SIGNATURE.parameters))
+        unknown = sorted(set(data) - set(_FIELD_NAMES))
         if unknown:
             raise ValueError(f"{source}: unknown key {unknown[0]!r}; a run specification has "
-                             f"{', '.join(_SIGNATURE.parameters)}")
+                             f"{', '.join(_FIELD_NAMES)}")
         try:
             return cls(**from_json(data))
         except ValueError as exc:
@@ -181,7 +215,7 @@ class _RunSpecMethods:
 
     def __eq__(self, other):
         """Equal runs: the same scenario once every field is applied, however written."""
-        if not isinstance(other, _RunSpecMethods):
+        if not isinstance(other, RunSpec):
             return NotImplemented
         return self.to_dict() == other.to_dict() or self.scenario_of() == other.scenario_of()
 
@@ -291,12 +325,10 @@ def _spec_init(original):
     return __init__
 
 
-# The fields are simulate()'s arguments, read from its signature: one description.
-RunSpec = dataclasses.make_dataclass(
-    "RunSpec", [(name, Any, dataclasses.field(default=_DEFAULTS[name])) for name in _SIGNATURE.parameters],
-    bases=(_RunSpecMethods,), frozen=True, eq=False, namespace={"__module__": __name__})
-RunSpec.__doc__ = _RunSpecMethods.__doc__
-RunSpec.__init__ = _spec_init(RunSpec.__init__)
+RunSpec.__init__ = _spec_init(RunSpec.__init__)  # records the fields given
+#: The fields, in simulate's order, and their defaults.
+_FIELD_NAMES = tuple(f.name for f in dataclasses.fields(RunSpec))
+_DEFAULTS = {f.name: f.default for f in dataclasses.fields(RunSpec)}
 
 
 # --- batches ------------------------------------------------------------------------

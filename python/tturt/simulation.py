@@ -294,6 +294,38 @@ class SimulationResult:
         return {**_metrics_module.as_dict(self._metrics, self.diverged_at), "switches": self.switches}
 
 
+#: The arguments a caller passed explicitly (simulate's public wrapper sets it): with a
+#: scenario as the base, only these override it.
+import contextvars as _contextvars  # noqa: E402
+
+_SIMULATE_GIVEN: "_contextvars.ContextVar[frozenset | None]" = _contextvars.ContextVar("given", default=None)
+
+
+def _given(arguments: dict, given: frozenset | None) -> tuple[dict, frozenset]:
+    given = frozenset(arguments) if given is None else given
+    return arguments, given
+
+
+def _explicit(function):
+    """simulate as callers see it: the same signature, and it knows which arguments were
+    passed (so that a scenario's values stand where an argument was not given)."""
+    import inspect
+
+    signature = inspect.signature(function)
+
+    @functools.wraps(function)
+    def wrapper(*args, **kwargs):
+        bound = signature.bind(*args, **kwargs)
+        token = _SIMULATE_GIVEN.set(frozenset(bound.arguments))
+        try:
+            return function(*args, **kwargs)
+        finally:
+            _SIMULATE_GIVEN.reset(token)
+
+    return wrapper
+
+
+@_explicit
 def simulate(
     eta0: Sequence[float] | None = None,
     eta_d: Sequence[float] | None = None,
@@ -394,38 +426,6 @@ def simulate(
     return _run(_prepare(_given(locals(), _SIMULATE_GIVEN.get())))
 
 
-#: The arguments a caller passed explicitly (simulate's public wrapper sets it): with a
-#: scenario as the base, only these override it.
-import contextvars as _contextvars  # noqa: E402
-
-_SIMULATE_GIVEN: "_contextvars.ContextVar[frozenset | None]" = _contextvars.ContextVar("given", default=None)
-
-
-def _given(arguments: dict, given: frozenset | None) -> tuple[dict, frozenset]:
-    given = frozenset(arguments) if given is None else given
-    return arguments, given
-
-
-def _explicit(function):
-    """simulate as callers see it: the same signature, and it knows which arguments were
-    passed (so that a scenario's values stand where an argument was not given)."""
-    import inspect
-
-    signature = inspect.signature(function)
-
-    @functools.wraps(function)
-    def wrapper(*args, **kwargs):
-        bound = signature.bind(*args, **kwargs)
-        token = _SIMULATE_GIVEN.set(frozenset(bound.arguments))
-        try:
-            return function(*args, **kwargs)
-        finally:
-            _SIMULATE_GIVEN.reset(token)
-
-    return wrapper
-
-
-simulate = _explicit(simulate)
 
 #: The vehicles shipped with the package, by name: vehicles/<name>.yaml.
 VEHICLES_DIR = __import__("pathlib").Path(__file__).with_name("vehicles")
