@@ -200,7 +200,8 @@ def test_the_second_vehicle_runs_in_sil():
 
     from lcm_helpers import unique_url
 
-    report = run_sil(SilOptions(duration=8.0, plant={"vehicle": "tturt-long"}, lcm_url=unique_url()))
+    report = run_sil(SilOptions(duration=8.0, plant={"vehicle": "tturt-long"}, lcm_url=unique_url(), lockstep=True,
+                                realtime=False))  # about the vehicle, not the clock
     assert report["vehicle"]["length"] == 0.9
     assert report["exit_codes"] == {"tturt-controller": 0, "tturt-sim": 0}
     assert report["messages"]["TTURT_STATE"] > 400 and report["controller_ticks"] > 400
@@ -278,9 +279,11 @@ def test_a_long_metrics_only_run_is_not_refused_for_a_record_it_will_not_keep(tm
     spec = tturt.RunSpec(t_end=2e5)  # 2e7 ticks: a full record would need 3.7 GiB
     with pytest.raises(ValueError, match="would need"):
         spec.run(record_every=1)
+    # Pitched over at once by a 3 kN m moment: the run is accepted, starts, and ends at its
+    # divergence instead of simulating 2e5 s (25 s of wall time).
     proc = tturt_cli("simulate", "--t-end", "2e5", "--record-every", "0", "--plot", "", "--quiet",
-                     "--write-spec", tmp_path / "long.yaml")
-    assert "would need" not in proc.stderr and proc.returncode in (0, 3), proc.stderr
+                     "--body-wrench", "0", "0", "0", "0", "3000", "0", "--write-spec", tmp_path / "long.yaml")
+    assert "would need" not in proc.stderr and proc.returncode == 3 and "diverged" in proc.stdout, proc.stderr
 
 
 @pytest.mark.slow

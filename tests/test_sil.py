@@ -188,13 +188,15 @@ def test_garbage_on_the_sils_channels_is_counted_not_fatal():
 
 
 def test_sil_with_the_predictive_policy_converges_with_2_s_tilting():
-    """`tturt sil --switching-policy predictive --tilt-duration 2.0 --duration 40`: the
-    paper's rule fails from 1.5 s tilts, the predictive policy converges at 2 s, and its
-    rollouts (about 1 ms each at 100 Hz, one evaluation per tick) never make a tick late."""
+    """`tturt sil --lockstep --switching-policy predictive --tilt-duration 2.0 --duration
+    40`: the paper's rule fails from 1.5 s tilts, the predictive policy converges at 2 s,
+    and its rollouts (about 1 ms each, one evaluation per tick) stay well inside the 10 ms
+    period. Lockstep: the test is about the policy in the daemon, not the wall clock (the
+    fixed-rate timing is test_daemons' and tools/benchmark_daemon.py's)."""
     from tturt.sil import SilOptions, run_sil
 
     report = run_sil(SilOptions(duration=40.0, tilt_duration=2.0, switching_policy="predictive",
-                                lcm_url=unique_url()))
+                                lcm_url=unique_url(), lockstep=True, realtime=False))
     assert report["switching_policy"] == "predictive"
     assert report["converged"] and report["final_max_dimless"] < 1.0, report
     assert report["switches"] >= 2

@@ -354,337 +354,372 @@ def run_document(options: "SilOptions", scenario_text: str, config_text: str, **
 
 
 def run_sil(options: SilOptions, on_progress: Callable[[float], None] | None = None) -> dict:
-    """Runs the scenario through the real daemons; returns the run's report (see README).
+    """Runs the scenario through the real daemons; returns the run's report (docs/sil.md).
     Raises SilError when a process fails; KeyboardInterrupt after stopping everything,
     with the report of the run so far as its `report` attribute (marked interrupted) once
     the run had started."""
-    from . import msgs
-
     options.validate()
     options = dataclasses.replace(options, lcm_url=with_receive_buffer(options.lcm_url or private_sil_url()))
-    scenario_text, config_text, summary = options.scenario_files()
-    eta_d = np.asarray(summary["eta_d"], dtype=float)
-    try:
-        programs = {name: str(executable(name)) for name in ("tturt-sim", "tturt-controller", "lcm-logger")}
-    except FileNotFoundError as exc:
-        raise SilError(str(exc)) from exc
-    lc = open_lcm(options.lcm_url)
-    link = options.link()
-
-    def publish_setpoint(setpoint) -> None:  # signed with a key file, on the wall clock (docs/signing.md)
-        lc.publish(CHANNELS["setpoint"], setpoint.encode(), link)
-
-    # A lockstep run's log is written here, from what this process hears (every message:
-    # its queues hold 100,000); lcm-logger's LCM queue of 30 messages overflows whenever a
-    # run that outpaces real time gets ahead of it on a busy host. A fixed-rate run's log is
-    # lcm-logger's (its own receive times, which replaying a fixed-rate log relies on).
-    recorder = None
-    if options.log and options.lockstep:
-        import lcm
-
-        try:
-            recorder = lcm.EventLog(str(options.log), "w", overwrite=True)
-        except (IOError, OSError, ValueError) as exc:
-            raise ValueError(f"--log {options.log}: cannot write it ({exc})") from None
-
-    def record(channel: str, data: bytes) -> None:
-        recorder.write_event(int(time.time() * 1e6), channel, data)
-
-    def describe_run(**run) -> None:
-        """The run's description, for its log: written into a lockstep log, published for
-        lcm-logger otherwise (nobody else listens to RUN_CHANNEL)."""
-        if recorder is not None:
-            record(RUN_CHANNEL, run_document(options, scenario_text, config_text, **run))
-        elif options.log:
-            lc.publish(RUN_CHANNEL, run_document(options, scenario_text, config_text, **run))
-
-    counts = {name: 0 for name in CHANNELS.values()}
-    states: list[tuple[float, np.ndarray, np.ndarray, int]] = []  # (arrival, eta, nu, utime)
-    last = {"status": None, "thrust": None, "undecodable": 0}
-
-    def on_message(channel, data):
-        counts[channel] = counts.get(channel, 0) + 1
-        if recorder is not None:
-            record(channel, data)
-        try:
-            if channel == CHANNELS["state"]:
-                msg = msgs.vehicle_state_t.decode(data)
-                states.append((time.monotonic(), np.array(msg.eta), np.array(msg.nu), msg.utime))
-            elif channel == CHANNELS["status"]:
-                last["status"] = msgs.controller_status_t.decode(data)
-            elif channel == CHANNELS["thrust"]:
-                last["thrust"] = msgs.thrust_command_t.decode(data)
-        except ValueError:  # somebody else's garbage on our channels: counted, not fatal
-            last["undecodable"] += 1
-
-    subscriptions = [lc.subscribe(channel, on_message) for channel in CHANNELS.values()]
-    for subscription in subscriptions:  # a lockstep run outpaces the pump: keep every message
-        subscription.set_queue_capacity(100_000)
-
-    def pump(seconds: float) -> None:
-        """Handle messages for `seconds` without ever blocking past it."""
-        end = time.monotonic() + seconds
-        while (remaining := end - time.monotonic()) > 0:
-            if select.select([lc.fileno()], [], [], remaining)[0]:
-                lc.handle_timeout(0)
-
-    processes: dict[str, _Process] = {}
-
-    def fail(message: str) -> SilError:
-        details = "\n".join(f"--- {p.name} ---\n{p.output()}" for p in processes.values())
-        return SilError(f"{message}\n{details}")
-
-    def shut_down() -> dict:
-        """Controller first (its zero-thrust command is heard and logged), then the
-        plant, then the logger; each escalates to SIGKILL if it hangs."""
-        codes, errors = {}, []
-        for name, sig in (("tturt-controller", signal.SIGTERM), ("tturt-sim", signal.SIGTERM),
-                          ("lcm-logger", signal.SIGINT)):
-            if name not in processes:
-                continue
-            try:  # each one, whatever happened to the one before
-                codes[name] = processes[name].stop(sig)
-                if name == "tturt-controller":
-                    pump(0.3)
-            except BaseException as exc:  # noqa: BLE001 - a second Ctrl-C must not skip the rest
-                errors.append(f"{name}: {exc!r}")
-                with contextlib.suppress(BaseException):
-                    processes[name].popen.kill()
-        if errors:
-            raise SilError("\n".join(errors))
-        return codes
-
-    start_utime = None  # the first set point's utime, once sent
-    with tempfile.TemporaryDirectory(prefix="tturt-sil-") as folder, _signals_interrupt():
-        folder = Path(folder)
-        try:
-            if options.log and recorder is None:
-                processes["lcm-logger"] = _Process("lcm-logger", [
-                    programs["lcm-logger"], "-f", "-q", f"--lcm-url={options.lcm_url}",
-                    str(Path(options.log).resolve())], folder, death_signal=signal.SIGINT)
-                wait_for_logger(processes["lcm-logger"], Path(options.log), describe_run, pump, fail)
-            # One scenario for both daemons: the plant's parts to tturt-sim, the vehicle
-            # and the controller to tturt-controller.
-            (folder / "scenario.yaml").write_text(scenario_text)
-            (folder / "controller.yaml").write_text(config_text)
-            sim_args = [programs["tturt-sim"], "--config", str(folder / "scenario.yaml"), "--lcm-url",
-                        options.lcm_url, "--quiet", "--stop-with-parent"]
-            controller_args = [programs["tturt-controller"], "--config", str(folder / "controller.yaml"),
-                               "--lcm-url", options.lcm_url, "--quiet", "--stop-with-parent"]
-            if not options.realtime:
-                controller_args.append("--no-realtime")
-            if options.key_file is not None:
-                key = str(Path(options.key_file).resolve())
-                sim_args += ["--key-file", key, "--link-id", str(SIL_LINK_IDS["tturt-sim"])]
-                controller_args += ["--key-file", key]
-            if options.lockstep:
-                codes, diverged_at = _run_lockstep(options, processes, folder, sim_args, controller_args,
-                                                   publish_setpoint, pump,
-                                                   fail, shut_down, states, last, on_progress, describe_run, eta_d)
-                return _report(options, summary, eta_d, 0, states, counts, last, codes, diverged_at, scenario_text,
-                               config_text)
-            processes["tturt-sim"] = _Process("tturt-sim", sim_args, folder)
-            processes["tturt-controller"] = _Process("tturt-controller", controller_args, folder)
-
-            # Both daemons up: states flowing and the controller's status heard.
-            deadline = time.monotonic() + STARTUP_TIMEOUT
-            while not (states and last["status"] is not None):
-                if time.monotonic() > deadline:
-                    raise fail(f"no state and status within {STARTUP_TIMEOUT} s")
-                for p in processes.values():
-                    if not p.alive():
-                        raise fail(f"{p.name} exited with {p.popen.returncode} at start")
-                pump(0.05)
-
-            setpoint = msgs.setpoint_t()
-            setpoint.eta_d = list(eta_d)
-            # The run starts with its first set point: its utime, on the monotonic clock tturt-sim
-            # stamps its states with, is the start of the run's window (tturt.metrics.run_window).
-            start_utime = int(time.monotonic() * 1e6)
-            start = start_utime * 1e-6
-            describe_run(start_utime=start_utime)
-            next_setpoint = start
-            diverged_at = None
-            while (elapsed := time.monotonic() - start) < options.duration:
-                if time.monotonic() >= next_setpoint:  # latched by the controller; resent for late joiners
-                    setpoint.utime = start_utime if next_setpoint == start else int(time.monotonic() * 1e6)
-                    publish_setpoint(setpoint)
-                    next_setpoint += 1.0
-                for p in processes.values():
-                    if not p.alive() and p.name == "tturt-sim" and DIVERGED in p.output():
-                        diverged_at = elapsed  # the vehicle left the model's domain: a result, not a failure
-                        break
-                    if not p.alive():
-                        raise fail(f"{p.name} died with {p.popen.returncode} at t = {elapsed:.1f} s")
-                if diverged_at is not None:
-                    break
-                pump(min(0.1, max(0.0, options.duration - elapsed)))
-                if on_progress is not None:
-                    on_progress(min(elapsed, options.duration))
-            describe_run(start_utime=start_utime, diverged_at=diverged_at)
-            codes = shut_down()
-        except BaseException as exc:
-            with contextlib.suppress(Exception):
-                if not options.lockstep:  # the lockstep run has said so itself
-                    describe_run(start_utime=start_utime, duration=None, interrupted=True)
-            codes = {}
-            with contextlib.suppress(SilError):
-                codes = shut_down()
-            if isinstance(exc, KeyboardInterrupt) and start_utime is not None and last["status"] is not None:
-                # The run so far, for the caller to keep (tturt sil --json writes it).
-                with contextlib.suppress(Exception):
-                    exc.report = {**_report(options, summary, eta_d, start_utime, states, counts, last, codes,
-                                            None, scenario_text, config_text), "interrupted": True}
-            raise
-        finally:
-            for subscription in subscriptions:
-                lc.unsubscribe(subscription)
-            if recorder is not None:
-                recorder.close()
-    return _report(options, summary, eta_d, start_utime, states, counts, last, codes, diverged_at,
-                   scenario_text, config_text)
-
-
-def wait_for_logger(logger: "_Process", path: Path, describe_run, pump, fail) -> None:
-    """Until lcm-logger has written the run's first description: it then hears the bus,
-    and the log holds the run from its first message (`tturt replay` starts from a fresh
-    controller: it needs the controller's first tick)."""
-    marker = RUN_CHANNEL.encode()
-    deadline = time.monotonic() + STARTUP_TIMEOUT
-    while True:
-        describe_run()
-        pump(0.05)
-        with contextlib.suppress(OSError):
-            if marker in path.read_bytes():
-                return
-        if not logger.alive():
-            raise fail(f"lcm-logger exited with {logger.popen.returncode} at start")
-        if time.monotonic() > deadline:
-            raise fail(f"lcm-logger wrote nothing to {path} within {STARTUP_TIMEOUT} s")
+    with SilSession(options, on_progress) as session:
+        return session.run()
 
 
 #: What tturt-sim says when the simulated vehicle leaves the model's domain.
 DIVERGED = "left the model's domain"
 
 
-def _run_lockstep(options, processes, folder, sim_args, controller_args, publish_setpoint, pump, fail, shut_down,
-                  states, last,
-                  on_progress, describe_run, eta_d) -> tuple[dict, float | None]:
-    """The lockstep SIL: tturt-controller ticks on each state at its utime, tturt-sim steps
-    on once that tick's command is back. No wall clock decides anything: the run is
-    deterministic and as fast as the round trips allow. Returns the exit codes and the
-    time of a divergence (None if none)."""
-    from . import msgs
+class SilSession:
+    """One SIL run: its bus, its processes and what it hears. Set-up (`__init__`, the
+    logger, the daemons' arguments) and shut-down (`shut_down`, `close`) are shared; the
+    two ways of stepping differ: `run_fixed_rate` on the wall clock, `run_lockstep` on
+    the simulated one."""
 
-    try:
-        processes["tturt-controller"] = _Process("tturt-controller", controller_args + ["--lockstep"], folder,
-                                                 nice=LOCKSTEP_NICE)
+    def __init__(self, options: SilOptions, on_progress: Callable[[float], None] | None = None):
+        self.options, self.on_progress = options, on_progress
+        self.scenario_text, self.config_text, self.summary = options.scenario_files()
+        self.eta_d = np.asarray(self.summary["eta_d"], dtype=float)
+        try:
+            self.programs = {name: str(executable(name)) for name in ("tturt-sim", "tturt-controller", "lcm-logger")}
+        except FileNotFoundError as exc:
+            raise SilError(str(exc)) from exc
+        self.lc = open_lcm(options.lcm_url)
+        self.link = options.link()
+        self.recorder = self._open_recorder()
+        self.counts = {name: 0 for name in CHANNELS.values()}
+        self.states: list[tuple[float, np.ndarray, np.ndarray, int]] = []  # (arrival, eta, nu, utime)
+        self.last = {"status": None, "thrust": None, "undecodable": 0}
+        self.processes: dict[str, _Process] = {}
+        self.start_utime: int | None = None  # the first set point's utime, once sent
+        self.subscriptions = [self.lc.subscribe(channel, self.on_message) for channel in CHANNELS.values()]
+        for subscription in self.subscriptions:  # a lockstep run outpaces the pump: keep every message
+            subscription.set_queue_capacity(100_000)
+
+    def _open_recorder(self):
+        """A lockstep run's log is written here, from what this process hears (every
+        message: its queues hold 100,000); lcm-logger's LCM queue of 30 messages overflows
+        whenever a run that outpaces real time gets ahead of it on a busy host. A
+        fixed-rate run's log is lcm-logger's (its own receive times, which replaying a
+        fixed-rate log relies on)."""
+        if not (self.options.log and self.options.lockstep):
+            return None
+        import lcm
+
+        try:
+            return lcm.EventLog(str(self.options.log), "w", overwrite=True)
+        except (IOError, OSError, ValueError) as exc:
+            raise ValueError(f"--log {self.options.log}: cannot write it ({exc})") from None
+
+    def __enter__(self) -> "SilSession":
+        return self
+
+    def __exit__(self, *_exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        for subscription in self.subscriptions:
+            self.lc.unsubscribe(subscription)
+        self.subscriptions = []
+        if self.recorder is not None:
+            self.recorder.close()
+            self.recorder = None
+
+    # --- the bus --------------------------------------------------------------------
+
+    def publish_setpoint(self, setpoint) -> None:
+        """Signed with a key file, on the wall clock (docs/signing.md)."""
+        self.lc.publish(CHANNELS["setpoint"], setpoint.encode(), self.link)
+
+    def record(self, channel: str, data: bytes) -> None:
+        self.recorder.write_event(int(time.time() * 1e6), channel, data)
+
+    def describe_run(self, **run) -> None:
+        """The run's description, for its log: written into a lockstep log, published for
+        lcm-logger otherwise (nobody else listens to RUN_CHANNEL)."""
+        document = run_document(self.options, self.scenario_text, self.config_text, **run)
+        if self.recorder is not None:
+            self.record(RUN_CHANNEL, document)
+        elif self.options.log:
+            self.lc.publish(RUN_CHANNEL, document)
+
+    def on_message(self, channel, data) -> None:
+        from . import msgs
+
+        self.counts[channel] = self.counts.get(channel, 0) + 1
+        if self.recorder is not None:
+            self.record(channel, data)
+        try:
+            if channel == CHANNELS["state"]:
+                msg = msgs.vehicle_state_t.decode(data)
+                self.states.append((time.monotonic(), np.array(msg.eta), np.array(msg.nu), msg.utime))
+            elif channel == CHANNELS["status"]:
+                self.last["status"] = msgs.controller_status_t.decode(data)
+            elif channel == CHANNELS["thrust"]:
+                self.last["thrust"] = msgs.thrust_command_t.decode(data)
+        except ValueError:  # somebody else's garbage on our channels: counted, not fatal
+            self.last["undecodable"] += 1
+
+    def pump(self, seconds: float) -> None:
+        """Handle messages for `seconds` without ever blocking past it."""
+        end = time.monotonic() + seconds
+        while (remaining := end - time.monotonic()) > 0:
+            if select.select([self.lc.fileno()], [], [], remaining)[0]:
+                self.lc.handle_timeout(0)
+
+    def setpoint(self, utime: int):
+        from . import msgs
+
         setpoint = msgs.setpoint_t()
-        setpoint.utime = 0  # the simulated clock's start: the run's window starts here
-        setpoint.eta_d = list(eta_d)
-        describe_run(start_utime=0)
+        setpoint.utime, setpoint.eta_d = utime, list(self.eta_d)
+        return setpoint
+
+    # --- the processes ----------------------------------------------------------------
+
+    def fail(self, message: str) -> SilError:
+        details = "\n".join(f"--- {p.name} ---\n{p.output()}" for p in self.processes.values())
+        return SilError(f"{message}\n{details}")
+
+    def shut_down(self) -> dict:
+        """Controller first (its zero-thrust command is heard and logged), then the
+        plant, then the logger; each escalates to SIGKILL if it hangs."""
+        codes, errors = {}, []
+        for name, sig in (("tturt-controller", signal.SIGTERM), ("tturt-sim", signal.SIGTERM),
+                          ("lcm-logger", signal.SIGINT)):
+            if name not in self.processes:
+                continue
+            try:  # each one, whatever happened to the one before
+                codes[name] = self.processes[name].stop(sig)
+                if name == "tturt-controller":
+                    self.pump(0.3)
+            except BaseException as exc:  # noqa: BLE001 - a second Ctrl-C must not skip the rest
+                errors.append(f"{name}: {exc!r}")
+                with contextlib.suppress(BaseException):
+                    self.processes[name].popen.kill()
+        if errors:
+            raise SilError("\n".join(errors))
+        return codes
+
+    def start_logger(self, folder: Path) -> None:
+        """lcm-logger for a fixed-rate run's log, heard from the run's first message on."""
+        self.processes["lcm-logger"] = _Process("lcm-logger", [
+            self.programs["lcm-logger"], "-f", "-q", f"--lcm-url={self.options.lcm_url}",
+            str(Path(self.options.log).resolve())], folder, death_signal=signal.SIGINT)
+        self.wait_for_logger(Path(self.options.log))
+
+    def wait_for_logger(self, path: Path) -> None:
+        """Until lcm-logger has written the run's first description: it then hears the
+        bus, and the log holds the run from its first message (`tturt replay` starts from
+        a fresh controller: it needs the controller's first tick)."""
+        logger, marker = self.processes["lcm-logger"], RUN_CHANNEL.encode()
         deadline = time.monotonic() + STARTUP_TIMEOUT
-        while last["status"] is None or last["status"].setpoints_received < 1:  # latched before the first state
-            if time.monotonic() > deadline or not processes["tturt-controller"].alive():
-                raise fail(f"tturt-controller did not take the set point within {STARTUP_TIMEOUT} s")
-            publish_setpoint(setpoint)
-            pump(0.1)
-        processes["tturt-sim"] = _Process("tturt-sim", sim_args + ["--lockstep", "--duration", repr(float(options.duration))],
-                                          folder, nice=LOCKSTEP_NICE)
-        allowed = LOCKSTEP_TIMEOUT_FACTOR * options.duration + STARTUP_TIMEOUT
-        deadline = time.monotonic() + allowed
-        diverged_at = None
-        while processes["tturt-sim"].alive():
+        while True:
+            self.describe_run()
+            self.pump(0.05)
+            with contextlib.suppress(OSError):
+                if marker in path.read_bytes():
+                    return
+            if not logger.alive():
+                raise self.fail(f"lcm-logger exited with {logger.popen.returncode} at start")
             if time.monotonic() > deadline:
-                raise fail(f"the lockstep run took longer than {allowed:.0f} s")
-            if not processes["tturt-controller"].alive():
-                raise fail(f"tturt-controller died with {processes['tturt-controller'].popen.returncode}")
-            pump(0.05)
-            if on_progress is not None and states:
-                on_progress(min(states[-1][3] * 1e-6, options.duration))
-        pump(0.3)  # the last states and commands
-        sim = processes["tturt-sim"]
-        if sim.popen.returncode != 0 and DIVERGED in sim.output():
-            diverged_at = states[-1][3] * 1e-6 if states else 0.0
-        elif sim.popen.returncode != 0:
-            raise fail(f"tturt-sim exited with {sim.popen.returncode}")
-        describe_run(start_utime=0, diverged_at=diverged_at)
-        codes = shut_down()
-    except BaseException:
+                raise self.fail(f"lcm-logger wrote nothing to {path} within {STARTUP_TIMEOUT} s")
+
+    def daemon_args(self, folder: Path) -> tuple[list[str], list[str]]:
+        """tturt-sim's and tturt-controller's command lines, from one scenario: the
+        plant's parts to tturt-sim, the vehicle and the controller to tturt-controller."""
+        options = self.options
+        (folder / "scenario.yaml").write_text(self.scenario_text)
+        (folder / "controller.yaml").write_text(self.config_text)
+        sim = [self.programs["tturt-sim"], "--config", str(folder / "scenario.yaml"), "--lcm-url", options.lcm_url,
+               "--quiet", "--stop-with-parent"]
+        controller = [self.programs["tturt-controller"], "--config", str(folder / "controller.yaml"), "--lcm-url",
+                      options.lcm_url, "--quiet", "--stop-with-parent"]
+        if not options.realtime:
+            controller.append("--no-realtime")
+        if options.key_file is not None:
+            key = str(Path(options.key_file).resolve())
+            sim += ["--key-file", key, "--link-id", str(SIL_LINK_IDS["tturt-sim"])]
+            controller += ["--key-file", key]
+        return sim, controller
+
+    # --- the run ------------------------------------------------------------------
+
+    def run(self) -> dict:
+        """The run, fixed-rate or lockstep, and its report; on any exception everything
+        is stopped (a KeyboardInterrupt carries the report so far)."""
+        with tempfile.TemporaryDirectory(prefix="tturt-sil-") as folder, _signals_interrupt():
+            folder = Path(folder)
+            try:
+                if self.options.log and self.recorder is None:
+                    self.start_logger(folder)
+                sim_args, controller_args = self.daemon_args(folder)
+                step = self.run_lockstep if self.options.lockstep else self.run_fixed_rate
+                diverged_at = step(folder, sim_args, controller_args)
+                codes = self.shut_down()
+            except BaseException as exc:
+                self._abort(exc)
+                raise
+        return self.report(codes, diverged_at)
+
+    def _abort(self, exc: BaseException) -> None:
         with contextlib.suppress(Exception):
-            describe_run(start_utime=0, duration=None, interrupted=True)
+            self.describe_run(start_utime=self.start_utime, duration=None, interrupted=True)
+        codes = {}
         with contextlib.suppress(SilError):
-            shut_down()
-        raise
-    return codes, diverged_at
+            codes = self.shut_down()
+        if isinstance(exc, KeyboardInterrupt) and self.start_utime is not None and self.last["status"] is not None:
+            # The run so far, for the caller to keep (tturt sil --json writes it).
+            with contextlib.suppress(Exception):
+                exc.report = {**self.report(codes, None), "interrupted": True}
+
+    def run_fixed_rate(self, folder: Path, sim_args: list, controller_args: list) -> float | None:
+        """Both daemons on the wall clock; the set point resent each second. Returns the
+        time of a divergence (None if none)."""
+        self.processes["tturt-sim"] = _Process("tturt-sim", sim_args, folder)
+        self.processes["tturt-controller"] = _Process("tturt-controller", controller_args, folder)
+        self._wait_for_both()
+        # The run starts with its first set point: its utime, on the monotonic clock
+        # tturt-sim stamps its states with, is the start of the run's window.
+        self.start_utime = int(time.monotonic() * 1e6)
+        start = self.start_utime * 1e-6
+        self.describe_run(start_utime=self.start_utime)
+        duration, next_setpoint, diverged_at = self.options.duration, start, None
+        while (elapsed := time.monotonic() - start) < duration:
+            if time.monotonic() >= next_setpoint:  # latched by the controller; resent for late joiners
+                utime = self.start_utime if next_setpoint == start else int(time.monotonic() * 1e6)
+                self.publish_setpoint(self.setpoint(utime))
+                next_setpoint += 1.0
+            diverged_at = self._check_processes(elapsed)
+            if diverged_at is not None:
+                break
+            self.pump(min(0.1, max(0.0, duration - elapsed)))
+            if self.on_progress is not None:
+                self.on_progress(min(elapsed, duration))
+        self.describe_run(start_utime=self.start_utime, diverged_at=diverged_at)
+        return diverged_at
+
+    def _wait_for_both(self) -> None:
+        """Both daemons up: states flowing and the controller's status heard."""
+        deadline = time.monotonic() + STARTUP_TIMEOUT
+        while not (self.states and self.last["status"] is not None):
+            if time.monotonic() > deadline:
+                raise self.fail(f"no state and status within {STARTUP_TIMEOUT} s")
+            for p in self.processes.values():
+                if not p.alive():
+                    raise self.fail(f"{p.name} exited with {p.popen.returncode} at start")
+            self.pump(0.05)
+
+    def _check_processes(self, elapsed: float) -> float | None:
+        """`elapsed` if tturt-sim's vehicle left the model's domain (a result, not a
+        failure); a SilError if a process died; else None."""
+        for p in self.processes.values():
+            if not p.alive() and p.name == "tturt-sim" and DIVERGED in p.output():
+                return elapsed
+            if not p.alive():
+                raise self.fail(f"{p.name} died with {p.popen.returncode} at t = {elapsed:.1f} s")
+        return None
+
+    def run_lockstep(self, folder: Path, sim_args: list, controller_args: list) -> float | None:
+        """tturt-controller ticks on each state at its utime, tturt-sim steps on once that
+        tick's command is back. No wall clock decides anything: the run is deterministic
+        and as fast as the round trips allow. Returns the time of a divergence (None if
+        none)."""
+        self.processes["tturt-controller"] = _Process("tturt-controller", controller_args + ["--lockstep"], folder,
+                                                      nice=LOCKSTEP_NICE)
+        self.start_utime = 0  # the simulated clock's start: the run's window starts here
+        self.describe_run(start_utime=0)
+        deadline = time.monotonic() + STARTUP_TIMEOUT
+        while self.last["status"] is None or self.last["status"].setpoints_received < 1:  # latched before a state
+            if time.monotonic() > deadline or not self.processes["tturt-controller"].alive():
+                raise self.fail(f"tturt-controller did not take the set point within {STARTUP_TIMEOUT} s")
+            self.publish_setpoint(self.setpoint(0))
+            self.pump(0.1)
+        duration = self.options.duration
+        sim = self.processes["tturt-sim"] = _Process(
+            "tturt-sim", sim_args + ["--lockstep", "--duration", repr(float(duration))], folder, nice=LOCKSTEP_NICE)
+        allowed = LOCKSTEP_TIMEOUT_FACTOR * duration + STARTUP_TIMEOUT
+        deadline = time.monotonic() + allowed
+        while sim.alive():
+            if time.monotonic() > deadline:
+                raise self.fail(f"the lockstep run took longer than {allowed:.0f} s")
+            if not self.processes["tturt-controller"].alive():
+                raise self.fail(f"tturt-controller died with {self.processes['tturt-controller'].popen.returncode}")
+            self.pump(0.05)
+            if self.on_progress is not None and self.states:
+                self.on_progress(min(self.states[-1][3] * 1e-6, duration))
+        self.pump(0.3)  # the last states and commands
+        diverged_at = None
+        if sim.popen.returncode != 0 and DIVERGED in sim.output():
+            diverged_at = self.states[-1][3] * 1e-6 if self.states else 0.0
+        elif sim.popen.returncode != 0:
+            raise self.fail(f"tturt-sim exited with {sim.popen.returncode}")
+        self.describe_run(start_utime=0, diverged_at=diverged_at)
+        return diverged_at
+
+    def report(self, codes: dict, diverged_at: float | None) -> dict:
+        """The run's report. Its metrics are tturt.metrics.state_metrics of the states heard:
+        those whose utime lies in [start_utime, start_utime + duration), timed by their utime
+        (lockstep: the simulated time; fixed rate: the monotonic clock of the set point's
+        utime), the very numbers RunLog.metrics() gives for the run's log."""
+        options, summary, start_utime = self.options, self.summary, self.start_utime
+        utimes = np.array([utime for _, _, _, utime in self.states], dtype=np.int64)
+        eta = np.array([row[1] for row in self.states]).reshape(-1, 6)
+        run = metrics.state_metrics(utimes, eta, self.eta_d, start_utime, duration=options.duration,
+                                    diverged_at=diverged_at)
+        status, thrust = self.last["status"], self.last["thrust"]
+        return {
+            "scenario": options.scenario,
+            "kind": SIL_REPORT_KIND,
+            "controller": summary["controller"],
+            "switching_policy": summary["switching_policy"],
+            "tilt_duration": summary["tilt_duration"],
+            "rate": summary["rate"],
+            "plant": dict(options.plant),
+            "vehicle": summary["vehicle"],
+            "max_thrust": summary["max_thrust"],
+            "duration": options.duration,
+            "lcm_url": options.lcm_url,
+            "lockstep": options.lockstep,
+            "converged": run["converged"],
+            "diverged_at": diverged_at,  # s after the set point, when tturt-sim's vehicle left the model's domain
+            "final_max_dimless": run["final_max_dimless"],
+            "mean_error_norm": run["mean_error_norm"],
+            "switches": int(status.switches),
+            "states_in_run": run["states"],
+            "start_utime": int(start_utime),
+            "deadline_misses": int(status.deadline_misses),
+            "period_error_p50_us": float(status.period_error_p50_us),
+            "period_error_p99_us": float(status.period_error_p99_us),
+            "period_error_max_us": float(status.period_error_max_us),
+            "compute_p50_us": float(status.compute_p50_us),
+            "compute_p99_us": float(status.compute_p99_us),
+            "compute_max_us": float(status.compute_max_us),
+            "controller_ticks": int(status.ticks),
+            "final_mode": int(status.mode),
+            "final_mode_name": next((name[len("MODE_"):] for name, value in vars(type(status)).items()
+                                     if name.startswith("MODE_") and value == status.mode), "?"),
+            "final_thrust_zero": bool(thrust is not None and all(f == 0.0 for f in thrust.thrust)),
+            "rejected": {"packets": int(status.rejected_packets), "states": int(status.rejected_states),
+                         "setpoints": int(status.rejected_setpoints)},
+            "signed": options.key_file is not None,
+            "refused_by_signature": {"unsigned": int(status.unsigned_messages), "bad": int(status.bad_signatures),
+                                     "replayed": int(status.replayed_messages), "old": int(status.old_messages)},
+            "messages": dict(self.counts),
+            "undecodable": self.last["undecodable"],
+            "exit_codes": codes,
+            "log": options.log,
+            # Everything needed to rerun it: the run as a scenario (tturt-sim's, with the
+            # controller tturt-controller ran and the duration: tturt.RunSpec(scenario=
+            # report["spec"]) is the same run in tturt.simulate when setpoint_rate_limit is
+            # off; the daemon's limit on how fast the set point moves has no counterpart in
+            # simulate) and the controller's configuration (tturt-controller --config,
+            # tturt replay --controller-config).
+            "spec": _scenario_mapping(summary["run_scenario"]),
+            "setpoint_rate_limit": summary["setpoint_rate_limit"],
+            "controller_config": self.config_text,
+        }
 
 
 #: A lockstep run may take this many times its simulated duration of wall time (loaded machine).
 LOCKSTEP_TIMEOUT_FACTOR = 10.0
-
-
-def _report(options, summary, eta_d, start_utime, states, counts, last, codes, diverged_at=None,
-            scenario_text=None, config_text=None) -> dict:
-    """The run's report. Its metrics are tturt.metrics.state_metrics of the states heard:
-    those whose utime lies in [start_utime, start_utime + duration), timed by their utime
-    (lockstep: the simulated time; fixed rate: the monotonic clock of the set point's
-    utime), the very numbers RunLog.metrics() gives for the run's log."""
-    utimes = np.array([utime for _, _, _, utime in states], dtype=np.int64)
-    eta = np.array([row[1] for row in states]).reshape(-1, 6)
-    run = metrics.state_metrics(utimes, eta, eta_d, start_utime, duration=options.duration,
-                                diverged_at=diverged_at)
-    status, thrust = last["status"], last["thrust"]
-    return {
-        "scenario": options.scenario,
-        "kind": SIL_REPORT_KIND,
-        "controller": summary["controller"],
-        "switching_policy": summary["switching_policy"],
-        "tilt_duration": summary["tilt_duration"],
-        "rate": summary["rate"],
-        "plant": dict(options.plant),
-        "vehicle": summary["vehicle"],
-        "max_thrust": summary["max_thrust"],
-        "duration": options.duration,
-        "lcm_url": options.lcm_url,
-        "lockstep": options.lockstep,
-        "converged": run["converged"],
-        "diverged_at": diverged_at,  # s after the set point, when tturt-sim's vehicle left the model's domain
-        "final_max_dimless": run["final_max_dimless"],
-        "mean_error_norm": run["mean_error_norm"],
-        "switches": int(status.switches),
-        "states_in_run": run["states"],
-        "start_utime": int(start_utime),
-        "deadline_misses": int(status.deadline_misses),
-        "period_error_p50_us": float(status.period_error_p50_us),
-        "period_error_p99_us": float(status.period_error_p99_us),
-        "period_error_max_us": float(status.period_error_max_us),
-        "compute_p50_us": float(status.compute_p50_us),
-        "compute_p99_us": float(status.compute_p99_us),
-        "compute_max_us": float(status.compute_max_us),
-        "controller_ticks": int(status.ticks),
-        "final_mode": int(status.mode),
-        "final_mode_name": next((name[len("MODE_"):] for name, value in vars(type(status)).items()
-                                 if name.startswith("MODE_") and value == status.mode), "?"),
-        "final_thrust_zero": bool(thrust is not None and all(f == 0.0 for f in thrust.thrust)),
-        "rejected": {"packets": int(status.rejected_packets), "states": int(status.rejected_states),
-                     "setpoints": int(status.rejected_setpoints)},
-        "signed": options.key_file is not None,
-        "refused_by_signature": {"unsigned": int(status.unsigned_messages), "bad": int(status.bad_signatures),
-                                 "replayed": int(status.replayed_messages), "old": int(status.old_messages)},
-        "messages": dict(counts),
-        "undecodable": last["undecodable"],
-        "exit_codes": codes,
-        "log": options.log,
-        # Everything needed to rerun it: the run as a scenario (tturt-sim's, with the
-        # controller tturt-controller ran and the duration: tturt.RunSpec(scenario=
-        # report["spec"]) is the same run in tturt.simulate when setpoint_rate_limit is
-        # off; the daemon's limit on how fast the set point moves has no counterpart in
-        # simulate) and the controller's configuration (tturt-controller --config,
-        # tturt replay --controller-config).
-        "spec": None if scenario_text is None else _scenario_mapping(summary["run_scenario"]),
-        "setpoint_rate_limit": summary["setpoint_rate_limit"],
-        "controller_config": config_text,
-    }
 
 
 def _scenario_mapping(text: str) -> dict:
