@@ -76,4 +76,5 @@ nav:
       - How it is checked: testing.md
   - Development:
       - Layout: layout.md
+      - Adding a law, policy, vehicle or output: extending.md
       - Changelog: changelog.md

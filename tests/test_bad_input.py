@@ -1,5 +1,6 @@
 """Every bad input gets a ValueError naming the parameter: never a crash or a NaN run."""
 import math
+import re
 
 import numpy as np
 import pytest
@@ -96,3 +97,16 @@ def test_bad_sweep_arguments():
         tturt.sweep(tilt_durations=[0.3, -1.0])
     with pytest.raises(ValueError, match="workers"):
         tturt.sweep(workers=0)
+
+
+def test_a_typed_pose_is_checked_once_in_the_core_at_its_bounds():
+    """tturt's --eta0/--eta-d and tturt-sim's --eta0 share the core's check: 1000 m and
+    360 deg pass, a hair more or a non-finite value is refused naming the option."""
+    from tturt import _core
+
+    _core.check_typed_pose("--eta0", [1000.0, -1000.0, 0.0, 360.0, -360.0, 0.0])
+    for values, match in (([1000.001, 0, 0, 0, 0, 0], "--eta0: position 1000.001 m is over 1000 m"),
+                          ([0, 0, 0, 0, 360.5, 0], "--eta0: angle 360.5 deg exceeds 360 deg; angles are in degrees"),
+                          ([0, float("nan"), 0, 0, 0, 0], "--eta0: value 2 must be finite")):
+        with pytest.raises(ValueError, match=re.escape(match)):
+            _core.check_typed_pose("--eta0", values)

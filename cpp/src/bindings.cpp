@@ -1,6 +1,7 @@
 // tturt._core: thin pybind11 bindings of the C++ core. Names and arguments are the C++
 // ones in snake_case; std::invalid_argument -> ValueError. Beyond wrapping, only loops of
 // core functions over arrays (dimensionless_errors, tracking_errors) and pickling.
+#include <cctype>
 #include <cmath>
 
 #include <pybind11/eigen.h>
@@ -176,13 +177,27 @@ void AddStateMethods(py::class_<T, Extra...>& cls, Get get, Set set) {
 
 }  // namespace
 
+namespace {
+
+// A registry name as a Python enum value's: "rate-gate" -> "RATE_GATE".
+std::string EnumValueName(const char* name) {
+  std::string out(name);
+  for (char& c : out) c = c == '-' ? '_' : static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  return out;
+}
+
+}  // namespace
+
 PYBIND11_MODULE(_core, m) {
   m.doc() = "TTURT C++ core: dynamics, tilt servo, thrusters, switching PD / PD-SMC, simulator";
 
   py::enum_<Configuration>(m, "Configuration", "Thruster configuration (alpha = 0 or 90 deg).")
       .value("HORIZONTAL", Configuration::kHorizontal)
       .value("VERTICAL", Configuration::kVertical);
-  py::enum_<ControlLaw>(m, "ControlLaw").value("PD", ControlLaw::kPD).value("PDSMC", ControlLaw::kPDSMC);
+  {  // The values from the registry (law.cpp): a law is added there, not here.
+    py::enum_<ControlLaw> laws(m, "ControlLaw");
+    for (const LawInfo& info : Laws()) laws.value(EnumValueName(info.name).c_str(), info.kind);
+  }
   py::enum_<SwitchingFunction>(m, "SwitchingFunction", "Replaces sign(s) in the sliding term.")
       .value("SIGMOID", SwitchingFunction::kSigmoid)
       .value("SIGN", SwitchingFunction::kSign)
@@ -299,12 +314,10 @@ PYBIND11_MODULE(_core, m) {
     }
     return out;
   }, "The registry of control laws: [{name, kind, display, doc, sliding, terms}].");
-  py::enum_<SwitchingPolicy>(m, "SwitchingPolicy", "When to leave a configuration (policy.hpp).")
-      .value("PAPER", SwitchingPolicy::kPaper)
-      .value("HYSTERESIS", SwitchingPolicy::kHysteresis)
-      .value("DWELL", SwitchingPolicy::kDwell)
-      .value("RATE_GATE", SwitchingPolicy::kRateGate)
-      .value("PREDICTIVE", SwitchingPolicy::kPredictive);
+  {  // The values from the registry (policy.cpp): a policy is added there, not here.
+    py::enum_<SwitchingPolicy> policies(m, "SwitchingPolicy", "When to leave a configuration (policy.hpp).");
+    for (const PolicyInfo& info : SwitchingPolicies()) policies.value(EnumValueName(info.name).c_str(), info.kind);
+  }
   py::class_<PolicyParams>(m, "PolicyParams", "A switching policy and its options (set them with set_option).")
       .def(py::init<>())
       .def(py::init<const PolicyParams&>(), py::arg("other"), "A copy.")
@@ -586,6 +599,11 @@ PYBIND11_MODULE(_core, m) {
         "(RuntimeError) or raising (that exception, e.g. KeyboardInterrupt).");
   m.attr("PROGRESS_TICKS") = kProgressTicks;
   m.attr("MAX_TILT_DURATION") = kMaxTiltDuration;  // s, the longest T_tilt any part takes
+  m.attr("MAX_TYPED_POSITION") = kMaxTypedPosition;  // m, on a command line
+  m.attr("MAX_TYPED_ANGLE_DEG") = kMaxTypedAngleDeg;  // deg, on a command line
+  m.def("check_typed_pose", &CheckTypedPose, py::arg("option"), py::arg("typed"),
+        "A pose typed on a command line [x, y, z m, roll, pitch, yaw deg]: ValueError naming `option` for a\n"
+        "value that is not finite, a position over MAX_TYPED_POSITION or an angle over MAX_TYPED_ANGLE_DEG.");
 
   // --- scenarios and parameter files -------------------------------------------
   py::register_exception<ParamError>(m, "ParamError", PyExc_ValueError);

@@ -8,6 +8,22 @@
 
 namespace tturt {
 
+void CheckTypedPose(const std::string& option, const Vector6& typed) {
+  for (int i = 0; i < 6; ++i) {
+    const double v = typed(i);
+    if (!std::isfinite(v))
+      throw std::invalid_argument(option + ": value " + std::to_string(i + 1) + " must be finite, got " +
+                                  detail::Num(v));
+    if (i < 3 && std::abs(v) > kMaxTypedPosition)
+      throw std::invalid_argument(option + ": position " + detail::Num(v) + " m is over " +
+                                  detail::Num(kMaxTypedPosition) + " m; positions are in metres");
+    if (i >= 3 && std::abs(v) > kMaxTypedAngleDeg)
+      throw std::invalid_argument(option + ": angle " + detail::Num(v) + " deg exceeds " +
+                                  detail::Num(kMaxTypedAngleDeg) + " deg; angles are in degrees");
+  }
+}
+
+
 using detail::Prefixed;
 
 void ModelError::Validate() const {

@@ -1984,6 +1984,11 @@ def bare_rk4(steps: typing.SupportsInt | typing.SupportsIndex, eta0: typing.Anno
     constant body force/moment tau (no servo, thrusters, controller or record), `repeats` times over from
     the same start; returns the final (eta, nu).
     """
+def check_typed_pose(option: str, typed: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> None:
+    """
+    A pose typed on a command line [x, y, z m, roll, pitch, yaw deg]: ValueError naming `option` for a
+    value that is not finite, a position over MAX_TYPED_POSITION or an angle over MAX_TYPED_ANGLE_DEG.
+    """
 def configuration_angle(configuration: Configuration) -> float:
     """
     Tilt angle of a configuration, rad.
@@ -2080,6 +2085,8 @@ def wrap_angle(angle: typing.SupportsFloat | typing.SupportsIndex) -> float:
     """
 MAX_RECORD_BYTES: int = 2147483648
 MAX_TILT_DURATION: float = 60.0
+MAX_TYPED_ANGLE_DEG: float = 360.0
+MAX_TYPED_POSITION: float = 1000.0
 NAMES: dict = {'control_laws': {'pd': 0, 'pdsmc': 1}, 'switching_functions': {'sigmoid': 0, 'sign': 1, 'saturation': 2}, 'switching_policies': {'paper': 0, 'hysteresis': 1, 'dwell': 2, 'rate-gate': 3, 'predictive': 4}, 'vehicle_url': 'udpm://239.255.76.67:7667?ttl=0', 'simulator_url': 'udpm://239.255.76.67:7668?ttl=0', 'sil_ports': (7700, 8699), 'channels': {'state': 'TTURT_STATE', 'setpoint': 'TTURT_SETPOINT', 'thrust': 'TTURT_THRUST', 'status': 'TTURT_STATUS'}}
 PROGRESS_TICKS: int = 100000
 RECORD_BYTES_PER_TICK: int = 194

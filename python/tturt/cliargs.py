@@ -10,8 +10,8 @@ from pathlib import Path
 
 from . import _core
 
-MAX_POSITION = 1000.0  #: m: a larger start or set point on a command line is a typo (or radians for degrees)
-MAX_ANGLE_DEG = 360.0
+#: m, deg: a larger start or set point on a command line is a typo (or radians for degrees)
+MAX_POSITION, MAX_ANGLE_DEG = _core.MAX_TYPED_POSITION, _core.MAX_TYPED_ANGLE_DEG
 
 
 class _Default:
@@ -90,13 +90,7 @@ def check_tilt_duration(option: str, value) -> None:
 
 
 def check_pose(option: str, values) -> None:
-    """m and degrees from a command line: magnitudes that cannot be right are refused with a hint."""
-    if values is None:
-        return
-    for i, v in enumerate(values):
-        if not math.isfinite(v):
-            raise ValueError(f"{option}: value {i + 1} must be finite, got {v:g}")
-        if i < 3 and abs(v) > MAX_POSITION:
-            raise ValueError(f"{option}: position {v:g} m is over {MAX_POSITION:g} m; positions are in metres")
-        if i >= 3 and abs(v) > MAX_ANGLE_DEG:
-            raise ValueError(f"{option}: angle {v:g} deg exceeds {MAX_ANGLE_DEG:g} deg; angles are in degrees")
+    """m and degrees from a command line: magnitudes that cannot be right are refused with
+    a hint (the core's check, the one tturt-sim applies too)."""
+    if values is not None:
+        _core.check_typed_pose(option, [float(v) for v in values])

@@ -3,6 +3,8 @@
 // and `tturt-sim --config` read, and what tturt.RunSpec saves.
 #pragma once
 
+#include <string>
+
 #include "tturt/controller.hpp"
 #include "tturt/plant.hpp"
 #include "tturt/serialize.hpp"
@@ -10,6 +12,12 @@
 #include "tturt/vehicle.hpp"
 
 namespace tturt {
+
+/// A pose typed on a command line, [x, y, z m, roll, pitch, yaw DEGREES]: every value
+/// finite, positions within kMaxTypedPosition, angles within kMaxTypedAngleDeg; else
+/// std::invalid_argument naming `option` (the one check of every tool's --eta0, --eta-d).
+void CheckTypedPose(const std::string& option, const Vector6& typed);
+
 
 /// The simulated vehicle's M and D diagonals are the model's times these factors.
 struct ModelError {

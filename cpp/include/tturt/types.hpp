@@ -23,6 +23,11 @@ constexpr double kMaxPitch = 85.0 * kDegree;
 /// Longest tilting duration accepted, s: slower is not a tilting thruster any more.
 constexpr double kMaxTiltDuration = 60.0;
 
+/// The largest position (m) and angle (deg) a pose typed on a command line may hold: more
+/// is a typo, or radians for degrees (CheckTypedPose, scenario.hpp).
+constexpr double kMaxTypedPosition = 1000.0;
+constexpr double kMaxTypedAngleDeg = 360.0;
+
 /// Thruster configuration: all four thrusters are tilted together.
 /// Horizontal (alpha = 0) controls x, y, yaw; vertical (alpha = 90 deg) z, roll, pitch.
 enum class Configuration : std::int8_t { kHorizontal = 0, kVertical = 1 };

@@ -160,15 +160,8 @@ int main(int argc, char** argv) {
     if (args.has("thrust-channel")) thrust_channel = args.str("thrust-channel");
     if (args.has("eta0")) {
       Vector6 eta0 = args.vector<Vector6>("eta0");
-      for (int i = 0; i < 6; ++i) {
-        if (i < 3 && std::abs(eta0(i)) > 1000.0)
-          throw std::invalid_argument("--eta0: position " + args.str("eta0", i) +
-                                      " m is over 1000 m; positions are in metres");
-        if (i >= 3 && std::abs(eta0(i)) > 360.0)
-          throw std::invalid_argument("--eta0: angle " + args.str("eta0", i) +
-                                      " deg exceeds 360 deg; angles are in degrees");
-        if (i >= 3) eta0(i) *= 3.14159265358979323846 / 180.0;
-      }
+      CheckTypedPose("--eta0", eta0);
+      eta0.tail<3>() *= kDegree;
       config.eta0 = eta0;
     }
     if (args.has("tilt-duration")) config.plant.servo.tilt_duration = args.number("tilt-duration");
@@ -180,11 +173,12 @@ int main(int argc, char** argv) {
       const double linear = args.number(name, 0), angular_deg = args.number(name, 1);
       if (linear < 0.0 || angular_deg < 0.0)
         throw std::invalid_argument(std::string("--") + name + ": the stds must be >= 0");
-      if (angular_deg > 360.0)
-        throw std::invalid_argument(std::string("--") + name + ": angle std " + args.str(name, 1) +
-                                    " deg exceeds 360 deg; angles are in degrees");
+      if (angular_deg > kMaxTypedAngleDeg)
+        throw std::invalid_argument(std::string("--") + name + ": angle std " + args.str(name, 1) + " deg exceeds " +
+                                    std::to_string(static_cast<int>(kMaxTypedAngleDeg)) +
+                                    " deg; angles are in degrees");
       Vector6 std;
-      std << linear, linear, linear, Vector3::Constant(angular_deg * 3.14159265358979323846 / 180.0);
+      std << linear, linear, linear, Vector3::Constant(angular_deg * kDegree);
       (std::string(name) == "eta-noise" ? config.noise.eta_std : config.noise.nu_std) = std;
     }
     if (args.has("seed")) config.noise.seed = static_cast<std::uint64_t>(args.number("seed"));
