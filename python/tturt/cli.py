@@ -678,14 +678,8 @@ def add_restrict_option(parser: argparse.ArgumentParser) -> None:
                              "(default: the full coupled 6-DOF model)")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    from ._version import __version__
-
-    parser = Parser(prog="tturt", description=__doc__ + " Angles on every command line are in "
-                                     "degrees, positions in m, times in s.", epilog=EXIT_CODES)
-    parser.add_argument("--version", action="version", version=f"tturt {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True)
-
+def _add_sweep_parser(sub) -> None:
+    """`tturt sweep`: controller variants over tilting durations."""
     p = sub.add_parser("sweep", help="controllers and switching policies over tilting durations (Figs 5 and 9)")
     add_scenario_options(p, "start and set point, or a whole run whose controller, policy and tilt the sweep varies")
     p.add_argument("--durations", type=float, nargs="+", default=list(SWEEP_TILT_DURATIONS),
@@ -716,6 +710,9 @@ def build_parser() -> argparse.ArgumentParser:
     add_restrict_option(p)
     p.set_defaults(func=cmd_sweep)
 
+
+def _add_simulate_parser(sub) -> None:
+    """`tturt simulate`: one closed-loop run."""
     p = sub.add_parser("simulate", help="one closed-loop run, with a figure")
     add_scenario_options(p, "start and set point (and CG offset), or the whole run")
     p.add_argument("--eta0", type=float, nargs=6, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
@@ -753,7 +750,9 @@ def build_parser() -> argparse.ArgumentParser:
     add_water_option(p)
     p.set_defaults(func=cmd_simulate)
 
-    from .daemons import DEFAULT_LCM_URL
+
+def _add_sil_parser(sub) -> None:
+    """`tturt sil`: the real daemons over LCM."""
     from .sil import default_switching_policy
 
     p = sub.add_parser("sil", help="software in the loop: tturt-sim + tturt-controller over LCM")
@@ -805,22 +804,36 @@ def build_parser() -> argparse.ArgumentParser:
     add_plant_options(p)  # the simulated plant's (tturt-sim's), by simulate's names and units
     p.set_defaults(func=cmd_sil)
 
+
+def _add_key_parser(sub) -> None:
+    """`tturt key new`: a signing key."""
     p = sub.add_parser("key", help="signing keys for signed messages (docs/signing.md)")
     key_sub = p.add_subparsers(dest="key_command", required=True)
     q = key_sub.add_parser("new", help="write a new random key (64 hex digits, mode 600); never overwrites a file")
     q.add_argument("file")
     q.set_defaults(func=cmd_key_new)
 
+
+def _add_studies_parser(sub) -> None:
+    """`tturt map`, `tturt tune` and `tturt config`: each study registers its own parser."""
     from . import config, stability_map, tuning
 
     stability_map.add_parser(sub)
     tuning.add_parser(sub)
     config.add_parser(sub)
 
+
+def _add_spy_parser(sub) -> None:
+    """`tturt spy`: lcm-spy with the TTURT types."""
+    from .daemons import DEFAULT_LCM_URL
+
     p = sub.add_parser("spy", help="lcm-spy with the TTURT message types (needs a display)")
     p.add_argument("--lcm-url", default=DEFAULT_LCM_URL, help="default: %(default)s")
     p.set_defaults(func=cmd_spy)
 
+
+def _add_log_parser(sub) -> None:
+    """`tturt log plot | export | metrics`."""
     p = sub.add_parser("log", help="LCM logs of TTURT runs")
     log_sub = p.add_subparsers(dest="log_command", required=True)
     q = log_sub.add_parser("plot", help="the simulator's time-series figure from an lcm-logger file")
@@ -835,6 +848,9 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("file")
     q.set_defaults(func=cmd_log_metrics)
 
+
+def _add_replay_parser(sub) -> None:
+    """`tturt replay`: a log through the controller."""
     from .replay import DEFAULT_TOLERANCE
 
     p = sub.add_parser("replay", help="feed a log's states and set points through the controller and compare its "
@@ -852,11 +868,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", metavar="FILE", help="write the summary")
     p.add_argument("--csv", metavar="FILE", help="write every tick's logged and replayed command")
     p.set_defaults(func=cmd_replay)
-    for action in parser._actions:
-        if isinstance(action, argparse._SubParsersAction):
-            for name in ("simulate", "sweep", "sil", "map", "replay"):
-                if name in action.choices and action.choices[name].epilog is None:
-                    action.choices[name].epilog = EXIT_CODES
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from ._version import __version__
+
+    parser = Parser(prog="tturt", description=__doc__ + " Angles on every command line are in "
+                                     "degrees, positions in m, times in s.", epilog=EXIT_CODES)
+    parser.add_argument("--version", action="version", version=f"tturt {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+    _add_sweep_parser(sub)
+    _add_simulate_parser(sub)
+    _add_sil_parser(sub)
+    _add_key_parser(sub)
+    _add_studies_parser(sub)
+    _add_spy_parser(sub)
+    _add_log_parser(sub)
+    _add_replay_parser(sub)
+    for name in ("simulate", "sweep", "sil", "map", "replay"):  # the commands whose exit code says something
+        if sub.choices[name].epilog is None:
+            sub.choices[name].epilog = EXIT_CODES
     _use_defaults_formatter(parser)
     return parser
 

@@ -146,8 +146,6 @@ def replay(path, controller_config=None, tolerance: float = DEFAULT_TOLERANCE) -
     docstring); controller_config: a configuration file, or None for the log's own.
     ValueError (one line) for a missing file, a file that is not a log, an empty log, a
     log without states or commands."""
-    from . import msgs
-
     log = read_log(path)
     config, config_source = load_config(controller_config, log)
     channels = dict(config.channels)
@@ -157,14 +155,43 @@ def replay(path, controller_config=None, tolerance: float = DEFAULT_TOLERANCE) -
     if source is None or len(log.state_t) == 0:
         raise ValueError(f"{path}: the log holds no {'thrust commands' if source is None else 'states'} "
                          f"on {channels['thrust'] if source is None else channels['state']}: nothing to replay")
-    own = log.own_commands()
-    mode = _mode_of(log, own)
+    mode = _mode_of(log, log.own_commands())
     node = _node.ControllerNode(config, source)  # its own commands, heard back, are ignored as the daemon's are
+    states, others, sequence, logged = _logged_events(path, channels, source)
+    if not logged:
+        raise ValueError(f"{path}: no thrust command of the recording controller: nothing to compare")
 
-    # The logged events the controller hears, in the log's order, stripped of signatures.
-    states, others = [], []  # (logger stamp, utime, data) / (logger stamp, channel, data)
-    sequence = []  # (0, state index) / (1, other index), in the log's order
-    logged = []  # (utime, stop, command tuple) of the recording controller's commands
+    deliver = {channels["state"]: node.on_state_packet, channels["setpoint"]: node.on_setpoint_packet,
+               channels["thrust"]: node.on_thrust_packet}
+    replayed: dict[int, list] = {}  # utime -> the replayed tick commands at that time
+    if mode == "lockstep":
+        _replay_lockstep(node, states, others, sequence, deliver, replayed)
+    else:
+        _replay_fixed_rate(node, states, others, logged, deliver, channels, replayed)
+    rows_logged, rows_replayed, utimes, stops, notes = _paired(node, logged, replayed)
+    ticks = [s.ticks for s in log.status]
+    logged_ticks = sum(1 for _, stop, _ in logged if not stop)
+    if ticks and max(ticks) > logged_ticks:
+        notes.append(f"the controller reported {max(ticks)} ticks, the log holds {logged_ticks} of their commands: "
+                     "the replay's tick count (and so its tilt timing) may differ")
+    utime = np.array(utimes, np.int64)
+    try:
+        start = log.run_bounds()["start_utime"]
+    except ValueError:
+        start = int(utime[0]) if len(utime) else 0
+    return ReplayResult(path=str(path), mode=mode, config_source=config_source, utime=utime,
+                        t=(utime - start) * 1e-6, logged=_side(rows_logged), replayed=_side(rows_replayed),
+                        stop=np.array(stops, bool), tolerance=float(tolerance), notes=notes)
+
+
+def _logged_events(path, channels: dict, source: int) -> tuple[list, list, list, list]:
+    """The logged events the controller hears, in the log's order, stripped of
+    signatures: states (logger stamp, utime, data), the others (stamp, channel, data),
+    their sequence ((0, state index) or (1, other index)), and the recording controller's
+    commands (utime, stop, command tuple)."""
+    from . import msgs
+
+    states, others, sequence, logged = [], [], [], []
     kinds = {channels["state"]: msgs.vehicle_state_t, channels["setpoint"]: msgs.setpoint_t,
              channels["thrust"]: msgs.thrust_command_t}
     for stamp, channel, data in read_events(path):
@@ -183,19 +210,14 @@ def replay(path, controller_config=None, tolerance: float = DEFAULT_TOLERANCE) -
         else:
             sequence.append((1, len(others)))
             others.append((stamp, channel, data))
-    if not logged:
-        raise ValueError(f"{path}: no thrust command of the recording controller: nothing to compare")
+    return states, others, sequence, logged
 
-    deliver = {channels["state"]: node.on_state_packet, channels["setpoint"]: node.on_setpoint_packet,
-               channels["thrust"]: node.on_thrust_packet}
-    replayed: dict[int, list] = {}  # utime -> the replayed tick commands at that time
-    notes: list[str] = []
-    if mode == "lockstep":
-        _replay_lockstep(node, states, others, sequence, deliver, replayed)
-    else:
-        _replay_fixed_rate(node, states, others, logged, deliver, channels, replayed)
 
-    rows_logged, rows_replayed, utimes, stops = [], [], [], []
+def _paired(node, logged: list, replayed: dict) -> tuple[list, list, list, list, list]:
+    """Each logged command beside the replayed one of its tick (by utime, in order; a
+    stop command beside the node's own stop command): the two rows, their utimes and
+    stop flags, and notes on commands without a partner."""
+    rows_logged, rows_replayed, utimes, stops, notes = [], [], [], [], []
     used: dict[int, int] = {}
     missing = 0
     for utime, stop, command in logged:
@@ -218,29 +240,18 @@ def replay(path, controller_config=None, tolerance: float = DEFAULT_TOLERANCE) -
         notes.append(f"{missing} logged commands have no replayed tick (a state missing from the log?)")
     if extra:
         notes.append(f"{extra} replayed ticks have no logged command (commands missing from the log?)")
-    ticks = [s.ticks for s in log.status]
-    logged_ticks = sum(1 for _, stop, _ in logged if not stop)
-    if ticks and max(ticks) > logged_ticks:
-        notes.append(f"the controller reported {max(ticks)} ticks, the log holds {logged_ticks} of their commands: "
-                     "the replay's tick count (and so its tilt timing) may differ")
+    return rows_logged, rows_replayed, utimes, stops, notes
 
-    def side(rows):
-        if not rows:
-            return {"thrust": np.zeros((0, 4)), "alpha_command": np.zeros(0), "configuration": np.zeros(0, np.int8),
-                    "tilting": np.zeros(0, bool), "state_utime": np.zeros(0, np.int64)}
-        thrust, alpha, configuration, tilting, state_utime = zip(*rows)
-        return {"thrust": np.array(thrust, float).reshape(-1, 4), "alpha_command": np.array(alpha, float),
-                "configuration": np.array(configuration, np.int8), "tilting": np.array(tilting, bool),
-                "state_utime": np.array(state_utime, np.int64)}
 
-    utime = np.array(utimes, np.int64)
-    try:
-        start = log.run_bounds()["start_utime"]
-    except ValueError:
-        start = int(utime[0]) if len(utime) else 0
-    return ReplayResult(path=str(path), mode=mode, config_source=config_source, utime=utime,
-                        t=(utime - start) * 1e-6, logged=side(rows_logged), replayed=side(rows_replayed),
-                        stop=np.array(stops, bool), tolerance=float(tolerance), notes=notes)
+def _side(rows: list) -> dict:
+    """Command tuples as the arrays of ReplayResult.logged / .replayed."""
+    if not rows:
+        return {"thrust": np.zeros((0, 4)), "alpha_command": np.zeros(0), "configuration": np.zeros(0, np.int8),
+                "tilting": np.zeros(0, bool), "state_utime": np.zeros(0, np.int64)}
+    thrust, alpha, configuration, tilting, state_utime = zip(*rows)
+    return {"thrust": np.array(thrust, float).reshape(-1, 4), "alpha_command": np.array(alpha, float),
+            "configuration": np.array(configuration, np.int8), "tilting": np.array(tilting, bool),
+            "state_utime": np.array(state_utime, np.int64)}
 
 
 def _replay_lockstep(node, states, others, sequence, deliver, replayed) -> None:

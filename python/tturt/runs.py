@@ -457,13 +457,8 @@ def run_many(
     workers = workers or os.cpu_count() or 1
     store = ResultStore(out, specs, force) if out is not None else None
     done: dict[str, RunOutcome] = dict(store.done) if store else {}
-    todo: list[RunSpec] = []  # each distinct spec once
-    seen = set(done)
-    for spec in specs:
-        key = spec.key()
-        if key not in seen:
-            seen.add(key)
-            todo.append(spec)
+    keys = [spec.key() for spec in specs]
+    todo = list({key: spec for key, spec in zip(keys, specs) if key not in done}.values())  # each distinct one once
 
     bar = None
     if progress is True:
@@ -487,41 +482,49 @@ def run_many(
     # spread over the workers and to save progress often.
     size = chunk_size or max(1, min(64, len(todo) // (workers * 8) or 1))
     chunks = [todo[i:i + size] for i in range(0, len(todo), size)]
-    own = executor is None or executor in ("threads", "processes")
     try:
-        if todo:
-            if executor is None or executor == "threads":
-                pool = cf.ThreadPoolExecutor(max_workers=workers)
-            elif executor == "processes":
-                pool = cf.ProcessPoolExecutor(max_workers=workers)
-            else:
-                pool = executor
-            kind = _executor_kind(pool)
-            try:
-                if kind == "dask":
-                    from distributed import as_completed as dask_completed
-
-                    futures = [pool.submit(_run_chunk, chunk, keep_results, pure=False) for chunk in chunks]
-                    for future in dask_completed(futures):
-                        finished(future.result())
-                else:
-                    futures = [pool.submit(_run_chunk, chunk, keep_results) for chunk in chunks]
-                    try:
-                        for future in cf.as_completed(futures):
-                            finished(future.result())
-                    except BaseException:
-                        for future in futures:
-                            future.cancel()
-                        raise
-            finally:
-                if own:
-                    pool.shutdown(wait=True, cancel_futures=True)
+        if chunks:
+            _run_chunks(executor, workers, chunks, keep_results, finished)
     finally:
         if bar is not None:
             bar.close()
         if store:
             store.close()
-    return [done[spec.key()] for spec in specs]
+    return [done[key] for key in keys]
+
+
+def _run_chunks(executor: Any, workers: int, chunks: list, keep_results: bool,
+                finished: Callable[[list], None]) -> None:
+    """Each chunk as one task of `executor` (run_many's), `finished(outcomes)` as each
+    ends; on any exception (Ctrl-C) the tasks not started are cancelled. A pool made here
+    is shut down here."""
+    own = executor is None or executor in ("threads", "processes")
+    if executor is None or executor == "threads":
+        pool = cf.ThreadPoolExecutor(max_workers=workers)
+    elif executor == "processes":
+        pool = cf.ProcessPoolExecutor(max_workers=workers)
+    else:
+        pool = executor
+    kind = _executor_kind(pool)
+    try:
+        if kind == "dask":
+            from distributed import as_completed as dask_completed
+
+            futures = [pool.submit(_run_chunk, chunk, keep_results, pure=False) for chunk in chunks]
+            for future in dask_completed(futures):
+                finished(future.result())
+            return
+        futures = [pool.submit(_run_chunk, chunk, keep_results) for chunk in chunks]
+        try:
+            for future in cf.as_completed(futures):
+                finished(future.result())
+        except BaseException:
+            for future in futures:
+                future.cancel()
+            raise
+    finally:
+        if own:
+            pool.shutdown(wait=True, cancel_futures=True)
 
 
 def connect(scheduler: str, timeout: float = 10.0):
