@@ -1,6 +1,6 @@
 """Regenerates the type stubs of the compiled modules, python/tturt/_core.pyi and
 _node.pyi, from the installed build with pybind11-stubgen (pip install pybind11-stubgen).
-Run it after changing a binding, then reinstall; tests/test_typing.py checks the stubs
+Run it after changing a binding, then reinstall; tests/project/test_typing.py checks the stubs
 against the built modules with mypy's stubtest (allowlist: tools/stubtest-allowlist.txt),
 so stale stubs fail the tests.
 

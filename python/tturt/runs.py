@@ -85,7 +85,7 @@ class RunSpec:
     given override it and the others keep its values. Values are checked when the spec
     is made (ValueError naming the field); sequences are stored as tuples, a scenario as
     its complete mapping (so a spec never depends on a file that may change). The fields
-    are declared here with simulate's defaults; tests/test_runs.py checks that they are
+    are declared here with simulate's defaults; tests/unit/test_runs.py checks that they are
     simulate's arguments, in its order, with its defaults.
     """
 

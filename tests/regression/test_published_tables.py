@@ -28,7 +28,7 @@ import pytest
 import tturt
 from tturt.runs import RunSpec, run_many
 
-DOCS = Path(__file__).resolve().parent.parent / "docs"
+DOCS = Path(__file__).resolve().parents[2] / "docs"
 #: The pages whose tables this test pins, each a "# " page: a section ends at the next page.
 PAGES = ("results-paper.md", "beyond-the-paper.md", "studies.md")
 

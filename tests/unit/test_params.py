@@ -17,7 +17,7 @@ from tturt import _core, _node
 from tturt.scenarios import SCENARIOS
 from tturt.simulation import VEHICLES, VEHICLES_DIR
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SIM = SCENARIOS["simulation"]
 
 

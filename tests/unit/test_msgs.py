@@ -10,7 +10,7 @@ import tturt
 from tturt import _node, msgs
 
 RNG = np.random.default_rng(7)
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
 MESSAGE_TYPES = ("vehicle_state_t", "setpoint_t", "thrust_command_t", "controller_status_t")

@@ -16,7 +16,7 @@ import pytest
 import tturt
 from tturt import _core, _node
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.mark.slow

@@ -138,7 +138,7 @@ def test_the_shipped_config_is_the_default(tmp_path):
 
     from tturt import _node
 
-    shipped = Path(__file__).resolve().parent.parent / "config" / "controller.yaml"
+    shipped = Path(__file__).resolve().parents[2] / "config" / "controller.yaml"
     text = shipped.read_text()
     # the daemon's own parser reads it to the defaults, and writes it back as it is
     assert _node.format_controller_config(_node.parse_controller_config(text, str(shipped))) == text

@@ -106,7 +106,7 @@ def test_slower_tilts_are_harder(paper_sweep):
     tilt (1.2 s) costs clearly more than the shortest (0.3 s; measured +30 % PD, +165 %
     PD-SMC), and at 1.5 s both laws fall into the roll/pitch limit cycle, not converging and
     at least twice the error norm of any shorter tilt (measured 2.9 x and 3.4 x). The
-    step-by-step order is pinned by tests/test_golden.py against the docs' table."""
+    step-by-step order is pinned by tests/regression/test_published_tables.py against the docs' table."""
     for controller in ("pd", "pdsmc"):
         norms = {d: paper_sweep[(controller, d)].mean_error_norm for d in tturt.PAPER_TILT_DURATIONS}
         assert norms[1.2] > 1.2 * norms[0.3], (controller, norms)

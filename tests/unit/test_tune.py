@@ -33,7 +33,7 @@ def run(argv, **kwargs) -> int:
     return args.func(args, **kwargs)
 
 
-SHIPPED = Path(__file__).parent.parent / "config" / "controller.yaml"
+SHIPPED = Path(__file__).resolve().parents[2] / "config" / "controller.yaml"
 
 
 def gains_block(text):

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import tturt
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_the_installed_distribution_has_the_packages_one_version():

@@ -6,7 +6,7 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-TESTS = Path(__file__).resolve().parent
+TESTS = Path(__file__).resolve().parents[1]
 #: What only a test over real LCM contains.
 REAL_LCM = ("unique_url(", "lcm.LCM(", "LcmBus(", "run_sil(", "Listener(", "daemon_harness", '"tturt.cli", "sil"',
             'tturt_cli("sil"')
@@ -59,7 +59,7 @@ def unmarked(path: Path, needles=REAL_LCM, accepted=("lcm",)) -> list[str]:
 
 
 def sources() -> list[Path]:
-    found = sorted(p for p in TESTS.glob("test_*.py") if p.name != "test_markers.py")
+    found = sorted(p for p in TESTS.rglob("test_*.py") if p.name != "test_markers.py")
     assert len(found) > 30
     return found
 
