@@ -287,6 +287,19 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("p", &Gains::p, "P, the sliding term's gain per DOF")
       .def_readwrite("lambda_", &Gains::lambda, "Lambda, the sliding surface's slope per DOF")
       .def_readwrite("a", &Gains::a, "a, the switching function's width per DOF");
+  m.def("law_force",
+        [](ControlLaw law, SwitchingFunction switching_function, const Gains& gains, const DofMask& active,
+           const Vector6& e, const Vector6& e_dot) {
+          LawParams params;
+          params.law = law;
+          params.switching_function = switching_function;
+          params.gains = gains;
+          return ControlForce(params, active, e, e_dot);
+        },
+        py::arg("law"), py::arg("switching_function"), py::arg("gains"), py::arg("active"), py::arg("e"),
+        py::arg("e_dot"),
+        "tau_eta of the PD / PD-SMC law (no terms) on the DOFs where `active` is nonzero, zero elsewhere: the\n"
+        "controller's own law, for any gains (eq. 18 not checked: tuning explores beyond it).");
   py::class_<LawTerms>(m, "LawTerms", "The disturbance-rejection terms of a law (law.hpp); all off by default.")
       .def(py::init<>())
       .def(py::init<const LawTerms&>(), py::arg("other"), "A copy.")

@@ -2018,6 +2018,11 @@ def kinetic_energy(params: VehicleParams, nu: typing.Annotated[numpy.typing.Arra
     """
     0.5 nu^T M nu, J.
     """
+def law_force(law: ControlLaw, switching_function: SwitchingFunction, gains: Gains, active: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], e: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], e_dot: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+    """
+    tau_eta of the PD / PD-SMC law (no terms) on the DOFs where `active` is nonzero, zero elsewhere: the
+    controller's own law, for any gains (eq. 18 not checked: tuning explores beyond it).
+    """
 def laws() -> list:
     """
     The registry of control laws: [{name, kind, display, doc, sliding, terms}].

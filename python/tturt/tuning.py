@@ -73,7 +73,7 @@ import numpy as np
 from . import _core
 from .runs import RunSpec, run_many
 from .scenarios import SCENARIOS
-from .simulation import CONVERGENCE_WINDOW, SWITCHING_POLICIES, as_vector, load_preset, policy_name, random_starts
+from .simulation import CONTROLLERS, CONVERGENCE_WINDOW, SWITCHING_POLICIES, as_vector, load_preset, policy_name, random_starts
 from .water import SETPOINTS, WATERS, cases
 
 METHODS = ("closed-loop", "paper")
@@ -468,8 +468,11 @@ def step_response(subsystem: str, gains: dict, *, duration: float = 30.0, contro
     inv_e0 = np.zeros(6)
     inv_e0[dofs] = 1.0 / e0[dofs]
     weight = mask / reference  # |e_i| / ref_i on the subsystem's DOFs
-    kp, kd, lam, a = g["kp"] * mask, g["kd"] * mask, g["lambda"], g["a"]
-    p = g["p"] * mask * (1.0 if law == "pdsmc" else 0.0)
+    law_gains = _core.Gains()
+    law_gains.kp, law_gains.kd, law_gains.p, law_gains.lambda_, law_gains.a = (
+        g["kp"], g["kd"], g["p"], g["lambda"], g["a"])
+    kind = CONTROLLERS[law]
+    sigmoid = _core.SwitchingFunction.SIGMOID
     error, eta_dot, allocate, step_plant = _core.SwitchingController.error, _core.eta_dot, allocator.allocate, plant.step
     advance = getattr(plant, "advance", None)  # = substeps step() calls, in one
     held_values = eta_d * (1.0 - mask)
@@ -488,7 +491,7 @@ def step_response(subsystem: str, gains: dict, *, duration: float = 30.0, contro
         np.maximum(beyond, -e * inv_e0, out=beyond)
         if record:
             rows.append((t, *e[dofs]))
-        tau = kp * e + kd * e_dot + p * (2.0 / (1.0 + np.exp(-a * (e_dot + lam * e))) - 1.0)
+        tau = _core.law_force(kind, sigmoid, law_gains, mask, e, e_dot)  # the controller's own law
         f = allocate(alpha, eta, tau)
         worst_thrust = max(worst_thrust, float(np.abs(f).max()))
         if advance is not None:

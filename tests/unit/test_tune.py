@@ -363,3 +363,25 @@ def test_the_command_line_reports_bad_input_as_exit_2(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "tturt.tuning", "--method", "nope", "--out", str(tmp_path / "g.json")],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2 and "tturt: error: unknown method 'nope'" in proc.stderr
+
+
+def test_tuning_steps_the_controllers_own_law_for_any_gains():
+    """_core.law_force, the law the step responses use, is the controller's PD / PD-SMC
+    (checked against eq. 14 with the sigmoid written out here) on the active DOFs, and
+    takes gains that break eq. 18, which the paper's method explores."""
+    from tturt import _core
+
+    rng = np.random.default_rng(3)
+    gains = _core.Gains()
+    gains.kp, gains.kd, gains.p = rng.uniform(1, 100, 6), rng.uniform(0.01, 0.1, 6), rng.uniform(1, 10, 6)
+    gains.lambda_, gains.a = rng.uniform(0.1, 2, 6), rng.uniform(1, 20, 6)
+    active = np.array([1.0, 1.0, 0.0, 0.0, 0.0, 1.0])
+    e, e_dot = rng.normal(size=6), rng.normal(size=6)
+    s = e_dot + gains.lambda_ * e
+    pd = gains.kp * e + gains.kd * e_dot
+    smc = pd + gains.p * (2.0 / (1.0 + np.exp(-gains.a * s)) - 1.0)
+    sigmoid = _core.SwitchingFunction.SIGMOID
+    np.testing.assert_allclose(_core.law_force(_core.ControlLaw.PDSMC, sigmoid, gains, active, e, e_dot),
+                               smc * active, rtol=1e-14, atol=1e-14)
+    np.testing.assert_allclose(_core.law_force(_core.ControlLaw.PD, sigmoid, gains, active, e, e_dot),
+                               pd * active, rtol=1e-14, atol=1e-14)
