@@ -83,8 +83,7 @@ add_library(tturt_core ${_tturt_library_type}
   cpp/src/plant.cpp
   cpp/src/simulator.cpp
   cpp/src/scenario.cpp
-  cpp/src/serialize.cpp
-  cpp/src/bare_rk4.cpp)
+  cpp/src/serialize.cpp)
 target_include_directories(tturt_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>)
 target_link_libraries(tturt_core PUBLIC Eigen3::Eigen)
 set_target_properties(tturt_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
@@ -102,10 +101,18 @@ target_include_directories(tturt_params PRIVATE cpp/src)
 set_target_properties(tturt_params PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_options(tturt_params PRIVATE -Wall -Wextra -Wpedantic)
 
+# The benchmark's bare RK4 (tools/benchmark.py's scalar limit): the Python module and the
+# C++ tests link it; it is not in the core and not installed.
+add_library(tturt_bench STATIC cpp/src/bench/bare_rk4.cpp)
+target_link_libraries(tturt_bench PUBLIC tturt_core)
+target_include_directories(tturt_bench PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/bench>)
+set_target_properties(tturt_bench PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_compile_options(tturt_bench PRIVATE -Wall -Wextra -Wpedantic $<$<CXX_COMPILER_ID:GNU>:-fno-semantic-interposition>)
+
 if(TTURT_PYTHON)
   # Installed modules find libyaml-cpp in <site-packages>/cmeel.prefix/lib (the wheel).
   pybind11_add_module(_core cpp/src/bindings.cpp)
-  target_link_libraries(_core PRIVATE tturt_core tturt_params)
+  target_link_libraries(_core PRIVATE tturt_core tturt_params tturt_bench)
   target_include_directories(_core PRIVATE cpp/src)
   set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib")
   install(TARGETS _core LIBRARY DESTINATION tturt)

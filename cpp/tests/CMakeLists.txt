@@ -20,7 +20,7 @@ add_executable(tturt_tests
   test_simulate.cpp
   test_params.cpp
   test_node.cpp)
-target_link_libraries(tturt_tests PRIVATE tturt_node GTest::gtest_main)
+target_link_libraries(tturt_tests PRIVATE tturt_node tturt_bench GTest::gtest_main)
 target_compile_definitions(tturt_tests PRIVATE TTURT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(tturt_tests PRIVATE -Wall -Wextra -Wpedantic)
 gtest_discover_tests(tturt_tests TEST_PREFIX "tturt." DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 120)

@@ -5,6 +5,7 @@
 #include "tturt/controller.hpp"
 #include "tturt/plant.hpp"
 #include "tturt/simulator.hpp"
+#include "bare_rk4.hpp"
 
 namespace tturt {
 namespace {

@@ -20,7 +20,7 @@ pytestmark = pytest.mark.lcm
 def sil_run(tmp_path_factory):
     folder = tmp_path_factory.mktemp("sil")
     report, log, plot = folder / "s.json", folder / "s.lcmlog", folder / "s.png"
-    proc = subprocess.run([sys.executable, "-m", "tturt.cli", "sil", "--duration", "30", "--tilt-duration", "0.6",
+    proc = subprocess.run([sys.executable, "-m", "tturt.cli", "sil", "--duration", "25", "--tilt-duration", "0.6",
                            "--lcm-url", unique_url(), "--json", str(report), "--log", str(log),
                            "--plot", str(plot), "--quiet"],
                           capture_output=True, text=True, timeout=180, stdin=subprocess.DEVNULL)

@@ -3,7 +3,7 @@
 // kinematics) under a zero-order-held body force, written as the plainest scalar C++,
 // with no servo, thrusters, disturbance, controller or record. tools/benchmark.py
 // divides tturt.simulate's steps/s by this loop's.
-#include "tturt/simulator.hpp"  // declares BareRk4
+#include "bare_rk4.hpp"
 
 #include <cmath>
 
