@@ -116,6 +116,9 @@ if(TTURT_PYTHON)
   target_include_directories(_core PRIVATE cpp/src)
   set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib")
   install(TARGETS _core LIBRARY DESTINATION tturt)
+  # The shared data, beside the modules in the wheel (tturt/vehicles, presets, gains), as the
+  # vehicle build puts it in <prefix>/share/tturt: one copy in the tree, data/.
+  install(DIRECTORY data/vehicles data/presets data/gains DESTINATION tturt)
 endif()
 
 # --- LCM message types: generated at build time, never committed --------------
@@ -261,9 +264,9 @@ if(NOT TTURT_PYTHON)
   install(FILES ${TTURT_LCM_TYPES} DESTINATION ${TTURT_INSTALL_DATADIR}/lcmtypes)
   # The shipped vehicles (`--vehicle tturt-long`): the daemons look in
   # <prefix>/share/tturt/vehicles (cpp/src/apps/args.hpp). The configuration template too.
-  install(DIRECTORY python/tturt/vehicles/ DESTINATION ${TTURT_INSTALL_DATADIR}/vehicles FILES_MATCHING PATTERN "*.yaml")
+  install(DIRECTORY data/vehicles/ DESTINATION ${TTURT_INSTALL_DATADIR}/vehicles FILES_MATCHING PATTERN "*.yaml")
   # The controller presets (`controller: real-water`), looked up beside the vehicles.
-  install(DIRECTORY python/tturt/presets/ DESTINATION ${TTURT_INSTALL_DATADIR}/presets FILES_MATCHING PATTERN "*.yaml")
+  install(DIRECTORY data/presets/ DESTINATION ${TTURT_INSTALL_DATADIR}/presets FILES_MATCHING PATTERN "*.yaml")
   install(FILES config/controller.yaml DESTINATION ${TTURT_INSTALL_DATADIR}/config)
 
   install(EXPORT tturtTargets NAMESPACE tturt:: DESTINATION ${TTURT_INSTALL_CMAKEDIR})

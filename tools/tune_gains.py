@@ -1,12 +1,12 @@
 """Retunes the PD-SMC gains: a thin wrapper of `tturt tune` (tturt.tuning), kept so that
 
-    python tools/tune_gains.py --out python/tturt/gains/tuned.json
+    python tools/tune_gains.py --out data/gains/tuned.json
 
 still works; it takes every option of `tturt tune` (`tturt tune --help`). The shipped
 gains/tuned.json came from the closed-loop method with 700 evaluations, validated with
 the rate gate and the predictive policy:
 
-    python tools/tune_gains.py --out python/tturt/gains/tuned.json --max-evaluations 700 \\
+    python tools/tune_gains.py --out data/gains/tuned.json --max-evaluations 700 \\
         --validation-policies predictive
 """
 from __future__ import annotations

@@ -13,7 +13,7 @@ namespace {
 
 using test::V6;
 
-const std::string kVehicles = TTURT_SOURCE_DIR "/python/tturt/vehicles";
+const std::string kVehicles = TTURT_SOURCE_DIR "/data/vehicles";
 
 // The message of the ParamError `f` throws ("" when it throws none).
 template <class F>

@@ -322,7 +322,7 @@ def reference_markdown() -> str:
         "",
         "## Vehicle",
         "",
-        "A vehicle file (`python/tturt/vehicles/tturt.yaml` is the paper's TTURT, the default",
+        "A vehicle file (`data/vehicles/tturt.yaml` is the paper's TTURT, the default",
         "everywhere; `tturt-long.yaml` an example of another vehicle). `--vehicle NAME|FILE` on",
         "every command, `vehicle=` in Python.",
         "",
