@@ -214,10 +214,15 @@ endif()
 
 if(TTURT_PYTHON)
   pybind11_add_module(_node cpp/src/node_bindings.cpp)
-  target_link_libraries(_node PRIVATE tturt_node lcm)  # lcm: tturt._node.Listener
-  # liblcm in <site-packages>/lib (the lcm wheel), libyaml-cpp in <site-packages>/cmeel.prefix/lib.
+  target_link_libraries(_node PRIVATE tturt_node)
+  # libyaml-cpp in <site-packages>/cmeel.prefix/lib; liblcm in <site-packages>/lib (the lcm wheel).
   set_target_properties(_node PROPERTIES INSTALL_RPATH "$ORIGIN/../lib;$ORIGIN/../cmeel.prefix/lib")
   install(TARGETS _node LIBRARY DESTINATION tturt)
+  # The live bus (tturt._bus.Listener): LCM's C++ API, apart from the daemons' logic.
+  pybind11_add_module(_bus cpp/src/bus_bindings.cpp)
+  target_link_libraries(_bus PRIVATE lcm)
+  set_target_properties(_bus PROPERTIES INSTALL_RPATH "$ORIGIN/../lib")
+  install(TARGETS _bus LIBRARY DESTINATION tturt)
 endif()
 
 # --- The executables: thin shells (LCM loop, clock, signals) around the nodes ---

@@ -1,14 +1,12 @@
 // tturt._node: thin pybind11 bindings of the daemons' logic (ControllerNode, SimNode,
 // config, translators), so tests drive them in-process with raw LCM packets and
-// explicit monotonic times; and the live Listener (real LCM sockets) that tturt sil,
-// replay and the tests' harness read the bus with.
+// explicit monotonic times: no sockets (the live bus is tturt._bus), no sleeping.
 #include <pybind11/eigen.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
 #include <algorithm>
 #include <filesystem>
-#include <lcm/lcm-cpp.hpp>
 #include <set>
 
 #include "bind_util.hpp"
@@ -49,62 +47,6 @@ std::optional<SwitchingPolicy> PolicyOverride(const std::optional<std::string>& 
     throw ConfigError(e.what());
   }
 }
-
-// A live LCM listener for Python through LCM's C++ API: lcm 1.5.3 hands a datagram that
-// ends inside its channel name (no terminating NUL) to its handlers with a negative
-// payload size, and its Python binding segfaults copying it (two datagrams take down any
-// Python subscriber). Here such a message is refused before it is copied; the rest are
-// queued in C++ and handed to Python as (channel, bytes).
-class Listener {
- public:
-  explicit Listener(const std::string& url) : lc_(url) {
-    if (!lc_.good()) throw std::runtime_error("cannot open LCM at '" + url + "'");
-  }
-  void Subscribe(const std::string& channel) {
-    if (subscribed_.count(channel)) return;
-    lc_.subscribeFunction(channel, &Listener::OnMessage, this)->setQueueCapacity(100000);
-    subscribed_.insert(channel);
-  }
-  /// Waits up to timeout_ms for messages (GIL released), takes every one queued, returns them.
-  py::list Poll(int timeout_ms) {
-    {
-      py::gil_scoped_release release;
-      if (lc_.handleTimeout(std::max(0, timeout_ms)) > 0)
-        for (int i = 0; i < 100000 && lc_.handleTimeout(0) > 0; ++i) {
-        }
-    }
-    py::list out;
-    for (auto& [channel, data] : queue_) out.append(py::make_tuple(channel, py::bytes(data)));
-    queue_.clear();
-    return out;
-  }
-  void Publish(const std::string& channel, const py::bytes& data) {
-    const std::string s = data;
-    lc_.publish(channel, s.data(), static_cast<unsigned int>(s.size()));
-  }
-  int Fileno() { return lc_.getFileno(); }
-
- private:
-  static void OnMessage(const lcm::ReceiveBuffer* buffer, const std::string& channel, Listener* self) {
-    // A datagram that ends inside its channel name leaves LCM with a negative payload
-    // size, seen here as about 4 GB: copying it is what crashes Python's lcm. Counted, dropped.
-    if (buffer->data_size > kMaxMessageBytes) {
-      ++self->refused_;
-      return;
-    }
-    self->queue_.emplace_back(channel, std::string(static_cast<const char*>(buffer->data), buffer->data_size));
-  }
-  static constexpr std::uint32_t kMaxMessageBytes = 1u << 24;  // 16 MiB: far above any tturt message
-
- public:
-  std::int64_t refused() const { return refused_; }
-
- private:
-  std::int64_t refused_ = 0;
-  lcm::LCM lc_;
-  std::set<std::string> subscribed_;
-  std::vector<std::pair<std::string, std::string>> queue_;
-};
 
 // The shipped vehicles' and presets' folders, beside this module in the package (as
 // tturt.simulation.SEARCH_DIRS has them): no Python module of the package is imported.
@@ -351,14 +293,6 @@ PYBIND11_MODULE(_node, m) {
         py::arg("burst_length") = 10, py::arg("duplicate") = 0.0, py::arg("reorder") = 0.0,
         py::arg("fault_seed") = 0,
         "tturt-sim's configuration (its command-line options), validated: ValueError naming the field.");
-  py::class_<Listener>(m, "Listener", "A live LCM listener through LCM's C++ API (Python's lcm crashes on some datagrams).")
-      .def(py::init<const std::string&>(), py::arg("url"))
-      .def("subscribe", &Listener::Subscribe, py::arg("channel"), "Receive this channel (exact name).")
-      .def("poll", &Listener::Poll, py::arg("timeout_ms"),
-           "Waits up to timeout_ms, then returns every message received: [(channel, bytes)].")
-      .def("publish", &Listener::Publish, py::arg("channel"), py::arg("data"), "Sends raw bytes on a channel.")
-      .def("fileno", &Listener::Fileno, "LCM's file descriptor, readable when a message is waiting (for select).")
-      .def_property_readonly("refused", &Listener::refused, "malformed messages dropped (an impossible size)");
   py::class_<SimNode>(m, "SimNode", "tturt-sim's logic: thrust packets in, state packets out.")
       .def(py::init<const SimNodeConfig&>(), py::arg("config"))
       .def("on_thrust_packet", [](SimNode& n, const py::bytes& data) {

@@ -233,33 +233,6 @@ class SimNodeConfig:
     """
     tturt-sim's configuration (make it with make_sim_config).
     """
-class Listener:
-    """
-    A live LCM listener through LCM's C++ API (Python's lcm crashes on some datagrams).
-    """
-    def __init__(self, url: str) -> None:
-        ...
-    def fileno(self) -> int:
-        """
-        LCM's file descriptor, readable when a message is waiting (for select).
-        """
-    def poll(self, timeout_ms: typing.SupportsInt | typing.SupportsIndex) -> list:
-        """
-        Waits up to timeout_ms, then returns every message received: [(channel, bytes)].
-        """
-    def publish(self, channel: str, data: bytes) -> None:
-        """
-        Sends raw bytes on a channel.
-        """
-    def subscribe(self, channel: str) -> None:
-        """
-        Receive this channel (exact name).
-        """
-    @property
-    def refused(self) -> int:
-        """
-        malformed messages dropped (an impossible size)
-        """
 class SimNode:
     """
     tturt-sim's logic: thrust packets in, state packets out.

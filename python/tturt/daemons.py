@@ -74,14 +74,14 @@ class _Subscription:
 
 class LcmBus:
     """The calls of lcm.LCM a live Python listener makes (subscribe, handle_timeout,
-    publish, fileno), through tturt._node.Listener, LCM's C++ API: lcm 1.5.3's Python
+    publish, fileno), through tturt._bus.Listener, LCM's C++ API: lcm 1.5.3's Python
     binding segfaults on a datagram whose channel name has no terminating NUL, and any
     process on the bus can send one."""
 
     def __init__(self, url: str):
-        from . import _node
+        from . import _bus
 
-        self._listener = _node.Listener(url)
+        self._listener = _bus.Listener(url)
         self._handlers: dict = {}
 
     def subscribe(self, channel: str, handler) -> _Subscription:

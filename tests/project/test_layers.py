@@ -14,7 +14,7 @@ import tturt
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGE = Path(tturt.__file__).resolve().parent
 #: What a module may take from the package root: the compiled modules and the version.
-FROM_ROOT = {"_core", "_node", "_version", "msgs", "__version__"}
+FROM_ROOT = {"_core", "_node", "_bus", "_version", "msgs", "__version__"}
 
 
 @pytest.mark.slow

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import tturt
-from tturt import _core, _node
+from tturt import _bus, _core, _node
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -23,8 +23,10 @@ ROOT = Path(__file__).resolve().parents[2]
 def test_the_installed_package_is_typed_and_its_stubs_match_the_build(tmp_path):
     pytest.importorskip("mypy", reason="mypy comes with the test extra: pip install '.[test]'")
     package = Path(tturt.__file__).parent
-    assert (package / "py.typed").exists() and (package / "_core.pyi").exists() and (package / "_node.pyi").exists()
-    result = subprocess.run([sys.executable, "-m", "mypy.stubtest", "tturt._core", "tturt._node", "--allowlist",
+    assert (package / "py.typed").exists()
+    assert all((package / f"{name}.pyi").exists() for name in ("_core", "_node", "_bus"))
+    result = subprocess.run([sys.executable, "-m", "mypy.stubtest", "tturt._core", "tturt._node", "tturt._bus",
+                             "--allowlist",
                              str(ROOT / "tools" / "stubtest-allowlist.txt")],
                             cwd=tmp_path, capture_output=True, text=True, timeout=600)
     assert result.returncode == 0, (result.stdout + result.stderr)[-4000:] + \
@@ -62,7 +64,7 @@ def undocumented(module) -> list[str]:
     return missing
 
 
-@pytest.mark.parametrize("module", [_core, _node], ids=lambda m: m.__name__)
+@pytest.mark.parametrize("module", [_core, _node, _bus], ids=lambda m: m.__name__)
 def test_every_bound_class_function_and_field_has_a_docstring(module):
     assert undocumented(module) == []
 
