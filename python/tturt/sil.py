@@ -682,6 +682,7 @@ class SilSession:
             "diverged_at": diverged_at,  # s after the set point, when tturt-sim's vehicle left the model's domain
             "final_max_dimless": run["final_max_dimless"],
             "mean_error_norm": run["mean_error_norm"],
+            "steady_offset": run["steady_offset"],  # m, rad: |mean e| over the last 10 s of the states heard
             "switches": int(status.switches),
             "states_in_run": run["states"],
             "start_utime": int(start_utime),

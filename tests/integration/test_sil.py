@@ -16,11 +16,16 @@ from tturt.lcmlog import read_log
 pytestmark = pytest.mark.lcm
 
 
+#: s of the fixed-rate SIL run the module's tests share (the predictive policy is inside
+#: the band from about 12 s on; converged takes the last 10 s).
+SIL_DURATION = 25.0
+
+
 @pytest.fixture(scope="module")
 def sil_run(tmp_path_factory):
     folder = tmp_path_factory.mktemp("sil")
     report, log, plot = folder / "s.json", folder / "s.lcmlog", folder / "s.png"
-    proc = subprocess.run([sys.executable, "-m", "tturt.cli", "sil", "--duration", "25", "--tilt-duration", "0.6",
+    proc = subprocess.run([sys.executable, "-m", "tturt.cli", "sil", "--duration", repr(SIL_DURATION), "--tilt-duration", "0.6",
                            "--lcm-url", unique_url(), "--json", str(report), "--log", str(log),
                            "--plot", str(plot), "--quiet"],
                           capture_output=True, text=True, timeout=180, stdin=subprocess.DEVNULL)
@@ -46,9 +51,11 @@ def test_sil_converges_with_600_ms_tilting(sil_run):
     assert 0.0 < report["period_error_p99_us"] < 5000.0
     assert report["deadline_misses"] < 0.05 * report["controller_ticks"]
     counts = report["messages"]
-    # 100 Hz states and thrust, 10 Hz status, over at least the 30 s (loosely: shared cores).
-    assert counts["TTURT_STATE"] > 2500 and counts["TTURT_THRUST"] > 2500
-    assert 250 < counts["TTURT_STATUS"] < 400 and counts["TTURT_SETPOINT"] >= 25
+    # 100 Hz states and thrust, 10 Hz status, over at least the run (loosely: shared cores),
+    # the set point resent each second.
+    assert counts["TTURT_STATE"] > 83 * SIL_DURATION and counts["TTURT_THRUST"] > 83 * SIL_DURATION
+    assert 8.3 * SIL_DURATION < counts["TTURT_STATUS"] < 13 * SIL_DURATION
+    assert counts["TTURT_SETPOINT"] >= SIL_DURATION - 1
 
 
 def test_the_log_decodes_with_tturt_msgs(sil_run):
@@ -77,12 +84,13 @@ def test_the_logs_metrics_are_the_reports(sil_run):
     assert proc.returncode == 0, proc.stdout + proc.stderr
     report = json.loads(report_path.read_text())
     log = read_log(log_path)
-    assert log.run_info["start_utime"] == report["start_utime"] and log.run_info["duration"] == 30.0
+    assert log.run_info["start_utime"] == report["start_utime"] and log.run_info["duration"] == SIL_DURATION
     got = log.metrics()
     result = log.as_result()
     for key in ("converged", "final_max_dimless", "mean_error_norm"):
         assert got[key] == report[key] == getattr(result, key), key
     assert got["switches"] == report["switches"] == result.switches
+    assert got["steady_offset"] == report["steady_offset"] == result.metrics()["steady_offset"] is not None
     assert got["states"] == report["states_in_run"] == len(result.t)
     assert log.counts["TTURT_STATE"] > got["states"]  # the log holds states before and after the run
 
