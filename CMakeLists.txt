@@ -111,7 +111,9 @@ target_compile_options(tturt_bench PRIVATE -Wall -Wextra -Wpedantic $<$<CXX_COMP
 
 if(TTURT_PYTHON)
   # Installed modules find libyaml-cpp in <site-packages>/cmeel.prefix/lib (the wheel).
-  pybind11_add_module(_core cpp/src/bindings.cpp)
+  pybind11_add_module(_core cpp/src/bindings/module.cpp cpp/src/bindings/expose_model.cpp
+    cpp/src/bindings/expose_controller.cpp cpp/src/bindings/expose_simulation.cpp cpp/src/bindings/expose_params.cpp
+    cpp/src/bindings/expose_registry.cpp)
   target_link_libraries(_core PRIVATE tturt_core tturt_params tturt_bench)
   target_include_directories(_core PRIVATE cpp/src)
   set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib")
