@@ -31,4 +31,22 @@ Vector4 ApplyFailures(const ThrusterParams& params, const Vector4& thrust) {
   return f;
 }
 
+std::string ThrusterIndexProblem(double index, const std::array<bool, 4>& flags, const std::string& shown) {
+  if (!(index >= 0.0 && index <= 3.0 && index == std::floor(index)))
+    return "thruster indices are whole numbers 0..3, got " + shown;
+  if (flags[static_cast<std::size_t>(index)])
+    return "thruster " + std::to_string(static_cast<int>(index)) + " is listed twice";
+  return "";
+}
+
+std::array<bool, 4> ThrusterFlags(const std::string& name, const std::vector<double>& indices) {
+  std::array<bool, 4> flags{};
+  for (const double index : indices) {
+    const std::string problem = ThrusterIndexProblem(index, flags, detail::Num(index));
+    if (!problem.empty()) throw std::invalid_argument(name + ": " + problem);
+    flags[static_cast<std::size_t>(index)] = true;
+  }
+  return flags;
+}
+
 }  // namespace tturt

@@ -2,6 +2,8 @@
 // with the description as comments, and the documenter of docs/parameters.md.
 #include "tturt/yaml_io.hpp"
 
+#include "tturt/thrusters.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -197,11 +199,9 @@ class Reader final : public Archive {
         } catch (const YAML::Exception&) {
         }
       }
-      if (!(index >= 0.0 && index <= 3.0 && index == std::floor(index)))
-        Fail(item, path, "thruster indices are whole numbers 0..3, got " + Shown(item));
-      const auto i = static_cast<std::size_t>(index);
-      if (flags[i]) Fail(item, path, "thruster " + std::to_string(i) + " is listed twice");
-      flags[i] = true;
+      const std::string problem = ThrusterIndexProblem(index, flags, Shown(item));
+      if (!problem.empty()) Fail(item, path, problem);
+      flags[static_cast<std::size_t>(index)] = true;
     }
     *value = flags;
   }

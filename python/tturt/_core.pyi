@@ -2079,6 +2079,11 @@ def thrust_matrix(alpha: typing.SupportsFloat | typing.SupportsIndex, width: typ
     """
     B(alpha), 6x4 (paper eq. 5).
     """
+def thruster_flags(name: str, indices: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex]) -> typing.Annotated[list[bool], "FixedSize(4)"]:
+    """
+    Thruster indices as four flags: whole numbers 0..3, each once (the one rule of files and Python);
+    ValueError naming `name` otherwise.
+    """
 def tracking_errors(eta: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 6]"], eta_d: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 6]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 6]"]:
     """
     (N, 6) e = eta_d - eta of poses eta (N, 6) against set points eta_d (N, 6), angles wrapped: the

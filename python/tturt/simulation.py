@@ -116,12 +116,10 @@ def thruster_set(name: str, indices: Any) -> list[bool]:
         items = list(indices)
     except TypeError as exc:
         raise ValueError(f"{name} must be a list of thruster indices 0..3, got {indices!r}") from exc
-    flags = [False] * 4
-    for index in items:
-        if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or not 0 <= index < 4:
-            raise ValueError(f"{name} must hold indices 0..3, got {index!r}")
-        flags[int(index)] = True
-    return flags
+    for index in items:  # whole numbers as Python has them; the rule on their values is the core's
+        if isinstance(index, bool) or not isinstance(index, (int, np.integer)):
+            raise ValueError(f"{name}: thruster indices are whole numbers 0..3, got {index!r}")
+    return list(_core.thruster_flags(name, [float(i) for i in items]))
 
 
 def random_starts(count: int, seed: int, *, position: float = 0.5, angle: float = math.radians(30.0)) -> list:

@@ -110,3 +110,15 @@ def test_a_typed_pose_is_checked_once_in_the_core_at_its_bounds():
                           ([0, float("nan"), 0, 0, 0, 0], "--eta0: value 2 must be finite")):
         with pytest.raises(ValueError, match=re.escape(match)):
             _core.check_typed_pose("--eta0", values)
+
+
+@pytest.mark.parametrize("indices, match", [([1, 1], "failed_thrusters: thruster 1 is listed twice"),
+                                            ([4], "failed_thrusters: thruster indices are whole numbers 0..3, got 4"),
+                                            ([-1], "got -1"), ([True], "got True"), ([1.0], "got 1.0")])
+def test_failed_thrusters_follow_the_files_rule_in_python(indices, match):
+    """One rule of thruster indices, the core's (its files refused [2, 2]; Python took
+    [1, 1] as [1])."""
+    with pytest.raises(ValueError, match=re.escape(match)):
+        tturt.simulate([0] * 6, [0] * 6, t_end=0.1, failed_thrusters=indices)
+    with pytest.raises(ValueError, match="controller_failed_thrusters: thruster 3 is listed twice"):
+        tturt.simulate([0] * 6, [0] * 6, t_end=0.1, controller_failed_thrusters=[3, 3])

@@ -3,6 +3,8 @@
 
 #include <array>
 #include <limits>
+#include <string>
+#include <vector>
 
 #include "tturt/serialize.hpp"
 #include "tturt/types.hpp"
@@ -30,5 +32,13 @@ Vector4 ThrustRate(const ThrusterParams& params, const Vector4& command, const V
 
 /// The thrust the thrusters really produce: failed ones give zero.
 Vector4 ApplyFailures(const ThrusterParams& params, const Vector4& thrust);
+
+/// The one rule of a list of thruster indices (failed thrusters, in files and in Python):
+/// why `index` cannot be added to `flags`, the indices so far (whole numbers 0..3, each
+/// once); empty if it can. `shown`: the index as written, for the message.
+std::string ThrusterIndexProblem(double index, const std::array<bool, 4>& flags, const std::string& shown);
+
+/// Indices as four flags, by that rule; std::invalid_argument "name: why" otherwise.
+std::array<bool, 4> ThrusterFlags(const std::string& name, const std::vector<double>& indices);
 
 }  // namespace tturt

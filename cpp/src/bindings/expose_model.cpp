@@ -78,4 +78,7 @@ void ExposeModel(py::module_& m) {
   m.def("saturate_thrust", &SaturateThrust, py::arg("f"), py::arg("max_thrust"),
         "Scales f so max|f_i| <= max_thrust, keeping its direction.");
   m.def("apply_failures", &ApplyFailures, py::arg("params"), py::arg("thrust"), "thrust with the failed thrusters' forces zero.");
+  m.def("thruster_flags", &ThrusterFlags, py::arg("name"), py::arg("indices"),
+        "Thruster indices as four flags: whole numbers 0..3, each once (the one rule of files and Python);\n"
+        "ValueError naming `name` otherwise.");
 }
