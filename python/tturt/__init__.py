@@ -1,7 +1,22 @@
 """tturt: switching PD / PD-SMC hovering control of the tilting-thruster underwater robot.
 
-The C++ core (`tturt._core`) holds the model, the controller and the simulator;
-this package adds the `simulate` contract, the paper's scenarios and sweep, and plots.
+The compiled modules hold the model and the controller: `tturt._core` (the dynamics, the
+switching controller, the simulator, the parameter structs and their files), `tturt._node`
+(the daemons' logic, in process) and `tturt._bus` (the live LCM bus). The package, by
+layer (import-linter holds them, pyproject.toml's [tool.importlinter]):
+
+- leaves: `scenarios` (the paper's), `water` (real water), `metrics`, `jsonio`, `export`,
+  `keys`, `msgs` (the LCM types);
+- the engine: `simulation` (`simulate`, the vehicles, presets and gain sets), `daemons`
+  (where the daemons are, `LcmBus`);
+- the spec layer: `runs` (`RunSpec`, `run_many`), `lcmlog` (logs and their metrics);
+- studies and tools: `sweep`, `stability_map` (`tturt map`), `tuning` (`tturt tune`),
+  `plots`, `sil` (`tturt sil`), `replay`, `config` (`tturt config`), with `cliargs` (the
+  commands' shared option helpers);
+- `cli`: the `tturt` command line.
+
+Exported here: `simulate`, `RunSpec`, `run_many`, `sweep`, the paper's `SCENARIOS`, and the
+core's main types.
 """
 from . import _core
 from ._version import __version__

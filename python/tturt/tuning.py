@@ -37,22 +37,7 @@ gradients, BFGS Hessians. The best feasible point evaluated is kept. The resulti
 gains are then scored in the switching closed loop exactly like the closed-loop method's
 (the closed-loop runs are simulate's defaults: no thrust limit, 1 ms RK4).
 
-What they give (defaults, 2 cores; objective = mean error norm + 10 per non-converged
-run, Table 1 -> result; validation: 50 held-out starts, seed 200, x 1.5, 2, 3 s):
-
-- closed loop (Powell, 550 evaluations, ~2 min): training 1.79 -> 0.91 (21/21 converged),
-  validation with the rate gate 2.21 (143/150) -> 1.02 (150/150).
-- paper (600 rollouts per subsystem, ~1.5 min): ITAE 86.7 -> 4.8 (horizontal) and
-  23.1 -> 4.2 (vertical) with every overshoot <= 2 %. The gains do not reach their bounds:
-  the thrust bound binds (max |f| 59-60 N) together with the overshoot of yaw and pitch.
-  In the switching loop they are good with the rate gate (validation 2.21 -> 1.09,
-  150/150; predictive 1.69 -> 0.96) and fail with the paper's own rule (validation
-  12.9 (42/150 converged) -> 40.5: none converges, 75 diverge; on 51 starts at the paper's
-  0.3-1.5 s: 51/51 converge at 0.3 s as with Table 1, none from 0.9 s on, 15-37 diverge,
-  where Table 1 converges 51/51 up to 0.9 s). Without the thrust bound (--max-thrust inf)
-  and with a wider range (--log-range 3) the step response improves further (ITAE 0.56 and
-  1.27, up to 619 N per thruster), Kp and P run to their bounds, and with the paper's rule
-  90 of the 150 validation runs diverge.
+What they give, measured: docs/studies.md (`tturt tune`).
 
 Ctrl-C (SIGINT) during tuning writes the best gains so far, says so and exits 130.
 """
