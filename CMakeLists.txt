@@ -95,7 +95,8 @@ target_compile_options(tturt_core PRIVATE -Wall -Wextra -Wpedantic
   $<$<CXX_COMPILER_ID:GNU>:-fno-semantic-interposition>)
 
 # Parameter files: the descriptions of the core (serialize.cpp) read and written as YAML.
-add_library(tturt_params ${_tturt_library_type} cpp/src/yaml_io.cpp)
+add_library(tturt_params ${_tturt_library_type} cpp/src/params/yaml_reader.cpp cpp/src/params/yaml_writer.cpp
+  cpp/src/params/yaml_documenter.cpp)
 target_link_libraries(tturt_params PUBLIC tturt_core PRIVATE yaml-cpp::yaml-cpp)
 target_include_directories(tturt_params PRIVATE cpp/src)
 set_target_properties(tturt_params PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -1,70 +1,19 @@
-// The archives of serialize.hpp for YAML: a strict reader (yaml-cpp's parser), a writer
-// with the description as comments, and the documenter of docs/parameters.md.
-#include "tturt/yaml_io.hpp"
-
+// The strict YAML reader of serialize.hpp's descriptions: every key known, every value
+// checked, file:line in every message; files naming files (a struct's value may be a
+// file's name); `controller: {preset: ...}` read in layers.
 #include "tturt/thrusters.hpp"
+#include "yaml_common.hpp"
 
-#include <yaml-cpp/yaml.h>
-
-#include <algorithm>
-#include <cctype>
 #include <cerrno>
-#include <cmath>
 #include <cstring>
-#include <filesystem>
 #include <fstream>
-#include <limits>
+#include <map>
+#include <set>
 #include <sstream>
 
-#include "tturt/policy.hpp"
-#include "validate.hpp"
-
 namespace tturt {
-namespace {
 
-namespace fs = std::filesystem;
-using detail::Num;
-using yaml_io::Visitor;
-
-std::vector<std::string> SplitUnits(const char* unit, std::size_t count) {
-  std::vector<std::string> out;
-  std::string u = unit ? unit : "";
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t comma = u.find(", ", start);
-    out.push_back(u.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
-    if (comma == std::string::npos) break;
-    start = comma + 2;
-  }
-  if (out.size() != count) out.assign(count, out.size() == 1 ? out[0] : std::string());
-  return out;
-}
-
-std::string Join(const std::vector<std::string>& items, const char* separator = ", ") {
-  std::string out;
-  for (const std::string& item : items) out += (out.empty() ? "" : separator) + item;
-  return out;
-}
-
-std::vector<std::string> AllNames(const std::vector<EnumName>& names) {
-  std::vector<std::string> out;
-  for (const EnumName& n : names) out.push_back(n.name);
-  return out;
-}
-
-std::string NameOf(const std::vector<EnumName>& names, int value) {
-  for (const EnumName& n : names)
-    if (n.value == value) return n.name;
-  return "?";
-}
-
-std::string Quoted(const std::vector<EnumName>& names) {
-  std::vector<std::string> out;
-  for (const EnumName& n : names) out.push_back(std::string("\"") + n.name + '"');
-  return Join(out);
-}
-
-}  // namespace
+using namespace yaml_detail;
 
 std::string yaml_io::ReadText(const std::string& path) {
   std::error_code ec;
@@ -80,11 +29,6 @@ std::string yaml_io::ReadText(const std::string& path) {
   if (in.bad()) throw ParamError(path + ": read error");
   return text.str();
 }
-
-namespace {
-using yaml_io::ReadText;
-
-}  // namespace
 
 bool yaml_io::LooksLikeToml(const std::string& text) {
   std::size_t start = 0;
@@ -106,35 +50,8 @@ bool yaml_io::LooksLikeToml(const std::string& text) {
 
 namespace {
 
-YAML::Node Parse(const std::string& text, const std::string& source) {
-  if (yaml_io::LooksLikeToml(text))
-    throw ParamError(source + ": a TOML file; parameter files are YAML (tturt config migrate converts a "
-                              "tturt-controller configuration of tturt 0.1)");
-  if (text.size() > yaml_io::kMaxFileBytes)
-    throw ParamError(source + ": " + std::to_string(text.size()) + " bytes; a parameter file is at most " +
-                     std::to_string(yaml_io::kMaxFileBytes) + " bytes");
-  std::vector<YAML::Node> documents;
-  try {
-    documents = YAML::LoadAll(text);
-  } catch (const YAML::Exception& e) {
-    throw ParamError(source + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
-  }
-  if (documents.size() > 1)  // a second document would be dropped silently
-    throw ParamError(source + ":" + std::to_string(documents[1].Mark().line + 1) +
-                     ": a second YAML document (after ---); a parameter file holds one");
-  return documents.empty() ? YAML::Node() : documents.front();
-}
+using yaml_io::ReadText;
 
-const char* KindOf(const YAML::Node& node) {
-  switch (node.Type()) {
-    case YAML::NodeType::Sequence: return "a list";
-    case YAML::NodeType::Map: return "a mapping";
-    case YAML::NodeType::Null: return "nothing";
-    default: return node.Tag() == "!" ? "a string" : "a scalar";
-  }
-}
-
-// ---------------------------------------------------------------------------------
 class Reader final : public Archive {
  public:
   Reader(const ReadOptions& options, ReadReport* report) : options_(options), report_(report) {}
@@ -495,160 +412,6 @@ class Reader final : public Archive {
 };
 
 // ---------------------------------------------------------------------------------
-std::string Number(double v) {
-  if (std::isinf(v)) return v > 0 ? ".inf" : "-.inf";
-  if (std::isnan(v)) return ".nan";
-  return Num(v);
-}
-
-std::string Comment(const FieldInfo& f, double angle = std::numeric_limits<double>::quiet_NaN()) {
-  std::string text;
-  if (f.unit && *f.unit) text += f.unit;
-  if (f.doc && *f.doc) text += (text.empty() ? "" : ": ") + std::string(f.doc);
-  if (!std::isnan(angle)) {
-    char buf[32];
-    const auto r = std::to_chars(buf, buf + sizeof buf, angle / kDegree, std::chars_format::general, 6);
-    text += " (here " + std::string(buf, r.ptr) + " deg)";
-  }
-  return text;
-}
-
-std::string ScalarText(const std::string& s) {
-  YAML::Emitter out;
-  out << s;
-  return out.c_str();
-}
-
-class Writer final : public Archive {
- public:
-  std::string text;
-
-  void Visit(const FieldInfo& f, double* v) override {
-    Key(f, f.unit && std::string(f.unit) == "rad" ? *v : std::numeric_limits<double>::quiet_NaN());
-    text += " " + Number(*v) + "\n";
-  }
-  void Visit(const FieldInfo& f, std::int64_t* v) override { Line(f, std::to_string(*v)); }
-  void Visit(const FieldInfo& f, std::uint64_t* v) override { Line(f, std::to_string(*v)); }
-  void Visit(const FieldInfo& f, int* v) override { Line(f, std::to_string(*v)); }
-  void Visit(const FieldInfo& f, bool* v) override { Line(f, *v ? "true" : "false"); }
-  void Visit(const FieldInfo& f, std::string* v) override { Line(f, ScalarText(*v)); }
-  void Visit(const FieldInfo& f, Vector3* v) override { Line(f, List(v->data(), 3)); }
-  void Visit(const FieldInfo& f, Vector6* v) override { Line(f, List(v->data(), 6)); }
-  void Visit(const FieldInfo& f, std::array<bool, 4>* v) override {
-    std::vector<std::string> items;
-    for (int i = 0; i < 4; ++i)
-      if ((*v)[i]) items.push_back(std::to_string(i));
-    Line(f, "[" + Join(items) + "]");
-  }
-  void Visit(const FieldInfo& f, PolicyParams* v) override {
-    const PolicyInfo& info = PolicyInfoOf(v->kind);
-    Key(f);
-    text += "\n";
-    ++depth_;
-    std::vector<std::string> names;
-    for (const PolicyInfo& p : SwitchingPolicies()) names.push_back(p.name);
-    Line({"name", "", ("one of " + Join(names) + ": " + info.doc).c_str()}, info.name);
-    for (const PolicyOption& o : info.options) Line({o.name, o.unit, o.doc}, Number(v->*(o.field)));
-    --depth_;
-  }
-  void VisitEnum(const FieldInfo& f, int* v, const std::vector<EnumName>& names) override {
-    const std::string doc = std::string(f.doc) + " (" + Join(AllNames(names)) + ")";
-    Line({f.name, f.unit, doc.c_str()}, NameOf(names, *v));
-  }
-
- protected:
-  bool BeginStruct(const FieldInfo& f) override {
-    if (depth_ == 0 && !text.empty()) text += "\n";
-    Key(f);
-    text += "\n";
-    ++depth_;
-    return true;
-  }
-  void EndStruct() override { --depth_; }
-
- private:
-  void Key(const FieldInfo& f, double angle = std::numeric_limits<double>::quiet_NaN()) {
-    const std::string indent(2 * depth_, ' ');
-    const std::string comment = Comment(f, angle);
-    if (!comment.empty()) text += indent + "# " + comment + "\n";
-    text += indent + f.name + ":";
-  }
-  void Line(const FieldInfo& f, const std::string& value) {
-    Key(f);
-    text += " " + value + "\n";
-  }
-  static std::string List(const double* data, int size) {
-    std::vector<std::string> items;
-    for (int i = 0; i < size; ++i) items.push_back(Number(data[i]));
-    return "[" + Join(items) + "]";
-  }
-  int depth_ = 0;
-};
-
-// ---------------------------------------------------------------------------------
-class Documenter final : public Archive {
- public:
-  std::vector<FieldDoc> rows;
-
-  void Visit(const FieldInfo& f, double* v) override { Row(f, "number", Number(*v)); }
-  void Visit(const FieldInfo& f, std::int64_t* v) override { Row(f, "whole number", std::to_string(*v)); }
-  void Visit(const FieldInfo& f, std::uint64_t* v) override { Row(f, "whole number", std::to_string(*v)); }
-  void Visit(const FieldInfo& f, int* v) override { Row(f, "whole number", std::to_string(*v)); }
-  void Visit(const FieldInfo& f, bool* v) override { Row(f, "true/false", *v ? "true" : "false"); }
-  void Visit(const FieldInfo& f, std::string* v) override { Row(f, "string", ScalarText(*v)); }
-  void Visit(const FieldInfo& f, Vector3* v) override { Row(f, "3 numbers", List(v->data(), 3)); }
-  void Visit(const FieldInfo& f, Vector6* v) override { Row(f, "6 numbers", List(v->data(), 6)); }
-  void Visit(const FieldInfo& f, std::array<bool, 4>* v) override {
-    std::vector<std::string> items;
-    for (int i = 0; i < 4; ++i)
-      if ((*v)[i]) items.push_back(std::to_string(i));
-    Row(f, "thruster indices", "[" + Join(items) + "]");
-  }
-  void Visit(const FieldInfo& f, PolicyParams* v) override {
-    std::vector<std::string> names;
-    for (const PolicyInfo& p : SwitchingPolicies()) names.push_back(p.name);
-    Row({(std::string(f.name) + ".name").c_str(), "", ("one of " + Join(names) + "; " + f.doc).c_str()}, "name",
-        PolicyInfoOf(v->kind).name);
-    // Each option once, with the policies that read it.
-    std::vector<std::pair<const PolicyOption*, std::vector<std::string>>> options;
-    for (const PolicyInfo& p : SwitchingPolicies())
-      for (const PolicyOption& o : p.options) {
-        auto it = std::find_if(options.begin(), options.end(),
-                               [&](const auto& entry) { return std::string(entry.first->name) == o.name; });
-        if (it == options.end()) it = options.insert(options.end(), {&o, {}});
-        it->second.push_back(p.name);
-      }
-    const PolicyParams defaults;
-    for (const auto& [o, policies] : options) {
-      const std::string key = std::string(f.name) + "." + o->name;
-      const std::string doc = std::string(o->doc) + " (" + Join(policies) + ")";
-      Row({key.c_str(), o->unit, doc.c_str()}, "number", Number(defaults.*(o->field)));
-    }
-  }
-  void VisitEnum(const FieldInfo& f, int* v, const std::vector<EnumName>& names) override {
-    Row(f, "one of " + Join(AllNames(names)), NameOf(names, *v));
-  }
-
- protected:
-  bool BeginStruct(const FieldInfo& f) override {
-    Row(f, "section", "");
-    path_.push_back(f.name);
-    return true;
-  }
-  void EndStruct() override { path_.pop_back(); }
-
- private:
-  std::string Prefix() const { return path_.empty() ? "" : Join(path_, ".") + "."; }
-  void Row(const FieldInfo& f, const std::string& kind, const std::string& value) {
-    rows.push_back({Prefix() + f.name, kind, value, f.unit ? f.unit : "", f.doc ? f.doc : ""});
-  }
-  static std::string List(const double* data, int size) {
-    std::vector<std::string> items;
-    for (int i = 0; i < size; ++i) items.push_back(Number(data[i]));
-    return "[" + Join(items) + "]";
-  }
-  std::vector<std::string> path_;
-};
 
 }  // namespace
 
@@ -670,22 +433,6 @@ ReadReport Read(const std::string& text, const std::string& source, const Visito
 ReadReport ReadFile(const std::string& path, const Visitor& visit, const ReadOptions& options) {
   const std::string dir = fs::path(path).parent_path().string();
   return Read(ReadText(path), path, visit, options, dir.empty() ? "." : dir);
-}
-
-std::string Write(const Visitor& visit, const std::string& header) {
-  Writer writer;
-  visit(&writer);
-  std::string out;
-  std::istringstream lines(header);
-  for (std::string line; std::getline(lines, line);) out += "# " + line + "\n";
-  if (!out.empty()) out += "\n";
-  return out + writer.text;
-}
-
-std::vector<FieldDoc> Describe(const Visitor& visit) {
-  Documenter documenter;
-  visit(&documenter);
-  return documenter.rows;
 }
 
 ParamError Located(const std::invalid_argument& error, const ReadReport& report, const std::string& source,

@@ -1,0 +1,117 @@
+// What the YAML archives (yaml_reader.cpp, yaml_writer.cpp, yaml_documenter.cpp) share:
+// unit lists, name lists, the strict parser, scalar and comment text.
+#pragma once
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "tturt/policy.hpp"
+#include "tturt/yaml_io.hpp"
+#include "validate.hpp"
+
+namespace tturt::yaml_detail {
+
+namespace fs = std::filesystem;
+using detail::Num;
+using yaml_io::Visitor;
+
+inline std::vector<std::string> SplitUnits(const char* unit, std::size_t count) {
+  std::vector<std::string> out;
+  std::string u = unit ? unit : "";
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = u.find(", ", start);
+    out.push_back(u.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+    if (comma == std::string::npos) break;
+    start = comma + 2;
+  }
+  if (out.size() != count) out.assign(count, out.size() == 1 ? out[0] : std::string());
+  return out;
+}
+
+inline std::string Join(const std::vector<std::string>& items, const char* separator = ", ") {
+  std::string out;
+  for (const std::string& item : items) out += (out.empty() ? "" : separator) + item;
+  return out;
+}
+
+inline std::vector<std::string> AllNames(const std::vector<EnumName>& names) {
+  std::vector<std::string> out;
+  for (const EnumName& n : names) out.push_back(n.name);
+  return out;
+}
+
+inline std::string NameOf(const std::vector<EnumName>& names, int value) {
+  for (const EnumName& n : names)
+    if (n.value == value) return n.name;
+  return "?";
+}
+
+inline std::string Quoted(const std::vector<EnumName>& names) {
+  std::vector<std::string> out;
+  for (const EnumName& n : names) out.push_back(std::string("\"") + n.name + '"');
+  return Join(out);
+}
+
+
+inline YAML::Node Parse(const std::string& text, const std::string& source) {
+  if (yaml_io::LooksLikeToml(text))
+    throw ParamError(source + ": a TOML file; parameter files are YAML (tturt config migrate converts a "
+                              "tturt-controller configuration of tturt 0.1)");
+  if (text.size() > yaml_io::kMaxFileBytes)
+    throw ParamError(source + ": " + std::to_string(text.size()) + " bytes; a parameter file is at most " +
+                     std::to_string(yaml_io::kMaxFileBytes) + " bytes");
+  std::vector<YAML::Node> documents;
+  try {
+    documents = YAML::LoadAll(text);
+  } catch (const YAML::Exception& e) {
+    throw ParamError(source + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
+  }
+  if (documents.size() > 1)  // a second document would be dropped silently
+    throw ParamError(source + ":" + std::to_string(documents[1].Mark().line + 1) +
+                     ": a second YAML document (after ---); a parameter file holds one");
+  return documents.empty() ? YAML::Node() : documents.front();
+}
+
+inline const char* KindOf(const YAML::Node& node) {
+  switch (node.Type()) {
+    case YAML::NodeType::Sequence: return "a list";
+    case YAML::NodeType::Map: return "a mapping";
+    case YAML::NodeType::Null: return "nothing";
+    default: return node.Tag() == "!" ? "a string" : "a scalar";
+  }
+}
+
+inline std::string Number(double v) {
+  if (std::isinf(v)) return v > 0 ? ".inf" : "-.inf";
+  if (std::isnan(v)) return ".nan";
+  return Num(v);
+}
+
+inline std::string Comment(const FieldInfo& f, double angle = std::numeric_limits<double>::quiet_NaN()) {
+  std::string text;
+  if (f.unit && *f.unit) text += f.unit;
+  if (f.doc && *f.doc) text += (text.empty() ? "" : ": ") + std::string(f.doc);
+  if (!std::isnan(angle)) {
+    char buf[32];
+    const auto r = std::to_chars(buf, buf + sizeof buf, angle / kDegree, std::chars_format::general, 6);
+    text += " (here " + std::string(buf, r.ptr) + " deg)";
+  }
+  return text;
+}
+
+inline std::string ScalarText(const std::string& s) {
+  YAML::Emitter out;
+  out << s;
+  return out.c_str();
+}
+
+}  // namespace tturt::yaml_detail
