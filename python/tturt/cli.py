@@ -16,6 +16,7 @@ import numpy as np
 from .scenarios import DEG, PAPER_TILT_DURATIONS, SCENARIOS
 from .simulation import NAMES, CONTROLLERS, CONVERGENCE_WINDOW, LAW_DISPLAY, LAW_TERMS, PRESETS, SWITCHING_FUNCTIONS, SWITCHING_POLICIES
 from .water import WATERS
+from .export import CSV_LINE_END
 from .runs import RunSpec, check_output_folder, to_json
 from .cliargs import (MAX_ANGLE_DEG, MAX_POSITION, MAX_TILT_DURATION, check_output_file, check_pose,  # noqa: F401
                       check_tilt_duration, default, given, simulate_default)
@@ -135,7 +136,7 @@ def write_sweep_outputs(out: Path, scenario: str, results) -> list[Path]:
     with open(written[0], "w") as f:
         json.dump(document, f, indent=2)
     with open(written[1], "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(records[0]))
+        writer = csv.DictWriter(f, fieldnames=list(records[0]), lineterminator=CSV_LINE_END)
         writer.writeheader()
         writer.writerows(records)
     with open(written[3], "w") as f:

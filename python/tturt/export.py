@@ -7,6 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
+#: Every CSV tturt writes ends its lines so (csv's own default is "\r\n"): one convention.
+CSV_LINE_END = "\n"
+
 #: The arrays of a SimulationResult, in the order its files list them.
 TRAJECTORY_FIELDS = ("t", "eta", "nu", "alpha", "thrust", "configuration", "tilting", "dimless")
 
@@ -29,6 +32,11 @@ def flat_columns(arrays: dict) -> tuple[list[str], list[np.ndarray]]:
     return names, columns
 
 
+def csv_writer(handle):
+    """csv.writer with tturt's one line ending."""
+    return csv.writer(handle, lineterminator=CSV_LINE_END)
+
+
 def _plain(column: np.ndarray) -> list:
     if column.dtype == bool:
         return column.astype(int).tolist()  # 0/1, for any spreadsheet
@@ -40,7 +48,7 @@ def write_csv(path, arrays: dict) -> Path:
     path = Path(path)
     names, columns = flat_columns(arrays)
     with open(path, "w", newline="") as f:
-        writer = csv.writer(f)
+        writer = csv_writer(f)
         writer.writerow(names)
         writer.writerows(zip(*(_plain(c) for c in columns)))
     return path
@@ -60,4 +68,5 @@ def write_trajectory(folder, result, stem: str = "trajectory") -> list[Path]:
     return [npz, write_csv(folder / f"{stem}.csv", arrays)]
 
 
-__all__ = ["TRAJECTORY_FIELDS", "flat_columns", "trajectory_arrays", "write_csv", "write_trajectory"]
+__all__ = ["CSV_LINE_END", "TRAJECTORY_FIELDS", "csv_writer", "flat_columns", "trajectory_arrays", "write_csv",
+           "write_trajectory"]

@@ -11,7 +11,6 @@ the states the controller answered while active.
 from __future__ import annotations
 
 import contextlib
-import csv
 import json
 import os
 import re
@@ -27,6 +26,7 @@ import numpy as np
 
 from . import _core
 from . import metrics as run_metrics
+from .export import csv_writer
 from .simulation import SimulationResult
 
 #: The default LCM channels, from the core's registry of names.
@@ -415,7 +415,7 @@ def export_csv(path: str | Path, folder: str | Path) -> dict:
                 label = f"{channel} ({kind.__name__})" if clash else channel
                 name = _file_name(f"{channel}_{kind.__name__}" if clash else channel, taken)
                 handle = open(folder / name, "w", newline="")
-                writer = csv.writer(handle)
+                writer = csv_writer(handle)
                 writer.writerow(["log_utime", "log_t", *message_columns(kind)])
                 writers[key] = (handle, writer, label)
                 files[label] = [str(folder / name), 0]

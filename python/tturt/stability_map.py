@@ -30,7 +30,6 @@ Files written to DIR:
 from __future__ import annotations
 
 import argparse
-import csv
 import dataclasses
 import json
 import math
@@ -44,6 +43,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from . import simulation
+from .export import csv_writer
 from .runs import RunSpec, check_output_folder, from_json, load_scenario_file, run_many, to_json
 from .scenarios import SCENARIOS
 from .simulation import CONTROLLERS, CONVERGENCE_WINDOW, LAW_DISPLAY, GAIN_SETS, SWITCHING_POLICIES
@@ -479,7 +479,7 @@ def write_outputs(out, result: MapResult, figures: bool = True) -> list[Path]:
     written = [folder / "map.json", folder / "map.csv"]
     written[0].write_text(dumps(result.document))
     with open(written[1], "w", newline="") as f:
-        writer = csv.writer(f, lineterminator="\n")
+        writer = csv_writer(f)
         writer.writerow(CELL_KEYS)
         for cell in result.cells:
             row = []

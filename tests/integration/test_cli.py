@@ -43,6 +43,7 @@ def test_sweep_writes_results_and_figures(tmp_path):
     with open(out / "results.csv") as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == 8 and REQUIRED <= set(rows[0])
+    assert b"\r" not in (out / "results.csv").read_bytes()  # tturt's one line ending
     runs = np.load(out / "runs.npz")
     assert runs["pdsmc_300ms/eta"].shape == (2000, 6)
     assert runs["pdsmc-predictive-tuned_900ms/eta"].shape == (2000, 6)

@@ -244,6 +244,7 @@ def test_export_writes_one_csv_per_channel_that_reads_back_exactly(logs, tmp_pat
     log = read_log(path)
     assert set(written["files"]) == {"TTURT_STATE", "TTURT_SETPOINT", "TTURT_THRUST", "TTURT_STATUS", RUN_CHANNEL}
     assert written["skipped"] == {}
+    assert b"\r" not in (tmp_path / "TTURT_STATE.csv").read_bytes()  # tturt's one line ending
     with open(tmp_path / "TTURT_STATE.csv") as f:
         reader = csv.reader(f)
         header = next(reader)

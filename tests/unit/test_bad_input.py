@@ -122,3 +122,19 @@ def test_failed_thrusters_follow_the_files_rule_in_python(indices, match):
         tturt.simulate([0] * 6, [0] * 6, t_end=0.1, failed_thrusters=indices)
     with pytest.raises(ValueError, match="controller_failed_thrusters: thruster 3 is listed twice"):
         tturt.simulate([0] * 6, [0] * 6, t_end=0.1, controller_failed_thrusters=[3, 3])
+
+
+def test_every_csv_tturt_writes_ends_its_lines_the_same_way(tmp_path):
+    """One line ending for every table (csv's default \\r\\n had crept into three of four
+    writers): the sweep's results.csv, a trajectory, a map.csv and a log export all end
+    lines with export.CSV_LINE_END."""
+    from tturt import export
+    from tturt import stability_map as smap
+
+    r = tturt.simulate(tturt.SCENARIOS["simulation"].eta0, tturt.SCENARIOS["simulation"].eta_d, t_end=0.1)
+    written = export.write_trajectory(tmp_path, r)
+    settings = smap.MapSettings(starts=1, durations=(0.3,), switching_policies=("paper",), t_end=1.0)
+    smap.write_outputs(tmp_path / "map", smap.run_map(settings), figures=False)
+    for path in [written[1], tmp_path / "map" / "map.csv"]:
+        data = path.read_bytes()
+        assert b"\r" not in data and data.endswith(export.CSV_LINE_END.encode()), path
