@@ -10,10 +10,10 @@ layer (import-linter holds them, pyproject.toml's [tool.importlinter]):
 - the engine: `simulation` (`simulate`, the vehicles, presets and gain sets), `daemons`
   (where the daemons are, `LcmBus`);
 - the spec layer: `runs` (`RunSpec`, `run_many`), `lcmlog` (logs and their metrics);
-- studies and tools: `sweep`, `stability_map` (`tturt map`), `tuning` (`tturt tune`),
-  `plots`, `sil` (`tturt sil`), `replay`, `config` (`tturt config`), with `cliargs` (the
-  commands' shared option helpers);
-- `cli`: the `tturt` command line.
+- studies and tools: `sweep`, `stability_map`, `tuning`, `plots`, `sil`, `replay`,
+  `config` (each computes, stores and draws; none reads a command line);
+- `cli`: the `tturt` command line, on top: `cli.args` (the options' shared helpers) and one
+  module per command (`cli.map`, `cli.tune`, `cli.config`, ...).
 
 Exported here: `simulate`, `RunSpec`, `run_many`, `sweep`, the paper's `SCENARIOS`, and the
 core's main types.

@@ -29,15 +29,16 @@ def test_the_layers_contract_holds():
     assert "1 kept, 0 broken" in done.stdout
 
 
-def root_imports(path: Path) -> list[str]:
-    """What the module at `path` imports of the package root (`import tturt`, `from tturt
-    import X`, `from . import X`), as names; a bare `import tturt` as "tturt"."""
+def root_imports(path: Path, depth: int = 0) -> list[str]:
+    """What the module at `path` (`depth` packages below the root) imports of the package
+    root (`import tturt`, `from tturt import X`, `from . import X` at the root, `from ..
+    import X` one package down), as names; a bare `import tturt` as "tturt"."""
     names = []
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
         if isinstance(node, ast.Import):
             names += ["tturt" for a in node.names if a.name == "tturt"]
         elif isinstance(node, ast.ImportFrom):
-            if (node.level == 1 and node.module is None) or (node.level == 0 and node.module == "tturt"):
+            if (node.level == depth + 1 and node.module is None) or (node.level == 0 and node.module == "tturt"):
                 names += [a.name for a in node.names]
     return names
 
@@ -46,11 +47,13 @@ def test_no_module_reaches_the_layers_through_the_package_root():
     """The contract ignores imports of the root (grimp's view of `from . import _core`), so
     a module taking anything else from it (`import tturt; tturt.simulate(...)`) would
     reach any layer unseen: none does."""
-    modules = sorted(p for p in PACKAGE.glob("*.py") if p.name != "__init__.py")
+    modules = sorted(p for p in PACKAGE.rglob("*.py") if p != PACKAGE / "__init__.py" and "msgs" not in p.parts)
     assert len(modules) > 15
     # `from . import metrics` names a module: the contract sees it.
-    submodules = {p.stem for p in modules} | {p.name for p in PACKAGE.iterdir() if (p / "__init__.py").is_file()}
-    bad = {p.name: sorted(set(root_imports(p)) - FROM_ROOT - submodules) for p in modules}
+    submodules = {p.stem for p in PACKAGE.glob("*.py")} | {p.name for p in PACKAGE.iterdir()
+                                                            if (p / "__init__.py").is_file()}
+    bad = {str(p.relative_to(PACKAGE)): sorted(set(root_imports(p, len(p.relative_to(PACKAGE).parts) - 1))
+                                                - FROM_ROOT - submodules) for p in modules}
     assert {k: v for k, v in bad.items() if v} == {}
 
 

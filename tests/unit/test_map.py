@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import tturt
+from tturt.cli import map as cli_map
 from tturt import stability_map as smap
 
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -22,7 +23,7 @@ def map_cli(*argv):
     """`tturt map ARGS` as cli.main would run it, but with the ValueError left to the test."""
     parser = argparse.ArgumentParser(prog="tturt")
     sub = parser.add_subparsers(dest="command", required=True)
-    smap.add_parser(sub)
+    cli_map.add_parser(sub)
     args = parser.parse_args(["map", *map(str, argv)])
     return args.func(args)
 

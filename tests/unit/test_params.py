@@ -315,12 +315,13 @@ def test_overriding_the_policy_of_a_scenario_keeps_its_option_values(tmp_path):
 
 def test_a_map_over_a_scenario_keeps_its_gains_and_length_unless_given(tmp_path):
     from tturt import cli, stability_map
+    from tturt.cli import map as cli_map
 
     gains = {"kp": [2 * k for k in _core.Gains.table1().kp]}
     path = tturt.RunSpec(gains=gains, t_end=30.0).save(tmp_path / "g.yaml")
     args = cli.build_parser().parse_args(["map", "--scenario", str(path), "--starts", "2", "--durations", "0.6",
                                           "--out", str(tmp_path / "m")])
-    settings = stability_map.settings_from_args(args).checked()
+    settings = cli_map.settings_from_args(args).checked()
     spec = stability_map.make_specs(settings, stability_map.make_starts(settings)[0])[("pdsmc", "paper", 0.6)][0]
     assert settings.t_end == 30.0 and settings.gains == stability_map.SCENARIO_GAINS
     assert list(spec.scenario_of().controller.gains.kp) == gains["kp"]

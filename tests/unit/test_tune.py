@@ -14,6 +14,7 @@ import pytest
 
 import tturt
 from tturt import _node, tuning
+from tturt.cli import tune as cli_tune
 from tturt.daemons import executable
 
 pytest.importorskip("scipy", reason="tturt tune needs scipy")
@@ -24,7 +25,7 @@ TINY = ["--starts", "1", "--durations", "1.5", "--t-end", "20", "--validation-st
 
 def parse(argv):
     parser = argparse.ArgumentParser(prog="tturt")
-    tuning.add_parser(parser.add_subparsers(dest="command", required=True))
+    cli_tune.add_parser(parser.add_subparsers(dest="command", required=True))
     return parser.parse_args(["tune", *argv])
 
 
@@ -163,7 +164,7 @@ def test_ctrl_c_keeps_the_best_gains_so_far(tmp_path, capsys):
 
 def test_sigint_during_tuning_writes_the_best_so_far_and_exits_130(tmp_path):
     out = tmp_path / "gains.json"
-    proc = subprocess.Popen([sys.executable, "-m", "tturt.tuning", "--out", str(out), "--max-evaluations", "100000",
+    proc = subprocess.Popen([sys.executable, "-m", "tturt.cli", "tune", "--out", str(out), "--max-evaluations", "100000",
                              "--starts", "2", "--durations", "1.5", "--t-end", "20", "--validation-starts", "2"],
                             stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     try:
@@ -337,8 +338,8 @@ def test_toml_is_refused_naming_yaml_before_any_work(tmp_path):
     with pytest.raises(ValueError, match=r"^--toml .*g\.toml: .*YAML.*use --yaml FILE"):
         run(["--out", str(tmp_path / "g.json"), "--toml", str(tmp_path / "g.toml")], hook=hook)
     assert not list(tmp_path.iterdir())
-    assert "--toml" not in tuning.add_parser(argparse.ArgumentParser().add_subparsers()).format_help()
-    proc = subprocess.run([sys.executable, "-m", "tturt.tuning", "--out", str(tmp_path / "g.json"), "--toml",
+    assert "--toml" not in cli_tune.add_parser(argparse.ArgumentParser().add_subparsers()).format_help()
+    proc = subprocess.run([sys.executable, "-m", "tturt.cli", "tune", "--out", str(tmp_path / "g.json"), "--toml",
                            str(tmp_path / "g.toml")], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2 and len(proc.stderr.splitlines()) == 1, proc.stderr
     assert proc.stderr.startswith("tturt: error: --toml ") and "use --yaml FILE" in proc.stderr
@@ -360,7 +361,7 @@ def test_without_scipy_the_error_says_how_to_get_it(tmp_path, monkeypatch):
 
 
 def test_the_command_line_reports_bad_input_as_exit_2(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "tturt.tuning", "--method", "nope", "--out", str(tmp_path / "g.json")],
+    proc = subprocess.run([sys.executable, "-m", "tturt.cli", "tune", "--method", "nope", "--out", str(tmp_path / "g.json")],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2 and "tturt: error: unknown method 'nope'" in proc.stderr
 

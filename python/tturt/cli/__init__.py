@@ -13,14 +13,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .scenarios import DEG, PAPER_TILT_DURATIONS, SCENARIOS
-from .simulation import NAMES, CONTROLLERS, CONVERGENCE_WINDOW, LAW_DISPLAY, LAW_TERMS, PRESETS, SWITCHING_FUNCTIONS, SWITCHING_POLICIES
-from .water import WATERS
-from .export import CSV_LINE_END
-from .runs import RunSpec, check_output_folder, to_json
-from .cliargs import (MAX_ANGLE_DEG, MAX_POSITION, MAX_TILT_DURATION, check_output_file, check_pose,  # noqa: F401
+from ..scenarios import DEG, PAPER_TILT_DURATIONS, SCENARIOS
+from ..simulation import NAMES, CONTROLLERS, CONVERGENCE_WINDOW, LAW_DISPLAY, LAW_TERMS, PRESETS, SWITCHING_FUNCTIONS, SWITCHING_POLICIES
+from ..water import WATERS
+from ..export import CSV_LINE_END
+from ..runs import RunSpec, check_output_folder, to_json
+from .args import (MAX_ANGLE_DEG, MAX_POSITION, MAX_TILT_DURATION, check_output_file, check_pose,  # noqa: F401
                       check_tilt_duration, default, given, simulate_default)
-from .sweep import (DEFAULT_VARIANTS, PRESET_GAINS, SWEEP_TILT_DURATIONS, check_variant, parse_variant, preset_variant,
+from ..sweep import (DEFAULT_VARIANTS, PRESET_GAINS, SWEEP_TILT_DURATIONS, check_variant, parse_variant, preset_variant,
                     sweep, trajectory_arrays)
 
 #: Exit codes, the same for simulate, sweep, map and sil (documented in `tturt --help`).
@@ -53,7 +53,7 @@ def add_scenario_options(parser: argparse.ArgumentParser, what: str = "start and
                              "file (YAML or JSON, see tturt simulate --write-spec and docs/parameters.md), or a "
                              "tturt simulate --json report; the options "
                              "given besides it override it (default: %(default)s)")
-    from .simulation import VEHICLES
+    from ..simulation import VEHICLES
 
     parser.add_argument("--vehicle", metavar="NAME|FILE",
                         help=f"the vehicle: {', '.join(VEHICLES)} (shipped) or a vehicle file (YAML) "
@@ -122,10 +122,10 @@ def format_comparison(records: list[dict]) -> str:
 
 
 def write_sweep_outputs(out: Path, scenario: str, results) -> list[Path]:
-    from . import plots  # matplotlib only when figures are wanted
+    from .. import plots  # matplotlib only when figures are wanted
 
-    from ._version import __version__
-    from .runs import SCHEMA_VERSION
+    from .._version import __version__
+    from ..runs import SCHEMA_VERSION
 
     out.mkdir(parents=True, exist_ok=True)
     records = [r.record() for r in results]
@@ -178,7 +178,7 @@ def cmd_sweep(args) -> int:
     check_sweep_memory(t_end, len(set(variants)) * len(set(args.durations)))
     executor = None
     if args.scheduler:
-        from .runs import connect
+        from ..runs import connect
 
         executor = connect(args.scheduler)
     total = len(set(variants)) * len(args.durations)
@@ -208,7 +208,7 @@ def cmd_sweep(args) -> int:
 
 def check_sweep_memory(t_end: float, runs: int, control_period: float = 0.01) -> None:
     """sweep keeps every trajectory for its figures: refuse up front what would not fit."""
-    from . import _core
+    from .. import _core
 
     if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > 0):
         raise ValueError(f"--t-end must be a finite number > 0, got {t_end:g}")
@@ -334,7 +334,7 @@ def _long_run_progress(spec, record_every: int = 1):
     specification, metrics only), else None."""
     from tqdm import tqdm
 
-    from . import _core
+    from .. import _core
 
     scenario = spec.scenario_of()
     t_end, control_period = scenario.simulation.t_end, scenario.controller.control_period
@@ -364,8 +364,8 @@ def run_document(spec, result) -> dict:
     fields, as RunSpec.to_dict), its complete scenario (every parameter: vehicle, limits,
     thrust lag, current, noise and seed, failed thrusters, gains, ...) and its metrics.
     `tturt simulate --scenario FILE` and tturt.RunSpec.load rerun it exactly."""
-    from ._version import __version__
-    from .runs import SCHEMA_VERSION, SIMULATE_REPORT_KIND
+    from .._version import __version__
+    from ..runs import SCHEMA_VERSION, SIMULATE_REPORT_KIND
 
     # The spec's fields that are None (simulate's "the scenario's") are left out: the
     # complete scenario beside them says what they were, and a reader finds no null.
@@ -377,7 +377,7 @@ def run_document(spec, result) -> dict:
 def write_simulate_outputs(out: Path, spec, result, document: dict) -> list[Path]:
     """--out DIR: trajectory.npz and trajectory.csv (the recorded rows), metrics.json (the
     run's document) and scenario.yaml (the run's scenario file)."""
-    from .export import write_trajectory
+    from ..export import write_trajectory
 
     written = []
     if len(result.t):
@@ -389,7 +389,7 @@ def write_simulate_outputs(out: Path, spec, result, document: dict) -> list[Path
 
 
 def cmd_simulate(args) -> int:
-    from . import plots
+    from .. import plots
 
     if args.out:
         check_output_folder(args.out, "--out")
@@ -498,7 +498,7 @@ def add_policy_options(parser: argparse.ArgumentParser) -> None:
 
 
 def cmd_key_new(args) -> int:
-    from .keys import new_key_file
+    from ..keys import new_key_file
 
     print(f"wrote {new_key_file(args.file)} (mode 600): give it to tturt-controller and tturt-sim with --key-file")
     return 0
@@ -507,7 +507,7 @@ def cmd_key_new(args) -> int:
 def cmd_sil(args) -> int:
     from tqdm import tqdm
 
-    from .sil import SilError, SilOptions, run_sil
+    from ..sil import SilError, SilOptions, run_sil
 
     if args.plot and not args.log:
         raise ValueError("--plot plots the run's log: give --log FILE too")
@@ -566,8 +566,8 @@ def cmd_sil(args) -> int:
 
 
 def _plot_log(path, out) -> None:
-    from . import plots
-    from .lcmlog import read_log
+    from .. import plots
+    from ..lcmlog import read_log
 
     log = read_log(path)
     try:
@@ -581,7 +581,7 @@ def _plot_log(path, out) -> None:
 
 
 def cmd_spy(args) -> int:
-    from .daemons import spy
+    from ..daemons import spy
 
     if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise ValueError("lcm-spy needs a display and DISPLAY is not set (use ssh -X, or run it on a desktop)")
@@ -607,7 +607,7 @@ def cmd_log_plot(args) -> int:
 
 
 def cmd_log_export(args) -> int:
-    from .lcmlog import export_csv
+    from ..lcmlog import export_csv
 
     _log_file(args.file)
     folder = check_output_folder(args.csv, "--csv")
@@ -622,7 +622,7 @@ def cmd_log_export(args) -> int:
 
 
 def cmd_log_metrics(args) -> int:
-    from .lcmlog import read_log
+    from ..lcmlog import read_log
 
     _log_file(args.file)
     log = read_log(args.file)
@@ -635,8 +635,8 @@ def cmd_log_metrics(args) -> int:
 
 
 def cmd_replay(args) -> int:
-    from .export import write_csv
-    from .replay import replay
+    from ..export import write_csv
+    from ..replay import replay
 
     _log_file(args.file)
     if args.controller_config is not None and not Path(args.controller_config).is_file():
@@ -754,7 +754,7 @@ def _add_simulate_parser(sub) -> None:
 
 def _add_sil_parser(sub) -> None:
     """`tturt sil`: the real daemons over LCM."""
-    from .sil import default_switching_policy
+    from ..sil import default_switching_policy
 
     p = sub.add_parser("sil", help="software in the loop: tturt-sim + tturt-controller over LCM")
     p.add_argument("--duration", type=float, default=30.0, help="s of closed loop (default: 30)")
@@ -816,17 +816,17 @@ def _add_key_parser(sub) -> None:
 
 
 def _add_studies_parser(sub) -> None:
-    """`tturt map`, `tturt tune` and `tturt config`: each study registers its own parser."""
-    from . import config, stability_map, tuning
+    """`tturt map`, `tturt tune` and `tturt config`: each in a module of its own."""
+    from . import config, map, tune
 
-    stability_map.add_parser(sub)
-    tuning.add_parser(sub)
+    map.add_parser(sub)
+    tune.add_parser(sub)
     config.add_parser(sub)
 
 
 def _add_spy_parser(sub) -> None:
     """`tturt spy`: lcm-spy with the TTURT types."""
-    from .daemons import DEFAULT_LCM_URL
+    from ..daemons import DEFAULT_LCM_URL
 
     p = sub.add_parser("spy", help="lcm-spy with the TTURT message types (needs a display)")
     p.add_argument("--lcm-url", default=DEFAULT_LCM_URL, help="default: %(default)s")
@@ -852,7 +852,7 @@ def _add_log_parser(sub) -> None:
 
 def _add_replay_parser(sub) -> None:
     """`tturt replay`: a log through the controller."""
-    from .replay import DEFAULT_TOLERANCE
+    from ..replay import DEFAULT_TOLERANCE
 
     p = sub.add_parser("replay", help="feed a log's states and set points through the controller and compare its "
                                       "commands with the logged ones",
@@ -872,7 +872,7 @@ def _add_replay_parser(sub) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from ._version import __version__
+    from .._version import __version__
 
     parser = Parser(prog="tturt", description=__doc__ + " Angles on every command line are in "
                                      "degrees, positions in m, times in s.", epilog=EXIT_CODES)
@@ -963,7 +963,7 @@ def main(argv=None) -> int:
 def _show_input_warnings() -> None:
     """InputWarnings (an empty scenario, a log with an unreadable end) as one line each on
     stderr, each once, however often the input is read; other warnings as Python shows them."""
-    from .simulation import InputWarning
+    from ..simulation import InputWarning
 
     shown: set = set()
     python_show = warnings.showwarning

@@ -8,7 +8,7 @@ import math
 import os
 from pathlib import Path
 
-from . import _core
+from .. import _core
 
 #: m, deg: a larger start or set point on a command line is a typo (or radians for degrees)
 MAX_POSITION, MAX_ANGLE_DEG = _core.MAX_TYPED_POSITION, _core.MAX_TYPED_ANGLE_DEG
@@ -54,7 +54,7 @@ def simulate_default(name: str):
     """simulate()'s default of argument `name`, marked: the one place defaults are written."""
     import inspect
 
-    from .simulation import simulate  # the engine, below every command
+    from ..simulation import simulate  # the engine, below every command
 
     return default(inspect.signature(simulate).parameters[name].default)
 
