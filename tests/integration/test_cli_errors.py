@@ -269,7 +269,8 @@ def test_sil_passes_the_plant_options_to_the_simulator_in_its_scenario():
 
 def test_a_long_single_run_shows_its_progress(monkeypatch, capsys):
     import tturt
-    from tturt import _core, cli
+    from tturt import _core
+    from tturt.cli import simulate as cli
 
     monkeypatch.setattr(cli, "LONG_RUN_NOTE", 0.0)
     spec = tturt.RunSpec(t_end=3000.0)  # 300,000 ticks: the core reports every PROGRESS_TICKS
