@@ -162,10 +162,14 @@ def test_ctrl_c_keeps_the_best_gains_so_far(tmp_path, capsys):
     tturt.simulate(SIM.eta0, SIM.eta_d, gains=str(out), t_end=1.0)
 
 
+@pytest.mark.slow
 def test_sigint_during_tuning_writes_the_best_so_far_and_exits_130(tmp_path):
+    """A search of about a minute (hundreds of evaluations of 14 runs of 60 s), so that the
+    signal lands in it however late this process reads the first progress line on a
+    loaded machine (with 3 runs of 20 s, Powell once finished in 4 s before it did)."""
     out = tmp_path / "gains.json"
     proc = subprocess.Popen([sys.executable, "-m", "tturt.cli", "tune", "--out", str(out), "--max-evaluations", "100000",
-                             "--starts", "2", "--durations", "1.5", "--t-end", "20", "--validation-starts", "2"],
+                             "--starts", "6", "--durations", "1.5", "3", "--t-end", "60", "--validation-starts", "2"],
                             stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     try:
         lines = []
