@@ -34,7 +34,7 @@ from tturt import msgs
 from tturt.daemons import LcmBus, executable
 from tturt.sil import SilOptions, run_sil
 
-# The targets, at 1 kHz (compute: of the plain controller, the paper's rule).
+# The daemon's timing targets, at 1 kHz (compute: of the plain controller, the paper's rule).
 TARGETS = {"period_error_p99_us": 100.0, "deadline_misses": 0, "compute_p99_us": 5.0, "latency_p99_us": 500.0}
 POLICIES = ("paper", "rate-gate", "predictive")
 RATES = (100.0, 1000.0)

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Wall time and Python overhead of a big stability map (`tturt map`, issue 7).
+"""Wall time and Python overhead of a big stability map (`tturt map`).
 
 Runs the default map (PD-SMC; the paper's rule, rate gate, predictive; the nine default
 tilting durations; 60 s runs) with enough random starts for --runs runs (default 10,000:
@@ -13,7 +13,7 @@ temporary folder. It times every call of the C++ simulator (tturt._core.simulate
     the workers' tasks (RunSpec.run's checks, result arrays, metrics) and the rest
     (scheduling, runs.jsonl, waiting for the GIL).
 
-Targets (issue 7): the 10,000-run map in <= 90 s on this 2-core machine, overhead < 5 %.
+Targets: the 10,000-run map in <= 90 s on this 2-core machine, overhead < 5 %.
 A report, not a test: exit 0 whatever the numbers. It takes minutes at 10,000 runs.
 
     python tools/benchmark_map.py [--runs 10000] [--workers 2] [--gains table1] [--json FILE]

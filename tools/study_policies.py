@@ -1,4 +1,4 @@
-"""Measures issue 6's targets for the switching policies (README, "Beyond the paper").
+"""Measures the switching policies' targets (docs/beyond-the-paper.md).
 
   1. the paper's scenario at every tilt duration, per policy (converged, mean error norm);
   2. random starts: positions uniform within +-0.5 m, angles within +-30 deg, at rest,

@@ -1,4 +1,4 @@
-"""Measures the real-water targets (issue 15) over random cases: docs/real-water.md.
+"""Measures the real-water targets over random cases: docs/real-water.md.
 
 Each cell runs `--runs` cases (tturt.water.cases: a random start at rest to a random level
 or pitched set point) in realistic water (tturt.water: 60 N thrusters with a 0.15 s lag, a

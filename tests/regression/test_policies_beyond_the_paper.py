@@ -1,5 +1,5 @@
 """Issue 6's targets as closed-loop regressions with margins (the full-size figures are
-measured by tools/study_policies.py and reported in the README): the policies that hold
+measured by tools/study_policies.py and reported in docs/beyond-the-paper.md): the policies that hold
 with 3.5 s tilts, tilt control, no chatter at rest, and the paper's rule unchanged."""
 import math
 
