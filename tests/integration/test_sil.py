@@ -104,8 +104,13 @@ def test_a_fixed_rate_log_replays_to_its_commands(sil_run):
 
     proc, report_path, log_path, _ = sil_run
     assert proc.returncode == 0, proc.stdout + proc.stderr
+    report = json.loads(report_path.read_text())
     summary = replay(log_path).summary()
-    assert summary["mode"] == "fixed-rate" and summary["ticks"] > 2500
+    # Each logged command is one replayed tick: about the controller's own count (the
+    # logger starts a moment later and may lose a few), never its 100 Hz nominal exactly
+    # (a shared core delays the first tick: 2498 of a nominal 2500 failed a CI run).
+    assert summary["mode"] == "fixed-rate"
+    assert 0.95 * report["controller_ticks"] <= summary["ticks"] <= report["controller_ticks"]
     if summary["notes"]:  # messages lost by lcm-logger on a loaded host: the replay says so
         assert summary["differing_ticks"] < 0.05 * summary["ticks"], summary
     else:
