@@ -18,6 +18,14 @@ vehicle:
   gravity: 9.81
   # m, m, m: r_g, centre of gravity below/beside the centre of buoyancy (body frame); 0: g(eta) = 0
   cg_offset: [0, 0, 0]
+  # its thrusters' rating: what water "realistic" and "real-thrusters" and the daemon's limit take (a simulation's plant is ideal unless told)
+  thrusters:
+    # N: per-thruster limit, commands scaled keeping direction (.inf: ideal)
+    max_thrust: 60
+    # s: first-order thrust lag (0: none)
+    time_constant: 0.15
+    # N: a command below this in magnitude gives no thrust (0: none)
+    deadband: 0
 
 # the switching controller (or a preset's name; or preset: NAME and keys over it)
 controller:

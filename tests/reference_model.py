@@ -478,16 +478,17 @@ def rk4_step(f, x, t, h):
 
 
 def plant_derivative(x, f_cmd, alpha, *, tau_thr=0.0, failed=None, r_g=None,
-                     tau_dist=None, v_c=None):
+                     tau_dist=None, v_c=None, deadband=0.0):
     """Time derivative of the plant state x = [eta(6), nu(6), (f_act(4) if tau_thr > 0)].
 
     f_cmd: (4,) held thruster command (N); alpha: servo angle (rad) at this
     stage time.  Failed thrusters (bool mask) produce zero actual thrust; with
-    a lag their actual-thrust state is driven towards 0.
+    a lag their actual-thrust state is driven towards 0.  A command below `deadband`
+    (N) in magnitude gives no thrust.
     """
     eta, nu = x[:6], x[6:12]
     healthy = np.ones(4) if failed is None else (~np.asarray(failed, bool)).astype(float)
-    target = f_cmd * healthy
+    target = np.where(np.abs(f_cmd) < deadband, 0.0, f_cmd) * healthy
     if tau_thr > 0.0:
         f_act = x[12:16]
         f_act_dot = (target - f_act) / tau_thr
@@ -512,7 +513,7 @@ def _whole_ratio(a, b, what):
 
 def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
                        t_end=60.0, control_period=0.01, step=0.001,
-                       switching_function="sigmoid", f_max=None, tau_thr=0.0,
+                       switching_function="sigmoid", f_max=None, tau_thr=0.0, thrust_deadband=0.0,
                        failed=None, r_g=None, tau_dist=None, v_c=None, gains=None,
                        policy="paper", gate=0.1, deadband=0.25, tilt_control=False,
                        controller_failed=None, max_tilt_error=np.deg2rad(5.0),
@@ -580,7 +581,7 @@ def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
     tilt_ticks = math.ceil(T_tilt / dt_c - 1e-9) if T_tilt > 0 else 0
     lag = tau_thr is not None and tau_thr > 0.0
     plant_kw = dict(tau_thr=tau_thr if lag else 0.0, failed=failed, r_g=r_g,
-                    tau_dist=tau_dist, v_c=v_c)
+                    tau_dist=tau_dist, v_c=v_c, deadband=thrust_deadband)
     all_dofs = np.ones(6, dtype=bool)
     # The allocator's exact-rank pseudo-inverses of the two configurations.
     config_pinv = [allocation_pinv(a, controller_failed) for a in ALPHA_OF_CONFIG]

@@ -11,6 +11,7 @@ and worst). Then still water, random starts to random set points, for the preset
     python tools/study_real_water.py [--runs 50] [--seed 7] [--json out.json] [--quick]
     python tools/study_real_water.py --envelope [--runs 20] [--figure docs/figures/current_envelope.png]
     python tools/study_real_water.py --gain-sets [--runs 50]
+    python tools/study_real_water.py --slow-tilts [--runs 50]
 
 --envelope measures the current envelope instead: for each preset, set-point kind and
 tilt duration, the largest current speed held (converged) in at least 90 % of the runs,
@@ -153,6 +154,30 @@ def gain_sets(runs: int, seed: int, pool: ThreadPoolExecutor) -> None:
                 print(f"| {water} | {gains} | {policy} | " + " | ".join(row) + " |", flush=True)
 
 
+SLOW_TILT_POLICIES = ("paper", "rate-gate", "predictive")
+SLOW_TILT_DURATIONS = (1.5, 4.0)
+
+
+def slow_tilts(runs: int, seed: int, pool: ThreadPoolExecutor) -> None:
+    """Thrust while rotating, on slow tilts: each policy (PD-SMC, Table 1) with and without
+    tilt_control, in still water (ideal thrusters, CG at the CB, so roll and pitch are
+    neutral), random level cases; then the tilt-control preset (continuous tilt)."""
+    print(f"# slow tilts in still water, {runs} random level cases per cell, seed {seed}\n")
+    print("| variant | " + " | ".join(f"{T:g} s" for T in SLOW_TILT_DURATIONS) + " |")
+    print("|---|" + "---|" * len(SLOW_TILT_DURATIONS))
+    rows = [(f"{p}, thrust off while tilting", {"switching_policy": p}) for p in SLOW_TILT_POLICIES]
+    rows += [(f"{p} + tilt_control", {"switching_policy": p, "tilt_control": True}) for p in SLOW_TILT_POLICIES]
+    rows += [("preset real-water-tilt-control", {"preset": "real-water-tilt-control"})]
+    for label, opts in rows:
+        row = []
+        for T in SLOW_TILT_DURATIONS:
+            work = [dict(c, water="still", tilt_duration=T, record_every=0, **opts) for c in cases(runs, seed, "level")]
+            done = list(pool.map(lambda kw: tturt.simulate(**kw), work))
+            row.append(fmt({"runs": runs, "converged": sum(r.converged for r in done),
+                            "diverged": sum(r.diverged for r in done)}))
+        print(f"| {label} | " + " | ".join(row) + " |", flush=True)
+
+
 def fmt(c: dict) -> str:
     pct = 100.0 * c["converged"] / c["runs"]
     text = f"{pct:.0f} %"
@@ -172,9 +197,14 @@ def main(argv=None) -> int:
     ap.add_argument("--envelope", action="store_true", help="measure the current envelope of the presets")
     ap.add_argument("--figure", default="current_envelope.png", help="--envelope: the figure's file")
     ap.add_argument("--gain-sets", action="store_true", help="the shipped gain sets with real thrusters")
+    ap.add_argument("--slow-tilts", action="store_true", help="thrust while rotating on slow tilts, still water")
     args = ap.parse_args(argv)
     if args.runs < 1:
         ap.error("--runs must be >= 1")
+    if args.slow_tilts:
+        with ThreadPoolExecutor(args.workers) as pool:
+            slow_tilts(args.runs, args.seed, pool)
+        return 0
     if args.gain_sets:
         with ThreadPoolExecutor(args.workers) as pool:
             gain_sets(args.runs, args.seed, pool)

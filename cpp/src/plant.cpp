@@ -157,7 +157,8 @@ template <class Time>
 void Plant::Run(PlantState& s, const Vector4& f_cmd_raw, std::int64_t steps, double h, const Time& time,
                const Vector6& wrench, bool zero_thrust_is_wrench, const Vector3& current) const {
   if (steps <= 0) return;
-  const Vector4 f_cmd = SaturateThrust(f_cmd_raw, params_.thrusters.max_thrust);
+  const Vector4 f_cmd = ApplyDeadband(SaturateThrust(f_cmd_raw, params_.thrusters.max_thrust),
+                                      params_.thrusters.deadband);
   if (lag_) {
     for (std::int64_t j = 0; j < steps; ++j) StepLagged(s, f_cmd, time(j), h, wrench, current);
     return;

@@ -58,6 +58,10 @@ void VehicleParams::Serialize(Archive* a) {
   a->Visit({"cg_offset", "m, m, m",
             "r_g, centre of gravity below/beside the centre of buoyancy (body frame); 0: g(eta) = 0"},
            &cg_offset);
+  a->Visit({"thrusters", "",
+            "its thrusters' rating: what water \"realistic\" and \"real-thrusters\" and the daemon's limit take "
+            "(a simulation's plant is ideal unless told)"},
+           &thrusters);
 }
 
 void Disturbance::Serialize(Archive* a) {
@@ -77,9 +81,14 @@ void CurrentVariation::Serialize(Archive* a) {
   a->Visit({"seed", "", "seed of the variation's draws"}, &seed);
 }
 
-void ThrusterParams::Serialize(Archive* a) {
+void ThrusterRating::Serialize(Archive* a) {
   a->Visit({"max_thrust", "N", "per-thruster limit, commands scaled keeping direction (.inf: ideal)"}, &max_thrust);
   a->Visit({"time_constant", "s", "first-order thrust lag (0: none)"}, &time_constant);
+  a->Visit({"deadband", "N", "a command below this in magnitude gives no thrust (0: none)"}, &deadband);
+}
+
+void ThrusterParams::Serialize(Archive* a) {
+  ThrusterRating::Serialize(a);
   a->Visit({"failed", "", "thrusters giving no thrust: indices 0..3, [] for none"}, &failed);
 }
 

@@ -6,10 +6,22 @@
 
 namespace tturt {
 
-void ThrusterParams::Validate() const {
+void ThrusterRating::Validate() const {
   if (std::isnan(max_thrust) || !(max_thrust > 0.0))
     detail::Fail("max_thrust", "must be > 0 (inf for no limit), got " + detail::Num(max_thrust));
   detail::RequireNonNegative("time_constant", time_constant);
+  detail::RequireNonNegative("deadband", deadband);
+  // A deadband at or above the limit leaves no command that thrusts: a typo, not a rating.
+  if (!(deadband < max_thrust))
+    detail::Fail("deadband", "must be below max_thrust (" + detail::Num(max_thrust) + " N), got " +
+                                 detail::Num(deadband));
+}
+
+void ThrusterParams::Validate() const { ThrusterRating::Validate(); }
+
+Vector4 ApplyDeadband(const Vector4& f, double deadband) {
+  if (!(deadband > 0.0)) return f;
+  return (f.cwiseAbs().array() < deadband).select(Vector4::Zero(), f);
 }
 
 Vector4 SaturateThrust(const Vector4& f, double max_thrust) {

@@ -28,6 +28,7 @@ void VehicleParams::Validate() const {
   RequirePositive("dry_mass", dry_mass);
   RequireNonNegative("gravity", gravity);
   RequireFinite("cg_offset", cg_offset);
+  detail::Prefixed("thrusters.", [&] { thrusters.Validate(); });
   // The centre of gravity lies within the hull: an offset larger than the vehicle is a
   // typo (centimetres for metres), whichever tool reads it.
   const double size = std::max(length, width);

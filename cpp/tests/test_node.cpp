@@ -207,7 +207,7 @@ TEST_F(ControllerNodeTest, ThrustsOnlyWithAFreshStateAndASetPoint) {
   SendState(node, t0 + 20'000, Vector6::Zero());
   const msgs::thrust_command_t& cmd = node.Tick(t0 + 20'000);
   EXPECT_GT(MaxThrust(cmd), 1.0);
-  EXPECT_LE(MaxThrust(cmd), kThrusterLimit);
+  EXPECT_LE(MaxThrust(cmd), VehicleParams::TturtThrusters().max_thrust);
   EXPECT_EQ(cmd.state_utime, t0 + 20'000);
   EXPECT_EQ(cmd.configuration, msgs::thrust_command_t::CONFIGURATION_HORIZONTAL);
   // 0.2 s without a state (timeout 0.1 s): zero thrust, and the status says why.

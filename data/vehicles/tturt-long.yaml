@@ -17,3 +17,11 @@ dry_mass: 65.7
 gravity: 9.81
 # m, m, m: r_g, centre of gravity below/beside the centre of buoyancy (body frame); 0: g(eta) = 0
 cg_offset: [0, 0, 0]
+# Its thrusters' rating (assumed: TTURT's thrusters, with a small deadband).
+thrusters:
+  # N: per-thruster limit, commands scaled keeping direction (.inf: ideal)
+  max_thrust: 60
+  # s: first-order thrust lag (0: none)
+  time_constant: 0.15
+  # N: a command below this in magnitude gives no thrust (0: none)
+  deadband: 0.5

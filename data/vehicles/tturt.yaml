@@ -15,3 +15,14 @@ dry_mass: 57.1
 gravity: 9.81
 # m, m, m: r_g, centre of gravity below/beside the centre of buoyancy (body frame); 0: g(eta) = 0
 cg_offset: [0, 0, 0]
+# Its thrusters' rating: what `water: realistic` and `real-thrusters` and the daemons'
+# limit take. A simulation's plant stays ideal unless told (the paper's scenarios are
+# ideal thrusters). 60 N is TTURT's thrusters' limit; the 0.15 s lag is an assumed
+# first-order lag, not a measured one.
+thrusters:
+  # N: per-thruster limit, commands scaled keeping direction (.inf: ideal)
+  max_thrust: 60
+  # s: first-order thrust lag (0: none)
+  time_constant: 0.15
+  # N: a command below this in magnitude gives no thrust (0: none)
+  deadband: 0

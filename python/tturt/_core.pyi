@@ -149,6 +149,82 @@ class SwitchingFunction:
     @property
     def value(self) -> int:
         ...
+class ThrusterRating:
+    """
+    What a thruster can do: limit, lag, deadband (ideal by default).
+    """
+    __hash__: typing.ClassVar[None]  # type: ignore[assignment]
+    @staticmethod
+    def describe() -> list:
+        """
+        The reference of every field: [{path, kind, default, unit, doc}].
+        """
+    @staticmethod
+    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = [], validate: bool = False) -> ThrusterRating:
+        """
+        Reads the file over the defaults (validated if `validate`: ValueError with the bad field's file:line); ValueError naming file, line and field.
+        """
+    @staticmethod
+    def from_yaml(text: str, source: str = '<yaml>', search_dirs: collections.abc.Sequence[str] = [], base_dir: str = '.') -> ThrusterRating:
+        """
+        Reads YAML over the defaults (not validated); ValueError naming source, line and field.
+        """
+    def __copy__(self) -> ThrusterRating:
+        ...
+    def __deepcopy__(self, memo: dict) -> ThrusterRating:
+        ...
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> str:
+        ...
+    @typing.overload
+    def __init__(self) -> None:
+        ...
+    @typing.overload
+    def __init__(self, other: ThrusterRating) -> None:
+        """
+        A copy.
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: str) -> None:
+        ...
+    def to_dict(self) -> dict:
+        """
+        Every field as nested dicts and lists, the keys of the YAML file.
+        """
+    def to_yaml(self, header: str = '') -> str:
+        """
+        Every field as YAML, with units and meanings as comments.
+        """
+    def validate(self) -> None:
+        """
+        Raises ValueError naming the first bad field.
+        """
+    @property
+    def deadband(self) -> float:
+        """
+        N: a smaller |command| gives no thrust (0: none)
+        """
+    @deadband.setter
+    def deadband(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_thrust(self) -> float:
+        """
+        f_max per thruster, N (inf: none)
+        """
+    @max_thrust.setter
+    def max_thrust(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def time_constant(self) -> float:
+        """
+        first-order lag, s (0: none)
+        """
+    @time_constant.setter
+    def time_constant(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
 class VehicleParams:
     """
     Vehicle parameters (docs/model.md defaults, SI units).
@@ -160,8 +236,10 @@ class VehicleParams:
         The reference of every field: [{path, kind, default, unit, doc}].
         """
     @staticmethod
-    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = []) -> VehicleParams:
-        ...
+    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = [], validate: bool = False) -> VehicleParams:
+        """
+        Reads the file over the defaults (validated if `validate`: ValueError with the bad field's file:line); ValueError naming file, line and field.
+        """
     @staticmethod
     def from_yaml(text: str, source: str = '<yaml>', search_dirs: collections.abc.Sequence[str] = [], base_dir: str = '.') -> VehicleParams:
         """
@@ -242,6 +320,14 @@ class VehicleParams:
     def quadratic_damping(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> None:
         ...
     @property
+    def thrusters(self) -> ThrusterRating:
+        """
+        ThrusterRating of its thrusters (real water and the daemons take it; a simulation's plant is ideal unless told)
+        """
+    @thrusters.setter
+    def thrusters(self, arg0: ThrusterRating) -> None:
+        ...
+    @property
     def width(self) -> float:
         """
         W, m
@@ -260,8 +346,10 @@ class CurrentVariation:
         The reference of every field: [{path, kind, default, unit, doc}].
         """
     @staticmethod
-    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = []) -> CurrentVariation:
-        ...
+    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = [], validate: bool = False) -> CurrentVariation:
+        """
+        Reads the file over the defaults (validated if `validate`: ValueError with the bad field's file:line); ValueError naming file, line and field.
+        """
     @staticmethod
     def from_yaml(text: str, source: str = '<yaml>', search_dirs: collections.abc.Sequence[str] = [], base_dir: str = '.') -> CurrentVariation:
         """
@@ -350,8 +438,10 @@ class Disturbance:
         The reference of every field: [{path, kind, default, unit, doc}].
         """
     @staticmethod
-    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = []) -> Disturbance:
-        ...
+    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = [], validate: bool = False) -> Disturbance:
+        """
+        Reads the file over the defaults (validated if `validate`: ValueError with the bad field's file:line); ValueError naming file, line and field.
+        """
     @staticmethod
     def from_yaml(text: str, source: str = '<yaml>', search_dirs: collections.abc.Sequence[str] = [], base_dir: str = '.') -> Disturbance:
         """
@@ -418,8 +508,10 @@ class TiltServoParams:
         The reference of every field: [{path, kind, default, unit, doc}].
         """
     @staticmethod
-    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = []) -> TiltServoParams:
-        ...
+    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = [], validate: bool = False) -> TiltServoParams:
+        """
+        Reads the file over the defaults (validated if `validate`: ValueError with the bad field's file:line); ValueError naming file, line and field.
+        """
     @staticmethod
     def from_yaml(text: str, source: str = '<yaml>', search_dirs: collections.abc.Sequence[str] = [], base_dir: str = '.') -> TiltServoParams:
         """
@@ -536,9 +628,9 @@ class TiltServo:
         """
         its TiltServoParams
         """
-class ThrusterParams:
+class ThrusterParams(ThrusterRating):
     """
-    Thruster limits, lag and failures.
+    The plant's thrusters: a rating and failures.
     """
     __hash__: typing.ClassVar[None]  # type: ignore[assignment]
     @staticmethod
@@ -547,8 +639,10 @@ class ThrusterParams:
         The reference of every field: [{path, kind, default, unit, doc}].
         """
     @staticmethod
-    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = []) -> ThrusterParams:
-        ...
+    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = [], validate: bool = False) -> ThrusterParams:
+        """
+        Reads the file over the defaults (validated if `validate`: ValueError with the bad field's file:line); ValueError naming file, line and field.
+        """
     @staticmethod
     def from_yaml(text: str, source: str = '<yaml>', search_dirs: collections.abc.Sequence[str] = [], base_dir: str = '.') -> ThrusterParams:
         """
@@ -588,22 +682,6 @@ class ThrusterParams:
     @failed.setter
     def failed(self, arg0: typing.Annotated[collections.abc.Sequence[bool], "FixedSize(4)"]) -> None:
         ...
-    @property
-    def max_thrust(self) -> float:
-        """
-        f_max per thruster, N (inf: none)
-        """
-    @max_thrust.setter
-    def max_thrust(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def time_constant(self) -> float:
-        """
-        first-order lag, s (0: none)
-        """
-    @time_constant.setter
-    def time_constant(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
 class Gains:
     """
     Per-DOF gains in eta order [x, y, z, roll, pitch, yaw].
@@ -615,8 +693,10 @@ class Gains:
         The reference of every field: [{path, kind, default, unit, doc}].
         """
     @staticmethod
-    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = []) -> Gains:
-        ...
+    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = [], validate: bool = False) -> Gains:
+        """
+        Reads the file over the defaults (validated if `validate`: ValueError with the bad field's file:line); ValueError naming file, line and field.
+        """
     @staticmethod
     def from_yaml(text: str, source: str = '<yaml>', search_dirs: collections.abc.Sequence[str] = [], base_dir: str = '.') -> Gains:
         """
@@ -706,8 +786,10 @@ class LawTerms:
         The reference of every field: [{path, kind, default, unit, doc}].
         """
     @staticmethod
-    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = []) -> LawTerms:
-        ...
+    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = [], validate: bool = False) -> LawTerms:
+        """
+        Reads the file over the defaults (validated if `validate`: ValueError with the bad field's file:line); ValueError naming file, line and field.
+        """
     @staticmethod
     def from_yaml(text: str, source: str = '<yaml>', search_dirs: collections.abc.Sequence[str] = [], base_dir: str = '.') -> LawTerms:
         """
@@ -986,8 +1068,10 @@ class ControllerParams:
         The reference of every field: [{path, kind, default, unit, doc}].
         """
     @staticmethod
-    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = []) -> ControllerParams:
-        ...
+    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = [], validate: bool = False) -> ControllerParams:
+        """
+        Reads the file over the defaults (validated if `validate`: ValueError with the bad field's file:line); ValueError naming file, line and field.
+        """
     @staticmethod
     def from_yaml(text: str, source: str = '<yaml>', search_dirs: collections.abc.Sequence[str] = [], base_dir: str = '.') -> ControllerParams:
         """
@@ -1308,8 +1392,10 @@ class PlantParams:
         The reference of every field: [{path, kind, default, unit, doc}].
         """
     @staticmethod
-    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = []) -> PlantParams:
-        ...
+    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = [], validate: bool = False) -> PlantParams:
+        """
+        Reads the file over the defaults (validated if `validate`: ValueError with the bad field's file:line); ValueError naming file, line and field.
+        """
     @staticmethod
     def from_yaml(text: str, source: str = '<yaml>', search_dirs: collections.abc.Sequence[str] = [], base_dir: str = '.') -> PlantParams:
         """
@@ -1467,8 +1553,10 @@ class SensorNoise:
         The reference of every field: [{path, kind, default, unit, doc}].
         """
     @staticmethod
-    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = []) -> SensorNoise:
-        ...
+    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = [], validate: bool = False) -> SensorNoise:
+        """
+        Reads the file over the defaults (validated if `validate`: ValueError with the bad field's file:line); ValueError naming file, line and field.
+        """
     @staticmethod
     def from_yaml(text: str, source: str = '<yaml>', search_dirs: collections.abc.Sequence[str] = [], base_dir: str = '.') -> SensorNoise:
         """
@@ -1531,8 +1619,10 @@ class SimulationParams:
         The reference of every field: [{path, kind, default, unit, doc}].
         """
     @staticmethod
-    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = []) -> SimulationParams:
-        ...
+    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = [], validate: bool = False) -> SimulationParams:
+        """
+        Reads the file over the defaults (validated if `validate`: ValueError with the bad field's file:line); ValueError naming file, line and field.
+        """
     @staticmethod
     def from_yaml(text: str, source: str = '<yaml>', search_dirs: collections.abc.Sequence[str] = [], base_dir: str = '.') -> SimulationParams:
         """
@@ -1731,8 +1821,10 @@ class ModelError:
         The reference of every field: [{path, kind, default, unit, doc}].
         """
     @staticmethod
-    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = []) -> ModelError:
-        ...
+    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = [], validate: bool = False) -> ModelError:
+        """
+        Reads the file over the defaults (validated if `validate`: ValueError with the bad field's file:line); ValueError naming file, line and field.
+        """
     @staticmethod
     def from_yaml(text: str, source: str = '<yaml>', search_dirs: collections.abc.Sequence[str] = [], base_dir: str = '.') -> ModelError:
         """
@@ -1791,8 +1883,10 @@ class SensorParams:
         The reference of every field: [{path, kind, default, unit, doc}].
         """
     @staticmethod
-    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = []) -> SensorParams:
-        ...
+    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = [], validate: bool = False) -> SensorParams:
+        """
+        Reads the file over the defaults (validated if `validate`: ValueError with the bad field's file:line); ValueError naming file, line and field.
+        """
     @staticmethod
     def from_yaml(text: str, source: str = '<yaml>', search_dirs: collections.abc.Sequence[str] = [], base_dir: str = '.') -> SensorParams:
         """
@@ -1859,8 +1953,10 @@ class Scenario:
         The reference of every field: [{path, kind, default, unit, doc}].
         """
     @staticmethod
-    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = []) -> Scenario:
-        ...
+    def from_file(path: str, search_dirs: collections.abc.Sequence[str] = [], validate: bool = False) -> Scenario:
+        """
+        Reads the file over the defaults (validated if `validate`: ValueError with the bad field's file:line); ValueError naming file, line and field.
+        """
     @staticmethod
     def from_yaml(text: str, source: str = '<yaml>', search_dirs: collections.abc.Sequence[str] = [], base_dir: str = '.') -> Scenario:
         """
@@ -1973,6 +2069,10 @@ def acceleration(params: VehicleParams, disturbance: Disturbance, eta: typing.An
 def angular_transform(eta: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]:
     """
     T(phi, theta): body rates -> Euler rates.
+    """
+def apply_deadband(f: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"], deadband: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"]:
+    """
+    f with every |f_i| < deadband (N) set to zero.
     """
 def apply_failures(params: ThrusterParams, thrust: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"]:
     """

@@ -102,6 +102,7 @@ class RunSpec:
     servo_tilt_duration: float | None = None
     max_thrust: float = math.inf
     thrust_time_constant: float = 0.0
+    thrust_deadband: float = 0.0
     failed_thrusters: Sequence[int] = ()
     cg_offset: Sequence[float] | None = None
     body_wrench: Sequence[float] | None = None

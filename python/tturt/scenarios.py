@@ -30,18 +30,21 @@ class Scenario:
         return "PD-SMC error norm 25% below PD (Fig 9)"
 
 
+#: The paper's cases. Their thrusters are ideal, as the paper's are (its tables are
+#: measured so): a vehicle file's `thrusters` rating applies only where asked
+#: (water="realistic" or "real-thrusters", --max-thrust, the daemons).
 SCENARIOS = {
     "simulation": Scenario(
         name="simulation",
         description="Paper's simulation: from [0.3, -0.3, 0 m, 30, -30, 30 deg] to [0, 0, 0.3 m, 0, 0, 0]; "
-        "every dimensionless error starts at 3",
+        "every dimensionless error starts at 3; ideal thrusters (no limit, no lag: the paper's), still water",
         eta0=(0.3, -0.3, 0.0, 30 * DEG, -30 * DEG, 30 * DEG),
         eta_d=(0.0, 0.0, 0.3, 0.0, 0.0, 0.0),
     ),
     "experiment": Scenario(
         name="experiment",
         description="Paper's experiment as a simulation: from rest at 0 to [0.3, 0, 0.7 m, 0, -30 deg, 0] "
-        "with a 1 cm CG offset below the CB acting as a restoring disturbance",
+        "with a 1 cm CG offset below the CB acting as a restoring disturbance; ideal thrusters (the paper's)",
         eta0=(0.0,) * 6,
         eta_d=(0.3, 0.0, 0.7, 0.0, -30 * DEG, 0.0),
         options={"cg_offset": (0.0, 0.0, 0.01)},

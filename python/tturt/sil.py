@@ -208,10 +208,9 @@ class SilOptions:
             config.controller = controller
             config.rate = 100.0 if self.rate is None else float(self.rate)
         else:  # a scenario file says what the controller is
-            vehicle_limit = config.controller.max_thrust
             config.controller = scenario.controller
-            if not math.isfinite(config.controller.max_thrust):  # a simulation's ideal thrusters: not on a vehicle
-                config.controller.max_thrust = vehicle_limit
+            if not math.isfinite(config.controller.max_thrust):  # a simulation's ideal thrusters: the vehicle's
+                config.controller.max_thrust = scenario.vehicle.thrusters.max_thrust
             config.spread_ticks_from_rate = True
             config.rate = 1.0 / scenario.controller.control_period if self.rate is None else float(self.rate)
         if not self.setpoint_rate_limit:

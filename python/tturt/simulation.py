@@ -339,6 +339,7 @@ def simulate(
     servo_tilt_duration: float | None = None,
     max_thrust: float = math.inf,
     thrust_time_constant: float = 0.0,
+    thrust_deadband: float = 0.0,
     failed_thrusters: Sequence[int] = (),
     cg_offset: Sequence[float] | None = None,
     body_wrench: Sequence[float] | None = None,
@@ -378,7 +379,8 @@ def simulate(
     servo_tilt_duration: the plant servo's T_tilt if it differs from what the
     controller assumes (default: tilt_duration).
     max_thrust: N per thruster (direction-keeping scaling). thrust_time_constant:
-    first-order lag, s. failed_thrusters: indices 0..3 giving no thrust.
+    first-order lag, s. thrust_deadband: N, a smaller |command| gives no thrust.
+    failed_thrusters: indices 0..3 giving no thrust.
     cg_offset: r_g, m (restoring moments), the vehicle's (the controller's model has it too).
     body_wrench: constant body-frame disturbance, N and N m. current: earth-frame
     current, m/s (its mean with current_variation). current_variation: a Gauss-Markov
@@ -411,8 +413,8 @@ def simulate(
     a YAML file): the law, its terms, the policy, tilt control and the gains recommended
     for that hardware; the other arguments given override it.
     water: "still" (the default) or "realistic" (tturt.water): the plant's conditions drawn
-    from `seed` for every plant argument not given (thrust limit and lag, current, CG
-    offset, sensor noise, model error).
+    from `seed` for every plant argument not given (current, CG offset, sensor noise, model
+    error, and the vehicle's thrusters: its file's `thrusters` limit, lag and deadband).
     record_every: keep every Nth tick's row (0: none, the metrics only); the metrics
     always use every tick. progress: called as progress(ticks_done, ticks_total) every
     _core.PROGRESS_TICKS ticks during the run (a progress bar); returning False stops it
@@ -472,12 +474,12 @@ def load_vehicle(source: Any, name: str = "vehicle") -> _core.VehicleParams:
     elif isinstance(source, (str, Path)):
         text = str(source)
         if text in VEHICLES:
-            vehicle = _core.VehicleParams.from_file(str(VEHICLES_DIR / f"{text}.yaml"))
+            vehicle = _core.VehicleParams.from_file(str(VEHICLES_DIR / f"{text}.yaml"), validate=True)
         elif "/" not in text and not Path(text).suffix:
             raise ValueError(f"{name}: no shipped vehicle {text!r}; choose one of {list(VEHICLES)} or give a YAML file")
         else:
             try:
-                vehicle = _core.VehicleParams.from_file(text, SEARCH_DIRS)
+                vehicle = _core.VehicleParams.from_file(text, SEARCH_DIRS, validate=True)
             except ValueError as exc:
                 raise ValueError(f"{name}: {exc}") from None
     elif isinstance(source, Mapping):
@@ -729,6 +731,7 @@ _APPLY = {
     "step": _set("simulation.step", lambda v: as_duration("step", v, positive=True)),
     "max_thrust": _set_max_thrust,
     "thrust_time_constant": _set_thrust_lag,
+    "thrust_deadband": _set("plant.thrusters.deadband", lambda v: as_number("thrust_deadband", v)),
     "failed_thrusters": _set("plant.thrusters.failed", lambda v: thruster_set("failed_thrusters", v)),
     "cg_offset": _set_vector("vehicle.cg_offset", "cg_offset", 3, optional=True),
     "body_wrench": _set_vector("plant.disturbance.body_wrench", "body_wrench", optional=True),
@@ -752,9 +755,12 @@ _APPLY = {
 
 
 def _prepare(arguments_given: tuple) -> Prepared:
-    a, given = _with_water(*arguments_given)
+    a, given = arguments_given
     base = a.get("scenario")
     sc = _core.Scenario() if base is None else _core.Scenario(load_scenario(base))  # a copy: the base is not changed
+    # Real water's thrusters are the run's vehicle's: the one given, else the scenario's.
+    a, given = _with_water(a, given, lambda: (load_vehicle(a["vehicle"]) if a.get("vehicle") is not None
+                                              else sc.vehicle).thrusters)
     if base is None:
         for name in ("eta0", "eta_d"):
             if a.get(name) is None:
@@ -773,14 +779,17 @@ def _prepare(arguments_given: tuple) -> Prepared:
     return Prepared(core_args, sc.controller.control_period, a, given, sc)
 
 
-def _with_water(a: dict, given: frozenset) -> tuple[dict, frozenset]:
-    """The arguments with water's draw (from `seed`) in place of the plant arguments not given."""
+def _with_water(a: dict, given: frozenset, thrusters) -> tuple[dict, frozenset]:
+    """The arguments with water's draw (from `seed`) in place of the plant arguments not
+    given; `thrusters()`: the vehicle's ThrusterRating, for waters with real thrusters."""
     name = a.get("water", "still")
     if "water" not in given or name == "still":
         if not isinstance(name, str) or name not in WATERS:
             water_of(str(name))  # the one message
         return a, given
-    drawn = {k: v for k, v in water_of(name).conditions(as_seed(a.get("seed", 0))).items() if k not in given}
+    kind = water_of(name)
+    rating = thrusters() if kind.real_thrusters else None
+    drawn = {k: v for k, v in kind.conditions(as_seed(a.get("seed", 0)), rating).items() if k not in given}
     return {**a, **drawn}, given | frozenset(drawn)
 
 
@@ -791,7 +800,7 @@ _ARGUMENT_NAMES = (
     ("controller.max_thrust", "max_thrust"), ("controller.max_tilt_error", "max_tilt_error"),
     ("controller.", ""), ("plant.servo.tilt_duration", "servo_tilt_duration"),
     ("plant.servo.accel_fraction", "accel_fraction"), ("plant.thrusters.max_thrust", "max_thrust"),
-    ("plant.thrusters.time_constant", "thrust_time_constant"), ("plant.thrusters.failed", "failed_thrusters"),
+    ("plant.thrusters.time_constant", "thrust_time_constant"), ("plant.thrusters.deadband", "thrust_deadband"), ("plant.thrusters.failed", "failed_thrusters"),
     ("plant.disturbance.body_wrench", "body_wrench"), ("plant.disturbance.current_ned", "current"),
     ("vehicle.cg_offset", "cg_offset"), ("simulation.noise.eta_std", "eta_noise_std"),
     ("simulation.noise.nu_std", "nu_noise_std"), ("simulation.", ""),

@@ -7,7 +7,8 @@ conditions) with `cases`.
 
 ``realistic`` (docs/real-water.md):
 
-- thrusters limited to 60 N with a first-order lag of 0.15 s;
+- the vehicle's own thrusters (its file's `thrusters`: TTURT's are 60 N with a first-order
+  lag of 0.15 s and no deadband);
 - a constant horizontal current of 0.1-0.3 m/s in a uniformly random direction;
 - a bottom-heavy hull: the CG 0.5-2 cm below the CB and up to 1 mm to each side (the
   controller's model has the CG, as a trimmed vehicle's would);
@@ -18,7 +19,7 @@ conditions) with `cases`.
 first-order Gauss-Markov processes (uuv_simulator's current model): 0.05 m/s about the
 mean speed with a 30 s correlation time, 15 deg about the mean heading over 60 s.
 
-``real-thrusters`` is still water with ``realistic``'s thrusters (60 N, 0.15 s lag) alone.
+``real-thrusters`` is still water with the vehicle's thrusters alone.
 
 ``still`` is the paper's water: ideal thrusters, no current, CG at the CB, no noise.
 """
@@ -30,6 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _core
+
 DEG = math.pi / 180.0
 
 
@@ -39,8 +42,7 @@ class Water:
 
     name: str
     description: str
-    max_thrust: float = math.inf          #: N per thruster
-    thrust_time_constant: float = 0.0     #: s
+    real_thrusters: bool = False          #: the vehicle's thrusters (its rating), not ideal ones
     current_speed: tuple = (0.0, 0.0)     #: m/s, horizontal, random direction
     cg_below: tuple = (0.0, 0.0)          #: m, CG below the CB
     cg_side: float = 0.0                  #: m, |CG offset| along x and along y at most
@@ -50,8 +52,9 @@ class Water:
     #: the current's Gauss-Markov variation (speed_std m/s, direction_std rad, time constants s); None: constant
     current_variation: dict | None = None
 
-    def conditions(self, seed: int) -> dict:
-        """tturt.simulate's plant arguments of one draw, from `seed`."""
+    def conditions(self, seed: int, thrusters=None) -> dict:
+        """tturt.simulate's plant arguments of one draw, from `seed`; `thrusters`: the
+        vehicle's ThrusterRating (TTURT's if None), taken when the water has real thrusters."""
         rng = np.random.default_rng([int(seed), 0x57A7E5])  # apart from the noise's own stream
         speed = rng.uniform(*self.current_speed)
         heading = rng.uniform(0.0, 2.0 * math.pi)
@@ -59,9 +62,13 @@ class Water:
         below = rng.uniform(*self.cg_below)
         e = self.model_error
         mass, damping = rng.uniform(1.0 - e, 1.0 + e, 6), rng.uniform(1.0 - e, 1.0 + e, 6)
+        out = {}
+        if self.real_thrusters:
+            rating = _core.VehicleParams().thrusters if thrusters is None else thrusters
+            out = {"max_thrust": rating.max_thrust, "thrust_time_constant": rating.time_constant,
+                   "thrust_deadband": rating.deadband}
         return {
-            "max_thrust": self.max_thrust,
-            "thrust_time_constant": self.thrust_time_constant,
+            **out,
             "current": [speed * math.cos(heading), speed * math.sin(heading), 0.0],
             "cg_offset": [float(side[0]), float(side[1]), below],
             "eta_noise_std": [self.eta_noise[0]] * 3 + [self.eta_noise[1]] * 3,
@@ -75,14 +82,14 @@ WATERS = {
     "still": Water("still", "the paper's: ideal thrusters, no current, CG at the CB, no noise, no model error"),
     "realistic": Water(
         "realistic",
-        "60 N thrusters with a 0.15 s lag, a 0.1-0.3 m/s current, the CG 0.5-2 cm below the CB (+-1 mm aside), "
+        "the vehicle's thrusters (TTURT's: 60 N, 0.15 s lag), a 0.1-0.3 m/s current, the CG 0.5-2 cm below the CB (+-1 mm aside), "
         "sensor noise, +-20 % model error",
-        max_thrust=60.0, thrust_time_constant=0.15, current_speed=(0.1, 0.3), cg_below=(0.005, 0.02),
+        real_thrusters=True, current_speed=(0.1, 0.3), cg_below=(0.005, 0.02),
         cg_side=0.001, eta_noise=(0.005, 0.5 * DEG), nu_noise=(0.01, 0.5 * DEG), model_error=0.2),
 }
 WATERS["real-thrusters"] = Water(
-    "real-thrusters", "still water, but 60 N thrusters with a 0.15 s lag (the gains' test without a current)",
-    max_thrust=60.0, thrust_time_constant=0.15)
+    "real-thrusters", "still water, but the vehicle's thrusters (TTURT's: 60 N, 0.15 s lag; the gains' test "
+    "without a current)", real_thrusters=True)
 WATERS["realistic-varying"] = dataclasses.replace(
     WATERS["realistic"], name="realistic-varying",
     description=WATERS["realistic"].description + ", the current's speed and heading varying (Gauss-Markov: "

@@ -22,6 +22,10 @@ CASES = {
         controller="pdsmc", tilt_duration=0.6, switching_function="saturation", t_end=3.0,
         max_thrust=20.0, thrust_time_constant=0.05, failed_thrusters=[2],
         current=[0.1, -0.05, 0.02], body_wrench=[1.0, -2.0, 3.0, 0.1, -0.2, 0.3])),
+    # A thruster deadband (a vehicle file's thrusters.deadband): commands of a few N vanish.
+    "pdsmc-thrusters-deadband": (PAPER, dict(
+        controller="pdsmc", tilt_duration=0.6, t_end=3.0, max_thrust=30.0, thrust_time_constant=0.15,
+        thrust_deadband=2.0)),
     "instant-tilt": (PAPER, dict(controller="pdsmc", tilt_duration=0.0, t_end=3.0)),
     "tilt-0.305": (PAPER, dict(controller="pdsmc", tilt_duration=0.305, t_end=3.0)),
     "period-0.02-step-0.002": (PAPER, dict(controller="pdsmc", tilt_duration=0.6, t_end=4.0,
@@ -126,3 +130,9 @@ def test_thruster_options_took_effect(runs):
         assert np.any(peak >= options["max_thrust"] * (1 - 1e-12))  # the limit did bind
     else:
         assert np.max(np.abs(ours.thrust)) > 1.0
+    if options.get("thrust_deadband"):  # commands inside the deadband were given (and vanished)
+        inside = (np.abs(ours.thrust) > 0) & (np.abs(ours.thrust) < options["thrust_deadband"])
+        assert inside.sum() > 50
+        without = tturt.simulate(CASES[case][0]["eta0"], CASES[case][0]["eta_d"],
+                                 **{k: v for k, v in options.items() if k != "thrust_deadband"})
+        assert np.max(np.abs(without.eta - ours.eta)) > 1e-4

@@ -89,6 +89,64 @@ def test_the_second_vehicle_runs_in_simulate_and_differs_from_tturt():
     assert as_mapping.metrics() == long.metrics()
 
 
+def test_a_vehicle_file_describes_its_thrusters_and_real_water_takes_them(tmp_path):
+    """TTURT's file rates its thrusters (60 N, 0.15 s, no deadband); still water keeps the
+    plant ideal (the paper's tables), realistic water and real-thrusters take the vehicle's."""
+    tturt_file = tturt.simulation.load_vehicle("tturt")
+    assert (tturt_file.thrusters.max_thrust, tturt_file.thrusters.time_constant, tturt_file.thrusters.deadband) == \
+        (60.0, 0.15, 0.0)
+    assert tturt.simulation.load_vehicle("tturt-long").thrusters.deadband == 0.5
+    weak = {**_core.VehicleParams().to_dict(), "thrusters": {"max_thrust": 25.0, "time_constant": 0.3, "deadband": 1.5}}
+    common = dict(eta0=SIM.eta0, eta_d=SIM.eta_d, t_end=2.0, seed=3)
+    still = tturt.simulate(**common, vehicle=weak)
+    assert math.isinf(still.spec.max_thrust) and still.spec.thrust_deadband == 0.0  # ideal unless told
+    for water in ("realistic", "real-thrusters"):
+        spec = tturt.simulate(**common, vehicle=weak, water=water).spec
+        assert (spec.max_thrust, spec.thrust_time_constant, spec.thrust_deadband) == (25.0, 0.3, 1.5), water
+    spec = tturt.simulate(**common, water="realistic").spec  # the default vehicle: TTURT's
+    assert (spec.max_thrust, spec.thrust_time_constant, spec.thrust_deadband) == (60.0, 0.15, 0.0)
+    given = tturt.simulate(**common, vehicle=weak, water="realistic", max_thrust=40.0).spec
+    assert given.max_thrust == 40.0 and given.thrust_deadband == 1.5  # what is given stays given
+    # The spec reruns it: the deadband is in the scenario file.
+    path = tmp_path / "run.yaml"
+    tturt.simulate(**common, vehicle=weak, water="realistic").spec.save(path)
+    assert "deadband: 1.5" in path.read_text()
+
+
+@pytest.mark.parametrize("rating, field", [
+    ("{max_thrust: 60, time_constant: 0.15, deadband: -1}", "thrusters.deadband"),
+    ("{max_thrust: 60, time_constant: 0.15, deadband: 60}", "thrusters.deadband"),
+    ("{max_thrust: 0, time_constant: 0.15, deadband: 0}", "thrusters.max_thrust"),
+    ("{max_thrust: 60, time_constant: -0.1, deadband: 0}", "thrusters.time_constant"),
+    ("{max_thrust: 60, lag: 0.1}", "thrusters.lag"),
+])
+def test_a_bad_thruster_rating_is_refused_with_file_line_and_key(tmp_path, rating, field):
+    path = tmp_path / "boat.yaml"
+    path.write_text((VEHICLES_DIR / "tturt.yaml").read_text().split("\nthrusters:")[0] + f"\nthrusters: {rating}\n")
+    with pytest.raises(ValueError) as info:
+        tturt.simulation.load_vehicle(str(path))
+    assert "boat.yaml:" in str(info.value) and field in str(info.value), str(info.value)
+
+
+def test_a_bad_vehicle_file_names_the_line_of_the_bad_field(tmp_path):
+    """It named the field alone ("vehicle.width: must be > 0"): the file was read, then checked."""
+    path = tmp_path / "boat.yaml"
+    text = (VEHICLES_DIR / "tturt.yaml").read_text()
+    path.write_text(text.replace("width: 0.326", "width: -1"))
+    line = 1 + text.split("width: 0.326")[0].count("\n")
+    with pytest.raises(ValueError) as info:
+        tturt.simulation.load_vehicle(str(path))
+    assert str(info.value) == f"vehicle: {path}:{line}: width: must be > 0, got -1"
+
+
+def test_the_deadband_zeroes_small_commands_only():
+    f = np.array([0.4, -0.6, 2.0, -0.49])
+    np.testing.assert_array_equal(_core.apply_deadband(f, 0.5), [0.0, -0.6, 2.0, 0.0])
+    np.testing.assert_array_equal(_core.apply_deadband(f, 0.0), f)
+    with pytest.raises(ValueError, match="thrust_deadband"):
+        tturt.simulate(SIM.eta0, SIM.eta_d, t_end=1.0, thrust_deadband=-1.0)
+
+
 @pytest.mark.slow
 def test_the_second_vehicle_runs_in_simulate_and_sweep_on_the_command_line(tmp_path):
     proc = tturt_cli("simulate", "--vehicle", "tturt-long", "--switching-policy", "rate-gate", "--plot", "",
@@ -247,7 +305,8 @@ def test_the_shipped_config_template_is_what_the_daemon_writes():
 def test_reprs_and_messages_print_numbers_in_their_shortest_form():
     assert repr(_core.VehicleParams()) == (
         "VehicleParams(mass=[96.3, 133.04, 168.57, 4.47, 9.26, 8.1], quadratic_damping=[34.55, 104.4, 146.5, 0.68, "
-        "5.34, 3.07], width=0.326, length=0.755, dry_mass=57.1, gravity=9.81, cg_offset=[0, 0, 0])")
+        "5.34, 3.07], width=0.326, length=0.755, dry_mass=57.1, gravity=9.81, cg_offset=[0, 0, 0], "
+        "thrusters={max_thrust: 60, time_constant: 0.15, deadband: 0})")
     assert "max_thrust=inf" in repr(_core.ThrusterParams()) and "failed=[]" in repr(_core.ThrusterParams())
     with pytest.raises(ValueError) as info:
         tturt.simulate(SIM.eta0, SIM.eta_d, model_error={"mass": [-1.0, 1, 1, 1, 1, 1]})

@@ -11,11 +11,23 @@
 
 namespace tturt {
 
-struct ThrusterParams {
+/// What a thruster can do: a vehicle file's `thrusters` (its hardware) and the plant's
+/// (a run's). The defaults are ideal thrusters.
+struct ThrusterRating {
   /// f_max, per-thruster thrust limit, N. Infinity (default) = ideal thrusters.
   double max_thrust = std::numeric_limits<double>::infinity();
   /// tau_thr, first-order thrust lag time constant, s. 0 (default) = no lag.
   double time_constant = 0.0;
+  /// N: a command below this in magnitude gives no thrust (a propeller that does not
+  /// turn, or turns uselessly, at low command). 0 (default) = none.
+  double deadband = 0.0;
+
+  void Validate() const;
+  void Serialize(Archive* a);
+};
+
+/// The plant's thrusters: a rating and the failures of this run.
+struct ThrusterParams : ThrusterRating {
   /// Failed thrusters produce no thrust whatever they are commanded.
   std::array<bool, 4> failed{{false, false, false, false}};
 
@@ -26,6 +38,9 @@ struct ThrusterParams {
 /// Scales the whole vector so that max |f_i| <= f_max: keeps the direction of the
 /// commanded wrench (clipping each thruster on its own would not).
 Vector4 SaturateThrust(const Vector4& f, double max_thrust);
+
+/// The command each thruster follows: zero where |f_i| < deadband (N), f_i elsewhere.
+Vector4 ApplyDeadband(const Vector4& f, double deadband);
 
 /// df/dt of the actual thrust: (f_cmd - f) / tau_thr. Requires time_constant > 0.
 Vector4 ThrustRate(const ThrusterParams& params, const Vector4& command, const Vector4& actual);

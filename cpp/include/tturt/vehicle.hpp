@@ -9,6 +9,7 @@
 #pragma once
 
 #include "tturt/serialize.hpp"
+#include "tturt/thrusters.hpp"
 #include "tturt/types.hpp"
 
 namespace tturt {
@@ -27,6 +28,17 @@ struct VehicleParams {
   /// r_g, centre of gravity relative to the centre of buoyancy (body origin), m.
   /// Zero (the paper's assumption) makes g(eta) = 0.
   Vector3 cg_offset = Vector3::Zero();
+  /// Its thrusters' rating (TTURT's: 60 N each; the 0.15 s lag is an assumed first-order
+  /// lag, not a measured one; no deadband). Descriptive: a simulation's plant stays ideal
+  /// unless told (the paper's tables); real water and the daemon take it.
+  ThrusterRating thrusters = TturtThrusters();
+
+  static ThrusterRating TturtThrusters() {
+    ThrusterRating r;
+    r.max_thrust = 60.0;
+    r.time_constant = 0.15;
+    return r;
+  }
 
   /// Throws std::invalid_argument naming the first bad field.
   void Validate() const;

@@ -41,8 +41,10 @@ constexpr const char* kUsage =
     "  --nu-noise M_S DEG_S      sensor noise std on nu, m/s and deg/s (default none)\n"
     "  --seed N                  noise seed (default 0)\n"
     "  --thrust-lag S            first-order thrust lag (default none)\n"
-    "  --max-thrust N            the thrusters' limit: every command is scaled within it (default 60, also\n"
-    "                            for a scenario whose thrusters are ideal: a forged command cannot exceed it)\n"
+    "  --thrust-deadband N       a smaller |command| gives no thrust (default none)\n"
+    "  --max-thrust N            the thrusters' limit: every command is scaled within it (default the\n"
+    "                            vehicle's, 60 N for TTURT, also for a scenario whose thrusters are ideal:\n"
+    "                            a forged command cannot exceed it)\n"
     "  --cg-offset X Y Z         m, at most 1 m (default 0)\n"
     "  --current N E D           earth-frame current, m/s (default 0)\n"
     "  --body-wrench X Y Z K M N constant body-frame disturbance, N and N m (default 0)\n"
@@ -127,7 +129,7 @@ int main(int argc, char** argv) {
     const apps::Args args(argc, argv,
                           {{"config", 1}, {"vehicle", 1}, {"lcm-url", 1}, {"state-channel", 1}, {"thrust-channel", 1}, {"eta0", 6},
                            {"tilt-duration", 1}, {"step", 1}, {"sensor-rate", 1}, {"sensor-delay", 1},
-                           {"eta-noise", 2}, {"nu-noise", 2}, {"seed", 1}, {"thrust-lag", 1}, {"max-thrust", 1},
+                           {"eta-noise", 2}, {"nu-noise", 2}, {"seed", 1}, {"thrust-lag", 1}, {"thrust-deadband", 1}, {"max-thrust", 1},
                            {"cg-offset", 3}, {"current", 3}, {"body-wrench", 6}, {"failed-thrusters", -1},
                            {"restrict-xy-in-vertical", 0},
                            {"command-timeout", 1}, {"loss", 1}, {"burst", 2}, {"duplicate", 1}, {"reorder", 1},
@@ -183,6 +185,7 @@ int main(int argc, char** argv) {
     }
     if (args.has("seed")) config.noise.seed = static_cast<std::uint64_t>(args.number("seed"));
     if (args.has("thrust-lag")) config.plant.thrusters.time_constant = args.number("thrust-lag");
+    if (args.has("thrust-deadband")) config.plant.thrusters.deadband = args.number("thrust-deadband");
     if (args.has("max-thrust")) config.plant.thrusters.max_thrust = args.number("max-thrust");
     if (args.has("cg-offset")) {
       config.plant.vehicle.cg_offset = args.vector<Vector3>("cg-offset");
@@ -208,8 +211,9 @@ int main(int argc, char** argv) {
       }
     }
     if (args.has("restrict-xy-in-vertical")) config.plant.restrict_xy_in_vertical = true;
-    // Real thrusters have a limit: the sim applies no command beyond it, whoever sent it.
-    if (!std::isfinite(config.plant.thrusters.max_thrust)) config.plant.thrusters.max_thrust = node::kThrusterLimit;
+    // Real thrusters have a limit: the sim applies no command beyond the vehicle's, whoever sent it.
+    if (!std::isfinite(config.plant.thrusters.max_thrust))
+      config.plant.thrusters.max_thrust = config.plant.vehicle.thrusters.max_thrust;
     if (args.has("command-timeout")) config.command_timeout = args.number("command-timeout");
     if (args.has("loss")) config.faults.loss = args.number("loss");
     if (args.has("burst")) {
@@ -241,7 +245,7 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     // The core names its fields; say the option that set it instead.
     static const std::map<std::string, std::string> kOptions = {
-        {"time_constant", "--thrust-lag"},     {"max_thrust", "--max-thrust"},   {"sensor_rate", "--sensor-rate"},
+        {"time_constant", "--thrust-lag"},     {"deadband", "--thrust-deadband"}, {"max_thrust", "--max-thrust"},   {"sensor_rate", "--sensor-rate"},
         {"sensor_delay", "--sensor-delay"},    {"tilt_duration", "--tilt-duration"}, {"step", "--step"},
         {"command_timeout", "--command-timeout"}, {"eta0", "--eta0"}, {"signing.key_file", "--key-file"},
         {"signing.link_id", "--link-id"}};

@@ -2,6 +2,8 @@
 #pragma once
 
 #include <cctype>
+#include <type_traits>
+#include <utility>
 #include <cmath>
 
 #include <pybind11/eigen.h>
@@ -104,6 +106,12 @@ inline std::string Shortest(const py::handle& value) {
 
 // The parameter file methods of a struct with Serialize: to_yaml, from_yaml, from_file,
 // describe; with `complete` (Serialize covers every field) also ==, copy and pickle.
+/// True for a struct with a Validate() of no arguments (Gains and ControllerParams have none).
+template <class T, class = void>
+struct HasValidate : std::false_type {};
+template <class T>
+struct HasValidate<T, std::void_t<decltype(std::declval<const T&>().Validate())>> : std::true_type {};
+
 template <class T, class... Extra>
 void AddFiles(py::class_<T, Extra...>& cls, bool complete) {
   cls.def("to_yaml", [](const T& v, const std::string& header) { return DumpYaml(v, header); },
@@ -134,12 +142,24 @@ void AddFiles(py::class_<T, Extra...>& cls, bool complete) {
                   py::arg("base_dir") = ".",
                   "Reads YAML over the defaults (not validated); ValueError naming source, line and field.")
       .def_static("from_file",
-                  [](const std::string& path, const std::vector<std::string>& dirs) {
+                  [](const std::string& path, const std::vector<std::string>& dirs, bool validate) {
                     T value{};
-                    yaml_io::ReadFile(path, [&](Archive* a) { value.Serialize(a); }, {dirs});
+                    const ReadReport report = yaml_io::ReadFile(path, [&](Archive* a) { value.Serialize(a); }, {dirs});
+                    if (validate) {
+                      try {
+                        if constexpr (HasValidate<T>::value)
+                          value.Validate();
+                        else
+                          throw std::invalid_argument("validate: this struct is checked with what it belongs to");
+                      } catch (const std::invalid_argument& e) {
+                        throw yaml_io::Located(e, report, path);  // the bad field's file:line
+                      }
+                    }
                     return value;
                   },
-                  py::arg("path"), py::arg("search_dirs") = std::vector<std::string>{})
+                  py::arg("path"), py::arg("search_dirs") = std::vector<std::string>{}, py::arg("validate") = false,
+                  "Reads the file over the defaults (validated if `validate`: ValueError with the bad field's "
+                  "file:line); ValueError naming file, line and field.")
       .def_static("describe", [] {
         T value{};
         return bind::FieldDocRows(yaml_io::Describe([&](Archive* a) { value.Serialize(a); }));

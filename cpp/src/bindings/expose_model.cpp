@@ -7,6 +7,13 @@ using namespace tturt::bind;
 
 void ExposeModel(py::module_& m) {
   // --- vehicle --------------------------------------------------------------
+  py::class_<ThrusterRating>(m, "ThrusterRating", "What a thruster can do: limit, lag, deadband (ideal by default).")
+      .def(py::init<>())
+      .def(py::init<const ThrusterRating&>(), py::arg("other"), "A copy.")
+      .def_readwrite("max_thrust", &ThrusterRating::max_thrust, "f_max per thruster, N (inf: none)")
+      .def_readwrite("time_constant", &ThrusterRating::time_constant, "first-order lag, s (0: none)")
+      .def_readwrite("deadband", &ThrusterRating::deadband, "N: a smaller |command| gives no thrust (0: none)")
+      .def("validate", &ThrusterRating::Validate, "Raises ValueError naming the first bad field.");
   py::class_<VehicleParams>(m, "VehicleParams", "Vehicle parameters (docs/model.md defaults, SI units).")
       .def(py::init<>())
       .def_readwrite("mass", &VehicleParams::mass, "diag(M), kg and kg m^2 (A.2)")
@@ -16,6 +23,9 @@ void ExposeModel(py::module_& m) {
       .def_readwrite("dry_mass", &VehicleParams::dry_mass, "kg")
       .def_readwrite("gravity", &VehicleParams::gravity, "m/s^2")
       .def_readwrite("cg_offset", &VehicleParams::cg_offset, "r_g, CG relative to CB, body frame, m")
+      .def_readwrite("thrusters", &VehicleParams::thrusters,
+                     "ThrusterRating of its thrusters (real water and the daemons take it; a simulation's plant is "
+                     "ideal unless told)")
       .def("validate", &VehicleParams::Validate, "Raises ValueError naming the first bad field.");
   py::class_<CurrentVariation>(m, "CurrentVariation", "Gauss-Markov variation of the current's speed and heading.")
       .def(py::init<>())
@@ -69,14 +79,14 @@ void ExposeModel(py::module_& m) {
       .def_property_readonly("params", &TiltServo::params, "its TiltServoParams");
 
   // --- thrusters ------------------------------------------------------------
-  py::class_<ThrusterParams>(m, "ThrusterParams", "Thruster limits, lag and failures.")
+  py::class_<ThrusterParams, ThrusterRating>(m, "ThrusterParams", "The plant's thrusters: a rating and failures.")
       .def(py::init<>())
-      .def_readwrite("max_thrust", &ThrusterParams::max_thrust, "f_max per thruster, N (inf: none)")
-      .def_readwrite("time_constant", &ThrusterParams::time_constant, "first-order lag, s (0: none)")
       .def_readwrite("failed", &ThrusterParams::failed, "4 bools: failed thrusters give no thrust")
       .def("validate", &ThrusterParams::Validate, "Raises ValueError naming the first bad field.");
   m.def("saturate_thrust", &SaturateThrust, py::arg("f"), py::arg("max_thrust"),
         "Scales f so max|f_i| <= max_thrust, keeping its direction.");
+  m.def("apply_deadband", &ApplyDeadband, py::arg("f"), py::arg("deadband"),
+        "f with every |f_i| < deadband (N) set to zero.");
   m.def("apply_failures", &ApplyFailures, py::arg("params"), py::arg("thrust"), "thrust with the failed thrusters' forces zero.");
   m.def("thruster_flags", &ThrusterFlags, py::arg("name"), py::arg("indices"),
         "Thruster indices as four flags: whole numbers 0..3, each once (the one rule of files and Python);\n"

@@ -60,6 +60,8 @@ void ExposeParams(py::module_& m) {
     AddFiles(servo, true);
     auto thrusters = py::class_<ThrusterParams>(m.attr("ThrusterParams"));
     AddFiles(thrusters, true);
+    auto rating = py::class_<ThrusterRating>(m.attr("ThrusterRating"));
+    AddFiles(rating, true);
     auto gains = py::class_<Gains>(m.attr("Gains"));
     AddFiles(gains, true);
     auto law_terms = py::class_<LawTerms>(m.attr("LawTerms"));

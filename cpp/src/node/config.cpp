@@ -108,7 +108,7 @@ void ControllerNodeConfig::Serialize(Archive* a) {
 ControllerParams DefaultNodeControllerParams() {
   ControllerParams params;
   params.policy.kind = SwitchingPolicy::kPredictive;
-  params.max_thrust = kThrusterLimit;
+  params.max_thrust = VehicleParams::TturtThrusters().max_thrust;
   return params;
 }
 

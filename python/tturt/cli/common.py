@@ -57,7 +57,7 @@ def add_scenario_options(parser: argparse.ArgumentParser, what: str = "start and
 
 
 #: Python argument names in error messages -> the command-line options that set them.
-_OPTION_NAMES = {"thrust_time_constant": "--thrust-lag", "eta_noise_std": "--eta-noise",
+_OPTION_NAMES = {"thrust_time_constant": "--thrust-lag", "thrust_deadband": "--thrust-deadband", "eta_noise_std": "--eta-noise",
                  "nu_noise_std": "--nu-noise", "max_thrust": "--max-thrust", "cg_offset": "--cg-offset",
                  "body_wrench": "--body-wrench", "tilt_duration": "--tilt-duration", "t_end": "--t-end",
                  "control_period": "--control-period", "record_every": "--record-every", "eta0": "--eta0",
@@ -90,6 +90,7 @@ def plant_options_from_args(args) -> dict:
     options = {}
     for dest, name in (("cg_offset", "cg_offset"), ("current", "current"), ("body_wrench", "body_wrench"),
                        ("max_thrust", "max_thrust"), ("thrust_lag", "thrust_time_constant"),
+                       ("thrust_deadband", "thrust_deadband"),
                        ("failed_thrusters", "failed_thrusters"), ("vehicle", "vehicle")):
         value = getattr(args, dest, None)
         if given(value):
@@ -123,6 +124,8 @@ def add_plant_options(parser: argparse.ArgumentParser) -> None:
                         help="N per thruster (inf: no limit)")
     parser.add_argument("--thrust-lag", type=float, default=simulate_default("thrust_time_constant"),
                         help="first-order thrust time constant, s")
+    parser.add_argument("--thrust-deadband", type=float, default=simulate_default("thrust_deadband"),
+                        help="N: a smaller |command| gives no thrust (default: none)")
     parser.add_argument("--failed-thrusters", "--failed", type=int, nargs="*", default=default([]), metavar="I",
                         help="failed thrusters, indices 0..3, e.g. --failed-thrusters 0 2")
     parser.add_argument("--cg-offset", type=float, nargs=3, metavar=("XG", "YG", "ZG"),

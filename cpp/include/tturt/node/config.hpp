@@ -69,12 +69,9 @@ struct Limits {
   void Serialize(Archive* a);
 };
 
-/// N: TTURT's thrusters, the limit of both daemons unless configured otherwise.
-constexpr double kThrusterLimit = 60.0;
-
 /// The daemon's controller defaults: the core's ControllerParams with the predictive
 /// switching policy (the best measured: it converges with tilts of up to 3.5 s where the
-/// paper's rule fails from 1.5 s) and a 60 N thrust limit. The core itself keeps the
+/// paper's rule fails from 1.5 s) and the thrust limit of TTURT's thrusters (VehicleParams::thrusters, 60 N). The core itself keeps the
 /// paper's rule and ideal thrusters by default.
 ControllerParams DefaultNodeControllerParams();
 
