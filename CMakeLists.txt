@@ -117,8 +117,8 @@ if(TTURT_PYTHON)
     cpp/src/bindings/expose_registry.cpp)
   target_link_libraries(_core PRIVATE tturt_core tturt_params tturt_bench)
   target_include_directories(_core PRIVATE cpp/src)
-  set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib")
-  install(TARGETS _core LIBRARY DESTINATION tturt)
+  set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../../cmeel.prefix/lib")
+  install(TARGETS _core LIBRARY DESTINATION tturt/_ext)
   # The shared data, beside the modules in the wheel (tturt/vehicles, presets, gains), as the
   # vehicle build puts it in <prefix>/share/tturt: one copy in the tree, data/.
   install(DIRECTORY data/vehicles data/presets data/gains DESTINATION tturt)
@@ -219,13 +219,13 @@ if(TTURT_PYTHON)
   pybind11_add_module(_node cpp/src/node_bindings.cpp)
   target_link_libraries(_node PRIVATE tturt_node)
   # libyaml-cpp in <site-packages>/cmeel.prefix/lib; liblcm in <site-packages>/lib (the lcm wheel).
-  set_target_properties(_node PROPERTIES INSTALL_RPATH "$ORIGIN/../lib;$ORIGIN/../cmeel.prefix/lib")
-  install(TARGETS _node LIBRARY DESTINATION tturt)
+  set_target_properties(_node PROPERTIES INSTALL_RPATH "$ORIGIN/../../lib;$ORIGIN/../../cmeel.prefix/lib")
+  install(TARGETS _node LIBRARY DESTINATION tturt/_ext)
   # The live bus (tturt._bus.Listener): LCM's C++ API, apart from the daemons' logic.
   pybind11_add_module(_bus cpp/src/bus_bindings.cpp)
   target_link_libraries(_bus PRIVATE lcm)
-  set_target_properties(_bus PROPERTIES INSTALL_RPATH "$ORIGIN/../lib")
-  install(TARGETS _bus LIBRARY DESTINATION tturt)
+  set_target_properties(_bus PROPERTIES INSTALL_RPATH "$ORIGIN/../../lib")
+  install(TARGETS _bus LIBRARY DESTINATION tturt/_ext)
 endif()
 
 # --- The executables: thin shells (LCM loop, clock, signals) around the nodes ---

@@ -48,11 +48,11 @@ std::optional<SwitchingPolicy> PolicyOverride(const std::optional<std::string>& 
   }
 }
 
-// The shipped vehicles' and presets' folders, beside this module in the package (as
-// tturt.simulation.SEARCH_DIRS has them): no Python module of the package is imported.
+// The shipped vehicles' and presets' folders, in the package above this module's tturt/_ext
+// (as tturt.simulation.SEARCH_DIRS has them): no Python module of the package is imported.
 std::vector<std::string> ShippedDirs() {
-  const std::filesystem::path here =
-      std::filesystem::path(py::module_::import("tturt._node").attr("__file__").cast<std::string>()).parent_path();
+  const std::filesystem::path here = std::filesystem::path(
+      py::module_::import("tturt._ext._node").attr("__file__").cast<std::string>()).parent_path().parent_path();
   return {(here / "vehicles").string(), (here / "presets").string()};
 }
 
@@ -61,8 +61,7 @@ std::vector<std::string> ShippedDirs() {
 PYBIND11_MODULE(_node, m) {
   m.doc() = "The daemons' logic, driven with raw LCM packets and explicit monotonic times";
   // ConfigError is tturt._core.ParamError (the same C++ type): _core registers it.
-  py::module_::import("tturt._core");
-  m.attr("ConfigError") = py::module_::import("tturt._core").attr("ParamError");
+  m.attr("ConfigError") = py::module_::import("tturt._ext._core").attr("ParamError");
 
   // --- config ---------------------------------------------------------------
   // Registered before the functions that take or return it, so their signatures name it.

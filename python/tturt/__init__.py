@@ -1,9 +1,9 @@
 """tturt: switching PD / PD-SMC hovering control of the tilting-thruster underwater robot.
 
-The compiled modules hold the model and the controller: `tturt._core` (the dynamics, the
-switching controller, the simulator, the parameter structs and their files), `tturt._node`
-(the daemons' logic, in process) and `tturt._bus` (the live LCM bus). The package, by
-layer (import-linter holds them, pyproject.toml's [tool.importlinter]):
+The compiled modules hold the model and the controller, in `tturt._ext` (the bottom
+layer) and re-exported here: `tturt._core` (the dynamics, the switching controller, the
+simulator, the parameter structs and their files), `tturt._node` (the daemons' logic, in
+process) and `tturt._bus` (the live LCM bus). The package, by layer (import-linter holds them, pyproject.toml's [tool.importlinter]):
 
 - leaves: `scenarios` (the paper's), `water` (real water), `metrics`, `jsonio`, `export`,
   `keys`, `msgs` (the LCM types);
@@ -18,9 +18,9 @@ layer (import-linter holds them, pyproject.toml's [tool.importlinter]):
 Exported here: `simulate`, `RunSpec`, `run_many`, `sweep`, the paper's `SCENARIOS`, and the
 core's main types.
 """
-from . import _core
+from ._ext import _bus, _core, _node  # tturt._core, tturt._node, tturt._bus
 from ._version import __version__
-from ._core import (
+from ._ext._core import (
     Configuration,
     ControlLaw,
     ControllerParams,

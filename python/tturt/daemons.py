@@ -10,7 +10,7 @@ import os
 import sys
 from pathlib import Path
 
-from . import _core
+from ._ext import _core
 
 #: The vehicle's LCM URL, from the core's registry of names.
 DEFAULT_LCM_URL = _core.NAMES["vehicle_url"]
@@ -79,7 +79,7 @@ class LcmBus:
     process on the bus can send one."""
 
     def __init__(self, url: str):
-        from . import _bus
+        from ._ext import _bus
 
         self._listener = _bus.Listener(url)
         self._handlers: dict = {}

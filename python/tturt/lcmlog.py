@@ -24,7 +24,7 @@ from typing import Iterator
 
 import numpy as np
 
-from . import _core
+from ._ext import _core
 from . import metrics as run_metrics
 from .export import csv_writer
 from .simulation import SimulationResult

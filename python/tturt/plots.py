@@ -41,7 +41,7 @@ def duration_label(seconds: float) -> str:
 def _settings(result: SimulationResult):
     """(references (6,) in m and rad, per-thruster thrust limit N, convergence window s) of
     a run: its scenario's, or the defaults (a run read back from a log has no spec)."""
-    from . import _core
+    from ._ext import _core
 
     params = _core.ControllerParams()
     position, angle, max_thrust = params.position_reference, params.angle_reference, params.max_thrust

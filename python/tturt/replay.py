@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _node
+from ._ext import _node
 from .lcmlog import RunLog, decode, read_events, read_log
 
 #: A replayed command equals the logged one when no thrust (N) or tilt command (rad)

@@ -23,7 +23,8 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from . import _core, simulation
+from . import simulation
+from ._ext import _core
 from .jsonio import from_json, to_json  # noqa: F401 (tturt.runs.to_json, as before)
 from .metrics import METRIC_KEYS
 from .scenarios import SCENARIOS

@@ -22,7 +22,7 @@ from typing import Callable
 
 import numpy as np
 
-from . import _core
+from ._ext import _core
 from .daemons import executable
 from . import metrics
 from .lcmlog import CHANNELS, RUN_CHANNEL, RUN_KIND
@@ -150,7 +150,7 @@ class SilOptions:
 
     def link(self):
         """The SIL's own end of the signed links (off without a key file)."""
-        from . import _node
+        from ._ext import _node
 
         return _node.SignedLink(str(Path(self.key_file).resolve()) if self.key_file else "", SIL_LINK_IDS["sil"])
 
@@ -175,7 +175,7 @@ class SilOptions:
     def scenario_files(self) -> tuple[str, str, dict]:
         """The two daemons' files, as text: tturt-sim's scenario and tturt-controller's
         configuration, both from the one scenario; and what the report says of them."""
-        from . import _node
+        from ._ext import _node
 
         scenario = self.spec().scenario_of()
         if self.sensor_rate is not None:
@@ -241,7 +241,7 @@ def _name(value, names: dict) -> str:
 
 def default_switching_policy() -> str:
     """The switching policy tturt-controller runs when none is given (its built-in config)."""
-    from . import _node
+    from ._ext import _node
 
     return _node.default_controller_config().switching_policy
 

@@ -14,7 +14,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from . import _core
+from ._ext import _core
 from .jsonio import json_text
 from .water import WATERS, water_of
 

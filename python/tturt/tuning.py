@@ -54,7 +54,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from . import _core
+from ._ext import _core
 from .runs import RunSpec, run_many
 from .scenarios import SCENARIOS
 from .simulation import CONTROLLERS, CONVERGENCE_WINDOW, SWITCHING_POLICIES, as_vector, load_preset, policy_name, random_starts

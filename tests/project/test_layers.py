@@ -13,8 +13,9 @@ import tturt
 
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGE = Path(tturt.__file__).resolve().parent
-#: What a module may take from the package root: the compiled modules and the version.
-FROM_ROOT = {"_core", "_node", "_bus", "_version", "msgs", "__version__"}
+#: What a module may take from the package root: its modules (`from . import simulation`
+#: names one: the contract sees it). The compiled modules come from tturt._ext.
+FROM_ROOT = {"_version", "msgs", "__version__"}
 
 
 @pytest.mark.slow
@@ -44,9 +45,10 @@ def root_imports(path: Path, depth: int = 0) -> list[str]:
 
 
 def test_no_module_reaches_the_layers_through_the_package_root():
-    """The contract ignores imports of the root (grimp's view of `from . import _core`), so
-    a module taking anything else from it (`import tturt; tturt.simulate(...)`) would
-    reach any layer unseen: none does."""
+    """The root re-exports every layer, so a module taking a name from it (`import tturt;
+    tturt.simulate(...)`, `from . import _core` when _core lived at the root) reaches any
+    layer at one remove, and closes a loop through the root (metrics -> tturt -> runs ->
+    metrics, printed as a cycle by import-graph tools): none does."""
     modules = sorted(p for p in PACKAGE.rglob("*.py") if p != PACKAGE / "__init__.py" and "msgs" not in p.parts)
     assert len(modules) > 15
     # `from . import metrics` names a module: the contract sees it.
@@ -65,11 +67,11 @@ def test_the_root_import_check_sees_what_it_must(tmp_path):
 
 def test_no_binding_imports_python_code_of_the_package():
     """The compiled layer sits below the package: it may import its compiled siblings
-    (tturt._core, tturt._node), never a Python module of tturt."""
+    (tturt._ext._core, tturt._ext._node), never a Python module of tturt."""
     import re
 
     sources = sorted((ROOT / "cpp" / "src").rglob("*.cpp"))
     assert sources
     imports = {p.name: re.findall(r'py::module_::import\("(tturt[^"]*)"\)', p.read_text()) for p in sources}
-    upward = {name: [m for m in found if m not in ("tturt._core", "tturt._node")] for name, found in imports.items()}
+    upward = {name: [m for m in found if m not in ("tturt._ext._core", "tturt._ext._node")] for name, found in imports.items()}
     assert {k: v for k, v in upward.items() if v} == {}

@@ -24,8 +24,9 @@ def test_the_installed_package_is_typed_and_its_stubs_match_the_build(tmp_path):
     pytest.importorskip("mypy", reason="mypy comes with the test extra: pip install '.[test]'")
     package = Path(tturt.__file__).parent
     assert (package / "py.typed").exists()
-    assert all((package / f"{name}.pyi").exists() for name in ("_core", "_node", "_bus"))
-    result = subprocess.run([sys.executable, "-m", "mypy.stubtest", "tturt._core", "tturt._node", "tturt._bus",
+    assert all((package / "_ext" / f"{name}.pyi").exists() for name in ("_core", "_node", "_bus"))
+    result = subprocess.run([sys.executable, "-m", "mypy.stubtest", "tturt._ext._core", "tturt._ext._node",
+                             "tturt._ext._bus",
                              "--allowlist",
                              str(ROOT / "tools" / "stubtest-allowlist.txt")],
                             cwd=tmp_path, capture_output=True, text=True, timeout=600)

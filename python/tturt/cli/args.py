@@ -8,7 +8,7 @@ import math
 import os
 from pathlib import Path
 
-from .. import _core
+from .._ext import _core
 
 #: m, deg: a larger start or set point on a command line is a typo (or radians for degrees)
 MAX_POSITION, MAX_ANGLE_DEG = _core.MAX_TYPED_POSITION, _core.MAX_TYPED_ANGLE_DEG

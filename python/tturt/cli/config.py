@@ -11,7 +11,7 @@ from .args import check_output_file
 
 
 def _load(path: str | None, switching_policy: str | None):
-    from .. import _node
+    from .._ext import _node
 
     if path is None:  # the built-in defaults, as tturt-controller without --config
         if switching_policy is None:
@@ -57,14 +57,14 @@ def cmd_migrate(args) -> int:
 
 
 def cmd_show(args) -> int:
-    from .. import _node
+    from .._ext import _node
 
     print(_node.format_controller_config(_load(args.file, args.switching_policy)), end="")
     return 0
 
 
 def cmd_check(args) -> int:
-    from .. import _node
+    from .._ext import _node
 
     config = _load(args.file, args.switching_policy)
     _node.ControllerNode(config)  # what the daemon builds from it: its signing key file is read too
@@ -74,7 +74,7 @@ def cmd_check(args) -> int:
 
 
 def _policy_names() -> list[str]:
-    from .. import _core
+    from .._ext import _core
 
     return [entry["name"] for entry in _core.switching_policies()]
 

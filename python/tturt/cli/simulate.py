@@ -23,7 +23,7 @@ def _long_run_progress(spec, record_every: int = 1):
     specification, metrics only), else None."""
     from tqdm import tqdm
 
-    from .. import _core
+    from .._ext import _core
 
     scenario = spec.scenario_of()
     t_end, control_period = scenario.simulation.t_end, scenario.controller.control_period

@@ -152,7 +152,7 @@ def cmd_sweep(args) -> int:
 
 def check_sweep_memory(t_end: float, runs: int, control_period: float = 0.01) -> None:
     """sweep keeps every trajectory for its figures: refuse up front what would not fit."""
-    from .. import _core
+    from .._ext import _core
 
     if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > 0):
         raise ValueError(f"--t-end must be a finite number > 0, got {t_end:g}")

@@ -5,8 +5,8 @@ The daemons' logic, driven with raw LCM packets and explicit monotonic times
 from __future__ import annotations
 import numpy
 import numpy.typing
-import tturt._core
-from tturt._core import ParamError as ConfigError
+import tturt._ext._core
+from tturt._ext._core import ParamError as ConfigError
 import typing
 class ControllerNodeConfig:
     """
@@ -35,12 +35,12 @@ class ControllerNodeConfig:
         {state, setpoint, thrust, status}: the LCM channel names
         """
     @property
-    def controller(self) -> tturt._core.ControllerParams:
+    def controller(self) -> tturt._ext._core.ControllerParams:
         """
         the controller (control_period: 1 / rate)
         """
     @controller.setter
-    def controller(self, arg0: tturt._core.ControllerParams) -> None:
+    def controller(self, arg0: tturt._ext._core.ControllerParams) -> None:
         ...
     @property
     def failed_thrusters(self) -> list[int]:
@@ -53,7 +53,7 @@ class ControllerNodeConfig:
         controller.gains.kp, eta order
         """
     @property
-    def law(self) -> tturt._core.ControlLaw:
+    def law(self) -> tturt._ext._core.ControlLaw:
         """
         controller.law
         """
@@ -71,12 +71,12 @@ class ControllerNodeConfig:
         controller.max_thrust, N
         """
     @property
-    def model(self) -> tturt._core.VehicleParams:
+    def model(self) -> tturt._ext._core.VehicleParams:
         """
         the controller's vehicle model (the file's `vehicle`)
         """
     @model.setter
-    def model(self, arg0: tturt._core.VehicleParams) -> None:
+    def model(self, arg0: tturt._ext._core.VehicleParams) -> None:
         ...
     @property
     def policy_options(self) -> dict:
@@ -300,7 +300,7 @@ def decode_setpoint(data: bytes) -> tuple[int, typing.Annotated[numpy.typing.NDA
     """
     (utime, eta_d) of an encoded setpoint_t; ValueError if it is not one.
     """
-def decode_thrust_command(data: bytes) -> tuple[int, int, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"], float, tturt._core.Configuration, bool]:
+def decode_thrust_command(data: bytes) -> tuple[int, int, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"], float, tturt._ext._core.Configuration, bool]:
     """
     (utime, state_utime, thrust, alpha_command, configuration, tilting) of an encoded thrust_command_t; ValueError if it is not one.
     """
@@ -320,7 +320,7 @@ def encode_setpoint(utime: typing.SupportsInt | typing.SupportsIndex, eta_d: typ
     """
     An encoded setpoint_t.
     """
-def encode_thrust_command(utime: typing.SupportsInt | typing.SupportsIndex, state_utime: typing.SupportsInt | typing.SupportsIndex, thrust: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"], alpha_command: typing.SupportsFloat | typing.SupportsIndex, configuration: tturt._core.Configuration, tilting: bool, valid_us: typing.SupportsInt | typing.SupportsIndex = 0, source: typing.SupportsInt | typing.SupportsIndex = 0) -> bytes:
+def encode_thrust_command(utime: typing.SupportsInt | typing.SupportsIndex, state_utime: typing.SupportsInt | typing.SupportsIndex, thrust: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"], alpha_command: typing.SupportsFloat | typing.SupportsIndex, configuration: tturt._ext._core.Configuration, tilting: bool, valid_us: typing.SupportsInt | typing.SupportsIndex = 0, source: typing.SupportsInt | typing.SupportsIndex = 0) -> bytes:
     """
     An encoded thrust_command_t.
     """
@@ -336,7 +336,7 @@ def load_controller_config(path: str, switching_policy: str | None = None) -> Co
     """
     Reads and validates a configuration file (as tturt-controller --config); raises ConfigError.
     """
-def make_sim_config(plant: tturt._core.PlantParams, eta0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], step: typing.SupportsFloat | typing.SupportsIndex = 0.001, sensor_rate: typing.SupportsFloat | typing.SupportsIndex = 100.0, sensor_delay: typing.SupportsFloat | typing.SupportsIndex = 0.0, eta_std: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"] = ..., nu_std: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"] = ..., seed: typing.SupportsInt | typing.SupportsIndex = 0, command_timeout: typing.SupportsFloat | typing.SupportsIndex = 0.5, loss: typing.SupportsFloat | typing.SupportsIndex = 0.0, burst: typing.SupportsFloat | typing.SupportsIndex = 0.0, burst_length: typing.SupportsInt | typing.SupportsIndex = 10, duplicate: typing.SupportsFloat | typing.SupportsIndex = 0.0, reorder: typing.SupportsFloat | typing.SupportsIndex = 0.0, fault_seed: typing.SupportsInt | typing.SupportsIndex = 0) -> SimNodeConfig:
+def make_sim_config(plant: tturt._ext._core.PlantParams, eta0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], step: typing.SupportsFloat | typing.SupportsIndex = 0.001, sensor_rate: typing.SupportsFloat | typing.SupportsIndex = 100.0, sensor_delay: typing.SupportsFloat | typing.SupportsIndex = 0.0, eta_std: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"] = ..., nu_std: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"] = ..., seed: typing.SupportsInt | typing.SupportsIndex = 0, command_timeout: typing.SupportsFloat | typing.SupportsIndex = 0.5, loss: typing.SupportsFloat | typing.SupportsIndex = 0.0, burst: typing.SupportsFloat | typing.SupportsIndex = 0.0, burst_length: typing.SupportsInt | typing.SupportsIndex = 10, duplicate: typing.SupportsFloat | typing.SupportsIndex = 0.0, reorder: typing.SupportsFloat | typing.SupportsIndex = 0.0, fault_seed: typing.SupportsInt | typing.SupportsIndex = 0) -> SimNodeConfig:
     """
     tturt-sim's configuration (its command-line options), validated: ValueError naming the field.
     """
