@@ -71,59 +71,6 @@ else()
   set(CMAKE_INSTALL_RPATH_USE_LINK_PATH TRUE)
 endif()
 
-# Core: math only, no I/O, no clocks, no LCM.
-add_library(tturt_core ${_tturt_library_type}
-  cpp/src/vehicle.cpp
-  cpp/src/tilt_servo.cpp
-  cpp/src/thrusters.cpp
-  cpp/src/law.cpp
-  cpp/src/allocator.cpp
-  cpp/src/policy.cpp
-  cpp/src/controller.cpp
-  cpp/src/plant.cpp
-  cpp/src/simulator.cpp
-  cpp/src/scenario.cpp
-  cpp/src/serialize.cpp)
-target_include_directories(tturt_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>)
-target_link_libraries(tturt_core PUBLIC Eigen3::Eigen)
-set_target_properties(tturt_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
-target_compile_options(tturt_core PRIVATE -Wall -Wextra -Wpedantic
-  # -fPIC (the core goes into a Python module) makes GCC treat every exported function
-  # as interposable and so never inline it within its own file, e.g. the RK4 stage
-  # evaluation into Plant::Step. The core is never interposed: let GCC inline. No
-  # -march=native, no -ffast-math: the build stays portable with IEEE semantics.
-  $<$<CXX_COMPILER_ID:GNU>:-fno-semantic-interposition>)
-
-# Parameter files: the descriptions of the core (serialize.cpp) read and written as YAML.
-add_library(tturt_params ${_tturt_library_type} cpp/src/params/yaml_reader.cpp cpp/src/params/yaml_writer.cpp
-  cpp/src/params/yaml_documenter.cpp)
-target_link_libraries(tturt_params PUBLIC tturt_core PRIVATE yaml-cpp::yaml-cpp)
-target_include_directories(tturt_params PRIVATE cpp/src)
-set_target_properties(tturt_params PROPERTIES POSITION_INDEPENDENT_CODE ON)
-target_compile_options(tturt_params PRIVATE -Wall -Wextra -Wpedantic)
-
-# The benchmark's bare RK4 (tools/benchmark.py's scalar limit): the Python module and the
-# C++ tests link it; it is not in the core and not installed.
-add_library(tturt_bench STATIC cpp/src/bench/bare_rk4.cpp)
-target_link_libraries(tturt_bench PUBLIC tturt_core)
-target_include_directories(tturt_bench PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/bench>)
-set_target_properties(tturt_bench PROPERTIES POSITION_INDEPENDENT_CODE ON)
-target_compile_options(tturt_bench PRIVATE -Wall -Wextra -Wpedantic $<$<CXX_COMPILER_ID:GNU>:-fno-semantic-interposition>)
-
-if(TTURT_PYTHON)
-  # Installed modules find libyaml-cpp in <site-packages>/cmeel.prefix/lib (the wheel).
-  pybind11_add_module(_core cpp/src/bindings/module.cpp cpp/src/bindings/expose_model.cpp
-    cpp/src/bindings/expose_controller.cpp cpp/src/bindings/expose_simulation.cpp cpp/src/bindings/expose_params.cpp
-    cpp/src/bindings/expose_registry.cpp)
-  target_link_libraries(_core PRIVATE tturt_core tturt_params tturt_bench)
-  target_include_directories(_core PRIVATE cpp/src)
-  set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../../cmeel.prefix/lib")
-  install(TARGETS _core LIBRARY DESTINATION tturt/_ext)
-  # The shared data, beside the modules in the wheel (tturt/vehicles, presets, gains), as the
-  # vehicle build puts it in <prefix>/share/tturt: one copy in the tree, data/.
-  install(DIRECTORY data/vehicles data/presets data/gains DESTINATION tturt)
-endif()
-
 # --- LCM message types: generated at build time, never committed --------------
 # Package `msgs` with prefix `tturt`: C++ tturt::msgs::*, Python tturt.msgs.*.
 set(TTURT_LCM_TYPES
@@ -185,66 +132,14 @@ else()
   target_link_libraries(tturt_msgs INTERFACE lcm-coretypes)
 endif()
 
-# --- The daemons' logic: the core plus messages, still no clock and no socket --
-add_library(tturt_node ${_tturt_library_type}
-  cpp/src/node/signing.cpp
-  cpp/src/node/config.cpp
-  cpp/src/node/translators.cpp
-  cpp/src/node/loop_stats.cpp
-  cpp/src/node/controller_node.cpp
-  cpp/src/node/sim_node.cpp)
-target_link_libraries(tturt_node PUBLIC tturt_core tturt_params tturt_msgs)
-target_include_directories(tturt_node PRIVATE cpp/src)
-set_target_properties(tturt_node PROPERTIES POSITION_INDEPENDENT_CODE ON)
-target_compile_options(tturt_node PRIVATE -Wall -Wextra -Wpedantic)
-# Signed messages (node/signing.hpp) use OpenSSL's libcrypto (Debian: libssl-dev) where
-# it is found; without it the daemons build and run unsigned and refuse a key file.
-option(TTURT_SIGNING "sign messages with OpenSSL's libcrypto when it is found" ON)
-if(TTURT_SIGNING)
-  find_package(OpenSSL 3.0 COMPONENTS Crypto)
-endif()
-if(TTURT_SIGNING AND OPENSSL_CRYPTO_LIBRARY)
-  target_link_libraries(tturt_node PRIVATE OpenSSL::Crypto)
-  target_compile_definitions(tturt_node PRIVATE TTURT_HAVE_OPENSSL=1)
-  message(STATUS "tturt: message signing with ${OPENSSL_CRYPTO_LIBRARY} (OpenSSL ${OPENSSL_VERSION})")
-  set(TTURT_HAVE_SIGNING ON)
-else()
-  target_compile_definitions(tturt_node PRIVATE TTURT_HAVE_OPENSSL=0)
-  message(WARNING "tturt: building WITHOUT message signing: OpenSSL's libcrypto >= 3.0 was not found "
-                  "(or TTURT_SIGNING is OFF). Debian: apt install libssl-dev, then rebuild.")
-  set(TTURT_HAVE_SIGNING OFF)
-endif()
+# --- The libraries, modules and daemons, one folder per target ---------------------
+add_subdirectory(cpp/src)
 
 if(TTURT_PYTHON)
-  pybind11_add_module(_node cpp/src/node_bindings.cpp)
-  target_link_libraries(_node PRIVATE tturt_node)
-  # libyaml-cpp in <site-packages>/cmeel.prefix/lib; liblcm in <site-packages>/lib (the lcm wheel).
-  set_target_properties(_node PROPERTIES INSTALL_RPATH "$ORIGIN/../../lib;$ORIGIN/../../cmeel.prefix/lib")
-  install(TARGETS _node LIBRARY DESTINATION tturt/_ext)
-  # The live bus (tturt._bus.Listener): LCM's C++ API, apart from the daemons' logic.
-  pybind11_add_module(_bus cpp/src/bus_bindings.cpp)
-  target_link_libraries(_bus PRIVATE lcm)
-  set_target_properties(_bus PROPERTIES INSTALL_RPATH "$ORIGIN/../../lib")
-  install(TARGETS _bus LIBRARY DESTINATION tturt/_ext)
+  # The shared data, beside the modules in the wheel (tturt/vehicles, presets, gains), as the
+  # vehicle build puts it in <prefix>/share/tturt: one copy in the tree, data/.
+  install(DIRECTORY data/vehicles data/presets data/gains DESTINATION tturt)
 endif()
-
-# --- The executables: thin shells (LCM loop, clock, signals) around the nodes ---
-# pip: installed in <site-packages>/tturt/bin; liblcm is in <site-packages>/lib (lcm wheel),
-# libyaml-cpp in <site-packages>/cmeel.prefix/lib (cmeel-yaml-cpp wheel).
-# Without Python: <prefix>/bin, the libraries in <prefix>/lib (RPATH $ORIGIN/../lib).
-foreach(_app tturt-controller tturt-sim)
-  string(REPLACE "-" "_" _source ${_app})
-  add_executable(${_app} cpp/src/apps/${_source}.cpp)
-  target_link_libraries(${_app} PRIVATE tturt_node lcm)
-  target_compile_options(${_app} PRIVATE -Wall -Wextra -Wpedantic)
-  target_compile_definitions(${_app} PRIVATE TTURT_VERSION="${PROJECT_VERSION}")  # --version
-  if(TTURT_PYTHON)
-    set_target_properties(${_app} PROPERTIES INSTALL_RPATH "$ORIGIN/../../lib;$ORIGIN/../../cmeel.prefix/lib")
-    install(TARGETS ${_app} RUNTIME DESTINATION tturt/bin)
-  else()
-    set_target_properties(${_app} PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
-  endif()
-endforeach()
 
 # --- Without Python: install and export, tests ------------------------------------
 if(NOT TTURT_PYTHON)

@@ -14,7 +14,7 @@
 #include "tturt/names.hpp"
 #include "tturt/scenario.hpp"
 #include "tturt/yaml_io.hpp"
-#include "bench/bare_rk4.hpp"
+#include "bare_rk4.hpp"
 #include "bind_util.hpp"
 #include "validate.hpp"
 #include "tturt/controller.hpp"

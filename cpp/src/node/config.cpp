@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "../validate.hpp"  // relative: found without an extra include directory
+#include "validate.hpp"
 
 namespace tturt::node {
 namespace {

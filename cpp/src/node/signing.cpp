@@ -10,7 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "../validate.hpp"
+#include "validate.hpp"
 
 #if TTURT_HAVE_OPENSSL
 #include <openssl/core_names.h>

@@ -1,0 +1,19 @@
+# Core: math only, no I/O, no clocks, no LCM. The control folder adds its sources.
+add_library(tturt_core ${_tturt_library_type}
+  vehicle.cpp
+  tilt_servo.cpp
+  thrusters.cpp
+  plant.cpp
+  simulator.cpp
+  scenario.cpp
+  serialize.cpp)
+target_include_directories(tturt_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/cpp/include>
+                           PRIVATE ${PROJECT_SOURCE_DIR}/cpp/src)
+target_link_libraries(tturt_core PUBLIC Eigen3::Eigen)
+set_target_properties(tturt_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_compile_options(tturt_core PRIVATE -Wall -Wextra -Wpedantic
+  # -fPIC (the core goes into a Python module) makes GCC treat every exported function
+  # as interposable and so never inline it within its own file, e.g. the RK4 stage
+  # evaluation into Plant::Step. The core is never interposed: let GCC inline. No
+  # -march=native, no -ffast-math: the build stays portable with IEEE semantics.
+  $<$<CXX_COMPILER_ID:GNU>:-fno-semantic-interposition>)
