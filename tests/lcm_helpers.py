@@ -8,7 +8,7 @@ import signal
 import subprocess
 import time
 
-from tturt.daemons import LcmBus, executable
+from tturt.vehicle.daemons import LcmBus, executable
 
 _ports = itertools.count(20000 + (os.getpid() % 2000) * 8)
 
@@ -20,7 +20,7 @@ def unique_url() -> str:
 
 class Bus:
     """An LCM instance recording (receive time, decoded message) per listened channel.
-    Through tturt.daemons.LcmBus (LCM's C++ API): no datagram can crash a test."""
+    Through tturt.vehicle.daemons.LcmBus (LCM's C++ API): no datagram can crash a test."""
 
     def __init__(self, url: str):
         self.lc = LcmBus(url)

@@ -140,13 +140,13 @@ def bench_policies(repeats: int) -> list:
     rows = []
     for tilt in (0.6, 1.5, 3.0):
         run_ms = {}
-        for policy in tturt.simulation.SWITCHING_POLICIES:
+        for policy in tturt.model.names.SWITCHING_POLICIES:
             wall, _ = best_of(repeats, lambda: tturt.simulate(scenario.eta0, scenario.eta_d, tilt_duration=tilt,
                                                               switching_policy=policy))
             run_ms[policy] = wall * 1e3
         # One inline evaluation: a state where the rate gate proposes a switch.
         params = tturt.ControllerParams()
-        params.policy = tturt.simulation.make_policy("predictive", None)
+        params.policy = tturt.model.names.make_policy("predictive", None)
         params.tilt_duration = tilt
         controller = tturt.SwitchingController(params, tturt.VehicleParams())
         eta, zero = np.array([0.0, 0.0, 0.3, 0.0, 0.0, 0.0]), np.zeros(6)
@@ -165,7 +165,7 @@ def bench_batch(bare_steps_per_s: float, runs: int = 60) -> dict:
     """tturt.run_many with 2 workers over `runs` random starts (metrics only; best of 3),
     against the bare loop's single-core rate measured in the same run. Steps: the RK4
     steps the runs really took (a diverged run stops early)."""
-    specs = [tturt.RunSpec(eta0=s, tilt_duration=0.6) for s in tturt.simulation.random_starts(runs, 3)]
+    specs = [tturt.RunSpec(eta0=s, tilt_duration=0.6) for s in tturt.run.simulation.random_starts(runs, 3)]
     tturt.run_many(specs[:4], workers=2)  # warm
     wall, outcomes = best_of(3, lambda: tturt.run_many(specs, workers=2))
     steps = sum(round((o.metrics["diverged_at"] or o.spec.t_end) / o.spec.step) for o in outcomes)

@@ -31,8 +31,8 @@ import numpy as np
 
 
 from tturt import msgs
-from tturt.daemons import LcmBus, executable
-from tturt.sil import SilOptions, run_sil
+from tturt.vehicle.daemons import LcmBus, executable
+from tturt.vehicle.sil import SilOptions, run_sil
 
 # The daemon's timing targets, at 1 kHz (compute: of the plain controller, the paper's rule).
 TARGETS = {"period_error_p99_us": 100.0, "deadline_misses": 0, "compute_p99_us": 5.0, "latency_p99_us": 500.0}
@@ -139,7 +139,7 @@ def latency(seconds: float, url: str, rate: float, lead_us: float, policy: str, 
 
 
 def main(argv=None) -> int:
-    from tturt.simulation import SWITCHING_POLICIES
+    from tturt.model.names import SWITCHING_POLICIES
 
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seconds", type=float, default=45.0, help="per loop-timing run (default: 45)")

@@ -33,7 +33,8 @@ import time
 from pathlib import Path
 
 import tturt
-from tturt import _core, stability_map
+from tturt import _core
+from tturt.studies import stability_map
 
 TARGET_WALL_S = 90.0
 TARGET_OVERHEAD = 0.05

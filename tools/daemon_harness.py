@@ -10,9 +10,9 @@ from pathlib import Path
 
 
 from tturt import msgs
-from tturt.daemons import LcmBus, executable
-from tturt.scenarios import SCENARIOS
-from tturt.sil import private_sil_url
+from tturt.vehicle.daemons import LcmBus, executable
+from tturt.model.scenarios import SCENARIOS
+from tturt.vehicle.sil import private_sil_url
 
 
 def memory_kb(pid: int) -> dict:

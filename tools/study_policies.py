@@ -25,7 +25,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 import tturt
-from tturt.simulation import random_model_errors, random_starts
+from tturt.run.simulation import random_model_errors, random_starts
 
 SIM = tturt.SCENARIOS["simulation"]
 DURATIONS = (0.3, 0.6, 0.9, 1.2, 1.5, 2.0, 2.5, 3.0, 3.5)

@@ -1,7 +1,7 @@
 """Measures the real-water targets over random cases: docs/real-water.md.
 
-Each cell runs `--runs` cases (tturt.water.cases: a random start at rest to a random level
-or pitched set point) in realistic water (tturt.water: 60 N thrusters with a 0.15 s lag, a
+Each cell runs `--runs` cases (tturt.model.water.cases: a random start at rest to a random level
+or pitched set point) in realistic water (tturt.model.water: 60 N thrusters with a 0.15 s lag, a
 0.1-0.3 m/s current, a bottom-heavy CG, sensor noise, +-20 % model error), each case with
 its own seed, for each variant and tilt duration. It reports per cell: converged, diverged,
 the largest |roll| and |pitch| of any run, and the steady offsets of the converged runs
@@ -36,7 +36,7 @@ import numpy as np
 from tqdm import tqdm
 
 import tturt
-from tturt.water import WATERS, cases
+from tturt.model.water import WATERS, cases
 
 VARIANTS = {  # label: simulate() keywords
     "paper's rule, Table 1": {},
@@ -142,7 +142,7 @@ def gain_sets(runs: int, seed: int, pool: ThreadPoolExecutor) -> None:
     print("| water | gains | policy | " + " | ".join(f"{T:g} s" for T in GAIN_SET_DURATIONS) + " |")
     print("|---|---|---|" + "---|" * len(GAIN_SET_DURATIONS))
     for water in ("still", "real-thrusters"):
-        for gains in tturt.simulation.GAIN_SETS:
+        for gains in tturt.model.library.GAIN_SETS:
             for policy in GAIN_SET_POLICIES:
                 row = []
                 for T in GAIN_SET_DURATIONS:

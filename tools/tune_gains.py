@@ -1,4 +1,4 @@
-"""Retunes the PD-SMC gains: a thin wrapper of `tturt tune` (tturt.tuning), kept so that
+"""Retunes the PD-SMC gains: a thin wrapper of `tturt tune` (tturt.studies.tuning), kept so that
 
     python tools/tune_gains.py --out data/gains/tuned.json
 
@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import sys
 
-from tturt.tuning import main
+from tturt.studies.tuning import main
 
 if __name__ == "__main__":
     sys.exit(main(sys.argv[1:]))

@@ -1,5 +1,5 @@
 #!/bin/sh
-# Regenerates the figures of README.md that `tturt sweep` draws (tturt.plots), from the
+# Regenerates the figures of README.md that `tturt sweep` draws (tturt.studies.plots), from the
 # installed package: sh docs/figures/regenerate.sh (about 10 s). The map figures
 # (map_*.png) come from `tturt map` and lcm_spy.png is a screenshot: not redrawn here.
 set -eu

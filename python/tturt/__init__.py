@@ -5,15 +5,20 @@ layer) and re-exported here: `tturt._core` (the dynamics, the switching controll
 simulator, the parameter structs and their files), `tturt._node` (the daemons' logic, in
 process) and `tturt._bus` (the live LCM bus). The package, by layer (import-linter holds them, pyproject.toml's [tool.importlinter]):
 
-- leaves: `scenarios` (the paper's), `water` (real water), `metrics`, `jsonio`, `export`,
-  `keys`, `msgs` (the LCM types);
-- the engine: `simulation` (`simulate`, the vehicles, presets and gain sets), `daemons`
-  (where the daemons are, `LcmBus`);
-- the spec layer: `runs` (`RunSpec`, `run_many`), `lcmlog` (logs and their metrics);
-- studies and tools: `sweep`, `stability_map`, `tuning`, `plots`, `sil`, `replay`,
-  `config` (each computes, stores and draws; none reads a command line);
+- `files`: `jsonio` (JSON of numbers and paths), `export` (the one CSV writer);
+- `model`: `scenarios` (the paper's), `water` (real water's conditions);
+- `run`: `simulation` (`simulate`, the vehicles, presets and gain sets, the checks of every
+  argument), `runs` (`RunSpec`, `run_many`), `metrics` (the run metrics, the core's);
+- `studies`: `sweep`, `stability_map` (`tturt map`), `tuning` (`tturt tune`), `plots`; each
+  computes, stores and draws, none reads a command line;
+- `vehicle`: `daemons` (where the daemons are, `LcmBus`), `sil`, `lcmlog` (logs and their
+  metrics), `replay`, `keys` (signing keys), `config` (the daemon's files);
 - `cli`: the `tturt` command line, on top: `cli.args` (the options' shared helpers) and one
-  module per command (`cli.map`, `cli.tune`, `cli.config`, ...).
+  module per command (`cli.map`, `cli.tune`, `cli.config`, ...);
+- `msgs` (the LCM types, generated) and `_ext` (the compiled modules) at the bottom.
+
+The flat names of tturt 0.3 (`tturt.simulation`, `tturt.sweep`, ...) still import, with a
+DeprecationWarning, for one release (`tturt._moved`).
 
 Exported here: `simulate`, `RunSpec`, `run_many`, `sweep`, the paper's `SCENARIOS`, and the
 core's main types.
@@ -39,10 +44,13 @@ from ._ext._core import (
     rotation,
     thrust_matrix,
 )
-from .runs import RunOutcome, RunSpec, run_many
-from .scenarios import PAPER_TILT_DURATIONS, SCENARIOS, Scenario
-from .simulation import ALLOWABLE_DIMLESS, CONVERGENCE_WINDOW, SimulationResult, simulate
-from .sweep import Case, CaseResult, sweep
+from .run.runs import RunOutcome, RunSpec, run_many
+from .model.scenarios import PAPER_TILT_DURATIONS, SCENARIOS, Scenario
+from .run.simulation import ALLOWABLE_DIMLESS, CONVERGENCE_WINDOW, SimulationResult, simulate
+from .studies.sweep import Case, CaseResult, sweep
+from . import _moved
+
+_moved.install()  # tturt.simulation, tturt.sweep, ...: the old paths, for one release
 
 
 __all__ = [

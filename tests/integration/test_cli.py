@@ -180,7 +180,7 @@ def test_simulate_out_writes_the_trajectory_the_metrics_and_the_scenario(tmp_pat
     assert scenario["plant"]["thrusters"]["failed"] == [2]
     assert scenario["plant"]["disturbance"]["current_ned"] == [0.05, 0.0, 0.0]
     assert scenario["controller"]["max_thrust"] == 50.0 and scenario["controller"]["tilt_duration"] == 0.9
-    assert scenario["controller"]["gains"]["kp"] == list(tturt.simulation.make_gains("tuned").kp)
+    assert scenario["controller"]["gains"]["kp"] == list(tturt.model.library.make_gains("tuned").kp)
     assert document["kind"] == "tturt simulate" and document["tturt_version"] == tturt.__version__
 
 
@@ -260,7 +260,7 @@ def test_every_tool_takes_a_simulate_report_as_its_scenario(report, tmp_path, wi
     # The library's readers are the same one: RunSpec.load, simulate(scenario=...), tturt sil's.
     assert tturt.RunSpec.load(path).scenario_of().to_dict() == tturt.RunSpec(scenario=str(path)).scenario_of().to_dict()
     assert tturt.simulate(scenario=str(path)).spec.scenario_of().simulation.t_end == scenario["simulation"]["t_end"]
-    from tturt.sil import SilOptions
+    from tturt.vehicle.sil import SilOptions
 
     sim_yaml, _, _ = SilOptions(duration=1.0, scenario=str(path)).scenario_files()
     assert "t_end" in sim_yaml

@@ -10,7 +10,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
-from tturt.daemons import executable
+from tturt.vehicle.daemons import executable
 
 TIMEOUT = 60  # s, per invocation: none of them runs long
 pytestmark = pytest.mark.slow  # a module fixture runs every invocation as a process
@@ -240,7 +240,7 @@ def test_the_simulator_is_off_the_vehicles_bus_by_default():
 
 
 def test_each_sil_run_gets_a_port_of_its_own():
-    from tturt.sil import SIL_PORTS, SilOptions, private_sil_url
+    from tturt.vehicle.sil import SIL_PORTS, SilOptions, private_sil_url
 
     urls = {private_sil_url() for _ in range(20)}
     assert len(urls) > 1
@@ -254,7 +254,7 @@ def test_sil_passes_the_plant_options_to_the_simulator_in_its_scenario():
     import math
 
     from tturt import _core, cli
-    from tturt.sil import SilOptions
+    from tturt.vehicle.sil import SilOptions
 
     args = cli.build_parser().parse_args(["sil", "--failed-thrusters", "0", "2", "--current", "0.1", "0", "0",
                                           "--thrust-lag", "0.05", "--eta-noise", "0.01", "0.5"])

@@ -12,8 +12,9 @@ import pytest
 
 import tturt
 from tturt import _node, msgs
-from tturt.daemons import executable
-from tturt.simulation import CONVERGENCE_WINDOW, SWITCHING_POLICIES, dimensionless_errors
+from tturt.vehicle.daemons import executable
+from tturt.model.names import SWITCHING_POLICIES
+from tturt.run.simulation import CONVERGENCE_WINDOW, dimensionless_errors
 
 SIM = tturt.SCENARIOS["simulation"]
 POLICIES = SWITCHING_POLICIES  # the registry: names, options, defaults

@@ -11,7 +11,7 @@ import pytest
 
 from lcm_helpers import Bus, processes_on, start, stop, unique_url, wait_gone
 from tturt import msgs
-from tturt.daemons import executable
+from tturt.vehicle.daemons import executable
 
 pytestmark = pytest.mark.lcm
 Status = msgs.controller_status_t

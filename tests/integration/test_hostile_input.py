@@ -114,7 +114,7 @@ def test_two_controller_processes_on_one_bus_both_stop_thrusting():
 
     from lcm_helpers import unique_url
     from tturt import msgs
-    from tturt.daemons import executable
+    from tturt.vehicle.daemons import executable
 
     url = unique_url()
     processes = [subprocess.Popen([str(executable("tturt-controller")), "--lcm-url", url, "--quiet", "--no-realtime"],
@@ -163,7 +163,7 @@ def converged(sim) -> bool:
 
     import tturt
 
-    d = tturt.simulation.dimensionless_errors(np.array(sim.eta).reshape(1, 6), tturt.SCENARIOS["simulation"].eta_d)
+    d = tturt.run.simulation.dimensionless_errors(np.array(sim.eta).reshape(1, 6), tturt.SCENARIOS["simulation"].eta_d)
     return bool(np.max(d) < 1.0)
 
 
@@ -207,7 +207,7 @@ def test_the_faults_are_seeded():
 @pytest.mark.lcm
 def test_sil_forwards_the_link_faults_to_tturt_sim():
     from lcm_helpers import unique_url
-    from tturt.sil import SilOptions, run_sil
+    from tturt.vehicle.sil import SilOptions, run_sil
 
     options = SilOptions(duration=6.0, lcm_url=unique_url(), sensors={"faults": {"loss": 0.3, "duplicate": 0.1,
                                                                                  "seed": 3}})
@@ -293,8 +293,8 @@ def test_tturt_s_listener_and_the_sil_survive_the_crash_datagrams():
     import time
 
     from lcm_helpers import unique_url
-    from tturt.daemons import LcmBus
-    from tturt.sil import SilOptions, run_sil
+    from tturt.vehicle.daemons import LcmBus
+    from tturt.vehicle.sil import SilOptions, run_sil
 
     url = unique_url()
     port = int(url.split(":")[2].split("?")[0])

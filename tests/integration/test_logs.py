@@ -14,9 +14,10 @@ import numpy as np
 import pytest
 
 import tturt
-from tturt import _node, metrics, msgs
-from tturt.lcmlog import RUN_CHANNEL, RUN_KIND, decode, export_csv, read_log
-from tturt.replay import replay
+from tturt import _node, msgs
+from tturt.run import metrics
+from tturt.vehicle.lcmlog import RUN_CHANNEL, RUN_KIND, decode, export_csv, read_log
+from tturt.vehicle.replay import replay
 
 SIM = tturt.SCENARIOS["simulation"]
 MS = 1000
@@ -335,7 +336,7 @@ def test_a_damaged_log_is_read_up_to_its_damage_with_one_warning(logs, tmp_path,
     source = logs["lockstep_info"][0]
     path, lost = damaged_logs(source, tmp_path)[case]
     whole = read_log(source)
-    with pytest.warns(tturt.simulation.InputWarning, match="could not be read"):
+    with pytest.warns(tturt.model.checks.InputWarning, match="could not be read"):
         damaged = read_log(path)
     assert len(damaged.state_t) >= len(whole.state_t) - 1 and len(damaged.thrust_t) >= len(whole.thrust_t) - 1
     for args, code in ((("log", "metrics", path), 0), (("log", "export", path, "--csv", tmp_path / "csv"), 0),
@@ -352,7 +353,7 @@ def test_a_damaged_log_is_read_up_to_its_damage_with_one_warning(logs, tmp_path,
 
 
 def test_a_whole_log_gives_no_warning_and_the_events_lcm_reads(logs, recwarn):
-    from tturt.lcmlog import read_events
+    from tturt.vehicle.lcmlog import read_events
 
     path = logs["fixed_info"][0]
     ours = list(read_events(path))
@@ -363,7 +364,7 @@ def test_a_whole_log_gives_no_warning_and_the_events_lcm_reads(logs, recwarn):
 
 
 def test_damage_between_events_is_skipped_to_the_next_event(logs, tmp_path):
-    from tturt.lcmlog import read_events
+    from tturt.vehicle.lcmlog import read_events
 
     source = logs["lockstep"][0]
     events = [(e.timestamp, e.channel, e.data) for e in lcm.EventLog(str(source), "r")]
@@ -371,7 +372,7 @@ def test_damage_between_events_is_skipped_to_the_next_event(logs, tmp_path):
     first = 4 + 8 + 8 + 4 + 4 + len(events[0][1]) + len(events[0][2])  # where the second event starts
     path = tmp_path / "middle.lcm"
     path.write_bytes(data[:first] + b"\x00junk" * 20 + data[first:])
-    with pytest.warns(tturt.simulation.InputWarning, match=r"\d+ of its \d+ bytes could not be read"):
+    with pytest.warns(tturt.model.checks.InputWarning, match=r"\d+ of its \d+ bytes could not be read"):
         read = list(read_events(path))
     # LCM's reader skips to the next event; the one before the damage goes with it.
     assert read[-(len(events) - 2):] == events[2:] and len(events) - 2 <= len(read) <= len(events)

@@ -11,8 +11,8 @@ import pytest
 import tturt
 from lcm_helpers import unique_url
 from tturt import _node
-from tturt.lcmlog import read_log
-from tturt.replay import replay
+from tturt.vehicle.lcmlog import read_log
+from tturt.vehicle.replay import replay
 
 pytestmark = pytest.mark.lcm
 
@@ -24,7 +24,7 @@ ETA_NOISE = [0.003, 0.003, 0.003, 0.005, 0.005, 0.005]
 
 @pytest.fixture(scope="module")
 def lockstep(tmp_path_factory):
-    from tturt.sil import SilOptions, run_sil
+    from tturt.vehicle.sil import SilOptions, run_sil
 
     folder = tmp_path_factory.mktemp("replay")
     scenario = tturt.RunSpec(max_thrust=60.0, t_end=DURATION, tilt_duration=0.9, eta_noise_std=ETA_NOISE,

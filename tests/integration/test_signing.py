@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from tturt import _core, _node, msgs
-from tturt.scenarios import SCENARIOS
+from tturt.model.scenarios import SCENARIOS
 
 from lcm_helpers import Bus, start, stop, unique_url
 
@@ -346,7 +346,7 @@ def test_print_config_writes_a_key_path_that_works_from_anywhere(tmp_path):
     folder), which the written file then read relative to its own folder."""
     import subprocess
 
-    from tturt.daemons import executable
+    from tturt.vehicle.daemons import executable
 
     write_key(tmp_path / "k1.key")
     (tmp_path / "etc").mkdir()

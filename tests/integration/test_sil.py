@@ -11,7 +11,7 @@ import pytest
 
 from lcm_helpers import processes_on, unique_url, wait_gone
 from tturt import msgs
-from tturt.lcmlog import read_log
+from tturt.vehicle.lcmlog import read_log
 
 pytestmark = pytest.mark.lcm
 
@@ -78,7 +78,7 @@ def test_the_logs_metrics_are_the_reports(sil_run):
     """One run, one answer: the report's final_max_dimless was 0.0598 and the log's
     0.0767 (read_log(...).as_result()), because the log's took every state the logger
     heard (before the set point, and 0.3 s of drifting after the controller stopped) on
-    the logger's clock. Both are now tturt.metrics of the run's states: from the first
+    the logger's clock. Both are now tturt.run.metrics of the run's states: from the first
     set point for --duration, timed by their utime."""
     proc, report_path, log_path, _ = sil_run
     assert proc.returncode == 0, proc.stdout + proc.stderr
@@ -100,7 +100,7 @@ def test_a_fixed_rate_log_replays_to_its_commands(sil_run):
     with the state each was computed from (the log does not say when each message reached
     the controller: a tick whose set point or state came within a few microseconds of it
     could differ, and a tick the logger lost shifts the tick count; see docs/logs.md)."""
-    from tturt.replay import replay
+    from tturt.vehicle.replay import replay
 
     proc, report_path, log_path, _ = sil_run
     assert proc.returncode == 0, proc.stdout + proc.stderr
@@ -177,7 +177,7 @@ def test_garbage_on_the_sils_channels_is_counted_not_fatal():
 
     import lcm
 
-    from tturt.sil import SilOptions, run_sil
+    from tturt.vehicle.sil import SilOptions, run_sil
 
     url = unique_url()
     noise, done = lcm.LCM(url), threading.Event()
@@ -206,7 +206,7 @@ def test_sil_with_the_predictive_policy_converges_with_2_s_tilting():
     and its rollouts (about 1 ms each, one evaluation per tick) stay well inside the 10 ms
     period. Lockstep: the test is about the policy in the daemon, not the wall clock (the
     fixed-rate timing is test_daemons' and tools/benchmark_daemon.py's)."""
-    from tturt.sil import SilOptions, run_sil
+    from tturt.vehicle.sil import SilOptions, run_sil
 
     report = run_sil(SilOptions(duration=40.0, tilt_duration=2.0, switching_policy="predictive",
                                 lcm_url=unique_url(), lockstep=True, realtime=False))
@@ -219,8 +219,8 @@ def test_sil_with_the_predictive_policy_converges_with_2_s_tilting():
 
 
 def test_sil_options_take_a_registry_policy_or_the_controllers_default():
-    from tturt.sil import SilOptions, default_switching_policy
-    from tturt.simulation import SWITCHING_POLICIES
+    from tturt.vehicle.sil import SilOptions, default_switching_policy
+    from tturt.model.names import SWITCHING_POLICIES
 
     assert default_switching_policy() == "predictive"  # tturt-controller's own default
     for name in SWITCHING_POLICIES:
@@ -246,7 +246,7 @@ def test_a_lockstep_sil_is_tturt_simulate(tmp_path, overrides):
     """tturt-controller --lockstep ticks on each state, tturt-sim --lockstep waits for each
     command: the run is the one tturt.simulate makes, to 1e-9, whatever the machine's load."""
     import tturt
-    from tturt.sil import SilOptions, run_sil
+    from tturt.vehicle.sil import SilOptions, run_sil
 
     path = tturt.RunSpec(max_thrust=60.0, t_end=40.0, **overrides).save(tmp_path / "s.yaml")
     start = time.monotonic()
@@ -268,7 +268,7 @@ def test_the_reports_spec_reruns_the_sil_run_in_simulate():
     the SIL's duration): report["spec"] says so, and reruns the same run. It used to hold
     tturt-sim's file only (the paper's rule, ideal thrusters, 60 s): another run."""
     import tturt
-    from tturt.sil import SilOptions, run_sil
+    from tturt.vehicle.sil import SilOptions, run_sil
 
     report = run_sil(SilOptions(duration=30.0, lockstep=True, realtime=False, setpoint_rate_limit=False,
                                 lcm_url=unique_url()))
@@ -295,7 +295,7 @@ def test_the_real_daemons_right_the_vehicle_from_roll_180(tmp_path):
     import math
 
     import tturt
-    from tturt.sil import SilOptions, run_sil
+    from tturt.vehicle.sil import SilOptions, run_sil
 
     path = tturt.RunSpec(eta0=[0.0, 0.0, 0.3, math.pi, 0.0, 0.0], eta_d=[0.0, 0.0, 0.3, 0.0, 0.0, 0.0],
                          max_thrust=60.0).save(tmp_path / "upside_down.yaml")
@@ -309,7 +309,7 @@ def test_the_real_daemons_right_the_vehicle_from_roll_180(tmp_path):
     (dict(duration=1e12, lockstep=True), "duration: at most 100000 s"),
 ])
 def test_sil_options_that_cannot_work_are_refused_before_any_process(options, message):
-    from tturt.sil import SilOptions, run_sil
+    from tturt.vehicle.sil import SilOptions, run_sil
 
     with pytest.raises(ValueError, match=re.escape(message)):
         run_sil(SilOptions(**options))

@@ -24,10 +24,10 @@ def test_the_layers_contract_holds():
     lint = shutil.which("lint-imports")
     if lint is None:
         pytest.fail("lint-imports is missing: pip install '.[test]' (import-linter)")
-    done = subprocess.run([lint, "--config", str(ROOT / "pyproject.toml")], capture_output=True, text=True,
+    done = subprocess.run([lint], capture_output=True, text=True,  # pyproject.toml of the cwd
                           timeout=120, cwd=ROOT)
     assert done.returncode == 0, done.stdout + done.stderr
-    assert "1 kept, 0 broken" in done.stdout
+    assert "5 kept, 0 broken" in done.stdout
 
 
 def root_imports(path: Path, depth: int = 0) -> list[str]:
@@ -75,3 +75,33 @@ def test_no_binding_imports_python_code_of_the_package():
     imports = {p.name: re.findall(r'py::module_::import\("(tturt[^"]*)"\)', p.read_text()) for p in sources}
     upward = {name: [m for m in found if m not in ("tturt._ext._core", "tturt._ext._node")] for name, found in imports.items()}
     assert {k: v for k, v in upward.items() if v} == {}
+
+
+def test_the_old_flat_module_paths_still_import_and_say_where_they_went():
+    """tturt 0.3's modules (tturt.simulation, tturt.lcmlog, ...) are the moved modules
+    themselves, with a DeprecationWarning; tturt.sweep stays the function."""
+    import importlib
+    import subprocess
+    import sys
+
+    from tturt._moved import MOVED
+
+    flat_03 = ("jsonio export scenarios water metrics simulation runs sweep plots stability_map tuning daemons keys "
+               "lcmlog replay sil config")  # tturt 0.3's modules beside __init__
+    assert set(MOVED) == {f"tturt.{name}" for name in flat_03.split()}
+    assert all(new.rpartition(".")[2] == old.rpartition(".")[2] for old, new in MOVED.items())
+    for old, new in MOVED.items():
+        if old in sys.modules:  # tturt.sweep, registered silently (below), or imported before
+            assert sys.modules[old] is importlib.import_module(new), old
+            continue
+        with pytest.warns(DeprecationWarning, match=f"{old} moved to {new}"):
+            assert importlib.import_module(old) is importlib.import_module(new), old
+        # Still itself: its spec is its own (a relative import inside it resolves from its package).
+        assert sys.modules[new].__spec__.name == new and sys.modules[new].__spec__.parent == new.rpartition(".")[0]
+    # In a fresh interpreter: the warning names the new place; the function survives the import.
+    code = ("import warnings, tturt\nf = tturt.sweep\nwarnings.simplefilter('error')\n"
+            "import tturt.sweep\nassert tturt.sweep is f and callable(tturt.sweep)\n"
+            "try:\n    import tturt.lcmlog\nexcept DeprecationWarning as w:\n    print(w)\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert "tturt.lcmlog moved to tturt.vehicle.lcmlog" in done.stdout

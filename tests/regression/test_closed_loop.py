@@ -180,7 +180,7 @@ def test_paper_simplification_reproduces_pd_failing_from_900_ms():
 
 
 def test_dimensionless_errors_of_logged_poses_match_the_simulators():
-    from tturt.simulation import dimensionless_errors
+    from tturt.run.simulation import dimensionless_errors
 
     r = tturt.simulate(SIM.eta0, SIM.eta_d, tilt_duration=0.3, t_end=5.0)
     np.testing.assert_allclose(dimensionless_errors(r.eta, SIM.eta_d), r.dimless, rtol=0, atol=1e-14)

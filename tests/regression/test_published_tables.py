@@ -26,7 +26,7 @@ from pathlib import Path
 import pytest
 
 import tturt
-from tturt.runs import RunSpec, run_many
+from tturt.run.runs import RunSpec, run_many
 
 DOCS = Path(__file__).resolve().parents[2] / "docs"
 #: The pages whose tables this test pins, each a "# " page: a section ends at the next page.
@@ -189,7 +189,7 @@ def variant_of(label: str) -> dict:
 
 
 def test_policies_table(readme):
-    from tturt.sweep import SWEEP_TILT_DURATIONS
+    from tturt.studies.sweep import SWEEP_TILT_DURATIONS
 
     text = section(section(readme, "Beyond the paper"), "Results")
     assert "tturt sweep" in text and "mean dimensionless error norm" in text
@@ -222,7 +222,7 @@ MAP_ROWS = {"paper's rule (Table 1)": ("paper", "table1"), "rate gate (Table 1)"
 
 @pytest.mark.slow
 def test_map_table_subset(readme):
-    from tturt.stability_map import MapSettings, run_map
+    from tturt.studies.stability_map import MapSettings, run_map
 
     text = section(readme, "`tturt map`")
     intro = re.search(r"(\d+) starts \(seed (\d+)\), PD-SMC, (\d+) s runs: convergence rate", text)

@@ -128,8 +128,8 @@ def test_every_csv_tturt_writes_ends_its_lines_the_same_way(tmp_path):
     """One line ending for every table (csv's default \\r\\n had crept into three of four
     writers): the sweep's results.csv, a trajectory, a map.csv and a log export all end
     lines with export.CSV_LINE_END."""
-    from tturt import export
-    from tturt import stability_map as smap
+    from tturt.files import export
+    from tturt.studies import stability_map as smap
 
     r = tturt.simulate(tturt.SCENARIOS["simulation"].eta0, tturt.SCENARIOS["simulation"].eta_d, t_end=0.1)
     written = export.write_trajectory(tmp_path, r)

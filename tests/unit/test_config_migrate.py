@@ -7,7 +7,7 @@ import pytest
 
 from tturt import _node
 from tturt.cli.config import add_parser, cmd_check, cmd_migrate, cmd_show
-from tturt.config import migrate_toml
+from tturt.vehicle.config import migrate_toml
 
 # The TOML template shipped before 0.2 (config/controller.toml), a representative subset
 # of it: every table, the full [policy] and [gains] tables, comments as they were.

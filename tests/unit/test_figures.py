@@ -1,4 +1,4 @@
-"""The figures (tturt.plots) and the sweep's trajectory file keys (tturt.sweep): what each
+"""The figures (tturt.studies.plots) and the sweep's trajectory file keys (tturt.studies.sweep): what each
 axis says it shows, that it shows it, and that nothing computed is lost or overwritten."""
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import tturt
-from tturt import plots
-from tturt.sweep import duration_tag, milliseconds, run_key, sweep, trajectory_arrays
+from tturt.studies import plots
+from tturt.studies.sweep import duration_tag, milliseconds, run_key, sweep, trajectory_arrays
 
 SIM = tturt.SCENARIOS["simulation"]
 EXP = tturt.SCENARIOS["experiment"]

@@ -8,7 +8,7 @@ import pytest
 
 import tturt
 from tturt import _core
-from tturt.water import WATERS, cases
+from tturt.model.water import WATERS, cases
 
 H, V = tturt.Configuration.HORIZONTAL, tturt.Configuration.VERTICAL
 DEG = math.pi / 180
@@ -29,7 +29,7 @@ def terms(**values):
 
 def controller(policy="paper", **law_terms):
     params = _core.ControllerParams()
-    params.policy = tturt.simulation.make_policy(policy, None)
+    params.policy = tturt.model.names.make_policy(policy, None)
     params.law_terms = terms(**law_terms)
     return _core.SwitchingController(params, _core.VehicleParams())
 
@@ -177,7 +177,7 @@ def test_the_danger_override_leaves_what_the_rate_gate_would_hold():
     eta_d = np.array([0.0, 0, 0.35, 0, 0, 0])  # z off by 3.5 references, x by 0
     for danger, leaves in ((0.0, False), (3.0, True), (4.0, False)):
         params = _core.ControllerParams()
-        params.policy = tturt.simulation.make_policy("rate-gate", {"danger": danger})
+        params.policy = tturt.model.names.make_policy("rate-gate", {"danger": danger})
         control = _core.SwitchingController(params, _core.VehicleParams())
         state = _core.ControllerState()
         out = control.step(state, 0, np.zeros(6), nu, eta_d, 0.0)
@@ -186,7 +186,7 @@ def test_the_danger_override_leaves_what_the_rate_gate_would_hold():
 
 def test_the_danger_override_is_an_option_of_every_policy_that_may_hold_the_worse_half():
     # The paper's rule never holds the half with the larger error: it needs no override.
-    for name, entry in tturt.simulation.SWITCHING_POLICIES.items():
+    for name, entry in tturt.model.names.SWITCHING_POLICIES.items():
         assert ("danger" in [o["name"] for o in entry["options"]]) is (name != "paper"), name
 
 
@@ -197,7 +197,7 @@ def test_the_law_registry_is_the_one_name_table():
     assert [law["name"] for law in laws] == list(_core.NAMES["control_laws"])
     assert {law["name"]: law["display"] for law in laws} == {"pd": "PD", "pdsmc": "PD-SMC"}
     for law in laws:
-        assert set(law["terms"]) <= set(tturt.simulation.LAW_TERMS)
+        assert set(law["terms"]) <= set(tturt.model.names.LAW_TERMS)
 
 
 @pytest.mark.parametrize("value, why", [(-1.0, ">= 0"), (math.nan, "NaN"), (math.inf, "finite"), (50.0, "<= 20")])
@@ -255,7 +255,7 @@ PRESET_WITH_OVERRIDES = """controller:
 
 
 def check_preset_with_overrides(c):
-    preset = tturt.simulation.load_preset("real-water-tilt-control")
+    preset = tturt.model.library.load_preset("real-water-tilt-control")
     assert c.max_thrust == 50 and list(c.gains.kp) == [1, 2, 3, 4, 5, 6] and c.law_terms.integral_rate == 0.25
     # Everything else is the preset's, nested mappings merged key by key.
     assert np.array_equal(c.gains.kd, preset.gains.kd) and np.array_equal(c.gains.p, preset.gains.p)
@@ -303,7 +303,7 @@ def test_the_robust_gains_hold_with_real_thrusters_where_the_tuned_ones_diverge(
 
 
 def test_a_sweep_under_a_preset_runs_its_own_variant_with_its_gains_and_claims_nothing_of_the_paper():
-    from tturt.sweep import PRESET_GAINS, sweep
+    from tturt.studies.sweep import PRESET_GAINS, sweep
 
     sim = tturt.SCENARIOS["simulation"]
     [own] = sweep(tilt_durations=[0.6], t_end=5.0, preset="real-water")
@@ -313,7 +313,7 @@ def test_a_sweep_under_a_preset_runs_its_own_variant_with_its_gains_and_claims_n
     # A variant naming no gains takes the preset's; one naming Table 1 takes those.
     mine, table1 = sweep(variants=[("pdsmc", "rate-gate"), ("pdsmc", "paper", "table1")], tilt_durations=[0.6],
                          t_end=5.0, preset="real-water-tilt-control")
-    preset = tturt.simulation.load_preset("real-water-tilt-control")
+    preset = tturt.model.library.load_preset("real-water-tilt-control")
     assert np.array_equal(mine.result.spec.scenario_of().controller.gains.kp, preset.gains.kp)
     assert not np.array_equal(table1.result.spec.scenario_of().controller.gains.kp, preset.gains.kp)
     assert table1.record()["paper_claim"] == "beyond the paper"  # the paper's rule, but not its law
@@ -467,7 +467,7 @@ def test_tturt_sil_runs_a_preset_in_realistic_water_as_simulate_does(tmp_path):
 def test_the_tilt_control_presets_gains_are_the_bandwidth_design_it_states():
     """Kp = M w^2, Kd = 2 zeta M w with w = 1 rad/s (positions), 2 rad/s (angles), zeta 0.9,
     and Table 1's sliding term: the numbers in the file follow from the vehicle."""
-    gains = tturt.simulation.load_preset("real-water-tilt-control").gains
+    gains = tturt.model.library.load_preset("real-water-tilt-control").gains
     mass = np.array(_core.VehicleParams().mass)
     w = np.array([1.0, 1.0, 1.0, 2.0, 2.0, 2.0])
     np.testing.assert_allclose(gains.kp, mass * w**2, rtol=1e-4)

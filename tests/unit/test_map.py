@@ -10,7 +10,7 @@ import pytest
 
 import tturt
 from tturt.cli import map as cli_map
-from tturt import stability_map as smap
+from tturt.studies import stability_map as smap
 
 PNG = b"\x89PNG\r\n\x1a\n"
 SMALL = ["--starts", "4", "--durations", "0.3", "1.5", "--switching-policies", "paper", "rate-gate",
@@ -114,9 +114,9 @@ def test_cell_statistics_match_a_direct_computation(small):
 def test_starts_and_bins_are_the_seeded_ones(small):
     out, _ = small
     document = json.loads((out / "map.json").read_text())
-    expected = tturt.simulation.random_starts(4, 1, position=0.5, angle=math.radians(30))
+    expected = tturt.run.simulation.random_starts(4, 1, position=0.5, angle=math.radians(30))
     np.testing.assert_array_equal([s["eta0"] for s in document["starts"]], expected)
-    initial = tturt.simulation.dimensionless_errors(np.array(expected), [0, 0, 0.3, 0, 0, 0]).max(axis=1)
+    initial = tturt.run.simulation.dimensionless_errors(np.array(expected), [0, 0, 0.3, 0, 0, 0]).max(axis=1)
     np.testing.assert_allclose([s["initial_max_dimless"] for s in document["starts"]], initial, rtol=1e-12)
     edges = document["error_bins"]
     assert len(edges) == 5 and edges[0] == min(initial) and edges[-1] == max(initial)
@@ -142,7 +142,7 @@ def test_infinite_error_norms_count_as_not_converged_and_are_written_as_inf():
     assert cell["convergence_by_error_bin"] == [0.5, 0.0]
     text = smap.dumps({"cells": [cell]})
     assert '"median_error_norm": "inf"' in text and "Infinity" not in text
-    assert tturt.runs.from_json(json.loads(text))["cells"][0]["p90_error_norm"] == math.inf
+    assert tturt.run.runs.from_json(json.loads(text))["cells"][0]["p90_error_norm"] == math.inf
 
 
 def test_identical_maps_give_identical_bytes(small, tmp_path):
@@ -279,7 +279,7 @@ def test_model_error_and_current_reach_the_specs(tmp_path):
                                 model_error=0.2, current=(0.05, 0.0, 0.0), seed=7).checked()
     starts, _ = smap.make_starts(settings)
     specs = smap.make_specs(settings, starts)[("pdsmc", "rate-gate", 0.6)]
-    errors = tturt.simulation.random_model_errors(3, 7 + smap.MODEL_ERROR_SEED_OFFSET, 0.2)
+    errors = tturt.run.simulation.random_model_errors(3, 7 + smap.MODEL_ERROR_SEED_OFFSET, 0.2)
     for spec, error in zip(specs, errors):
         assert spec.model_error == {k: tuple(v) for k, v in error.items()}
         assert all(0.8 <= f <= 1.2 for f in spec.model_error["mass"] + spec.model_error["damping"])

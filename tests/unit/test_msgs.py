@@ -106,7 +106,7 @@ def test_lcm_spy_gets_the_java_types_when_a_jdk_built_them():
     import shutil
     import subprocess
 
-    from tturt.daemons import message_jar
+    from tturt.vehicle.daemons import message_jar
 
     jar = message_jar()
     if jar is None:

@@ -14,8 +14,8 @@ import pytest
 
 import tturt
 from tturt import _core, _node
-from tturt.scenarios import SCENARIOS
-from tturt.simulation import VEHICLES, VEHICLES_DIR
+from tturt.model.scenarios import SCENARIOS
+from tturt.model.library import VEHICLES, VEHICLES_DIR
 
 ROOT = Path(__file__).resolve().parents[2]
 SIM = SCENARIOS["simulation"]
@@ -27,7 +27,7 @@ def tturt_cli(*args, cwd=None):
 
 
 def daemon(name):
-    from tturt.daemons import executable
+    from tturt.vehicle.daemons import executable
 
     return str(executable(name))
 
@@ -48,10 +48,10 @@ def test_the_shipped_tturt_file_is_the_papers_vehicle_and_round_trips():
 def test_every_shipped_vehicle_round_trips_bit_for_bit_and_differs_from_tturt():
     assert set(VEHICLES) >= {"tturt", "tturt-long"}
     for name in VEHICLES:
-        vehicle = tturt.simulation.load_vehicle(name)
+        vehicle = tturt.model.library.load_vehicle(name)
         text = vehicle.to_yaml()
         assert _core.VehicleParams.from_yaml(text).to_yaml() == text
-    long = tturt.simulation.load_vehicle("tturt-long")
+    long = tturt.model.library.load_vehicle("tturt-long")
     assert long != _core.VehicleParams() and long.length == 0.9 and long.width == 0.36
 
 
@@ -92,10 +92,10 @@ def test_the_second_vehicle_runs_in_simulate_and_differs_from_tturt():
 def test_a_vehicle_file_describes_its_thrusters_and_real_water_takes_them(tmp_path):
     """TTURT's file rates its thrusters (60 N, 0.15 s, no deadband); still water keeps the
     plant ideal (the paper's tables), realistic water and real-thrusters take the vehicle's."""
-    tturt_file = tturt.simulation.load_vehicle("tturt")
+    tturt_file = tturt.model.library.load_vehicle("tturt")
     assert (tturt_file.thrusters.max_thrust, tturt_file.thrusters.time_constant, tturt_file.thrusters.deadband) == \
         (60.0, 0.15, 0.0)
-    assert tturt.simulation.load_vehicle("tturt-long").thrusters.deadband == 0.5
+    assert tturt.model.library.load_vehicle("tturt-long").thrusters.deadband == 0.5
     weak = {**_core.VehicleParams().to_dict(), "thrusters": {"max_thrust": 25.0, "time_constant": 0.3, "deadband": 1.5}}
     common = dict(eta0=SIM.eta0, eta_d=SIM.eta_d, t_end=2.0, seed=3)
     still = tturt.simulate(**common, vehicle=weak)
@@ -124,7 +124,7 @@ def test_a_bad_thruster_rating_is_refused_with_file_line_and_key(tmp_path, ratin
     path = tmp_path / "boat.yaml"
     path.write_text((VEHICLES_DIR / "tturt.yaml").read_text().split("\nthrusters:")[0] + f"\nthrusters: {rating}\n")
     with pytest.raises(ValueError) as info:
-        tturt.simulation.load_vehicle(str(path))
+        tturt.model.library.load_vehicle(str(path))
     assert "boat.yaml:" in str(info.value) and field in str(info.value), str(info.value)
 
 
@@ -135,7 +135,7 @@ def test_a_bad_vehicle_file_names_the_line_of_the_bad_field(tmp_path):
     path.write_text(text.replace("width: 0.326", "width: -1"))
     line = 1 + text.split("width: 0.326")[0].count("\n")
     with pytest.raises(ValueError) as info:
-        tturt.simulation.load_vehicle(str(path))
+        tturt.model.library.load_vehicle(str(path))
     assert str(info.value) == f"vehicle: {path}:{line}: width: must be > 0, got -1"
 
 
@@ -167,7 +167,7 @@ def test_a_scenario_file_is_a_run_specification(tmp_path):
     spec = tturt.RunSpec(tilt_duration=1.5, switching_policy="predictive", policy_options={"horizon": 2.0},
                          gains="tuned", current=[0.05, 0, 0], t_end=30.0)
     path = spec.save(tmp_path / "s.yaml")
-    scenario = tturt.simulation.load_scenario(path)
+    scenario = tturt.run.simulation.load_scenario(path)
     assert scenario.controller.policy.option("horizon") == 2.0 and scenario.simulation.t_end == 30.0
     assert tturt.RunSpec.load(path).run().metrics() == spec.run().metrics()
     assert tturt.simulate(scenario=path).metrics() == spec.run().metrics()
@@ -184,7 +184,7 @@ def test_simulate_reads_a_scenario_file_and_options_given_override_it(tmp_path):
     assert run["scenario"]["controller"]["tilt_duration"] == 1.5 and "tilt_duration" not in run
     proc = tturt_cli("simulate", "--scenario", path, "--tilt-duration", "0.6", "--plot", "",
                      "--write-spec", tmp_path / "again.yaml")
-    again = tturt.simulation.load_scenario(tmp_path / "again.yaml")
+    again = tturt.run.simulation.load_scenario(tmp_path / "again.yaml")
     assert again.controller.tilt_duration == 0.6 and again.plant.servo.tilt_duration == 0.6
     assert again.simulation.t_end == 20.0  # kept from the file
 
@@ -206,7 +206,7 @@ def test_bad_scenario_files_name_the_file_line_and_key(tmp_path, text, message):
     path = tmp_path / "s.yaml"
     path.write_text(text)
     with pytest.raises(ValueError) as info:
-        tturt.simulation.load_scenario(path)
+        tturt.run.simulation.load_scenario(path)
     assert message in str(info.value)
     proc = tturt_cli("simulate", "--scenario", path, "--plot", "")
     assert proc.returncode == 2 and message in proc.stderr and "Traceback" not in proc.stderr
@@ -230,7 +230,7 @@ def test_tturt_sim_reads_the_scenario_file(tmp_path):
 
 
 def test_sil_gives_the_whole_scenario_to_both_daemons(tmp_path):
-    from tturt.sil import SilOptions
+    from tturt.vehicle.sil import SilOptions
 
     path = tmp_path / "s.yaml"
     tturt.RunSpec(vehicle="tturt-long", switching_policy="rate-gate", tilt_duration=0.9, max_thrust=45.0,
@@ -254,7 +254,7 @@ def test_sil_gives_the_whole_scenario_to_both_daemons(tmp_path):
 
 @pytest.mark.lcm
 def test_the_second_vehicle_runs_in_sil():
-    from tturt.sil import SilOptions, run_sil
+    from tturt.vehicle.sil import SilOptions, run_sil
 
     from lcm_helpers import unique_url
 
@@ -270,9 +270,9 @@ def test_the_second_vehicle_runs_in_sil():
 
 def test_python_reads_the_names_from_the_core():
     names = _core.NAMES
-    assert list(tturt.simulation.CONTROLLERS) == list(names["control_laws"]) == ["pd", "pdsmc"]
-    assert list(tturt.simulation.SWITCHING_POLICIES) == list(names["switching_policies"])
-    from tturt import daemons, lcmlog, sil
+    assert list(tturt.model.names.CONTROLLERS) == list(names["control_laws"]) == ["pd", "pdsmc"]
+    assert list(tturt.model.names.SWITCHING_POLICIES) == list(names["switching_policies"])
+    from tturt.vehicle import daemons, lcmlog, sil
 
     assert lcmlog.CHANNELS == names["channels"] and daemons.DEFAULT_LCM_URL == names["vehicle_url"]
     assert sil.SIL_LCM_URL == names["simulator_url"] and sil.SIL_PORTS[0] == names["sil_ports"][0]
@@ -291,7 +291,7 @@ def test_simulate_defaults_are_the_core_scenarios():
 
 
 def test_docs_parameters_md_is_generated_from_the_descriptions():
-    from tturt.config import reference_markdown
+    from tturt.vehicle.config import reference_markdown
 
     assert (ROOT / "docs" / "parameters.md").read_text() == reference_markdown(), \
         "regenerate it: tturt config reference > docs/parameters.md"
@@ -323,7 +323,7 @@ def test_reprs_and_messages_print_numbers_in_their_shortest_form():
 
 def test_a_vehicle_file_is_held_by_content_so_an_edited_file_does_not_change_a_spec(tmp_path):
     path = tmp_path / "boat.yaml"
-    path.write_text(tturt.simulation.load_vehicle("tturt-long").to_yaml())
+    path.write_text(tturt.model.library.load_vehicle("tturt-long").to_yaml())
     spec = tturt.RunSpec(vehicle=str(path), t_end=2.0)
     assert isinstance(spec.vehicle, dict) and spec.vehicle["length"] == 0.9
     key = spec.key()
@@ -361,7 +361,7 @@ def test_the_command_line_reads_run_specifications_of_tturt_0_1(tmp_path):
 def test_a_scenario_without_start_or_set_point_takes_the_papers(tmp_path):
     path = tmp_path / "min.yaml"
     path.write_text("controller: {law: pd}\n")
-    scenario = tturt.simulation.load_scenario(path)
+    scenario = tturt.run.simulation.load_scenario(path)
     assert list(scenario.eta0) == list(SIM.eta0) and list(scenario.eta_d) == list(SIM.eta_d)
     assert tturt.simulate(scenario=path, t_end=5.0).mean_error_norm > 1.0  # not a run from zero to zero
 
@@ -373,7 +373,8 @@ def test_overriding_the_policy_of_a_scenario_keeps_its_option_values(tmp_path):
 
 
 def test_a_map_over_a_scenario_keeps_its_gains_and_length_unless_given(tmp_path):
-    from tturt import cli, stability_map
+    from tturt import cli
+    from tturt.studies import stability_map
     from tturt.cli import map as cli_map
 
     gains = {"kp": [2 * k for k in _core.Gains.table1().kp]}
@@ -391,7 +392,7 @@ def test_scenario_readers_give_a_toml_file_its_hint(tmp_path):
     path = tmp_path / "old.toml"
     path.write_text("[loop]\nrate = 100\n")
     with pytest.raises(ValueError, match="a TOML file; parameter files are YAML"):
-        tturt.simulation.load_scenario(path)
+        tturt.run.simulation.load_scenario(path)
     proc = subprocess.run([daemon("tturt-sim"), "--config", str(path), "--duration", "0.1"], capture_output=True,
                           text=True, timeout=60)
     assert proc.returncode == 2 and "a TOML file" in proc.stderr
@@ -407,7 +408,7 @@ def test_one_bound_for_the_tilt_gate_and_the_cg_offset_wherever_they_are_read(tm
     path = tmp_path / "cg.yaml"
     path.write_text("vehicle:\n  cg_offset: [5, 0, 0]\n")
     with pytest.raises(ValueError, match="cg.yaml:2: vehicle.cg_offset\\[0\\]: must be within the vehicle's size"):
-        tturt.simulation.load_scenario(path)
+        tturt.run.simulation.load_scenario(path)
     with pytest.raises(ValueError, match="eta_d"):
         tturt.simulate(SIM.eta0, [0, 0, 0, 0, math.radians(90), 0])
 

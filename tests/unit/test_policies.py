@@ -7,7 +7,7 @@ import pytest
 
 import tturt
 from tturt import _core
-from tturt.simulation import SWITCHING_POLICIES
+from tturt.model.names import SWITCHING_POLICIES
 
 H, V = tturt.Configuration.HORIZONTAL, tturt.Configuration.VERTICAL
 SIM = tturt.SCENARIOS["simulation"]
@@ -16,7 +16,7 @@ DEG = math.pi / 180
 
 def controller(policy="paper", options=None, **overrides):
     params = tturt.ControllerParams()
-    params.policy = tturt.simulation.make_policy(policy, options)
+    params.policy = tturt.model.names.make_policy(policy, options)
     for key, value in overrides.items():
         setattr(params, key, value)
     return tturt.SwitchingController(params, tturt.VehicleParams())
@@ -39,7 +39,7 @@ def test_registry_names_and_options():
     for name, entry in SWITCHING_POLICIES.items():
         for o in entry["options"]:
             assert o["doc"] and math.isfinite(o["default"])
-            tturt.simulation.make_policy(name, {o["name"]: o["default"]})
+            tturt.model.names.make_policy(name, {o["name"]: o["default"]})
 
 
 @pytest.mark.parametrize("policy, options, message", [

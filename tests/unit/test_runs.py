@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 
 import tturt
-from tturt.runs import ResultStore
+from tturt.run.runs import ResultStore
 
 SIM = tturt.SCENARIOS["simulation"]
 
 
 def small_specs(n=6, **overrides):
-    starts = tturt.simulation.random_starts(n, 5)
+    starts = tturt.run.simulation.random_starts(n, 5)
     return [tturt.RunSpec(eta0=s, tilt_duration=0.3 + 0.3 * (i % 3), t_end=4.0, **overrides)
             for i, s in enumerate(starts)]
 
@@ -224,10 +224,10 @@ def test_a_scheduler_that_does_not_answer_is_a_clear_error_within_the_timeout():
 
     start = time.monotonic()
     with pytest.raises(ValueError, match="no Dask scheduler answered at tcp://127.0.0.1:9"):
-        tturt.runs.connect("tcp://127.0.0.1:9", timeout=2.0)
+        tturt.run.runs.connect("tcp://127.0.0.1:9", timeout=2.0)
     assert time.monotonic() - start < 10.0
     with pytest.raises(ValueError, match="scheduler must be an address"):
-        tturt.runs.connect("localhost")
+        tturt.run.runs.connect("localhost")
 
 
 def test_runspec_declares_simulates_arguments_in_its_order_with_its_defaults():

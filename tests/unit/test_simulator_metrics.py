@@ -312,15 +312,15 @@ def test_run_metrics_edge_cases():
         _core.run_metrics(t, dimless, convergence_window=-1.0)
 
 
-# --- tturt.metrics: the one implementation simulate, the SIL and logs share ---------------
+# --- tturt.run.metrics: the one implementation simulate, the SIL and logs share ---------------
 
 @pytest.mark.parametrize("kwargs", [dict(tilt_duration=0.6, t_end=30.0), dict(tilt_duration=1.5, t_end=30.0),
                                     dict(tilt_duration=0.6, t_end=5.0, eta_noise_std=0.01, seed=2),
                                     dict(tilt_duration=0.6, t_end=5.0, body_wrench=[0, 0, 0, 0, 3000.0, 0])])
 def test_the_metrics_of_simulates_arrays_are_simulates(kwargs):
-    """tturt.metrics.run_metrics of the rows simulate recorded gives the very numbers the
+    """tturt.run.metrics.run_metrics of the rows simulate recorded gives the very numbers the
     core computed during the run (a diverged run included)."""
-    from tturt import metrics
+    from tturt.run import metrics
 
     result = tturt.simulate(SIM.eta0, SIM.eta_d, **kwargs)
     errors = metrics.tracking_errors(result.eta, SIM.eta_d)
@@ -340,7 +340,7 @@ def test_the_metrics_of_simulates_arrays_are_simulates(kwargs):
 def test_states_heard_over_lcm_give_simulates_metrics():
     """A lockstep SIL's states are stamped with the simulated time in us: state_metrics of
     them, from a set point at utime 0 for the run's duration, is simulate's."""
-    from tturt import metrics
+    from tturt.run import metrics
 
     result = tturt.simulate(SIM.eta0, SIM.eta_d, t_end=20.0)
     utimes = np.round(result.t * 1e6).astype(np.int64)
@@ -357,7 +357,7 @@ def test_states_heard_over_lcm_give_simulates_metrics():
 
 
 def test_the_run_window_is_exact_to_the_microsecond():
-    from tturt import metrics
+    from tturt.run import metrics
 
     utimes = np.array([-1, 0, 1, 9_999_999, 10_000_000, 10_000_001])
     np.testing.assert_array_equal(metrics.run_window(utimes, 0, 10.0), [0, 1, 1, 1, 0, 0])
@@ -368,7 +368,8 @@ def test_the_run_window_is_exact_to_the_microsecond():
 
 
 def test_dimensionless_errors_of_many_rows_are_the_controllers_row_by_row():
-    from tturt import _core, metrics
+    from tturt import _core
+    from tturt.run import metrics
 
     rng = np.random.default_rng(11)
     eta = rng.uniform(-4.0, 4.0, (500, 6))  # angles beyond pi: wrapped

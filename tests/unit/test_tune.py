@@ -1,4 +1,4 @@
-"""`tturt tune` (tturt.tuning): the closed-loop method and the paper's method on tiny
+"""`tturt tune` (tturt.studies.tuning): the closed-loop method and the paper's method on tiny
 budgets, the gains file and the daemon's YAML gains snippet (--yaml), Ctrl-C keeping the
 best so far, and bad input. (The full runs and their numbers: README, tturt tune --help.)"""
 import argparse
@@ -13,9 +13,10 @@ import numpy as np
 import pytest
 
 import tturt
-from tturt import _node, tuning
+from tturt import _node
+from tturt.studies import tuning
 from tturt.cli import tune as cli_tune
-from tturt.daemons import executable
+from tturt.vehicle.daemons import executable
 
 pytest.importorskip("scipy", reason="tturt tune needs scipy")
 

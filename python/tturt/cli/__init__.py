@@ -63,7 +63,7 @@ def main(argv=None) -> int:
 def _show_input_warnings() -> None:
     """InputWarnings (an empty scenario, a log with an unreadable end) as one line each on
     stderr, each once, however often the input is read; other warnings as Python shows them."""
-    from ..simulation import InputWarning
+    from ..model.checks import InputWarning
 
     shown: set = set()
     python_show = warnings.showwarning

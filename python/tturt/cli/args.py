@@ -54,7 +54,7 @@ def simulate_default(name: str):
     """simulate()'s default of argument `name`, marked: the one place defaults are written."""
     import inspect
 
-    from ..simulation import simulate  # the engine, below every command
+    from ..run.simulation import simulate  # the engine, below every command
 
     return default(inspect.signature(simulate).parameters[name].default)
 

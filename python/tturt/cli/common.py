@@ -7,10 +7,11 @@ import os
 from pathlib import Path
 
 
-from ..scenarios import DEG, SCENARIOS
-from ..simulation import LAW_TERMS, PRESETS, SWITCHING_POLICIES
-from ..water import WATERS
-from ..runs import RunSpec
+from ..model.scenarios import DEG, SCENARIOS
+from ..model.library import PRESETS
+from ..model.names import LAW_TERMS, SWITCHING_POLICIES
+from ..model.water import WATERS
+from ..run.runs import RunSpec
 from .args import (MAX_ANGLE_DEG, check_pose, check_tilt_duration, default, given,
                       simulate_default)
 
@@ -49,7 +50,7 @@ def add_scenario_options(parser: argparse.ArgumentParser, what: str = "start and
                              "file (YAML or JSON, see tturt simulate --write-spec and docs/parameters.md), or a "
                              "tturt simulate --json report; the options "
                              "given besides it override it (default: %(default)s)")
-    from ..simulation import VEHICLES
+    from ..model.library import VEHICLES
 
     parser.add_argument("--vehicle", metavar="NAME|FILE",
                         help=f"the vehicle: {', '.join(VEHICLES)} (shipped) or a vehicle file (YAML) "

@@ -1,12 +1,12 @@
 """`tturt config`: migrate, show, check and document tturt-controller's configuration
-(tturt.config converts and documents)."""
+(tturt.vehicle.config converts and documents)."""
 from __future__ import annotations
 
 import argparse
 import os
 from pathlib import Path
 
-from ..config import migrate_toml, reference_markdown
+from ..vehicle.config import migrate_toml, reference_markdown
 from .args import check_output_file
 
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 
 def cmd_key_new(args) -> int:
-    from ..keys import new_key_file
+    from ..vehicle.keys import new_key_file
 
     print(f"wrote {new_key_file(args.file)} (mode 600): give it to tturt-controller and tturt-sim with --key-file")
     return 0

@@ -6,14 +6,14 @@ import sys
 from pathlib import Path
 
 
-from ..runs import check_output_folder, to_json
+from ..run.runs import check_output_folder, to_json
 from .args import check_output_file
 from .common import EXIT_OK
 
 
 def _plot_log(path, out) -> None:
-    from .. import plots
-    from ..lcmlog import read_log
+    from ..studies import plots
+    from ..vehicle.lcmlog import read_log
 
     log = read_log(path)
     try:
@@ -44,7 +44,7 @@ def cmd_log_plot(args) -> int:
 
 
 def cmd_log_export(args) -> int:
-    from ..lcmlog import export_csv
+    from ..vehicle.lcmlog import export_csv
 
     _log_file(args.file)
     folder = check_output_folder(args.csv, "--csv")
@@ -59,7 +59,7 @@ def cmd_log_export(args) -> int:
 
 
 def cmd_log_metrics(args) -> int:
-    from ..lcmlog import read_log
+    from ..vehicle.lcmlog import read_log
 
     _log_file(args.file)
     log = read_log(args.file)

@@ -1,4 +1,4 @@
-"""`tturt map`: the stability map's command line (tturt.stability_map computes, stores and
+"""`tturt map`: the stability map's command line (tturt.studies.stability_map computes, stores and
 draws it)."""
 from __future__ import annotations
 
@@ -7,11 +7,13 @@ import os
 import sys
 import time
 
-from ..runs import check_output_folder, load_scenario_file
-from ..simulation import CONTROLLERS, CONVERGENCE_WINDOW, SWITCHING_POLICIES, VEHICLES
-from ..stability_map import (DEFAULT_CONTROLLERS, DEFAULT_DURATIONS, DEFAULT_POLICIES, SCENARIO_GAINS, MapSettings,
+from ..run.runs import check_output_folder, load_scenario_file
+from ..model.library import VEHICLES
+from ..model.names import CONTROLLERS, SWITCHING_POLICIES
+from ..run.simulation import CONVERGENCE_WINDOW
+from ..studies.stability_map import (DEFAULT_CONTROLLERS, DEFAULT_DURATIONS, DEFAULT_POLICIES, SCENARIO_GAINS, MapSettings,
                              _subtitle, format_offsets, format_table, run_map, write_outputs)
-from ..water import WATERS
+from ..model.water import WATERS
 from .args import check_tilt_duration, default, given
 
 
@@ -41,7 +43,7 @@ def cmd_map(args) -> int:
     out = check_output_folder(args.out)
     executor = None
     if args.scheduler:
-        from ..runs import connect
+        from ..run.runs import connect
 
         executor = connect(args.scheduler, timeout=args.scheduler_timeout)
     start = time.perf_counter()
@@ -120,7 +122,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--vehicle", metavar="NAME|FILE", help=f"the vehicle: {', '.join(VEHICLES)} or a vehicle file "
                    "(default: the scenario's, tturt)")
     p.add_argument("--water", choices=list(WATERS), default="still",
-                   help="the plant's conditions, drawn per start (tturt.water; realistic: real water) "
+                   help="the plant's conditions, drawn per start (tturt.model.water; realistic: real water) "
                         "(default: %(default)s)")
     p.add_argument("--preset", metavar="NAME|FILE", help="a controller preset under every cell; the cells' "
                    "controller and policy over it (default: none)")

@@ -8,15 +8,15 @@ import time
 from pathlib import Path
 
 
-from ..runs import to_json
+from ..run.runs import to_json
 from .args import check_output_file
 from .common import (EXIT_OK, EXIT_NOT_CONVERGED)
 from .log import _log_file
 
 
 def cmd_replay(args) -> int:
-    from ..export import write_csv
-    from ..replay import replay
+    from ..files.export import write_csv
+    from ..vehicle.replay import replay
 
     _log_file(args.file)
     if args.controller_config is not None and not Path(args.controller_config).is_file():
@@ -48,7 +48,7 @@ def cmd_replay(args) -> int:
 
 def _add_replay_parser(sub) -> None:
     """`tturt replay`: a log through the controller."""
-    from ..replay import DEFAULT_TOLERANCE
+    from ..vehicle.replay import DEFAULT_TOLERANCE
 
     p = sub.add_parser("replay", help="feed a log's states and set points through the controller and compare its "
                                       "commands with the logged ones",

@@ -5,8 +5,9 @@ import json
 import sys
 
 
-from ..simulation import NAMES, CONTROLLERS, PRESETS, SWITCHING_POLICIES
-from ..runs import to_json
+from ..model.library import PRESETS
+from ..model.names import NAMES, CONTROLLERS, SWITCHING_POLICIES
+from ..run.runs import to_json
 from .args import (check_output_file, check_tilt_duration, default, given, simulate_default)
 from .common import (add_plant_options, add_scenario_options, add_water_option, plant_options_from_args,
                      sensor_options_from_args, EXIT_OK, EXIT_NOT_CONVERGED)
@@ -16,7 +17,7 @@ from .log import _plot_log
 def cmd_sil(args) -> int:
     from tqdm import tqdm
 
-    from ..sil import SilError, SilOptions, run_sil
+    from ..vehicle.sil import SilError, SilOptions, run_sil
 
     if args.plot and not args.log:
         raise ValueError("--plot plots the run's log: give --log FILE too")
@@ -76,7 +77,7 @@ def cmd_sil(args) -> int:
 
 def _add_sil_parser(sub) -> None:
     """`tturt sil`: the real daemons over LCM."""
-    from ..sil import default_switching_policy
+    from ..vehicle.sil import default_switching_policy
 
     p = sub.add_parser("sil", help="software in the loop: tturt-sim + tturt-controller over LCM")
     p.add_argument("--duration", type=float, default=30.0, help="s of closed loop (default: 30)")

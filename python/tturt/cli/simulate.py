@@ -8,8 +8,8 @@ import time
 from pathlib import Path
 
 
-from ..simulation import CONTROLLERS, SWITCHING_FUNCTIONS
-from ..runs import check_output_folder, to_json
+from ..model.names import CONTROLLERS, SWITCHING_FUNCTIONS
+from ..run.runs import check_output_folder, to_json
 from .args import (check_output_file, default, given, simulate_default)
 from .common import (add_plant_options, add_policy_options, add_restrict_option, add_scenario_options,
                      add_water_option, spec_from_args, EXIT_OK, EXIT_NOT_CONVERGED)
@@ -54,7 +54,7 @@ def run_document(spec, result) -> dict:
     thrust lag, current, noise and seed, failed thrusters, gains, ...) and its metrics.
     `tturt simulate --scenario FILE` and tturt.RunSpec.load rerun it exactly."""
     from .._version import __version__
-    from ..runs import SCHEMA_VERSION, SIMULATE_REPORT_KIND
+    from ..run.runs import SCHEMA_VERSION, SIMULATE_REPORT_KIND
 
     # The spec's fields that are None (simulate's "the scenario's") are left out: the
     # complete scenario beside them says what they were, and a reader finds no null.
@@ -66,7 +66,7 @@ def run_document(spec, result) -> dict:
 def write_simulate_outputs(out: Path, spec, result, document: dict) -> list[Path]:
     """--out DIR: trajectory.npz and trajectory.csv (the recorded rows), metrics.json (the
     run's document) and scenario.yaml (the run's scenario file)."""
-    from ..export import write_trajectory
+    from ..files.export import write_trajectory
 
     written = []
     if len(result.t):
@@ -78,7 +78,7 @@ def write_simulate_outputs(out: Path, spec, result, document: dict) -> list[Path
 
 
 def cmd_simulate(args) -> int:
-    from .. import plots
+    from ..studies import plots
 
     if args.out:
         check_output_folder(args.out, "--out")

@@ -6,7 +6,7 @@ import sys
 
 
 def cmd_spy(args) -> int:
-    from ..daemons import spy
+    from ..vehicle.daemons import spy
 
     if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise ValueError("lcm-spy needs a display and DISPLAY is not set (use ssh -X, or run it on a desktop)")
@@ -16,7 +16,7 @@ def cmd_spy(args) -> int:
 
 def _add_spy_parser(sub) -> None:
     """`tturt spy`: lcm-spy with the TTURT types."""
-    from ..daemons import DEFAULT_LCM_URL
+    from ..vehicle.daemons import DEFAULT_LCM_URL
 
     p = sub.add_parser("spy", help="lcm-spy with the TTURT message types (needs a display)")
     p.add_argument("--lcm-url", default=DEFAULT_LCM_URL, help="default: %(default)s")

@@ -11,12 +11,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ..scenarios import PAPER_TILT_DURATIONS, SCENARIOS
-from ..simulation import CONTROLLERS, CONVERGENCE_WINDOW, LAW_DISPLAY, PRESETS, SWITCHING_POLICIES
-from ..export import CSV_LINE_END
-from ..runs import RunSpec, check_output_folder, to_json
+from ..model.scenarios import PAPER_TILT_DURATIONS, SCENARIOS
+from ..model.library import PRESETS
+from ..model.names import CONTROLLERS, LAW_DISPLAY, SWITCHING_POLICIES
+from ..run.simulation import CONVERGENCE_WINDOW
+from ..files.export import CSV_LINE_END
+from ..run.runs import RunSpec, check_output_folder, to_json
 from .args import (check_tilt_duration, default, given, simulate_default)
-from ..sweep import (DEFAULT_VARIANTS, PRESET_GAINS, SWEEP_TILT_DURATIONS, check_variant, parse_variant, preset_variant,
+from ..studies.sweep import (DEFAULT_VARIANTS, PRESET_GAINS, SWEEP_TILT_DURATIONS, check_variant, parse_variant, preset_variant,
                     sweep, trajectory_arrays)
 from .common import (_positive_int, add_plant_options, add_restrict_option, add_scenario_options, add_water_option,
                      plant_options_from_args)
@@ -66,10 +68,10 @@ def format_comparison(records: list[dict]) -> str:
 
 
 def write_sweep_outputs(out: Path, scenario: str, results) -> list[Path]:
-    from .. import plots  # matplotlib only when figures are wanted
+    from ..studies import plots  # matplotlib only when figures are wanted
 
     from .._version import __version__
-    from ..runs import SCHEMA_VERSION
+    from ..run.runs import SCHEMA_VERSION
 
     out.mkdir(parents=True, exist_ok=True)
     records = [r.record() for r in results]
@@ -122,7 +124,7 @@ def cmd_sweep(args) -> int:
     check_sweep_memory(t_end, len(set(variants)) * len(set(args.durations)))
     executor = None
     if args.scheduler:
-        from ..runs import connect
+        from ..run.runs import connect
 
         executor = connect(args.scheduler)
     total = len(set(variants)) * len(args.durations)

@@ -1,15 +1,15 @@
-"""`tturt tune`: gain tuning's command line (tturt.tuning tunes and reports)."""
+"""`tturt tune`: gain tuning's command line (tturt.studies.tuning tunes and reports)."""
 from __future__ import annotations
 
 import argparse
 import os
 import sys
 
-from .. import tuning
-from ..simulation import SWITCHING_POLICIES
-from ..tuning import (DEFAULTS, MAX_EVALUATIONS, METHODS, TuneSettings, _scipy_optimize, _version, check_writable,
+from ..studies import tuning
+from ..model.names import SWITCHING_POLICIES
+from ..studies.tuning import (DEFAULTS, MAX_EVALUATIONS, METHODS, TuneSettings, _scipy_optimize, _version, check_writable,
                       format_report, tune, write_gains, yaml_gains)
-from ..water import SETPOINTS, WATERS
+from ..model.water import SETPOINTS, WATERS
 from .args import check_tilt_duration
 
 
@@ -37,7 +37,7 @@ def cmd_tune(args, *, hook=None) -> int:
         raise ValueError("--yaml and --out name the same file")
     executor = None
     if args.scheduler:
-        from ..runs import connect
+        from ..run.runs import connect
 
         executor = connect(args.scheduler, timeout=args.scheduler_timeout)
     try:
@@ -119,7 +119,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--scheduler-timeout", type=float, default=10.0, help="s to wait for it (default: %(default)s)")
     p.add_argument("--water", default="still", choices=list(WATERS),
                    help="closed loop: still (the paper's set point) or realistic (random cases in real water, "
-                        "tturt.water; --starts of them) (default: %(default)s)")
+                        "tturt.model.water; --starts of them) (default: %(default)s)")
     p.add_argument("--setpoints", default="level", choices=list(SETPOINTS),
                    help="with --water realistic: level or pitched random set points (default: %(default)s)")
     p.add_argument("--preset", metavar="NAME|FILE",

@@ -22,13 +22,14 @@ from typing import Callable
 
 import numpy as np
 
-from ._ext import _core
+from .._ext import _core
 from .daemons import executable
-from . import metrics
+from ..run import metrics
 from .lcmlog import CHANNELS, RUN_CHANNEL, RUN_KIND
-from .runs import SIL_REPORT_KIND
-from .scenarios import SCENARIOS
-from .simulation import NAMES, CONTROLLERS, SWITCHING_POLICIES, as_duration, choice
+from ..run.runs import SIL_REPORT_KIND
+from ..model.scenarios import SCENARIOS
+from ..model.checks import as_duration, choice
+from ..model.names import NAMES, CONTROLLERS, SWITCHING_POLICIES
 
 #: The SIL's own port: never the vehicle's bus (7667), so a SIL started on the vehicle
 #: computer cannot feed simulated states to the real controller or thrusters.
@@ -97,7 +98,7 @@ class SilOptions:
     #: a name of tturt.SWITCHING_POLICIES, given to tturt-controller as --switching-policy;
     #: None: a scenario file's, else the controller's default (see default_switching_policy())
     switching_policy: str | None = None
-    #: a controller preset (tturt.simulation.PRESETS, or a file) over the scenario's controller
+    #: a controller preset (tturt.run.simulation.PRESETS, or a file) over the scenario's controller
     preset: str | None = None
     #: one of the paper's scenarios, or a scenario file: the whole scenario goes to both
     #: daemons (tturt-sim --config, tturt-controller --config)
@@ -150,13 +151,13 @@ class SilOptions:
 
     def link(self):
         """The SIL's own end of the signed links (off without a key file)."""
-        from ._ext import _node
+        from .._ext import _node
 
         return _node.SignedLink(str(Path(self.key_file).resolve()) if self.key_file else "", SIL_LINK_IDS["sil"])
 
     def spec(self):
         """The run as a tturt.RunSpec: the scenario with these options over it."""
-        from .runs import RunSpec
+        from ..run.runs import RunSpec
 
         options = dict(self.plant)
         if self.tilt_duration is not None:
@@ -175,7 +176,7 @@ class SilOptions:
     def scenario_files(self) -> tuple[str, str, dict]:
         """The two daemons' files, as text: tturt-sim's scenario and tturt-controller's
         configuration, both from the one scenario; and what the report says of them."""
-        from ._ext import _node
+        from .._ext import _node
 
         scenario = self.spec().scenario_of()
         if self.sensor_rate is not None:
@@ -183,7 +184,7 @@ class SilOptions:
         if self.sensors:  # through the description: names and values checked as in a file
             sensors = {**scenario.sensors.to_dict(), **self.sensors}
             sensors["faults"] = {**scenario.sensors.to_dict()["faults"], **self.sensors.get("faults", {})}
-            from .jsonio import json_text
+            from ..files.jsonio import json_text
 
             scenario.sensors = _core.SensorParams.from_yaml(json_text(sensors), "sensors")
             try:
@@ -197,7 +198,7 @@ class SilOptions:
             law = scenario.controller.law
             controller.law, controller.tilt_duration = law, scenario.controller.tilt_duration
             if self.preset is not None:  # the preset's law, terms, policy, tilt control and gains
-                from .simulation import PRESET_FIELDS
+                from ..model.library import PRESET_FIELDS
 
                 for name in PRESET_FIELDS:
                     setattr(controller, name, getattr(scenario.controller, name))
@@ -241,7 +242,7 @@ def _name(value, names: dict) -> str:
 
 def default_switching_policy() -> str:
     """The switching policy tturt-controller runs when none is given (its built-in config)."""
-    from ._ext import _node
+    from .._ext import _node
 
     return _node.default_controller_config().switching_policy
 
@@ -344,7 +345,7 @@ def run_document(options: "SilOptions", scenario_text: str, config_text: str, **
     it is sent), the scenario tturt-sim read and the configuration tturt-controller read."""
     import json
 
-    from ._version import __version__
+    from .._version import __version__
 
     document = {"kind": RUN_KIND, "schema_version": 1, "tturt_version": __version__, "lockstep": options.lockstep,
                 "duration": options.duration, "start_utime": None, "diverged_at": None, "interrupted": False,
@@ -441,7 +442,7 @@ class SilSession:
             self.lc.publish(RUN_CHANNEL, document)
 
     def on_message(self, channel, data) -> None:
-        from . import msgs
+        from .. import msgs
 
         self.counts[channel] = self.counts.get(channel, 0) + 1
         if self.recorder is not None:
@@ -465,7 +466,7 @@ class SilSession:
                 self.lc.handle_timeout(0)
 
     def setpoint(self, utime: int):
-        from . import msgs
+        from .. import msgs
 
         setpoint = msgs.setpoint_t()
         setpoint.utime, setpoint.eta_d = utime, list(self.eta_d)
@@ -654,7 +655,7 @@ class SilSession:
         return diverged_at
 
     def report(self, codes: dict, diverged_at: float | None) -> dict:
-        """The run's report. Its metrics are tturt.metrics.state_metrics of the states heard:
+        """The run's report. Its metrics are tturt.run.metrics.state_metrics of the states heard:
         those whose utime lies in [start_utime, start_utime + duration), timed by their utime
         (lockstep: the simulated time; fixed rate: the monotonic clock of the set point's
         utime), the very numbers RunLog.metrics() gives for the run's log."""
@@ -724,8 +725,8 @@ LOCKSTEP_TIMEOUT_FACTOR = 10.0
 
 def _scenario_mapping(text: str) -> dict:
     """The complete mapping of a scenario's YAML text."""
-    from .runs import to_json
-    from .simulation import SEARCH_DIRS
+    from ..run.runs import to_json
+    from ..model.library import SEARCH_DIRS
 
     return to_json(_core.load_scenario(text, "scenario", SEARCH_DIRS).to_dict())
 

@@ -135,7 +135,7 @@ def migrate_toml(text: str, source: str = "<toml>") -> str:
     [policy] spread_ticks keeps following the loop rate unless the TOML sets it.
     Raises ValueError "source: ..." on one line: not TOML, an unknown table or key (named
     `[table] key`), or a value the daemon refuses (its message, after the TOML key)."""
-    from ._ext import _node
+    from .._ext import _node
 
     tomllib = _toml_module()
     try:
@@ -171,8 +171,8 @@ def _table(rows: list[dict]) -> str:
 
 def reference_markdown() -> str:
     """docs/parameters.md, from the core's descriptions (a test keeps the file equal to it)."""
-    from ._ext import _core, _node
-    from .simulation import VEHICLES
+    from .._ext import _core, _node
+    from ..model.library import VEHICLES
 
     return "\n".join([
         "# Parameter files",

@@ -10,12 +10,12 @@ import os
 import sys
 from pathlib import Path
 
-from ._ext import _core
+from .._ext import _core
 
 #: The vehicle's LCM URL, from the core's registry of names.
 DEFAULT_LCM_URL = _core.NAMES["vehicle_url"]
 #: The package's folder: the daemons are in its bin/, lcm-spy's classes in its share/java/.
-PACKAGE_DIR = Path(__file__).resolve().parent
+PACKAGE_DIR = Path(__file__).resolve().parent.parent  # tturt/: bin/, share/
 
 
 def executable(name: str) -> Path:
@@ -79,7 +79,7 @@ class LcmBus:
     process on the bus can send one."""
 
     def __init__(self, url: str):
-        from ._ext import _bus
+        from .._ext import _bus
 
         self._listener = _bus.Listener(url)
         self._handlers: dict = {}

@@ -17,7 +17,8 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-from .simulation import ALLOWABLE_DIMLESS, CONVERGENCE_WINDOW, LAW_DISPLAY, SimulationResult
+from ..model.names import LAW_DISPLAY
+from ..run.simulation import ALLOWABLE_DIMLESS, CONVERGENCE_WINDOW, SimulationResult
 
 LABELS = LAW_DISPLAY
 COORDINATES = ("x [m]", "y [m]", "z [m]", "roll [deg]", "pitch [deg]", "yaw [deg]")
@@ -41,7 +42,7 @@ def duration_label(seconds: float) -> str:
 def _settings(result: SimulationResult):
     """(references (6,) in m and rad, per-thruster thrust limit N, convergence window s) of
     a run: its scenario's, or the defaults (a run read back from a log has no spec)."""
-    from ._ext import _core
+    from .._ext import _core
 
     params = _core.ControllerParams()
     position, angle, max_thrust = params.position_reference, params.angle_reference, params.max_thrust

@@ -11,10 +11,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Iterable, Sequence
 
-from .scenarios import PAPER_TILT_DURATIONS, SCENARIOS, paper_expects_convergence
-from .runs import RunSpec, run_many
-from .simulation import (CONTROLLERS, GAIN_SETS, LAW_DISPLAY, SWITCHING_POLICIES, SimulationResult, as_duration,
-                         choice, load_gains, load_preset, policy_name)
+from ..model.scenarios import PAPER_TILT_DURATIONS, SCENARIOS, paper_expects_convergence
+from ..run.runs import RunSpec, run_many
+from ..model.checks import as_duration, choice
+from ..model.library import GAIN_SETS, load_gains, load_preset
+from ..model.names import CONTROLLERS, LAW_DISPLAY, SWITCHING_POLICIES, policy_name
+from ..run.simulation import SimulationResult
 
 #: The paper's tilting durations and beyond them, s.
 SWEEP_TILT_DURATIONS = PAPER_TILT_DURATIONS + (2.0, 2.5, 3.0, 3.5)

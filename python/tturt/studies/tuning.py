@@ -54,11 +54,14 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from ._ext import _core
-from .runs import RunSpec, run_many
-from .scenarios import SCENARIOS
-from .simulation import CONTROLLERS, CONVERGENCE_WINDOW, SWITCHING_POLICIES, as_vector, load_preset, policy_name, random_starts
-from .water import SETPOINTS, WATERS, cases
+from .._ext import _core
+from ..run.runs import RunSpec, run_many
+from ..model.scenarios import SCENARIOS
+from ..model.checks import as_vector
+from ..model.library import load_preset
+from ..model.names import CONTROLLERS, SWITCHING_POLICIES, policy_name
+from ..run.simulation import CONVERGENCE_WINDOW, random_starts
+from ..model.water import SETPOINTS, WATERS, cases
 
 METHODS = ("closed-loop", "paper")
 OPTIMIZERS = ("powell", "nelder-mead", "cma")
@@ -157,7 +160,7 @@ class TuneSettings:
     max_thrust: float = DEFAULTS["max_thrust"]  #: paper method: N, per thruster
     step_time: float = DEFAULTS["step_time"]  #: paper method: s, step response length
     workers: int | None = DEFAULTS["workers"]
-    #: closed loop: "realistic" tunes in real water (tturt.water): random starts to random
+    #: closed loop: "realistic" tunes in real water (tturt.model.water): random starts to random
     #: set points of `setpoints`, each drawing its conditions, instead of the paper's set point
     water: str = "still"
     setpoints: str = "level"
@@ -636,7 +639,7 @@ class TuneResult:
 
 
 def _version() -> str:
-    from ._version import __version__
+    from .._version import __version__
 
     return __version__
 

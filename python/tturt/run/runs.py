@@ -24,10 +24,13 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 
 from . import simulation
-from ._ext import _core
-from .jsonio import from_json, to_json  # noqa: F401 (tturt.runs.to_json, as before)
+from .._ext import _core
+from ..files.text import is_empty_document, read_file_text
+from ..model.checks import InputWarning, choice
+from ..model.library import SEARCH_DIRS, VEHICLES, load_vehicle
+from ..files.jsonio import from_json, to_json  # noqa: F401 (tturt.run.runs.to_json, as before)
 from .metrics import METRIC_KEYS
-from .scenarios import SCENARIOS
+from ..model.scenarios import SCENARIOS
 
 #: Version of the files this module writes (spec files, runs.jsonl records).
 SCHEMA_VERSION = 1
@@ -162,7 +165,7 @@ class RunSpec:
         if scenario not in SCENARIOS and (str(scenario).endswith((".yaml", ".yml", ".json")) or "/" in str(scenario)):
             base = cls.load(scenario)
             return cls(**{**base.kwargs(), **overrides})
-        spec = simulation.choice("scenario", scenario, SCENARIOS)
+        spec = choice("scenario", scenario, SCENARIOS)
         return cls(**{"eta0": spec.eta0, "eta_d": spec.eta_d, **spec.options, **overrides})
 
     def __repr__(self) -> str:
@@ -270,7 +273,7 @@ def read_run_file(path) -> tuple[dict | None, Any]:
     _core.Scenario) for a scenario file (YAML or JSON) or tturt sil's report (its spec). ValueError naming the file; an
     empty scenario file gives an InputWarning (it is the defaults)."""
     path = Path(path)
-    text = simulation.read_file_text(path, "scenario file")
+    text = read_file_text(path, "scenario file")
     try:
         data = json.loads(text)
     except ValueError:
@@ -278,7 +281,7 @@ def read_run_file(path) -> tuple[dict | None, Any]:
     if isinstance(data, dict) and data.get("kind") == SIL_REPORT_KIND:  # tturt sil --json: its spec
         if not isinstance(data.get("spec"), dict):
             raise ValueError(f"{path}: a tturt sil report without its spec (the run as a scenario)")
-        return None, _core.load_scenario(json.dumps(data["spec"]), f"{path} (spec)", simulation.SEARCH_DIRS,
+        return None, _core.load_scenario(json.dumps(data["spec"]), f"{path} (spec)", SEARCH_DIRS,
                                          str(path.parent))
     if isinstance(data, dict) and data.get("kind") == SIMULATE_REPORT_KIND:  # tturt simulate --json: its spec
         data = {k: v for k, v in data.items() if k not in _REPORT_KEYS}
@@ -287,11 +290,11 @@ def read_run_file(path) -> tuple[dict | None, Any]:
         if data.get("schema_version", SCHEMA_VERSION) != SCHEMA_VERSION:
             raise ValueError(f"{path}: schema_version {data['schema_version']!r} is not {SCHEMA_VERSION}")
         return data, None
-    if simulation.is_empty_document(text):
+    if is_empty_document(text):
         import warnings
 
-        warnings.warn(f"{path}: an empty scenario: the defaults", simulation.InputWarning, stacklevel=3)
-    return None, _core.load_scenario(text, str(path), simulation.SEARCH_DIRS, str(path.parent))
+        warnings.warn(f"{path}: an empty scenario: the defaults", InputWarning, stacklevel=3)
+    return None, _core.load_scenario(text, str(path), SEARCH_DIRS, str(path.parent))
 
 
 def load_scenario_file(path) -> Any:
@@ -304,11 +307,11 @@ def load_scenario_file(path) -> Any:
 def _vehicle_value(vehicle: Any) -> Any:
     """What a spec holds of a vehicle: a shipped one's name, else its complete mapping
     (a spec never depends on a file that may change)."""
-    if vehicle is None or isinstance(vehicle, str) and vehicle in simulation.VEHICLES:
+    if vehicle is None or isinstance(vehicle, str) and vehicle in VEHICLES:
         return vehicle
     if isinstance(vehicle, dict) and set(vehicle) == set(_core.VehicleParams().to_dict()):
         return vehicle
-    return _frozen(simulation.load_vehicle(vehicle).to_dict())
+    return _frozen(load_vehicle(vehicle).to_dict())
 
 
 def _complete_scenario(scenario: Any) -> dict | None:

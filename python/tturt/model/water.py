@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._ext import _core
+from .._ext import _core
 
 DEG = math.pi / 180.0
 

@@ -41,12 +41,17 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from . import simulation
-from .export import csv_writer
-from .runs import RunSpec, check_output_folder, from_json, load_scenario_file, run_many, to_json
-from .scenarios import SCENARIOS
-from .simulation import CONTROLLERS, CONVERGENCE_WINDOW, LAW_DISPLAY, GAIN_SETS, SWITCHING_POLICIES
-from .water import water_of
+from ..run import simulation
+from ..files.text import read_json
+from ..model.checks import as_duration, as_seed, as_vector, choice
+from ..model.library import load_gains, load_preset, load_vehicle, make_gains
+from ..files.export import csv_writer
+from ..run.runs import RunSpec, check_output_folder, from_json, load_scenario_file, run_many, to_json
+from ..model.scenarios import SCENARIOS
+from ..model.library import GAIN_SETS
+from ..model.names import CONTROLLERS, LAW_DISPLAY, SWITCHING_POLICIES
+from ..run.simulation import CONVERGENCE_WINDOW
+from ..model.water import water_of
 
 #: Version of map.json's layout.
 SCHEMA_VERSION = 1
@@ -76,7 +81,7 @@ def _names(what: str, one: str, values: Sequence[str], options) -> tuple:
     if not values:
         raise ValueError(f"{what}: give at least one (choose from {', '.join(options)})")
     for value in values:
-        simulation.choice(one, value, options)
+        choice(one, value, options)
     return values
 
 
@@ -112,7 +117,7 @@ class MapSettings:
     #: None: the paper's simulation scenario's set point over simulate's defaults
     scenario: str | None = None
     vehicle: str | None = None  #: a shipped vehicle's name or a vehicle file; None: the scenario's
-    #: tturt.water's conditions, drawn per start from its noise seed ("realistic": real water)
+    #: tturt.model.water's conditions, drawn per start from its noise seed ("realistic": real water)
     water: str = "still"
     preset: str | None = None  #: a controller preset under every cell (the cells' policy axis over it)
 
@@ -121,17 +126,17 @@ class MapSettings:
         durations rounded to the microsecond and sorted."""
         controllers = _names("controllers", "controller", self.controllers, CONTROLLERS)
         policies = _names("switching_policies", "switching_policy", self.switching_policies, SWITCHING_POLICIES)
-        durations = sorted(dict.fromkeys(round(simulation.as_duration("tilt duration", d), 6) + 0.0
+        durations = sorted(dict.fromkeys(round(as_duration("tilt duration", d), 6) + 0.0
                                          for d in self.durations))
         if not durations:
             raise ValueError("durations: give at least one tilting duration")
         starts = self.starts
         if isinstance(starts, bool) or not isinstance(starts, (int, np.integer)) or starts < 1:
             raise ValueError(f"starts must be a whole number >= 1, got {starts!r}")
-        seed = simulation.as_seed(self.seed)
+        seed = as_seed(self.seed)
         if seed + MODEL_ERROR_SEED_OFFSET >= 2**64:
             raise ValueError(f"seed must be below 2**64 - {MODEL_ERROR_SEED_OFFSET}, got {seed}")
-        t_end = simulation.as_duration("t_end", self.t_end, positive=True)
+        t_end = as_duration("t_end", self.t_end, positive=True)
         position = _finite("position", self.position)
         if position < 0:
             raise ValueError(f"position must be >= 0 m, got {self.position!r}")
@@ -144,7 +149,7 @@ class MapSettings:
                              f"must stay > 0), got {self.model_error!r}")
         current = None
         if self.current is not None:
-            current = tuple(float(v) for v in simulation.as_vector("current", self.current, 3))
+            current = tuple(float(v) for v in as_vector("current", self.current, 3))
         noise = None
         if self.eta_noise is not None:
             values = tuple(self.eta_noise) if not isinstance(self.eta_noise, (int, float)) else (self.eta_noise,)
@@ -168,14 +173,14 @@ class MapSettings:
             if self.preset is None:
                 raise ValueError(f"gains {PRESET_GAINS!r} takes the preset's: give a preset too")
         else:
-            simulation.make_gains(_gains_value(gains))  # a file that cannot be read, a bad key
+            make_gains(_gains_value(gains))  # a file that cannot be read, a bad key
         if self.scenario is not None:
             load_scenario_file(self.scenario)  # a readable, valid file, or a ValueError naming it
         if self.vehicle is not None:
-            simulation.load_vehicle(self.vehicle)
+            load_vehicle(self.vehicle)
         water_of(self.water)
         if self.preset is not None:
-            simulation.load_preset(self.preset)
+            load_preset(self.preset)
         return dataclasses.replace(self, controllers=controllers, switching_policies=policies,
                                    durations=tuple(durations), starts=int(starts), seed=seed, t_end=t_end,
                                    position=position, angle=angle, model_error=size, current=current,
@@ -211,7 +216,7 @@ PRESET_GAINS = "preset"
 def _gains_value(gains: str):
     """What the specs carry: the names of the shipped sets, a file's contents (so that
     a spec holds the gains it ran with, whatever becomes of the file)."""
-    return gains if gains in GAIN_SETS else simulation.load_gains(gains)
+    return gains if gains in GAIN_SETS else load_gains(gains)
 
 
 def noise_seed(seed: int, start: int) -> int:
@@ -416,7 +421,7 @@ def run_map(settings: MapSettings, out=None, *, workers: int | None = None, exec
                              starts, bins)
         record["keys"] = keys
         records.append(record)
-    from ._version import __version__
+    from .._version import __version__
 
     document = {
         "schema_version": SCHEMA_VERSION, "kind": "tturt.map", "tturt_version": __version__,
@@ -463,7 +468,7 @@ def dumps(document: dict) -> str:
 def load(path) -> dict:
     """A map.json back as a document (inf as float)."""
     path = Path(path)
-    document = simulation.read_json(path)
+    document = read_json(path)
     if not isinstance(document, dict) or document.get("kind") != "tturt.map":
         raise ValueError(f"{path}: not a tturt map (map.json)")
     if document.get("schema_version") != SCHEMA_VERSION:

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._ext import _node
+from .._ext import _node
 from .lcmlog import RunLog, decode, read_events, read_log
 
 #: A replayed command equals the logged one when no thrust (N) or tilt command (rad)
@@ -135,7 +135,7 @@ def _mode_of(log: RunLog, own: np.ndarray) -> str:
 
 
 def _command(data: bytes) -> tuple:
-    from . import msgs
+    from .. import msgs
 
     m = msgs.thrust_command_t.decode(data)
     return m.thrust, m.alpha_command, m.configuration, bool(m.tilting), m.state_utime
@@ -189,7 +189,7 @@ def _logged_events(path, channels: dict, source: int) -> tuple[list, list, list,
     signatures: states (logger stamp, utime, data), the others (stamp, channel, data),
     their sequence ((0, state index) or (1, other index)), and the recording controller's
     commands (utime, stop, command tuple)."""
-    from . import msgs
+    from .. import msgs
 
     states, others, sequence, logged = [], [], [], []
     kinds = {channels["state"]: msgs.vehicle_state_t, channels["setpoint"]: msgs.setpoint_t,

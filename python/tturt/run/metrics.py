@@ -34,7 +34,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ._ext import _core
+from .._ext import _core
 
 #: A run has converged when every dimensionless error stays below this ...
 ALLOWABLE_DIMLESS = 1.0

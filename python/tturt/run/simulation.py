@@ -10,116 +10,28 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from ._ext import _core
-from .jsonio import json_text
-from .water import WATERS, water_of
+from .._ext import _core
+from ..files.jsonio import json_text
+from ..model.checks import (as_bool, as_duration, as_number, as_seed, as_vector, choice, shortest, shortest_list,
+                            thruster_set)
+from ..model.library import PRESET_FIELDS, SEARCH_DIRS, load_preset, load_vehicle, make_gains
+from ..model.names import CONTROLLERS, SWITCHING_FUNCTIONS, make_policy, policy_name
+from ..model.water import WATERS, water_of
+# The names tturt 0.3 users took from tturt.simulation (they live in tturt.model now).
+from ..files.text import is_empty_document, read_file_text, read_json  # noqa: F401,E402
+from ..model.checks import InputWarning  # noqa: F401,E402
+from ..model.library import GAIN_SETS, PRESETS, PRESETS_DIR, VEHICLES, VEHICLES_DIR  # noqa: F401,E402
+from ..model.names import LAW_DISPLAY, LAW_TERMS, NAMES, SWITCHING_POLICIES  # noqa: F401,E402
 
-#: The names every tool uses, from the core's one registry (names.hpp).
-NAMES = _core.NAMES
-CONTROLLERS = {name: _core.ControlLaw(value) for name, value in NAMES["control_laws"].items()}
-SWITCHING_FUNCTIONS = {name: _core.SwitchingFunction(value) for name, value in NAMES["switching_functions"].items()}
-#: The switching policies of the core's registry, by name, and their options' defaults.
-SWITCHING_POLICIES = {entry["name"]: entry for entry in _core.switching_policies()}
-#: The metrics' constants and their one implementation (tturt.metrics, over the core's).
+
+#: The metrics' constants and their one implementation (tturt.run.metrics, over the core's).
 from .metrics import ALLOWABLE_DIMLESS, CONVERGENCE_WINDOW, dimensionless_errors  # noqa: E402,F401
 from . import metrics as _metrics_module  # noqa: E402
-
-
-def as_vector(name: str, value: Any, size: int = 6) -> np.ndarray:
-    """`value` as a finite float64 vector of `size`, else ValueError naming `name`."""
-    try:
-        array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be {size} numbers, got {value!r}") from exc
-    if array.shape != (size,):
-        raise ValueError(f"{name} must have shape ({size},), got {array.shape}")
-    if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} must be finite, got {shortest_list(array)}")
-    return array
-
-
-def as_duration(name: str, value: Any, *, positive: bool = False) -> float:
-    """`value` as a finite, non-negative (or positive) float, else ValueError."""
-    try:
-        number = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a number of seconds, got {value!r}") from exc
-    if not math.isfinite(number) or number < 0.0 or (positive and number == 0.0):
-        bound = "> 0" if positive else ">= 0"
-        raise ValueError(f"{name} must be finite and {bound}, got {shortest(number)}")
-    return number
-
-
-def shortest(value: float) -> str:
-    """A number in its shortest exact form for messages: -3, 0.1, 1e+20, inf."""
-    text = repr(float(value))
-    return text[:-2] if text.endswith(".0") else text
-
-
-def shortest_list(values) -> str:
-    """Numbers in their shortest exact form for messages: [1, 0.5, inf], not [1.0, 0.5, inf]."""
-    return "[" + ", ".join(shortest(v) for v in np.asarray(values, dtype=float).ravel()) + "]"
-
-
-def as_number(name: str, value: Any) -> float:
-    """`value` as a float (inf allowed, NaN not), else ValueError naming `name`;
-    the range is the core's to check, with the same name."""
-    try:
-        number = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a number, got {value!r}") from exc
-    if math.isnan(number):
-        raise ValueError(f"{name} must not be NaN")
-    return number
-
-
-def as_seed(value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 0 <= int(value) < 2**64:
-        raise ValueError(f"seed must be a whole number in [0, 2**64), got {value!r}")
-    return int(value)
-
-
-def choice(name: str, value: str, options: Mapping[str, Any]) -> Any:
-    if value not in options:
-        raise ValueError(f"unknown {name} {value!r}; choose one of {sorted(options)}")
-    return options[value]
-
-
-def make_policy(name: str, options: Mapping[str, float] | None,
-                base: _core.PolicyParams | None = None) -> _core.PolicyParams:
-    """The core's PolicyParams for the policy `name` with `options` (its documented
-    parameters, see SWITCHING_POLICIES) over `base`'s values (default: the registry's
-    defaults); ValueError naming a wrong key or value."""
-    entry = choice("switching_policy", name, SWITCHING_POLICIES)
-    policy = _core.PolicyParams() if base is None else _core.PolicyParams(base)
-    policy.kind = entry["kind"]
-    if options is None:
-        return policy
-    if not isinstance(options, Mapping):
-        raise ValueError(f"policy_options must be a dict of option names to numbers, got {options!r}")
-    for key, value in options.items():
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-            raise ValueError(f"policy_options[{key!r}] must be a number, got {value!r}")
-        policy.set_option(str(key), float(value))  # the core names a key or value it refuses
-    return policy
-
-
-def thruster_set(name: str, indices: Any) -> list[bool]:
-    """Indices 0..3 as four flags, else ValueError naming `name`."""
-    if isinstance(indices, (int, np.integer)) or isinstance(indices, (str, bytes)):
-        raise ValueError(f"{name} must be a list of thruster indices 0..3, got {indices!r}")
-    try:
-        items = list(indices)
-    except TypeError as exc:
-        raise ValueError(f"{name} must be a list of thruster indices 0..3, got {indices!r}") from exc
-    for index in items:  # whole numbers as Python has them; the rule on their values is the core's
-        if isinstance(index, bool) or not isinstance(index, (int, np.integer)):
-            raise ValueError(f"{name}: thruster indices are whole numbers 0..3, got {index!r}")
-    return list(_core.thruster_flags(name, [float(i) for i in items]))
 
 
 def random_starts(count: int, seed: int, *, position: float = 0.5, angle: float = math.radians(30.0)) -> list:
@@ -134,100 +46,6 @@ def random_model_errors(count: int, seed: int, size: float = 0.2) -> list:
     rng = np.random.default_rng(seed)
     return [{"mass": rng.uniform(1 - size, 1 + size, 6).tolist(),
              "damping": rng.uniform(1 - size, 1 + size, 6).tolist()} for _ in range(count)]
-
-
-#: Named gain sets shipped with the package (besides "table1", the paper's Table 1).
-GAIN_SETS = ("table1", "tuned", "robust")
-
-
-class InputWarning(UserWarning):
-    """Input that is read, but likely not what was meant (an empty scenario file, a log
-    whose end cannot be read): the command line prints it as one line on stderr."""
-
-
-def not_utf8(path, exc: UnicodeDecodeError, what: str = "a scenario file is YAML or JSON text") -> ValueError:
-    """The error of a file that is not UTF-8 text, naming it."""
-    return ValueError(f"{path}: not UTF-8 text (byte 0x{exc.object[exc.start]:02x} at position {exc.start}); {what}")
-
-
-def read_file_text(path, what: str = "scenario file") -> str:
-    """The text of a parameter file (YAML or JSON, at most 1 MiB): ValueError naming the
-    file if it is a folder, missing, too large or not UTF-8 text."""
-    from pathlib import Path
-
-    path = Path(path)
-    if path.is_dir():
-        raise ValueError(f"{path}: is a folder, not a {what}")
-    try:
-        return _core.read_yaml_file(str(path))  # "X: cannot read: No such file or directory", ...
-    except UnicodeDecodeError as exc:
-        raise not_utf8(path, exc, f"a {what} is YAML or JSON text") from None
-
-
-def is_empty_document(text: str) -> bool:
-    """True for YAML or JSON text that holds nothing: blank, comments only, {} or null."""
-    body = [line.strip() for line in text.lstrip("\ufeff").splitlines()]
-    body = [line for line in body if line and not line.startswith("#") and line not in ("---", "...")]
-    return not body or body in (["{}"], ["null"], ["Null"], ["NULL"], ["~"])
-
-
-def read_json(path) -> Any:
-    """The JSON document in `path`, or a ValueError naming the file (and the line)."""
-    import json
-    from pathlib import Path
-
-    path = Path(path)
-    if path.is_dir():
-        raise ValueError(f"{path}: is a folder, not a JSON file")
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except OSError as exc:
-        raise ValueError(f"cannot read {path}: {exc.strerror or exc}") from None
-    except UnicodeDecodeError as exc:
-        raise not_utf8(path, exc, "a JSON file is text") from None
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{path}:{exc.lineno}: not JSON: {exc.msg}") from None
-
-
-def load_gains(source: str) -> dict:
-    """A gains mapping from a named set ("tuned") or a JSON file holding either the
-    mapping itself or {"gains": mapping} (what tturt tune writes)."""
-    from pathlib import Path
-
-    path = Path(__file__).with_name("gains") / f"{source}.json" if source in GAIN_SETS else Path(source)
-    try:
-        data = read_json(path)
-    except ValueError as exc:
-        raise ValueError(f"gains: {exc}") from None
-    if isinstance(data, dict) and isinstance(data.get("gains"), dict):
-        data = data["gains"]
-    if not isinstance(data, dict):
-        raise ValueError(f"gains: {source}: expected a mapping of kp, kd, p, lambda, a")
-    return data
-
-
-def make_gains(gains: Mapping[str, Sequence[float]] | _core.Gains | str | None,
-               base: _core.Gains | None = None) -> _core.Gains:
-    """Gains from "table1", "tuned", a JSON file, or a mapping of kp, kd, p, lambda, a
-    (each 6 values, eta order [x, y, z, roll, pitch, yaw]); missing entries keep `base`'s
-    (default: Table 1's)."""
-    if gains is None or (isinstance(gains, str) and gains == "table1"):
-        return _core.Gains.table1()
-    if isinstance(gains, _core.Gains):
-        return gains
-    if isinstance(gains, str):
-        gains = load_gains(gains)
-    if not isinstance(gains, Mapping):
-        raise ValueError(f"gains must be 'table1', 'tuned', a JSON file or a mapping, got {gains!r}")
-    result = _core.Gains.table1() if base is None else _core.Gains(base)
-    for key, value in gains.items():
-        attribute = {"lambda": "lambda_"}.get(key, key)
-        if attribute not in ("kp", "kd", "p", "lambda_", "a"):
-            raise ValueError(f"unknown gain {key!r}; use kp, kd, p, lambda, a")
-        setattr(result, attribute, as_vector(f"gains[{key!r}]", value))
-    return result
 
 
 @dataclass(frozen=True)
@@ -258,7 +76,7 @@ class SimulationResult:
     @functools.cached_property
     def _metrics(self):
         """The core's metrics: computed during the run over every tick (so also with
-        record_every > 1 or 0), or, for arrays recorded elsewhere, by tturt.metrics over
+        record_every > 1 or 0), or, for arrays recorded elsewhere, by tturt.run.metrics over
         those rows (the steady offset only where options give the set point, eta_d). One
         implementation either way (docs/logs.md)."""
         if self.core_metrics is not None:
@@ -412,7 +230,7 @@ def simulate(
     preset: a controller preset ("real-water", "real-water-tilt-control", see PRESETS, or
     a YAML file): the law, its terms, the policy, tilt control and the gains recommended
     for that hardware; the other arguments given override it.
-    water: "still" (the default) or "realistic" (tturt.water): the plant's conditions drawn
+    water: "still" (the default) or "realistic" (tturt.model.water): the plant's conditions drawn
     from `seed` for every plant argument not given (current, CG offset, sensor noise, model
     error, and the vehicle's thrusters: its file's `thrusters` limit, lag and deadband).
     record_every: keep every Nth tick's row (0: none, the metrics only); the metrics
@@ -426,36 +244,6 @@ def simulate(
     return _run(_prepare(_given(locals(), _SIMULATE_GIVEN.get())))
 
 
-
-#: The vehicles shipped with the package, by name: vehicles/<name>.yaml.
-VEHICLES_DIR = __import__("pathlib").Path(__file__).with_name("vehicles")
-VEHICLES = tuple(sorted(p.stem for p in VEHICLES_DIR.glob("*.yaml")))
-#: The controller presets shipped with the package, by name: presets/<name>.yaml.
-PRESETS_DIR = VEHICLES_DIR.with_name("presets")
-PRESETS = tuple(sorted(p.stem for p in PRESETS_DIR.glob("*.yaml")))
-#: What a preset sets of the controller (the hardware's tilt duration, limits and gate stay).
-PRESET_FIELDS = ("law", "switching_function", "gains", "law_terms", "policy", "tilt_control", "continuous_tilt")
-#: Where bare names in parameter files are looked up (`vehicle: tturt-long`, `controller: real-water`).
-SEARCH_DIRS = [str(VEHICLES_DIR), str(PRESETS_DIR)]
-
-
-def load_preset(source: Any) -> _core.ControllerParams:
-    """A controller preset from a shipped name or a YAML file (ValueError naming `preset`)."""
-    from pathlib import Path
-
-    if not isinstance(source, (str, Path)):
-        raise ValueError(f"preset must be a preset name {list(PRESETS)} or a YAML file, got {source!r}")
-    text = str(source)
-    if text in PRESETS:
-        text = str(PRESETS_DIR / f"{text}.yaml")
-    elif "/" not in text and not Path(text).suffix:
-        raise ValueError(f"preset: unknown preset {text!r}; choose one of {', '.join(PRESETS)} or give a YAML file")
-    try:
-        return _core.ControllerParams.from_file(text, SEARCH_DIRS)
-    except ValueError as exc:
-        raise ValueError(f"preset: {exc}") from None
-
-
 def _set_preset(sc, value):
     if value is None:
         return
@@ -464,39 +252,10 @@ def _set_preset(sc, value):
         setattr(sc.controller, name, getattr(preset, name))
 
 
-def load_vehicle(source: Any, name: str = "vehicle") -> _core.VehicleParams:
-    """A vehicle from a shipped name, a YAML file, a mapping of its fields, or itself;
-    checked (ValueError naming `name`, the file and the field)."""
-    from pathlib import Path
-
-    if isinstance(source, _core.VehicleParams):
-        vehicle = source
-    elif isinstance(source, (str, Path)):
-        text = str(source)
-        if text in VEHICLES:
-            vehicle = _core.VehicleParams.from_file(str(VEHICLES_DIR / f"{text}.yaml"), validate=True)
-        elif "/" not in text and not Path(text).suffix:
-            raise ValueError(f"{name}: no shipped vehicle {text!r}; choose one of {list(VEHICLES)} or give a YAML file")
-        else:
-            try:
-                vehicle = _core.VehicleParams.from_file(text, SEARCH_DIRS, validate=True)
-            except ValueError as exc:
-                raise ValueError(f"{name}: {exc}") from None
-    elif isinstance(source, Mapping):
-        vehicle = _core.VehicleParams.from_yaml(json_text(source), name)
-    else:
-        raise ValueError(f"{name} must be a vehicle name {list(VEHICLES)}, a YAML file or a mapping, got {source!r}")
-    try:
-        vehicle.validate()
-    except ValueError as exc:
-        raise ValueError(f"{name}.{exc}") from None
-    return vehicle
-
-
 @dataclass
 class SpecLayer:
-    """What the layer above this engine (tturt.runs: RunSpec and the scenario files) lends
-    it, registered by tturt.runs when it is imported (tturt's __init__ imports it first):
+    """What the layer above this engine (tturt.run.runs: RunSpec and the scenario files) lends
+    it, registered by tturt.run.runs when it is imported (tturt's __init__ imports it first):
     the run's specification of checked arguments (result.spec) and the readers of the
     paper's scenarios by name and of scenario files. So the engine never imports upward."""
 
@@ -506,7 +265,7 @@ class SpecLayer:
 
 
 def _unregistered(*_args):
-    raise RuntimeError("tturt.runs is not imported: import tturt (it registers the spec layer)")
+    raise RuntimeError("tturt.run.runs is not imported: import tturt (it registers the spec layer)")
 
 
 SPEC_LAYER = SpecLayer(_unregistered, _unregistered, _unregistered)
@@ -515,11 +274,10 @@ SPEC_LAYER = SpecLayer(_unregistered, _unregistered, _unregistered)
 def load_scenario(source: Any) -> _core.Scenario:
     """A scenario from a YAML/JSON file, a mapping, or itself; validated (ValueError naming
     the file, the line and the field)."""
-    from pathlib import Path
 
     if isinstance(source, _core.Scenario):
         return source
-    from .scenarios import SCENARIOS
+    from ..model.scenarios import SCENARIOS
 
     if isinstance(source, str) and source in SCENARIOS:  # one of the paper's, by name
         return SPEC_LAYER.named_scenario(source)
@@ -622,12 +380,6 @@ def _set_policy_options(sc, value):
     sc.controller.policy = make_policy(policy_name(sc.controller.policy), value, sc.controller.policy)
 
 
-#: Each law's display name, from the core's registry of laws (law.hpp).
-LAW_DISPLAY = {law["name"]: law["display"] for law in _core.laws()}
-#: The law's terms (a scenario's controller.law_terms) and their defaults.
-LAW_TERMS = {key: value for key, value in _core.LawTerms().to_dict().items()}
-
-
 def _struct_from(name: str, struct, value, noun: str, plural: str):
     """`struct` (a core parameter struct) with the fields of the mapping `value` set, each
     checked against its default's type; ValueError naming `name.key`. Not validated."""
@@ -668,18 +420,6 @@ def _set_law_terms(sc, value):
     terms = _struct_from("law_terms", _core.LawTerms(sc.controller.law_terms), value, "law term", "terms")
     terms.validate()
     sc.controller.law_terms = terms
-
-
-def policy_name(policy) -> str:
-    return next(name for name, entry in SWITCHING_POLICIES.items() if entry["kind"] == policy.kind)
-
-
-def as_bool(name: str):
-    def convert(value):
-        if not isinstance(value, (bool, np.bool_)):
-            raise ValueError(f"{name} must be true or false, got {value!r}")
-        return bool(value)
-    return convert
 
 
 def _set_record_every(sc, value):

@@ -2,7 +2,7 @@
 
 A log holds every message heard, from before the set point was sent to after the
 controller stopped. `RunLog.metrics()` and `RunLog.as_result()` take the run itself
-(tturt.metrics.run_window): the states from the run's first set point for the run's
+(tturt.run.metrics.run_window): the states from the run's first set point for the run's
 duration, timed by their utime, which is exactly what the SIL's report measures. Logs of
 `tturt sil` say what the run was on RUN_CHANNEL (its start, duration, mode, the
 controller's configuration and the scenario: see docs/logs.md); for other logs the run is
@@ -24,10 +24,10 @@ from typing import Iterator
 
 import numpy as np
 
-from ._ext import _core
-from . import metrics as run_metrics
-from .export import csv_writer
-from .simulation import SimulationResult
+from .._ext import _core
+from ..run import metrics as run_metrics
+from ..files.export import csv_writer
+from ..run.simulation import SimulationResult
 
 #: The default LCM channels, from the core's registry of names.
 CHANNELS = dict(_core.NAMES["channels"])
@@ -41,7 +41,7 @@ SIGNATURE_MAGIC, SIGNATURE_BYTES = b"TSG1", 45
 
 
 def _message_types() -> dict:
-    from . import msgs
+    from .. import msgs
 
     return {name: getattr(msgs, name) for name in ("vehicle_state_t", "setpoint_t", "thrust_command_t",
                                                    "controller_status_t")}
@@ -100,7 +100,7 @@ def read_events(path: str | Path) -> Iterator[tuple[int, str, bytes]]:
 
     import lcm
 
-    from .simulation import InputWarning
+    from ..model.checks import InputWarning
 
     path = Path(path)
     if path.is_dir():
@@ -212,7 +212,7 @@ class RunLog:
                         "(the run was cut short)")}
 
     def window(self) -> np.ndarray:
-        """The mask of the run's states (tturt.metrics.run_window of run_bounds())."""
+        """The mask of the run's states (tturt.run.metrics.run_window of run_bounds())."""
         if len(self.state_t) == 0 or len(self.setpoint_t) == 0:
             raise ValueError("the log holds no states or no set point")
         b = self.run_bounds()
@@ -236,7 +236,7 @@ class RunLog:
         return None if info.get("diverged_at") is None else float(info["diverged_at"])
 
     def metrics(self) -> dict:
-        """The run's metrics, by tturt.metrics: the same numbers as the SIL's report of
+        """The run's metrics, by tturt.run.metrics: the same numbers as the SIL's report of
         the run that wrote the log (docs/logs.md), plus the number of states."""
         mask = self.window()
         b = self.run_bounds()
