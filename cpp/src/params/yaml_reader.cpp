@@ -3,6 +3,7 @@
 // file's name); `controller: {preset: ...}` read in layers.
 #include "tturt/thrusters.hpp"
 #include "yaml_common.hpp"
+#include "yaml_values.hpp"
 
 #include <cerrno>
 #include <cstring>
@@ -70,108 +71,50 @@ class Reader final : public Archive {
   }
 
   void Visit(const FieldInfo& f, double* value) override {
-    if (const YAML::Node n = Child(f)) *value = Number(f, n, Path(f), f.unit);
+    if (const YAML::Node n = Child(f)) *value = ReadNumber(Here(f), n, f.unit);
   }
   void Visit(const FieldInfo& f, std::int64_t* value) override {
-    if (const YAML::Node n = Child(f)) *value = Integer<std::int64_t>(f, n);
+    if (const YAML::Node n = Child(f)) *value = ReadInteger<std::int64_t>(Here(f), n);
   }
   void Visit(const FieldInfo& f, std::uint64_t* value) override {
-    if (const YAML::Node n = Child(f)) *value = Integer<std::uint64_t>(f, n);
+    if (const YAML::Node n = Child(f)) *value = ReadInteger<std::uint64_t>(Here(f), n);
   }
   void Visit(const FieldInfo& f, int* value) override {
-    if (const YAML::Node n = Child(f)) *value = Integer<int>(f, n);
+    if (const YAML::Node n = Child(f)) *value = ReadInteger<int>(Here(f), n);
   }
   void Visit(const FieldInfo& f, bool* value) override {
-    const YAML::Node n = Child(f);
-    if (!n) return;
-    const std::string s = n.IsScalar() && n.Tag() != "!" ? n.Scalar() : "";
-    if (s == "true" || s == "True" || s == "TRUE") {
-      *value = true;
-    } else if (s == "false" || s == "False" || s == "FALSE") {
-      *value = false;
-    } else {
-      Fail(n, Path(f), "expected true or false, got " + Shown(n));
-    }
+    if (const YAML::Node n = Child(f)) *value = ReadBool(Here(f), n);
   }
   void Visit(const FieldInfo& f, std::string* value) override {
-    const YAML::Node n = Child(f);
-    if (!n) return;
-    if (!n.IsScalar()) Fail(n, Path(f), std::string("expected a string, got ") + KindOf(n));
-    *value = n.Scalar();
+    if (const YAML::Node n = Child(f)) *value = ReadString(Here(f), n);
   }
   void Visit(const FieldInfo& f, Vector3* value) override { Vector(f, value->data(), 3); }
   void Visit(const FieldInfo& f, Vector6* value) override { Vector(f, value->data(), 6); }
-
   void Visit(const FieldInfo& f, std::array<bool, 4>* value) override {
-    const YAML::Node n = Child(f);
-    if (!n) return;
-    const std::string path = Path(f);
-    if (!n.IsSequence()) Fail(n, path, std::string("expected a list of thruster indices 0..3, got ") + KindOf(n));
-    std::array<bool, 4> flags{};
-    for (const YAML::Node& item : n) {
-      double index = std::numeric_limits<double>::quiet_NaN();
-      if (item.IsScalar() && item.Tag() != "!") {
-        try {
-          index = item.as<double>();
-        } catch (const YAML::Exception&) {
-        }
-      }
-      const std::string problem = ThrusterIndexProblem(index, flags, Shown(item));
-      if (!problem.empty()) Fail(item, path, problem);
-      flags[static_cast<std::size_t>(index)] = true;
-    }
-    *value = flags;
+    if (const YAML::Node n = Child(f)) *value = ReadThrusterList(Here(f), n);
+  }
+  void VisitEnum(const FieldInfo& f, int* value, const std::vector<EnumName>& names) override {
+    if (const YAML::Node n = Child(f)) *value = ReadEnum(Here(f), n, names);
   }
 
+  // `policy: NAME` or `policy: {name: NAME, OPTION: VALUE...}`: the options of that policy only.
   void Visit(const FieldInfo& f, PolicyParams* value) override {
     const YAML::Node n = Child(f);
     if (!n) return;
-    const std::string path = Path(f);
+    const At at = Here(f);
     if (n.IsScalar()) {  // `policy: predictive`: the policy with its default options
-      value->kind = PolicyByNameAt(n, path + ".name");
+      value->kind = ReadPolicyName(at.Sub(".name"), n);
       return;
     }
-    if (!n.IsMap()) Fail(n, path, std::string("expected a policy name or a mapping with `name`, got ") + KindOf(n));
-    CheckDuplicates(n, path);
-    if (const YAML::Node name = n["name"]) value->kind = PolicyByNameAt(name, path + ".name");
-    Note(path + ".name", n["name"] ? n["name"] : n);
+    if (!n.IsMap()) at.Fail(n, std::string("expected a policy name or a mapping with `name`, got ") + KindOf(n));
+    CheckKeys(at, n);
+    if (const YAML::Node name = n["name"]) value->kind = ReadPolicyName(at.Sub(".name"), name);
+    Note(at.path + ".name", n["name"] ? n["name"] : n);
     const PolicyInfo& info = PolicyInfoOf(value->kind);
     for (const auto& item : n) {
       const std::string key = item.first.Scalar();
-      if (key == "name") continue;
-      const std::string option_path = path + "." + key;
-      const PolicyOption* option = nullptr;
-      for (const PolicyOption& o : info.options)
-        if (key == o.name) option = &o;
-      if (option == nullptr) {
-        std::vector<std::string> names;
-        for (const PolicyOption& o : info.options) names.push_back(o.name);
-        Fail(item.first, option_path,
-             std::string("is not an option of policy '") + info.name + "'" +
-                 (names.empty() ? " (it has none)" : "; its options: " + Join(names)));
-      }
-      const double v = Number({option->name, option->unit, option->doc}, item.second, option_path, option->unit);
-      Note(option_path, item.first);
-      try {
-        SetPolicyOption(*value, key, v);
-      } catch (const std::invalid_argument& e) {
-        std::string why = e.what();
-        why = why.substr(why.find(": ") == std::string::npos ? 0 : why.find(": ") + 2);
-        Fail(item.second, option_path, why);
-      }
+      if (key != "name") PolicyOption(info, at.Sub("." + key), item, value);
     }
-  }
-
-  void VisitEnum(const FieldInfo& f, int* value, const std::vector<EnumName>& names) override {
-    const YAML::Node n = Child(f);
-    if (!n) return;
-    const std::string s = n.IsScalar() ? n.Scalar() : "";
-    for (const EnumName& e : names)
-      if (s == e.name) {
-        *value = e.value;
-        return;
-      }
-    Fail(n, Path(f), "must be one of " + Quoted(names) + ", got " + Shown(n));
   }
 
  protected:
@@ -184,8 +127,8 @@ class Reader final : public Archive {
       // mapping's own keys over it (nested mappings merge key by key).
       const YAML::Node name = n[kPresetKey];
       if (!name.IsScalar() || name.Scalar().empty())
-        Fail(name, path + "." + kPresetKey,
-             std::string("expected the name of a preset or its file, got ") + KindOf(name));
+        Here(f).Sub(std::string(".") + kPresetKey)
+            .Fail(name, std::string("expected the name of a preset or its file, got ") + KindOf(name));
       pending_.push_back({n, path, frames_.back().source, frames_.back().dir, {kPresetKey}, {}});
       PushFile(name, path, path + "." + kPresetKey);
       return true;
@@ -198,14 +141,14 @@ class Reader final : public Archive {
       PushFile(n, path);
       return true;
     }
-    Fail(n, path, std::string("expected a mapping or the name of a file, got ") + KindOf(n));
+    Here(f).Fail(n, std::string("expected a mapping or the name of a file, got ") + KindOf(n));
   }
   bool NextLayer() override {
     if (pending_.empty() || pending_.back().path != frames_.back().path) return false;
     Pop();  // the preset's layer: every key of its file known
     frames_.push_back(std::move(pending_.back()));
     pending_.pop_back();
-    CheckDuplicates(frames_.back().node, frames_.back().path);
+    CheckKeys({frames_.back().source, frames_.back().path}, frames_.back().node);
     return true;
   }
   void EndStruct() override { Pop(); }
@@ -221,59 +164,46 @@ class Reader final : public Archive {
   std::string Path(const FieldInfo& f) const {
     return frames_.back().path.empty() ? f.name : frames_.back().path + "." + f.name;
   }
-
-  [[noreturn]] void Fail(const YAML::Node& at, const std::string& path, const std::string& why) const {
-    throw ParamError(frames_.back().source + ":" + std::to_string(at.Mark().line + 1) + ": " + path + ": " + why);
-  }
+  At Here(const FieldInfo& f) const { return {frames_.back().source, Path(f)}; }
 
   void Note(const std::string& path, const YAML::Node& at) {
     if (report_) report_->where[path] = frames_.back().source + ":" + std::to_string(at.Mark().line + 1);
   }
 
-  // Levenshtein distance, for "did you mean": keys are short.
-  static std::size_t Distance(const std::string& a, const std::string& b) {
-    std::vector<std::size_t> row(b.size() + 1);
-    for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-    for (std::size_t i = 1; i <= a.size(); ++i) {
-      std::size_t diagonal = row[0];
-      row[0] = i;
-      for (std::size_t j = 1; j <= b.size(); ++j) {
-        const std::size_t above = row[j];
-        row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
-        diagonal = above;
-      }
+  void PolicyOption(const PolicyInfo& info, const At& at, const std::pair<YAML::Node, YAML::Node>& item,
+                    PolicyParams* value) {
+    const std::string key = item.first.Scalar();
+    const tturt::PolicyOption* option = nullptr;
+    for (const tturt::PolicyOption& o : info.options)
+      if (key == o.name) option = &o;
+    if (option == nullptr) {
+      std::vector<std::string> names;
+      for (const tturt::PolicyOption& o : info.options) names.push_back(o.name);
+      at.Fail(item.first, std::string("is not an option of policy '") + info.name + "'" +
+                              (names.empty() ? " (it has none)" : "; its options: " + Join(names)));
     }
-    return row[b.size()];
-  }
-
-  static std::string Shown(const YAML::Node& n) {
-    if (!n.IsScalar()) return KindOf(n);
-    return n.Tag() == "!" ? "\"" + n.Scalar() + "\"" : n.Scalar();
-  }
-
-  void CheckDuplicates(const YAML::Node& map, const std::string& path) const {
-    std::map<std::string, int> first;
-    for (const auto& item : map) {
-      if (!item.first.IsScalar())
-        Fail(item.first, path.empty() ? "(top)" : path, "keys must be plain names");
-      const std::string key = item.first.Scalar();
-      const auto [it, inserted] = first.emplace(key, item.first.Mark().line + 1);
-      if (!inserted)
-        Fail(item.first, path.empty() ? key : path + "." + key,
-             "duplicate key (first at line " + std::to_string(it->second) + ")");
+    const double v = ReadNumber(at, item.second, option->unit);
+    Note(at.path, item.first);
+    try {
+      SetPolicyOption(*value, key, v);
+    } catch (const std::invalid_argument& e) {
+      std::string why = e.what();
+      why = why.substr(why.find(": ") == std::string::npos ? 0 : why.find(": ") + 2);
+      at.Fail(item.second, why);
     }
   }
 
   void Push(const YAML::Node& node, const std::string& path, const std::string& source, const std::string& dir) {
     frames_.push_back({node, path, source, dir, {}, {}});
-    CheckDuplicates(node, path);
+    CheckKeys({frames_.back().source, path}, node);  // the frame's copy: `source` may be the last frame's
   }
 
   // The mapping that the file named by `name` holds, as the struct at `path` (`key`: the
   // key that named it, for messages).
   void PushFile(const YAML::Node& name, const std::string& path, const std::string& key = "") {
-    if (frames_.size() > 8) Fail(name, path, "files name each other more than 8 deep");
-    const std::string file = Resolve(name, key.empty() ? path : key);
+    const At at{frames_.back().source, key.empty() ? path : key};
+    if (frames_.size() > 8) At{frames_.back().source, path}.Fail(name, "files name each other more than 8 deep");
+    const std::string file = ResolveFile(at, name, options_.search_dirs, frames_.back().dir);
     const YAML::Node included = Parse(ReadText(file), file);
     if (!included.IsMap() && !included.IsNull())
       throw ParamError(file + ":" + std::to_string(included.Mark().line + 1) + ": " + path +
@@ -291,10 +221,10 @@ class Reader final : public Archive {
       if (f.seen.count(key)) continue;
       std::string hint;
       for (const std::string& k : f.order)
-        if (hint.empty() && Distance(key, k) <= 2) hint = " (did you mean " + k + "?)";
-      Fail(item.first, f.path.empty() ? key : f.path + "." + key,
-           "unknown key" + hint + "; " + (f.path.empty() ? std::string("the file has ") : f.path + " has ") +
-               Join(f.order));
+        if (hint.empty() && EditDistance(key, k) <= 2) hint = " (did you mean " + k + "?)";
+      At{f.source, f.path.empty() ? key : f.path + "." + key}.Fail(
+          item.first, "unknown key" + hint + "; " + (f.path.empty() ? std::string("the file has ") : f.path + " has ") +
+                          Join(f.order));
     }
     frames_.pop_back();
   }
@@ -309,98 +239,24 @@ class Reader final : public Archive {
     // `rate:` with nothing after it is a value forgotten, not a default asked for.
     if (n.IsNull()) {
       for (const auto& item : map)  // a null value's mark is the next token's: report the key's line
-        if (item.first.Scalar() == f.name) Fail(item.first, Path(f), "no value; give one, or leave the key out for the default");
+        if (item.first.Scalar() == f.name)
+          Here(f).Fail(item.first, "no value; give one, or leave the key out for the default");
     }
     if (n.Tag() != "?" && n.Tag() != "!" && !n.Tag().empty())
-      Fail(n, Path(f), "YAML tags (" + n.Tag() + ") are not used in parameter files");
+      Here(f).Fail(n, "YAML tags (" + n.Tag() + ") are not used in parameter files");
     Note(Path(f), n);
     return n;
-  }
-
-  double Number(const FieldInfo&, const YAML::Node& n, const std::string& path, const char* unit) const {
-    if (!n.IsScalar()) Fail(n, path, std::string("expected a number, got ") + Shown(n));
-    const std::string& s = n.Scalar();
-    // JSON has no infinity: tturt's JSON files write "inf" (quoted); no other quoted number.
-    if (n.Tag() == "!" && s != "inf" && s != "-inf") Fail(n, path, "expected a number, got " + Shown(n));
-    double v;
-    if (s == "inf" || s == "+inf") {
-      v = std::numeric_limits<double>::infinity();
-    } else if (s == "-inf") {
-      v = -std::numeric_limits<double>::infinity();
-    } else {
-      try {
-        v = n.as<double>();
-      } catch (const YAML::Exception&) {
-        Fail(n, path, "expected a number, got " + Shown(n));
-      }
-      // yaml-cpp reads "1_000" as 1; YAML 1.2 has no digit separators.
-      if (s.find('_') != std::string::npos) Fail(n, path, "expected a number, got " + s);
-    }
-    if (unit && std::string(unit) == "rad" && std::isfinite(v) && std::abs(v) > 2.0 * kPi + 1e-9)
-      Fail(n, path,
-           Num(v) + " rad is more than a full turn: angles in files are in radians (" + Num(v) + " deg is " +
-               Num(v * kDegree) + " rad)");
-    return v;
-  }
-
-  template <class I>
-  I Integer(const FieldInfo& f, const YAML::Node& n) const {
-    const std::string path = Path(f);
-    if (!n.IsScalar() || n.Tag() == "!") Fail(n, path, "expected a whole number, got " + Shown(n));
-    try {
-      return n.as<I>();
-    } catch (const YAML::Exception&) {
-      Fail(n, path, "expected a whole number, got " + Shown(n));
-    }
   }
 
   void Vector(const FieldInfo& f, double* data, int size) {
     const YAML::Node n = Child(f);
     if (!n) return;
-    const std::string path = Path(f);
+    const At at = Here(f);
     if (!n.IsSequence() || static_cast<int>(n.size()) != size)
-      Fail(n, path, "expected a list of " + std::to_string(size) + " numbers, got " +
-                        (n.IsSequence() ? "a list of " + std::to_string(n.size()) : std::string(KindOf(n))));
+      at.Fail(n, "expected a list of " + std::to_string(size) + " numbers, got " +
+                     (n.IsSequence() ? "a list of " + std::to_string(n.size()) : std::string(KindOf(n))));
     const std::vector<std::string> units = SplitUnits(f.unit, size);
-    for (int i = 0; i < size; ++i)
-      data[i] = Number(f, n[i], path + "[" + std::to_string(i) + "]", units[i].c_str());
-  }
-
-  SwitchingPolicy PolicyByNameAt(const YAML::Node& n, const std::string& path) const {
-    const std::string s = n.IsScalar() ? n.Scalar() : "";
-    for (const PolicyInfo& info : SwitchingPolicies())
-      if (s == info.name) return info.kind;
-    std::vector<std::string> names;
-    for (const PolicyInfo& info : SwitchingPolicies()) names.push_back(std::string("\"") + info.name + '"');
-    Fail(n, path, "must be one of " + Join(names) + ", got " + Shown(n));
-  }
-
-  std::string Resolve(const YAML::Node& n, const std::string& path) const {
-    const std::string name = n.Scalar();
-    const bool bare = name.find('/') == std::string::npos && fs::path(name).extension().empty();
-    if (bare) {
-      std::vector<std::string> tried;
-      for (const std::string& dir : options_.search_dirs) {
-        const fs::path candidate = fs::path(dir) / (name + ".yaml");
-        std::error_code ec;
-        if (fs::is_regular_file(candidate, ec)) return candidate.string();
-        tried.push_back(candidate.string());
-      }
-      std::vector<std::string> shipped;
-      for (const std::string& dir : options_.search_dirs) {
-        std::error_code ec;
-        for (const auto& entry : fs::directory_iterator(dir, ec))
-          if (entry.path().extension() == ".yaml") shipped.push_back(entry.path().stem().string());
-      }
-      std::sort(shipped.begin(), shipped.end());
-      Fail(n, path, "expected a mapping of its keys, or a file holding one: '" + name +
-                        "' is neither a file name ending in .yaml nor a shipped file" +
-                        (shipped.empty() ? "" : " (shipped: " + Join(shipped) + ")"));
-    }
-    const fs::path p = fs::path(name).is_absolute() ? fs::path(name) : fs::path(frames_.back().dir) / name;
-    std::error_code ec;
-    if (!fs::exists(p, ec)) Fail(n, path, "file " + p.string() + " does not exist");
-    return p.string();
+    for (int i = 0; i < size; ++i) data[i] = ReadNumber(at.Sub("[" + std::to_string(i) + "]"), n[i], units[i].c_str());
   }
 
   static constexpr const char* kPresetKey = "preset";
