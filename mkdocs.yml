@@ -3,6 +3,9 @@ site_description: >-
   Switching PD / PD-SMC hovering controller for the tilting-thruster underwater robot
   TTURT: C++ core, LCM daemons, Python simulation harness
 docs_dir: docs
+# docs/measured/: the tables the tools write (tools/measured.py), included by the pages
+exclude_docs: |
+  measured/
 # mkdocs build writes site/ (git-ignored); .ci/run builds with: mkdocs build --strict
 
 theme:

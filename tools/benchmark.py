@@ -32,6 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
+import measured  # noqa: E402 (tools/measured.py, beside this script)
 import tturt
 
 # The independent NumPy reference model lives with the tests.
@@ -196,6 +197,8 @@ def main(argv=None) -> int:
     parser.add_argument("--plant-steps", type=int, default=20000,
                         help="RK4 steps for the plant-through-Python figure (0 skips it)")
     parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    parser.add_argument("--write-docs", action="store_true",
+                        help="also write the table of docs/speed.md (docs/measured/speed.md)")
     args = parser.parse_args(argv)
     repeats = max(1, args.repeats)
     sweep_repeats = max(1, args.sweep_repeats)
@@ -276,7 +279,41 @@ def main(argv=None) -> int:
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
         print(f"\nwrote {args.json}")
+    if args.write_docs:
+        measured.write("speed", markdown_table(report, repeats), argv)
     return 0
+
+
+def markdown_table(report: dict, repeats: int) -> str:
+    """The report as docs/speed.md's table: measure, result, target."""
+    cpp, ref, batch = report["cpp_simulate"], report["numpy_reference"], report["run_many"]
+    paper2, paper1 = report["sweep"]
+    rows = [
+        (f"C++ closed loop (`tturt.simulate`, {T_END:g} s, {CONTROLLER}, {TILT_DURATION:g} s tilts), RK4 steps/s on "
+         f"one core, best of {repeats}", f"{cpp['steps_per_s'] / 1e6:.2f} million ({cpp['best_wall_s'] * 1e3:.0f} ms a run)",
+         f">= {TARGET_CPP_STEPS_PER_S / 1e6:g} million"),
+        ("the same against a bare scalar RK4 of the plant (`_core.bare_rk4`: diagonal M, C(nu), quadratic D, J(eta), "
+         "held force, no servo, controller or record), timed in turns",
+         f"{cpp['ratio_vs_bare']:.2f} (the bare loop at {cpp['bare_rk4']['steps_per_s'] / 1e6:.1f} M steps/s)",
+         f">= {TARGET_RATIO_VS_BARE:g}"),
+        (f"`run_many`, 2 workers, {batch['runs']} metrics-only runs, against the bare single-core rate",
+         f"{batch['ratio_vs_bare_single_core']:.2f} x", f">= {TARGET_BATCH_VS_BARE:g} x"),
+        ("pure-NumPy reference model", f"{ref['steps_per_s']:,.0f} steps/s", ""),
+        ("C++ / NumPy", f"{report['ratio_cpp_vs_numpy']:,.0f} x", f">= {TARGET_RATIO_VS_NUMPY:,.0f} x"),
+        (f"the paper's sweep ({paper2['runs']} runs x 60 s simulated), 2 workers / 1 worker",
+         f"{paper2['best_wall_s']:.2f} / {paper1['best_wall_s']:.2f} s wall", f"< {TARGET_SWEEP_WALL_S:g} s"),
+        (f"default sweep ({report['default_sweep']['runs']} runs), 2 workers",
+         f"{report['default_sweep']['best_wall_s']:.2f} s wall", ""),
+    ]
+    for row in report["policies"]:
+        names = " / ".join(row["run_ms"])
+        rows.append((f"one 60 s run, T_tilt {row['tilt_duration']:g} s: {names}",
+                     " / ".join(f"{ms:.0f}" for ms in row["run_ms"].values()) + " ms", ""))
+    rows.append(("one predictive evaluation (both rollouts), T_tilt " +
+                 " / ".join(f"{row['tilt_duration']:g}" for row in report["policies"]) + " s",
+                 " / ".join(f"{row['evaluation_ms']:.2f}" for row in report["policies"]) + " ms", ""))
+    lines = ["| measure | result | target |", "|---|---|---|"] + [f"| {m} | {r} | {t} |" for m, r, t in rows]
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":

@@ -29,7 +29,7 @@ import time
 
 import numpy as np
 
-
+import measured  # tools/measured.py, beside this script
 from tturt import msgs
 from tturt.vehicle.daemons import LcmBus, executable
 from tturt.vehicle.sil import SilOptions, run_sil
@@ -160,6 +160,8 @@ def main(argv=None) -> int:
     parser.add_argument("--key-file", metavar="FILE",
                         help="sign the latency run's messages with this key (tturt-controller --key-file)")
     parser.add_argument("--json", metavar="FILE")
+    parser.add_argument("--write-docs", action="store_true",
+                        help="also write the per-policy table of docs/timing.md (docs/measured/timing-policies.md)")
     args = parser.parse_args(argv)
 
     results = {"loop": []}
@@ -211,6 +213,19 @@ def main(argv=None) -> int:
         with open(args.json, "w") as f:
             json.dump(results, f, indent=2)
         print(f"wrote {args.json}")
+    if args.write_docs:
+        lines = [f"{args.seconds:g} s SIL per policy and rate, T_tilt {args.tilt_duration:g} s:", "",
+                 "| policy | rate | compute p50 / p99 / max | deadline misses | period error p99 |",
+                 "|---|---|---|---|---|"]
+        lines += [f"| {r['switching_policy']} | {r['rate']:g} Hz | {r['compute_p50_us']:.1f} / {r['compute_p99_us']:.1f} / "
+                  f"{r['compute_max_us']:.0f} us | {r['deadline_misses']} | {r['period_error_p99_us']:.0f} us |"
+                  for r in results["loop"]]
+        if "latency" in results:
+            lat = results["latency"]
+            lines += ["", f"State-to-thrust latency at 1 kHz ({args.latency_policy}, {args.latency_seconds:g} s): "
+                          f"p50 {lat['latency_p50_us']:.0f} us, p99 {lat['latency_p99_us']:.0f} us, max "
+                          f"{lat['latency_max_us']:.0f} us ({lat['answered']} of {lat['states']} states answered)."]
+        measured.write("timing-policies", "\n".join(lines), argv)
     return 0
 
 

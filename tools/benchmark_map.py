@@ -32,6 +32,7 @@ import threading
 import time
 from pathlib import Path
 
+import measured  # tools/measured.py, beside this script
 import tturt
 from tturt import _core
 from tturt.studies import stability_map
@@ -78,6 +79,7 @@ def main(argv=None) -> int:
     ap.add_argument("--t-end", type=float, default=60.0, help="s per run (default: %(default)g)")
     ap.add_argument("--out", help="keep the map here (default: a temporary folder, removed)")
     ap.add_argument("--json", help="write the numbers here")
+    ap.add_argument("--write-docs", action="store_true", help="also write docs/measured/speed-map.md (docs/speed.md)")
     args = ap.parse_args(argv)
 
     cells = len(stability_map.DEFAULT_CONTROLLERS) * len(stability_map.DEFAULT_POLICIES) * len(
@@ -144,6 +146,15 @@ def main(argv=None) -> int:
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=1) + "\n")
         print(f"wrote {args.json}")
+    if args.write_docs:
+        measured.write("speed-map", "\n".join([
+            "| measure | result | target |", "|---|---|---|",
+            f"| a {r['runs']:,}-run map ({r['starts']} starts x {r['cells']} cells, {r['t_end_s']:g} s runs, "
+            f"{r['workers']} threads) | {r['wall_s']:.0f} s wall (runs {r['runs_wall_s']:.0f} s, figures and files "
+            f"{r['write_data_s'] + r['figures_s']:.0f} s) | <= {TARGET_WALL_S:g} s |",
+            f"| its Python overhead per run (wall x workers minus the C++ time, over the runs) | "
+            f"{100 * r['overhead_runs']:.1f} % ({r['overhead_per_run_ms']:.2f} ms a run) | < {100 * TARGET_OVERHEAD:g} % |",
+        ]), argv)
     return 0
 
 

@@ -24,6 +24,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
+import measured  # tools/measured.py, beside this script
 import tturt
 from tturt.run.simulation import random_model_errors, random_starts
 
@@ -40,6 +41,32 @@ VARIANTS = {  # label: simulate() keywords
 }
 
 
+#: The docs' names of the variants.
+DOCS_LABELS = {"PD-SMC paper": "paper's rule", "PD-SMC rate-gate": "rate gate (Table 1)",
+               "PD-SMC predictive": "predictive (Table 1)", "PD-SMC predictive, tuned gains": "predictive (tuned)",
+               "PD-SMC rate-gate, tuned gains": "rate gate (tuned)", "PD-SMC paper + tilt control":
+               "tilt control (paper's rule)"}
+
+
+def docs_tables(report: dict) -> str:
+    """Random starts' convergence rates, and the switches at rest, as docs/beyond-the-paper.md shows them."""
+    keys = list(next(iter(report["random"].values())))
+    head = ["policy"] + [k.replace(" +-20%", " s ±20 %") if "+-" in k else f"{k} s" for k in keys]
+    lines = [f"Random starts: {report['starts']} starts, seed {report['seed']} (model errors: seed "
+             f"{report['seed'] + 1000}), convergence rate.", "", "| " + " | ".join(head) + " |",
+             "|" + "---|" * len(head)]
+    for label, cells in report["random"].items():
+        lines.append(f"| {DOCS_LABELS.get(label, label)} | " +
+                     " | ".join(f"{100 * cells[k]['convergence_rate']:.0f} %" for k in keys) + " |")
+    lines += ["", "Switches in the last 20 s of the paper's scenario, without / with sensor noise (0.005 m, "
+              "0.5 deg, seed 1), fewest and most over the nine tilt durations:", "",
+              "| policy | without noise | with noise |", "|---|---|---|"]
+    for label, row in report["chatter"].items():
+        quiet, noisy = [a for a, _ in row.values()], [b for _, b in row.values()]
+        lines.append(f"| {DOCS_LABELS.get(label, label)} | {min(quiet)}-{max(quiet)} | {min(noisy)}-{max(noisy)} |")
+    return "\n".join(lines)
+
+
 def switches_after(result, t0):
     c = result.configuration[result.t >= t0 - 1e-9].astype(int)
     return int(np.count_nonzero(np.diff(c)))
@@ -52,6 +79,9 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--variants", nargs="+", default=list(VARIANTS), choices=list(VARIANTS), metavar="LABEL")
     ap.add_argument("--json", help="write every number here")
+    ap.add_argument("--write-docs", action="store_true",
+                    help="also write the random-starts and chatter tables of docs/beyond-the-paper.md "
+                         "(docs/measured/policies-random-starts.md)")
     args = ap.parse_args(argv)
 
     report: dict = {"starts": args.starts, "seed": args.seed, "paper": {}, "random": {}, "chatter": {}, "failed": {}}
@@ -118,6 +148,8 @@ def main(argv=None) -> int:
     if args.json:
         with open(args.json, "w") as f:
             json.dump(report, f, indent=1, default=float)
+    if args.write_docs:
+        measured.write("policies-random-starts", docs_tables(report), argv)
     return 0
 
 

@@ -35,6 +35,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 from tqdm import tqdm
 
+import measured
 import tturt
 from tturt.model.water import WATERS, cases
 
@@ -138,7 +139,7 @@ GAIN_SET_DURATIONS = (1.5, 3.0)
 def gain_sets(runs: int, seed: int, pool: ThreadPoolExecutor) -> None:
     """The shipped gain sets (PD-SMC, no preset) in still water and with real thrusters
     (60 N, 0.15 s lag) alone: converged (diverged) over random level cases."""
-    print(f"# gain sets, {runs} random level cases per cell, seed {seed}\n")
+    print(f"Gain sets, {runs} random level cases per cell, seed {seed}: converged (diverged).\n")
     print("| water | gains | policy | " + " | ".join(f"{T:g} s" for T in GAIN_SET_DURATIONS) + " |")
     print("|---|---|---|" + "---|" * len(GAIN_SET_DURATIONS))
     for water in ("still", "real-thrusters"):
@@ -162,7 +163,7 @@ def slow_tilts(runs: int, seed: int, pool: ThreadPoolExecutor) -> None:
     """Thrust while rotating, on slow tilts: each policy (PD-SMC, Table 1) with and without
     tilt_control, in still water (ideal thrusters, CG at the CB, so roll and pitch are
     neutral), random level cases; then the tilt-control preset (continuous tilt)."""
-    print(f"# slow tilts in still water, {runs} random level cases per cell, seed {seed}\n")
+    print(f"Slow tilts in still water, {runs} random level cases per cell, seed {seed}: converged (diverged).\n")
     print("| variant | " + " | ".join(f"{T:g} s" for T in SLOW_TILT_DURATIONS) + " |")
     print("|---|" + "---|" * len(SLOW_TILT_DURATIONS))
     rows = [(f"{p}, thrust off while tilting", {"switching_policy": p}) for p in SLOW_TILT_POLICIES]
@@ -198,9 +199,20 @@ def main(argv=None) -> int:
     ap.add_argument("--figure", default="current_envelope.png", help="--envelope: the figure's file")
     ap.add_argument("--gain-sets", action="store_true", help="the shipped gain sets with real thrusters")
     ap.add_argument("--slow-tilts", action="store_true", help="thrust while rotating on slow tilts, still water")
+    ap.add_argument("--write-docs", action="store_true",
+                    help="also write the tables to docs/measured/ (the pages include them)")
     args = ap.parse_args(argv)
     if args.runs < 1:
         ap.error("--runs must be >= 1")
+    name = None
+    if args.write_docs:
+        name = ("real-water-slow-tilts" if args.slow_tilts else "real-water-gain-sets" if args.gain_sets else
+                "real-water-envelope" if args.envelope else f"real-water-seed{args.seed}")
+    with measured.recorded(name, argv):
+        return run_mode(ap, args)
+
+
+def run_mode(ap, args) -> int:
     if args.slow_tilts:
         with ThreadPoolExecutor(args.workers) as pool:
             slow_tilts(args.runs, args.seed, pool)
@@ -215,8 +227,8 @@ def main(argv=None) -> int:
         start = time.perf_counter()
         with ThreadPoolExecutor(args.workers) as pool:
             rows = envelope(presets, args.runs, args.seed, pool)
-        print(f"# current envelope, {args.runs} cases per point, seed {args.seed} "
-              f"({time.perf_counter() - start:.0f} s)\n")
+        print(f"Current envelope, {args.runs} cases per point, seed {args.seed} "
+              f"({time.perf_counter() - start:.0f} s): the largest current held in >= 90 % of runs.\n")
         print("| preset, set points | " + " | ".join(f"{T:g} s" for T in ENVELOPE_DURATIONS) + " |")
         print("|---|" + "---|" * len(ENVELOPE_DURATIONS))
         for label in presets:
@@ -225,7 +237,7 @@ def main(argv=None) -> int:
                 print(f"| {label}, {sp} | " + " | ".join("none" if r["envelope"] is None else f"{r['envelope']:g} m/s"
                                                          for r in mine) + " |")
         envelope_figure(rows, args.runs, args.seed, args.figure)
-        print(f"\nwrote {args.figure}")
+        print(f"wrote {args.figure}", file=sys.stderr)
         if args.json:
             with open(args.json, "w") as f:
                 json.dump({"runs": args.runs, "seed": args.seed, "envelope": rows}, f, indent=1)
@@ -247,31 +259,85 @@ def main(argv=None) -> int:
         for label, opts, sp, T, water in tqdm(jobs, desc="cells", file=sys.stderr):
             cells.append(cell(label, opts, sp, T, runs, args.seed, water, pool))
     elapsed = time.perf_counter() - start
-    print(f"# real water, {runs} cases per cell, seed {args.seed} ({elapsed:.0f} s)\n")
+    print(f"Real water, {runs} cases per cell, seed {args.seed} ({elapsed:.0f} s).\n")
     for water in ("realistic", "still"):
         for sp in ("level", "pitched"):
             rows = [c for c in cells if c["water"] == water and c["setpoints"] == sp]
             if not rows:
                 continue
             durations = sorted({c["tilt_duration"] for c in rows})
-            print(f"## {water} water, {sp} set points: converged (diverged)\n")
-            print("| variant | " + " | ".join(f"{T:g} s" for T in durations) + " | max roll/pitch | offsets cm, deg (median / worst) |")
+            print(f"#### {water} water, {sp} set points: converged (diverged)\n")
+            print("| variant | " + " | ".join(f"{T:g} s" for T in durations) +
+                  " | max roll/pitch | offset medians, " + " / ".join(f"{T:g}" for T in durations) + " s |")
             print("|---|" + "---|" * (len(durations) + 2))
             for label in variants:
                 row = [c for c in rows if c["variant"] == label]
                 if not row:
                     continue
                 by_t = {c["tilt_duration"]: c for c in row}
-                offs = [c for c in row if c["offset_cm"]]
-                off_text = ", ".join(f"{c['offset_cm'][0]:.1f}/{c['offset_cm'][1]:.1f} cm {c['offset_deg'][0]:.1f}/"
-                                     f"{c['offset_deg'][1]:.1f} deg" for c in offs[:1])
+                # Each duration's median over its converged runs (of each run's largest position and
+                # angle DOF): "-" where none converged.
+                cm = " / ".join(f"{by_t[T]['offset_cm'][0]:.1f}" if by_t[T]["offset_cm"] else "-" for T in durations)
+                deg = " / ".join(f"{by_t[T]['offset_deg'][0]:.1f}" if by_t[T]["offset_deg"] else "-" for T in durations)
+                off_text = f"{cm} cm, {deg} deg"
                 print(f"| {label} | " + " | ".join(fmt(by_t[T]) for T in durations) +
                       f" | {max(c['max_tilt_deg'] for c in row):.0f} deg | {off_text} |")
             print()
+    if all(label in variants for label in PRESETS.values()):
+        targets_table(cells)
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"runs": runs, "seed": args.seed, "cells": cells}, f, indent=1)
     return 0
+
+
+PRESETS = {"thrust off": "preset real-water", "tilt control": "preset real-water-tilt-control"}
+TARGETS = [  # (case, preset, water, set points, durations, target text)
+    ("level, `real-water`, 0.6 / 1.5 / 3.0 s", "thrust off", "realistic", "level", (0.6, 1.5, 3.0), "95 / 85 / 60 %"),
+    ("level, `real-water-tilt-control`", "tilt control", "realistic", "level", (0.6, 1.5, 3.0), "98 / 95 / 90 %"),
+    ("pitched, `real-water-tilt-control`", "tilt control", "realistic", "pitched", (0.6, 1.5, 3.0), "95 / 90 / 75 %"),
+    ("pitched, `real-water`, 0.6 s", "thrust off", "realistic", "pitched", (0.6,), "60 %"),
+]
+
+
+def targets_table(cells: list[dict]) -> None:
+    """The issue's targets against this run's cells (the presets')."""
+    def find(preset, water, sp, T):
+        return next(c for c in cells if c["variant"] == PRESETS[preset] and c["water"] == water
+                    and c["setpoints"] == sp and c["tilt_duration"] == T)
+
+    def share(c):
+        return f"{100.0 * c['converged'] / c['runs']:.0f}"
+
+    print("#### Against the targets\n")
+    print("| case | target | measured |")
+    print("|---|---|---|")
+    for case, preset, water, sp, durations, target in TARGETS:
+        print(f"| {case} | {target} | " + " / ".join(share(find(preset, water, sp, T)) for T in durations) + " % |")
+    for label, key in (("diverged, any real-water cell", "diverged"), ("largest roll or pitch of any run", "max_tilt_deg")):
+        parts = []
+        for preset in PRESETS:
+            mine = [c for c in cells if c["variant"] == PRESETS[preset] and c["water"] == "realistic"]
+            value = sum(c[key] for c in mine) if key == "diverged" else f"{max(c[key] for c in mine):.0f} deg"
+            parts.append(f"{preset}: {value}" + (f" of {sum(c['runs'] for c in mine)} runs" if key == "diverged" else ""))
+        print(f"| {label} | {'0' if key == 'diverged' else '60 deg'} | " + "; ".join(parts) + " |")
+    for sp in ("level", "pitched"):
+        parts = []
+        for preset in PRESETS:
+            mine = sorted((c for c in cells if c["variant"] == PRESETS[preset] and c["water"] == "realistic"
+                           and c["setpoints"] == sp), key=lambda c: c["tilt_duration"])
+            parts.append(f"{preset}: " + ", ".join(f"{c['offset_cm'][0]:.1f} cm {c['offset_deg'][0]:.1f} deg"
+                                                   if c["offset_cm"] else "none converged" for c in mine))
+        durations = " / ".join(f"{T:g}" for T in sorted({c["tilt_duration"] for c in cells if c["water"] == "realistic"}))
+        print(f"| mean offset over the last 10 s, median of the converged runs, {sp}, {durations} s | 1 cm, 1 deg | "
+              + "; ".join(parts) + " |")
+    parts = []
+    for preset in PRESETS:
+        mine = sorted((c for c in cells if c["variant"] == PRESETS[preset] and c["water"] == "still"),
+                      key=lambda c: c["tilt_duration"])
+        parts.append(f"{preset}: " + " / ".join(share(c) for c in mine) + " %")
+    durations = " / ".join(f"{T:g}" for T in STILL_DURATIONS)
+    print(f"| still water, random starts, {durations} s | 98 % | " + "; ".join(parts) + " |\n")
 
 
 if __name__ == "__main__":
