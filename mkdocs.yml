@@ -70,6 +70,7 @@ nav:
       - Building for a vehicle: vehicle-build.md
       - Signed messages: signing.md
       - Logs, replay and metrics: logs.md
+      - The 3D view: viewer.md
   - Reference:
       - The model: model.md
       - The model's assumptions: assumptions.md

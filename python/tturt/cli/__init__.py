@@ -17,6 +17,7 @@ from .sil import _add_sil_parser
 from .simulate import _add_simulate_parser
 from .spy import _add_spy_parser
 from .sweep import _add_sweep_parser, format_comparison, format_table  # noqa: F401 (as before)
+from .view import _add_view_parser
 
 
 def _add_studies_parser(sub) -> None:
@@ -43,6 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_spy_parser(sub)
     _add_log_parser(sub)
     _add_replay_parser(sub)
+    _add_view_parser(sub)
     for name in ("simulate", "sweep", "sil", "map", "replay"):  # the commands whose exit code says something
         if sub.choices[name].epilog is None:
             sub.choices[name].epilog = EXIT_CODES

@@ -1,0 +1,89 @@
+"""`tturt view`: a run, a scenario or an LCM log in rerun's 3D timeline viewer (the
+`viewer` extra: pip install 'tturt[viewer]')."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from .args import check_output_file
+
+LCM_LOG_MAGIC = b"\xed\xa1\xda\x01"  # the sync word every LCM log event starts with
+
+
+def _rerun():
+    try:
+        import rerun
+    except ImportError:
+        raise ValueError("tturt view needs the viewer extra: pip install 'tturt[viewer]' (rerun-sdk)") from None
+    return rerun
+
+
+def load_source(text: str):
+    """(result, name, eta_d) of what `tturt view` was given: a `tturt simulate --out` folder
+    (its scenario.yaml, rerun), an LCM log, or a scenario or report file (rerun)."""
+    from ..run.runs import RunSpec
+
+    path = Path(text)
+    if path.is_dir():
+        scenario = path / "scenario.yaml"
+        if not scenario.is_file():
+            raise ValueError(f"{text}: a folder without scenario.yaml (what `tturt simulate --out` writes)")
+        return RunSpec.load(scenario).run(), path.name or "run", None
+    if not path.is_file():
+        raise ValueError(f"{text}: no such file")
+    with open(path, "rb") as f:
+        head = f.read(4)
+    if head == LCM_LOG_MAGIC:
+        from ..vehicle.lcmlog import read_log
+
+        log = read_log(path)
+        if len(log.state_t) == 0:
+            raise ValueError(f"{text}: an LCM log without TTURT_STATE messages: nothing to show")
+        return log.as_result(), path.stem, log.eta_d[-1] if len(log.eta_d) else None
+    return RunSpec.load(path).run(), path.stem, None
+
+
+def cmd_view(args) -> int:
+    rr = _rerun()
+    from ..viewer import recording
+
+    if args.save:
+        check_output_file(args.save, "--save")
+    if not (args.rate_3d > 0):
+        raise ValueError(f"--rate-3d must be > 0 Hz, got {args.rate_3d:g}")
+    result, name, eta_d = load_source(args.source)
+    if args.save:
+        counts = recording.save(result, args.save, name=name, eta_d=eta_d, rate_3d=args.rate_3d)
+        print(f"wrote {args.save}: {counts['ticks']} ticks, {counts['frames_3d']} 3D frames", file=sys.stderr)
+        return 0
+    rr.init(f"tturt_{name}")
+    if args.web:
+        rr.serve_web_viewer(open_browser=False, connect_to=rr.serve_grpc())
+        print("tturt view: the web viewer is served (see the URL above); Ctrl-C ends it", file=sys.stderr)
+    else:
+        rr.spawn()
+    recording.log_run(rr, result, eta_d=eta_d, rate_3d=args.rate_3d)
+    if args.web:
+        try:
+            import time
+
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            pass
+    return 0
+
+
+def _add_view_parser(sub) -> None:
+    p = sub.add_parser("view", help="a run, a scenario or a log in rerun's 3D viewer (the viewer extra)",
+                       description="Shows a run on one timeline: the vehicle in 3D (hull, thrusters, thrust "
+                                   "arrows at the measured tilt angle), the set point and its allowable box, the "
+                                   "current and the path, and the errors, thrusts, tilt angle and configuration "
+                                   "as time series. SOURCE: a `tturt simulate --out` folder, an LCM log, or a "
+                                   "scenario or report file (rerun). docs/viewer.md.")
+    p.add_argument("source", metavar="SOURCE")
+    p.add_argument("--save", metavar="FILE.rrd", help="write the recording to this file, no viewer")
+    p.add_argument("--web", action="store_true", help="serve the web viewer (no display needed)")
+    p.add_argument("--rate-3d", type=float, default=50.0, help="Hz: the 3D frames at most this often "
+                                                                   "(the time series keep every tick)")
+    p.set_defaults(func=cmd_view)

@@ -1,0 +1,163 @@
+"""A run as a rerun recording: the vehicle in 3D in the NED world frame and its time
+series, on one timeline `time` (s).
+
+Entities (world/ is the NED frame: x north, y east, z down):
+
+- `world/vehicle`: the pose (a Transform3D per 3D frame); `world/vehicle/hull` a box of the
+  thruster rows' length and width; `world/vehicle/thrusters` the four thrusters at their
+  places; `world/vehicle/thrust` one arrow per thruster along its force at the measured
+  servo angle, 0.3 m at the thrust limit;
+- `world/setpoint` the set point as a ghost box, `world/allowable` the allowable box
+  (+-ref in position) around it, `world/current` the current as an arrow, `world/path`
+  the path's trail;
+- time series (every recorded tick): `errors/<dof>` (|e_i| / ref_i) and `errors/band` (1),
+  `thrust/f1..f4` and `thrust/limit`, `tilt/alpha_deg`, `tilt/configuration` (0
+  horizontal, 1 vertical), `tilt/tilting`.
+
+The 3D is decimated to at most `rate_3d` frames a second (50 Hz by default); the time
+series keep every recorded tick.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._ext import _core
+
+NAMES = ("x", "y", "z", "roll", "pitch", "yaw")
+#: m: an arrow's length at the thrust limit (or at the run's largest thrust without one).
+ARROW_AT_LIMIT = 0.3
+#: Hz: the 3D frames' rate at most.
+RATE_3D = 50.0
+
+
+def quaternions_xyzw(eta: np.ndarray) -> np.ndarray:
+    """(N, 4) unit quaternions [x, y, z, w] of the ZYX Euler angles eta[:, 3:6] (body -> NED)."""
+    phi, theta, psi = (0.5 * eta[:, k] for k in (3, 4, 5))
+    cr, sr, cp, sp, cy, sy = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi)
+    return np.stack([sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
+                     cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy], axis=1)
+
+
+def thruster_geometry(width: float, length: float) -> tuple[np.ndarray, callable]:
+    """(4, 3) thruster positions in the body frame, and direction(alpha) -> (4, 3) unit
+    force directions: read from the core's B(alpha) (its force rows; its moment rows give
+    the places, r x d = m at two angles)."""
+    b0, b1 = (np.asarray(_core.thrust_matrix(a, width, length)) for a in (0.0, math.pi / 2))
+    places = []
+    for j in range(4):
+        rows, rhs = [], []
+        for b in (b0, b1):
+            d = b[:3, j]
+            # r x d = m  <=>  -[d]x r = m
+            rows.append(-np.array([[0.0, -d[2], d[1]], [d[2], 0.0, -d[0]], [-d[1], d[0], 0.0]]))
+            rhs.append(b[3:, j])
+        places.append(np.linalg.lstsq(np.vstack(rows), np.concatenate(rhs), rcond=None)[0])
+
+    def direction(alpha: float) -> np.ndarray:
+        forces = np.asarray(_core.thrust_matrix(float(alpha), width, length))[:3].T
+        return forces / np.linalg.norm(forces, axis=1, keepdims=True)
+
+    return np.array(places), direction
+
+
+def decimated(t: np.ndarray, rate: float) -> np.ndarray:
+    """Indices of `t` at most `rate` a second apart (the first and the last kept)."""
+    if len(t) == 0:
+        return np.zeros(0, dtype=int)
+    step = 1.0 / rate
+    keep = np.flatnonzero(np.diff(np.floor((t - t[0]) / step + 1e-9), prepend=-1.0) > 0)
+    return np.unique(np.append(keep, len(t) - 1))
+
+
+def _settings(result) -> dict:
+    """The run's vehicle, references, thrust limit, set point and current (the defaults
+    for a run without a spec, e.g. read back from a log)."""
+    out = {"vehicle": _core.VehicleParams(), "references": np.array([0.1] * 3 + [math.radians(10.0)] * 3),
+           "max_thrust": math.inf, "eta_d": None, "current": np.zeros(3)}
+    spec = getattr(result, "spec", None)
+    if spec is not None:
+        scenario = spec.scenario_of()
+        c = scenario.controller
+        out.update(vehicle=scenario.vehicle, max_thrust=float(c.max_thrust), eta_d=np.asarray(scenario.eta_d),
+                   references=np.array([c.position_reference] * 3 + [c.angle_reference] * 3),
+                   current=np.asarray(scenario.plant.disturbance.current_ned))
+    return out
+
+
+def log_run(rr: Any, result, *, eta_d=None, rate_3d: float = RATE_3D, static_context: bool = True) -> dict:
+    """Logs `result` to the current rerun recording; returns what was logged (counts)."""
+    s = _settings(result)
+    eta_d = s["eta_d"] if eta_d is None else np.asarray(eta_d, dtype=float)
+    t = np.asarray(result.t, dtype=float)
+    eta = np.asarray(result.eta, dtype=float)
+    vehicle = s["vehicle"]
+    places, direction = thruster_geometry(vehicle.width, vehicle.length)
+    every = decimated(t, rate_3d)
+    time = rr.TimeColumn("time", duration=t[every])
+
+    # --- the world and the vehicle's static parts -----------------------------------
+    rr.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_DOWN, static=True)  # NED: x north, y east, z down
+    half = [vehicle.length / 2, vehicle.width / 2, 0.3 * vehicle.width]
+    rr.log("world/vehicle/hull", rr.Boxes3D(half_sizes=[half], colors=[(90, 140, 200)]), static=True)
+    rr.log("world/vehicle/thrusters", rr.Points3D(places, radii=0.03, colors=[(240, 160, 40)],
+                                                   labels=[f"T{j + 1}" for j in range(4)]), static=True)
+    if eta_d is not None and static_context:
+        q_d = quaternions_xyzw(eta_d[None, :])[0]
+        rr.log("world/setpoint", rr.Transform3D(translation=eta_d[:3], quaternion=q_d), static=True)
+        rr.log("world/setpoint/ghost", rr.Boxes3D(half_sizes=[half], colors=[(200, 200, 200, 60)]), static=True)
+        rr.log("world/allowable", rr.Boxes3D(centers=[eta_d[:3]], half_sizes=[s["references"][:3]],
+                                             colors=[(80, 200, 120, 40)]), static=True)
+    if np.any(s["current"]) and static_context:
+        rr.log("world/current", rr.Arrows3D(origins=[eta[0, :3] - [0, 0, 0.5]], vectors=[s["current"]],
+                                            colors=[(60, 170, 255)], labels=["current (m/s)"]), static=True)
+    if len(t) and static_context:
+        rr.log("world/path", rr.LineStrips3D([eta[every, :3]], colors=[(150, 150, 150)]), static=True)
+
+    # --- the vehicle over time (3D frames) -------------------------------------------
+    rr.send_columns("world/vehicle", indexes=[time],
+                    columns=rr.Transform3D.columns(translation=eta[every, :3], quaternion=quaternions_xyzw(eta[every])))
+    scale = ARROW_AT_LIMIT / (s["max_thrust"] if math.isfinite(s["max_thrust"])
+                              else max(1e-9, float(np.max(np.abs(result.thrust))) if len(t) else 1.0))
+    thrust = np.asarray(result.thrust, dtype=float)
+    alpha = np.asarray(result.alpha, dtype=float)
+    vectors = np.concatenate([direction(alpha[i]) * (thrust[i, :, None] * scale) for i in every]) if len(every) \
+        else np.zeros((0, 3))
+    origins = np.tile(places, (len(every), 1))
+    rr.send_columns("world/vehicle/thrust", indexes=[time],
+                    columns=rr.Arrows3D.columns(origins=origins, vectors=vectors).partition([4] * len(every)))
+
+    # --- time series, every recorded tick ----------------------------------------------
+    full = rr.TimeColumn("time", duration=t)
+    d = np.asarray(result.dimless, dtype=float)
+    for i, name in enumerate(NAMES):
+        rr.send_columns(f"errors/{name}", indexes=[full], columns=rr.Scalars.columns(scalars=d[:, i]))
+    rr.send_columns("errors/band", indexes=[full], columns=rr.Scalars.columns(scalars=np.ones(len(t))))
+    for j in range(4):
+        rr.send_columns(f"thrust/f{j + 1}", indexes=[full], columns=rr.Scalars.columns(scalars=thrust[:, j]))
+    if math.isfinite(s["max_thrust"]):
+        rr.send_columns("thrust/limit", indexes=[full],
+                        columns=rr.Scalars.columns(scalars=np.full(len(t), s["max_thrust"])))
+    rr.send_columns("tilt/alpha_deg", indexes=[full], columns=rr.Scalars.columns(scalars=np.degrees(alpha)))
+    rr.send_columns("tilt/configuration", indexes=[full],
+                    columns=rr.Scalars.columns(scalars=np.asarray(result.configuration, dtype=float)))
+    rr.send_columns("tilt/tilting", indexes=[full],
+                    columns=rr.Scalars.columns(scalars=np.asarray(result.tilting, dtype=float)))
+    return {"frames_3d": int(len(every)), "ticks": int(len(t))}
+
+
+def save(result, path: str | Path, *, name: str = "tturt", eta_d=None, rate_3d: float = RATE_3D) -> dict:
+    """Writes `result` as a rerun recording to `path` (.rrd), without a viewer."""
+    import rerun as rr
+
+    stream = rr.RecordingStream("tturt", recording_id=None)
+    stream.send_recording_name(name) if hasattr(stream, "send_recording_name") else None
+    stream.save(str(path))
+    with stream:
+        counts = log_run(rr, result, eta_d=eta_d, rate_3d=rate_3d)
+    stream.flush()
+    stream.disconnect()
+    return counts
