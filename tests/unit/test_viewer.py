@@ -3,8 +3,6 @@ the .rrd read back with rerun's own reader against the run's arrays."""
 from __future__ import annotations
 
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -12,6 +10,7 @@ import pytest
 import tturt
 from tturt import _core
 from tturt.viewer import recording
+from rrd_helpers import read_rrd as _read, seconds as _seconds
 
 SIM = tturt.SCENARIOS["simulation"]
 
@@ -54,37 +53,10 @@ def saved(tmp_path_factory):
     return r, path, counts
 
 
-def _read(path) -> dict:
-    """The recording read back with rerun's own reader: {entity path: {column: numpy array}},
-    a chunk's rows concatenated in time order (static entities: their one row)."""
-    from rerun.chunk import RrdReader
-
-    entities: dict = {}
-    for chunk in RrdReader(str(path)).stream():
-        batch = chunk.to_record_batch()
-        columns = entities.setdefault(chunk.entity_path, {})
-        for name in batch.schema.names:
-            if name.startswith("rerun.controls"):
-                continue
-            values = batch.column(name).to_pylist()
-            columns.setdefault(name, []).extend(values)
-    for columns in entities.values():
-        if "time" in columns:
-            order = np.argsort([t.total_seconds() if hasattr(t, "total_seconds") else t for t in columns["time"]],
-                               kind="stable")
-            for name in columns:
-                columns[name] = [columns[name][i] for i in order]
-    return entities
-
-
 def test_a_60_s_run_is_a_small_recording(saved):
     r, path, counts = saved
     assert counts == {"frames_3d": 3001, "ticks": len(r.t)} and len(r.t) == 6000
     assert path.stat().st_size < 20e6
-
-
-def _seconds(times) -> np.ndarray:
-    return np.array([t.total_seconds() if hasattr(t, "total_seconds") else t * 1e-9 for t in times])
 
 
 def test_the_recording_holds_the_runs_arrays(saved):
@@ -120,50 +92,3 @@ def test_the_recording_holds_the_runs_arrays(saved):
     np.testing.assert_allclose(got["/world/setpoint"]["Transform3D:translation"][0], [SIM.eta_d[:3]], atol=1e-7)
     np.testing.assert_allclose(got["/world/current"]["Arrows3D:vectors"][0], [[0.1, 0.0, 0.0]], atol=1e-7)
     assert len(got["/world/path"]["LineStrips3D:strips"][0][0]) == len(every)
-
-
-def _tturt(*args, env_extra=None, tmp=None):
-    import os
-
-    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "TTURT_DEBUG")}
-    return subprocess.run([sys.executable, "-m", "tturt.cli", *map(str, args)], capture_output=True, text=True,
-                          timeout=120, cwd=tmp, env=env)
-
-
-def test_tturt_view_saves_a_simulate_folder_and_a_log(tmp_path, saved):
-    proc = _tturt("simulate", "--tilt-duration", "1.5", "--t-end", "10", "--out", tmp_path / "run", "--plot", "")
-    assert proc.returncode in (0, 3), proc.stderr
-    proc = _tturt("view", tmp_path / "run", "--save", tmp_path / "run.rrd")
-    assert proc.returncode == 0, proc.stderr
-    assert "1000 ticks, 501 3D frames" in proc.stderr and (tmp_path / "run.rrd").stat().st_size > 1000
-
-
-def _log_of_other_channels(folder):
-    import lcm
-
-    path = folder / "other.lcmlog"
-    log = lcm.EventLog(str(path), "w", overwrite=True)
-    for k in range(5):
-        log.write_event(1000 * k, "SOMETHING_ELSE", b"\x00" * 8)
-    log.close()
-    return path
-
-
-@pytest.mark.parametrize("make, message", [
-    (lambda d: d / "missing.yaml", "no such file"),
-    (lambda d: d, "a folder without scenario.yaml"),
-    (_log_of_other_channels, "without TTURT_STATE messages"),
-])
-def test_tturt_view_refuses_bad_sources_in_one_line(tmp_path, make, message):
-    source = make(tmp_path)
-    proc = _tturt("view", source, "--save", tmp_path / "x.rrd")
-    assert proc.returncode == 2 and message in proc.stderr, proc.stderr
-    assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
-    assert not (tmp_path / "x.rrd").exists()
-
-
-def test_tturt_view_without_the_extra_says_which_to_install(tmp_path):
-    code = ("import sys; sys.modules['rerun'] = None\n"
-            "from tturt.cli import main\nsys.exit(main(['view', 'x.yaml', '--save', 'x.rrd']))")
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, cwd=tmp_path)
-    assert proc.returncode == 2 and "pip install 'tturt[viewer]'" in proc.stderr, proc.stderr

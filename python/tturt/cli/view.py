@@ -2,6 +2,7 @@
 `viewer` extra: pip install 'tturt[viewer]')."""
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
@@ -51,6 +52,10 @@ def cmd_view(args) -> int:
         check_output_file(args.save, "--save")
     if not (args.rate_3d > 0):
         raise ValueError(f"--rate-3d must be > 0 Hz, got {args.rate_3d:g}")
+    if args.live:
+        return _view_live(rr, args)
+    if args.source is None:
+        raise ValueError("give a SOURCE (a run folder, a scenario or a log), or --live")
     result, name, eta_d = load_source(args.source)
     if args.save:
         counts = recording.save(result, args.save, name=name, eta_d=eta_d, rate_3d=args.rate_3d)
@@ -74,6 +79,34 @@ def cmd_view(args) -> int:
     return 0
 
 
+def _view_live(rr, args) -> int:
+    from ..viewer.live import LiveView
+    from ..vehicle.daemons import DEFAULT_LCM_URL
+
+    if args.source is not None:
+        raise ValueError("--live listens to the bus: give no SOURCE")
+    if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
+        raise ValueError(f"--duration must be finite and > 0 s, got {args.duration:g}")
+    if args.key_file is not None and not Path(args.key_file).is_file():
+        raise ValueError(f"--key-file {args.key_file}: no such file")
+    stream = rr.RecordingStream("tturt")
+    if args.save:
+        stream.save(args.save)
+    elif args.web:
+        stream.serve_web_viewer(open_browser=False, connect_to=stream.serve_grpc())
+    else:
+        stream.spawn()
+    with stream:
+        url = args.lcm_url or DEFAULT_LCM_URL
+        view = LiveView(rr, url, args.key_file, rate_3d=args.rate_3d)
+        print(f"tturt view --live: listening on {url}", file=sys.stderr, flush=True)
+        counts = view.run(args.duration)
+    stream.flush()
+    stream.disconnect()
+    print("tturt view --live: " + ", ".join(f"{v} {k}" for k, v in counts.items()), file=sys.stderr)
+    return 0
+
+
 def _add_view_parser(sub) -> None:
     p = sub.add_parser("view", help="a run, a scenario or a log in rerun's 3D viewer (the viewer extra)",
                        description="Shows a run on one timeline: the vehicle in 3D (hull, thrusters, thrust "
@@ -81,7 +114,11 @@ def _add_view_parser(sub) -> None:
                                    "current and the path, and the errors, thrusts, tilt angle and configuration "
                                    "as time series. SOURCE: a `tturt simulate --out` folder, an LCM log, or a "
                                    "scenario or report file (rerun). docs/viewer.md.")
-    p.add_argument("source", metavar="SOURCE")
+    p.add_argument("source", metavar="SOURCE", nargs="?")
+    p.add_argument("--live", action="store_true", help="listen to a running daemon's channels instead")
+    p.add_argument("--lcm-url", help="--live: the bus (default: the daemons' default URL)")
+    p.add_argument("--key-file", metavar="FILE", help="--live: show only messages signed with this key")
+    p.add_argument("--duration", type=float, help="--live: s to listen (default: until Ctrl-C)")
     p.add_argument("--save", metavar="FILE.rrd", help="write the recording to this file, no viewer")
     p.add_argument("--web", action="store_true", help="serve the web viewer (no display needed)")
     p.add_argument("--rate-3d", type=float, default=50.0, help="Hz: the 3D frames at most this often "

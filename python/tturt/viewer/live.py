@@ -1,0 +1,145 @@
+"""A running daemon's channels into rerun, as they arrive: `tturt view --live`.
+
+It listens through the crash-proof listener `tturt sil` uses (tturt._bus, LCM's C++ API)
+on the TTURT channels; with a key file, only messages whose signature checks (SignedLink,
+the daemons' own) are shown, the others counted. The entities are the recording's
+(tturt.viewer.recording): the vehicle's pose and thrust arrows at most `rate_3d` a second,
+every state's pose and every command's thrusts and the status's errors as time series, on
+the timeline `time` (s of the state's utime since the first one heard).
+"""
+from __future__ import annotations
+
+import math
+import select
+import time
+from typing import Any
+
+import numpy as np
+
+from .._ext import _core
+from . import recording
+
+
+class LiveView:
+    """Logs what the bus carries to the current rerun recording (`rr`: the rerun module)."""
+
+    def __init__(self, rr: Any, url: str, key_file: str | None = None, rate_3d: float = recording.RATE_3D,
+                 vehicle=None, max_thrust: float = 60.0):
+        from .. import msgs
+        from ..vehicle.daemons import LcmBus
+        from ..vehicle.lcmlog import CHANNELS, decode
+        from ..vehicle.sil import with_receive_buffer
+
+        self.rr, self.msgs, self.decode, self.channels = rr, msgs, decode, CHANNELS
+        self.link = None
+        if key_file:
+            from .._ext import _node
+
+            self.link = _node.SignedLink(key_file, 0)
+        # A burst (a lockstep SIL runs many times real time) waits in the socket's buffer
+        # while each message is logged, instead of overflowing the kernel's default.
+        self.bus = LcmBus(with_receive_buffer(url))
+        for name in ("state", "thrust", "status", "setpoint"):
+            self.bus.subscribe(CHANNELS[name], self.on_message)
+        vehicle = vehicle or _core.VehicleParams()
+        self.places, self.direction = recording.thruster_geometry(vehicle.width, vehicle.length)
+        self.scale = recording.ARROW_AT_LIMIT / max_thrust
+        self.period_3d = 1.0 / rate_3d
+        self.t0: int | None = None
+        self.last_3d = -math.inf
+        self.alpha = 0.0
+        self.counts = {"states": 0, "commands": 0, "status": 0, "setpoints": 0, "refused": 0, "undecodable": 0}
+        half = [vehicle.length / 2, vehicle.width / 2, 0.3 * vehicle.width]
+        rr.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_DOWN, static=True)
+        rr.log("world/vehicle/hull", rr.Boxes3D(half_sizes=[half], colors=[(90, 140, 200)]), static=True)
+        rr.log("world/vehicle/thrusters", rr.Points3D(self.places, radii=0.03, colors=[(240, 160, 40)],
+                                                       labels=[f"T{j + 1}" for j in range(4)]), static=True)
+
+    def _time(self, utime: int) -> None:
+        if self.t0 is None:
+            self.t0 = utime
+        self.rr.set_time("time", duration=(utime - self.t0) * 1e-6)
+
+    def on_message(self, channel: str, data: bytes) -> None:
+        if self.link is not None:
+            verdict, data = self.link.open(channel, data, time.time_ns() // 1000)
+            if verdict != "accepted":
+                self.counts["refused"] += 1
+                return
+        kinds = {self.channels["state"]: self.msgs.vehicle_state_t, self.channels["thrust"]: self.msgs.thrust_command_t,
+                 self.channels["status"]: self.msgs.controller_status_t,
+                 self.channels["setpoint"]: self.msgs.setpoint_t}
+        try:
+            message, _ = self.decode(kinds[channel], data)
+        except ValueError:
+            self.counts["undecodable"] += 1
+            return
+        if channel == self.channels["state"]:
+            self.on_state(message)
+        elif channel == self.channels["thrust"]:
+            self.on_thrust(message)
+        elif channel == self.channels["status"]:
+            self.on_status(message)
+        else:
+            self.on_setpoint(message)
+
+    def on_state(self, m) -> None:
+        rr, eta = self.rr, np.asarray(m.eta, dtype=float)
+        if not np.all(np.isfinite(eta)):
+            self.counts["undecodable"] += 1
+            return
+        self.counts["states"] += 1
+        self._time(m.utime)
+        self.alpha = float(m.alpha)
+        t = (m.utime - self.t0) * 1e-6
+        for i, name in enumerate(recording.NAMES):
+            rr.log(f"pose/{name}", rr.Scalars(eta[i] if i < 3 else math.degrees(eta[i])))
+        rr.log("tilt/alpha_deg", rr.Scalars(math.degrees(self.alpha)))
+        if t - self.last_3d >= self.period_3d - 1e-9:
+            self.last_3d = t
+            rr.log("world/vehicle", rr.Transform3D(translation=eta[:3],
+                                                   quaternion=recording.quaternions_xyzw(eta[None, :])[0]))
+
+    def on_thrust(self, m) -> None:
+        rr, thrust = self.rr, np.asarray(m.thrust, dtype=float)
+        self.counts["commands"] += 1
+        if self.t0 is None:
+            return  # no state yet: no time to put it at
+        self._time(m.state_utime if m.state_utime else m.utime)
+        for j in range(4):
+            rr.log(f"thrust/f{j + 1}", rr.Scalars(thrust[j]))
+        rr.log("tilt/configuration", rr.Scalars(float(m.configuration)))
+        rr.log("tilt/tilting", rr.Scalars(float(m.tilting)))
+        rr.log("world/vehicle/thrust", rr.Arrows3D(origins=self.places,
+                                                   vectors=self.direction(self.alpha) * (thrust[:, None] * self.scale)))
+
+    def on_status(self, m) -> None:
+        self.counts["status"] += 1
+        if self.t0 is None:
+            return
+        for i, name in enumerate(recording.NAMES):
+            self.rr.log(f"errors/{name}", self.rr.Scalars(float(m.dimless[i])))
+        self.rr.log("status/mode", self.rr.Scalars(float(m.mode)))
+        self.rr.log("status/faults", self.rr.Scalars(float(m.faults)))
+
+    def on_setpoint(self, m) -> None:
+        self.counts["setpoints"] += 1
+        eta_d = np.asarray(m.eta_d, dtype=float)
+        if not np.all(np.isfinite(eta_d)):
+            return
+        rr = self.rr
+        rr.log("world/setpoint", rr.Transform3D(translation=eta_d[:3],
+                                                quaternion=recording.quaternions_xyzw(eta_d[None, :])[0]), static=True)
+        rr.log("world/allowable", rr.Boxes3D(centers=[eta_d[:3]], half_sizes=[[0.1, 0.1, 0.1]],
+                                             colors=[(80, 200, 120, 40)]), static=True)
+
+    def run(self, seconds: float | None) -> dict:
+        """Listens for `seconds` (None: until Ctrl-C); returns the counts."""
+        end = math.inf if seconds is None else time.monotonic() + seconds
+        try:
+            while (remaining := end - time.monotonic()) > 0:
+                if select.select([self.bus.fileno()], [], [], min(remaining, 0.5))[0]:
+                    self.bus.handle_timeout(0)
+        except KeyboardInterrupt:
+            pass
+        return dict(self.counts)
