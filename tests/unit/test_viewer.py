@@ -55,7 +55,7 @@ def saved(tmp_path_factory):
 
 def test_a_60_s_run_is_a_small_recording(saved):
     r, path, counts = saved
-    assert counts == {"frames_3d": 3001, "ticks": len(r.t)} and len(r.t) == 6000
+    assert counts == {"frames_3d": 3001, "ticks": len(r.t), "evaluations": 0} and len(r.t) == 6000
     assert path.stat().st_size < 20e6
 
 
@@ -92,3 +92,35 @@ def test_the_recording_holds_the_runs_arrays(saved):
     np.testing.assert_allclose(got["/world/setpoint"]["Transform3D:translation"][0], [SIM.eta_d[:3]], atol=1e-7)
     np.testing.assert_allclose(got["/world/current"]["Arrows3D:vectors"][0], [[0.1, 0.0, 0.0]], atol=1e-7)
     assert len(got["/world/path"]["LineStrips3D:strips"][0][0]) == len(every)
+
+
+def test_the_predictive_policys_rollouts_are_the_evaluations_the_run_made(tmp_path):
+    r = tturt.simulate(SIM.eta0, SIM.eta_d, tilt_duration=1.5, switching_policy="predictive")
+    evaluations = recording.predictive_evaluations(r)
+    assert len(evaluations) >= 2
+    # Every switch of this run came out of an evaluation that chose it, and the choice is
+    # the lower cost of the two rollouts.
+    assert sum(e["switched"] for e in evaluations) == r.switches
+    for e in evaluations:
+        assert e["switched"] == (e["switch_now_cost"] < e["stay_cost"])
+        np.testing.assert_array_equal(e["switch_now"][0], r.eta[e["tick"]])  # both from the measured state
+        np.testing.assert_array_equal(e["stay"][0], r.eta[e["tick"]])
+        assert e["switch_now"].shape[1] == 6 and len(e["switch_now"]) > 100
+        assert not np.array_equal(e["switch_now"][-1], e["stay"][-1])  # two different futures
+    # The rollout's "stay" branch follows the real run while the controller indeed stays
+    # (the same model, the same law: still water, no model error), for the first ticks.
+    first = evaluations[0]
+    k = first["tick"]
+    np.testing.assert_allclose(first["switch_now"][1, :3], r.eta[k + 1, :3], atol=1e-9)  # it switched: that branch
+    pytest.importorskip("rerun", reason="the viewer extra")
+    path = tmp_path / "p.rrd"
+    assert recording.save(r, path)["evaluations"] == len(evaluations)
+    strips = _read(path)["/world/rollouts"]
+    assert len(strips["LineStrips3D:strips"]) == len(evaluations)
+    np.testing.assert_allclose(np.array(strips["LineStrips3D:strips"][0][0]), first["switch_now"][:, :3], atol=1e-6)
+
+
+def test_no_rollouts_for_another_policy_or_a_noisy_run():
+    assert recording.predictive_evaluations(tturt.simulate(SIM.eta0, SIM.eta_d, t_end=10.0)) == []
+    noisy = tturt.simulate(SIM.eta0, SIM.eta_d, t_end=10.0, switching_policy="predictive", eta_noise_std=0.001, seed=2)
+    assert recording.predictive_evaluations(noisy) == []  # the recorded states are not what the controller saw

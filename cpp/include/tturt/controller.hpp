@@ -150,6 +150,18 @@ class SwitchingController {
   Vector4 Allocate(Configuration configuration, const Vector6& eta, const Vector6& tau_eta) const;
   const Allocator& allocator() const { return allocator_; }
 
+  /// The predictive policy's two rollouts ("switch now", "stay, then the rate gate") as
+  /// the evaluation that starts at `tick` from `before` (the state before that tick's
+  /// Step) rolls them: every rollout tick's pose, and each branch's cost (what the policy
+  /// compares). For a viewer: the run itself never records them. Throws
+  /// std::invalid_argument unless the policy is predictive.
+  struct RolloutPaths {
+    Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor> switch_now, stay;
+    double switch_now_cost = 0.0, stay_cost = 0.0;
+  };
+  RolloutPaths Rollouts(const ControllerState& before, std::int64_t tick, const Vector6& eta, const Vector6& nu,
+                        const Vector6& eta_d) const;
+
  private:
   struct Rollout;  // the predictive policy's model of the closed loop
 
@@ -168,6 +180,9 @@ class SwitchingController {
                                   const Vector6& nu, const Vector6& eta_d, double alpha) const;
   /// The weighted least-squares residual of making body wrench w at tilt angle alpha.
   double TiltResidual(double alpha, const Vector6& w) const;
+  /// Both branches of an evaluation set up from the measured state (Predict's start).
+  void StartEvaluation(PredictionState& p, const SwitchingState& state, const LawState& law, std::int64_t tick,
+                       const Vector6& eta, const Vector6& nu) const;
   /// The predictive policy at a tick outside a tilt: true to switch now.
   bool Predict(PredictionState& p, const SwitchingState& state, const LawState& law, bool due, std::int64_t tick,
                const Vector6& eta, const Vector6& nu, const Vector6& eta_d) const;

@@ -125,6 +125,7 @@ void ExposeController(py::module_& m) {
            "Raises ValueError naming the first bad field (gains against eq. 18 with the model's mass).");
   py::class_<ControllerState>(m, "ControllerState", "The controller's mutable state, owned by the caller (step() updates it).")
       .def(py::init<>())
+      .def(py::init<const ControllerState&>(), py::arg("other"), "A copy.")
       .def_readwrite("configuration", &ControllerState::configuration, "the configuration in force, or being tilted to")
       .def_readwrite("tilting", &ControllerState::tilting, "a tilt is under way (thrust off)")
       .def_readwrite("tilt_end_tick", &ControllerState::tilt_end_tick, "first tick at which control resumes")
@@ -150,6 +151,22 @@ void ExposeController(py::module_& m) {
       .def(py::init<const ControllerParams&, const VehicleParams&>(), py::arg("params"), py::arg("model"))
       .def("step", &SwitchingController::Step, py::arg("state"), py::arg("tick"), py::arg("eta"), py::arg("nu"),
            py::arg("eta_d"), py::arg("alpha"), "One control tick at the measured tilt angle alpha; updates state.")
+      .def(
+          "rollouts",
+          [](const SwitchingController& c, const ControllerState& before, std::int64_t tick, const Vector6& eta,
+             const Vector6& nu, const Vector6& eta_d) {
+            const auto r = c.Rollouts(before, tick, eta, nu, eta_d);
+            py::dict out;
+            out["switch_now"] = r.switch_now;
+            out["stay"] = r.stay;
+            out["switch_now_cost"] = r.switch_now_cost;
+            out["stay_cost"] = r.stay_cost;
+            return out;
+          },
+          py::arg("before"), py::arg("tick"), py::arg("eta"), py::arg("nu"), py::arg("eta_d"),
+          "The predictive policy's two rollouts as the evaluation starting at `tick` from `before` (the state "
+          "before that tick's step) rolls them: {switch_now, stay: (K, 6) poses per rollout tick, "
+          "switch_now_cost, stay_cost}; ValueError unless the policy is predictive.")
       .def_property_readonly("tilt_ticks", &SwitchingController::tilt_ticks, "ticks a tilt keeps the thrust off")
       .def_property_readonly("params", &SwitchingController::params, "its ControllerParams")
       .def_static("error", &SwitchingController::Error, py::arg("eta"), py::arg("eta_d"), "eta_d - eta, angles wrapped")

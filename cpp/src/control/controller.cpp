@@ -163,31 +163,60 @@ Vector4 SwitchingController::Allocate(Configuration configuration, const Vector6
   return allocator_.Allocate(ConfigurationAngle(configuration), eta, tau_eta);
 }
 
+void SwitchingController::StartEvaluation(PredictionState& p, const SwitchingState& state, const LawState& law,
+                                          std::int64_t tick, const Vector6& eta, const Vector6& nu) const {
+  const Rollout& r = *rollout_;
+  // Both branches start from the measured state, servo at rest in the configuration.
+  const double alpha = ConfigurationAngle(state.configuration);
+  for (RolloutBranch& b : p.branch) {
+    b = RolloutBranch{};
+    b.plant.eta = eta;
+    b.plant.nu = nu;
+    b.plant.servo.alpha_start = b.plant.servo.alpha_end = alpha;
+    b.control.configuration = state.configuration;
+    b.law = law;
+  }
+  p.wrench = params_.law_terms.observer() ? law.disturbance : Vector6::Zero();
+  SwitchingState& now = p.branch[0].control;  // switch now: the tilt starts at rollout tick 0
+  now.configuration = Other(state.configuration);
+  now.tilting = r.controller.tilt_ticks() > 0;
+  now.tilt_end_tick = r.controller.tilt_ticks();
+  now.switches = 1;
+  p.branch[1].control.hold_until_tick = r.stay_ticks;  // stay, then the rate gate
+  p.running = true;
+  p.start_tick = tick;
+}
+
+SwitchingController::RolloutPaths SwitchingController::Rollouts(const ControllerState& before, std::int64_t tick,
+                                                                const Vector6& eta, const Vector6& nu,
+                                                                const Vector6& eta_d) const {
+  if (!rollout_) throw std::invalid_argument("rollouts: the switching policy is not predictive");
+  LawState law = before.law;
+  ControllerOutput scratch;
+  BeginTick(scratch, law, eta, nu, eta_d);  // the tick's observer update, as Step makes it first
+  PredictionState p;
+  StartEvaluation(p, before, law, tick, eta, nu);
+  RolloutPaths out;
+  for (int k = 0; k < 2; ++k) {
+    RolloutBranch& b = p.branch[static_cast<std::size_t>(k)];
+    auto& path = k == 0 ? out.switch_now : out.stay;
+    path.resize(rollout_->horizon_ticks + 1, 6);
+    Eigen::Index rows = 0;
+    path.row(rows++) = b.plant.eta.transpose();
+    while (rollout_->Advance(b, 1, eta_d, p.wrench) == 1 && std::isfinite(b.cost)) path.row(rows++) = b.plant.eta.transpose();
+    path.conservativeResize(rows, 6);
+    (k == 0 ? out.switch_now_cost : out.stay_cost) = b.cost;
+  }
+  return out;
+}
+
 bool SwitchingController::Predict(PredictionState& p, const SwitchingState& state, const LawState& law, bool due,
                                   std::int64_t tick, const Vector6& eta, const Vector6& nu,
                                   const Vector6& eta_d) const {
   const Rollout& r = *rollout_;
   if (!p.running) {
     if (!due || tick < p.next_tick) return false;
-    // Both branches start from the measured state, servo at rest in the configuration.
-    const double alpha = ConfigurationAngle(state.configuration);
-    for (RolloutBranch& b : p.branch) {
-      b = RolloutBranch{};
-      b.plant.eta = eta;
-      b.plant.nu = nu;
-      b.plant.servo.alpha_start = b.plant.servo.alpha_end = alpha;
-      b.control.configuration = state.configuration;
-      b.law = law;
-    }
-    p.wrench = params_.law_terms.observer() ? law.disturbance : Vector6::Zero();
-    SwitchingState& now = p.branch[0].control;  // switch now: the tilt starts at rollout tick 0
-    now.configuration = Other(state.configuration);
-    now.tilting = r.controller.tilt_ticks() > 0;
-    now.tilt_end_tick = r.controller.tilt_ticks();
-    now.switches = 1;
-    p.branch[1].control.hold_until_tick = r.stay_ticks;  // stay, then the rate gate
-    p.running = true;
-    p.start_tick = tick;
+    StartEvaluation(p, state, law, tick, eta, nu);
   }
   std::int64_t budget = r.steps_per_tick;
   for (RolloutBranch& b : p.branch) budget -= r.Advance(b, budget, eta_d, p.wrench);

@@ -1219,8 +1219,14 @@ class ControllerState:
     """
     The controller's mutable state, owned by the caller (step() updates it).
     """
+    @typing.overload
     def __init__(self) -> None:
         ...
+    @typing.overload
+    def __init__(self, other: ControllerState) -> None:
+        """
+        A copy.
+        """
     @property
     def alpha_target(self) -> float:
         """
@@ -1366,6 +1372,10 @@ class SwitchingController:
     def dimensionless(self, error: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
         """
         |e_i| / ref_i
+        """
+    def rollouts(self, before: ControllerState, tick: typing.SupportsInt | typing.SupportsIndex, eta: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], nu: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], eta_d: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> dict:
+        """
+        The predictive policy's two rollouts as the evaluation starting at `tick` from `before` (the state before that tick's step) rolls them: {switch_now, stay: (K, 6) poses per rollout tick, switch_now_cost, stay_cost}; ValueError unless the policy is predictive.
         """
     def step(self, state: ControllerState, tick: typing.SupportsInt | typing.SupportsIndex, eta: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], nu: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], eta_d: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], alpha: typing.SupportsFloat | typing.SupportsIndex) -> ControllerOutput:
         """

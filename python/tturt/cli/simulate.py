@@ -78,8 +78,6 @@ def write_simulate_outputs(out: Path, spec, result, document: dict) -> list[Path
 
 
 def cmd_simulate(args) -> int:
-    from ..studies import plots
-
     if args.out:
         check_output_folder(args.out, "--out")
         if not given(args.plot):  # the figure goes with the rest
@@ -110,6 +108,8 @@ def cmd_simulate(args) -> int:
             print("tturt simulate: --record-every 0 kept no trajectory: the metrics and the scenario only",
                   file=sys.stderr)
     if args.plot:
+        from ..studies import plots  # matplotlib (0.3 s of import) only when a figure is wanted
+
         scenario = spec.scenario_of().to_dict()
         controller = scenario["controller"]
         title = (f"{plots.LABELS[controller['law']]}, {controller['policy']['name']} switching, tilting duration "

@@ -12,7 +12,10 @@ Entities (world/ is the NED frame: x north, y east, z down):
   the path's trail;
 - time series (every recorded tick): `errors/<dof>` (|e_i| / ref_i) and `errors/band` (1),
   `thrust/f1..f4` and `thrust/limit`, `tilt/alpha_deg`, `tilt/configuration` (0
-  horizontal, 1 vertical), `tilt/tilting`.
+  horizontal, 1 vertical), `tilt/tilting`;
+- the predictive policy's evaluations: `world/rollouts`, its two rollouts as line strips
+  at each evaluation ("switch now" orange, "stay" blue, the branch taken wider), and
+  `rollouts/cost_switch_now`, `rollouts/cost_stay`.
 
 The 3D is decimated to at most `rate_3d` frames a second (50 Hz by default); the time
 series keep every recorded tick.
@@ -71,6 +74,58 @@ def decimated(t: np.ndarray, rate: float) -> np.ndarray:
     step = 1.0 / rate
     keep = np.flatnonzero(np.diff(np.floor((t - t[0]) / step + 1e-9), prepend=-1.0) > 0)
     return np.unique(np.append(keep, len(t) - 1))
+
+
+def predictive_evaluations(result) -> list[dict]:
+    """The predictive policy's evaluations of a run, each with its two rollouts: the run's
+    controller stepped again through the recorded states (exactly what it saw in a run
+    without sensor noise, every tick recorded), and at each tick an evaluation starts, the
+    core's rollouts from the state before that tick (SwitchingController.rollouts).
+    [{t, tick, switch_now (K, 6), stay (K, 6), switch_now_cost, stay_cost, switched}]; []
+    for another policy, a run without a spec, with sensor noise or not every tick recorded."""
+    spec = getattr(result, "spec", None)
+    if spec is None:
+        return []
+    scenario = spec.scenario_of()
+    c = scenario.controller
+    noise = scenario.simulation.noise
+    dt = c.control_period
+    ticks = len(result.t)
+    if (c.policy.kind != _core.SwitchingPolicy.PREDICTIVE or c.continuous_tilt or np.any(noise.eta_std)
+            or np.any(noise.nu_std) or ticks < 2 or abs((result.t[1] - result.t[0]) - dt) > 1e-9):
+        return []
+    controller = _core.SwitchingController(c, scenario.vehicle)
+    state = _core.ControllerState()
+    eta_d = np.asarray(scenario.eta_d, dtype=float)
+    out, pending = [], None
+    for k in range(ticks):
+        eta, nu = result.eta[k], result.nu[k]
+        before = _core.ControllerState(state)
+        done = state.evaluations
+        controller.step(state, k, eta, nu, eta_d, float(result.alpha[k]))
+        if not before.evaluating and (state.evaluating or state.evaluations > done):
+            paths = controller.rollouts(before, k, eta, nu, eta_d)
+            pending = {"t": float(result.t[k]), "tick": k, **paths}
+        if pending is not None and state.evaluations > done:  # it ended: did the run switch?
+            pending["switched"] = state.switches > before.switches
+            out.append(pending)
+            pending = None
+    return out
+
+
+def log_rollouts(rr: Any, evaluations: list[dict]) -> None:
+    """Each evaluation's two rollouts as 3D line strips at its time: "switch now" orange,
+    "stay" blue, the one the controller took drawn wider; cleared at the next."""
+    for e in evaluations:
+        rr.set_time("time", duration=e["t"])
+        took_switch = e["switched"]
+        rr.log("world/rollouts", rr.LineStrips3D(
+            [e["switch_now"][:, :3], e["stay"][:, :3]],
+            colors=[(255, 140, 0), (60, 120, 255)],
+            radii=[0.012 if took_switch else 0.004, 0.004 if took_switch else 0.012],
+            labels=[f"switch now: {e['switch_now_cost']:.0f}", f"stay: {e['stay_cost']:.0f}"]))
+        rr.log("rollouts/cost_switch_now", rr.Scalars(e["switch_now_cost"]))
+        rr.log("rollouts/cost_stay", rr.Scalars(e["stay_cost"]))
 
 
 def _settings(result) -> dict:
@@ -146,7 +201,9 @@ def log_run(rr: Any, result, *, eta_d=None, rate_3d: float = RATE_3D, static_con
                     columns=rr.Scalars.columns(scalars=np.asarray(result.configuration, dtype=float)))
     rr.send_columns("tilt/tilting", indexes=[full],
                     columns=rr.Scalars.columns(scalars=np.asarray(result.tilting, dtype=float)))
-    return {"frames_3d": int(len(every)), "ticks": int(len(t))}
+    evaluations = predictive_evaluations(result)
+    log_rollouts(rr, evaluations)
+    return {"frames_3d": int(len(every)), "ticks": int(len(t)), "evaluations": len(evaluations)}
 
 
 def save(result, path: str | Path, *, name: str = "tturt", eta_d=None, rate_3d: float = RATE_3D) -> dict:
