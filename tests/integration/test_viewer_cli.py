@@ -85,3 +85,16 @@ def test_the_live_view_records_what_a_running_sil_sends(tmp_path):
     f1 = {v[0] for v in got["/thrust/f1"]["Scalars:scalars"]}
     assert f1 <= {float(v) for v in log.thrust[:, 0]} and len(f1) > 10
     assert f"{len(x)} states" in err and "0 refused, 0 undecodable" in err
+
+
+@pytest.mark.lcm
+def test_tturt_sil_view_save_records_the_run_beside_it(tmp_path):
+    from tturt.vehicle.lcmlog import read_log
+
+    proc = _tturt("sil", "--lockstep", "--duration", "5", "--log", tmp_path / "s.lcmlog", "--view-save",
+                  tmp_path / "v.rrd", "--quiet")
+    assert proc.returncode in (0, 3), proc.stderr
+    assert "tturt view --live:" in proc.stderr and "0 refused" in proc.stderr
+    log = read_log(tmp_path / "s.lcmlog")
+    x = [v[0] for v in _read(tmp_path / "v.rrd")["/pose/x"]["Scalars:scalars"]]
+    assert len(x) == len(log.state_t) and x == [float(v) for v in log.eta[:, 0]]  # every state, in order

@@ -35,6 +35,55 @@ def cmd_sil(args) -> int:
                          **{name: getattr(args, name) for name in ("tilt_duration", "rate", "controller")
                             if given(getattr(args, name))})
     options.validate()  # bad values: ValueError (exit 2), before any process
+    viewer = _start_viewer(args, options)
+    try:
+        return _run_sil(args, options, run_sil, SilError, tqdm)
+    finally:
+        _stop_viewer(viewer)
+
+
+def _start_viewer(args, options):
+    """`--view` / `--view-save FILE.rrd`: `tturt view --live` on the SIL's URL, listening
+    before the daemons start (so that it misses nothing)."""
+    if not (args.view or args.view_save):
+        return None
+    import subprocess
+
+    from ..vehicle.sil import private_sil_url
+
+    if args.view_save:
+        check_output_file(args.view_save, "--view-save")
+    if options.lcm_url is None:
+        options.lcm_url = private_sil_url()
+    command = [sys.executable, "-m", "tturt.cli", "view", "--live", "--lcm-url", options.lcm_url]
+    command += ["--key-file", args.key_file] if args.key_file else []
+    command += ["--save", args.view_save] if args.view_save else []
+    viewer = subprocess.Popen(command, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                              text=True)
+    line = viewer.stderr.readline()
+    if "listening on" not in line:
+        viewer.wait(timeout=30)
+        raise ValueError(f"--view: tturt view did not start: {line.strip() or viewer.stderr.read().strip()}")
+    return viewer
+
+
+def _stop_viewer(viewer) -> None:
+    if viewer is None:
+        return
+    import signal
+
+    viewer.send_signal(signal.SIGINT)  # it writes what it has and ends
+    try:
+        _, err = viewer.communicate(timeout=30)
+    except Exception:
+        viewer.kill()
+        return
+    for line in err.splitlines():
+        if line.startswith("tturt view --live:"):
+            print(line, file=sys.stderr)
+
+
+def _run_sil(args, options, run_sil, SilError, tqdm) -> int:
     with tqdm(total=round(args.duration, 1), desc="sil", unit="s", disable=args.quiet, file=sys.stderr,
               bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s") as bar:
         def progress(elapsed):
@@ -125,5 +174,7 @@ def _add_sil_parser(sub) -> None:
                         "(make one with tturt key new FILE)")
     p.add_argument("--no-realtime", action="store_true", help="controller at normal priority")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--view", action="store_true", help="watch the run in tturt view --live (the viewer extra)")
+    p.add_argument("--view-save", metavar="FILE.rrd", help="record what tturt view --live sees to this file")
     add_plant_options(p)  # the simulated plant's (tturt-sim's), by simulate's names and units
     p.set_defaults(func=cmd_sil)
