@@ -4,6 +4,8 @@ against)."""
 from __future__ import annotations
 
 import subprocess
+
+import numpy as np
 import sys
 
 import pytest
@@ -98,3 +100,53 @@ def test_tturt_sil_view_save_records_the_run_beside_it(tmp_path):
     log = read_log(tmp_path / "s.lcmlog")
     x = [v[0] for v in _read(tmp_path / "v.rrd")["/pose/x"]["Scalars:scalars"]]
     assert len(x) == len(log.state_t) and x == [float(v) for v in log.eta[:, 0]]  # every state, in order
+
+
+@pytest.fixture(scope="module")
+def sil_log(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("mcap")
+    proc = _tturt("sil", "--lockstep", "--duration", "4", "--log", folder / "s.lcmlog", "--quiet")
+    assert proc.returncode in (0, 3), proc.stderr
+    return folder / "s.lcmlog"
+
+
+@pytest.mark.lcm
+def test_a_log_exports_as_mcap_with_foxgloves_schemas(sil_log, tmp_path):
+    """Read back with the mcap reader: the schemas, a message per state and per command,
+    and the poses and thrusts of the log."""
+    pytest.importorskip("mcap_protobuf", reason="the mcap extra: pip install '.[mcap]'")
+    import json
+
+    from mcap.reader import make_reader
+    from mcap_protobuf.decoder import DecoderFactory
+
+    from tturt.vehicle.lcmlog import read_log
+
+    out = tmp_path / "s.mcap"
+    proc = _tturt("log", "export", sil_log, "--mcap", out)
+    assert proc.returncode == 0, proc.stderr
+    log = read_log(sil_log)
+    with open(out, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        summary = reader.get_summary()
+        schemas = {s.name: s.encoding for s in summary.schemas.values()}
+        counts = {c.topic: summary.statistics.channel_message_counts[i] for i, c in summary.channels.items()}
+        poses = [d.pose.position for _, _, _, d in reader.iter_decoded_messages(topics=["/tturt/pose"])]
+    assert {"foxglove.FrameTransform": "protobuf", "foxglove.PoseInFrame": "protobuf",
+            "foxglove.JointStates": "protobuf", "foxglove.SceneUpdate": "protobuf",
+            "tturt.vehicle_state_t": "jsonschema", "tturt.thrust_command_t": "jsonschema"}.items() <= schemas.items()
+    assert counts["/tf"] == counts["/tturt/pose"] == counts["/tturt/state"] == log.counts["TTURT_STATE"]
+    assert counts["/tturt/thrusters"] == counts["/tturt/thrust"] == log.counts["TTURT_THRUST"]
+    np.testing.assert_array_equal([[p.x, p.y, p.z] for p in poses], log.eta[:, :3])
+    with open(out, "rb") as f:
+        first = next(m for _, c, m in make_reader(f).iter_messages(topics=["/tturt/thrust"]))
+    assert json.loads(first.data)["thrust"] == [float(v) for v in log.thrust[0]]
+
+
+def test_mcap_export_refuses_a_log_of_other_channels_and_asks_for_an_output(tmp_path):
+    pytest.importorskip("mcap_protobuf", reason="the mcap extra: pip install '.[mcap]'")
+    other = _log_of_other_channels(tmp_path)
+    proc = _tturt("log", "export", other, "--mcap", tmp_path / "o.mcap")
+    assert proc.returncode == 2 and "no TTURT messages" in proc.stderr and "Traceback" not in proc.stderr
+    proc = _tturt("log", "export", other)
+    assert proc.returncode == 2 and "--csv DIR, --mcap FILE.mcap" in proc.stderr

@@ -47,6 +47,17 @@ def cmd_log_export(args) -> int:
     from ..vehicle.lcmlog import export_csv
 
     _log_file(args.file)
+    if not (args.csv or args.mcap):
+        raise ValueError("give --csv DIR, --mcap FILE.mcap, or both")
+    if args.mcap:
+        from ..viewer.mcap_export import _modules, export_mcap
+
+        check_output_file(args.mcap, "--mcap")
+        _modules()  # the extra, before any work
+        for topic, count in export_mcap(args.file, args.mcap).items():
+            print(f"wrote {args.mcap}: {topic} ({count} messages)")
+    if not args.csv:
+        return EXIT_OK
     folder = check_output_folder(args.csv, "--csv")
     written = export_csv(args.file, folder)
     if not written["files"]:
@@ -79,9 +90,12 @@ def _add_log_parser(sub) -> None:
     q.add_argument("file")
     q.add_argument("--out", metavar="PNG", help="default: the log's name with .png")
     q.set_defaults(func=cmd_log_plot)
-    q = log_sub.add_parser("export", help="one CSV per channel: a header of field names, arrays as name_0..name_n")
+    q = log_sub.add_parser("export", help="one CSV per channel (a header of field names, arrays as name_0..name_n), "
+                                          "or MCAP for Foxglove, PlotJuggler and rerun (the mcap extra)")
     q.add_argument("file")
-    q.add_argument("--csv", metavar="DIR", required=True, help="the folder to write CHANNEL.csv files into")
+    q.add_argument("--csv", metavar="DIR", help="the folder to write CHANNEL.csv files into")
+    q.add_argument("--mcap", metavar="FILE.mcap", help="an MCAP file: Foxglove's schemas and the TTURT messages as "
+                                                        "JSON (docs/viewer.md; pip install 'tturt[mcap]')")
     q.set_defaults(func=cmd_log_export)
     q = log_sub.add_parser("metrics", help="the run's metrics (as tturt sil reports them) and where the run is")
     q.add_argument("file")

@@ -1,0 +1,159 @@
+"""An LCM log of the TTURT channels as MCAP (`tturt log export --mcap`), for Foxglove,
+PlotJuggler and rerun without tturt: Foxglove's well-known schemas (protobuf) for what they
+draw, and the TTURT messages themselves as JSON (with a JSON schema) for the time series.
+
+Topics (log time: the logger's timestamp of each event):
+
+- `/tf` (foxglove.FrameTransform): `ned` -> `vehicle`, the pose of every state;
+- `/tturt/pose` (foxglove.PoseInFrame, frame `ned`): the same pose;
+- `/tturt/thrusters` (foxglove.JointStates): per thruster T1..T4 its tilt (position, rad,
+  the state's measured angle) and its commanded thrust (effort, N) of every command;
+- `/tturt/thrust_arrows` (foxglove.SceneUpdate, frame `vehicle`): one arrow per thruster
+  along its force, 0.3 m at 60 N;
+- `/tturt/state`, `/tturt/thrust`, `/tturt/status`, `/tturt/setpoint` (JSON): every field of
+  each TTURT message (eta, nu, alpha; thrust, configuration, tilting; dimless, mode,
+  faults, timing; eta_d).
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .._ext import _core
+from . import recording
+
+#: The optional packages it needs: the `mcap` extra.
+EXTRA = "pip install 'tturt[mcap]' (mcap, mcap-protobuf-support, foxglove-schemas-protobuf)"
+
+
+def _modules():
+    try:
+        from foxglove_schemas_protobuf import (ArrowPrimitive_pb2, Color_pb2, FrameTransform_pb2, JointState_pb2,
+                                               JointStates_pb2, Pose_pb2, PoseInFrame_pb2, Quaternion_pb2,
+                                               SceneEntity_pb2, SceneUpdate_pb2, Vector3_pb2)
+        from mcap.writer import Writer
+        from mcap_protobuf.writer import register_schema
+    except ImportError:
+        raise ValueError(f"--mcap needs the mcap extra: {EXTRA}") from None
+    return locals()
+
+
+def _json_schema(message) -> dict:
+    """A JSON schema of an LCM message's fields (numbers, booleans, lists of numbers)."""
+    properties = {}
+    for name in message.__slots__:
+        value = getattr(message, name)
+        if isinstance(value, bool):
+            properties[name] = {"type": "boolean"}
+        elif isinstance(value, (list, tuple)):
+            properties[name] = {"type": "array", "items": {"type": "number"}}
+        else:
+            properties[name] = {"type": "number"}
+    return {"type": "object", "title": f"tturt.{type(message).__name__}", "properties": properties}
+
+
+def _as_dict(message) -> dict:
+    return {name: (list(getattr(message, name)) if isinstance(getattr(message, name), (list, tuple))
+                   else getattr(message, name)) for name in message.__slots__}
+
+
+def _arrow_orientation(direction: np.ndarray):
+    """(x, y, z, w) turning the x axis onto `direction` (a unit vector)."""
+    x = np.array([1.0, 0.0, 0.0])
+    axis = np.cross(x, direction)
+    s, c = np.linalg.norm(axis), float(np.dot(x, direction))
+    if s < 1e-12:
+        return (0.0, 0.0, 0.0, 1.0) if c > 0 else (0.0, 0.0, 1.0, 0.0)
+    axis /= s
+    half = 0.5 * math.atan2(s, c)
+    return (*(axis * math.sin(half)), math.cos(half))
+
+
+def export_mcap(log_path: str | Path, out: str | Path) -> dict:
+    """Writes the log's TTURT messages to `out` (MCAP); returns the message count per topic."""
+    m = _modules()
+    from .. import msgs
+    from ..vehicle.lcmlog import CHANNELS, decode, read_events
+
+    kinds = {CHANNELS["state"]: ("state", msgs.vehicle_state_t), CHANNELS["thrust"]: ("thrust", msgs.thrust_command_t),
+             CHANNELS["status"]: ("status", msgs.controller_status_t),
+             CHANNELS["setpoint"]: ("setpoint", msgs.setpoint_t)}
+    events = [e for e in read_events(log_path) if e[1] in kinds]
+    if not events:
+        raise ValueError(f"{log_path}: no TTURT messages (channels {', '.join(kinds)})")
+    vehicle = _core.VehicleParams()
+    places, direction = recording.thruster_geometry(vehicle.width, vehicle.length)
+    counts: dict = {}
+    with open(out, "wb") as stream:
+        writer = m["Writer"](stream)
+        writer.start(profile="", library="tturt")
+        channels: dict = {}
+
+        def channel_of(topic, message_type=None, schema=None):
+            if topic not in channels:
+                if message_type is not None:
+                    schema_id = m["register_schema"](writer, message_type)
+                    channels[topic] = writer.register_channel(topic=topic, message_encoding="protobuf",
+                                                              schema_id=schema_id)
+                else:
+                    schema_id = writer.register_schema(name=schema["title"], encoding="jsonschema",
+                                                       data=json.dumps(schema).encode())
+                    channels[topic] = writer.register_channel(topic=topic, message_encoding="json",
+                                                              schema_id=schema_id)
+            return channels[topic]
+
+        def put(topic, data: bytes, log_ns: int, channel: int):
+            writer.add_message(channel_id=channel, log_time=log_ns, publish_time=log_ns, data=data)
+            counts[topic] = counts.get(topic, 0) + 1
+
+        alpha = 0.0
+        for stamp_us, channel, data in events:
+            name, kind = kinds[channel]
+            try:
+                message, _ = decode(kind, data)
+            except ValueError:
+                continue
+            ns = int(stamp_us) * 1000
+            put(f"/tturt/{name}", json.dumps(_as_dict(message)).encode(), ns,
+                channel_of(f"/tturt/{name}", schema=_json_schema(message)))
+            if name == "state":
+                eta = np.asarray(message.eta, dtype=float)
+                alpha = float(message.alpha)
+                q = recording.quaternions_xyzw(eta[None, :])[0]
+                rotation = m["Quaternion_pb2"].Quaternion(x=q[0], y=q[1], z=q[2], w=q[3])
+                translation = m["Vector3_pb2"].Vector3(x=eta[0], y=eta[1], z=eta[2])
+                tf = m["FrameTransform_pb2"].FrameTransform(parent_frame_id="ned", child_frame_id="vehicle",
+                                                           translation=translation, rotation=rotation)
+                tf.timestamp.FromNanoseconds(ns)
+                put("/tf", tf.SerializeToString(), ns, channel_of("/tf", type(tf)))
+                pose = m["PoseInFrame_pb2"].PoseInFrame(frame_id="ned", pose=m["Pose_pb2"].Pose(
+                    position=m["Vector3_pb2"].Vector3(x=eta[0], y=eta[1], z=eta[2]), orientation=rotation))
+                pose.timestamp.FromNanoseconds(ns)
+                put("/tturt/pose", pose.SerializeToString(), ns, channel_of("/tturt/pose", type(pose)))
+            elif name == "thrust":
+                thrust = np.asarray(message.thrust, dtype=float)
+                joints = m["JointStates_pb2"].JointStates(joints=[
+                    m["JointState_pb2"].JointState(name=f"T{j + 1}", position=alpha, effort=float(thrust[j]))
+                    for j in range(4)])
+                joints.timestamp.FromNanoseconds(ns)
+                put("/tturt/thrusters", joints.SerializeToString(), ns, channel_of("/tturt/thrusters", type(joints)))
+                arrows = []
+                for j, d in enumerate(direction(alpha)):
+                    length = abs(thrust[j]) * recording.ARROW_AT_LIMIT / 60.0
+                    x, y, z, w = _arrow_orientation(d if thrust[j] >= 0 else -d)
+                    arrows.append(m["ArrowPrimitive_pb2"].ArrowPrimitive(
+                        pose=m["Pose_pb2"].Pose(position=m["Vector3_pb2"].Vector3(x=places[j][0], y=places[j][1],
+                                                                                   z=places[j][2]),
+                                                orientation=m["Quaternion_pb2"].Quaternion(x=x, y=y, z=z, w=w)),
+                        shaft_length=0.8 * length, head_length=0.2 * length, shaft_diameter=0.02, head_diameter=0.04,
+                        color=m["Color_pb2"].Color(r=1.0, g=0.55, b=0.0, a=1.0)))
+                entity = m["SceneEntity_pb2"].SceneEntity(frame_id="vehicle", id="thrust", arrows=arrows)
+                entity.timestamp.FromNanoseconds(ns)
+                update = m["SceneUpdate_pb2"].SceneUpdate(entities=[entity])
+                put("/tturt/thrust_arrows", update.SerializeToString(), ns,
+                    channel_of("/tturt/thrust_arrows", type(update)))
+        writer.finish()
+    return counts
