@@ -46,7 +46,7 @@ def _log_of_other_channels(folder):
 
 @pytest.mark.parametrize("make, message", [
     (lambda d: d / "missing.yaml", "no such file"),
-    (lambda d: d, "a folder without scenario.yaml"),
+    (lambda d: d, "a folder without scenario.yaml, results.json or runs.jsonl"),
     (_log_of_other_channels, "without TTURT_STATE messages"),
 ])
 def test_tturt_view_refuses_bad_sources_in_one_line(tmp_path, make, message):
@@ -71,7 +71,7 @@ def test_the_live_view_records_what_a_running_sil_sends(tmp_path):
     from tturt.vehicle.lcmlog import read_log
 
     url = unique_url()
-    view = subprocess.Popen([sys.executable, "-m", "tturt.cli", "view", "--live", "--lcm-url", url, "--duration", "4",
+    view = subprocess.Popen([sys.executable, "-m", "tturt.cli", "view", "--live", "--lcm-url", url, "--duration", "3",
                              "--save", str(tmp_path / "live.rrd")], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
     assert "listening on" in view.stderr.readline()  # subscribed: nothing the SIL sends is missed
@@ -150,3 +150,23 @@ def test_mcap_export_refuses_a_log_of_other_channels_and_asks_for_an_output(tmp_
     assert proc.returncode == 2 and "no TTURT messages" in proc.stderr and "Traceback" not in proc.stderr
     proc = _tturt("log", "export", other)
     assert proc.returncode == 2 and "--csv DIR, --mcap FILE.mcap" in proc.stderr
+
+
+def test_tturt_view_takes_one_run_of_a_sweep_or_a_map_by_its_key(tmp_path):
+    import json
+
+    proc = _tturt("sweep", "--durations", "1.5", "--variants", "pdsmc/predictive", "--t-end", "10",
+                  "--out", tmp_path / "sweep", "--quiet")
+    assert proc.returncode in (0, 3), proc.stderr
+    proc = _tturt("view", tmp_path / "sweep", "--save", tmp_path / "s.rrd")
+    assert proc.returncode == 2 and "pdsmc-predictive_1500ms" in proc.stderr and "--key" in proc.stderr
+    proc = _tturt("view", tmp_path / "sweep", "--key", "pdsmc-predictive_1500ms", "--save", tmp_path / "s.rrd")
+    assert proc.returncode == 0 and "1000 ticks" in proc.stderr, proc.stderr
+    proc = _tturt("view", tmp_path / "sweep", "--key", "pd_1500ms", "--save", tmp_path / "t.rrd")
+    assert proc.returncode == 2 and "no such run" in proc.stderr and not (tmp_path / "t.rrd").exists()
+    proc = _tturt("map", "--starts", "1", "--durations", "0.6", "--switching-policies", "paper", "--t-end", "10",
+                  "--out", tmp_path / "map", "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    key = json.loads((tmp_path / "map" / "runs.jsonl").read_text().splitlines()[0])["key"]
+    proc = _tturt("view", tmp_path / "map", "--key", key, "--save", tmp_path / "m.rrd")
+    assert proc.returncode == 0 and "1000 ticks" in proc.stderr, proc.stderr

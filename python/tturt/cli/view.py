@@ -19,16 +19,64 @@ def _rerun():
     return rerun
 
 
-def load_source(text: str):
+def _sweep_run(folder: Path, key: str | None):
+    """The run of a `tturt sweep --out` folder by its key (runs.npz's: 'pdsmc-predictive-tuned_1500ms')."""
+    from ..files.text import read_json
+    from ..run.runs import RunSpec
+    from ..studies.sweep import duration_tag, variant_key
+
+    rows = read_json(folder / "results.json").get("results", [])
+    keys = {f"{variant_key(r['controller'], r['switching_policy'], r['gains'])}_{duration_tag(r['tilt_duration'])}": r
+            for r in rows if isinstance(r, dict) and "spec" in r}
+    if key not in keys:
+        shown = ", ".join(sorted(keys)[:12]) + (", ..." if len(keys) > 12 else "")
+        raise ValueError(f"{folder}: a sweep of {len(keys)} runs; give --key KEY, one of {shown}"
+                         if key is None else f"--key {key}: no such run in {folder}; its keys: {shown}")
+    return RunSpec.from_dict(keys[key]["spec"], str(folder / "results.json")).run(), key
+
+
+def _map_run(folder: Path, key: str | None):
+    """The run of a `tturt map --out` folder by its spec key (runs.jsonl's "key")."""
+    import json
+
+    from ..run.runs import RunSpec
+
+    records = {}
+    with open(folder / "runs.jsonl", encoding="utf-8") as f:
+        for number, line in enumerate(f, 1):
+            try:
+                record = json.loads(line)
+            except json.JSONDecodeError:
+                raise ValueError(f"{folder / 'runs.jsonl'}:{number}: not JSON") from None
+            if isinstance(record, dict) and "key" in record and "spec" in record:
+                records[record["key"]] = record
+    if key not in records:
+        shown = ", ".join(list(records)[:5]) + (", ..." if len(records) > 5 else "")
+        raise ValueError(f"{folder}: a map of {len(records)} runs; give --key KEY (runs.jsonl's \"key\"), e.g. {shown}"
+                         if key is None else f"--key {key}: no such run in {folder / 'runs.jsonl'}")
+    return RunSpec.from_dict(records[key]["spec"], str(folder / "runs.jsonl")).run(), key
+
+
+def load_source(text: str, key: str | None = None):
     """(result, name, eta_d) of what `tturt view` was given: a `tturt simulate --out` folder
-    (its scenario.yaml, rerun), an LCM log, or a scenario or report file (rerun)."""
+    (its scenario.yaml, rerun), one run of a `tturt sweep --out` or `tturt map --out` folder
+    by its key (rerun), an LCM log, or a scenario or report file (rerun)."""
     from ..run.runs import RunSpec
 
     path = Path(text)
+    if key is not None and not (path / "results.json").is_file() and not (path / "runs.jsonl").is_file():
+        raise ValueError(f"--key picks a run of a sweep or map folder; {text} is neither")
     if path.is_dir():
+        if (path / "results.json").is_file():
+            result, name = _sweep_run(path, key)
+            return result, name, None
+        if (path / "runs.jsonl").is_file():
+            result, name = _map_run(path, key)
+            return result, name, None
         scenario = path / "scenario.yaml"
         if not scenario.is_file():
-            raise ValueError(f"{text}: a folder without scenario.yaml (what `tturt simulate --out` writes)")
+            raise ValueError(f"{text}: a folder without scenario.yaml, results.json or runs.jsonl (what `tturt "
+                             "simulate --out`, `tturt sweep --out` and `tturt map --out` write)")
         return RunSpec.load(scenario).run(), path.name or "run", None
     if not path.is_file():
         raise ValueError(f"{text}: no such file")
@@ -56,7 +104,7 @@ def cmd_view(args) -> int:
         return _view_live(rr, args)
     if args.source is None:
         raise ValueError("give a SOURCE (a run folder, a scenario or a log), or --live")
-    result, name, eta_d = load_source(args.source)
+    result, name, eta_d = load_source(args.source, args.key)
     if args.save:
         counts = recording.save(result, args.save, name=name, eta_d=eta_d, rate_3d=args.rate_3d)
         print(f"wrote {args.save}: {counts['ticks']} ticks, {counts['frames_3d']} 3D frames", file=sys.stderr)
@@ -112,9 +160,12 @@ def _add_view_parser(sub) -> None:
                        description="Shows a run on one timeline: the vehicle in 3D (hull, thrusters, thrust "
                                    "arrows at the measured tilt angle), the set point and its allowable box, the "
                                    "current and the path, and the errors, thrusts, tilt angle and configuration "
-                                   "as time series. SOURCE: a `tturt simulate --out` folder, an LCM log, or a "
-                                   "scenario or report file (rerun). docs/viewer.md.")
+                                   "as time series. SOURCE: a `tturt simulate --out` folder, a `tturt sweep --out` "
+                                   "or `tturt map --out` folder with --key, an LCM log, or a scenario or report "
+                                   "file (rerun). docs/viewer.md.")
     p.add_argument("source", metavar="SOURCE", nargs="?")
+    p.add_argument("--key", help="the run of a sweep folder (runs.npz's key, e.g. pdsmc-predictive-tuned_1500ms) "
+                                 "or of a map folder (runs.jsonl's key)")
     p.add_argument("--live", action="store_true", help="listen to a running daemon's channels instead")
     p.add_argument("--lcm-url", help="--live: the bus (default: the daemons' default URL)")
     p.add_argument("--key-file", metavar="FILE", help="--live: show only messages signed with this key")
