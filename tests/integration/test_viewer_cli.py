@@ -170,3 +170,21 @@ def test_tturt_view_takes_one_run_of_a_sweep_or_a_map_by_its_key(tmp_path):
     key = json.loads((tmp_path / "map" / "runs.jsonl").read_text().splitlines()[0])["key"]
     proc = _tturt("view", tmp_path / "map", "--key", key, "--save", tmp_path / "m.rrd")
     assert proc.returncode == 0 and "1000 ticks" in proc.stderr, proc.stderr
+
+
+@pytest.mark.lcm
+def test_tturt_view_replay_shows_the_replayed_commands_beside_the_logged_run(sil_log, tmp_path):
+    """A lockstep log replays exactly: the replayed thrusts are the replay's, the differences 0."""
+    from tturt.vehicle.replay import replay
+
+    proc = _tturt("view", sil_log, "--replay", "--save", tmp_path / "r.rrd")
+    assert proc.returncode == 0, proc.stderr
+    expected = replay(sil_log)
+    keep = ~expected.stop
+    got = _read(tmp_path / "r.rrd")
+    np.testing.assert_array_equal([v[0] for v in got["/replay/f2"]["Scalars:scalars"]],
+                                  expected.replayed["thrust"][keep, 1])
+    assert max(v[0] for v in got["/replay/difference"]["Scalars:scalars"]) <= 1e-9
+    assert {v[0] for v in got["/replay/mismatch"]["Scalars:scalars"]} == {0.0}
+    proc = _tturt("view", tmp_path / "r.rrd", "--replay", "--save", tmp_path / "x.rrd")
+    assert proc.returncode == 2 and "is not one" in proc.stderr

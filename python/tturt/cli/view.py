@@ -104,10 +104,12 @@ def cmd_view(args) -> int:
         return _view_live(rr, args)
     if args.source is None:
         raise ValueError("give a SOURCE (a run folder, a scenario or a log), or --live")
+    replayed = _replay(args)  # first: --replay of a file that is no log is refused before any work
     result, name, eta_d = load_source(args.source, args.key)
     if args.save:
-        counts = recording.save(result, args.save, name=name, eta_d=eta_d, rate_3d=args.rate_3d)
-        print(f"wrote {args.save}: {counts['ticks']} ticks, {counts['frames_3d']} 3D frames", file=sys.stderr)
+        counts = recording.save(result, args.save, name=name, eta_d=eta_d, rate_3d=args.rate_3d, replayed=replayed)
+        print(f"wrote {args.save}: {counts['ticks']} ticks, {counts['frames_3d']} 3D frames"
+              + (f", {counts['replayed_ticks']} replayed ticks" if "replayed_ticks" in counts else ""), file=sys.stderr)
         return 0
     rr.init(f"tturt_{name}")
     if args.web:
@@ -116,6 +118,8 @@ def cmd_view(args) -> int:
     else:
         rr.spawn()
     recording.log_run(rr, result, eta_d=eta_d, rate_3d=args.rate_3d)
+    if replayed is not None:
+        recording.log_replay(rr, replayed)
     if args.web:
         try:
             import time
@@ -125,6 +129,23 @@ def cmd_view(args) -> int:
         except KeyboardInterrupt:
             pass
     return 0
+
+
+def _replay(args):
+    """`--replay`: the log through the controller (tturt replay), or None."""
+    if not args.replay:
+        return None
+    path = Path(args.source)
+    if not path.is_file():
+        raise ValueError(f"--replay replays an LCM log; {args.source} is not one (no such file)")
+    with open(path, "rb") as f:
+        if f.read(4) != LCM_LOG_MAGIC:
+            raise ValueError(f"--replay replays an LCM log; {args.source} is not one")
+    if args.controller_config is not None and not Path(args.controller_config).is_file():
+        raise ValueError(f"--controller-config {args.controller_config}: no such file")
+    from ..vehicle.replay import replay
+
+    return replay(path, args.controller_config)
 
 
 def _view_live(rr, args) -> int:
@@ -166,6 +187,10 @@ def _add_view_parser(sub) -> None:
     p.add_argument("source", metavar="SOURCE", nargs="?")
     p.add_argument("--key", help="the run of a sweep folder (runs.npz's key, e.g. pdsmc-predictive-tuned_1500ms) "
                                  "or of a map folder (runs.jsonl's key)")
+    p.add_argument("--replay", action="store_true", help="a log: also replay it through the controller (tturt "
+                                                         "replay) and show the replayed commands and differences")
+    p.add_argument("--controller-config", metavar="FILE", help="--replay: the controller's configuration "
+                                                               "(default: the one the log holds)")
     p.add_argument("--live", action="store_true", help="listen to a running daemon's channels instead")
     p.add_argument("--lcm-url", help="--live: the bus (default: the daemons' default URL)")
     p.add_argument("--key-file", metavar="FILE", help="--live: show only messages signed with this key")

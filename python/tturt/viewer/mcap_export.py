@@ -38,7 +38,11 @@ def _modules():
         from mcap_protobuf.writer import register_schema
     except ImportError:
         raise ValueError(f"--mcap needs the mcap extra: {EXTRA}") from None
-    return locals()
+    return {"ArrowPrimitive_pb2": ArrowPrimitive_pb2, "Color_pb2": Color_pb2, "FrameTransform_pb2": FrameTransform_pb2,
+            "JointState_pb2": JointState_pb2, "JointStates_pb2": JointStates_pb2, "Pose_pb2": Pose_pb2,
+            "PoseInFrame_pb2": PoseInFrame_pb2, "Quaternion_pb2": Quaternion_pb2, "SceneEntity_pb2": SceneEntity_pb2,
+            "SceneUpdate_pb2": SceneUpdate_pb2, "Vector3_pb2": Vector3_pb2, "Writer": Writer,
+            "register_schema": register_schema}
 
 
 def _json_schema(message) -> dict:

@@ -128,6 +128,25 @@ def log_rollouts(rr: Any, evaluations: list[dict]) -> None:
         rr.log("rollouts/cost_stay", rr.Scalars(e["stay_cost"]))
 
 
+def log_replay(rr: Any, replayed) -> int:
+    """A `tturt replay` of a log (tturt.vehicle.replay.ReplayResult) on the same timeline:
+    `replay/f1..f4` the replayed commands, `replay/difference` the largest |difference| of
+    each tick from the logged one (N or rad) and `replay/mismatch` (1 where they differ
+    beyond the tolerance, or in configuration, tilting or the state used). Returns the ticks."""
+    keep = ~np.asarray(replayed.stop, dtype=bool)
+    if not keep.any():
+        return 0
+    time = rr.TimeColumn("time", duration=np.asarray(replayed.t, dtype=float)[keep])
+    thrust = np.asarray(replayed.replayed["thrust"], dtype=float)[keep]
+    for j in range(4):
+        rr.send_columns(f"replay/f{j + 1}", indexes=[time], columns=rr.Scalars.columns(scalars=thrust[:, j]))
+    rr.send_columns("replay/difference", indexes=[time],
+                    columns=rr.Scalars.columns(scalars=np.asarray(replayed.difference, dtype=float)[keep]))
+    rr.send_columns("replay/mismatch", indexes=[time],
+                    columns=rr.Scalars.columns(scalars=np.asarray(replayed.mismatch, dtype=float)[keep]))
+    return int(keep.sum())
+
+
 def _settings(result) -> dict:
     """The run's vehicle, references, thrust limit, set point and current (the defaults
     for a run without a spec, e.g. read back from a log)."""
@@ -206,8 +225,10 @@ def log_run(rr: Any, result, *, eta_d=None, rate_3d: float = RATE_3D, static_con
     return {"frames_3d": int(len(every)), "ticks": int(len(t)), "evaluations": len(evaluations)}
 
 
-def save(result, path: str | Path, *, name: str = "tturt", eta_d=None, rate_3d: float = RATE_3D) -> dict:
-    """Writes `result` as a rerun recording to `path` (.rrd), without a viewer."""
+def save(result, path: str | Path, *, name: str = "tturt", eta_d=None, rate_3d: float = RATE_3D,
+         replayed=None) -> dict:
+    """Writes `result` (and a replay of it, if given) as a rerun recording to `path` (.rrd),
+    without a viewer."""
     import rerun as rr
 
     stream = rr.RecordingStream("tturt", recording_id=None)
@@ -215,6 +236,8 @@ def save(result, path: str | Path, *, name: str = "tturt", eta_d=None, rate_3d: 
     stream.save(str(path))
     with stream:
         counts = log_run(rr, result, eta_d=eta_d, rate_3d=rate_3d)
+        if replayed is not None:
+            counts["replayed_ticks"] = log_replay(rr, replayed)
     stream.flush()
     stream.disconnect()
     return counts
