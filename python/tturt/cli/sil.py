@@ -72,11 +72,12 @@ def _stop_viewer(viewer) -> None:
         return
     import signal
 
-    viewer.send_signal(signal.SIGINT)  # it writes what it has and ends
+    viewer.send_signal(signal.SIGTERM)  # it writes what it has and ends (SIGINT may be ignored in a background job)
     try:
         _, err = viewer.communicate(timeout=30)
     except Exception:
         viewer.kill()
+        viewer.communicate()  # reaped, its pipes closed
         return
     for line in err.splitlines():
         if line.startswith("tturt view --live:"):

@@ -134,12 +134,19 @@ class LiveView:
                                              colors=[(80, 200, 120, 40)]), static=True)
 
     def run(self, seconds: float | None) -> dict:
-        """Listens for `seconds` (None: until Ctrl-C); returns the counts."""
+        """Listens for `seconds` (None: until Ctrl-C or SIGTERM, each ending it cleanly, the
+        recording written); returns the counts."""
+        import signal
+
+        stop = []
+        previous = signal.signal(signal.SIGTERM, lambda *_: stop.append(True))  # tturt sil --view ends it so
         end = math.inf if seconds is None else time.monotonic() + seconds
         try:
-            while (remaining := end - time.monotonic()) > 0:
-                if select.select([self.bus.fileno()], [], [], min(remaining, 0.5))[0]:
+            while not stop and (remaining := end - time.monotonic()) > 0:
+                if select.select([self.bus.fileno()], [], [], min(remaining, 0.2))[0]:
                     self.bus.handle_timeout(0)
         except KeyboardInterrupt:
             pass
+        finally:
+            signal.signal(signal.SIGTERM, previous)
         return dict(self.counts)
