@@ -91,10 +91,18 @@ def test_the_live_view_records_what_a_running_sil_sends(tmp_path):
 
 @pytest.mark.lcm
 def test_tturt_sil_view_save_records_the_run_beside_it(tmp_path):
+    """Run as a background job runs it, SIGINT ignored: the viewer was stopped by SIGINT,
+    ran on until killed 30 s later, and wrote nothing; SIGTERM, which it handles, ends it."""
+    import os
+    import signal
+
     from tturt.vehicle.lcmlog import read_log
 
-    proc = _tturt("sil", "--lockstep", "--duration", "5", "--log", tmp_path / "s.lcmlog", "--view-save",
-                  tmp_path / "v.rrd", "--quiet")
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "TTURT_DEBUG")}
+    proc = subprocess.run([sys.executable, "-m", "tturt.cli", "sil", "--lockstep", "--duration", "5", "--log",
+                           str(tmp_path / "s.lcmlog"), "--view-save", str(tmp_path / "v.rrd"), "--quiet"],
+                          capture_output=True, text=True, timeout=25, env=env,
+                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
     assert proc.returncode in (0, 3), proc.stderr
     assert "tturt view --live:" in proc.stderr and "0 refused" in proc.stderr
     log = read_log(tmp_path / "s.lcmlog")
