@@ -17,12 +17,12 @@ pytestmark = pytest.mark.slow
 rerun = pytest.importorskip("rerun", reason="the viewer extra: pip install '.[viewer]'")
 
 
-def _tturt(*args, env_extra=None, tmp=None):
+def _tturt(*args):
     import os
 
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "TTURT_DEBUG")}
     return subprocess.run([sys.executable, "-m", "tturt.cli", *map(str, args)], capture_output=True, text=True,
-                          timeout=120, cwd=tmp, env=env)
+                          timeout=120, env=env)
 
 
 def test_tturt_view_saves_a_simulate_folder(tmp_path):
@@ -196,3 +196,12 @@ def test_tturt_view_replay_shows_the_replayed_commands_beside_the_logged_run(sil
     assert {v[0] for v in got["/replay/mismatch"]["Scalars:scalars"]} == {0.0}
     proc = _tturt("view", tmp_path / "r.rrd", "--replay", "--save", tmp_path / "x.rrd")
     assert proc.returncode == 2 and "is not one" in proc.stderr
+
+
+def test_tturt_view_live_refuses_a_bad_key_file_before_recording(tmp_path):
+    key = tmp_path / "bad.key"
+    key.write_text("not a key\n")
+    key.chmod(0o600)
+    proc = _tturt("view", "--live", "--key-file", key, "--duration", "1", "--save", tmp_path / "x.rrd")
+    assert proc.returncode == 2 and "--key-file" in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and not (tmp_path / "x.rrd").exists()

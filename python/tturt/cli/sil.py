@@ -15,9 +15,7 @@ from .log import _plot_log
 
 
 def cmd_sil(args) -> int:
-    from tqdm import tqdm
-
-    from ..vehicle.sil import SilError, SilOptions, run_sil
+    from ..vehicle.sil import SilOptions
 
     if args.plot and not args.log:
         raise ValueError("--plot plots the run's log: give --log FILE too")
@@ -37,7 +35,7 @@ def cmd_sil(args) -> int:
     options.validate()  # bad values: ValueError (exit 2), before any process
     viewer = _start_viewer(args, options)
     try:
-        return _run_sil(args, options, run_sil, SilError, tqdm)
+        return _run_sil(args, options)
     finally:
         _stop_viewer(viewer)
 
@@ -84,7 +82,11 @@ def _stop_viewer(viewer) -> None:
             print(line, file=sys.stderr)
 
 
-def _run_sil(args, options, run_sil, SilError, tqdm) -> int:
+def _run_sil(args, options) -> int:
+    from tqdm import tqdm
+
+    from ..vehicle.sil import SilError, run_sil
+
     with tqdm(total=round(args.duration, 1), desc="sil", unit="s", disable=args.quiet, file=sys.stderr,
               bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s") as bar:
         def progress(elapsed):

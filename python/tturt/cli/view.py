@@ -8,8 +8,6 @@ from pathlib import Path
 
 from .args import check_output_file
 
-LCM_LOG_MAGIC = b"\xed\xa1\xda\x01"  # the sync word every LCM log event starts with
-
 
 def _rerun():
     try:
@@ -80,9 +78,9 @@ def load_source(text: str, key: str | None = None):
         return RunSpec.load(scenario).run(), path.name or "run", None
     if not path.is_file():
         raise ValueError(f"{text}: no such file")
-    with open(path, "rb") as f:
-        head = f.read(4)
-    if head == LCM_LOG_MAGIC:
+    from ..vehicle.lcmlog import is_lcm_log
+
+    if is_lcm_log(path):
         from ..vehicle.lcmlog import read_log
 
         log = read_log(path)
@@ -138,9 +136,10 @@ def _replay(args):
     path = Path(args.source)
     if not path.is_file():
         raise ValueError(f"--replay replays an LCM log; {args.source} is not one (no such file)")
-    with open(path, "rb") as f:
-        if f.read(4) != LCM_LOG_MAGIC:
-            raise ValueError(f"--replay replays an LCM log; {args.source} is not one")
+    from ..vehicle.lcmlog import is_lcm_log
+
+    if not is_lcm_log(path):
+        raise ValueError(f"--replay replays an LCM log; {args.source} is not one")
     if args.controller_config is not None and not Path(args.controller_config).is_file():
         raise ValueError(f"--controller-config {args.controller_config}: no such file")
     from ..vehicle.replay import replay
@@ -156,8 +155,16 @@ def _view_live(rr, args) -> int:
         raise ValueError("--live listens to the bus: give no SOURCE")
     if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
         raise ValueError(f"--duration must be finite and > 0 s, got {args.duration:g}")
-    if args.key_file is not None and not Path(args.key_file).is_file():
-        raise ValueError(f"--key-file {args.key_file}: no such file")
+    link = None
+    if args.key_file is not None:
+        from .._ext import _node
+
+        if not Path(args.key_file).is_file():
+            raise ValueError(f"--key-file {args.key_file}: no such file")
+        try:
+            link = _node.SignedLink(args.key_file, 0)  # a bad key file: refused before any recording
+        except ValueError as exc:
+            raise ValueError(f"--key-file: {exc}") from None
     stream = rr.RecordingStream("tturt")
     if args.save:
         stream.save(args.save)
@@ -167,7 +174,7 @@ def _view_live(rr, args) -> int:
         stream.spawn()
     with stream:
         url = args.lcm_url or DEFAULT_LCM_URL
-        view = LiveView(rr, url, args.key_file, rate_3d=args.rate_3d)
+        view = LiveView(rr, url, link, rate_3d=args.rate_3d)
         print(f"tturt view --live: listening on {url}", file=sys.stderr, flush=True)
         counts = view.run(args.duration)
     stream.flush()

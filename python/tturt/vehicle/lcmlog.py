@@ -68,6 +68,12 @@ _EVENT_HEADER_BYTES = 4 + 8 + 8 + 4 + 4
 _SYNC = b"\xed\xa1\xda\x01"
 
 
+def is_lcm_log(path: str | Path) -> bool:
+    """True for a file that starts like an LCM log (its first event's sync word)."""
+    with open(path, "rb") as f:
+        return f.read(len(_SYNC)) == _SYNC
+
+
 @contextlib.contextmanager
 def _quiet_c_stderr():
     """Holds back what C code writes on stderr (lcm.EventLog's reader prints `Invalid

@@ -23,19 +23,16 @@ from . import recording
 class LiveView:
     """Logs what the bus carries to the current rerun recording (`rr`: the rerun module)."""
 
-    def __init__(self, rr: Any, url: str, key_file: str | None = None, rate_3d: float = recording.RATE_3D,
+    def __init__(self, rr: Any, url: str, link=None, rate_3d: float = recording.RATE_3D,
                  vehicle=None, max_thrust: float = 60.0):
+        """`link`: a tturt._node.SignedLink whose key the messages must be signed with, or None."""
         from .. import msgs
         from ..vehicle.daemons import LcmBus
         from ..vehicle.lcmlog import CHANNELS, decode
         from ..vehicle.sil import with_receive_buffer
 
-        self.rr, self.msgs, self.decode, self.channels = rr, msgs, decode, CHANNELS
-        self.link = None
-        if key_file:
-            from .._ext import _node
-
-            self.link = _node.SignedLink(key_file, 0)
+        self.rr, self.decode = rr, decode
+        self.link = link
         # A burst (a lockstep SIL runs many times real time) waits in the socket's buffer
         # while each message is logged, instead of overflowing the kernel's default.
         self.bus = LcmBus(with_receive_buffer(url))
@@ -49,11 +46,13 @@ class LiveView:
         self.last_3d = -math.inf
         self.alpha = 0.0
         self.counts = {"states": 0, "commands": 0, "status": 0, "setpoints": 0, "refused": 0, "undecodable": 0}
-        half = [vehicle.length / 2, vehicle.width / 2, 0.3 * vehicle.width]
-        rr.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_DOWN, static=True)
-        rr.log("world/vehicle/hull", rr.Boxes3D(half_sizes=[half], colors=[(90, 140, 200)]), static=True)
-        rr.log("world/vehicle/thrusters", rr.Points3D(self.places, radii=0.03, colors=[(240, 160, 40)],
-                                                       labels=[f"T{j + 1}" for j in range(4)]), static=True)
+        # The LCM type and handler of each channel, formed once: on_message runs per message.
+        self.kinds = {CHANNELS["state"]: (msgs.vehicle_state_t, self.on_state),
+                      CHANNELS["thrust"]: (msgs.thrust_command_t, self.on_thrust),
+                      CHANNELS["status"]: (msgs.controller_status_t, self.on_status),
+                      CHANNELS["setpoint"]: (msgs.setpoint_t, self.on_setpoint)}
+        self.position_reference = _core.ControllerParams().position_reference
+        recording.log_vehicle(rr, vehicle, self.places)
 
     def _time(self, utime: int) -> None:
         if self.t0 is None:
@@ -66,22 +65,13 @@ class LiveView:
             if verdict != "accepted":
                 self.counts["refused"] += 1
                 return
-        kinds = {self.channels["state"]: self.msgs.vehicle_state_t, self.channels["thrust"]: self.msgs.thrust_command_t,
-                 self.channels["status"]: self.msgs.controller_status_t,
-                 self.channels["setpoint"]: self.msgs.setpoint_t}
+        kind, handler = self.kinds[channel]
         try:
-            message, _ = self.decode(kinds[channel], data)
+            message, _ = self.decode(kind, data)
         except ValueError:
             self.counts["undecodable"] += 1
             return
-        if channel == self.channels["state"]:
-            self.on_state(message)
-        elif channel == self.channels["thrust"]:
-            self.on_thrust(message)
-        elif channel == self.channels["status"]:
-            self.on_status(message)
-        else:
-            self.on_setpoint(message)
+        handler(message)
 
     def on_state(self, m) -> None:
         rr, eta = self.rr, np.asarray(m.eta, dtype=float)
@@ -127,11 +117,7 @@ class LiveView:
         eta_d = np.asarray(m.eta_d, dtype=float)
         if not np.all(np.isfinite(eta_d)):
             return
-        rr = self.rr
-        rr.log("world/setpoint", rr.Transform3D(translation=eta_d[:3],
-                                                quaternion=recording.quaternions_xyzw(eta_d[None, :])[0]), static=True)
-        rr.log("world/allowable", rr.Boxes3D(centers=[eta_d[:3]], half_sizes=[[0.1, 0.1, 0.1]],
-                                             colors=[(80, 200, 120, 40)]), static=True)
+        recording.log_setpoint(self.rr, eta_d, self.position_reference)
 
     def run(self, seconds: float | None) -> dict:
         """Listens for `seconds` (None: until Ctrl-C or SIGTERM, each ending it cleanly, the

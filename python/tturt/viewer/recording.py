@@ -162,6 +162,28 @@ def _settings(result) -> dict:
     return out
 
 
+def hull_half_sizes(vehicle) -> list[float]:
+    """Half sizes of the hull's box: the thruster rows' length and width, 0.6 W high."""
+    return [vehicle.length / 2, vehicle.width / 2, 0.3 * vehicle.width]
+
+
+def log_vehicle(rr: Any, vehicle, places: np.ndarray) -> None:
+    """The NED world and the vehicle's static parts: hull box and thrusters (static)."""
+    rr.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_DOWN, static=True)  # NED: x north, y east, z down
+    rr.log("world/vehicle/hull", rr.Boxes3D(half_sizes=[hull_half_sizes(vehicle)], colors=[(90, 140, 200)]),
+           static=True)
+    rr.log("world/vehicle/thrusters", rr.Points3D(places, radii=0.03, colors=[(240, 160, 40)],
+                                                   labels=[f"T{j + 1}" for j in range(4)]), static=True)
+
+
+def log_setpoint(rr: Any, eta_d: np.ndarray, position_reference: float) -> None:
+    """The set point's pose and the allowable box (+-ref in position) around it (static)."""
+    rr.log("world/setpoint", rr.Transform3D(translation=eta_d[:3], quaternion=quaternions_xyzw(eta_d[None, :])[0]),
+           static=True)
+    rr.log("world/allowable", rr.Boxes3D(centers=[eta_d[:3]], half_sizes=[[position_reference] * 3],
+                                         colors=[(80, 200, 120, 40)]), static=True)
+
+
 def log_run(rr: Any, result, *, eta_d=None, rate_3d: float = RATE_3D, static_context: bool = True) -> dict:
     """Logs `result` to the current rerun recording; returns what was logged (counts)."""
     s = _settings(result)
@@ -174,17 +196,11 @@ def log_run(rr: Any, result, *, eta_d=None, rate_3d: float = RATE_3D, static_con
     time = rr.TimeColumn("time", duration=t[every])
 
     # --- the world and the vehicle's static parts -----------------------------------
-    rr.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_DOWN, static=True)  # NED: x north, y east, z down
-    half = [vehicle.length / 2, vehicle.width / 2, 0.3 * vehicle.width]
-    rr.log("world/vehicle/hull", rr.Boxes3D(half_sizes=[half], colors=[(90, 140, 200)]), static=True)
-    rr.log("world/vehicle/thrusters", rr.Points3D(places, radii=0.03, colors=[(240, 160, 40)],
-                                                   labels=[f"T{j + 1}" for j in range(4)]), static=True)
+    log_vehicle(rr, vehicle, places)
     if eta_d is not None and static_context:
-        q_d = quaternions_xyzw(eta_d[None, :])[0]
-        rr.log("world/setpoint", rr.Transform3D(translation=eta_d[:3], quaternion=q_d), static=True)
-        rr.log("world/setpoint/ghost", rr.Boxes3D(half_sizes=[half], colors=[(200, 200, 200, 60)]), static=True)
-        rr.log("world/allowable", rr.Boxes3D(centers=[eta_d[:3]], half_sizes=[s["references"][:3]],
-                                             colors=[(80, 200, 120, 40)]), static=True)
+        log_setpoint(rr, eta_d, float(s["references"][0]))
+        rr.log("world/setpoint/ghost", rr.Boxes3D(half_sizes=[hull_half_sizes(vehicle)], colors=[(200, 200, 200, 60)]),
+               static=True)
     if np.any(s["current"]) and static_context:
         rr.log("world/current", rr.Arrows3D(origins=[eta[0, :3] - [0, 0, 0.5]], vectors=[s["current"]],
                                             colors=[(60, 170, 255)], labels=["current (m/s)"]), static=True)
