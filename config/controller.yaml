@@ -57,7 +57,7 @@ controller:
     rollout_step: 0.01
     # ticks: control ticks one evaluation is spread over (1: all in one tick)
     # (follows loop.rate while not set) spread_ticks: 1
-    # references: leave, whatever else says, when the other half's error projected over one tilt exceeds this (0: off)
+    # references: leave horizontal, whatever else says, when a growing roll or pitch error projected over one tilt exceeds this (0: off)
     danger: 0
   # control while tilting through B(alpha)^+ at the measured angle (thrusters that may thrust while rotating); false: thrust off while tilting (the paper)
   tilt_control: false

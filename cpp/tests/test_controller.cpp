@@ -29,8 +29,31 @@ TEST(SwitchingRule, ThePapersRulePicksTheHalfWithTheLargerError) {
   EXPECT_EQ(SwitchingController::WantedConfiguration(D(0, 0.2, 0.3, 0, 0, 0)), Configuration::kVertical);
 }
 
+TEST(SwitchingRule, TheDangerOverrideIsARollOrPitchRunningAwayOverOneTilt) {
+  // Horizontal, x 4 references off; pitch 0.5 references off and growing at 2 per second.
+  SwitchingContext c{Configuration::kHorizontal, D(4.0, 0, 0, 0, 0.5, 0), Vector6::Zero(), D(0, 0, 0, 0, 2.0, 0),
+                     0.6, 1000, 0.01};
+  PolicyParams p;
+  p.kind = SwitchingPolicy::kRateGate;
+  EXPECT_FALSE(InDanger(p, c));  // off at danger = 0
+  p.danger = 1.5;
+  EXPECT_TRUE(InDanger(p, c));  // 0.5 + 2 x 0.6 = 1.7
+  p.danger = 1.9;
+  EXPECT_FALSE(InDanger(p, c));
+  c.dimless_growth(kPitch) = -2.0;  // coming back: no danger, whatever its size
+  c.dimless(kPitch) = 5.0;
+  p.danger = 1.0;
+  EXPECT_FALSE(InDanger(p, c));
+  c.dimless_growth = D(0, 0, 3.0, 0, 0, 0);  // z runs away: drift, not capsize
+  c.dimless(kZ) = 5.0;
+  EXPECT_FALSE(InDanger(p, c));
+  c.configuration = Configuration::kVertical;  // roll and pitch are held there
+  c.dimless_growth(kRoll) = 3.0;
+  EXPECT_FALSE(InDanger(p, c));
+}
+
 TEST(SwitchingRule, OtherPoliciesHoldBackWhereThePapersWouldSwitch) {
-  SwitchingContext c{Configuration::kHorizontal, D(1.0, 0, 1.2, 0, 0, 0), Vector6::Zero(), 0.6, 1000, 0.01};
+  SwitchingContext c{Configuration::kHorizontal, D(1.0, 0, 1.2, 0, 0, 0), Vector6::Zero(), Vector6::Zero(), 0.6, 1000, 0.01};
   PolicyParams paper;
   EXPECT_TRUE(RuleWantsSwitch(paper, c));
   PolicyParams hysteresis;

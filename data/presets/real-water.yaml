@@ -8,9 +8,9 @@ switching_function: sigmoid
 policy:
   # the rollouts carry the observer's disturbance estimate: they know the current
   name: predictive
-  # an emergency bound only: leave when the other half is 60 cm or 60 deg off (lower
-  # thresholds cost convergence at long tilts, docs/real-water.md)
-  danger: 6
+  # leave horizontal when roll or pitch, projected over one tilt, runs away past 20 deg
+  # (docs/real-water.md: no run diverges, still water keeps its random starts)
+  danger: 2
 tilt_control: false
 law_terms:
   # rad/s: slow enough that 0.5 deg/s of rate noise stays below 0.1 N m in the estimate

@@ -172,16 +172,49 @@ def test_the_plants_step_with_a_wrench_is_the_step_of_a_plant_with_that_disturba
 
 # --- the danger override --------------------------------------------------------------
 
-def test_the_danger_override_leaves_what_the_rate_gate_would_hold():
-    nu = np.array([0.5, 0, 0, 0, 0, 0])  # x coasting at 0.5 m/s: the rate gate holds horizontal
-    eta_d = np.array([0.0, 0, 0.35, 0, 0, 0])  # z off by 3.5 references, x by 0
-    for danger, leaves in ((0.0, False), (3.0, True), (4.0, False)):
-        params = _core.ControllerParams()
-        params.policy = tturt.model.names.make_policy("rate-gate", {"danger": danger})
-        control = _core.SwitchingController(params, _core.VehicleParams())
-        state = _core.ControllerState()
-        out = control.step(state, 0, np.zeros(6), nu, eta_d, 0.0)
-        assert out.tilting is leaves, danger
+def _first_tick(policy: str, danger: float, eta, nu, eta_d, tilt_duration: float = 0.6):
+    params = _core.ControllerParams()
+    params.tilt_duration = tilt_duration
+    params.policy = tturt.model.names.make_policy(policy, {"danger": danger})
+    control = _core.SwitchingController(params, _core.VehicleParams())
+    return control.step(_core.ControllerState(), 0, np.asarray(eta, float), np.asarray(nu, float),
+                        np.asarray(eta_d, float), 0.0)
+
+
+def test_the_danger_override_leaves_horizontal_when_pitch_runs_away_over_one_tilt():
+    # x coasting at 0.5 m/s and 4 references off: the rate gate holds horizontal. Pitch is
+    # 5 deg off (0.5 references) and grows at 20 deg/s: 0.5 + 2 x 0.6 = 1.7 references
+    # projected over a 0.6 s tilt.
+    deg = np.pi / 180
+    eta, eta_d = [0, 0, 0, 0, 5 * deg, 0], [0.4, 0, 0, 0, 0, 0]
+    nu = [0.5, 0, 0, 0, 20 * deg, 0]
+    for danger, leaves in ((0.0, False), (1.5, True), (1.9, False)):
+        assert _first_tick("rate-gate", danger, eta, nu, eta_d).tilting is leaves, danger
+    # The projection is over the controller's own tilt: 0.5 + 2 x 1.5 = 3.5 at 1.5 s.
+    assert _first_tick("rate-gate", 3.0, eta, nu, eta_d, tilt_duration=1.5).tilting
+    assert not _first_tick("rate-gate", 3.0, eta, nu, eta_d, tilt_duration=0.6).tilting
+
+
+def test_the_danger_override_ignores_what_does_not_run_away():
+    deg = np.pi / 180
+    nu = [0.5, 0, 0, 0, 0, 0]  # the rate gate holds horizontal
+    eta_d = [0.4, 0, 0, 0, 0, 0]
+    # pitch 50 deg off, at rest or coming back: a far set point, not a capsize
+    for pitch_rate in (0.0, -20 * deg):
+        out = _first_tick("rate-gate", 1.0, [0, 0, 0, 0, 50 * deg, 0], [0.5, 0, 0, 0, pitch_rate, 0], eta_d)
+        assert not out.tilting, pitch_rate
+    # z running away does not capsize: the rule's business, whatever its size
+    out = _first_tick("rate-gate", 1.0, [0, 0, 0, 0, 0, 0], [0.5, 0, -0.3, 0, 0, 0], [0.4, 0, 0.6, 0, 0, 0])
+    assert not out.tilting
+    # in the vertical configuration roll and pitch are held: nothing to leave for
+    params = _core.ControllerParams()
+    params.policy = tturt.model.names.make_policy("rate-gate", {"danger": 1.0})
+    control = _core.SwitchingController(params, _core.VehicleParams())
+    state = _core.ControllerState()
+    state.configuration = _core.Configuration.VERTICAL
+    out = control.step(state, 0, np.array([0, 0, 0, 0, 30 * deg, 0]), np.array([0, 0, 0.05, 0, 20 * deg, 0]),
+                       np.array([0, 0, 0.5, 0, 0, 0]), np.pi / 2)
+    assert not out.tilting and out.configuration == _core.Configuration.VERTICAL
 
 
 def test_the_danger_override_is_an_option_of_every_policy_that_may_hold_the_worse_half():

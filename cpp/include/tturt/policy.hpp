@@ -15,9 +15,11 @@
 //               evaluation every `period` s).
 // All but `paper` stay while the other half's largest error is below `deadband`
 // (no chatter at rest). The predictive policy's rollouts live in controller.cpp.
-// The danger override (every policy, off at danger = 0): leave whatever the rule, gate or
-// prediction says when the other half's largest error exceeds `danger` references and
-// this half's: no half is held idle while it runs away.
+// The danger override (every policy but the paper's, off at danger = 0): leave the
+// horizontal configuration whatever the rule, gate or prediction says when roll or pitch
+// runs away, its error projected over one tilt, |e| + max(d|e|/dt, 0) T_tilt, beyond
+// `danger` references. The vehicle is never held while its attitude runs away; a large
+// error that does not grow (a far set point) is the rule's business.
 #pragma once
 
 #include <string>
@@ -79,6 +81,7 @@ struct SwitchingContext {
   Configuration configuration;  ///< in force
   Vector6 dimless;              ///< |e_i| / ref_i
   Vector6 dimless_rate;         ///< |e_dot_i| / ref_i, 1/s
+  Vector6 dimless_growth;       ///< d|e_i|/dt / ref_i = sign(e_i) e_dot_i / ref_i, 1/s (> 0: growing)
   double tilt_duration;         ///< s, the controller's T_tilt
   std::int64_t ticks_in_configuration;  ///< control ticks since the last tilt ended
   double control_period;        ///< s
@@ -97,8 +100,8 @@ Configuration PaperRule(const Vector6& dimless);
 /// For kPredictive this is the rate gate's proposal (the rollouts decide).
 bool RuleWantsSwitch(const PolicyParams& params, const SwitchingContext& context);
 
-/// The danger override: true when params.danger > 0 and the other half's largest error
-/// exceeds both danger and this half's.
+/// The danger override: true when params.danger > 0, the vertical half is idle and a
+/// growing roll or pitch error, projected over one tilt, exceeds danger.
 bool InDanger(const PolicyParams& params, const SwitchingContext& context);
 
 }  // namespace tturt

@@ -254,8 +254,13 @@ ControllerOutput SwitchingController::StepSwitching(SwitchingState& state, LawSt
     state.arrival_tick = tick;
   }
   if (!state.tilting && tick >= state.hold_until_tick) {
-    const SwitchingContext context{state.configuration, out.dimless, e_dot.cwiseAbs().cwiseQuotient(reference_),
-                                   params_.tilt_duration, tick - state.arrival_tick, params_.control_period};
+    const SwitchingContext context{state.configuration,
+                                   out.dimless,
+                                   e_dot.cwiseAbs().cwiseQuotient(reference_),
+                                   out.error.cwiseSign().cwiseProduct(e_dot).cwiseQuotient(reference_),
+                                   params_.tilt_duration,
+                                   tick - state.arrival_tick,
+                                   params_.control_period};
     bool leave = RuleWantsSwitch(params_.policy, context);
     if (params_.policy.kind == SwitchingPolicy::kPredictive)
       leave = prediction != nullptr && Predict(*prediction, state, law, leave, tick, eta, nu, eta_d);

@@ -13,8 +13,8 @@ using Bound = PolicyOption::Bound;
 const PolicyOption kDeadband{"deadband", &PolicyParams::deadband, Bound::kNonNegative, "references",
                              "stay while the other half's largest dimensionless error is below this"};
 const PolicyOption kDanger{"danger", &PolicyParams::danger, Bound::kNonNegative, "references",
-                           "leave, whatever else says, when the other half's error projected over one tilt "
-                           "exceeds this (0: off)"};
+                           "leave horizontal, whatever else says, when a growing roll or pitch error projected "
+                           "over one tilt exceeds this (0: off)"};
 const PolicyOption kGate{"gate", &PolicyParams::gate, Bound::kPositive, "references",
                          "do not leave while a DOF of this half would coast more than this during one tilt"};
 
@@ -140,11 +140,15 @@ bool RuleWantsSwitch(const PolicyParams& p, const SwitchingContext& c) {
 }
 
 bool InDanger(const PolicyParams& p, const SwitchingContext& c) {
-  if (!(p.danger > 0.0)) return false;
-  // The error as it is, not projected over a tilt: a half running away faster than a tilt
-  // lasts is lost to a tilt too (measured: projecting it rolled hulls over at 4 s tilts).
-  const double other = HalfError(c.dimless, Other(c.configuration));
-  return other > p.danger && other > HalfError(c.dimless, c.configuration);
+  if (!(p.danger > 0.0) || c.configuration != Configuration::kHorizontal) return false;
+  // Attitude only: roll and pitch capsize, the other DOFs only drift. Only growing errors:
+  // counting every DOF's error as it is cost 9-10 % of still water's random starts, which
+  // begin up to 7.5 references off in yaw, and held pitch running away at 14-20 deg/s in a
+  // current until 60 deg. Projected over one tilt, since a tilt is how long leaving takes.
+  double runaway = 0.0;
+  for (int i : {kRoll, kPitch})
+    if (c.dimless_growth(i) > 0.0) runaway = std::max(runaway, c.dimless(i) + c.dimless_growth(i) * c.tilt_duration);
+  return runaway > p.danger;
 }
 
 }  // namespace tturt
