@@ -12,13 +12,15 @@ and worst). Then still water, random starts to random set points, for the preset
     python tools/study_real_water.py --envelope [--runs 20] [--figure docs/figures/current_envelope.png]
     python tools/study_real_water.py --gain-sets [--runs 50]
     python tools/study_real_water.py --slow-tilts [--runs 50]
+    python tools/study_real_water.py --drift
 
 --envelope measures the current envelope instead: for each preset, set-point kind and
 tilt duration, the largest current speed held (converged) in at least 90 % of the runs,
 every other condition realistic, the current's direction each case's own; it draws the
 envelope against the tilting duration. --gain-sets runs the shipped gain sets (table1,
 tuned, robust) with the predictive policy and the rate gate in still water and with real
-thrusters alone (60 N, 0.15 s lag).
+thrusters alone (60 N, 0.15 s lag). --drift integrates the core's plant with the thrust off
+from station in a current: how far one round trip of tilts carries the vehicle.
 
 Check a result on a seed it was not looked at with: the shipped presets were chosen on
 seed 1000's 20 cases.
@@ -179,6 +181,41 @@ def slow_tilts(runs: int, seed: int, pool: ThreadPoolExecutor) -> None:
         print(f"| {label} | " + " | ".join(row) + " |", flush=True)
 
 
+DRIFT_SPEEDS = (0.1, 0.2, 0.3)
+DRIFT_DURATIONS = (0.6, 1.0, 1.5, 2.0, 3.0)
+
+
+def thrust_off_drift(current_body: tuple, seconds: float) -> np.ndarray:
+    """The pose reached by TTURT (the core's plant, still water's hull) after `seconds` with
+    the thrust off, from at rest over the ground (holding station) in a current given in
+    its body axes (yaw 0: NED = body)."""
+    params = tturt._core.PlantParams()
+    params.disturbance.current_ned = np.asarray(current_body, float)
+    plant, state, dt = tturt._core.Plant(params), tturt._core.PlantState(), 1e-3
+    for k in range(round(seconds / dt)):
+        plant.step(state, np.zeros(4), k * dt, dt)
+    return np.asarray(state.eta)
+
+
+def drift() -> None:
+    """How far a round trip of thrust-off tilts (2 T_tilt, no time at all in the other
+    configuration) carries a vehicle holding station in a current: surge and sway with
+    the current ahead and abeam, yaw with it at 45 deg (the Munk moment's worst)."""
+    print("Drift over one round trip of thrust-off tilts (2 T_tilt), from station in a current "
+          "(the core's plant, TTURT, CG at the CB): surge / sway in cm, current ahead / abeam; "
+          "yaw in deg, current at 45 deg. The band is +-10 cm and +-10 deg.\n")
+    print("| current | " + " | ".join(f"T_tilt {T:g} s" for T in DRIFT_DURATIONS) + " |")
+    print("|---|" + "---|" * len(DRIFT_DURATIONS))
+    for U in DRIFT_SPEEDS:
+        cells = []
+        for T in DRIFT_DURATIONS:
+            surge = thrust_off_drift((U, 0, 0), 2 * T)[0]
+            sway = thrust_off_drift((0, U, 0), 2 * T)[1]
+            yaw = thrust_off_drift((U / math.sqrt(2), U / math.sqrt(2), 0), 2 * T)[5]
+            cells.append(f"{surge * 100:.1f} / {sway * 100:.1f} cm, {math.degrees(abs(yaw)):.1f} deg")
+        print(f"| {U:g} m/s | " + " | ".join(cells) + " |", flush=True)
+
+
 def fmt(c: dict) -> str:
     pct = 100.0 * c["converged"] / c["runs"]
     text = f"{pct:.0f} %"
@@ -199,6 +236,7 @@ def main(argv=None) -> int:
     ap.add_argument("--figure", default="current_envelope.png", help="--envelope: the figure's file")
     ap.add_argument("--gain-sets", action="store_true", help="the shipped gain sets with real thrusters")
     ap.add_argument("--slow-tilts", action="store_true", help="thrust while rotating on slow tilts, still water")
+    ap.add_argument("--drift", action="store_true", help="how far a round trip of thrust-off tilts drifts, in a current")
     ap.add_argument("--write-docs", action="store_true",
                     help="also write the tables to docs/measured/ (the pages include them)")
     args = ap.parse_args(argv)
@@ -206,13 +244,16 @@ def main(argv=None) -> int:
         ap.error("--runs must be >= 1")
     name = None
     if args.write_docs:
-        name = ("real-water-slow-tilts" if args.slow_tilts else "real-water-gain-sets" if args.gain_sets else
+        name = ("real-water-drift" if args.drift else "real-water-slow-tilts" if args.slow_tilts else "real-water-gain-sets" if args.gain_sets else
                 "real-water-envelope" if args.envelope else f"real-water-seed{args.seed}")
     with measured.recorded(name, argv):
         return run_mode(ap, args)
 
 
 def run_mode(ap, args) -> int:
+    if args.drift:
+        drift()
+        return 0
     if args.slow_tilts:
         with ThreadPoolExecutor(args.workers) as pool:
             slow_tilts(args.runs, args.seed, pool)

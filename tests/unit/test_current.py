@@ -93,3 +93,20 @@ def test_a_bad_variation_in_a_file_names_its_line(tmp_path):
     path.write_text("plant:\n  disturbance:\n    variation:\n      speed_std: -1\n")
     with pytest.raises(ValueError, match=r"s.yaml:4: plant.disturbance.variation.speed_std: must be >= 0"):
         tturt.simulate(scenario=str(path))
+
+
+@pytest.mark.parametrize("axis", [0, 1])
+def test_a_hull_with_the_thrust_off_drifts_with_the_current_as_quadratic_drag_says(axis):
+    # At rest over the ground in a current U along a principal axis, the thrust off: the
+    # relative velocity obeys m v' = -d v |v| from -U, so the hull has moved
+    # U t - (m/d) ln(1 + U d t / m) after t (docs/real-water.md, the drift of a round trip).
+    params, U, t = _core.PlantParams(), 0.2, 3.0
+    current = np.zeros(3)
+    current[axis] = U
+    params.disturbance.current_ned = current
+    plant, state = _core.Plant(params), _core.PlantState()
+    for k in range(3000):
+        plant.step(state, np.zeros(4), k * 1e-3, 1e-3)
+    m, d = params.vehicle.mass[axis], params.vehicle.quadratic_damping[axis]
+    assert state.eta[axis] == pytest.approx(U * t - (m / d) * math.log(1 + U * d * t / m), rel=1e-9)
+    assert np.abs(np.delete(state.eta, axis)).max() < 1e-12  # along a principal axis: no other motion
