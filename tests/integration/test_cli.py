@@ -1,20 +1,14 @@
 """The `tturt` command line, run as a user would (a subprocess of the installed command)."""
 import csv
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
 import tturt
+from cli_helpers import tturt_cli
 
 REQUIRED = {"controller", "tilt_duration", "converged", "final_max_dimless", "mean_error_norm", "switches"}
-
-
-def tturt_cli(*args, timeout=300):
-    return subprocess.run([sys.executable, "-m", "tturt.cli", *args], capture_output=True, text=True,
-                          timeout=timeout)
 
 
 @pytest.mark.slow
@@ -138,7 +132,7 @@ def test_simulate_command_plots_one_run(tmp_path):
      "policy_options.horizon: is not an option of policy 'rate-gate'"),
     (("simulate", "--switching-policy", "rate-gate", "--policy-option", "gate", "--plot", ""), "KEY=NUMBER"),
     (("simulate", "--controller-failed", "0", "1", "2", "--plot", ""), "failed_thrusters"),
-    (("simulate", "--gains", "/nonexistent/g.json", "--plot", ""), "gains: cannot read"),
+    (("simulate", "--gains", "/nonexistent/g.json", "--plot", ""), "gains: /nonexistent/g.json: cannot read"),
 ])
 def test_bad_cli_input_exits_2_with_a_message(args, message):
     proc = tturt_cli(*args)

@@ -5,9 +5,6 @@ test_replay.py and test_sil.py."""
 import csv
 import json
 import re
-import math
-import subprocess
-import sys
 
 import lcm
 import numpy as np
@@ -18,6 +15,7 @@ from tturt import _node, msgs
 from tturt.run import metrics
 from tturt.vehicle.lcmlog import RUN_CHANNEL, RUN_KIND, decode, export_csv, read_log
 from tturt.vehicle.replay import replay
+from cli_helpers import tturt_cli
 
 SIM = tturt.SCENARIOS["simulation"]
 MS = 1000
@@ -25,11 +23,6 @@ MS = 1000
 REALTIME0 = 1_700_000_000_000_000
 CONFIG = ("controller:\n  max_thrust: 60\n  tilt_duration: 0.6\n  policy: paper\n"
           "limits:\n  setpoint_speed: .inf\n  setpoint_turn_rate: .inf\n")
-
-
-def tturt_cli(*args, timeout=120):
-    return subprocess.run([sys.executable, "-m", "tturt.cli", *map(str, args)], capture_output=True, text=True,
-                          timeout=timeout)
 
 
 def record(path, *, lockstep=True, duration=10.0, after=0.3, config=CONFIG, run_info=False, sign=False, source=77):

@@ -19,6 +19,7 @@ from tturt import _core, _node, msgs
 from tturt.model.scenarios import SCENARIOS
 
 from lcm_helpers import Bus, start, stop, unique_url
+from cli_helpers import tturt_cli
 
 pytestmark = pytest.mark.skipif(not _node.SIGNING_AVAILABLE, reason="built without OpenSSL's libcrypto")
 
@@ -116,7 +117,7 @@ def test_a_bad_key_file_is_refused_naming_the_file(tmp_path, content, mode, mess
     write_key(path, content, mode)
     with pytest.raises(ValueError, match="signing.key_file: .*k: " + re.escape(message)):
         _node.SignedLink(str(path))
-    with pytest.raises(ValueError, match="cannot read it"):
+    with pytest.raises(ValueError, match="cannot read: "):
         _node.SignedLink(str(tmp_path / "missing.key"))
 
 
@@ -284,13 +285,6 @@ def test_signed_daemons_control_over_lcm_and_refuse_forgeries(key, tmp_path):
     assert last.active and max(last.dimless) < 0.3  # converged: within 0.03 m and 3 deg of the set point
 
 
-def tturt_cli(*args, timeout=300):
-    import subprocess
-    import sys
-
-    return subprocess.run([sys.executable, "-m", "tturt.cli", *args], capture_output=True, text=True, timeout=timeout)
-
-
 def test_tturt_key_new_writes_a_private_key_and_never_overwrites_one(tmp_path):
     path = tmp_path / "link.key"
     proc = tturt_cli("key", "new", str(path))
@@ -334,7 +328,7 @@ def test_config_check_reads_the_key_file_as_the_daemon_does(tmp_path):
     config = tmp_path / "controller.yaml"
     config.write_text("signing:\n  key_file: nokey.key\n")
     proc = tturt_cli("config", "check", str(config))
-    assert proc.returncode == 2 and "nokey.key: cannot read it" in proc.stderr and "Traceback" not in proc.stderr
+    assert proc.returncode == 2 and "nokey.key: cannot read: " in proc.stderr and "Traceback" not in proc.stderr
     write_key(tmp_path / "nokey.key")
     proc = tturt_cli("config", "check", str(config))
     assert proc.returncode == 0 and "signed with" in proc.stdout, proc.stderr

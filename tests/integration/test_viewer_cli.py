@@ -12,17 +12,14 @@ import pytest
 
 from lcm_helpers import unique_url
 from rrd_helpers import read_rrd as _read
+from cli_helpers import tturt_cli
 
 pytestmark = pytest.mark.slow
 rerun = pytest.importorskip("rerun", reason="the viewer extra: pip install '.[viewer]'")
 
 
 def _tturt(*args):
-    import os
-
-    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "TTURT_DEBUG")}
-    return subprocess.run([sys.executable, "-m", "tturt.cli", *map(str, args)], capture_output=True, text=True,
-                          timeout=120, env=env)
+    return tturt_cli(*args, timeout=120, env_drop=("DISPLAY", "WAYLAND_DISPLAY", "TTURT_DEBUG"))
 
 
 def test_tturt_view_saves_a_simulate_folder(tmp_path):

@@ -411,7 +411,7 @@ def test_migrate_checks_the_output_before_the_work(tmp_path):
 
 
 def test_migrate_bad_input_files(tmp_path):
-    with pytest.raises(ValueError, match="absent.toml: no such file"):
+    with pytest.raises(ValueError, match="absent.toml: cannot read: No such file"):
         cmd_migrate(argparse.Namespace(file=str(tmp_path / "absent.toml"), out=None))
     with pytest.raises(ValueError, match="is a folder"):
         cmd_migrate(argparse.Namespace(file=str(tmp_path), out=None))

@@ -202,7 +202,7 @@ def test_a_folder_of_another_study_is_refused_unless_forced(small, tmp_path):
     (["--position", "-1"], "position must be >= 0"),
     (["--t-end", "0"], "t_end must be finite and > 0"),
     (["--eta-noise", "0.01", "-1"], "eta noise must be >= 0"),
-    (["--gains", "/nonexistent/gains.json"], "gains: cannot read"),
+    (["--gains", "/nonexistent/gains.json"], "gains: /nonexistent/gains.json: cannot read"),
     (["--workers", "0"], "--workers must be a whole number >= 1"),
     (["--preset", "murky"], "preset: unknown preset 'murky'"),
 ])

@@ -6,7 +6,6 @@ import json
 import math
 import pickle
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -16,14 +15,10 @@ import tturt
 from tturt import _core, _node
 from tturt.model.scenarios import SCENARIOS
 from tturt.model.library import VEHICLES, VEHICLES_DIR
+from cli_helpers import tturt_cli
 
 ROOT = Path(__file__).resolve().parents[2]
 SIM = SCENARIOS["simulation"]
-
-
-def tturt_cli(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "tturt.cli", *map(str, args)], capture_output=True, text=True,
-                          timeout=300, cwd=cwd)
 
 
 def daemon(name):

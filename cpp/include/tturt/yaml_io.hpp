@@ -55,7 +55,12 @@ ReadReport Read(const std::string& text, const std::string& source, const Visito
                 const ReadOptions& options = {}, const std::string& base_dir = ".");
 /// True for a TOML text (the first line that is not a comment is a `[table]` header).
 bool LooksLikeToml(const std::string& text);
-/// The text of the file at `path`: at most kMaxFileBytes, not a folder. Throws ParamError.
+/// The bytes of the regular file at `path`, at most `limit`: a folder, a device, a FIFO
+/// or a socket is refused before anything is read, the open never blocks, and at most
+/// limit + 1 bytes are read (a file that grows while read is caught too). `what` names
+/// the kind of file in messages. Throws ParamError naming the file.
+std::string ReadRegularFile(const std::string& path, std::size_t limit, const std::string& what);
+/// The text of the parameter file at `path`: ReadRegularFile with kMaxFileBytes.
 std::string ReadText(const std::string& path);
 /// Reads the file at `path` (at most kMaxFileBytes). Throws ParamError.
 ReadReport ReadFile(const std::string& path, const Visitor& visit, const ReadOptions& options = {});

@@ -115,6 +115,16 @@ void ExposeParams(py::module_& m) {
       return out + ")";
     });
   }
+  m.attr("MAX_PARAMETER_FILE_BYTES") = yaml_io::kMaxFileBytes;
   m.def("read_yaml_file", &yaml_io::ReadText, py::arg("path"),
-        "The text of a parameter file (at most 1 MiB, not a folder); ValueError otherwise.");
+        "The text of a parameter file (at most 1 MiB, a regular file); ValueError otherwise.");
+  m.def(
+      "read_regular_file",
+      [](const std::string& path, std::size_t limit, const std::string& what) {
+        return py::bytes(yaml_io::ReadRegularFile(path, limit, what));
+      },
+      py::arg("path"), py::arg("limit"), py::arg("what"),
+      "The bytes of a regular file of at most `limit` bytes, read without blocking and never "
+      "beyond limit + 1; ValueError naming the file for a folder, device, FIFO, socket or a "
+      "larger file.");
 }

@@ -6,10 +6,10 @@
 
 #include <cctype>
 #include <cstring>
-#include <fstream>
 #include <sstream>
 #include <stdexcept>
 
+#include "tturt/yaml_io.hpp"
 #include "validate.hpp"
 
 #if TTURT_HAVE_OPENSSL
@@ -76,17 +76,20 @@ void SigningConfig::Validate() const {
 }
 
 Key ReadKeyFile(const std::string& path) {
+  std::string text;
+  try {  // a regular file of at most 4 KiB, or refused before it is read
+    text = yaml_io::ReadRegularFile(path, 4096, "key file");
+  } catch (const ParamError& e) {
+    throw std::invalid_argument(std::string("signing.key_file: ") + e.what());
+  }
   struct stat info {};
   if (::stat(path.c_str(), &info) != 0) KeyError(path, std::string("cannot read it (") + std::strerror(errno) + ")");
-  if (!S_ISREG(info.st_mode)) KeyError(path, "is not a regular file");
   if (info.st_mode & (S_IRWXG | S_IRWXO)) {
     std::ostringstream mode;
     mode << std::oct << (info.st_mode & 0777);
     KeyError(path, "other users may read or change it (mode " + mode.str() + "): chmod 600 " + path);
   }
-  if (info.st_size > 4096) KeyError(path, "is not a key file (over 4 KiB)");
-  std::ifstream in(path);
-  if (!in) KeyError(path, "cannot be opened");
+  std::istringstream in(text);
   std::string hex, line;
   while (std::getline(in, line)) {
     const std::size_t comment = line.find('#');

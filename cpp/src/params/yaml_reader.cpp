@@ -5,9 +5,12 @@
 #include "yaml_common.hpp"
 #include "yaml_values.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <cerrno>
 #include <cstring>
-#include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
@@ -16,19 +19,61 @@ namespace tturt {
 
 using namespace yaml_detail;
 
+namespace {
+
+// Refuses what is not a regular file, naming what it is.
+void CheckRegular(const std::string& path, const struct stat& info, const std::string& what) {
+  if (S_ISREG(info.st_mode)) return;
+  if (S_ISDIR(info.st_mode)) throw ParamError(path + ": is a folder, not a " + what);
+  const char* kind = S_ISFIFO(info.st_mode)   ? "a FIFO"
+                     : S_ISCHR(info.st_mode)  ? "a character device"
+                     : S_ISBLK(info.st_mode)  ? "a block device"
+                     : S_ISSOCK(info.st_mode) ? "a socket"
+                                              : "not a regular file";
+  throw ParamError(path + ": is " + std::string(kind) + ", not a " + what + " (a regular file)");
+}
+
+}  // namespace
+
+std::string yaml_io::ReadRegularFile(const std::string& path, std::size_t limit, const std::string& what) {
+  struct stat info {};
+  if (::stat(path.c_str(), &info) != 0) throw ParamError(path + ": cannot read: " + std::strerror(errno));
+  CheckRegular(path, info, what);  // before the open: a socket cannot be opened, a FIFO may block
+  // O_NONBLOCK: should the file have become a FIFO since, the open still returns at once.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) throw ParamError(path + ": cannot read: " + std::strerror(errno));
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  if (::fstat(fd, &info) != 0) throw ParamError(path + ": cannot read: " + std::strerror(errno));
+  CheckRegular(path, info, what);  // what was opened
+  const auto too_large = [&](const std::string& size) {
+    return ParamError(path + ": " + size + " bytes; a " + what + " is at most " + std::to_string(limit) + " bytes");
+  };
+  if (static_cast<std::uintmax_t>(info.st_size) > limit) throw too_large(std::to_string(info.st_size));
+  // Sized by the file (plus one byte, to see it grow), grown only for files that say 0
+  // (/proc) or grow while read, never beyond limit + 1.
+  std::string bytes(static_cast<std::size_t>(info.st_size) + 1, '\0');
+  std::size_t got = 0;
+  while (true) {
+    if (got == bytes.size()) {
+      if (got > limit) break;
+      bytes.resize(std::min(limit + 1, 2 * got + 4096));
+    }
+    const ssize_t n = ::read(fd, bytes.data() + got, bytes.size() - got);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) throw ParamError(path + ": read error: " + std::strerror(errno));
+    if (n == 0) break;
+    got += static_cast<std::size_t>(n);
+  }
+  if (got > limit) throw too_large("over " + std::to_string(limit));
+  bytes.resize(got);
+  return bytes;
+}
+
 std::string yaml_io::ReadText(const std::string& path) {
-  std::error_code ec;
-  if (fs::is_directory(path, ec)) throw ParamError(path + ": is a folder, not a file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ParamError(path + ": cannot read: " + std::strerror(errno));
-  const auto size = fs::file_size(path, ec);
-  if (!ec && size > yaml_io::kMaxFileBytes)
-    throw ParamError(path + ": " + std::to_string(size) + " bytes; a parameter file is at most " +
-                     std::to_string(yaml_io::kMaxFileBytes) + " bytes");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw ParamError(path + ": read error");
-  return text.str();
+  return ReadRegularFile(path, yaml_io::kMaxFileBytes, "parameter file");
 }
 
 bool yaml_io::LooksLikeToml(const std::string& text) {

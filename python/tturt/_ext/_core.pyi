@@ -2149,9 +2149,13 @@ def policy_by_name(name: str) -> SwitchingPolicy:
     """
     The SwitchingPolicy of a registry name; ValueError listing the names.
     """
+def read_regular_file(path: str, limit: typing.SupportsInt | typing.SupportsIndex, what: str) -> bytes:
+    """
+    The bytes of a regular file of at most `limit` bytes, read without blocking and never beyond limit + 1; ValueError naming the file for a folder, device, FIFO, socket or a larger file.
+    """
 def read_yaml_file(path: str) -> str:
     """
-    The text of a parameter file (at most 1 MiB, not a folder); ValueError otherwise.
+    The text of a parameter file (at most 1 MiB, a regular file); ValueError otherwise.
     """
 def restoring(params: VehicleParams, eta: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
     """
@@ -2203,6 +2207,7 @@ def wrap_angle(angle: typing.SupportsFloat | typing.SupportsIndex) -> float:
     """
     Wraps to (-pi, pi].
     """
+MAX_PARAMETER_FILE_BYTES: int = 1048576
 MAX_RECORD_BYTES: int = 2147483648
 MAX_TILT_DURATION: float = 60.0
 MAX_TYPED_ANGLE_DEG: float = 360.0

@@ -33,7 +33,7 @@ def scenario_argument(text: str) -> str:
     if path.suffix in (".yaml", ".yml", ".json") or os.sep in text or path.is_dir():
         if path.is_dir():
             raise argparse.ArgumentTypeError(f"{text}: is a folder, not a scenario file")
-        if not path.is_file():
+        if not path.exists():  # a FIFO or a device exists: the reader refuses it, naming what it is
             raise argparse.ArgumentTypeError(f"{text}: no such scenario file")
         return text
     raise argparse.ArgumentTypeError(f"{text!r} is neither one of the paper's scenarios ({', '.join(sorted(SCENARIOS))}) "

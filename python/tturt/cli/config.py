@@ -21,15 +21,9 @@ def _load(path: str | None, switching_policy: str | None):
 
 
 def _read_text(path: str) -> str:
-    file = Path(path)
-    if file.is_dir():
-        raise ValueError(f"{path}: is a folder, not a file")
-    if not file.is_file():
-        raise ValueError(f"{path}: no such file")
-    try:
-        return file.read_bytes().decode("utf-8")
-    except UnicodeDecodeError:
-        raise ValueError(f"{path}: not UTF-8 text, not a TOML file") from None
+    from ..files.text import read_file_text
+
+    return read_file_text(path, "TOML file")
 
 
 def cmd_migrate(args) -> int:

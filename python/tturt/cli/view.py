@@ -39,15 +39,16 @@ def _map_run(folder: Path, key: str | None):
 
     from ..run.runs import RunSpec
 
+    from ..files.text import MAX_RUNS_BYTES, read_text
+
     records = {}
-    with open(folder / "runs.jsonl", encoding="utf-8") as f:
-        for number, line in enumerate(f, 1):
-            try:
-                record = json.loads(line)
-            except json.JSONDecodeError:
-                raise ValueError(f"{folder / 'runs.jsonl'}:{number}: not JSON") from None
-            if isinstance(record, dict) and "key" in record and "spec" in record:
-                records[record["key"]] = record
+    for number, line in enumerate(read_text(folder / "runs.jsonl", MAX_RUNS_BYTES, "runs.jsonl file").splitlines(), 1):
+        try:
+            record = json.loads(line)
+        except (json.JSONDecodeError, RecursionError):
+            raise ValueError(f"{folder / 'runs.jsonl'}:{number}: not JSON") from None
+        if isinstance(record, dict) and "key" in record and "spec" in record:
+            records[record["key"]] = record
     if key not in records:
         shown = ", ".join(list(records)[:5]) + (", ..." if len(records) > 5 else "")
         raise ValueError(f"{folder}: a map of {len(records)} runs; give --key KEY (runs.jsonl's \"key\"), e.g. {shown}"

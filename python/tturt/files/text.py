@@ -1,5 +1,7 @@
-"""Parameter and JSON files as text: at most 1 MiB, UTF-8, with a ValueError naming the
-file for a folder, a missing file or bytes that are not text."""
+"""Files as the tools read them: regular files only (a device, FIFO or socket is refused
+before it is read, and nothing blocks), of bounded size (at most the limit + 1 bytes are
+ever read), UTF-8, with a ValueError naming the file. One reader, the core's
+(`read_regular_file`), for the daemons and Python alike."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -12,17 +14,29 @@ def not_utf8(path, exc: UnicodeDecodeError, what: str = "a scenario file is YAML
     return ValueError(f"{path}: not UTF-8 text (byte 0x{exc.object[exc.start]:02x} at position {exc.start}); {what}")
 
 
-def read_file_text(path, what: str = "scenario file") -> str:
-    """The text of a parameter file (YAML or JSON, at most 1 MiB): ValueError naming the
-    file if it is a folder, missing, too large or not UTF-8 text."""
+#: Largest JSON document read (a map's map.json, a sweep's results.json), bytes.
+MAX_JSON_BYTES = 256 << 20
+#: Largest runs.jsonl read (about 200,000 runs), bytes.
+MAX_RUNS_BYTES = 1 << 30
 
-    path = Path(path)
-    if path.is_dir():
-        raise ValueError(f"{path}: is a folder, not a {what}")
+
+def read_bytes(path, limit: int, what: str) -> bytes:
+    """The bytes of the regular file `path` (at most `limit`): ValueError naming it."""
+    return _core.read_regular_file(str(path), int(limit), what)
+
+
+def read_text(path, limit: int, what: str) -> str:
+    """read_bytes as UTF-8 text: ValueError naming the file and the first bad byte."""
     try:
-        return _core.read_yaml_file(str(path))  # "X: cannot read: No such file or directory", ...
+        return read_bytes(path, limit, what).decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise not_utf8(path, exc, f"a {what} is YAML or JSON text") from None
+        raise not_utf8(path, exc, f"a {what} is text") from None
+
+
+def read_file_text(path, what: str = "scenario file") -> str:
+    """The text of a parameter file (YAML or JSON, at most the core's 1 MiB): ValueError
+    naming the file if it is not a regular file, missing, too large or not UTF-8 text."""
+    return read_text(path, _core.MAX_PARAMETER_FILE_BYTES, what)
 
 
 def is_empty_document(text: str) -> bool:
@@ -37,15 +51,10 @@ def read_json(path) -> Any:
     import json
 
     path = Path(path)
-    if path.is_dir():
-        raise ValueError(f"{path}: is a folder, not a JSON file")
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except OSError as exc:
-        raise ValueError(f"cannot read {path}: {exc.strerror or exc}") from None
-    except UnicodeDecodeError as exc:
-        raise not_utf8(path, exc, "a JSON file is text") from None
+    text = read_text(path, MAX_JSON_BYTES, "JSON file")
     try:
         return json.loads(text)
     except json.JSONDecodeError as exc:
         raise ValueError(f"{path}:{exc.lineno}: not JSON: {exc.msg}") from None
+    except RecursionError:
+        raise ValueError(f"{path}: nested too deeply to be a tturt JSON document") from None

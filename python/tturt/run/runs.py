@@ -25,7 +25,7 @@ import numpy as np
 
 from . import simulation
 from .._ext import _core
-from ..files.text import is_empty_document, read_file_text
+from ..files.text import MAX_RUNS_BYTES, is_empty_document, read_file_text, read_text
 from ..model.checks import InputWarning, choice
 from ..model.library import SEARCH_DIRS, VEHICLES, load_vehicle
 from ..files.jsonio import from_json, to_json  # noqa: F401 (tturt.run.runs.to_json, as before)
@@ -278,6 +278,8 @@ def read_run_file(path) -> tuple[dict | None, Any]:
         data = json.loads(text)
     except ValueError:
         data = None
+    except RecursionError:
+        raise ValueError(f"{path}: nested too deeply to be a scenario or run document") from None
     if isinstance(data, dict) and data.get("kind") == SIL_REPORT_KIND:  # tturt sil --json: its spec
         if not isinstance(data.get("spec"), dict):
             raise ValueError(f"{path}: a tturt sil report without its spec (the run as a scenario)")
@@ -404,8 +406,7 @@ class ResultStore:
 
     def _read(self) -> list:
         records = []
-        with open(self.path) as f:
-            lines = f.read().splitlines()
+        lines = read_text(self.path, MAX_RUNS_BYTES, "runs.jsonl file").splitlines()
         for number, line in enumerate(lines, 1):
             if not line.strip():
                 continue

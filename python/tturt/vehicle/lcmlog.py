@@ -10,13 +10,11 @@ the states the controller answered while active.
 """
 from __future__ import annotations
 
-import contextlib
 import json
 import os
 import re
+import stat
 import struct
-import sys
-import tempfile
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -61,87 +59,88 @@ def decode(kind, data: bytes):
     return message, data[:size]
 
 
-#: The bytes of an event's header in an LCM log (sync word, event number, timestamp,
-#: channel and data lengths): an event takes this plus its channel and data.
-_EVENT_HEADER_BYTES = 4 + 8 + 8 + 4 + 4
-#: The sync word that starts every event of an LCM log (LCM's eventlog format).
+#: An event's header in an LCM log (LCM's eventlog format, big-endian): the sync word,
+#: the event number, the logger's timestamp (us), the channel's and the data's lengths. An
+#: event takes this plus its channel and data.
+_EVENT_HEADER = struct.Struct(">4sqqii")
+_EVENT_HEADER_BYTES = _EVENT_HEADER.size
+#: The sync word that starts every event of an LCM log.
 _SYNC = b"\xed\xa1\xda\x01"
+#: LCM's longest channel name (LCM_MAX_CHANNEL_NAME_LENGTH).
+_MAX_CHANNEL = 63
+
+
+def _check_log_file(path: Path) -> int:
+    """The size of the log file `path`: ValueError naming it unless it is a regular file
+    (a FIFO would block, a device never end)."""
+    try:
+        info = os.stat(path)
+    except OSError as exc:
+        raise ValueError(f"{path}: no such file" if isinstance(exc, FileNotFoundError)
+                         else f"{path}: cannot read: {exc.strerror or exc}") from None
+    if stat.S_ISDIR(info.st_mode):
+        raise ValueError(f"{path}: is a folder, not an LCM log file")
+    if not stat.S_ISREG(info.st_mode):
+        raise ValueError(f"{path}: not a regular file, not an LCM log file")
+    return info.st_size
 
 
 def is_lcm_log(path: str | Path) -> bool:
-    """True for a file that starts like an LCM log (its first event's sync word)."""
+    """True for a regular file that starts like an LCM log (its first event's sync word)."""
+    path = Path(path)
+    try:
+        _check_log_file(path)
+    except ValueError:
+        return False
     with open(path, "rb") as f:
         return f.read(len(_SYNC)) == _SYNC
 
 
-@contextlib.contextmanager
-def _quiet_c_stderr():
-    """Holds back what C code writes on stderr (lcm.EventLog's reader prints `Invalid
-    header after log data` on damage; the warning below says it better), then passes on
-    anything else it wrote."""
-    sys.stderr.flush()
-    saved = os.dup(2)
-    with tempfile.TemporaryFile() as held:
-        os.dup2(held.fileno(), 2)
-        try:
-            yield
-        finally:
-            os.dup2(saved, 2)
-            os.close(saved)
-            held.seek(0)
-            other = [line for line in held.read().decode("utf-8", "replace").splitlines()
-                     if line.strip() and "Invalid header" not in line]
-            for line in other:
-                print(line, file=sys.stderr)
+def _events(blob) -> tuple[list, int]:
+    """(timestamp, channel, data) of every whole event in `blob`, and the bytes they take.
+    Every header is checked before its event is taken: the sync word, a channel of 1 to 63
+    bytes of UTF-8, a data length from 0 to what is left. At damage the parse resumes at the
+    next sync word that starts a sound header; an event is never read past the end."""
+    events, taken, pos, size = [], 0, 0, len(blob)
+    while pos + _EVENT_HEADER_BYTES <= size:
+        sync, _, stamp, channel_len, data_len = _EVENT_HEADER.unpack_from(blob, pos)
+        start = pos + _EVENT_HEADER_BYTES
+        end = start + channel_len + data_len
+        channel = None
+        if sync == _SYNC and 0 < channel_len <= _MAX_CHANNEL and 0 <= data_len and end <= size:
+            try:
+                channel = bytes(blob[start:start + channel_len]).decode("utf-8")
+            except UnicodeDecodeError:
+                channel = None
+        if channel is None:  # damage: on to the next sync word
+            pos = blob.find(_SYNC, pos + 1)
+            if pos < 0:
+                break
+            continue
+        events.append((stamp, channel, bytes(blob[start + channel_len:end])))
+        taken += end - pos
+        pos = end
+    return events, taken
 
 
 def read_events(path: str | Path) -> Iterator[tuple[int, str, bytes]]:
-    """(logger timestamp in us, channel, data) of every event of an LCM log, in order,
-    read with lcm.EventLog; ValueError (naming the file) for a file that is missing or not
-    an LCM log. LCM's reader stops at the first damaged header (and drops the event
-    before it, whose end it cannot vouch for); it is resumed at the next event's sync
-    word. What could not be read (garbage appended, an event cut short, a damaged stretch)
-    is told once, by an InputWarning naming the file and the bytes."""
+    """(logger timestamp in us, channel, data) of every event of an LCM log, in order;
+    ValueError (naming the file) for a file that is missing, not regular or not an LCM log.
+    tturt parses the format itself, every header checked against the bytes left (lcm
+    1.5.3's reader overflows on a data length of 0x7FFFFFFF), and resumes after damage at
+    the next sync word. What could not be read (garbage appended, an event cut short, a
+    damaged stretch) is told once, by an InputWarning naming the file and the bytes."""
+    import mmap
     import warnings
-
-    import lcm
 
     from ..model.checks import InputWarning
 
     path = Path(path)
-    if path.is_dir():
-        raise ValueError(f"{path}: is a folder, not an LCM log file")
-    if not path.is_file():
-        raise ValueError(f"{path}: no such file")
-    size = path.stat().st_size
+    size = _check_log_file(path)
     if size == 0:
         raise ValueError(f"{path}: an empty LCM log (no events)")
-    events, read = [], 0  # read: bytes of the whole events returned
-    with open(path, "rb") as file:
-        blob = file.read()  # only to find where the next event starts after damage
-    with _quiet_c_stderr():
-        try:
-            log = lcm.EventLog(str(path), "r")
-        except (IOError, OSError, ValueError) as exc:
-            raise ValueError(f"{path}: cannot read it as an LCM log ({exc})") from None
-        try:
-            resume = 0  # where LCM's reader was last known to be at an event's start
-            while True:
-                try:
-                    event = log.read_next_event()
-                except (IOError, OSError):
-                    event = None
-                if event is None:  # the end, or damage: LCM's reader stops at the first bad header
-                    resume = blob.find(_SYNC, resume + 1)
-                    if resume < 0:
-                        break
-                    log.seek(resume)  # the next event's sync word: LCM reads on from there
-                    continue
-                events.append((event.timestamp, event.channel, event.data))
-                read += _EVENT_HEADER_BYTES + len(event.channel.encode()) + len(event.data)
-                resume = log.tell()
-        finally:
-            log.close()
+    with open(path, "rb") as file, mmap.mmap(file.fileno(), 0, access=mmap.ACCESS_READ) as blob:
+        events, read = _events(blob)  # mapped, not read: a large log is paged in as parsed
     if not events:
         raise ValueError(f"{path}: not an LCM log (lcm-logger file): no event in its {size} bytes")
     if read < size:
