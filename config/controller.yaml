@@ -129,7 +129,7 @@ channels:
 
 # what the controller accepts
 limits:
-  # s: an older state means zero thrust from the next tick
+  # s: an older state means zero thrust from the next tick (at most 2)
   state_timeout: 0.1
   # the state's utime is this computer's monotonic clock: the measurement's age decides staleness (FAULT_STATE_DELAYED), states stamped ahead of now are refused; false: the arrival time decides
   state_clock_shared: true
@@ -157,9 +157,9 @@ limits:
   command_validity_ticks: 3
   # s: after a thrust command from another controller on the thrust channel, no thrust for this long
   second_controller_hold: 1
-  # m/s: how fast the tracked set point may move towards the one received (.inf: at once)
+  # m/s: how fast the tracked set point may move towards the one received (at most 2; .inf: at once)
   setpoint_speed: 0.5
-  # rad/s: the same for each angle
+  # rad/s: the same for each angle (at most pi; .inf: at once)
   setpoint_turn_rate: 0.5235987755982988
 
 # signed messages (HMAC-SHA256, after MAVLink 2): off without a key file

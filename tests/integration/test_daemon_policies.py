@@ -309,7 +309,8 @@ def test_quoted_strings_and_their_escapes():
                    'lcm: {url: "udpm://239.255.76.67:7668?ttl=0"}\n')
     assert config.channels["state"] == "MY_STATE" and config.channels["status"] == "MY_STATUS"
     assert config.lcm_url == "udpm://239.255.76.67:7668?ttl=0"
-    assert 'channels.state: must not contain whitespace, got "A\tB"' in config_error('channels:\n  state: "A\\tB"\n')
+    assert 'channels.state: a channel name holds only A-Z a-z 0-9 _ - / (LCM subscribes by regular expression), ' \
+        'got "A\\x09B"' in config_error('channels:\n  state: "A\\tB"\n')
     # an unterminated quote is refused (yaml-cpp reads it to the end of the text, and that is no URL)
     config_error('lcm:\n  url: "udpm://239.255.76.67:7667?ttl=0\nloop:\n  rate: 200\n')
 
@@ -492,7 +493,7 @@ def test_the_predictive_node_is_tturt_simulate_tick_by_tick(rate, spread):
     """At 100 Hz the daemon's predictive policy (spread 1 = rate / 100) is simulate's default
     one; at 1 kHz its default spread of 10 ticks is simulate's with spread_ticks = 10."""
     tilt, t_end = 2.0, 30.0
-    etas, thrusts, status = closed_loop(f"loop:\n  rate: {rate:g}\ncontroller:\n  max_thrust: 1e6\n"
+    etas, thrusts, status = closed_loop(f"loop:\n  rate: {rate:g}\ncontroller:\n  max_thrust: 600\n"
                                         f"  tilt_duration: {tilt}\nlimits:\n  setpoint_speed: .inf\n"
                                         "  setpoint_turn_rate: .inf\n", tilt, t_end, rate, rate)
     reference = tturt.simulate(SIM.eta0, SIM.eta_d, tilt_duration=tilt, t_end=t_end, control_period=1.0 / rate,

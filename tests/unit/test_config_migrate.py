@@ -307,8 +307,8 @@ def test_unknown_tables_and_keys_are_refused_by_name(toml, message):
     ("[limits]\nmax_tilt_error = 1.0\n", "[limits] max_tilt_error", "controller.max_tilt_error: must be in (0, 45 deg]"),
     # TOML's inf reaches the daemon as a number (not as a string it would refuse as one): its verdict
     ("[limits]\nmax_thrust = inf\n", "[limits] max_thrust", "controller.max_thrust: must be finite and > 0 on a vehicle, got inf"),
-    ("[limits]\nstate_timeout = -inf\n", "[limits] state_timeout", "limits.state_timeout: must be finite, got -inf"),
-    ("[controller]\ntilt_duration = nan\n", "[controller] tilt_duration", "controller.tilt_duration: must be finite, got nan"),
+    ("[limits]\nstate_timeout = -inf\n", "[limits] state_timeout", "limits.state_timeout: must be in (0, 2] s"),
+    ("[controller]\ntilt_duration = nan\n", "[controller] tilt_duration", "controller.tilt_duration: must be 0 (an instant servo, simulated) or in [0.05, 60] s"),
     ("[loop]\nrate = \"100\"\n", "[loop] rate", 'loop.rate: expected a number, got "100"'),
 ])
 def test_values_are_judged_by_the_daemon(toml, old, daemon):

@@ -78,7 +78,7 @@ def test_no_thrust_until_both_a_state_and_a_set_point():
 def test_thrust_is_the_switching_controllers():
     """The node runs the same SwitchingController as the simulator, limited to max_thrust."""
     # The paper's rule on both sides (the daemon's default policy is another one).
-    node = make_node("controller:\n  max_thrust: 1000.0\n  tilt_duration: 0.0\n  policy: paper\n")
+    node = make_node("controller:\n  max_thrust: 600.0\n  tilt_duration: 0.0\n  policy: paper\n")
     params = tturt.ControllerParams()
     params.tilt_duration = 0.0
     reference = tturt.SwitchingController(params, tturt.VehicleParams())

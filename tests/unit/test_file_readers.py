@@ -111,6 +111,7 @@ def test_the_cli_refuses_a_fifo_with_exit_2_naming_it(tmp_path, argv):
         "(a regular file)", proc.stderr
 
 
+@pytest.mark.slow  # it starts the daemons
 @pytest.mark.parametrize("name", ["tturt-controller", "tturt-sim"])
 def test_the_daemons_refuse_a_fifo_or_device_config_with_exit_2_at_once(tmp_path, name):
     import subprocess

@@ -25,7 +25,7 @@ def thrust_packet(thrust, alpha=0.0, configuration=tturt.Configuration.HORIZONTA
 def test_the_nodes_in_a_loop_are_tturt_simulate():
     tilt, t_end = 0.6, 20.0
     controller = _node.ControllerNode(_node.parse_controller_config(
-        f"controller:\n  max_thrust: 1e6\n  tilt_duration: {tilt}\n  policy: paper\n"
+        f"controller:\n  max_thrust: 600\n  tilt_duration: {tilt}\n  policy: paper\n"
         "limits:\n  setpoint_speed: .inf\n  setpoint_turn_rate: .inf\n"))
     sim = _node.SimNode(_node.make_sim_config(plant(tilt), np.array(SIM.eta0)))
     controller.on_setpoint_packet(_node.encode_setpoint(0, np.array(SIM.eta_d)), 0)
@@ -141,7 +141,7 @@ def test_the_daemons_right_the_vehicle_from_any_roll(roll_deg):
 def _loop_with_noise(eta_std, nu_std, seed, t_end=10.0, tilt=0.6):
     """The nodes in a loop, tturt-sim's states noisy: the true states and the commands."""
     controller = _node.ControllerNode(_node.parse_controller_config(
-        f"controller:\n  max_thrust: 1e6\n  tilt_duration: {tilt}\n  policy: paper\n"
+        f"controller:\n  max_thrust: 600\n  tilt_duration: {tilt}\n  policy: paper\n"
         "limits:\n  setpoint_speed: .inf\n  setpoint_turn_rate: .inf\n"))
     sim = _node.SimNode(_node.make_sim_config(plant(tilt), np.array(SIM.eta0), eta_std=np.asarray(eta_std, float),
                                               nu_std=np.asarray(nu_std, float), seed=seed))

@@ -3,6 +3,7 @@
 // channels and URLs. Python reads these through the bindings (tturt._core.NAMES).
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "tturt/serialize.hpp"
@@ -30,5 +31,16 @@ constexpr const char* kStateChannel = "TTURT_STATE";
 constexpr const char* kSetpointChannel = "TTURT_SETPOINT";
 constexpr const char* kThrustChannel = "TTURT_THRUST";
 constexpr const char* kStatusChannel = "TTURT_STATUS";
+
+/// LCM's longest channel name (LCM_MAX_CHANNEL_NAME_LENGTH): a longer one is not sent.
+constexpr std::size_t kMaxChannelLength = 63;
+/// What a channel name may hold: letters, digits, '_', '-' and '/'. LCM subscribes by
+/// regular expression, so a metacharacter ('.', '(', '[', '*', ...) would subscribe to
+/// other channels, or (an unbalanced '(') crash the subscriber.
+constexpr const char* kChannelCharacters = "A-Z a-z 0-9 _ - /";
+
+/// Throws std::invalid_argument naming `field` unless `name` is 1 to kMaxChannelLength
+/// characters of kChannelCharacters.
+void CheckChannel(const std::string& field, const std::string& name);
 
 }  // namespace tturt::names

@@ -61,10 +61,16 @@ std::string Usage() {
 
 // The status message when one is due after the tick just run (both loops).
 // Every message goes out through the node's link: signed when signing is configured.
+// A controller that cannot publish commands nothing: it says so once and stops (exit 1).
+std::string g_publish_failure;  // the channel that failed, empty while all is well
+
 template <typename Msg>
 void Publish(tturt::node::ControllerNode& node, lcm::LCM& lc, const std::string& channel, const Msg& msg) {
   const std::vector<std::uint8_t>& bytes = node.Seal(channel, msg, tturt::apps::RealtimeMicros());
-  lc.publish(channel, bytes.data(), static_cast<unsigned int>(bytes.size()));
+  if (lc.publish(channel, bytes.data(), static_cast<unsigned int>(bytes.size())) != 0 && g_publish_failure.empty()) {
+    g_publish_failure = channel;
+    tturt::apps::g_stop = 1;
+  }
 }
 
 void PublishStatusIfDue(tturt::node::ControllerNode& node, lcm::LCM& lc, const std::string& channel,
@@ -270,6 +276,11 @@ int main(int argc, char** argv) {
   Publish(controller, lc, config.channels.thrust, controller.StopCommand(now));
   const msgs::controller_status_t status = controller.Status(now);
   Publish(controller, lc, config.channels.status, status);
+  if (!g_publish_failure.empty()) {
+    std::fprintf(stderr, "%s: error: LCM could not publish on %s (%s): stopped after %lld ticks\n", kName,
+                 g_publish_failure.c_str(), config.lcm_url.c_str(), static_cast<long long>(status.ticks));
+    return 1;
+  }
   if (!quiet) {
     std::fprintf(stderr, "%s: stopped after %lld ticks, zero thrust sent\n", kName, static_cast<long long>(status.ticks));
     if (config.signing.enabled())

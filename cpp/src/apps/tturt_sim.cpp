@@ -160,6 +160,8 @@ int main(int argc, char** argv) {
     if (args.has("lcm-url")) url = args.str("lcm-url");
     if (args.has("state-channel")) state_channel = args.str("state-channel");
     if (args.has("thrust-channel")) thrust_channel = args.str("thrust-channel");
+    names::CheckChannel("--state-channel", state_channel);
+    names::CheckChannel("--thrust-channel", thrust_channel);
     if (args.has("eta0")) {
       Vector6 eta0 = args.vector<Vector6>("eta0");
       CheckTypedPose("--eta0", eta0);

@@ -26,4 +26,7 @@ void ExposeRegistry(py::module_& m) {
   channels["status"] = names::kStatusChannel;
   registry["channels"] = channels;
   m.attr("NAMES") = registry;
+  m.def("check_channel", &names::CheckChannel, py::arg("field"), py::arg("name"),
+        "ValueError naming `field` unless `name` is an LCM channel name tturt takes: 1 to 63 characters of "
+        "A-Z a-z 0-9 _ - / (no regular-expression metacharacter).");
 }

@@ -3,6 +3,9 @@
 // from them (`tturt config reference`). Units are SI, angles in radians.
 #include "tturt/serialize.hpp"
 
+#include <cctype>
+#include <stdexcept>
+
 #include "tturt/controller.hpp"
 #include "tturt/law.hpp"
 #include "tturt/names.hpp"
@@ -41,6 +44,32 @@ const std::vector<EnumName>& SwitchingPolicyNames() {
     return out;
   }();
   return kNames;
+}
+
+void CheckChannel(const std::string& field, const std::string& name) {
+  const auto fail = [&](const std::string& why) {
+    std::string shown;
+    for (const char c : name) {  // printable, whatever it holds (a NUL, a newline)
+      const auto u = static_cast<unsigned char>(c);
+      if (u >= 0x20 && u < 0x7f) {
+        shown += c;
+      } else {
+        static const char* kHex = "0123456789abcdef";
+        shown += std::string("\\x") + kHex[u >> 4] + kHex[u & 15];
+      }
+    }
+    throw std::invalid_argument(field + ": " + why + ", got \"" + shown + "\"");
+  };
+  if (name.empty()) fail("a channel name must not be empty");
+  if (name.size() > kMaxChannelLength)
+    fail("a channel name is at most " + std::to_string(kMaxChannelLength) + " characters (LCM's limit), this one " +
+         std::to_string(name.size()));
+  for (const char c : name) {
+    const auto u = static_cast<unsigned char>(c);
+    if (!(std::isalnum(u) || c == '_' || c == '-' || c == '/'))
+      fail(std::string("a channel name holds only ") + kChannelCharacters +
+           " (LCM subscribes by regular expression)");
+  }
 }
 
 }  // namespace names

@@ -41,7 +41,7 @@ void Channels::Serialize(Archive* a) {
 }
 
 void Limits::Serialize(Archive* a) {
-  a->Visit({"state_timeout", "s", "an older state means zero thrust from the next tick"}, &state_timeout);
+  a->Visit({"state_timeout", "s", "an older state means zero thrust from the next tick (at most 2)"}, &state_timeout);
   a->Visit({"state_clock_shared", "",
             "the state's utime is this computer's monotonic clock: the measurement's age decides staleness "
             "(FAULT_STATE_DELAYED), states stamped ahead of now are refused; false: the arrival time decides"},
@@ -72,8 +72,9 @@ void Limits::Serialize(Archive* a) {
             "after a thrust command from another controller on the thrust channel, no thrust for this long"},
            &second_controller_hold);
   a->Visit({"setpoint_speed", "m/s",
-            "how fast the tracked set point may move towards the one received (.inf: at once)"}, &setpoint_speed);
-  a->Visit({"setpoint_turn_rate", "rad/s", "the same for each angle"}, &setpoint_turn_rate);
+            "how fast the tracked set point may move towards the one received (at most 2; .inf: at once)"},
+           &setpoint_speed);
+  a->Visit({"setpoint_turn_rate", "rad/s", "the same for each angle (at most pi; .inf: at once)"}, &setpoint_turn_rate);
 }
 
 void ControllerNodeConfig::Serialize(Archive* a) {
@@ -138,21 +139,28 @@ void ControllerNodeConfig::Validate() {
     for (const auto& [name, value] :
          {Channel{"channels.state", channels.state}, {"channels.setpoint", channels.setpoint},
           {"channels.thrust", channels.thrust}, {"channels.status", channels.status}}) {
-      if (value.empty()) Fail(name, "must not be empty");
-      if (std::any_of(value.begin(), value.end(), [](unsigned char c) { return std::isspace(c); }))
-        Fail(name, "must not contain whitespace, got \"" + value + "\"");
+      names::CheckChannel(name, value);
     }
     signing.Validate();
-    detail::RequirePositive("limits.state_timeout", limits.state_timeout);
+    // Plausible ranges, for the units a file gets wrong (ms for s, deg for rad, mN for N):
+    // a value beyond one would be dangerous on a vehicle, so it is refused with a hint.
+    if (!(limits.state_timeout > 0.0 && limits.state_timeout <= kMaxStateTimeout))
+      Fail("limits.state_timeout", "must be in (0, " + Num(kMaxStateTimeout) +
+                                       "] s (seconds: 100 ms is 0.1), got " + Num(limits.state_timeout));
     detail::RequireNonNegative("limits.max_state_lead", limits.max_state_lead);
     detail::RequireNonNegative("limits.jump_position", limits.jump_position);
     detail::RequireNonNegative("limits.jump_angle", limits.jump_angle);
     if (limits.command_validity_ticks < 1 || limits.command_validity_ticks > 1000)
       Fail("limits.command_validity_ticks", "must be 1 to 1000, got " + std::to_string(limits.command_validity_ticks));
     detail::RequireNonNegative("limits.second_controller_hold", limits.second_controller_hold);
-    if (!(limits.setpoint_speed > 0.0)) Fail("limits.setpoint_speed", "must be > 0 (.inf: no limit), got " + Num(limits.setpoint_speed));
-    if (!(limits.setpoint_turn_rate > 0.0))
-      Fail("limits.setpoint_turn_rate", "must be > 0 (.inf: no limit), got " + Num(limits.setpoint_turn_rate));
+    if (!(limits.setpoint_speed > 0.0 && (limits.setpoint_speed <= kMaxSetpointSpeed || std::isinf(limits.setpoint_speed))))
+      Fail("limits.setpoint_speed", "must be in (0, " + Num(kMaxSetpointSpeed) + "] m/s, or .inf for no limit, got " +
+                                        Num(limits.setpoint_speed));
+    if (!(limits.setpoint_turn_rate > 0.0 &&
+          (limits.setpoint_turn_rate <= kMaxSetpointTurnRate || std::isinf(limits.setpoint_turn_rate))))
+      Fail("limits.setpoint_turn_rate", "must be in (0, " + Num(kMaxSetpointTurnRate) +
+                                            "] rad/s (radians: 30 deg/s is 0.5236), or .inf for no limit, got " +
+                                            Num(limits.setpoint_turn_rate));
     for (int k = 0; k < 3; ++k) {
       const std::string axis = std::string("[") + "xyz"[k] + "]";
       detail::RequireFinite("limits.workspace_min" + axis, limits.workspace_min(k));
@@ -173,13 +181,21 @@ void ControllerNodeConfig::Validate() {
     detail::RequirePositive("limits.max_state_rate", limits.max_state_rate);
     if (!(controller.max_thrust > 0.0 && std::isfinite(controller.max_thrust)))
       Fail("controller.max_thrust", "must be finite and > 0 on a vehicle, got " + Num(controller.max_thrust));
+    const double rated = model.thrusters.max_thrust;
+    if (std::isfinite(rated) && controller.max_thrust > kMaxThrustOverRating * rated)
+      Fail("controller.max_thrust", "must be at most " + Num(kMaxThrustOverRating) + " x the vehicle's rating (" +
+                                        Num(rated) + " N, vehicle.thrusters.max_thrust): newtons, got " +
+                                        Num(controller.max_thrust));
     if (!(controller.max_tilt_error > 0.0 && controller.max_tilt_error <= 45.0 * kDegree))
       Fail("controller.max_tilt_error", "must be in (0, 45 deg] = (0, " + Num(45.0 * kDegree) + "] rad, got " +
                                             Num(controller.max_tilt_error));
     // Checked here too so that these fields carry their table in the message.
-    detail::RequireNonNegative("controller.tilt_duration", controller.tilt_duration);
-    if (controller.tilt_duration > kMaxTiltDuration)
-      Fail("controller.tilt_duration", "must be <= " + Num(kMaxTiltDuration) + " s, got " + Num(controller.tilt_duration));
+    if (!(controller.tilt_duration == 0.0 ||
+          (controller.tilt_duration >= kMinNodeTiltDuration && controller.tilt_duration <= kMaxTiltDuration)))
+      Fail("controller.tilt_duration", "must be 0 (an instant servo, simulated) or in [" + Num(kMinNodeTiltDuration) +
+                                           ", " + Num(kMaxTiltDuration) +
+                                           "] s (seconds: 600 ms is 0.6; no servo tilts 90 deg faster), got " +
+                                           Num(controller.tilt_duration));
     detail::RequirePositive("controller.position_reference", controller.position_reference);
     detail::RequirePositive("controller.angle_reference", controller.angle_reference);
     try {

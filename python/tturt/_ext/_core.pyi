@@ -2094,6 +2094,10 @@ def bare_rk4(steps: typing.SupportsInt | typing.SupportsIndex, eta0: typing.Anno
     constant body force/moment tau (no servo, thrusters, controller or record), `repeats` times over from
     the same start; returns the final (eta, nu).
     """
+def check_channel(field: str, name: str) -> None:
+    """
+    ValueError naming `field` unless `name` is an LCM channel name tturt takes: 1 to 63 characters of A-Z a-z 0-9 _ - / (no regular-expression metacharacter).
+    """
 def check_typed_pose(option: str, typed: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> None:
     """
     A pose typed on a command line [x, y, z m, roll, pitch, yaw deg]: ValueError naming `option` for a

@@ -69,6 +69,14 @@ struct Limits {
   void Serialize(Archive* a);
 };
 
+/// Plausible ranges of the daemon's settings: a value beyond one is a unit mistaken (ms for
+/// s, deg for rad) or a typo, and dangerous on a vehicle, so Validate refuses it.
+constexpr double kMaxStateTimeout = 2.0;          ///< s, limits.state_timeout
+constexpr double kMaxSetpointSpeed = 2.0;         ///< m/s, limits.setpoint_speed (.inf allowed: no limit)
+constexpr double kMaxSetpointTurnRate = kPi;      ///< rad/s, limits.setpoint_turn_rate (.inf allowed)
+constexpr double kMaxThrustOverRating = 10.0;     ///< controller.max_thrust / vehicle.thrusters.max_thrust
+constexpr double kMinNodeTiltDuration = 0.05;     ///< s, controller.tilt_duration (or 0: instant, simulated)
+
 /// The daemon's controller defaults: the core's ControllerParams with the predictive
 /// switching policy (the best measured: it converges with tilts of up to 3.5 s where the
 /// paper's rule fails from 1.5 s) and the thrust limit of TTURT's thrusters (VehicleParams::thrusters, 60 N). The core itself keeps the
