@@ -33,7 +33,7 @@ def run(name, *args, timeout=30):
     ("loop:\n  rate: 100\n  rate: 200\n", "bad.yaml:3: loop.rate: duplicate key (first at line 2)"),
     ("loop:\n  rate: 5000.0\n", "bad.yaml:2: loop.rate: must be in [1, 2000] Hz"),  # out of range
     ("loop:\n  rate: \"100\"\n", 'bad.yaml:2: loop.rate: expected a number, got "100"'),
-    ("limits:\n  state_timeout: -1.0\n", "bad.yaml:2: limits.state_timeout: must be > 0"),
+    ("limits:\n  state_timeout: -1.0\n", "bad.yaml:2: limits.state_timeout: must be in (0, 2] s"),
     ("controller:\n  gains:\n    kd: [439.86, 996.01, 10.0, 3.14, 41.11, 60.85]\n",
      "bad.yaml:3: controller.gains.kd[z]: breaks the stability condition"),  # eq. 18
     ("controller:\n  law: pid\n", 'bad.yaml:2: controller.law: must be one of "pd", "pdsmc", got pid'),

@@ -22,6 +22,10 @@ constexpr const char* kName = "tturt-controller";
 // Messages LCM queues per channel between two loop iterations: a few ticks' worth; a
 // flood beyond it is dropped by LCM, not stored.
 constexpr int kQueueCapacity = 8;
+// Lockstep: the plant waits for the answer to each state, so a state dropped from a full
+// queue (a flood of refused forgeries) would stall the run. Nothing is dropped there; a
+// flood costs memory for as long as it lasts (about 200 bytes a message), never the run.
+constexpr int kLockstepQueueCapacity = 1 << 18;
 
 // The policy names come from the registry (policy.hpp).
 std::string PolicyNames() {
@@ -86,6 +90,7 @@ struct Handlers {
   // Lockstep: each state is a tick at its own utime (the simulator's clock).
   bool lockstep = false;
   std::int64_t lockstep_now = -1;  // before the first state (utime 0)
+  std::int64_t out_of_step_states = 0;  // lockstep: states not later than the last (foreign)
   // loop.tick_on_state: a tick per new state (at most one per half period), else the clock's.
   bool tick_on_state = false;
   std::int64_t last_tick_ns = 0;
@@ -114,7 +119,11 @@ struct Handlers {
     if (lockstep) {
       tturt::msgs::vehicle_state_t msg;
       if (!tturt::node::Decode(buffer->data, size, msg) || msg.utime <= lockstep_now) {
+        // In lockstep the plant sends one state per answer, each later than the last:
+        // anything else is another sender's, and the run is no longer the plant's.
+        ++out_of_step_states;
         node->OnStatePacket(buffer->data, size, lockstep_now);  // counted, no tick
+        tturt::apps::g_stop = 1;
         return;
       }
       lockstep_now = msg.utime;
@@ -191,11 +200,12 @@ int main(int argc, char** argv) {
   using namespace tturt;
   node::ControllerNodeConfig config;
   bool quiet = false, stop_with_parent = false, lockstep = false;
+  std::int64_t source = 0;  // --source: this controller's id on its commands (0: a random one)
   try {
     const apps::Args args(argc, argv,
                           {{"config", 1}, {"vehicle", 1}, {"lcm-url", 1}, {"rate", 1}, {"controller", 1}, {"tilt-duration", 1},
                            {"switching-policy", 1}, {"no-realtime", 0}, {"print-config", 0}, {"quiet", 0},
-                           {"stop-with-parent", 0}, {"lockstep", 0}, {"key-file", 1}, {"help", 0}, {"version", 0}});
+                           {"stop-with-parent", 0}, {"lockstep", 0}, {"key-file", 1}, {"source", 1}, {"help", 0}, {"version", 0}});
     if (args.has("help")) {
       std::fputs(Usage().c_str(), stdout);
       return 0;
@@ -208,6 +218,15 @@ int main(int argc, char** argv) {
     quiet = args.has("quiet");
     stop_with_parent = args.has("stop-with-parent");
     lockstep = args.has("lockstep");
+    if (args.has("source")) {
+      const std::string text = args.str("source");
+      char* end = nullptr;
+      errno = 0;
+      const long long id = std::strtoll(text.c_str(), &end, 10);
+      if (errno != 0 || end == text.c_str() || *end != '\0' || id < 1 || id > (1LL << 53))
+        throw node::ConfigError("--source: must be an integer 1 to 2^53, got " + text);
+      source = id;
+    }
     if (args.has("print-config")) {
       std::fputs(node::FormatControllerConfig(config).c_str(), stdout);
       return 0;
@@ -230,7 +249,7 @@ int main(int argc, char** argv) {
   // A random id for this process's commands: another controller's show as a fault.
   std::random_device entropy;
   const std::int64_t source_id =
-      static_cast<std::int64_t>((static_cast<std::uint64_t>(entropy()) << 32 | entropy()) >> 1) + 1;
+      source > 0 ? source : static_cast<std::int64_t>((static_cast<std::uint64_t>(entropy()) << 32 | entropy()) >> 12) + 1;
   std::optional<node::ControllerNode> node;
   try {
     node.emplace(config, source_id);  // reads the key file, if one is configured
@@ -242,9 +261,10 @@ int main(int argc, char** argv) {
   Handlers handlers{&controller, &lc, &config};
   handlers.lockstep = lockstep;
   handlers.tick_on_state = !lockstep && config.tick_on_state;
-  lc.subscribe(config.channels.state, &Handlers::OnState, &handlers)->setQueueCapacity(kQueueCapacity);
-  lc.subscribe(config.channels.setpoint, &Handlers::OnSetpoint, &handlers)->setQueueCapacity(kQueueCapacity);
-  lc.subscribe(config.channels.thrust, &Handlers::OnThrust, &handlers)->setQueueCapacity(kQueueCapacity);
+  const int capacity = lockstep ? kLockstepQueueCapacity : kQueueCapacity;
+  lc.subscribe(config.channels.state, &Handlers::OnState, &handlers)->setQueueCapacity(capacity);
+  lc.subscribe(config.channels.setpoint, &Handlers::OnSetpoint, &handlers)->setQueueCapacity(capacity);
+  lc.subscribe(config.channels.thrust, &Handlers::OnThrust, &handlers)->setQueueCapacity(capacity);
   apps::SetUpRealtimeScheduling(kName, config.realtime, config.priority, quiet);
   apps::PinToCpu(kName, config.cpu, quiet);
   apps::LockMemory(kName, config.realtime, quiet);
@@ -276,6 +296,14 @@ int main(int argc, char** argv) {
   Publish(controller, lc, config.channels.thrust, controller.StopCommand(now));
   const msgs::controller_status_t status = controller.Status(now);
   Publish(controller, lc, config.channels.status, status);
+  if (handlers.out_of_step_states > 0) {
+    std::fprintf(stderr,
+                 "%s: error: foreign traffic on %s: %lld state(s) out of step in lockstep (not later than the "
+                 "last); a lockstep run takes no other sender: stopped after %lld ticks\n",
+                 kName, config.channels.state.c_str(), static_cast<long long>(handlers.out_of_step_states),
+                 static_cast<long long>(status.ticks));
+    return 1;
+  }
   if (!g_publish_failure.empty()) {
     std::fprintf(stderr, "%s: error: LCM could not publish on %s (%s): stopped after %lld ticks\n", kName,
                  g_publish_failure.c_str(), config.lcm_url.c_str(), static_cast<long long>(status.ticks));

@@ -64,6 +64,9 @@ constexpr const char* kUsage =
     "  --key-file FILE           sign the states and accept only thrust commands signed with this key\n"
     "                            (64 hex digits, mode 600: tturt key new FILE)\n"
     "  --link-id N               this sender's signing link id, 0..255 (default 0)\n"
+    "  --controller-source ID    take thrust commands only from the controller of this source id\n"
+    "                            (tturt-controller --source); others are counted as foreign. In lockstep\n"
+    "                            the first answer pairs without it, and any foreign command is exit 1\n"
     "  --quiet\n"
     "  --version                 print the version and whether this build signs messages\n"
     "Angles on every command line are in degrees. Exit codes: 0 stopped, 1 failed, 2 bad input.\n";
@@ -71,15 +74,13 @@ constexpr const char* kUsage =
 struct Handlers {
   tturt::node::SimNode* sim;
   tturt::node::SignedLink* link;  // signs the states, checks the commands (or neither, off)
-  std::int64_t last_command_utime = -1;  // lockstep: the tick the last command answered
+  std::int64_t awaiting = -1;     // lockstep: the utime of the state whose answer is awaited
   void OnThrust(const lcm::ReceiveBuffer* buffer, const std::string& channel) {
     std::size_t size = 0;
     if (link->Open(channel, buffer->data, buffer->data_size, tturt::apps::RealtimeMicros(), &size) !=
         tturt::node::SignatureVerdict::kAccepted)
       return;  // counted by the link: a forged command never reaches the thrusters
-    tturt::msgs::thrust_command_t msg;
-    if (tturt::node::Decode(buffer->data, size, msg)) last_command_utime = msg.utime;
-    sim->OnThrustPacket(buffer->data, size);
+    sim->OnThrustPacket(buffer->data, size, awaiting);  // a foreign one is counted, not applied
   }
   void Publish(lcm::LCM& lc, const std::string& channel, const tturt::msgs::vehicle_state_t& msg) {
     const std::vector<std::uint8_t>& bytes = link->Seal(channel, msg, tturt::apps::RealtimeMicros());
@@ -89,8 +90,18 @@ struct Handlers {
 
 // Lockstep: no wall clock. Each state goes out stamped with the simulated time; the sim
 // steps on once the command of that tick (its utime) has come back.
+// Any foreign command ends a lockstep run (exit 1): its result is the quiet run's, bit for
+// bit, or a failure that names the traffic, never another result.
+void CheckNoForeignTraffic(const tturt::node::SimNode& sim, const std::string& thrust_channel) {
+  if (sim.foreign_commands() == 0) return;
+  throw std::runtime_error("foreign traffic on " + thrust_channel + ": " + std::to_string(sim.foreign_commands()) +
+                           " thrust command(s) not from the paired controller (source " +
+                           std::to_string(sim.paired_source()) +
+                           ") or not answering the state awaited; a lockstep run takes no other sender");
+}
+
 void RunLockstep(lcm::LCM& lc, tturt::node::SimNode& sim, Handlers& handlers, const std::string& state_channel,
-                 double duration) {
+                 const std::string& thrust_channel, double duration) {
   using namespace tturt;
   constexpr std::int64_t kCommandTimeoutNs = 10'000'000'000LL;  // a controller that never answers: an error
   while (!apps::g_stop && !(duration >= 0.0 && sim.time() >= duration - 1e-9)) {
@@ -99,7 +110,9 @@ void RunLockstep(lcm::LCM& lc, tturt::node::SimNode& sim, Handlers& handlers, co
     for (const msgs::vehicle_state_t& msg : states) handlers.Publish(lc, state_channel, msg);
     if (!states.empty()) {
       const std::int64_t wanted = states.back().utime, give_up = apps::MonotonicNanos() + kCommandTimeoutNs;
-      while (handlers.last_command_utime < wanted && !apps::g_stop) {
+      handlers.awaiting = wanted;
+      while (sim.answered_state_utime() != wanted && !apps::g_stop) {
+        CheckNoForeignTraffic(sim, thrust_channel);
         if (apps::MonotonicNanos() > give_up)
           throw std::runtime_error("no thrust command for the state at t = " + std::to_string(sim.time()) +
                                    " s within 10 s (is tturt-controller running with --lockstep?)");
@@ -109,6 +122,7 @@ void RunLockstep(lcm::LCM& lc, tturt::node::SimNode& sim, Handlers& handlers, co
         pollfd p{lc.getFileno(), POLLIN, 0};
         if (ppoll(&p, 1, &ts, &apps::g_wait_mask) > 0 && (p.revents & POLLIN)) lc.handleTimeout(0);
       }
+      CheckNoForeignTraffic(sim, thrust_channel);
     }
     sim.Advance();
   }
@@ -122,6 +136,7 @@ int main(int argc, char** argv) {
   std::string url = names::kSimulatorUrl, state_channel = names::kStateChannel,
               thrust_channel = names::kThrustChannel;
   double duration = -1.0;
+  std::int64_t controller_source = 0;  // 0: not paired (lockstep pairs with the first answer)
   node::SigningConfig signing;
   node::SignedLink link;
   bool quiet = false, realtime = false, stop_with_parent = false, lockstep = false;
@@ -133,7 +148,7 @@ int main(int argc, char** argv) {
                            {"cg-offset", 3}, {"current", 3}, {"body-wrench", 6}, {"failed-thrusters", -1},
                            {"restrict-xy-in-vertical", 0},
                            {"command-timeout", 1}, {"loss", 1}, {"burst", 2}, {"duplicate", 1}, {"reorder", 1},
-                           {"fault-seed", 1}, {"lockstep", 0}, {"duration", 1}, {"realtime", 0}, {"quiet", 0}, {"stop-with-parent", 0}, {"key-file", 1}, {"link-id", 1}, {"help", 0}, {"version", 0}});
+                           {"fault-seed", 1}, {"lockstep", 0}, {"duration", 1}, {"realtime", 0}, {"quiet", 0}, {"stop-with-parent", 0}, {"key-file", 1}, {"link-id", 1}, {"controller-source", 1}, {"help", 0}, {"version", 0}});
     if (args.has("help")) {
       std::fputs(kUsage, stdout);
       return 0;
@@ -242,6 +257,13 @@ int main(int argc, char** argv) {
         throw std::invalid_argument("--link-id: must be an integer 0 to 255, got " + args.str("link-id"));
       signing.link_id = static_cast<int>(id);
     }
+    if (args.has("controller-source")) {
+      const double id = args.number("controller-source");  // a double is exact to 2^53: ids are drawn below
+      if (!(id >= 1.0 && id <= 9007199254740992.0 && id == std::floor(id)))
+        throw std::invalid_argument("--controller-source: must be an integer 1 to 2^53, got " +
+                                    args.str("controller-source"));
+      controller_source = static_cast<std::int64_t>(id);
+    }
     config.Validate();
     link = node::SignedLink(signing);  // reads and checks the key file now: a bad one is bad input
   } catch (const std::exception& e) {
@@ -266,8 +288,10 @@ int main(int argc, char** argv) {
   lcm::LCM lc(url);  // before SCHED_FIFO: LCM's receive thread stays at normal priority
   if (!apps::OpenLcm(lc, kName, url)) return 2;
   node::SimNode sim(config);
+  if (controller_source > 0) sim.PairWith(controller_source);
   Handlers handlers{&sim, &link};
-  lc.subscribe(thrust_channel, &Handlers::OnThrust, &handlers)->setQueueCapacity(8);
+  // Lockstep waits for each answer: a full queue must never drop it (see tturt_controller.cpp).
+  lc.subscribe(thrust_channel, &Handlers::OnThrust, &handlers)->setQueueCapacity(lockstep ? 1 << 18 : 8);
   apps::SetUpRealtimeScheduling(kName, realtime, 40, quiet);
   apps::LockMemory(kName, realtime, quiet);
   if (!quiet)
@@ -277,7 +301,7 @@ int main(int argc, char** argv) {
 
   int status = 0;
   try {
-    if (lockstep) RunLockstep(lc, sim, handlers, state_channel, duration);
+    if (lockstep) RunLockstep(lc, sim, handlers, state_channel, thrust_channel, duration);
     else apps::RunFixedRate(lc, 1.0 / config.step, [&](const apps::TickTiming& timing) {
       // Behind the wall clock after an overrun: catch up, so simulated time keeps pace.
       // Each catch-up step is stamped with its own deadline, so utimes keep advancing.
@@ -294,8 +318,9 @@ int main(int argc, char** argv) {
     status = 1;
   }
   if (!quiet) {
-    std::fprintf(stderr, "%s: stopped at t = %.3f s after %lld thrust commands (%lld rejected)\n", kName, sim.time(),
-                 static_cast<long long>(sim.commands_received()), static_cast<long long>(sim.rejected_packets()));
+    std::fprintf(stderr, "%s: stopped at t = %.3f s after %lld thrust commands (%lld rejected, %lld foreign)\n", kName,
+                 sim.time(), static_cast<long long>(sim.commands_received()),
+                 static_cast<long long>(sim.rejected_packets()), static_cast<long long>(sim.foreign_commands()));
     if (link.enabled()) apps::PrintSignatureRefusals(kName, link.counts());
   }
   return status;

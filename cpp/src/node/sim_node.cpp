@@ -62,18 +62,27 @@ SimNode::SimNode(const SimNodeConfig& config)
   state_.eta = config_.eta0;
 }
 
-void SimNode::OnThrustPacket(const void* data, std::size_t size) {
+bool SimNode::OnThrustPacket(const void* data, std::size_t size, std::int64_t answering) {
   msgs::thrust_command_t msg;
   if (!Decode(data, size, msg)) {
     ++rejected_packets_;
-    return;
+    return false;
   }
   const ThrustCommand command = FromMessage(msg);
   if (!command.thrust.allFinite() || !std::isfinite(command.alpha_command) ||
       command.alpha_command < -0.1 || command.alpha_command > kPi / 2 + 0.1) {
     ++rejected_packets_;
-    return;
+    return false;
   }
+  // Lockstep: the answer to the state just published, and only it, from the paired
+  // controller (the first answer pairs). A forged command cannot end the wait.
+  const bool answers = answering < 0 || msg.state_utime == answering;
+  if (answers && answering >= 0 && paired_source_ == 0 && msg.source > 0) paired_source_ = msg.source;
+  if (!answers || (paired_source_ != 0 && msg.source != paired_source_)) {
+    ++foreign_commands_;
+    return false;
+  }
+  answered_state_utime_ = msg.state_utime;
   thrust_ = command.thrust;
   command_time_ = time();
   // The command's own validity (a few control ticks), never longer than the timeout: a
@@ -82,6 +91,7 @@ void SimNode::OnThrustPacket(const void* data, std::size_t size) {
                                            : config_.command_timeout;
   ++commands_received_;
   plant_.CommandTilt(state_, command.alpha_command, time());
+  return true;
 }
 
 std::vector<msgs::vehicle_state_t> SimNode::Sample(std::int64_t now_us) {

@@ -11,6 +11,7 @@ import math
 import dataclasses
 import ctypes
 import select
+import secrets
 import signal
 import subprocess
 import tempfile
@@ -191,6 +192,13 @@ class SilOptions:
                 scenario.validate()
             except ValueError as exc:
                 raise ValueError(f"sensors: {exc}") from None
+        faults = scenario.sensors.to_dict()["faults"]
+        injected = {k: faults[k] for k in ("loss", "burst", "duplicate", "reorder") if faults[k] > 0}
+        if self.lockstep and injected:
+            shown = ", ".join(f"{k} {v:g}" for k, v in injected.items())
+            raise ValueError("sensors.faults: a lockstep run has no link faults (a lost state stalls it, a "
+                             "duplicated or overtaken one is foreign traffic there); run them on the clock, "
+                             f"without lockstep (got {shown})")
         config = _node.default_controller_config()
         config.model = scenario.vehicle
         if self.scenario in SCENARIOS:  # the paper's: the daemon's own controller, these options over it
@@ -388,6 +396,10 @@ class SilSession:
         self.counts = {name: 0 for name in CHANNELS.values()}
         self.states: list[tuple[float, np.ndarray, np.ndarray, int]] = []  # (arrival, eta, nu, utime)
         self.last = {"status": None, "thrust": None, "undecodable": 0}
+        #: what the daemons could not have taken: commands of another controller, messages
+        #: whose signature the link refuses (signed); a run with any is `tainted`
+        self.foreign = {"commands": 0, "refused_by_signature": 0}
+        self.controller_source: int | None = None  # drawn with the daemons' command lines
         self.processes: dict[str, _Process] = {}
         self.start_utime: int | None = None  # the first set point's utime, once sent
         self.subscriptions = [self.lc.subscribe(channel, self.on_message) for channel in CHANNELS.values()]
@@ -447,6 +459,11 @@ class SilSession:
         self.counts[channel] = self.counts.get(channel, 0) + 1
         if self.recorder is not None:
             self.record(channel, data)
+        if self.link.enabled:  # signed: score only what the daemons could accept
+            verdict, data = self.link.open(channel, data, time.time_ns() // 1000)
+            if verdict != "accepted":
+                self.foreign["refused_by_signature"] += 1
+                return
         try:
             if channel == CHANNELS["state"]:
                 msg = msgs.vehicle_state_t.decode(data)
@@ -454,7 +471,11 @@ class SilSession:
             elif channel == CHANNELS["status"]:
                 self.last["status"] = msgs.controller_status_t.decode(data)
             elif channel == CHANNELS["thrust"]:
-                self.last["thrust"] = msgs.thrust_command_t.decode(data)
+                command = msgs.thrust_command_t.decode(data)
+                if self.controller_source is not None and command.source != self.controller_source:
+                    self.foreign["commands"] += 1  # tturt-sim refuses it too
+                    return
+                self.last["thrust"] = command
         except ValueError:  # somebody else's garbage on our channels: counted, not fatal
             self.last["undecodable"] += 1
 
@@ -532,6 +553,11 @@ class SilSession:
                "--quiet", "--stop-with-parent"]
         controller = [self.programs["tturt-controller"], "--config", str(folder / "controller.yaml"), "--lcm-url",
                       options.lcm_url, "--quiet", "--stop-with-parent"]
+        # The pair: tturt-sim takes commands only from this controller's id (any other is
+        # foreign: a lockstep run then ends with exit 1, a clock-paced one counts them).
+        self.controller_source = secrets.randbelow(1 << 52) + 1
+        sim += ["--controller-source", str(self.controller_source)]
+        controller += ["--source", str(self.controller_source)]
         if not options.realtime:
             controller.append("--no-realtime")
         if options.key_file is not None:
@@ -705,6 +731,10 @@ class SilSession:
                                      "replayed": int(status.replayed_messages), "old": int(status.old_messages)},
             "messages": dict(self.counts),
             "undecodable": self.last["undecodable"],
+            # Traffic of other senders: a clock-paced run carries on (the daemons refuse it),
+            # and says so; a lockstep run ends with exit 1 at the first foreign message.
+            "foreign": {**self.foreign, "undecodable": self.last["undecodable"]},
+            "tainted": bool(self.foreign["commands"] or self.foreign["refused_by_signature"] or self.last["undecodable"]),
             "exit_codes": codes,
             "log": options.log,
             # Everything needed to rerun it: the run as a scenario (tturt-sim's, with the

@@ -40,7 +40,20 @@ class SimNode {
 
   /// A thrust_command_t packet; undecodable or non-finite ones are counted and ignored.
   /// The tilt command goes to the servo at once, the thrust from the next step on.
-  void OnThrustPacket(const void* data, std::size_t size);
+  /// Paired with a controller (PairWith), a command from any other source is foreign:
+  /// counted, never applied. `answering` >= 0 (lockstep): only the command computed from
+  /// the state of that utime is the answer; any other is foreign too. Returns true when
+  /// the command was applied.
+  bool OnThrustPacket(const void* data, std::size_t size, std::int64_t answering = -1);
+
+  /// Takes commands only from the controller whose thrust_command_t.source is `source`
+  /// (> 0). Unpaired, a lockstep run pairs with the source of the first answer.
+  void PairWith(std::int64_t source) { paired_source_ = source; }
+  std::int64_t paired_source() const { return paired_source_; }
+  /// Commands refused as foreign: another source, or (lockstep) not the answer awaited.
+  std::int64_t foreign_commands() const { return foreign_commands_; }
+  /// The state utime the last applied command answered (-1: none yet).
+  std::int64_t answered_state_utime() const { return answered_state_utime_; }
 
   /// Samples the state if a sensor sample is due at the present step (each step is
   /// sampled at most once) and returns the messages due for publication now: utime =
@@ -78,6 +91,9 @@ class SimNode {
   std::int64_t steps_per_sample_;
   Vector4 thrust_ = Vector4::Zero();
   double command_time_ = -1.0;  // sim time of the last accepted command
+  std::int64_t paired_source_ = 0;  // 0: not paired
+  std::int64_t foreign_commands_ = 0;
+  std::int64_t answered_state_utime_ = -1;
   double command_validity_ = 0.0;  // s that command is applied (its valid_us, at most command_timeout)
   std::int64_t commands_received_ = 0, rejected_packets_ = 0;
   NoiseSource noise_;  // the core's sensor noise, the very draws tturt.simulate makes

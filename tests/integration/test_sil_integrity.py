@@ -1,0 +1,161 @@
+"""A lockstep SIL cannot be fooled: tturt-sim takes only the answer of its paired
+controller to the state it published, tturt-controller only states later than the last,
+and any foreign message ends the run with exit 1 naming the channel and the count. The
+result is the quiet run's, bit for bit (test_sil.py), or a clear failure: never another
+result. Each attack here gave exit 0 and a wrong "converged" before (red-team campaign)."""
+import threading
+
+import numpy as np
+import pytest
+
+from lcm_helpers import unique_url
+from tturt import _node, msgs
+from tturt.vehicle.daemons import LcmBus
+from tturt.vehicle.sil import SilError, SilOptions, run_sil
+
+pytestmark = pytest.mark.lcm
+
+
+def forged_command(utime: int, state_utime: int, source: int = 12345, thrust: float = 60.0) -> bytes:
+    m = msgs.thrust_command_t()
+    m.utime, m.state_utime, m.thrust, m.alpha_command = utime, state_utime, [thrust] * 4, 0.0
+    m.valid_us, m.source = 1_000_000, source
+    return m.encode()
+
+
+def forged_state(utime: int) -> bytes:
+    return _node.encode_vehicle_state(utime, np.array([1.0, 0, 0.5, 0, 0, 0]), np.zeros(6), 0.0)
+
+
+def attack_during(url: str, on_state, stop: threading.Event) -> threading.Thread:
+    """Calls on_state(bus, state) for each state heard on the SIL's bus until stop."""
+    bus = LcmBus(url)
+
+    def heard(channel, data):
+        on_state(bus, msgs.vehicle_state_t.decode(data))
+
+    bus.subscribe("TTURT_STATE", heard)
+
+    def listen():
+        while not stop.is_set():
+            bus.handle_timeout(20)
+
+    thread = threading.Thread(target=listen, daemon=True)
+    thread.start()
+    return thread
+
+
+def run_attacked(on_state, duration=8.0):
+    url, stop = unique_url(), threading.Event()
+    thread = attack_during(url, on_state, stop)
+    try:
+        with pytest.raises(SilError) as info:
+            run_sil(SilOptions(duration=duration, lcm_url=url, lockstep=True, realtime=False))
+    finally:
+        stop.set()
+        thread.join(5.0)
+    return str(info.value)
+
+
+def test_one_forged_command_ends_a_lockstep_run_naming_it():
+    sent = []
+
+    def once(bus, state):
+        if not sent and state.utime >= 1_000_000:  # one second in: a command stamped far ahead
+            bus.publish("TTURT_THRUST", forged_command(10**12, 10**12))
+            sent.append(state.utime)
+
+    message = run_attacked(once)
+    assert sent and "foreign traffic on TTURT_THRUST: 1 thrust command(s)" in message, message
+
+
+def test_forged_60_n_commands_answering_the_awaited_state_are_refused_by_their_source():
+    def answer(bus, state):  # the attacker answers every state first, with full thrust
+        bus.publish("TTURT_THRUST", forged_command(state.utime, state.utime))
+
+    message = run_attacked(answer)
+    assert "foreign traffic on TTURT_THRUST" in message, message
+
+
+def test_forged_states_stamped_ahead_end_a_lockstep_run_naming_them():
+    sent = []
+
+    def flood(bus, state):
+        if not sent and state.utime >= 500_000:
+            for k in range(1000):
+                bus.publish("TTURT_STATE", forged_state(10**10 + k))
+            sent.append(1000)
+
+    message = run_attacked(flood)
+    assert sent and "foreign traffic on TTURT_" in message, message
+
+
+def test_two_lockstep_sils_on_one_url_fail_instead_of_spoiling_each_other():
+    url = unique_url()
+    outcomes = {}
+
+    def one(name):
+        try:
+            outcomes[name] = run_sil(SilOptions(duration=20.0, lcm_url=url, lockstep=True, realtime=False))
+        except SilError as exc:
+            outcomes[name] = str(exc)
+
+    threads = [threading.Thread(target=one, args=(n,)) for n in ("a", "b")]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(120)
+    failures = [o for o in outcomes.values() if isinstance(o, str)]
+    assert failures and all("foreign traffic" in f for f in failures), outcomes
+    for o in outcomes.values():  # one may have finished before the other started: then it is the quiet run
+        if isinstance(o, dict):
+            assert o["exit_codes"] == {"tturt-controller": 0, "tturt-sim": 0}
+
+
+def test_a_signed_sils_report_scores_only_what_the_daemons_accept(tmp_path):
+    # A flood of forged unsigned states: the daemons refuse every one; the report had
+    # scored them (final 0.0 / mean 0.064 instead of the quiet 0.171 / 1.832).
+    from tturt.vehicle.keys import new_key_file
+
+    key = str(new_key_file(tmp_path / "sil.key"))
+    options = dict(duration=6.0, lockstep=True, realtime=False, key_file=key)
+    quiet = run_sil(SilOptions(lcm_url=unique_url(), **options))
+    url, stop, sent = unique_url(), threading.Event(), []
+
+    def flood(bus, state):
+        if len(sent) < 20:
+            for k in range(250):
+                bus.publish("TTURT_STATE", forged_state(state.utime + 1 + k))
+            sent.append(250)
+
+    thread = attack_during(url, flood, stop)
+    try:
+        attacked = run_sil(SilOptions(lcm_url=url, **options))
+    finally:
+        stop.set()
+        thread.join(5.0)
+    assert sum(sent) == 5000 and attacked["foreign"]["refused_by_signature"] >= 4000 and attacked["tainted"]
+    for key_ in ("converged", "final_max_dimless", "mean_error_norm", "switches", "states_in_run", "steady_offset"):
+        assert attacked[key_] == quiet[key_], key_
+    assert not quiet["tainted"] and quiet["foreign"] == {"commands": 0, "refused_by_signature": 0, "undecodable": 0}
+
+
+def test_a_clock_paced_sil_counts_foreign_commands_and_is_tainted():
+    def answer(bus, state):
+        bus.publish("TTURT_THRUST", forged_command(state.utime, state.utime, thrust=-60.0))
+
+    url, stop = unique_url(), threading.Event()
+    thread = attack_during(url, answer, stop)
+    try:
+        report = run_sil(SilOptions(duration=2.0, lcm_url=url, realtime=False))
+    finally:
+        stop.set()
+        thread.join(5.0)
+    assert report["tainted"] and report["foreign"]["commands"] > 50, report["foreign"]
+    assert report["exit_codes"] == {"tturt-controller": 0, "tturt-sim": 0}
+
+
+def test_link_faults_in_lockstep_are_refused_before_any_process_starts():
+    options = SilOptions(duration=2.0, lockstep=True, sensors={"faults": {"duplicate": 0.1}})
+    with pytest.raises(ValueError, match=r"sensors.faults: a lockstep run has no link faults .*duplicate 0.1"):
+        options.validate()
