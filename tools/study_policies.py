@@ -8,7 +8,7 @@
      sensor noise (0.005 m, 0.5 deg);
   4. failed thrusters: one failed, and 0 and 2, known to the controller.
 
-    python tools/study_policies.py [--starts 50] [--seed 1] [--json study.json] [--quick]
+    python tools/study_policies.py [--starts 50] [--seed 1] [--json study.json] [--variants LABEL ...] [--write-docs]
 
 The seeds of the random starts and model errors are options: check a result on seeds it
 was not tuned on (the shipped gains were tuned on seed 100).

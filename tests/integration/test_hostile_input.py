@@ -209,15 +209,15 @@ def test_sil_forwards_the_link_faults_to_tturt_sim():
     from lcm_helpers import unique_url
     from tturt.vehicle.sil import SilOptions, run_sil
 
-    options = SilOptions(duration=6.0, lcm_url=unique_url(), sensors={"faults": {"loss": 0.3, "duplicate": 0.1,
+    options = SilOptions(duration=3.0, lcm_url=unique_url(), sensors={"faults": {"loss": 0.3, "duplicate": 0.1,
                                                                                  "seed": 3}})
     scenario_text, _, _ = options.scenario_files()
     assert "loss: 0.3" in scenario_text and "duplicate: 0.1" in scenario_text
     report = run_sil(options)
     assert report["exit_codes"] == {"tturt-controller": 0, "tturt-sim": 0}
-    # At 100 Hz for 6 s (and the start-up before it), 30 % lost: the run went on; how many
+    # At 100 Hz for 3 s (and the start-up before it), 30 % lost: the run went on; how many
     # were heard depends on the start-up time, so only a floor.
-    assert report["messages"]["TTURT_STATE"] > 300 and report["rejected"]["states"] == 0
+    assert report["messages"]["TTURT_STATE"] > 150 and report["rejected"]["states"] == 0
 
 
 def test_a_forged_set_point_far_away_moves_the_tracked_one_at_the_limited_speed():

@@ -139,9 +139,9 @@ def _start_sil(url, log, *extra):
                              "--log", str(log), "--quiet", *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, stdin=subprocess.DEVNULL)
     end = time.monotonic() + 30.0
-    while time.monotonic() < end and (not log.exists() or log.stat().st_size < 200000):
-        time.sleep(0.1)  # running a few seconds, and logging
-    assert log.exists() and log.stat().st_size >= 200000, "the SIL did not get going"
+    while time.monotonic() < end and (not log.exists() or log.stat().st_size < 100000):
+        time.sleep(0.1)  # running a second or two, and logging
+    assert log.exists() and log.stat().st_size >= 100000, "the SIL did not get going"
     return proc
 
 

@@ -7,7 +7,7 @@ import os
 import sys
 import warnings
 
-from .common import (EXIT_BAD_INPUT, EXIT_CODES, EXIT_FAILURE, EXIT_OK, Parser, _use_defaults_formatter,
+from .common import (EXIT_BAD_INPUT, EXIT_CODES, EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, Parser, _use_defaults_formatter,
                      option_message)
 from .common import plant_options_from_args  # noqa: F401 (tturt.cli.plant_options_from_args, as before)
 from .key import _add_key_parser
@@ -86,6 +86,9 @@ def _main(parser, args) -> int:
         code = args.func(args)
         sys.stdout.flush()  # a closed pipe shows here, inside the handler
         return code
+    except KeyboardInterrupt:  # Ctrl-C: one line and 130; a command that keeps work says what it kept
+        print(f"tturt {args.command}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except BrokenPipeError:
         try:  # `tturt ... | head`: the reader has gone, stop quietly
             devnull = os.open(os.devnull, os.O_WRONLY)

@@ -18,11 +18,13 @@ from .args import (MAX_ANGLE_DEG, check_pose, check_tilt_duration, default, give
 
 #: Exit codes, the same for simulate, sweep, map and sil (documented in `tturt --help`).
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT, EXIT_NOT_CONVERGED = 0, 1, 2, 3
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports a Ctrl-C
 
 
 EXIT_CODES = ("exit codes: 0 done (simulate, sil: converged; sweep, map, tune: every run made, non-convergence is "
               "their result; replay: the commands are the logged ones), 1 a process failed, 2 bad input (one line on "
-              "stderr), 3 not converged or diverged (simulate, sil), or commands that differ (replay)")
+              "stderr), 3 not converged or diverged (simulate, sil), or commands that differ (replay), 130 interrupted (Ctrl-C: "
+              "what was finished is kept)")
 
 
 def scenario_argument(text: str) -> str:

@@ -117,6 +117,7 @@ def cmd_sweep(args) -> int:
             check_variant(*variant, preset=args.preset)
     for duration in args.durations:
         check_tilt_duration("--durations", duration)
+    made = bool(args.out) and not Path(args.out).exists()
     if args.out:
         check_output_folder(args.out, "--out")  # before the runs, not after
     t_end = args.t_end if given(args.t_end) or args.scenario in SCENARIOS else \
@@ -129,9 +130,15 @@ def cmd_sweep(args) -> int:
         executor = connect(args.scheduler)
     total = len(set(variants)) * len(args.durations)
     start = time.perf_counter()
-    with tqdm(total=total, desc=f"sweep ({args.scenario})", unit="run", disable=args.quiet, file=sys.stderr) as bar:
-        results = sweep(args.scenario, variants=variants, tilt_durations=args.durations, workers=args.workers,
-                        executor=executor, on_done=lambda done: bar.update(done - bar.n), **options)
+    try:
+        with tqdm(total=total, desc=f"sweep ({args.scenario})", unit="run", disable=args.quiet,
+                  file=sys.stderr) as bar:
+            results = sweep(args.scenario, variants=variants, tilt_durations=args.durations, workers=args.workers,
+                            executor=executor, on_done=lambda done: bar.update(done - bar.n), **options)
+    except KeyboardInterrupt:
+        if made and not any(Path(args.out).iterdir()):  # the folder it made for outputs it never wrote
+            Path(args.out).rmdir()
+        raise
     wall = time.perf_counter() - start
     records = [r.record() for r in results]
     steps = sum(r.result.rk4_steps for r in results)
