@@ -35,7 +35,7 @@ def test_ctrl_c_in_a_sweep_is_one_line_and_leaves_no_empty_folder(tmp_path):
     start = time.monotonic()
     code, stderr = interrupted(["sweep", "--durations", *[f"{0.3 + 0.05 * k:.2f}" for k in range(60)],
                                 "--t-end", "300", "--out", out, "--workers", "1"],
-                               ready=lambda: time.monotonic() - start > 2.5)
+                               ready=lambda: time.monotonic() - start > 1.5)
     lines = [line for line in stderr.splitlines() if line.strip() and "sweep (" not in line]  # not the bar
     assert code == 130 and lines == ["tturt sweep: interrupted"], stderr
     assert not out.exists()
@@ -44,7 +44,7 @@ def test_ctrl_c_in_a_sweep_is_one_line_and_leaves_no_empty_folder(tmp_path):
 def test_ctrl_c_in_simulate_is_one_line(tmp_path):
     start = time.monotonic()
     code, stderr = interrupted(["simulate", "--t-end", "20000", "--plot", "", "--record-every", "100"],
-                               ready=lambda: time.monotonic() - start > 2.5)
+                               ready=lambda: time.monotonic() - start > 1.5)
     assert code == 130 and stderr.strip().splitlines()[-1] == "tturt simulate: interrupted", stderr
     assert "Traceback" not in stderr
 
