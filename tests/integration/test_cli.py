@@ -133,6 +133,11 @@ def test_simulate_command_plots_one_run(tmp_path):
     (("simulate", "--switching-policy", "rate-gate", "--policy-option", "gate", "--plot", ""), "KEY=NUMBER"),
     (("simulate", "--controller-failed", "0", "1", "2", "--plot", ""), "failed_thrusters"),
     (("simulate", "--gains", "/nonexistent/g.json", "--plot", ""), "gains: /nonexistent/g.json: cannot read"),
+    # an OverflowError (exit 1) before; then "negative dimensions", and --t-end blamed for --control-period
+    (("simulate", "--t-end", "1e308", "--plot", ""), "--t-end: must be at most 2^53 periods of 0.01 s"),
+    (("simulate", "--control-period", "10", "--plot", ""), "--control-period: must be at most 1 s"),
+    (("simulate", "--control-period", "0.3", "--t-end", "1", "--plot", ""),
+     "--t-end: must be a whole multiple of 0.3 s, got 1"),
 ])
 def test_bad_cli_input_exits_2_with_a_message(args, message):
     proc = tturt_cli(*args)

@@ -183,6 +183,26 @@ def test_an_interrupted_study_resumes_from_its_folder(tmp_path):
     assert len(records) == 7
 
 
+def test_a_changed_or_damaged_run_record_is_refused_naming_its_line(tmp_path):
+    specs = small_specs(3)
+    tturt.run_many(specs, out=tmp_path)
+    path = tmp_path / "runs.jsonl"
+    lines = path.read_text().splitlines()
+    records = [json.loads(line) for line in lines]
+    assert all(r["digest"] == tturt.run.runs.ResultStore.digest(r) for r in records)
+    tampered = dict(records[1], metrics={**records[1]["metrics"], "converged": not records[1]["metrics"]["converged"]})
+    path.write_text("\n".join([lines[0], json.dumps(tampered), lines[2]]) + "\n")
+    with pytest.raises(ValueError, match=r"runs.jsonl:2: a run record changed or damaged since it was written"):
+        tturt.run_many(specs, out=tmp_path)
+    # metrics that are not a mapping: a TypeError before, now the line named
+    path.write_text("\n".join([lines[0], json.dumps(dict(records[1], metrics=5)), lines[2]]) + "\n")
+    with pytest.raises(ValueError, match=r"runs.jsonl:2: not a run record"):
+        tturt.run_many(specs, out=tmp_path)
+    # a record of 0.3.0 (no digest) is still taken
+    path.write_text("\n".join(json.dumps({k: v for k, v in r.items() if k != "digest"}) for r in records) + "\n")
+    assert len(tturt.run_many(specs, out=tmp_path)) == 3
+
+
 def test_a_folder_of_another_study_is_refused_unless_forced(tmp_path):
     tturt.run_many(small_specs(2), out=tmp_path)
     other = small_specs(2, controller="pd")

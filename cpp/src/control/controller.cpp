@@ -39,6 +39,9 @@ void ControllerParams::Validate(const VehicleParams& model) const {
     detail::Fail("tilt_duration", "must be <= " + detail::Num(kMaxTiltDuration) + " s, got " +
                                       detail::Num(tilt_duration));
   detail::RequirePositive("control_period", control_period);
+  if (control_period > 1.0)  // the daemon's loop runs at 1 to 2000 Hz: a longer period is a unit mistaken
+    detail::Fail("control_period", "must be at most 1 s (the daemon's slowest loop, 1 Hz; seconds: 10 ms is "
+                                   "0.01), got " + detail::Num(control_period));
   if (tilt_duration / control_period > 1e9)
     detail::Fail("control_period", "too short for the tilt duration (more than 1e9 ticks per tilt)");
   detail::RequirePositive("position_reference", position_reference);

@@ -33,6 +33,9 @@ void NoiseSource::Apply(Vector6& eta, Vector6& nu) {
 std::int64_t WholeTicks(const char* field, double duration, double period) {
   detail::RequireFinite(field, duration);
   const double ratio = duration / period;
+  constexpr double kMaxTicks = 9007199254740992.0;  // 2^53: whole and exact as a double, and an int64
+  if (!(std::abs(ratio) <= kMaxTicks))
+    detail::Fail(field, "must be at most 2^53 periods of " + detail::Num(period) + " s, got " + detail::Num(duration));
   const double whole = std::round(ratio);
   if (std::abs(ratio - whole) > 1e-9 * std::max(1.0, whole))
     detail::Fail(field, "must be a whole multiple of " + detail::Num(period) + " s, got " +

@@ -27,7 +27,10 @@ def _long_run_progress(spec, record_every: int = 1):
 
     scenario = spec.scenario_of()
     t_end, control_period = scenario.simulation.t_end, scenario.controller.control_period
-    sample = min(2.0, t_end)
+    if not (math.isfinite(t_end) and math.isfinite(t_end / control_period)):
+        return None  # the run itself refuses it, naming the option
+    # about 2 s of the run, a whole number of control periods (the run's own rule)
+    sample = min(t_end, max(1, round(2.0 / control_period)) * control_period)
     if t_end <= 10.0 * sample:
         return None
     ticks = math.ceil(t_end / control_period - 1e-9)

@@ -397,12 +397,24 @@ class ResultStore:
                 self.path.rename(self.path.with_suffix(f".jsonl.{int(time.time())}.old"))
             else:
                 for r in records:
-                    self.done[r["key"]] = RunOutcome(RunSpec.from_dict(r["spec"], str(self.path)),
-                                                     from_json(r["metrics"]), r["wall_time_s"])
+                    try:
+                        spec = RunSpec.from_dict(r["spec"], str(self.path))
+                    except (TypeError, KeyError) as exc:
+                        raise ValueError(f"{self.path}: the run {r['key']}: not a run spec ({exc})") from None
+                    self.done[r["key"]] = RunOutcome(spec, from_json(r["metrics"]), r["wall_time_s"])
         try:
             self._file = open(self.path, "a")
         except OSError as exc:
             raise ValueError(f"cannot write {self.path}: {exc.strerror or exc}") from None
+
+    @staticmethod
+    def digest(record: dict) -> str:
+        """The record's digest: SHA-256 of its key, spec and metrics as canonical JSON (a
+        record changed or damaged since it was written no longer matches)."""
+        import hashlib
+
+        body = json.dumps([record["key"], record["spec"], record["metrics"]], sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(body.encode()).hexdigest()[:32]
 
     def _read(self) -> list:
         records = []
@@ -412,19 +424,25 @@ class ResultStore:
                 continue
             try:
                 record = json.loads(line)
-                record["key"], record["spec"], record["metrics"], record["wall_time_s"]
-            except (json.JSONDecodeError, KeyError, TypeError):
+                if not (isinstance(record, dict) and isinstance(record["key"], str) and isinstance(record["spec"], dict)
+                        and isinstance(record["metrics"], dict) and isinstance(record["wall_time_s"], (int, float))):
+                    raise TypeError
+            except (json.JSONDecodeError, RecursionError, KeyError, TypeError):
                 if number == len(lines):  # the last line, cut by an interruption: drop it, run it again
                     with open(self.path, "w") as f:
                         f.writelines(line + "\n" for line in lines[:-1])
                     break
                 raise ValueError(f"{self.path}:{number}: not a run record") from None
+            if "digest" in record and record["digest"] != self.digest(record):  # records of 0.3.0 have none
+                raise ValueError(f"{self.path}:{number}: a run record changed or damaged since it was written "
+                                 "(its digest does not match); remove the line to run it again")
             records.append(record)
         return records
 
     def add(self, outcome: RunOutcome) -> None:
         record = {"schema_version": SCHEMA_VERSION, "key": outcome.spec.key(), "spec": outcome.spec.to_dict(),
                   "metrics": to_json(outcome.metrics), "wall_time_s": outcome.wall_time}
+        record["digest"] = self.digest(record)
         self._file.write(json.dumps(record) + "\n")
         self._file.flush()
 
