@@ -3,6 +3,7 @@ and their figures; one module per command (tturt.cli.sweep, .simulate, .sil, .ma
 from __future__ import annotations
 
 import argparse
+import errno
 import os
 import sys
 import warnings
@@ -81,6 +82,10 @@ def _show_input_warnings() -> None:
     warnings.showwarning = show
 
 
+#: errnos of a write that failed for want of room or a broken disk (exit 1, not bad input).
+_WRITE_FAILURES = (errno.ENOSPC, errno.EDQUOT, errno.EIO, errno.EFBIG)
+
+
 def _main(parser, args) -> int:
     try:
         code = args.func(args)
@@ -96,14 +101,20 @@ def _main(parser, args) -> int:
         except OSError:
             pass
         return EXIT_OK
-    except (ValueError, OSError) as exc:
+    except OSError as exc:
+        if os.environ.get("TTURT_DEBUG"):
+            raise
+        if exc.errno in _WRITE_FAILURES:  # the disk, not the input: a failure, never "wrote"
+            where = f"{exc.filename}: " if exc.filename else ""
+            parser.exit(EXIT_FAILURE, f"tturt: failed: cannot write: {where}{exc.strerror}\n")
+        message = f"{exc.filename}: {exc.strerror}" if exc.filename is not None else str(exc).replace("\n", " ")
+        parser.exit(EXIT_BAD_INPUT, f"tturt: error: {message}\n")
+    except ValueError as exc:
         if os.environ.get("TTURT_DEBUG"):
             raise
         message = str(exc).replace("\n", " ")
         if args.command == "simulate":  # its options are simulate()'s arguments, one to one
             message = option_message(message)
-        if isinstance(exc, OSError) and exc.filename is not None:
-            message = f"{exc.filename}: {exc.strerror}"
         parser.exit(EXIT_BAD_INPUT, f"tturt: error: {message}\n")
     except MemoryError:
         parser.exit(EXIT_BAD_INPUT, "tturt: error: out of memory: lower --t-end or raise --record-every\n")

@@ -59,6 +59,10 @@ def simulate_default(name: str):
     return default(inspect.signature(simulate).parameters[name].default)
 
 
+#: Output paths that are streams, not files, taken as given.
+_STREAMS = (os.devnull, "/dev/stdout", "/dev/stderr")
+
+
 def check_output_file(path, option: str, folder_ok: bool = False) -> None:
     """Refuses an output file path that cannot be written, before any long work: a
     folder, a missing parent folder, an unwritable place (ValueError naming the option)."""
@@ -73,6 +77,10 @@ def check_output_file(path, option: str, folder_ok: bool = False) -> None:
     parent = target.parent
     if not parent.is_dir():
         raise ValueError(f"{option} {text}: the folder {parent} does not exist")
+    if target.exists() and not target.is_file() and text not in _STREAMS:
+        # a device (/dev/full swallowed a figure and "wrote" it), a FIFO, a socket
+        raise ValueError(f"{option} {text}: is not a regular file; outputs are files ({', '.join(_STREAMS)} "
+                         "excepted)")
     if not os.access(parent, os.W_OK) or (target.exists() and not os.access(target, os.W_OK)):
         raise ValueError(f"{option} {text}: not writable")
 
