@@ -10,6 +10,8 @@ import pytest
 
 from cli_helpers import tturt_cli
 
+pytestmark = pytest.mark.slow  # processes of their own
+
 
 @pytest.mark.parametrize("option", ["--plot", "--json", "--write-spec"])
 def test_a_device_as_an_output_is_refused_before_the_run(option):

@@ -73,6 +73,7 @@ def test_the_edges_of_the_plausible_ranges_are_taken(text):
     _node.parse_controller_config(text, "ok.yaml")
 
 
+@pytest.mark.slow  # processes of their own
 @pytest.mark.parametrize("text, message", [DANGEROUS[0], ('channels:\n  state: "TTURT("\n', "channels.state")])
 def test_tturt_config_check_refuses_them_with_exit_2(tmp_path, text, message):
     path = tmp_path / "c.yaml"

@@ -99,6 +99,7 @@ def test_a_runs_file_that_is_not_regular_is_refused_naming_it(tmp_path):
         ResultStore(tmp_path, [])
 
 
+@pytest.mark.slow  # processes of their own
 @pytest.mark.parametrize("argv", [("config", "check", "{}"), ("simulate", "--gains", "{}", "--plot", ""),
                                   ("simulate", "--scenario", "{}", "--plot", "")])
 def test_the_cli_refuses_a_fifo_with_exit_2_naming_it(tmp_path, argv):

@@ -56,6 +56,7 @@ def test_a_header_whose_data_length_passes_the_end_is_damage_not_a_crash(tmp_pat
         assert list(read_events(path)) == events
 
 
+@pytest.mark.slow  # processes of their own
 def test_the_477_byte_log_that_killed_every_log_tool_is_refused_in_one_line(tmp_path):
     # One event, then one header with a data length of exactly 0x7FFFFFFF: lcm 1.5.3's reader
     # died of it (SIGSEGV) in log plot, log export, log metrics and replay.
