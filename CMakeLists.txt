@@ -190,4 +190,11 @@ if(NOT TTURT_PYTHON)
     enable_testing()
     add_subdirectory(cpp/tests)
   endif()
+
+  # libFuzzer targets of the message handlers and the YAML readers (clang only; .ci/run
+  # builds and runs them with the sanitizers).
+  option(TTURT_FUZZ "build the libFuzzer targets (cpp/fuzz; clang)" OFF)
+  if(TTURT_FUZZ)
+    add_subdirectory(cpp/fuzz)
+  endif()
 endif()

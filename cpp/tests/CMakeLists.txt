@@ -53,6 +53,10 @@ set(_consumer_options -DCMAKE_PREFIX_PATH=${_prefix} -DCMAKE_BUILD_TYPE=$<CONFIG
 if(CMAKE_CXX_COMPILER)
   list(APPEND _consumer_options -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER})
 endif()
+if(CMAKE_CXX_FLAGS)  # a sanitizer build's libraries need the consumer built the same way
+  list(APPEND _consumer_options "-DCMAKE_CXX_FLAGS=${CMAKE_CXX_FLAGS}"
+       "-DCMAKE_EXE_LINKER_FLAGS=${CMAKE_EXE_LINKER_FLAGS}")
+endif()
 add_test(NAME tturt.consumer
          COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test ${CMAKE_CURRENT_SOURCE_DIR}/consumer
                  ${CMAKE_CURRENT_BINARY_DIR}/consumer --build-generator ${CMAKE_GENERATOR}

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <limits>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -251,3 +252,23 @@ TEST(ControllerConfig, FilesAreParsedAndValidated) {
 
 }  // namespace
 }  // namespace tturt::node
+
+// Received stamps are any int64: a forged state near INT64_MIN made `utime - now` overflow
+// (undefined behaviour; found by fuzz_messages, caught by this test under UBSan in CI).
+TEST(ControllerNode, StampsAtTheEndsOfInt64AreJudgedWithoutOverflow) {
+  using namespace tturt;
+  node::ControllerNode controller(node::ControllerNodeConfig{}, 7);
+  std::int64_t taken = 0;
+  for (const std::int64_t utime : {std::numeric_limits<std::int64_t>::min() + 2816, std::int64_t{-1},
+                                   std::numeric_limits<std::int64_t>::max() - 5}) {
+    msgs::vehicle_state_t state{};
+    state.utime = utime;
+    std::vector<std::uint8_t> bytes(static_cast<std::size_t>(state.getEncodedSize()));
+    state.encode(bytes.data(), 0, static_cast<int>(bytes.size()));
+    taken = controller.states_received();
+    controller.OnStatePacket(bytes.data(), bytes.size(), 1'010'000);
+    (void)controller.Tick(1'020'000);
+    (void)controller.Status(std::numeric_limits<std::int64_t>::max() - 1);
+  }
+  EXPECT_EQ(controller.states_received(), taken);  // the one from the far future is refused
+}

@@ -97,3 +97,15 @@ def test_both_daemons_refuse_them_with_exit_2(tmp_path):
     for what, (argv, field) in runs.items():
         proc = subprocess.run(argv, capture_output=True, text=True, timeout=10)
         assert proc.returncode == 2 and field in proc.stderr, (what, proc.returncode, proc.stderr)
+
+
+@pytest.mark.parametrize("name", ["loadall-hang.yaml", "stray-comma.yaml"])
+def test_yaml_that_stalls_yaml_cpps_loadall_is_refused_at_once(name):
+    # yaml-cpp's LoadAll loops for ever on these (issue 1040), filling memory with null
+    # documents: `tturt config check` on the 125-byte file found by fuzz_yaml never ended.
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "fuzz" / "yaml" / name).read_text()
+    for read in (lambda: _node.parse_controller_config(text, "f.yaml"), lambda: _core.load_scenario(text, "f.yaml")):
+        with pytest.raises(ValueError, match=r"f.yaml:1: not valid YAML: the parser cannot read on from line 1"):
+            read()

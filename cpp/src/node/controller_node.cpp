@@ -28,9 +28,17 @@ ControllerNode::ControllerNode(ControllerNodeConfig config, std::int64_t source_
   command_.configuration = msgs::thrust_command_t::CONFIGURATION_HORIZONTAL;
 }
 
+namespace {
+
+// us from b to a, as a double: received stamps are any int64 (a forged one near INT64_MIN
+// made `a - b` overflow, found by fuzz_messages), and a double difference cannot.
+double MicrosBetween(std::int64_t a, std::int64_t b) { return static_cast<double>(a) - static_cast<double>(b); }
+
+}  // namespace
+
 double ControllerNode::StateAge(std::int64_t now_us) const {
   const std::int64_t since = config_.limits.state_clock_shared ? state_.utime : state_received_us_;
-  return static_cast<double>(now_us - since) * 1e-6;
+  return MicrosBetween(now_us, since) * 1e-6;
 }
 
 bool ControllerNode::StateFresh(std::int64_t now_us) const {
@@ -42,7 +50,7 @@ ControllerNode::Verdict ControllerNode::JudgeState(const VehicleState& s, std::i
   if (!AllFinite(s.eta) || !AllFinite(s.nu) || !std::isfinite(s.alpha)) return Verdict::kReject;
   // A stamp from the future (shared clock) is a forgery or a broken clock: taking it
   // would lock the true source out until it went stale.
-  if (l.state_clock_shared && static_cast<double>(s.utime - now_us) > l.max_state_lead * 1e6) return Verdict::kReject;
+  if (l.state_clock_shared && MicrosBetween(s.utime, now_us) > l.max_state_lead * 1e6) return Verdict::kReject;
   // Not a tilt angle at all (a servo merely off its mark is the tilt gate's business).
   constexpr double kAlphaMargin = 20.0 * kDegree;
   if (s.alpha < -kAlphaMargin || s.alpha > kPi / 2 + kAlphaMargin) return Verdict::kReject;
@@ -62,7 +70,7 @@ ControllerNode::Verdict ControllerNode::JudgeState(const VehicleState& s, std::i
   if (fresh && s.utime > state_.utime) {
     // The pose may move only as far as the velocities allow over the time between the
     // two measurements (twice the larger one, for a margin), plus a tolerance.
-    const double dt = static_cast<double>(s.utime - state_.utime) * 1e-6;
+    const double dt = MicrosBetween(s.utime, state_.utime) * 1e-6;
     const double speed = std::max(s.nu.head<3>().norm(), state_.nu.head<3>().norm());
     const double rate = std::max(s.nu.tail<3>().norm(), state_.nu.tail<3>().norm());
     const double moved = (s.eta.head<3>() - state_.eta.head<3>()).norm();
@@ -135,7 +143,7 @@ void ControllerNode::OnStatePacket(const void* data, std::size_t size, std::int6
   }
   state_ = state;
   state_received_us_ = now_us;
-  state_delay_ = config_.limits.state_clock_shared ? static_cast<double>(now_us - state.utime) * 1e-6 : -1.0;
+  state_delay_ = config_.limits.state_clock_shared ? MicrosBetween(now_us, state.utime) * 1e-6 : -1.0;
   ++states_received_;
 }
 
@@ -172,7 +180,7 @@ std::int32_t ControllerNode::Faults(std::int64_t now_us) const {
   if (state_received_us_ >= 0 && !StateFresh(now_us)) {
     faults |= StatusMsg::FAULT_STATE_STALE;
     // It arrived within the timeout, but was measured before it: transport delay.
-    if (static_cast<double>(now_us - state_received_us_) <= config_.limits.state_timeout * 1e6)
+    if (MicrosBetween(now_us, state_received_us_) <= config_.limits.state_timeout * 1e6)
       faults |= StatusMsg::FAULT_STATE_DELAYED;
   }
   if (bad_input_since_status_) faults |= StatusMsg::FAULT_BAD_INPUT;
@@ -181,7 +189,7 @@ std::int32_t ControllerNode::Faults(std::int64_t now_us) const {
   if (unauthenticated_since_status_) faults |= StatusMsg::FAULT_UNAUTHENTICATED;
   if (recovering_) faults |= StatusMsg::FAULT_PITCH_RECOVERY;
   if (foreign_heard_us_ >= 0 &&
-      static_cast<double>(now_us - foreign_heard_us_) <= config_.limits.second_controller_hold * 1e6)
+      MicrosBetween(now_us, foreign_heard_us_) <= config_.limits.second_controller_hold * 1e6)
     faults |= StatusMsg::FAULT_SECOND_CONTROLLER;
   return faults;
 }
@@ -264,8 +272,8 @@ msgs::controller_status_t ControllerNode::Status(std::int64_t now_us) {
   s.configuration = command_.configuration;
   s.tilting = command_.tilting;
   for (int i = 0; i < 6; ++i) s.dimless[i] = dimless_(i);
-  s.state_age = state_received_us_ < 0 ? -1.0 : static_cast<double>(now_us - state_received_us_) * 1e-6;
-  s.setpoint_age = setpoint_received_us_ < 0 ? -1.0 : static_cast<double>(now_us - setpoint_received_us_) * 1e-6;
+  s.state_age = state_received_us_ < 0 ? -1.0 : MicrosBetween(now_us, state_received_us_) * 1e-6;
+  s.setpoint_age = setpoint_received_us_ < 0 ? -1.0 : MicrosBetween(now_us, setpoint_received_us_) * 1e-6;
   s.ticks = ticks_;
   s.switches = controller_state_.switches;
   s.deadline_misses = stats_.deadline_misses;

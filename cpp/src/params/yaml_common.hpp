@@ -2,6 +2,7 @@
 // unit lists, name lists, the strict parser, scalar and comment text.
 #pragma once
 
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -10,6 +11,7 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -69,16 +71,44 @@ inline YAML::Node Parse(const std::string& text, const std::string& source) {
   if (text.size() > yaml_io::kMaxFileBytes)
     throw ParamError(source + ": " + std::to_string(text.size()) + " bytes; a parameter file is at most " +
                      std::to_string(yaml_io::kMaxFileBytes) + " bytes");
-  std::vector<YAML::Node> documents;
+  // Not YAML::LoadAll: on some malformed input (a stray ',') its loop never ends and
+  // fills memory with null documents (yaml-cpp issue 1040, fixed after 0.8.0; a 125-byte
+  // file found by fuzz_yaml hung `tturt config check`). The documents are counted with
+  // two parser steps at most, and the first one read by YAML::Load.
+  struct DocumentCounter final : YAML::EventHandler {
+    int documents = 0;
+    YAML::Mark first, second;
+    void OnDocumentStart(const YAML::Mark& mark) override {
+      (++documents == 1 ? first : second) = mark;
+    }
+    void OnDocumentEnd() override {}
+    void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+    void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
+    void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t, const std::string&) override {}
+    void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+    void OnSequenceEnd() override {}
+    void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+    void OnMapEnd() override {}
+  };
+  YAML::Node document;
   try {
-    documents = YAML::LoadAll(text);
+    std::istringstream stream(text);
+    YAML::Parser parser(stream);
+    DocumentCounter counter;
+    for (int step = 0; step < 2 && parser.HandleNextDocument(counter); ++step) {
+    }
+    if (counter.documents > 1 && counter.second.pos <= counter.first.pos)  // the parser stalled
+      throw ParamError(source + ":" + std::to_string(counter.second.line + 1) +
+                       ": not valid YAML: the parser cannot read on from line " +
+                       std::to_string(counter.second.line + 1) + " (a stray ',' or a broken flow collection?)");
+    if (counter.documents > 1)  // a second document would be dropped silently
+      throw ParamError(source + ":" + std::to_string(counter.second.line + 1) +
+                       ": a second YAML document (after ---); a parameter file holds one");
+    if (counter.documents == 1) document = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw ParamError(source + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
   }
-  if (documents.size() > 1)  // a second document would be dropped silently
-    throw ParamError(source + ":" + std::to_string(documents[1].Mark().line + 1) +
-                     ": a second YAML document (after ---); a parameter file holds one");
-  return documents.empty() ? YAML::Node() : documents.front();
+  return document;
 }
 
 inline const char* KindOf(const YAML::Node& node) {

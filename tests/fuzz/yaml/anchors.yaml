@@ -1,0 +1,4 @@
+controller:
+  gains:
+    lambda: &l [1, 1, 1, 1, 1, 1]
+    a: *l

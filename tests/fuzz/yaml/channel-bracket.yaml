@@ -1,0 +1,2 @@
+channels:
+  thrust: "TTURT["

@@ -1,0 +1,2 @@
+channels:
+  state: "TTURT\0STATE"

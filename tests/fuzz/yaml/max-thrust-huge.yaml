@@ -1,0 +1,2 @@
+controller:
+  max_thrust: 1e308

@@ -1,0 +1,2 @@
+limits:
+  setpoint_speed: 500

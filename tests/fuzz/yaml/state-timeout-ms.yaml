@@ -1,0 +1,2 @@
+limits:
+  state_timeout: 100

@@ -1,0 +1,2 @@
+controller:
+  tilt_duration: 0.0006

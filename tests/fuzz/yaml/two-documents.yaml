@@ -1,0 +1,5 @@
+loop:
+  rate: 100
+---
+loop:
+  rate: 200
