@@ -121,7 +121,11 @@ def logs(tmp_path_factory):
 @pytest.mark.parametrize("name", ["lockstep", "fixed", "signed"])
 def test_a_replay_with_the_recording_configuration_commands_what_was_logged(logs, name):
     path, seen = logs[name]
-    result = replay(path, logs["config"])
+    if name == "signed":  # a configuration without the key: the log is read unverified, and told so
+        with pytest.warns(tturt.model.checks.InputWarning, match="a signed log read without its key"):
+            result = replay(path, logs["config"])
+    else:
+        result = replay(path, logs["config"])
     summary = result.summary()
     assert summary["mode"] == ("fixed-rate" if name == "fixed" else "lockstep")  # inferred: no run description
     assert summary["same"] and summary["largest_difference"] == 0.0, summary

@@ -129,8 +129,9 @@ def test_a_signed_sils_report_scores_only_what_the_daemons_accept(tmp_path):
             sent.append(250)
 
     thread = attack_during(url, flood, stop)
+    log = tmp_path / "attacked.lcm"
     try:
-        attacked = run_sil(SilOptions(lcm_url=url, **options))
+        attacked = run_sil(SilOptions(lcm_url=url, log=str(log), **options))
     finally:
         stop.set()
         thread.join(5.0)
@@ -138,6 +139,17 @@ def test_a_signed_sils_report_scores_only_what_the_daemons_accept(tmp_path):
     for key_ in ("converged", "final_max_dimless", "mean_error_norm", "switches", "states_in_run", "steady_offset"):
         assert attacked[key_] == quiet[key_], key_
     assert not quiet["tainted"] and quiet["foreign"] == {"commands": 0, "refused_by_signature": 0, "undecodable": 0}
+    # The log holds the forgeries too: read with the key, it scores what the report does.
+    from tturt.model.checks import InputWarning
+    from tturt.vehicle.lcmlog import read_log
+
+    verified = read_log(log, key_file=key)
+    assert verified.refused_by_signature >= 4000
+    metrics = verified.metrics()
+    assert metrics["final_max_dimless"] == attacked["final_max_dimless"]
+    assert metrics["mean_error_norm"] == attacked["mean_error_norm"]
+    with pytest.warns(InputWarning, match="a signed log read without its key"):
+        read_log(log)
 
 
 def test_a_clock_paced_sil_counts_foreign_commands_and_is_tainted():

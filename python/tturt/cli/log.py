@@ -11,11 +11,11 @@ from .args import check_output_file
 from .common import EXIT_OK
 
 
-def _plot_log(path, out) -> None:
+def _plot_log(path, out, key_file=None) -> None:
     from ..studies import plots
     from ..vehicle.lcmlog import read_log
 
-    log = read_log(path)
+    log = read_log(path, key_file=key_file)
     try:
         result = log.as_result()
     except ValueError as exc:
@@ -39,7 +39,7 @@ def cmd_log_plot(args) -> int:
     path = _log_file(args.file)
     out = args.out or str(path.with_suffix(".png"))
     check_output_file(out, "--out")
-    _plot_log(args.file, out)
+    _plot_log(args.file, out, args.key_file)
     return 0
 
 
@@ -73,13 +73,19 @@ def cmd_log_metrics(args) -> int:
     from ..vehicle.lcmlog import read_log
 
     _log_file(args.file)
-    log = read_log(args.file)
+    log = read_log(args.file, key_file=args.key_file)
     try:
         report = {"log": args.file, **log.metrics(), "run": log.run_bounds(), "messages": log.counts}
+        if args.key_file:
+            report["refused_by_signature"] = log.refused_by_signature
     except ValueError as exc:
         raise ValueError(f"{args.file}: {exc}") from None
     print(json.dumps(to_json(report), indent=2))
     return EXIT_OK
+
+
+KEY_FILE_HELP = ("a signed log's key: take only the messages the daemons could accept (without it a signed "
+                 "log is read unverified, with a warning)")
 
 
 def _add_log_parser(sub) -> None:
@@ -89,6 +95,7 @@ def _add_log_parser(sub) -> None:
     q = log_sub.add_parser("plot", help="the simulator's time-series figure from an lcm-logger file")
     q.add_argument("file")
     q.add_argument("--out", metavar="PNG", help="default: the log's name with .png")
+    q.add_argument("--key-file", metavar="FILE", help=KEY_FILE_HELP)
     q.set_defaults(func=cmd_log_plot)
     q = log_sub.add_parser("export", help="one CSV per channel (a header of field names, arrays as name_0..name_n), "
                                           "or MCAP for Foxglove, PlotJuggler and rerun (the mcap extra)")
@@ -99,4 +106,5 @@ def _add_log_parser(sub) -> None:
     q.set_defaults(func=cmd_log_export)
     q = log_sub.add_parser("metrics", help="the run's metrics (as tturt sil reports them) and where the run is")
     q.add_argument("file")
+    q.add_argument("--key-file", metavar="FILE", help=KEY_FILE_HELP)
     q.set_defaults(func=cmd_log_metrics)

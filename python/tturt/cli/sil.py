@@ -113,7 +113,7 @@ def _run_sil(args, options) -> int:
         with open(args.json, "w") as f:
             json.dump(report, f, indent=2)
     if args.plot:
-        _plot_log(args.log, args.plot)
+        _plot_log(args.log, args.plot, args.key_file)
     if report.get("diverged_at") is not None:  # tturt-sim stopped as its vehicle left the model's domain
         print(f"tturt sil: diverged at t = {report['diverged_at']:.1f} s (the simulated vehicle left the "
               "model's domain)", file=sys.stderr)

@@ -169,6 +169,8 @@ class RunLog:
     status: list = field(default_factory=list)  #: decoded controller_status_t
     counts: dict = field(default_factory=dict)  #: messages per channel
     undecodable: int = 0
+    #: messages refused when read with the key (read_log's key_file): forged, replayed, old
+    refused_by_signature: int = 0
     state_utime: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     thrust_utime: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     #: the utime of the state each command was computed from (0: none, an inactive tick)
@@ -290,17 +292,35 @@ def _run_document(data: bytes) -> dict | None:
     return document if isinstance(document, dict) and document.get("kind") == RUN_KIND else None
 
 
-def read_log(path: str | Path, channels: dict | None = None) -> RunLog:
+#: The trailer a signed message ends with: "TSG1", a link id, a timestamp, an HMAC-SHA256
+#: (docs/signing.md): its magic sits this many bytes before the end.
+_SIGNED_MAGIC, _SIGNATURE_BYTES = b"TSG1", 45
+
+
+def _signed(data: bytes) -> bool:
+    return len(data) > _SIGNATURE_BYTES and data[-_SIGNATURE_BYTES:-_SIGNATURE_BYTES + 4] == _SIGNED_MAGIC
+
+
+def read_log(path: str | Path, channels: dict | None = None, key_file: str | None = None) -> RunLog:
     """Decodes a log with tturt.msgs; raises ValueError (naming the file) if it is
-    missing, not an LCM log, or empty."""
+    missing, not an LCM log, or empty. key_file: a signed log's key; every message on the
+    TTURT channels is then verified as the daemons verify them (signature, link, replay,
+    age against the logger's clock), and only what they could accept is taken (the
+    others counted in `refused_by_signature`). A signed log read without it gives an
+    InputWarning: its messages are taken unverified."""
+    link = None
+    if key_file is not None:
+        from .._ext import _node
+
+        link = _node.SignedLink(str(key_file), 0)  # ValueError naming a bad key file
     names = {**CHANNELS, **(channels or {})}
     types = _message_types()
     decoders = {names["state"]: types["vehicle_state_t"], names["setpoint"]: types["setpoint_t"],
                 names["thrust"]: types["thrust_command_t"], names["status"]: types["controller_status_t"]}
     rows: dict[str, list] = {name: [] for name in decoders}
     counts: dict[str, int] = {}
-    undecodable = 0
-    run_info = None
+    undecodable = refused = 0
+    run_info, unverified = None, False
     for stamp, channel, data in read_events(path):
         counts[channel] = counts.get(channel, 0) + 1
         if channel == RUN_CHANNEL:
@@ -309,6 +329,19 @@ def read_log(path: str | Path, channels: dict | None = None) -> RunLog:
         decoder = decoders.get(channel)
         if decoder is None:
             continue
+        if link is not None:
+            verdict, data = link.open(channel, data, stamp)
+            if verdict != "accepted":
+                refused += 1
+                continue
+        elif not unverified and _signed(data):
+            import warnings
+
+            from ..model.checks import InputWarning
+
+            unverified = True
+            warnings.warn(f"{path}: a signed log read without its key: its messages are taken unverified "
+                          "(give --key-file to take only what the daemons could accept)", InputWarning, stacklevel=2)
         try:
             rows[channel].append((stamp, decode(decoder, data)[0]))
         except ValueError:
@@ -338,6 +371,7 @@ def read_log(path: str | Path, channels: dict | None = None) -> RunLog:
         status=[m for _, m in statuses],
         counts=counts,
         undecodable=undecodable,
+        refused_by_signature=refused,
         state_utime=field_of(states, "utime", 1, np.int64),
         thrust_utime=field_of(thrusts, "utime", 1, np.int64),
         thrust_state_utime=field_of(thrusts, "state_utime", 1, np.int64),
