@@ -50,8 +50,8 @@ def test_ctrl_c_in_simulate_is_one_line(tmp_path):
 
 
 @pytest.mark.lcm
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_an_interrupted_lockstep_sil_writes_its_report_so_far(tmp_path, sig):
+def test_an_interrupted_lockstep_sil_writes_its_report_so_far(tmp_path, sig=signal.SIGINT):
+    # (SIGTERM takes the same path: test_sil.py's clock-paced run is stopped by it)
     url, log, report = unique_url(), tmp_path / "l.lcmlog", tmp_path / "l.json"
     code, stderr = interrupted(["sil", "--lockstep", "--duration", "3000", "--lcm-url", url, "--log", log,
                                 "--json", report, "--quiet"],

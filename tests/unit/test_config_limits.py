@@ -109,3 +109,22 @@ def test_yaml_that_stalls_yaml_cpps_loadall_is_refused_at_once(name):
     for read in (lambda: _node.parse_controller_config(text, "f.yaml"), lambda: _core.load_scenario(text, "f.yaml")):
         with pytest.raises(ValueError, match=r"f.yaml:1: not valid YAML: the parser cannot read on from line 1"):
             read()
+
+
+def test_the_controller_reads_a_scenario_file_as_tturt_sil_gives_it_to_the_daemon(tmp_path):
+    import tturt
+    from tturt.vehicle.sil import SilOptions
+
+    path = tturt.RunSpec(vehicle="tturt-long", tilt_duration=1.5, switching_policy="rate-gate",
+                         policy_options={"gate": 0.3}, gains="robust").save(tmp_path / "run.yaml")
+    config = _node.load_controller_config(str(path))  # tturt-controller --config run.yaml; config check too
+    sil = _node.parse_controller_config(SilOptions(scenario=str(path)).scenario_files()[1], "sil.yaml")
+    assert config.switching_policy == sil.switching_policy == "rate-gate"
+    assert config.policy_options["gate"] == sil.policy_options["gate"] == 0.3
+    assert config.tilt_duration == sil.tilt_duration == 1.5 and config.max_thrust == sil.max_thrust == 60.0
+    assert config.model.to_dict() == sil.model.to_dict() and config.model.length == 0.9
+    assert list(config.kp) == list(sil.kp) and list(config.controller.gains.kd) == list(sil.controller.gains.kd)
+    # a bad value in the scenario names the file and the field
+    path.write_text(path.read_text().replace("tilt_duration: 1.5", "tilt_duration: -1", 1))
+    with pytest.raises(ValueError, match=r"run.yaml:\d+: .*tilt_duration"):
+        _node.load_controller_config(str(path))

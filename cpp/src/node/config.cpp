@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "tturt/scenario.hpp"
 #include "validate.hpp"
 
 namespace tturt::node {
@@ -278,11 +279,71 @@ ControllerNodeConfig ParseControllerConfig(const std::string& text, const std::s
   return config;
 }
 
+namespace {
+
+// The top-level keys of a YAML text, read from the lines that start with one (enough to
+// tell a scenario from a daemon's configuration; the strict reader checks the rest).
+std::vector<std::string> TopLevelKeys(const std::string& text) {
+  std::vector<std::string> keys;
+  std::size_t start = 0;
+  while (start < text.size()) {
+    std::size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    const std::string line = text.substr(start, end - start);
+    start = end + 1;
+    const std::size_t colon = line.find(':');
+    if (!line.empty() && std::isalpha(static_cast<unsigned char>(line[0])) && colon != std::string::npos)
+      keys.push_back(line.substr(0, colon));
+  }
+  return keys;
+}
+
+bool IsScenario(const std::string& text) {
+  bool scenario = false, daemon = false;
+  for (const std::string& key : TopLevelKeys(text)) {
+    for (const char* k : {"eta0", "eta_d", "plant", "model_error", "simulation", "sensors", "control_period"})
+      scenario = scenario || key == k;
+    for (const char* k : {"loop", "lcm", "channels", "limits", "signing"}) daemon = daemon || key == k;
+  }
+  return scenario && !daemon;
+}
+
+// A scenario's vehicle and controller, as the daemon runs them (tturt sil gives the daemon
+// the same): its control period as the loop's rate, ideal thrusters limited to the
+// vehicle's rating.
+ControllerNodeConfig FromScenario(const std::string& text, const std::string& source,
+                                  std::optional<SwitchingPolicy> switching_policy, const std::string& base_dir,
+                                  const ReadOptions& options) {
+  Scenario scenario;
+  const ReadReport report = yaml_io::Read(text, source, [&](Archive* a) { scenario.Serialize(a); }, options, base_dir);
+  try {
+    scenario.Validate();
+  } catch (const std::invalid_argument& e) {
+    throw yaml_io::Located(e, report, source);
+  }
+  ControllerNodeConfig config;
+  config.model = scenario.vehicle;
+  config.controller = scenario.controller;
+  if (!std::isfinite(config.controller.max_thrust)) config.controller.max_thrust = scenario.vehicle.thrusters.max_thrust;
+  config.rate = 1.0 / scenario.controller.control_period;
+  config.spread_ticks_from_rate = !report.Has("controller.policy.spread_ticks");
+  if (switching_policy) config.controller.policy.kind = *switching_policy;
+  try {
+    config.Validate();
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(source + " (a scenario, as the daemon runs it): " + e.what());
+  }
+  return config;
+}
+
+}  // namespace
+
 ControllerNodeConfig LoadControllerConfig(const std::string& path, std::optional<SwitchingPolicy> switching_policy,
                                           const ReadOptions& options) {
   if (std::filesystem::path(path).extension() == ".toml") throw ConfigError(TomlHint(path));
   const std::string text = yaml_io::ReadText(path);
   const std::string dir = std::filesystem::path(path).parent_path().string();
+  if (IsScenario(text)) return FromScenario(text, path, switching_policy, dir.empty() ? "." : dir, options);
   return ParseControllerConfig(text, path, switching_policy, dir.empty() ? "." : dir, options);
 }
 

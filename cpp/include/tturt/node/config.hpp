@@ -155,7 +155,11 @@ ControllerNodeConfig ParseControllerConfig(const std::string& text, const std::s
                                            std::optional<SwitchingPolicy> switching_policy = std::nullopt,
                                            const std::string& base_dir = ".", const ReadOptions& options = {});
 
-/// Reads and parses a file. Throws ConfigError (also when it cannot be read).
+/// Reads and parses a file: the daemon's configuration, or a scenario file (top-level
+/// eta0, plant, simulation, ... and none of loop, lcm, channels, limits, signing), whose
+/// vehicle and controller it takes as `tturt sil` gives them to the daemon (its control
+/// period as loop.rate, ideal thrusters limited to the vehicle's rating; the rest the
+/// daemon's defaults). Throws ConfigError (also when it cannot be read).
 ControllerNodeConfig LoadControllerConfig(const std::string& path,
                                           std::optional<SwitchingPolicy> switching_policy = std::nullopt,
                                           const ReadOptions& options = {});
