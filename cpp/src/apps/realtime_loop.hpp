@@ -46,6 +46,11 @@ inline std::int64_t RealtimeMicros() {
 }
 
 /// Set by SIGINT / SIGTERM.
+// Lockstep: the plant waits for the answer to each state, so a message dropped from a
+// full LCM queue (a flood of refused forgeries) would stall the run. Both daemons queue
+// this many in lockstep, about 200 bytes each: a flood costs memory while it lasts.
+constexpr int kLockstepQueueCapacity = 1 << 18;
+
 inline volatile std::sig_atomic_t g_stop = 0;
 /// The signal mask to wait with: SIGINT and SIGTERM are blocked everywhere else, so
 /// they arrive only inside the loop's ppoll, never between its g_stop check and the wait.

@@ -22,10 +22,6 @@ constexpr const char* kName = "tturt-controller";
 // Messages LCM queues per channel between two loop iterations: a few ticks' worth; a
 // flood beyond it is dropped by LCM, not stored.
 constexpr int kQueueCapacity = 8;
-// Lockstep: the plant waits for the answer to each state, so a state dropped from a full
-// queue (a flood of refused forgeries) would stall the run. Nothing is dropped there; a
-// flood costs memory for as long as it lasts (about 200 bytes a message), never the run.
-constexpr int kLockstepQueueCapacity = 1 << 18;
 
 // The policy names come from the registry (policy.hpp).
 std::string PolicyNames() {
@@ -261,7 +257,7 @@ int main(int argc, char** argv) {
   Handlers handlers{&controller, &lc, &config};
   handlers.lockstep = lockstep;
   handlers.tick_on_state = !lockstep && config.tick_on_state;
-  const int capacity = lockstep ? kLockstepQueueCapacity : kQueueCapacity;
+  const int capacity = lockstep ? apps::kLockstepQueueCapacity : kQueueCapacity;
   lc.subscribe(config.channels.state, &Handlers::OnState, &handlers)->setQueueCapacity(capacity);
   lc.subscribe(config.channels.setpoint, &Handlers::OnSetpoint, &handlers)->setQueueCapacity(capacity);
   lc.subscribe(config.channels.thrust, &Handlers::OnThrust, &handlers)->setQueueCapacity(capacity);

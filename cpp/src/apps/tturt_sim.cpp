@@ -290,8 +290,8 @@ int main(int argc, char** argv) {
   node::SimNode sim(config);
   if (controller_source > 0) sim.PairWith(controller_source);
   Handlers handlers{&sim, &link};
-  // Lockstep waits for each answer: a full queue must never drop it (see tturt_controller.cpp).
-  lc.subscribe(thrust_channel, &Handlers::OnThrust, &handlers)->setQueueCapacity(lockstep ? 1 << 18 : 8);
+  lc.subscribe(thrust_channel, &Handlers::OnThrust, &handlers)->setQueueCapacity(lockstep ? apps::kLockstepQueueCapacity
+                                                                                          : 8);
   apps::SetUpRealtimeScheduling(kName, realtime, 40, quiet);
   apps::LockMemory(kName, realtime, quiet);
   if (!quiet)

@@ -231,6 +231,7 @@ PYBIND11_MODULE(_node, m) {
   // --- signed messages -----------------------------------------------------
   m.attr("SIGNING_AVAILABLE") = SigningAvailable();
   m.attr("SIGNATURE_BYTES") = kSignatureBytes;
+  m.attr("SIGNATURE_MAGIC") = py::bytes(kSignatureMagic, sizeof kSignatureMagic);
   py::class_<SignedLink>(m, "SignedLink",
                          "One end of the signed links (HMAC-SHA256 trailer, after MAVLink 2): seals what it sends, "
                          "opens what it receives; the daemons' own implementation.")

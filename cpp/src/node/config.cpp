@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -298,12 +299,24 @@ std::vector<std::string> TopLevelKeys(const std::string& text) {
   return keys;
 }
 
+// The top-level keys of a description (its fields' first path segments).
+std::set<std::string> DescribedKeys(const yaml_io::Visitor& visit) {
+  std::set<std::string> keys;
+  for (const FieldDoc& field : yaml_io::Describe(visit)) keys.insert(field.path.substr(0, field.path.find('.')));
+  return keys;
+}
+
+// A scenario holds a key only scenarios have (eta0, plant, ...) and none only the daemon's
+// file has (loop, limits, ...); vehicle and controller are both's. The keys are the two
+// descriptions' own.
 bool IsScenario(const std::string& text) {
+  static const std::set<std::string> kScenario = DescribedKeys([](Archive* a) { Scenario().Serialize(a); });
+  static const std::set<std::string> kDaemon =
+      DescribedKeys([](Archive* a) { ControllerNodeConfig().Serialize(a); });
   bool scenario = false, daemon = false;
   for (const std::string& key : TopLevelKeys(text)) {
-    for (const char* k : {"eta0", "eta_d", "plant", "model_error", "simulation", "sensors", "control_period"})
-      scenario = scenario || key == k;
-    for (const char* k : {"loop", "lcm", "channels", "limits", "signing"}) daemon = daemon || key == k;
+    scenario = scenario || (kScenario.count(key) && !kDaemon.count(key));
+    daemon = daemon || (kDaemon.count(key) && !kScenario.count(key));
   }
   return scenario && !daemon;
 }

@@ -345,4 +345,5 @@ def parse_controller_config(text: str, source: str = '<config>', switching_polic
     Parses YAML text over the defaults and validates it; raises ConfigError (a ValueError). switching_policy: a registry name overriding controller.policy.name, as tturt-controller --switching-policy does; base_dir: where relative file names in it are.
     """
 SIGNATURE_BYTES: int = 45
+SIGNATURE_MAGIC: bytes
 SIGNING_AVAILABLE: bool = True

@@ -22,7 +22,7 @@ from typing import Iterator
 
 import numpy as np
 
-from .._ext import _core
+from .._ext import _core, _node
 from ..run import metrics as run_metrics
 from ..files.export import csv_writer
 from ..run.simulation import SimulationResult
@@ -292,13 +292,11 @@ def _run_document(data: bytes) -> dict | None:
     return document if isinstance(document, dict) and document.get("kind") == RUN_KIND else None
 
 
-#: The trailer a signed message ends with: "TSG1", a link id, a timestamp, an HMAC-SHA256
-#: (docs/signing.md): its magic sits this many bytes before the end.
-_SIGNED_MAGIC, _SIGNATURE_BYTES = b"TSG1", 45
-
-
 def _signed(data: bytes) -> bool:
-    return len(data) > _SIGNATURE_BYTES and data[-_SIGNATURE_BYTES:-_SIGNATURE_BYTES + 4] == _SIGNED_MAGIC
+    """True for a message that ends with a signature trailer (the core's layout: its magic,
+    a link id, a timestamp, an HMAC-SHA256; docs/signing.md)."""
+    size, magic = _node.SIGNATURE_BYTES, _node.SIGNATURE_MAGIC
+    return len(data) > size and data[-size:-size + len(magic)] == magic
 
 
 def read_log(path: str | Path, channels: dict | None = None, key_file: str | None = None) -> RunLog:
@@ -310,8 +308,6 @@ def read_log(path: str | Path, channels: dict | None = None, key_file: str | Non
     InputWarning: its messages are taken unverified."""
     link = None
     if key_file is not None:
-        from .._ext import _node
-
         link = _node.SignedLink(str(key_file), 0)  # ValueError naming a bad key file
     names = {**CHANNELS, **(channels or {})}
     types = _message_types()
