@@ -61,6 +61,8 @@ controller:
     danger: 0
   # control while tilting through B(alpha)^+ at the measured angle (thrusters that may thrust while rotating); false: thrust off while tilting (the paper)
   tilt_control: false
+  # with tilt_control, the allocation while the servo moves: least-squares (B(alpha)^+) or unharmful (each thrust pattern limited so that it pushes no DOF against the law's demand or past it) (least-squares, unharmful)
+  tilt_allocation: least-squares
   # no configurations, no policy: whenever the servo rests it steps 15 deg towards the angle that best makes the six-DOF wrench; the law acts through B(alpha)^+ at the measured angle (thrust off while it moves unless tilt_control)
   continuous_tilt: false
   # thrusters the allocator leaves out: indices 0..3; at least two must work

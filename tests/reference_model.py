@@ -429,6 +429,33 @@ def allocate_at(alpha, eta, tau_eta, controller_failed=None):
     return allocation_pinv(alpha, controller_failed) @ (jacobian(eta).T @ tau_eta)
 
 
+#: The four thrust patterns (columns): all alike, 1 and 3 against 2 and 4, 1 and 4 against
+#: 2 and 3, 1 and 2 against 3 and 4; orthonormal.
+THRUST_PATTERNS = 0.5 * np.array([[1, 1, 1, 1], [1, -1, 1, -1], [1, -1, -1, 1], [1, 1, -1, -1]], float).T
+
+
+def allocate_unharmful(alpha, eta, tau_eta, controller_failed=None):
+    """The unharmful allocation (4,) in N: each thrust pattern's least-squares amplitude,
+    clipped to the interval where its wrench moves every DOF it reaches from 0 towards
+    the demand w = J^T tau_eta without passing it; patterns of a singular value <= 0.2 x
+    the largest left out. In the configurations, or with a controller-side failure,
+    allocate_at."""
+    exact = alpha == ALPHA_HORIZONTAL or alpha == ALPHA_VERTICAL
+    if exact or (controller_failed is not None and np.any(controller_failed)):
+        return allocate_at(alpha, eta, tau_eta, controller_failed)
+    w = jacobian(eta).T @ tau_eta
+    wrenches = thrust_matrix(alpha) @ THRUST_PATTERNS
+    norms = np.linalg.norm(wrenches, axis=0)
+    f = np.zeros(4)
+    for j in np.flatnonzero(norms > PINV_WEAK * norms.max()):
+        g = wrenches[:, j]
+        reached = np.abs(g) > PINV_ROUND_OFF * norms[j]
+        ends = np.stack([np.minimum(w, 0.0), np.maximum(w, 0.0)])[:, reached] / g[reached]
+        lo, hi = ends.min(axis=0).max(), ends.max(axis=0).min()
+        f += np.clip(g @ w / norms[j] ** 2, lo, hi) * THRUST_PATTERNS[:, j]
+    return f
+
+
 def saturate_thrust(f, f_max=None):
     """Scale the whole command f (4,) by f_max / max|f_i| if max|f_i| > f_max (N)."""
     f = np.asarray(f, dtype=float)
@@ -518,7 +545,8 @@ def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
                        policy="paper", gate=0.1, deadband=0.25, tilt_control=False,
                        controller_failed=None, max_tilt_error=np.deg2rad(5.0),
                        servo_tilt_duration=None, integral_rate=0.0, integral_limits=(20.0, 5.0),
-                       restoring_ff=False, observer_bandwidth=0.0, model_r_g=None, continuous_tilt=False):
+                       restoring_ff=False, observer_bandwidth=0.0, model_r_g=None, continuous_tilt=False,
+                       tilt_allocation="least-squares"):
     """Closed-loop simulation of the switching PD / PD-SMC, starting at rest.
 
     eta0, eta_d: (6,) initial and desired pose (m, rad).  controller: 'pdsmc' or
@@ -531,6 +559,8 @@ def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
       tilt_control: while tilting, the law on all six DOFs allocated through
         B_w(alpha)^+ at the measured servo angle (weak singular values dropped);
         False: thrust off while tilting (the paper).
+      tilt_allocation: 'least-squares' (allocate_at) or 'unharmful' (allocate_unharmful),
+        while the servo moves with tilt_control.
       controller_failed: (4,) bools, thrusters the controller's allocator leaves
         out (zero columns of B_w); separate from the plant's `failed`.
       max_tilt_error (rad): the tilt gate: outside a tilt, thrust is zero while
@@ -585,6 +615,7 @@ def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
     all_dofs = np.ones(6, dtype=bool)
     # The allocator's exact-rank pseudo-inverses of the two configurations.
     config_pinv = [allocation_pinv(a, controller_failed) for a in ALPHA_OF_CONFIG]
+    moving_allocation = {"least-squares": allocate_at, "unharmful": allocate_unharmful}[tilt_allocation]
 
     x = np.concatenate([eta0, np.zeros(6), np.zeros(4 if lag else 0)])
     terms = dict(integral_rate=integral_rate, integral_limits=integral_limits, restoring_ff=restoring_ff,
@@ -650,7 +681,7 @@ def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
             tilting = abs(alpha_meas - servo_a1) > np.deg2rad(0.5)
             config = VERTICAL if int(round(servo_a1 / grid_step)) * 2 >= 6 else HORIZONTAL
             f_cmd = np.zeros(4) if tilting and not tilt_control else saturate_thrust(
-                allocate_at(alpha_meas, eta, tau_eta, controller_failed), f_max)
+                (moving_allocation if tilting else allocate_at)(alpha_meas, eta, tau_eta, controller_failed), f_max)
             law_state["f"], law_state["alpha"] = f_cmd, alpha_meas
             out["eta"][k], out["nu"][k], out["alpha"][k], out["thrust"][k] = eta, nu, alpha_meas, f_cmd
             out["configuration"][k], out["tilting"][k], out["dimless"][k] = config, tilting, d
@@ -694,7 +725,7 @@ def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
         elif tilt_control:
             tau_eta = control_law(e, e_dot, config, g, switching_function, active=all_dofs)
             tau_eta = tau_eta + _terms_force(eta, e, all_dofs, ~all_dofs, dt_c, g, law_state, **terms)
-            f_cmd = allocate_at(alpha_meas, eta, tau_eta, controller_failed)
+            f_cmd = moving_allocation(alpha_meas, eta, tau_eta, controller_failed)
         else:
             f_cmd = np.zeros(4)
         # Output stage: the thrust limit, then the tilt gate.

@@ -46,6 +46,8 @@ VARIANTS = {  # label: simulate() keywords
     "predictive, Table 1": {"switching_policy": "predictive"},
     "paper's rule + tilt_control": {"tilt_control": True},
     "preset real-water": {"preset": "real-water"},
+    "preset real-water + tilt_control, unharmful": {"preset": "real-water", "tilt_control": True,
+                                                    "tilt_allocation": "unharmful"},
     "preset real-water-tilt-control": {"preset": "real-water-tilt-control"},
 }
 REAL = [  # (setpoints, durations) per cell row
@@ -163,13 +165,16 @@ SLOW_TILT_DURATIONS = (1.5, 4.0)
 
 def slow_tilts(runs: int, seed: int, pool: ThreadPoolExecutor) -> None:
     """Thrust while rotating, on slow tilts: each policy (PD-SMC, Table 1) with and without
-    tilt_control, in still water (ideal thrusters, CG at the CB, so roll and pitch are
-    neutral), random level cases; then the tilt-control preset (continuous tilt)."""
+    tilt_control (least squares, then unharmful, while tilting), in still water (ideal
+    thrusters, CG at the CB, so roll and pitch are neutral), random level cases; then the
+    tilt-control preset (continuous tilt)."""
     print(f"Slow tilts in still water, {runs} random level cases per cell, seed {seed}: converged (diverged).\n")
     print("| variant | " + " | ".join(f"{T:g} s" for T in SLOW_TILT_DURATIONS) + " |")
     print("|---|" + "---|" * len(SLOW_TILT_DURATIONS))
     rows = [(f"{p}, thrust off while tilting", {"switching_policy": p}) for p in SLOW_TILT_POLICIES]
     rows += [(f"{p} + tilt_control", {"switching_policy": p, "tilt_control": True}) for p in SLOW_TILT_POLICIES]
+    rows += [(f"{p} + tilt_control, unharmful", {"switching_policy": p, "tilt_control": True,
+                                                 "tilt_allocation": "unharmful"}) for p in SLOW_TILT_POLICIES]
     rows += [("preset real-water-tilt-control", {"preset": "real-water-tilt-control"})]
     for label, opts in rows:
         row = []

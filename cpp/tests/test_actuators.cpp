@@ -5,9 +5,11 @@
 #include <random>
 
 #include "test_util.hpp"
+#include "tturt/allocator.hpp"
 #include "tturt/controller.hpp"
 #include "tturt/thrusters.hpp"
 #include "tturt/tilt_servo.hpp"
+#include "tturt/vehicle.hpp"
 
 namespace tturt {
 namespace {
@@ -120,6 +122,33 @@ TEST(Thrusters, FailedThrustersProduceNothing) {
   EXPECT_EQ(ApplyFailures(p, Vector4(1, 2, 3, 4)), Vector4(1, 0, 3, 0));
   p.time_constant = 0.5;
   EXPECT_TRUE(AllNear(ThrustRate(p, Vector4(10, 0, 0, 0), Vector4::Zero()), Vector4(20, 0, 0, 0), 1e-15));
+}
+
+TEST(Allocator, TheUnharmfulAllocationPushesNoDofAgainstItsDemandNorPastIt) {
+  const Allocator allocator(0.326, 0.755);
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> pose(-0.5, 0.5), force(-60.0, 60.0);
+  int served = 0;
+  for (double alpha : {0.3, 0.6, kPi / 4, 1.0, 1.3}) {
+    const Matrix64 b = ThrustMatrix(alpha, 0.326, 0.755);
+    for (int k = 0; k < 100; ++k) {
+      Vector6 eta, tau;
+      for (int i = 0; i < 6; ++i) eta(i) = pose(rng), tau(i) = force(rng);
+      const Vector6 w = Jacobian(eta).transpose() * tau;
+      const Vector6 made = b * allocator.AllocateUnharmful(alpha, eta, tau);
+      for (int i = 0; i < 6; ++i) {
+        const double slack = 1e-9 * (1.0 + std::abs(w(i)));
+        EXPECT_GE(made(i) * (w(i) >= 0 ? 1.0 : -1.0), -slack) << "alpha " << alpha << " DOF " << i;
+        EXPECT_LE(std::abs(made(i)), std::abs(w(i)) + slack) << "alpha " << alpha << " DOF " << i;
+      }
+      served += made.norm() > 1e-6;
+    }
+  }
+  EXPECT_GT(served, 400);  // it acts: it is not the zero allocation
+  // In the configurations it is the least-squares allocation.
+  const Vector6 eta = test::V6(0.1, -0.2, 0.3, 0.1, -0.1, 0.4), tau = test::V6(5, -7, 9, 1, -2, 3);
+  for (double alpha : {0.0, kPi / 2})
+    EXPECT_TRUE(test::AllNear(allocator.AllocateUnharmful(alpha, eta, tau), allocator.Allocate(alpha, eta, tau), 0.0));
 }
 
 }  // namespace

@@ -138,7 +138,7 @@ def test_a_spread_too_small_for_the_budget_is_refused():
 
 POLICY_NAMES = '"paper", "hysteresis", "dwell", "rate-gate", "predictive"'
 REST_OF_CONTROLLER = ("law, switching_function, tilt_duration, position_reference, angle_reference, policy, "
-                      "tilt_control, continuous_tilt, failed_thrusters, max_thrust, max_tilt_error, gains, law_terms")
+                      "tilt_control, tilt_allocation, continuous_tilt, failed_thrusters, max_thrust, max_tilt_error, gains, law_terms")
 
 
 @pytest.mark.parametrize("text, message", [

@@ -40,6 +40,12 @@ CASES = {
     "tilt-control-rate-gate-1.5": (PAPER, dict(
         tilt_duration=1.5, t_end=5.5, tilt_control=True, **RATE_GATE,
         policy_options=dict(gate=1.0, deadband=1.0), **FAST), 3),
+    # The unharmful allocation while tilting (a tilt-control option), under two policies.
+    "tilt-control-unharmful-paper-1.5": (PAPER, dict(
+        tilt_duration=1.5, t_end=6.0, tilt_control=True, tilt_allocation="unharmful", **FAST), 2),
+    "tilt-control-unharmful-rate-gate-1.5": (PAPER, dict(
+        tilt_duration=1.5, t_end=5.5, tilt_control=True, tilt_allocation="unharmful", **RATE_GATE,
+        policy_options=dict(gate=1.0, deadband=1.0), **FAST), 2),
     "controller-failed-1": (PAPER, dict(
         tilt_duration=0.6, t_end=4.0, failed_thrusters=[1], controller_failed_thrusters=[1], **FAST), 2),
     "tilt-control-failed-2-max-thrust": (PAPER, dict(
@@ -253,3 +259,78 @@ def test_fewer_than_two_working_thrusters_are_refused(failed):
 
 def test_two_working_thrusters_are_enough():
     _core.Allocator(failed=[True, False, True, False])
+
+
+# --- the unharmful allocation while the servo moves ----------------------------
+
+#: Angles between the configurations: near them (0.1, 1.5 rad) a pattern is weak and left out.
+BETWEEN = [0.1, 0.3, 0.6, math.pi / 4, 1.0, 1.3, 1.5]
+
+
+def random_demands(seed, count=200):
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        yield np.concatenate([rng.uniform(-1, 1, 3), rng.uniform(-0.5, 0.5, 3)]), rng.uniform(-60, 60, 6)
+
+
+@pytest.mark.parametrize("alpha", BETWEEN)
+def test_unharmful_allocation_pushes_no_dof_against_or_past_its_demand(alpha):
+    allocator = _core.Allocator()
+    B = rm.thrust_matrix(alpha)
+    pushed_some = 0
+    for eta, tau in random_demands(int(alpha * 100)):
+        w = rm.jacobian(eta).T @ tau
+        f = allocator.allocate_unharmful(alpha, eta, tau)
+        made = B @ f
+        slack = 1e-9 * (1 + np.abs(w))
+        assert np.all(made * np.sign(w) >= -slack)          # never against the demand ...
+        assert np.all(np.abs(made) <= np.abs(w) + slack)    # ... nor past it
+        pushed_some += np.any(np.abs(made) > 1e-6)
+        assert_allclose(f, rm.allocate_unharmful(alpha, eta, tau), rtol=0, atol=1e-11)
+    assert pushed_some > 150  # it does act: agreeing demands are served
+
+
+@pytest.mark.parametrize("alpha", [0.3, 0.6, math.pi / 4, 1.0, 1.3])
+def test_unharmful_allocation_is_the_least_squares_one_where_that_harms_nothing(alpha):
+    """A wrench B(alpha) can make exactly, with every pattern strong, is made exactly."""
+    allocator = _core.Allocator()
+    B = rm.thrust_matrix(alpha)
+    norms = np.linalg.norm(B @ rm.THRUST_PATTERNS, axis=0)
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        eta = np.concatenate([rng.uniform(-1, 1, 3), rng.uniform(-0.5, 0.5, 3)])
+        f0 = rm.THRUST_PATTERNS @ (rng.uniform(-20, 20, 4) * (norms > rm.PINV_WEAK * norms.max()))
+        tau = np.linalg.solve(rm.jacobian(eta).T, B @ f0)  # earth-frame tau_eta of wrench B f0
+        assert_allclose(allocator.allocate_unharmful(alpha, eta, tau), allocator.allocate(alpha, eta, tau),
+                        rtol=0, atol=1e-9)
+        assert_allclose(B @ allocator.allocate_unharmful(alpha, eta, tau), B @ f0, rtol=0, atol=1e-9)
+
+
+def test_unharmful_allocation_is_the_bounded_least_squares_optimum():
+    """Checked by another solver: scipy's bounded least squares over the pattern amplitudes,
+    each bounded so that every DOF it reaches stays between 0 and its demand (weak
+    patterns, as the allocator drops them, left out)."""
+    from scipy.optimize import lsq_linear
+
+    allocator = _core.Allocator()
+    for alpha in (0.3, math.pi / 4, 1.3):
+        G = rm.thrust_matrix(alpha) @ rm.THRUST_PATTERNS
+        norms = np.linalg.norm(G, axis=0)
+        G[:, norms <= rm.PINV_WEAK * norms.max()] = 0.0
+        for eta, tau in random_demands(11, 40):
+            w = rm.jacobian(eta).T @ tau
+            lo, hi = np.full(4, -np.inf), np.full(4, np.inf)
+            for i, j in zip(*np.nonzero(np.abs(G) > 1e-9)):
+                ends = sorted([min(w[i], 0.0) / G[i, j], max(w[i], 0.0) / G[i, j]])
+                lo[j], hi[j] = max(lo[j], ends[0]), min(hi[j], ends[1])
+            hi = np.maximum(hi, lo + 1e-15)  # lsq_linear wants lo < hi
+            best = rm.THRUST_PATTERNS @ lsq_linear(G, w, bounds=(lo, hi), method="bvls", tol=1e-14).x
+            assert_allclose(allocator.allocate_unharmful(alpha, eta, tau), best, rtol=0, atol=1e-7)
+
+
+@pytest.mark.parametrize("failed", FAILED_SETS)
+def test_unharmful_allocation_is_least_squares_in_the_configurations_and_after_a_failure(failed):
+    allocator = _core.Allocator(failed=flags(failed))
+    for alpha in (0.0, math.pi / 2) + ((0.4, 1.2) if failed else ()):
+        for eta, tau in random_demands(5, 10):
+            assert_array_equal(allocator.allocate_unharmful(alpha, eta, tau), allocator.allocate(alpha, eta, tau))

@@ -508,3 +508,43 @@ def test_the_tilt_control_presets_gains_are_the_bandwidth_design_it_states():
     table1 = _core.Gains()
     for name in ("p", "lambda_", "a"):
         np.testing.assert_array_equal(getattr(gains, name), getattr(table1, name))
+
+
+# --- the unharmful allocation while tilting (tilt_allocation) -------------------------
+
+def test_thrusting_through_slow_tilts_unharmfully_keeps_the_predictive_policys_still_water():
+    """docs/real-water.md point 6: least squares through a slow tilt kicks the half being
+    left (the predictive policy with tilt control held 0-5 of 20 random starts at 4 s);
+    the unharmful allocation never pushes a DOF against the law's demand."""
+    work = cases(6, 20261221)
+    unharmful = sum(tturt.simulate(**c, tilt_duration=4.0, preset="real-water", tilt_control=True,
+                                   tilt_allocation="unharmful", record_every=0).converged for c in work)
+    least_squares = sum(tturt.simulate(**c, tilt_duration=4.0, preset="real-water", tilt_control=True,
+                                       record_every=0).converged for c in work)
+    assert unharmful >= 5 and unharmful >= least_squares + 3, (unharmful, least_squares)
+
+
+def test_the_tilt_allocation_changes_only_the_ticks_of_a_tilt():
+    start = dict(eta0=tturt.SCENARIOS["simulation"].eta0, eta_d=tturt.SCENARIOS["simulation"].eta_d,
+                 tilt_duration=1.5, tilt_control=True, t_end=4.0)
+    ls, un = tturt.simulate(**start), tturt.simulate(**start, tilt_allocation="unharmful")
+    first = np.flatnonzero(ls.tilting)[0]
+    np.testing.assert_array_equal(un.thrust[:first], ls.thrust[:first])  # before the first tilt: the same
+    assert un.tilting[first] and np.any(un.thrust[first:] != ls.thrust[first:])
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"tilt_allocation": "gentle", "tilt_control": True},
+     r"unknown tilt_allocation 'gentle'; choose one of \['least-squares', 'unharmful'\]"),
+    ({"tilt_allocation": "unharmful"}, "tilt_allocation: has no effect without tilt_control"),
+])
+def test_bad_tilt_allocations_are_refused_naming_the_argument(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        tturt.simulate(LEVEL, LEVEL, t_end=1.0, **kwargs)
+
+
+def test_a_tilt_allocation_without_tilt_control_in_a_file_names_the_line(tmp_path):
+    path = tmp_path / "c.yaml"
+    path.write_text("controller:\n  law: pdsmc\n  tilt_allocation: unharmful\n")
+    with pytest.raises(ValueError, match=r"c.yaml:3: controller.tilt_allocation: has no effect without tilt_control"):
+        tturt.simulate(LEVEL, LEVEL, t_end=1.0, scenario=str(path))

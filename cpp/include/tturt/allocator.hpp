@@ -12,6 +12,12 @@ namespace tturt {
 /// Working or failed, thrusters 1..4.
 using ThrusterSet = std::array<bool, 4>;
 
+/// How the law's wrench is allocated while the servo moves (tilt control):
+///   least-squares  B(alpha)^+, weak singular values dropped (Allocator::Allocate);
+///   unharmful      the same per thrust pattern, limited so that no DOF is pushed against
+///                  the law's demand or past it (Allocator::AllocateUnharmful).
+enum class TiltAllocation : std::int8_t { kLeastSquares = 0, kUnharmful = 1 };
+
 class Allocator {
  public:
   /// Singular values below this share of the largest are dropped at angles between the
@@ -28,6 +34,15 @@ class Allocator {
   /// f for tau_eta (earth frame) at the tilt angle alpha (rad). The two configurations'
   /// pseudo-inverses are cached (exact rank); other angles drop weak singular values.
   Vector4 Allocate(double alpha, const Vector6& eta, const Vector6& tau_eta) const;
+
+  /// f for tau_eta at alpha that harms no DOF. B(alpha)'s four thrust patterns (all
+  /// four thrusters alike; 1 and 3 against 2 and 4; 1 and 4 against 2 and 3; 1 and 2
+  /// against 3 and 4) make orthogonal wrenches: x with z, y, roll with yaw, and pitch. Each
+  /// pattern gets its least-squares thrust (weak ones dropped as Allocate drops them),
+  /// limited so that it pushes no DOF i against the demand w_i = (J^T tau_eta)_i nor past
+  /// it: where a pattern reaches two DOFs whose demands disagree it serves neither. In the
+  /// configurations, or with a failed thruster (the patterns no longer apply), Allocate.
+  Vector4 AllocateUnharmful(double alpha, const Vector6& eta, const Vector6& tau_eta) const;
 
   /// B_w(alpha)^+ of the working thrusters (a failed thruster's row is zero).
   Matrix46 PseudoInverse(double alpha) const;

@@ -33,6 +33,9 @@ struct ControllerParams {
   /// DOFs, weak singular values dropped. Only for thrusters that may thrust while they
   /// rotate; off by default (the paper: thrust off while tilting).
   bool tilt_control = false;
+  /// With tilt_control: the allocation while the servo moves (least squares, or one that
+  /// pushes no DOF against the law's demand: the half being left is not kicked on the way).
+  TiltAllocation tilt_allocation = TiltAllocation::kLeastSquares;
   /// Continuous tilt: no configurations and no policy. The servo is a slow actuator:
   /// whenever it rests, the controller finds the angle of a 15 deg grid whose B(alpha)
   /// best makes the law's six-DOF wrench (least squares per reference, roll and pitch
@@ -175,6 +178,8 @@ class SwitchingController {
   /// the DOFs of `integrating`).
   Vector6 LawForce(LawState& law, const DofMask& active, const DofMask& integrating, const Vector6& e,
                    const Vector6& e_dot, const Vector6& eta) const;
+  /// f while the servo moves through alpha, by params_.tilt_allocation.
+  Vector4 AllocateMoving(double alpha, const Vector6& eta, const Vector6& tau_eta) const;
   /// Continuous tilt's tick (ControllerParams::continuous_tilt).
   ControllerOutput StepContinuous(SwitchingState& state, LawState& law, std::int64_t tick, const Vector6& eta,
                                   const Vector6& nu, const Vector6& eta_d, double alpha) const;

@@ -14,6 +14,8 @@ namespace tturt::names {
 const std::vector<EnumName>& ControlLaws();
 /// "sigmoid", "sign", "saturation".
 const std::vector<EnumName>& SwitchingFunctions();
+/// "least-squares", "unharmful" (allocator.hpp).
+const std::vector<EnumName>& TiltAllocations();
 /// The registry's policy names, in its order (policy.hpp).
 const std::vector<EnumName>& SwitchingPolicyNames();
 

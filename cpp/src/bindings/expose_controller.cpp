@@ -96,6 +96,9 @@ void ExposeController(py::module_& m) {
            py::arg("failed") = ThrusterSet{})
       .def("allocate", &Allocator::Allocate, py::arg("alpha"), py::arg("eta"), py::arg("tau_eta"),
            "f = B_w(alpha)^+ J(eta)^T tau_eta, N")
+      .def("allocate_unharmful", &Allocator::AllocateUnharmful, py::arg("alpha"), py::arg("eta"), py::arg("tau_eta"),
+           "f, N, per thrust pattern limited to push no DOF against J^T tau_eta or past it (Allocate in the "
+           "configurations or with a failed thruster)")
       .def("pseudo_inverse", py::overload_cast<double>(&Allocator::PseudoInverse, py::const_), py::arg("alpha"),
            "B_w(alpha)^+, 4x6 (a failed thruster's row is zero)")
       .def_property_readonly("failed", &Allocator::failed, "4 bools: the thrusters left out");
@@ -112,6 +115,8 @@ void ExposeController(py::module_& m) {
       .def_readwrite("law_terms", &ControllerParams::law_terms, "LawTerms: integral, restoring, observer")
       .def_readwrite("policy", &ControllerParams::policy, "PolicyParams: when to switch configuration")
       .def_readwrite("tilt_control", &ControllerParams::tilt_control, "control through B(alpha)^+ while tilting")
+      .def_readwrite("tilt_allocation", &ControllerParams::tilt_allocation,
+                     "with tilt_control: the allocation while the servo moves")
       .def_readwrite("continuous_tilt", &ControllerParams::continuous_tilt,
                      "the servo as a slow actuator: no configurations, no policy")
       .def_readwrite("failed_thrusters", &ControllerParams::failed_thrusters, "4 bools: not allocated")

@@ -15,6 +15,7 @@ void ExposeRegistry(py::module_& m) {
   py::dict registry;
   registry["control_laws"] = enum_names(names::ControlLaws());
   registry["switching_functions"] = enum_names(names::SwitchingFunctions());
+  registry["tilt_allocations"] = enum_names(names::TiltAllocations());
   registry["switching_policies"] = enum_names(names::SwitchingPolicyNames());
   registry["vehicle_url"] = names::kVehicleUrl;
   registry["simulator_url"] = names::kSimulatorUrl;

@@ -29,6 +29,11 @@ PYBIND11_MODULE(_core, m) {
       .value("SIGMOID", SwitchingFunction::kSigmoid)
       .value("SIGN", SwitchingFunction::kSign)
       .value("SATURATION", SwitchingFunction::kSaturation);
+  {  // The values from the registry's table (names::TiltAllocations).
+    py::enum_<TiltAllocation> allocations(m, "TiltAllocation", "The allocation while the servo moves (tilt control).");
+    for (const EnumName& n : names::TiltAllocations())
+      allocations.value(EnumValueName(n.name).c_str(), static_cast<TiltAllocation>(n.value));
+  }
   m.def("configuration_angle", &ConfigurationAngle, py::arg("configuration"), "Tilt angle of a configuration, rad.");
 
   ExposeModel(m);

@@ -52,6 +52,8 @@ void ControllerParams::Validate(const VehicleParams& model) const {
   if (max_tilt_error > 45.0 * kDegree)  // the same bound wherever the controller runs
     detail::Fail("max_tilt_error", "must be in (0, 45 deg] = (0, " + detail::Num(45.0 * kDegree) + "] rad, got " +
                                        detail::Num(max_tilt_error));
+  if (tilt_allocation != TiltAllocation::kLeastSquares && !tilt_control)
+    detail::Fail("tilt_allocation", "has no effect without tilt_control: the thrust is off while the servo moves");
   law_terms.Validate();
   const LawInfo& info = LawInfoOf(law);
   const auto carries = [&](const char* key) {
@@ -291,7 +293,7 @@ ControllerOutput SwitchingController::StepSwitching(SwitchingState& state, LawSt
   } else if (params_.tilt_control) {
     // The integral is frozen through the tilt (its half may change under way).
     out.tau_eta = LawForce(law, AllDofs(), DofMask::Zero(), out.error, e_dot, eta);
-    f = allocator_.Allocate(alpha, eta, out.tau_eta);
+    f = AllocateMoving(alpha, eta, out.tau_eta);
   }
   // Output stage. The tilt gate: thrust only where the thrusters really point. An instant
   // tilt (T_tilt = 0) is a servo that is there at once: the angle measured before this
@@ -366,10 +368,17 @@ ControllerOutput SwitchingController::StepContinuous(SwitchingState& state, LawS
   // Thrusters that may not thrust while they rotate are off for each (short) move.
   out.thrust = state.tilting && !params_.tilt_control
                    ? Vector4::Zero()
-                   : SaturateThrust(allocator_.Allocate(alpha, eta, out.tau_eta), params_.max_thrust);
+                   : SaturateThrust(state.tilting ? AllocateMoving(alpha, eta, out.tau_eta)
+                                                  : allocator_.Allocate(alpha, eta, out.tau_eta),
+                                    params_.max_thrust);
   law.thrust = out.thrust;
   law.alpha = alpha;
   return out;
+}
+
+Vector4 SwitchingController::AllocateMoving(double alpha, const Vector6& eta, const Vector6& tau_eta) const {
+  return params_.tilt_allocation == TiltAllocation::kUnharmful ? allocator_.AllocateUnharmful(alpha, eta, tau_eta)
+                                                               : allocator_.Allocate(alpha, eta, tau_eta);
 }
 
 ControllerOutput SwitchingController::StepPitchRecovery(ControllerState& state, std::int64_t tick, const Vector6& eta,

@@ -37,6 +37,12 @@ const std::vector<EnumName>& SwitchingFunctions() {
   return kNames;
 }
 
+const std::vector<EnumName>& TiltAllocations() {
+  static const std::vector<EnumName> kNames = {{"least-squares", static_cast<int>(TiltAllocation::kLeastSquares)},
+                                               {"unharmful", static_cast<int>(TiltAllocation::kUnharmful)}};
+  return kNames;
+}
+
 const std::vector<EnumName>& SwitchingPolicyNames() {
   static const std::vector<EnumName> kNames = [] {
     std::vector<EnumName> out;
@@ -173,6 +179,10 @@ void ControllerParams::Serialize(Archive* a) {
             "control while tilting through B(alpha)^+ at the measured angle (thrusters that may thrust while "
             "rotating); false: thrust off while tilting (the paper)"},
            &tilt_control);
+  a->VisitEnum({"tilt_allocation", "",
+                "with tilt_control, the allocation while the servo moves: least-squares (B(alpha)^+) or unharmful "
+                "(each thrust pattern limited so that it pushes no DOF against the law's demand or past it)"},
+               &tilt_allocation, names::TiltAllocations());
   a->Visit({"continuous_tilt", "",
             "no configurations, no policy: whenever the servo rests it steps 15 deg towards the angle that best "
             "makes the six-DOF wrench; the law acts through B(alpha)^+ at the measured angle (thrust off while "

@@ -149,6 +149,53 @@ class SwitchingFunction:
     @property
     def value(self) -> int:
         ...
+class TiltAllocation:
+    """
+    The allocation while the servo moves (tilt control).
+    
+    Members:
+    
+      LEAST_SQUARES
+    
+      UNHARMFUL
+    """
+    LEAST_SQUARES: typing.ClassVar[TiltAllocation]
+    UNHARMFUL: typing.ClassVar[TiltAllocation]
+    __members__: typing.ClassVar[dict[str, TiltAllocation]]
+    @typing.overload
+    def __eq__(self, other: TiltAllocation) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: TiltAllocation) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
 class ThrusterRating:
     """
     What a thruster can do: limit, lag, deadband (ideal by default).
@@ -1033,6 +1080,10 @@ class Allocator:
         """
         f = B_w(alpha)^+ J(eta)^T tau_eta, N
         """
+    def allocate_unharmful(self, alpha: typing.SupportsFloat | typing.SupportsIndex, eta: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], tau_eta: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"]:
+        """
+        f, N, per thrust pattern limited to push no DOF against J^T tau_eta or past it (Allocate in the configurations or with a failed thruster)
+        """
     def pseudo_inverse(self, alpha: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 6]"]:
         """
         B_w(alpha)^+, 4x6 (a failed thruster's row is zero)
@@ -1198,6 +1249,14 @@ class ControllerParams:
         """
     @switching_function.setter
     def switching_function(self, arg0: SwitchingFunction) -> None:
+        ...
+    @property
+    def tilt_allocation(self) -> TiltAllocation:
+        """
+        with tilt_control: the allocation while the servo moves
+        """
+    @tilt_allocation.setter
+    def tilt_allocation(self, arg0: TiltAllocation) -> None:
         ...
     @property
     def tilt_control(self) -> bool:
@@ -2216,6 +2275,6 @@ MAX_RECORD_BYTES: int = 2147483648
 MAX_TILT_DURATION: float = 60.0
 MAX_TYPED_ANGLE_DEG: float = 360.0
 MAX_TYPED_POSITION: float = 1000.0
-NAMES: dict = {'control_laws': {'pd': 0, 'pdsmc': 1}, 'switching_functions': {'sigmoid': 0, 'sign': 1, 'saturation': 2}, 'switching_policies': {'paper': 0, 'hysteresis': 1, 'dwell': 2, 'rate-gate': 3, 'predictive': 4}, 'vehicle_url': 'udpm://239.255.76.67:7667?ttl=0', 'simulator_url': 'udpm://239.255.76.67:7668?ttl=0', 'sil_ports': (7700, 8699), 'channels': {'state': 'TTURT_STATE', 'setpoint': 'TTURT_SETPOINT', 'thrust': 'TTURT_THRUST', 'status': 'TTURT_STATUS'}}
+NAMES: dict = {'control_laws': {'pd': 0, 'pdsmc': 1}, 'switching_functions': {'sigmoid': 0, 'sign': 1, 'saturation': 2}, 'tilt_allocations': {'least-squares': 0, 'unharmful': 1}, 'switching_policies': {'paper': 0, 'hysteresis': 1, 'dwell': 2, 'rate-gate': 3, 'predictive': 4}, 'vehicle_url': 'udpm://239.255.76.67:7667?ttl=0', 'simulator_url': 'udpm://239.255.76.67:7668?ttl=0', 'sil_ports': (7700, 8699), 'channels': {'state': 'TTURT_STATE', 'setpoint': 'TTURT_SETPOINT', 'thrust': 'TTURT_THRUST', 'status': 'TTURT_STATUS'}}
 PROGRESS_TICKS: int = 100000
 RECORD_BYTES_PER_TICK: int = 194

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from ..model.scenarios import DEG, SCENARIOS
 from ..model.library import PRESETS
-from ..model.names import LAW_TERMS, SWITCHING_POLICIES
+from ..model.names import LAW_TERMS, SWITCHING_POLICIES, TILT_ALLOCATIONS
 from ..model.water import WATERS
 from ..run.runs import RunSpec
 from .args import (MAX_ANGLE_DEG, check_pose, check_tilt_duration, default, given,
@@ -170,6 +170,7 @@ def spec_from_args(args) -> RunSpec:
                        ("switching_function", "switching_function"), ("seed", "seed"),
                        ("restrict_xy_in_vertical", "restrict_xy_in_vertical"),
                        ("switching_policy", "switching_policy"), ("tilt_control", "tilt_control"),
+                       ("tilt_allocation", "tilt_allocation"),
                        ("controller_failed", "controller_failed_thrusters"), ("gains", "gains")):
         if given(getattr(args, dest)):
             options[name] = getattr(args, dest)
@@ -244,6 +245,9 @@ def add_policy_options(parser: argparse.ArgumentParser) -> None:
                         help=f"an option of the chosen policy, repeatable ({options})")
     parser.add_argument("--tilt-control", action="store_true",
                         help="control through B(alpha)^+ while tilting (thrusters that may thrust while rotating)")
+    parser.add_argument("--tilt-allocation", choices=list(TILT_ALLOCATIONS), default=None, metavar="NAME",
+                        help="with --tilt-control, the allocation while the servo moves: "
+                             f"{', '.join(TILT_ALLOCATIONS)} (default: least-squares)")
     parser.add_argument("--gains", default=None, help="'table1' (default), 'tuned', or a gains JSON file")
 
 

@@ -71,7 +71,8 @@ PRESETS = tuple(sorted(p.stem for p in PRESETS_DIR.glob("*.yaml")))
 
 
 #: What a preset sets of the controller (the hardware's tilt duration, limits and gate stay).
-PRESET_FIELDS = ("law", "switching_function", "gains", "law_terms", "policy", "tilt_control", "continuous_tilt")
+PRESET_FIELDS = ("law", "switching_function", "gains", "law_terms", "policy", "tilt_control", "tilt_allocation",
+                 "continuous_tilt")
 
 
 #: Where bare names in parameter files are looked up (`vehicle: tturt-long`, `controller: real-water`).

@@ -19,6 +19,10 @@ CONTROLLERS = {name: _core.ControlLaw(value) for name, value in NAMES["control_l
 SWITCHING_FUNCTIONS = {name: _core.SwitchingFunction(value) for name, value in NAMES["switching_functions"].items()}
 
 
+#: The allocations while the servo moves (tilt control), by name.
+TILT_ALLOCATIONS = {name: _core.TiltAllocation(value) for name, value in NAMES["tilt_allocations"].items()}
+
+
 #: The switching policies of the core's registry, by name, and their options' defaults.
 SWITCHING_POLICIES = {entry["name"]: entry for entry in _core.switching_policies()}
 

@@ -120,6 +120,7 @@ class RunSpec:
     policy_options: Mapping[str, float] | None = None
     law_terms: Mapping[str, Any] | None = None
     tilt_control: bool = False
+    tilt_allocation: str = "least-squares"
     continuous_tilt: bool = False
     model_error: Mapping[str, Sequence[float]] | None = None
     controller_failed_thrusters: Sequence[int] = ()

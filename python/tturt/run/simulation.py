@@ -20,7 +20,7 @@ from ..files.jsonio import json_text
 from ..model.checks import (as_bool, as_duration, as_number, as_seed, as_vector, choice, shortest, shortest_list,
                             thruster_set)
 from ..model.library import PRESET_FIELDS, SEARCH_DIRS, load_preset, load_vehicle, make_gains
-from ..model.names import CONTROLLERS, SWITCHING_FUNCTIONS, make_policy, policy_name
+from ..model.names import CONTROLLERS, SWITCHING_FUNCTIONS, TILT_ALLOCATIONS, make_policy, policy_name
 from ..model.water import WATERS, water_of
 # The names tturt 0.3 users took from tturt.simulation (they live in tturt.model now).
 from ..files.text import is_empty_document, read_file_text, read_json  # noqa: F401,E402
@@ -171,6 +171,7 @@ def simulate(
     policy_options: Mapping[str, float] | None = None,
     law_terms: Mapping[str, float | bool] | None = None,
     tilt_control: bool = False,
+    tilt_allocation: str = "least-squares",
     continuous_tilt: bool = False,
     model_error: Mapping[str, Sequence[float]] | None = None,
     controller_failed_thrusters: Sequence[int] = (),
@@ -213,7 +214,10 @@ def simulate(
     integral_rate (1/s), integral_force_limit (N), integral_moment_limit (N m), restoring
     (bool) and observer_bandwidth (rad/s) (LAW_TERMS; all off by default).
     tilt_control: control through B(alpha)^+ at the measured servo angle while tilting
-    (thrusters that may thrust while rotating). continuous_tilt: no configurations; the servo
+    (thrusters that may thrust while rotating). tilt_allocation: with tilt_control, the
+    allocation while the servo moves: "least-squares" (B(alpha)^+, default) or "unharmful"
+    (each thrust pattern limited so that it pushes no DOF against the law's demand or past
+    it; TILT_ALLOCATIONS). continuous_tilt: no configurations; the servo
     is a slow actuator stepped towards the angle that best makes the law's wrench (the
     policy is not used; thrust off during each move unless tilt_control). model_error:
     {"mass": [6 factors], "damping": [6 factors]} scaling the plant's M and D diagonals
@@ -485,6 +489,7 @@ _APPLY = {
     "policy_options": _set_policy_options,
     "law_terms": _set_law_terms,
     "tilt_control": _set("controller.tilt_control", as_bool("tilt_control")),
+    "tilt_allocation": _set("controller.tilt_allocation", lambda v: choice("tilt_allocation", v, TILT_ALLOCATIONS)),
     "continuous_tilt": _set("controller.continuous_tilt", as_bool("continuous_tilt")),
     "model_error": _set_model_error,
     "controller_failed_thrusters": _set("controller.failed_thrusters",
