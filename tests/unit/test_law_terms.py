@@ -9,6 +9,7 @@ import pytest
 import tturt
 from tturt import _core
 from tturt.model.water import WATERS, cases
+from tturt.model.library import PRESETS_DIR
 
 H, V = tturt.Configuration.HORIZONTAL, tturt.Configuration.VERTICAL
 DEG = math.pi / 180
@@ -473,7 +474,12 @@ def test_continuous_tilt_holds_the_paper_scenario_in_still_water():
 
 
 @pytest.mark.lcm
-def test_tturt_sil_runs_a_preset_in_realistic_water_as_simulate_does(tmp_path):
+@pytest.mark.parametrize("preset, duration, expected", [
+    ("real-water-tilt-control", 1.5, ("\n  tilt_control: true\n", "\n    observer_bandwidth: 1\n")),
+    # a preset file: the thrust-off preset on tilt-control hardware, unharmful through the tilts
+    ("unharmful.yaml", 3.0, ("\n  tilt_control: true\n", "\n  tilt_allocation: unharmful\n")),
+])
+def test_tturt_sil_runs_a_preset_in_realistic_water_as_simulate_does(tmp_path, preset, duration, expected):
     """The daemon runs the preset: a lockstep SIL of the paper's start with --preset and
     --water is the simulate run of the same arguments (noise off: the SIL's metrics are of
     the states heard)."""
@@ -483,16 +489,21 @@ def test_tturt_sil_runs_a_preset_in_realistic_water_as_simulate_does(tmp_path):
 
     from lcm_helpers import unique_url
 
+    if preset.endswith(".yaml"):
+        text = (PRESETS_DIR / "real-water.yaml").read_text()
+        preset = tmp_path / preset
+        preset.write_text(text.replace("tilt_control: false", "tilt_control: true\ntilt_allocation: unharmful"))
     report = tmp_path / "r.json"
     argv = [sys.executable, "-m", "tturt.cli", "sil", "--lockstep", "--no-realtime", "--no-setpoint-rate-limit",
-            "--duration", "20", "--preset", "real-water-tilt-control", "--water", "realistic", "--seed", "9",
-            "--eta-noise", "0", "0", "--tilt-duration", "1.5", "--lcm-url", unique_url(), "--json", str(report),
-            "--quiet"]
+            "--duration", "20", "--preset", str(preset), "--water", "realistic", "--seed", "9",
+            "--eta-noise", "0", "0", "--tilt-duration", str(duration), "--lcm-url", unique_url(), "--json",
+            str(report), "--quiet"]
     done = subprocess.run(argv, capture_output=True, text=True, timeout=120)
     assert done.returncode in (0, 3), done.stderr
     data = json.loads(report.read_text())
     config = data["controller_config"]  # tturt-controller's configuration, as it read it
-    assert "\n  tilt_control: true\n" in config and "\n    observer_bandwidth: 1\n" in config
+    assert all(line in config for line in expected)
+    assert data["switches"] >= 2  # it tilted: the allocation while the servo moves was used
     rerun = tturt.RunSpec(scenario=data["spec"]).run()
     assert abs(rerun.mean_error_norm - data["mean_error_norm"]) < 1e-9
 
