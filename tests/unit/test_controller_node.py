@@ -398,3 +398,11 @@ def test_from_pitch_89_the_closed_loop_recovers_and_then_holds_the_set_point():
     assert s.rejected_states == 0 and s.active
     assert max(abs(p) for p in pitch[-5000:]) < 2.0  # then the switching controller holds level
     assert abs(eta[2] - 1.0) < 0.1
+
+
+def test_the_output_stages_limit_is_the_vehicles_rating_unless_the_file_sets_one():
+    """A vehicle rated 30 N is not driven at TTURT's 60 N by default (it was, before)."""
+    rated = "vehicle:\n  thrusters:\n    max_thrust: 30\n"
+    assert _node.parse_controller_config(rated).controller.max_thrust == 30.0
+    assert _node.parse_controller_config(rated + "controller:\n  max_thrust: 40\n").controller.max_thrust == 40.0
+    assert _node.parse_controller_config("").controller.max_thrust == 60.0  # TTURT's rating

@@ -247,6 +247,10 @@ ControllerNodeConfig ParseControllerConfig(const std::string& text, const std::s
   const ReadReport report =
       yaml_io::Read(text, source, [&](Archive* a) { config.Serialize(a); }, options, base_dir);
   config.spread_ticks_from_rate = !report.Has("controller.policy.spread_ticks");
+  // The output stage's limit is the vehicle's rating unless the file sets one (TTURT's 60 N
+  // would overdrive a vehicle rated lower).
+  if (!report.Has("controller.max_thrust") && std::isfinite(config.model.thrusters.max_thrust))
+    config.controller.max_thrust = config.model.thrusters.max_thrust;
   // A key file named in a file is found beside it, like a vehicle file.
   if (config.signing.enabled() && std::filesystem::path(config.signing.key_file).is_relative())
     config.signing.key_file =
