@@ -111,6 +111,18 @@ def test_yaml_that_stalls_yaml_cpps_loadall_is_refused_at_once(name):
             read()
 
 
+@pytest.mark.parametrize("text", [
+    "controller:\n  gains: " + "[" * 600 + "]" * 600 + "\n",                      # flow
+    "controller:\n" + "".join("  " * i + "k:\n" for i in range(2, 600)),         # block
+    "a: " + "{b: " * 100_000 + "1" + "}" * 100_000 + "\n",                        # 400 kB of it
+])
+def test_yaml_nested_past_the_readers_depth_is_refused_saying_so(text):
+    # yaml-cpp stops at 500 levels (its depth guard, not a stack overflow), but says "bad file".
+    for read in (lambda: _node.parse_controller_config(text, "f.yaml"), lambda: _core.load_scenario(text, "f.yaml")):
+        with pytest.raises(ValueError, match=r"f.yaml:\d+: not valid YAML: nested deeper than the reader's 500 levels"):
+            read()
+
+
 def test_the_controller_reads_a_scenario_file_as_tturt_sil_gives_it_to_the_daemon(tmp_path):
     import tturt
     from tturt.vehicle.sil import SilOptions

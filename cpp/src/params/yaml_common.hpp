@@ -2,6 +2,7 @@
 // unit lists, name lists, the strict parser, scalar and comment text.
 #pragma once
 
+#include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
@@ -105,6 +106,9 @@ inline YAML::Node Parse(const std::string& text, const std::string& source) {
       throw ParamError(source + ":" + std::to_string(counter.second.line + 1) +
                        ": a second YAML document (after ---); a parameter file holds one");
     if (counter.documents == 1) document = YAML::Load(text);
+  } catch (const YAML::DeepRecursion& e) {  // its own message is "bad file"
+    throw ParamError(source + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: nested deeper than the reader's " +
+                     std::to_string(e.depth()) + " levels (a parameter file needs 4)");
   } catch (const YAML::Exception& e) {
     throw ParamError(source + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
   }
