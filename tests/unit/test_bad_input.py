@@ -39,6 +39,12 @@ def run(**overrides):
     (dict(step=math.nan), "step"),
     (dict(controller="pid"), "controller"),
     (dict(switching_function="tanh"), "switching_function"),
+    # a mapping or list where a name belongs (found by hypothesis: it was a TypeError)
+    (dict(controller={}), "controller"),
+    (dict(switching_function=["sigmoid"]), "switching_function"),
+    (dict(switching_policy={"name": "paper"}), "switching_policy"),
+    (dict(tilt_allocation=[], tilt_control=True), "tilt_allocation"),
+    (dict(water={}), "water"),
     (dict(gains={"kd": [439.86, 996.01, 50.0, 3.14, 41.11, 60.85]}), "kd[z]"),  # Kd < Lambda M on z
     (dict(gains={"kp": [44.46, 150.35, 40.39, 5.16, -1.0, 11.40]}), "kp[pitch]"),
     (dict(gains={"lambda": [0.95, 0.95, 0.44, 0.47, 0.0, 0.94]}), "lambda[pitch]"),

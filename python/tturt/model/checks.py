@@ -65,7 +65,7 @@ def as_seed(value: Any) -> int:
 
 
 def choice(name: str, value: str, options: Mapping[str, Any]) -> Any:
-    if value not in options:
+    if not isinstance(value, str) or value not in options:  # a list or mapping is no name (nor hashable)
         raise ValueError(f"unknown {name} {value!r}; choose one of {sorted(options)}")
     return options[value]
 

@@ -104,7 +104,7 @@ SETPOINTS = ("level", "pitched")
 
 def water_of(name: str) -> Water:
     """The water of a name; ValueError listing the names."""
-    if name not in WATERS:
+    if not isinstance(name, str) or name not in WATERS:
         raise ValueError(f"water: unknown water {name!r}; choose one of {', '.join(WATERS)}")
     return WATERS[name]
 
