@@ -325,3 +325,60 @@ def test_tturt_s_listener_and_the_sil_survive_the_crash_datagrams():
         thread.join(5.0)
     assert report["exit_codes"] == {"tturt-controller": 0, "tturt-sim": 0}
     assert report["undecodable"] > 10  # the good-looking half of each pair: heard, counted, not fatal
+
+
+@pytest.mark.lcm
+def test_the_sim_stops_the_thrusters_within_a_commands_validity_after_a_kill_9_of_the_controller(tmp_path):
+    """The real processes: tturt-controller holds the vehicle against a steady 20 N push
+    along x, then dies by SIGKILL (no clean-up, no last zero command). The thrusters'
+    force, read back from tturt-sim's states (m u_dot + drag - push, noise off), falls to
+    zero within the last command's validity plus one control tick (and one state
+    interval, the resolution of the reading)."""
+    import os
+    import signal
+    import time
+
+    import numpy as np
+
+    from lcm_helpers import Bus, start, stop, unique_url
+    from tturt import msgs
+    from tturt.model.library import load_vehicle
+
+    url, push = unique_url(), 20.0
+    config = tmp_path / "c.yaml"
+    config.write_text("loop:\n  rate: 100\ncontroller:\n  tilt_duration: 0\n  policy: paper\n")
+    bus = Bus(url)
+    bus.listen("TTURT_STATE", msgs.vehicle_state_t)
+    bus.listen("TTURT_THRUST", msgs.thrust_command_t)
+    sim = start("tturt-sim", "--lcm-url", url, "--tilt-duration", "0", "--body-wrench", str(push), "0", "0", "0", "0",
+                "0", "--quiet")
+    controller = start("tturt-controller", "--config", str(config), "--lcm-url", url)
+    setpoint = msgs.setpoint_t()
+    setpoint.eta_d = [0.0] * 6
+
+    def holding():
+        setpoint.utime = time.monotonic_ns() // 1000
+        bus.publish("TTURT_SETPOINT", setpoint)
+        return sum(abs(sum(c.thrust)) > 10.0 for _, c in bus.received["TTURT_THRUST"][-100:]) == 100
+
+    try:
+        assert bus.wait_for(holding, timeout=20.0)  # a second of steady thrust against the push
+        os.kill(controller.pid, signal.SIGKILL)
+        bus.pump(0.5)
+    finally:
+        stop(sim)
+        stop(controller, signal.SIGKILL)
+    last = bus.received["TTURT_THRUST"][-1][1]
+    assert abs(sum(last.thrust)) > 10.0 and last.valid_us == 30_000  # died pushing: 3 ticks at 100 Hz
+    states = [s for _, s in bus.received["TTURT_STATE"]]
+    t = np.array([s.utime for s in states]) * 1e-6
+    u = np.array([s.nu[0] for s in states])
+    vehicle = load_vehicle("tturt")
+    mid = 0.5 * (u[1:] + u[:-1])
+    # States come every 10 ms of simulated time (100 Hz); their stamps carry the host's jitter.
+    force = vehicle.mass[0] * np.diff(u) / 0.01 + vehicle.quadratic_damping[0] * np.abs(mid) * mid - push
+    before = t[1:] < last.utime * 1e-6
+    assert np.abs(force[before][-20:]).min() > 10.0  # the thrusters pushed back until the end
+    deadline = last.utime * 1e-6 + last.valid_us * 1e-6 + 0.01 + 0.01  # + one tick, + one state interval
+    late = t[:-1] >= deadline  # intervals that start after it
+    assert late.sum() >= 20 and np.abs(force[late]).max() < 0.5, force[~before][:8]
