@@ -138,7 +138,8 @@ def test_a_signed_sils_report_scores_only_what_the_daemons_accept(tmp_path):
     assert sum(sent) == 5000 and attacked["foreign"]["refused_by_signature"] >= 4000 and attacked["tainted"]
     for key_ in ("converged", "final_max_dimless", "mean_error_norm", "switches", "states_in_run", "steady_offset"):
         assert attacked[key_] == quiet[key_], key_
-    assert not quiet["tainted"] and quiet["foreign"] == {"commands": 0, "refused_by_signature": 0, "undecodable": 0}
+    assert not quiet["tainted"] and quiet["foreign"] == {"commands": 0, "refused_by_signature": 0, "states": 0,
+                                                         "undecodable": 0}
     # The log holds the forgeries too: read with the key, it scores what the report does.
     from tturt.model.checks import InputWarning
     from tturt.vehicle.lcmlog import read_log
@@ -164,6 +165,28 @@ def test_a_clock_paced_sil_counts_foreign_commands_and_is_tainted():
         stop.set()
         thread.join(5.0)
     assert report["tainted"] and report["foreign"]["commands"] > 50, report["foreign"]
+    assert report["exit_codes"] == {"tturt-controller": 0, "tturt-sim": 0}
+
+
+def test_a_clock_paced_sil_under_a_forged_state_flood_counts_them_and_is_tainted():
+    """Three forged states after each of the plant's: the harness cannot tell them apart
+    once heard, so it counts the states beyond those tturt-sim says it published (it said
+    nothing of them before: the report was clean)."""
+    def flood(bus, state):
+        if list(state.eta) == [1.0, 0, 0.5, 0, 0, 0]:
+            return  # one of ours, heard back
+        for k in range(1, 4):
+            bus.publish("TTURT_STATE", forged_state(state.utime + k))
+
+    url, stop = unique_url(), threading.Event()
+    thread = attack_during(url, flood, stop)
+    try:
+        report = run_sil(SilOptions(duration=2.0, lcm_url=url, realtime=False))
+    finally:
+        stop.set()
+        thread.join(5.0)
+    assert report["tainted"] and report["foreign"]["states"] > 150, report["foreign"]  # about 3 x 200 sent
+    assert report["foreign"]["states"] <= 3 * report["messages"]["TTURT_STATE"] // 4 + 3
     assert report["exit_codes"] == {"tturt-controller": 0, "tturt-sim": 0}
 
 

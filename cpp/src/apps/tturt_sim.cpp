@@ -75,6 +75,7 @@ struct Handlers {
   tturt::node::SimNode* sim;
   tturt::node::SignedLink* link;  // signs the states, checks the commands (or neither, off)
   std::int64_t awaiting = -1;     // lockstep: the utime of the state whose answer is awaited
+  std::int64_t published = 0;     // states sent (tturt sil compares them with the states it heard)
   void OnThrust(const lcm::ReceiveBuffer* buffer, const std::string& channel) {
     std::size_t size = 0;
     if (link->Open(channel, buffer->data, buffer->data_size, tturt::apps::RealtimeMicros(), &size) !=
@@ -84,7 +85,7 @@ struct Handlers {
   }
   void Publish(lcm::LCM& lc, const std::string& channel, const tturt::msgs::vehicle_state_t& msg) {
     const std::vector<std::uint8_t>& bytes = link->Seal(channel, msg, tturt::apps::RealtimeMicros());
-    lc.publish(channel, bytes.data(), static_cast<unsigned int>(bytes.size()));
+    if (lc.publish(channel, bytes.data(), static_cast<unsigned int>(bytes.size())) == 0) ++published;
   }
 };
 
@@ -318,9 +319,12 @@ int main(int argc, char** argv) {
     status = 1;
   }
   if (!quiet) {
-    std::fprintf(stderr, "%s: stopped at t = %.3f s after %lld thrust commands (%lld rejected, %lld foreign)\n", kName,
-                 sim.time(), static_cast<long long>(sim.commands_received()),
-                 static_cast<long long>(sim.rejected_packets()), static_cast<long long>(sim.foreign_commands()));
+    std::fprintf(stderr,
+                 "%s: stopped at t = %.3f s after %lld thrust commands (%lld rejected, %lld foreign), %lld states "
+                 "published\n",
+                 kName, sim.time(), static_cast<long long>(sim.commands_received()),
+                 static_cast<long long>(sim.rejected_packets()), static_cast<long long>(sim.foreign_commands()),
+                 static_cast<long long>(handlers.published));
     if (link.enabled()) apps::PrintSignatureRefusals(kName, link.counts());
   }
   return status;

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import re
 import dataclasses
 import ctypes
 import select
@@ -290,6 +291,7 @@ class _Process:
     def __init__(self, name: str, argv: list[str], folder: Path, death_signal: int | None = None, nice: int = 0):
         self.name = name
         self.output_path = folder / f"{name}.log"
+        self.kept: str | None = None
         preexec = None if death_signal is None else _die_with_parent(death_signal)
         if nice:
             preexec = _niced(nice, preexec)
@@ -298,6 +300,9 @@ class _Process:
                                           start_new_session=True, preexec_fn=preexec)
 
     def output(self) -> str:
+        """What it printed; once stopped, kept (its folder may be gone by the report)."""
+        if self.kept is not None:
+            return self.kept
         return self.output_path.read_text(errors="replace")
 
     def alive(self) -> bool:
@@ -313,6 +318,9 @@ class _Process:
                 self.popen.kill()
                 self.popen.wait()
                 raise SilError(f"{self.name} did not stop within {timeout} s of signal {sig}:\n{self.output()}")
+        if self.kept is None:
+            with contextlib.suppress(OSError):
+                self.kept = self.output_path.read_text(errors="replace")
         return self.popen.returncode
 
 
@@ -549,8 +557,9 @@ class SilSession:
         options = self.options
         (folder / "scenario.yaml").write_text(self.scenario_text)
         (folder / "controller.yaml").write_text(self.config_text)
+        # tturt-sim not quiet: its last line says how many states it published (foreign_states)
         sim = [self.programs["tturt-sim"], "--config", str(folder / "scenario.yaml"), "--lcm-url", options.lcm_url,
-               "--quiet", "--stop-with-parent"]
+               "--stop-with-parent"]
         controller = [self.programs["tturt-controller"], "--config", str(folder / "controller.yaml"), "--lcm-url",
                       options.lcm_url, "--quiet", "--stop-with-parent"]
         # The pair: tturt-sim takes commands only from this controller's id (any other is
@@ -680,6 +689,13 @@ class SilSession:
         self.describe_run(start_utime=0, diverged_at=diverged_at)
         return diverged_at
 
+    def foreign_states(self) -> int:
+        """States heard beyond those tturt-sim says it published: another sender's (which
+        this side cannot tell apart from the plant's once heard). 0 when tturt-sim did not say."""
+        sim = self.processes.get("tturt-sim")
+        said = re.findall(r"(\d+) states published", sim.output()) if sim is not None else []
+        return max(0, self.counts.get(CHANNELS["state"], 0) - int(said[-1])) if said else 0
+
     def report(self, codes: dict, diverged_at: float | None) -> dict:
         """The run's report. Its metrics are tturt.run.metrics.state_metrics of the states heard:
         those whose utime lies in [start_utime, start_utime + duration), timed by their utime
@@ -691,6 +707,7 @@ class SilSession:
         run = metrics.state_metrics(utimes, eta, self.eta_d, start_utime, duration=options.duration,
                                     diverged_at=diverged_at)
         status, thrust = self.last["status"], self.last["thrust"]
+        foreign = {**self.foreign, "states": self.foreign_states(), "undecodable": self.last["undecodable"]}
         return {
             "scenario": options.scenario,
             "kind": SIL_REPORT_KIND,
@@ -733,8 +750,8 @@ class SilSession:
             "undecodable": self.last["undecodable"],
             # Traffic of other senders: a clock-paced run carries on (the daemons refuse it),
             # and says so; a lockstep run ends with exit 1 at the first foreign message.
-            "foreign": {**self.foreign, "undecodable": self.last["undecodable"]},
-            "tainted": bool(self.foreign["commands"] or self.foreign["refused_by_signature"] or self.last["undecodable"]),
+            "foreign": foreign,
+            "tainted": any(foreign.values()),
             "exit_codes": codes,
             "log": options.log,
             # Everything needed to rerun it: the run as a scenario (tturt-sim's, with the
