@@ -127,6 +127,8 @@ def test_a_signed_sils_report_scores_only_what_the_daemons_accept(tmp_path):
             for k in range(250):
                 bus.publish("TTURT_STATE", forged_state(state.utime + 1 + k))
             sent.append(250)
+            # and a set point elsewhere, which a replay that took it would follow
+            bus.publish("TTURT_SETPOINT", _node.encode_setpoint(state.utime, np.array([1.0, 0, 0, 0, 0, 0])))
 
     thread = attack_during(url, flood, stop)
     log = tmp_path / "attacked.lcm"
@@ -151,6 +153,14 @@ def test_a_signed_sils_report_scores_only_what_the_daemons_accept(tmp_path):
     assert metrics["mean_error_norm"] == attacked["mean_error_norm"]
     with pytest.warns(InputWarning, match="a signed log read without its key"):
         read_log(log)
+    # tturt replay --key-file: the forgeries never reach the replayed controller.
+    from tturt.vehicle.replay import replay
+
+    replayed = replay(log, key_file=key)
+    assert replayed.summary()["same"] and replayed.summary()["ticks"] >= 500
+    with pytest.warns(InputWarning, match="a signed log read without its key"):
+        unverified = replay(log)
+    assert not unverified.summary()["same"]  # it followed the forged set point
 
 
 def test_a_clock_paced_sil_counts_foreign_commands_and_is_tainted():

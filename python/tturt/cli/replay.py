@@ -11,7 +11,7 @@ from pathlib import Path
 from ..run.runs import to_json
 from .args import check_output_file
 from .common import (EXIT_OK, EXIT_NOT_CONVERGED)
-from .log import _log_file
+from .log import KEY_FILE_HELP, _log_file
 
 
 def cmd_replay(args) -> int:
@@ -26,7 +26,7 @@ def cmd_replay(args) -> int:
     if not (args.tolerance >= 0.0 and math.isfinite(args.tolerance)):
         raise ValueError(f"--tolerance must be finite and >= 0, got {args.tolerance:g}")
     start = time.perf_counter()
-    result = replay(args.file, args.controller_config, tolerance=args.tolerance)
+    result = replay(args.file, args.controller_config, tolerance=args.tolerance, key_file=args.key_file)
     summary = {**result.summary(), "wall_time_s": time.perf_counter() - start}
     print(json.dumps(to_json(summary), indent=2))
     if args.json:
@@ -62,6 +62,7 @@ def _add_replay_parser(sub) -> None:
                         "have commanded given the same states (default: the one the log recorded, tturt sil's)")
     p.add_argument("--tolerance", type=float, default=DEFAULT_TOLERANCE, metavar="X",
                    help="N and rad: a smaller difference counts as the same command")
+    p.add_argument("--key-file", metavar="FILE", help=KEY_FILE_HELP)
     p.add_argument("--json", metavar="FILE", help="write the summary")
     p.add_argument("--csv", metavar="FILE", help="write every tick's logged and replayed command")
     p.set_defaults(func=cmd_replay)

@@ -141,23 +141,25 @@ def _command(data: bytes) -> tuple:
     return m.thrust, m.alpha_command, m.configuration, bool(m.tilting), m.state_utime
 
 
-def replay(path, controller_config=None, tolerance: float = DEFAULT_TOLERANCE) -> ReplayResult:
+def replay(path, controller_config=None, tolerance: float = DEFAULT_TOLERANCE, key_file=None) -> ReplayResult:
     """Replays the log at `path` through tturt-controller's logic (see the module's
     docstring); controller_config: a configuration file, or None for the log's own.
+    key_file: a signed log's key: only the messages the daemons could accept are replayed
+    (without it a signed log's forgeries reach the replayed controller too, with a warning).
     ValueError (one line) for a missing file, a file that is not a log, an empty log, a
     log without states or commands."""
-    log = read_log(path)
+    log = read_log(path, key_file=key_file)
     config, config_source = load_config(controller_config, log)
     channels = dict(config.channels)
     if {k: log.channels[k] for k in channels} != channels:  # the controller listened elsewhere
-        log = read_log(path, channels)
+        log = read_log(path, channels, key_file=key_file)
     source = log.controller_source()
     if source is None or len(log.state_t) == 0:
         raise ValueError(f"{path}: the log holds no {'thrust commands' if source is None else 'states'} "
                          f"on {channels['thrust'] if source is None else channels['state']}: nothing to replay")
     mode = _mode_of(log, log.own_commands())
     node = _node.ControllerNode(config, source)  # its own commands, heard back, are ignored as the daemon's are
-    states, others, sequence, logged = _logged_events(path, channels, source)
+    states, others, sequence, logged = _logged_events(path, channels, source, key_file)
     if not logged:
         raise ValueError(f"{path}: no thrust command of the recording controller: nothing to compare")
 
@@ -184,20 +186,26 @@ def replay(path, controller_config=None, tolerance: float = DEFAULT_TOLERANCE) -
                         stop=np.array(stops, bool), tolerance=float(tolerance), notes=notes)
 
 
-def _logged_events(path, channels: dict, source: int) -> tuple[list, list, list, list]:
+def _logged_events(path, channels: dict, source: int, key_file=None) -> tuple[list, list, list, list]:
     """The logged events the controller hears, in the log's order, stripped of
-    signatures: states (logger stamp, utime, data), the others (stamp, channel, data),
-    their sequence ((0, state index) or (1, other index)), and the recording controller's
-    commands (utime, stop, command tuple)."""
+    signatures (with key_file: only those it could accept, as read_log takes them):
+    states (logger stamp, utime, data), the others (stamp, channel, data), their sequence
+    ((0, state index) or (1, other index)), and the recording controller's commands
+    (utime, stop, command tuple)."""
     from .. import msgs
 
     states, others, sequence, logged = [], [], [], []
     kinds = {channels["state"]: msgs.vehicle_state_t, channels["setpoint"]: msgs.setpoint_t,
              channels["thrust"]: msgs.thrust_command_t}
+    link = None if key_file is None else _node.SignedLink(str(key_file), 0)
     for stamp, channel, data in read_events(path):
         kind = kinds.get(channel)
         if kind is None:
             continue
+        if link is not None:
+            verdict, data = link.open(channel, data, stamp)
+            if verdict != "accepted":
+                continue
         try:
             message, data = decode(kind, data)
         except ValueError:
