@@ -153,8 +153,9 @@ def test_simulate_out_writes_the_trajectory_the_metrics_and_the_scenario(tmp_pat
                      "--seed", "3", "--thrust-lag", "0.05", "--max-thrust", "50", "--current", "0.05", "0", "0",
                      "--failed-thrusters", "2", "--gains", "tuned", "--out", str(out), "--quiet")
     assert proc.returncode in (0, 3), proc.stderr
-    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "run.png", "scenario.yaml", "trajectory.csv",
-                                                      "trajectory.npz"]
+    written = ["metrics.json", "run.png", "scenario.yaml", "trajectory.csv", "trajectory.npz"]
+    assert sorted(p.name for p in out.iterdir()) == [".tturt-manifest.json", *written]
+    assert json.loads((out / ".tturt-manifest.json").read_text()) == {"tool": "tturt simulate", "written": written}
     document = json.loads((out / "metrics.json").read_text())
     spec = tturt.RunSpec.load(out / "metrics.json")  # the document reruns the run
     result = spec.run()
@@ -198,7 +199,8 @@ def test_simulate_json_reruns_through_the_command_line(tmp_path):
 def test_simulate_out_with_metrics_only(tmp_path):
     proc = tturt_cli("simulate", "--t-end", "2", "--record-every", "0", "--out", tmp_path / "m", "--quiet")
     assert proc.returncode in (0, 3), proc.stderr
-    assert sorted(p.name for p in (tmp_path / "m").iterdir()) == ["metrics.json", "scenario.yaml"]
+    assert sorted(p.name for p in (tmp_path / "m").iterdir()) == [".tturt-manifest.json", "metrics.json",
+                                                                  "scenario.yaml"]
     assert "no trajectory" in proc.stderr
 
 

@@ -27,6 +27,25 @@ EXIT_CODES = ("exit codes: 0 done (simulate, sil: converged; sweep, map, tune: e
               "what was finished is kept)")
 
 
+def output_session(out, tool: str, force: bool = False):
+    """The --out folder as tool's output folder for the command (files.outputs: a lock, a
+    manifest, no file of another's overwritten unless --force), or nothing without one."""
+    import contextlib
+
+    from ..files.outputs import output_folder
+    from ..run.runs import check_output_folder
+
+    if not out:
+        return contextlib.nullcontext()
+    made = not Path(out).exists()
+    return output_folder(check_output_folder(out, "--out"), tool, force=force, made=made)
+
+
+def add_force_option(parser: argparse.ArgumentParser, also: str = "") -> None:
+    parser.add_argument("--force", action="store_true",
+                        help="write into an --out folder that holds files tturt did not write there" + also)
+
+
 def scenario_argument(text: str) -> str:
     """--scenario: a paper scenario's name or a scenario file (YAML or JSON)."""
     if text in SCENARIOS:

@@ -15,6 +15,7 @@ from ..studies.stability_map import (DEFAULT_CONTROLLERS, DEFAULT_DURATIONS, DEF
                              _subtitle, format_offsets, format_table, run_map, write_outputs)
 from ..model.water import WATERS
 from .args import check_tilt_duration, default, given
+from .common import add_force_option, output_session
 
 
 def settings_from_args(args) -> MapSettings:
@@ -37,6 +38,11 @@ def settings_from_args(args) -> MapSettings:
 
 def cmd_map(args) -> int:
     settings = settings_from_args(args).checked()
+    with output_session(args.out, "tturt map", args.force):
+        return _map(args, settings)
+
+
+def _map(args, settings) -> int:
     workers = args.workers
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ValueError(f"--workers must be a whole number >= 1, got {workers!r}")
@@ -134,8 +140,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="seconds to wait for the scheduler to answer (default: %(default)g)")
     p.add_argument("--out", metavar="DIR", default="map",
                    help="output folder; its runs.jsonl makes a rerun resume (default: %(default)s)")
-    p.add_argument("--force", action="store_true",
-                   help="start over in a folder that holds runs of another map (default: refuse)")
+    add_force_option(p, "; start over in one that holds runs of another map (default: refuse both)")
     p.add_argument("--quiet", action="store_true", help="no progress bar (default: a bar on stderr)")
     p.set_defaults(func=cmd_map)
     return p

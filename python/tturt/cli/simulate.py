@@ -9,10 +9,11 @@ from pathlib import Path
 
 
 from ..model.names import CONTROLLERS, SWITCHING_FUNCTIONS
-from ..run.runs import check_output_folder, to_json
+from ..run.runs import to_json
 from .args import (check_output_file, default, given, simulate_default)
-from .common import (add_plant_options, add_policy_options, add_restrict_option, add_scenario_options,
-                     add_water_option, spec_from_args, EXIT_OK, EXIT_NOT_CONVERGED)
+from .common import (add_force_option, add_plant_options, add_policy_options, add_restrict_option,
+                     add_scenario_options, add_water_option, output_session, spec_from_args, EXIT_OK,
+                     EXIT_NOT_CONVERGED)
 
 
 LONG_RUN_NOTE = 10.0  #: s of estimated wall time from which simulate shows a progress bar
@@ -81,8 +82,12 @@ def write_simulate_outputs(out: Path, spec, result, document: dict) -> list[Path
 
 
 def cmd_simulate(args) -> int:
+    with output_session(args.out, "tturt simulate", args.force):
+        return _simulate(args)
+
+
+def _simulate(args) -> int:
     if args.out:
-        check_output_folder(args.out, "--out")
         if not given(args.plot):  # the figure goes with the rest
             args.plot = "" if args.record_every == 0 else str(Path(args.out) / "run.png")
     for option, path in (("--plot", args.plot), ("--json", args.json), ("--write-spec", args.write_spec)):
@@ -158,6 +163,7 @@ def _add_simulate_parser(sub) -> None:
                    "(--scenario FILE reruns it)")
     p.add_argument("--out", metavar="DIR", help="write trajectory.npz, trajectory.csv, metrics.json (as --json), "
                    "scenario.yaml and run.png here")
+    add_force_option(p)
     p.add_argument("--spec", metavar="FILE", help="the same as --scenario FILE (a scenario file, or a run "
                    "specification of tturt 0.1)")
     p.add_argument("--write-spec", metavar="FILE", help="write the run's scenario file (YAML; .json: JSON) before "

@@ -16,12 +16,12 @@ from ..model.library import PRESETS
 from ..model.names import CONTROLLERS, LAW_DISPLAY, SWITCHING_POLICIES
 from ..run.simulation import CONVERGENCE_WINDOW
 from ..files.export import CSV_LINE_END
-from ..run.runs import RunSpec, check_output_folder, to_json
+from ..run.runs import RunSpec, to_json
 from .args import (check_tilt_duration, default, given, simulate_default)
 from ..studies.sweep import (DEFAULT_VARIANTS, PRESET_GAINS, SWEEP_TILT_DURATIONS, check_variant, parse_variant, preset_variant,
                     sweep, trajectory_arrays)
-from .common import (_positive_int, add_plant_options, add_restrict_option, add_scenario_options, add_water_option,
-                     plant_options_from_args)
+from .common import (_positive_int, add_force_option, add_plant_options, add_restrict_option, add_scenario_options,
+                     add_water_option, output_session, plant_options_from_args)
 
 
 TABLE_COLUMNS = ("controller", "switching", "gains", "T_tilt [ms]", "converged", "final max |d|", "mean |d| norm", "switches", "paper")
@@ -100,6 +100,11 @@ def write_sweep_outputs(out: Path, scenario: str, results) -> list[Path]:
 
 
 def cmd_sweep(args) -> int:
+    with output_session(args.out, "tturt sweep", args.force):
+        return _sweep(args)
+
+
+def _sweep(args) -> int:
     from tqdm import tqdm
 
     options = {name: getattr(args, name) for name in ("t_end", "restrict_xy_in_vertical", "water", "preset")
@@ -117,9 +122,6 @@ def cmd_sweep(args) -> int:
             check_variant(*variant, preset=args.preset)
     for duration in args.durations:
         check_tilt_duration("--durations", duration)
-    made = bool(args.out) and not Path(args.out).exists()
-    if args.out:
-        check_output_folder(args.out, "--out")  # before the runs, not after
     t_end = args.t_end if given(args.t_end) or args.scenario in SCENARIOS else \
         RunSpec.from_scenario(args.scenario).scenario_of().simulation.t_end
     check_sweep_memory(t_end, len(set(variants)) * len(set(args.durations)))
@@ -130,15 +132,9 @@ def cmd_sweep(args) -> int:
         executor = connect(args.scheduler)
     total = len(set(variants)) * len(args.durations)
     start = time.perf_counter()
-    try:
-        with tqdm(total=total, desc=f"sweep ({args.scenario})", unit="run", disable=args.quiet,
-                  file=sys.stderr) as bar:
-            results = sweep(args.scenario, variants=variants, tilt_durations=args.durations, workers=args.workers,
-                            executor=executor, on_done=lambda done: bar.update(done - bar.n), **options)
-    except KeyboardInterrupt:
-        if made and not any(Path(args.out).iterdir()):  # the folder it made for outputs it never wrote
-            Path(args.out).rmdir()
-        raise
+    with tqdm(total=total, desc=f"sweep ({args.scenario})", unit="run", disable=args.quiet, file=sys.stderr) as bar:
+        results = sweep(args.scenario, variants=variants, tilt_durations=args.durations, workers=args.workers,
+                        executor=executor, on_done=lambda done: bar.update(done - bar.n), **options)
     wall = time.perf_counter() - start
     records = [r.record() for r in results]
     steps = sum(r.result.rk4_steps for r in results)
@@ -192,6 +188,7 @@ def _add_sweep_parser(sub) -> None:
                    help="parallel runs (default: %(default)s)")
     p.add_argument("--out", metavar="DIR", help="write results.json, results.csv, runs.npz, timing.json and "
                    "figures here")
+    add_force_option(p)
     p.add_argument("--gains", metavar="NAME|FILE", help="one gain set for every variant: 'table1', 'tuned' or a "
                    "gains JSON file such as tturt tune writes (default: each variant's own)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask scheduler (the distributed extra)")
