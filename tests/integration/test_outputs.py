@@ -83,3 +83,13 @@ def test_a_damaged_manifest_is_refused_naming_it(tmp_path):
     (out / ".tturt-manifest.json").write_text("[1, 2")
     proc = tturt_cli("map", "--durations", "0.6", "--out", out, "--quiet")
     assert proc.returncode == 2 and ".tturt-manifest.json: not an output manifest of tturt" in proc.stderr
+
+
+def test_a_map_rerun_keeps_its_runs_store_though_it_adds_nothing(tmp_path):
+    """All runs resumed: runs.jsonl is read, not written; it is no stale output (it was
+    removed, and the next rerun ran everything again)."""
+    argv = ("map", "--durations", "0.6", "--starts", "2", "--t-end", "3", "--out", tmp_path / "m", "--quiet")
+    assert tturt_cli(*argv).returncode == 0
+    assert tturt_cli(*argv).returncode == 0
+    assert (tmp_path / "m" / "runs.jsonl").exists()
+    assert json.loads((tmp_path / "m" / "timing.json").read_text())["resumed"] > 0

@@ -9,7 +9,8 @@ writer, no overwriting of files tturt did not write, and its own stale outputs r
 - The manifest (`.tturt-manifest.json`): the names of what tturt wrote there. A folder that
   holds anything else is refused before any work, unless force.
 - At a successful end, what the manifest held but this command did not write again (an
-  earlier run's outputs that no longer apply) is removed. After an interrupt nothing is
+  earlier run's outputs that no longer apply) is removed, but for the runs store
+  (`runs.jsonl`, which a rerun reads and may leave as it was, and the records it set aside). After an interrupt nothing is
   removed, and the manifest keeps what was written, so the same command resumes there.
 - A folder the command made and left empty (interrupted before writing) is removed.
 
@@ -25,6 +26,9 @@ from typing import Iterator
 
 MANIFEST = ".tturt-manifest.json"
 _OWN = (MANIFEST, MANIFEST + ".new")
+#: Never stale: the runs store a rerun resumes from (unchanged when nothing new ran) and
+#: the records of another study it set aside (runs.jsonl.TIME.old).
+_KEPT = "runs.jsonl"
 
 
 def _entries(folder: Path) -> dict[str, int]:
@@ -91,7 +95,7 @@ def output_folder(folder, tool: str, force: bool = False, made: bool = False) ->
             written = {n for n, mtime in after.items() if before.get(n) != mtime}
             kept = (ours & set(after)) | written
             if finished:
-                for name in sorted((ours & set(after)) - written):  # an earlier run's, not written again
+                for name in sorted(n for n in (ours & set(after)) - written if not n.startswith(_KEPT)):
                     path = folder / name
                     if path.is_file() or path.is_symlink():
                         path.unlink()
