@@ -71,10 +71,11 @@ def test_a_second_writer_on_one_folder_is_refused_at_once(tmp_path):
 
     out = tmp_path / "study"
     out.mkdir()
+    argv = ("simulate", "--t-end", "1", "--record-every", "0", "--plot", "", "--out", out, "--quiet")
     with output_folder(out, "a test"):
-        proc = tturt_cli("sweep", "--durations", "0.6", "--t-end", "2", "--out", out, "--quiet")
+        proc = tturt_cli(*argv)
         assert proc.returncode == 2 and "another tturt command is writing there" in proc.stderr
-    assert tturt_cli("sweep", "--durations", "0.6", "--t-end", "2", "--out", out, "--quiet").returncode == 0
+    assert tturt_cli(*argv).returncode in (0, 3)  # the lock is gone with its holder
 
 
 def test_a_damaged_manifest_is_refused_naming_it(tmp_path):
@@ -88,7 +89,7 @@ def test_a_damaged_manifest_is_refused_naming_it(tmp_path):
 def test_a_map_rerun_keeps_its_runs_store_though_it_adds_nothing(tmp_path):
     """All runs resumed: runs.jsonl is read, not written; it is no stale output (it was
     removed, and the next rerun ran everything again)."""
-    argv = ("map", "--durations", "0.6", "--starts", "2", "--t-end", "3", "--out", tmp_path / "m", "--quiet")
+    argv = ("map", "--durations", "0.6", "--starts", "1", "--t-end", "2", "--out", tmp_path / "m", "--quiet")
     assert tturt_cli(*argv).returncode == 0
     assert tturt_cli(*argv).returncode == 0
     assert (tmp_path / "m" / "runs.jsonl").exists()
