@@ -161,6 +161,16 @@ def test_a_signed_sils_report_scores_only_what_the_daemons_accept(tmp_path):
     with pytest.warns(InputWarning, match="a signed log read without its key"):
         unverified = replay(log)
     assert not unverified.summary()["same"]  # it followed the forged set point
+    # tturt log export --key-file: the verified messages only, those read_log takes.
+    from tturt.vehicle.lcmlog import export_csv
+
+    (tmp_path / "csv").mkdir()
+    (tmp_path / "all").mkdir()
+    exported = export_csv(log, tmp_path / "csv", key_file=key)["files"]
+    assert exported["TTURT_STATE"][1] == len(verified.state_t) and exported["TTURT_SETPOINT"][1] == len(verified.eta_d)
+    with pytest.warns(InputWarning, match="a signed log read without its key"):
+        everything = export_csv(log, tmp_path / "all")["files"]
+    assert everything["TTURT_STATE"][1] >= len(verified.state_t) + 4000  # the forged ones too
 
 
 def test_a_clock_paced_sil_counts_foreign_commands_and_is_tainted():

@@ -54,12 +54,12 @@ def cmd_log_export(args) -> int:
 
         check_output_file(args.mcap, "--mcap")
         _modules()  # the extra, before any work
-        for topic, count in export_mcap(args.file, args.mcap).items():
+        for topic, count in export_mcap(args.file, args.mcap, args.key_file).items():
             print(f"wrote {args.mcap}: {topic} ({count} messages)")
     if not args.csv:
         return EXIT_OK
     folder = check_output_folder(args.csv, "--csv")
-    written = export_csv(args.file, folder)
+    written = export_csv(args.file, folder, args.key_file)
     if not written["files"]:
         raise ValueError(f"{args.file}: no message of a TTURT type to export")
     for channel, (file, rows) in written["files"].items():
@@ -103,6 +103,7 @@ def _add_log_parser(sub) -> None:
     q.add_argument("--csv", metavar="DIR", help="the folder to write CHANNEL.csv files into")
     q.add_argument("--mcap", metavar="FILE.mcap", help="an MCAP file: Foxglove's schemas and the TTURT messages as "
                                                         "JSON (docs/viewer.md; pip install 'tturt[mcap]')")
+    q.add_argument("--key-file", metavar="FILE", help=KEY_FILE_HELP)
     q.set_defaults(func=cmd_log_export)
     q = log_sub.add_parser("metrics", help="the run's metrics (as tturt sil reports them) and where the run is")
     q.add_argument("file")

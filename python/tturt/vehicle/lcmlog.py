@@ -299,6 +299,42 @@ def _signed(data: bytes) -> bool:
     return len(data) > size and data[-size:-size + len(magic)] == magic
 
 
+class VerifiedEvents:
+    """read_events, checked as the daemons check what they hear: with key_file (a signed
+    log's key) every event on `channels` (the TTURT channels by default) is opened with it,
+    those it refuses left out and counted in `refused`, the others stripped of their
+    signature. Without a key, every event as it is, and a signed log says so once (an
+    InputWarning: its messages are taken unverified). `counts`: every event per channel,
+    refused or not. Iterate once."""
+
+    def __init__(self, path: str | Path, key_file: str | None = None, channels=None):
+        self.path = path
+        self.link = None if key_file is None else _node.SignedLink(str(key_file), 0)  # ValueError: a bad key
+        self.channels = set(CHANNELS.values() if channels is None else channels)
+        self.refused = 0
+        self.counts: dict[str, int] = {}
+
+    def __iter__(self) -> Iterator[tuple[int, str, bytes]]:
+        warned = False
+        for stamp, channel, data in read_events(self.path):
+            self.counts[channel] = self.counts.get(channel, 0) + 1
+            if self.link is not None and channel in self.channels:
+                verdict, data = self.link.open(channel, data, stamp)
+                if verdict != "accepted":
+                    self.refused += 1
+                    continue
+            elif self.link is None and not warned and channel in self.channels and _signed(data):
+                import warnings
+
+                from ..model.checks import InputWarning
+
+                warned = True
+                warnings.warn(f"{self.path}: a signed log read without its key: its messages are taken unverified "
+                              "(give --key-file to take only what the daemons could accept)", InputWarning,
+                              stacklevel=3)
+            yield stamp, channel, data
+
+
 def read_log(path: str | Path, channels: dict | None = None, key_file: str | None = None) -> RunLog:
     """Decodes a log with tturt.msgs; raises ValueError (naming the file) if it is
     missing, not an LCM log, or empty. key_file: a signed log's key; every message on the
@@ -306,38 +342,21 @@ def read_log(path: str | Path, channels: dict | None = None, key_file: str | Non
     age against the logger's clock), and only what they could accept is taken (the
     others counted in `refused_by_signature`). A signed log read without it gives an
     InputWarning: its messages are taken unverified."""
-    link = None
-    if key_file is not None:
-        link = _node.SignedLink(str(key_file), 0)  # ValueError naming a bad key file
     names = {**CHANNELS, **(channels or {})}
     types = _message_types()
     decoders = {names["state"]: types["vehicle_state_t"], names["setpoint"]: types["setpoint_t"],
                 names["thrust"]: types["thrust_command_t"], names["status"]: types["controller_status_t"]}
     rows: dict[str, list] = {name: [] for name in decoders}
-    counts: dict[str, int] = {}
-    undecodable = refused = 0
-    run_info, unverified = None, False
-    for stamp, channel, data in read_events(path):
-        counts[channel] = counts.get(channel, 0) + 1
+    undecodable = 0
+    run_info = None
+    events = VerifiedEvents(path, key_file, decoders)
+    for stamp, channel, data in events:
         if channel == RUN_CHANNEL:
             run_info = _run_document(data) or run_info
             continue
         decoder = decoders.get(channel)
         if decoder is None:
             continue
-        if link is not None:
-            verdict, data = link.open(channel, data, stamp)
-            if verdict != "accepted":
-                refused += 1
-                continue
-        elif not unverified and _signed(data):
-            import warnings
-
-            from ..model.checks import InputWarning
-
-            unverified = True
-            warnings.warn(f"{path}: a signed log read without its key: its messages are taken unverified "
-                          "(give --key-file to take only what the daemons could accept)", InputWarning, stacklevel=2)
         try:
             rows[channel].append((stamp, decode(decoder, data)[0]))
         except ValueError:
@@ -365,9 +384,9 @@ def read_log(path: str | Path, channels: dict | None = None, key_file: str | Non
         setpoint_t=times(setpoints),
         eta_d=field_of(setpoints, "eta_d", 6),
         status=[m for _, m in statuses],
-        counts=counts,
+        counts=events.counts,
         undecodable=undecodable,
-        refused_by_signature=refused,
+        refused_by_signature=events.refused,
         state_utime=field_of(states, "utime", 1, np.int64),
         thrust_utime=field_of(thrusts, "utime", 1, np.int64),
         thrust_state_utime=field_of(thrusts, "state_utime", 1, np.int64),
@@ -415,12 +434,13 @@ def _file_name(channel: str, taken: set) -> str:
     return name
 
 
-def export_csv(path: str | Path, folder: str | Path) -> dict:
+def export_csv(path: str | Path, folder: str | Path, key_file: str | None = None) -> dict:
     """Writes one CSV per channel of the log into `folder`: a header row of field names
     (log_utime, the logger's receive time in us, and log_t, s from the log's first event,
     then the message's fields, arrays as name_0..name_n), one row per message, numbers in
     their shortest exact form. Messages are decoded by their type's fingerprint, whatever
-    the channel's name; tturt sil's run description goes to run.json. Returns
+    the channel's name; tturt sil's run description goes to run.json. key_file: a signed
+    log's key; the TTURT channels' messages it refuses are left out (VerifiedEvents). Returns
     {"files": {channel: [file, rows]}, "skipped": {channel: messages}}."""
     folder = Path(folder)
     types = {kind._get_packed_fingerprint(): kind for kind in _message_types().values()}
@@ -431,7 +451,7 @@ def export_csv(path: str | Path, folder: str | Path) -> dict:
     run_info = None
     first = None
     try:
-        for stamp, channel, data in read_events(path):
+        for stamp, channel, data in VerifiedEvents(path, key_file):
             first = stamp if first is None else first
             if channel == RUN_CHANNEL and (document := _run_document(data)) is not None:
                 run_info = document

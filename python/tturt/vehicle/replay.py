@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from .._ext import _node
-from .lcmlog import RunLog, decode, read_events, read_log
+from .lcmlog import RunLog, VerifiedEvents, decode, read_log
 
 #: A replayed command equals the logged one when no thrust (N) or tilt command (rad)
 #: differs by more than this (and configuration, tilting and state_utime are the same).
@@ -197,15 +197,10 @@ def _logged_events(path, channels: dict, source: int, key_file=None) -> tuple[li
     states, others, sequence, logged = [], [], [], []
     kinds = {channels["state"]: msgs.vehicle_state_t, channels["setpoint"]: msgs.setpoint_t,
              channels["thrust"]: msgs.thrust_command_t}
-    link = None if key_file is None else _node.SignedLink(str(key_file), 0)
-    for stamp, channel, data in read_events(path):
+    for stamp, channel, data in VerifiedEvents(path, key_file, kinds):
         kind = kinds.get(channel)
         if kind is None:
             continue
-        if link is not None:
-            verdict, data = link.open(channel, data, stamp)
-            if verdict != "accepted":
-                continue
         try:
             message, data = decode(kind, data)
         except ValueError:

@@ -76,16 +76,17 @@ def _arrow_orientation(direction: np.ndarray):
     return (*(axis * math.sin(half)), math.cos(half))
 
 
-def export_mcap(log_path: str | Path, out: str | Path) -> dict:
-    """Writes the log's TTURT messages to `out` (MCAP); returns the message count per topic."""
+def export_mcap(log_path: str | Path, out: str | Path, key_file: str | None = None) -> dict:
+    """Writes the log's TTURT messages to `out` (MCAP); returns the message count per topic.
+    key_file: a signed log's key; the messages it refuses are left out."""
     m = _modules()
     from .. import msgs
-    from ..vehicle.lcmlog import CHANNELS, decode, read_events
+    from ..vehicle.lcmlog import CHANNELS, VerifiedEvents, decode
 
     kinds = {CHANNELS["state"]: ("state", msgs.vehicle_state_t), CHANNELS["thrust"]: ("thrust", msgs.thrust_command_t),
              CHANNELS["status"]: ("status", msgs.controller_status_t),
              CHANNELS["setpoint"]: ("setpoint", msgs.setpoint_t)}
-    events = [e for e in read_events(log_path) if e[1] in kinds]
+    events = [e for e in VerifiedEvents(log_path, key_file) if e[1] in kinds]
     if not events:
         raise ValueError(f"{log_path}: no TTURT messages (channels {', '.join(kinds)})")
     vehicle = _core.VehicleParams()
