@@ -263,8 +263,9 @@ def test_export_writes_one_csv_per_channel_that_reads_back_exactly(logs, tmp_pat
 def test_the_export_command(logs, tmp_path):
     proc = tturt_cli("log", "export", logs["signed"][0], "--csv", tmp_path / "csv")
     assert proc.returncode == 0, proc.stderr
-    assert sorted(p.name for p in (tmp_path / "csv").iterdir()) == ["TTURT_SETPOINT.csv", "TTURT_STATE.csv",
-                                                                     "TTURT_STATUS.csv", "TTURT_THRUST.csv"]
+    written = ["TTURT_SETPOINT.csv", "TTURT_STATE.csv", "TTURT_STATUS.csv", "TTURT_THRUST.csv"]
+    assert sorted(p.name for p in (tmp_path / "csv").iterdir()) == [".tturt-manifest.json", *written]
+    assert json.loads((tmp_path / "csv" / ".tturt-manifest.json").read_text())["written"] == written
     proc = tturt_cli("log", "metrics", logs["fixed_info"][0])
     assert proc.returncode == 0 and json.loads(proc.stdout)["states"] == 1000, proc.stderr
 

@@ -27,9 +27,10 @@ EXIT_CODES = ("exit codes: 0 done (simulate, sil: converged; sweep, map, tune: e
               "what was finished is kept)")
 
 
-def output_session(out, tool: str, force: bool = False):
-    """The --out folder as tool's output folder for the command (files.outputs: a lock, a
-    manifest, no file of another's overwritten unless --force), or nothing without one."""
+def output_session(out, tool: str, force: bool = False, option: str = "--out"):
+    """The `option` folder (--out) as tool's output folder for the command (files.outputs:
+    a lock, a manifest, no file of another's overwritten unless --force), or nothing
+    without one."""
     import contextlib
 
     from ..files.outputs import output_folder
@@ -38,7 +39,7 @@ def output_session(out, tool: str, force: bool = False):
     if not out:
         return contextlib.nullcontext()
     made = not Path(out).exists()
-    return output_folder(check_output_folder(out, "--out"), tool, force=force, made=made)
+    return output_folder(check_output_folder(out, option), tool, force=force, made=made)
 
 
 def add_force_option(parser: argparse.ArgumentParser, also: str = "") -> None:

@@ -6,9 +6,9 @@ import sys
 from pathlib import Path
 
 
-from ..run.runs import check_output_folder, to_json
+from ..run.runs import to_json
 from .args import check_output_file
-from .common import EXIT_OK
+from .common import EXIT_OK, add_force_option, output_session
 
 
 def _plot_log(path, out, key_file=None) -> None:
@@ -58,8 +58,8 @@ def cmd_log_export(args) -> int:
             print(f"wrote {args.mcap}: {topic} ({count} messages)")
     if not args.csv:
         return EXIT_OK
-    folder = check_output_folder(args.csv, "--csv")
-    written = export_csv(args.file, folder, args.key_file)
+    with output_session(args.csv, "tturt log export", args.force, "--csv") as folder:
+        written = export_csv(args.file, folder, args.key_file)
     if not written["files"]:
         raise ValueError(f"{args.file}: no message of a TTURT type to export")
     for channel, (file, rows) in written["files"].items():
@@ -104,6 +104,7 @@ def _add_log_parser(sub) -> None:
     q.add_argument("--mcap", metavar="FILE.mcap", help="an MCAP file: Foxglove's schemas and the TTURT messages as "
                                                         "JSON (docs/viewer.md; pip install 'tturt[mcap]')")
     q.add_argument("--key-file", metavar="FILE", help=KEY_FILE_HELP)
+    add_force_option(q, " (--csv DIR)")
     q.set_defaults(func=cmd_log_export)
     q = log_sub.add_parser("metrics", help="the run's metrics (as tturt sil reports them) and where the run is")
     q.add_argument("file")
