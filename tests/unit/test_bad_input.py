@@ -45,6 +45,7 @@ def run(**overrides):
     (dict(switching_policy={"name": "paper"}), "switching_policy"),
     (dict(tilt_allocation=[], tilt_control=True), "tilt_allocation"),
     (dict(water={}), "water"),
+    (dict(scenario="paper"), "scenario: unknown scenario 'paper'; choose one of simulation, experiment"),
     (dict(gains={"kd": [439.86, 996.01, 50.0, 3.14, 41.11, 60.85]}), "kd[z]"),  # Kd < Lambda M on z
     (dict(gains={"kp": [44.46, 150.35, 40.39, 5.16, -1.0, 11.40]}), "kp[pitch]"),
     (dict(gains={"lambda": [0.95, 0.95, 0.44, 0.47, 0.0, 0.94]}), "lambda[pitch]"),

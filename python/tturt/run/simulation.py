@@ -285,6 +285,9 @@ def load_scenario(source: Any) -> _core.Scenario:
 
     if isinstance(source, str) and source in SCENARIOS:  # one of the paper's, by name
         return SPEC_LAYER.named_scenario(source)
+    if isinstance(source, str) and "/" not in source and not Path(source).suffix and not Path(source).exists():
+        raise ValueError(f"scenario: unknown scenario {source!r}; choose one of {', '.join(SCENARIOS)} or give a "
+                         "scenario file")
     if isinstance(source, (str, Path)):  # every kind of scenario file: the one reader of them
         return SPEC_LAYER.scenario_file(source)
     if isinstance(source, Mapping):
