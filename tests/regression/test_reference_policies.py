@@ -82,7 +82,12 @@ def reference_options(options):
     return out
 
 
-@pytest.fixture(scope="module", params=sorted(CASES))
+#: Cases only in the slow lane (the fast one stays under a minute).
+SLOW = {"tilt-control-unharmful-paper-1.5", "tilt-control-unharmful-rate-gate-1.5"}
+
+
+@pytest.fixture(scope="module", params=[pytest.param(case, marks=pytest.mark.slow) if case in SLOW else case
+                                        for case in sorted(CASES)])
 def runs(request):
     scenario, options, least_switches = CASES[request.param]
     ours = tturt.simulate(scenario["eta0"], scenario["eta_d"], **options)

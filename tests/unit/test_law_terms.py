@@ -523,6 +523,7 @@ def test_the_tilt_control_presets_gains_are_the_bandwidth_design_it_states():
 
 # --- the unharmful allocation while tilting (tilt_allocation) -------------------------
 
+@pytest.mark.slow
 def test_thrusting_through_slow_tilts_unharmfully_keeps_the_predictive_policys_still_water():
     """docs/real-water.md point 6: least squares through a slow tilt kicks the half being
     left (the predictive policy with tilt control held 0-5 of 20 random starts at 4 s);

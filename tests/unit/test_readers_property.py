@@ -13,6 +13,8 @@ from hypothesis import strategies as st
 import tturt
 from tturt.run.runs import ResultStore
 
+pytestmark = pytest.mark.slow  # hundreds of generated files: the slow lane
+
 SPEC = tturt.RunSpec(tilt_duration=1.2, t_end=2.0, switching_policy="rate-gate", policy_options={"gate": 0.3},
                      max_thrust=40.0, cg_offset=[0.0, 0.0, 0.01], law_terms={"observer_bandwidth": 1.0})
 SETTINGS = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
