@@ -202,3 +202,38 @@ def test_tturt_view_live_refuses_a_bad_key_file_before_recording(tmp_path):
     proc = _tturt("view", "--live", "--key-file", key, "--duration", "1", "--save", tmp_path / "x.rrd")
     assert proc.returncode == 2 and "--key-file" in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1 and not (tmp_path / "x.rrd").exists()
+
+
+def test_tturt_view_web_serves_the_viewer_where_it_says_and_stops_on_ctrl_c(tmp_path):
+    """--web, with no display: the URL it prints serves rerun's web viewer page, connected to
+    the run's gRPC server; Ctrl-C ends it in one line."""
+    import os
+    import re
+    import select
+    import signal
+    import socket
+    import time
+    import urllib.request
+
+    assert _tturt("simulate", "--t-end", "2", "--out", tmp_path / "run", "--plot", "").returncode in (0, 3)
+    with socket.socket() as s:  # a free port for the page
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    proc = subprocess.Popen([sys.executable, "-m", "tturt.cli", "view", str(tmp_path / "run"), "--web",
+                             "--web-port", str(port)], stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True,
+                            env=env)
+    try:
+        said, deadline = "", time.monotonic() + 60
+        while "the web viewer is at" not in said and time.monotonic() < deadline and proc.poll() is None:
+            if select.select([proc.stderr], [], [], 1.0)[0]:
+                said += proc.stderr.readline()
+        url = re.search(r"the web viewer is at (http://\S+)", said)
+        assert url, said
+        assert url.group(1).startswith(f"http://localhost:{port}/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A")
+        page = urllib.request.urlopen(url.group(1), timeout=10).read().decode()
+        assert "Rerun" in page and "<html" in page
+    finally:
+        proc.send_signal(signal.SIGINT)
+        _, rest = proc.communicate(timeout=20)
+    assert proc.returncode == 130 and rest.strip().splitlines()[-1].endswith("interrupted"), rest

@@ -9,6 +9,29 @@ from pathlib import Path
 from .args import check_output_file
 
 
+
+#: --web's default HTTP port (rerun's).
+WEB_PORT = 9090
+
+
+def _port(text: str) -> int:
+    import argparse
+
+    value = int(text)
+    if not 1 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"a port is 1..65535, got {value}")
+    return value
+
+
+def _serve_web(stream, port: int, tool: str) -> None:
+    """Serves the web viewer on this host, connected to the stream's gRPC server, and says where."""
+    from urllib.parse import quote
+
+    grpc = stream.serve_grpc()
+    stream.serve_web_viewer(open_browser=False, web_port=port, connect_to=grpc)
+    print(f"{tool}: the web viewer is at http://localhost:{port}/?url={quote(grpc, safe='')} ; Ctrl-C ends it",
+          file=sys.stderr, flush=True)
+
 def _rerun():
     try:
         import rerun
@@ -112,8 +135,7 @@ def cmd_view(args) -> int:
         return 0
     rr.init(f"tturt_{name}")
     if args.web:
-        rr.serve_web_viewer(open_browser=False, connect_to=rr.serve_grpc())
-        print("tturt view: the web viewer is served (see the URL above); Ctrl-C ends it", file=sys.stderr)
+        _serve_web(rr, args.web_port, "tturt view")
     else:
         rr.spawn()
     recording.log_run(rr, result, eta_d=eta_d, rate_3d=args.rate_3d)
@@ -170,7 +192,7 @@ def _view_live(rr, args) -> int:
     if args.save:
         stream.save(args.save)
     elif args.web:
-        stream.serve_web_viewer(open_browser=False, connect_to=stream.serve_grpc())
+        _serve_web(stream, args.web_port, "tturt view --live")
     else:
         stream.spawn()
     with stream:
@@ -205,6 +227,9 @@ def _add_view_parser(sub) -> None:
     p.add_argument("--duration", type=float, help="--live: s to listen (default: until Ctrl-C)")
     p.add_argument("--save", metavar="FILE.rrd", help="write the recording to this file, no viewer")
     p.add_argument("--web", action="store_true", help="serve the web viewer (no display needed)")
+    p.add_argument("--web-port", type=_port, default=WEB_PORT, metavar="PORT",
+                   help="--web: the viewer's HTTP port on this host (the data go over rerun's gRPC port, 9876) "
+                        "(default: %(default)s)")
     p.add_argument("--rate-3d", type=float, default=50.0, help="Hz: the 3D frames at most this often "
                                                                    "(the time series keep every tick)")
     p.set_defaults(func=cmd_view)
