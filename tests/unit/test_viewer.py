@@ -124,3 +124,16 @@ def test_no_rollouts_for_another_policy_or_a_noisy_run():
     assert recording.predictive_evaluations(tturt.simulate(SIM.eta0, SIM.eta_d, t_end=10.0)) == []
     noisy = tturt.simulate(SIM.eta0, SIM.eta_d, t_end=10.0, switching_policy="predictive", eta_noise_std=0.001, seed=2)
     assert recording.predictive_evaluations(noisy) == []  # the recorded states are not what the controller saw
+
+
+def test_the_layout_shows_every_time_series_the_recording_holds(saved):
+    """rerun's own layout left some series out (errors of z, pitch and yaw, thrust 4, the
+    tilt angle): the recording's blueprint gives each group a view."""
+    from fnmatch import fnmatch
+
+    _, path, _ = saved
+    plotted = [c for _, contents in recording.SERIES_VIEWS for c in contents]
+    series = [e for e in _read(path) if e.split("/")[1] in ("errors", "thrust", "tilt")]
+    assert len(series) == 6 + 1 + 5 + 3  # the errors and the band; thrusts and limit; tilt angle, configuration, tilting
+    for entity in series:
+        assert any(fnmatch(entity.lstrip("/"), c.replace("**", "*")) for c in plotted), entity

@@ -138,9 +138,10 @@ def cmd_view(args) -> int:
         _serve_web(rr, args.web_port, "tturt view")
     else:
         rr.spawn()
-    recording.log_run(rr, result, eta_d=eta_d, rate_3d=args.rate_3d)
+    counts = recording.log_run(rr, result, eta_d=eta_d, rate_3d=args.rate_3d)
     if replayed is not None:
         recording.log_replay(rr, replayed)
+    rr.send_blueprint(recording.blueprint(replay=replayed is not None, rollouts=counts["evaluations"] > 0))
     if args.web:
         try:
             import time
@@ -171,6 +172,7 @@ def _replay(args):
 
 
 def _view_live(rr, args) -> int:
+    from ..viewer import recording
     from ..viewer.live import LiveView
     from ..vehicle.daemons import DEFAULT_LCM_URL
 
@@ -196,6 +198,7 @@ def _view_live(rr, args) -> int:
     else:
         stream.spawn()
     with stream:
+        stream.send_blueprint(recording.blueprint())
         url = args.lcm_url or DEFAULT_LCM_URL
         view = LiveView(rr, url, link, rate_3d=args.rate_3d)
         print(f"tturt view --live: listening on {url}", file=sys.stderr, flush=True)

@@ -184,6 +184,26 @@ def log_setpoint(rr: Any, eta_d: np.ndarray, position_reference: float) -> None:
                                          colors=[(80, 200, 120, 40)]), static=True)
 
 
+#: The time-series views of the layout: (name, the entities they plot), as log_run names them.
+SERIES_VIEWS = (("errors / reference", ("errors/**",)), ("thrust, N", ("thrust/**",)),
+                ("tilt angle, deg", ("tilt/alpha_deg",)), ("configuration, tilting", ("tilt/configuration",
+                                                                                       "tilt/tilting")))
+
+
+def blueprint(replay: bool = False, rollouts: bool = False):
+    """The viewer's layout: the 3D world large on the left, one time-series view per group on
+    the right (rerun's own layout showed only some of the series)."""
+    import rerun.blueprint as rrb
+
+    series = [rrb.TimeSeriesView(name=name, origin="/", contents=list(contents)) for name, contents in SERIES_VIEWS]
+    if replay:
+        series.append(rrb.TimeSeriesView(name="replayed against logged", origin="replay"))
+    if rollouts:
+        series.append(rrb.TimeSeriesView(name="rollout costs", origin="rollouts"))
+    return rrb.Blueprint(rrb.Horizontal(rrb.Spatial3DView(name="vehicle (NED)", origin="world"), rrb.Vertical(*series),
+                                        column_shares=[3, 2]))
+
+
 def log_run(rr: Any, result, *, eta_d=None, rate_3d: float = RATE_3D, static_context: bool = True) -> dict:
     """Logs `result` to the current rerun recording; returns what was logged (counts)."""
     s = _settings(result)
@@ -254,6 +274,7 @@ def save(result, path: str | Path, *, name: str = "tturt", eta_d=None, rate_3d: 
         counts = log_run(rr, result, eta_d=eta_d, rate_3d=rate_3d)
         if replayed is not None:
             counts["replayed_ticks"] = log_replay(rr, replayed)
+        stream.send_blueprint(blueprint(replay=replayed is not None, rollouts=counts["evaluations"] > 0))
     stream.flush()
     stream.disconnect()
     return counts
