@@ -1,9 +1,13 @@
-"""The viewer's screenshot for the docs (docs/figures/viewer.png), taken without a display:
+"""The viewer's screenshots for the docs, taken without a display: the paper's start at
+1.5 s tilts under the paper's rule (docs/figures/viewer.png) and under the predictive
+policy, whose rollouts the viewer draws (docs/figures/viewer-predictive.png).
 `tturt view RUN --web` serves rerun's web viewer, headless Chromium renders it (WebGL on
 SwiftShader, its software rasterizer), and the DevTools protocol captures the page once the
 recording has loaded.
 
-    python tools/screenshot_viewer.py [--out docs/figures/viewer.png] [--wait 40]
+    python tools/screenshot_viewer.py [--out docs/figures] [--wait 40]
+
+How:
 
 Needs the viewer extra, tornado (the distributed extra has it) and Chromium (Debian:
 apt-get install chromium)."""
@@ -73,22 +77,25 @@ async def capture(url: str, out: Path, wait: float, size: tuple[int, int]) -> No
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[1] / "docs" / "figures" / "viewer.png")
+    ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[1] / "docs" / "figures",
+                    help="the folder of viewer.png and viewer-predictive.png")
     ap.add_argument("--wait", type=float, default=40.0, help="s for the viewer to load before the capture")
     args = ap.parse_args()
     if shutil.which("chromium") is None:
         raise SystemExit("needs Chromium (Debian: apt-get install chromium)")
-    with tempfile.TemporaryDirectory() as folder:
-        run = Path(folder) / "run"  # the paper's start at 1.5 s tilts, 20 s
-        subprocess.run([sys.executable, "-m", "tturt.cli", "simulate", "--tilt-duration", "1.5", "--t-end", "20",
-                        "--out", str(run), "--plot", "", "--quiet"], stdout=subprocess.DEVNULL, check=False)
-        viewer, url = serve(run, free_port())
-        try:
-            asyncio.run(capture(url, args.out, args.wait, (1600, 900)))
-        finally:
-            viewer.send_signal(signal.SIGINT)
-            viewer.communicate(timeout=20)
-    print(f"wrote {args.out}")
+    for name, policy in (("viewer.png", "paper"), ("viewer-predictive.png", "predictive")):
+        with tempfile.TemporaryDirectory() as folder:
+            run = Path(folder) / "run"  # the paper's start at 1.5 s tilts, 20 s
+            subprocess.run([sys.executable, "-m", "tturt.cli", "simulate", "--tilt-duration", "1.5", "--t-end", "20",
+                            "--switching-policy", policy, "--out", str(run), "--plot", "", "--quiet"],
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False)
+            viewer, url = serve(run, free_port())
+            try:
+                asyncio.run(capture(url, args.out / name, args.wait, (1600, 900)))
+            finally:
+                viewer.send_signal(signal.SIGINT)
+                viewer.communicate(timeout=20)
+        print(f"wrote {args.out / name}")
     return 0
 
 
