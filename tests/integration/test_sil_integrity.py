@@ -173,17 +173,22 @@ def test_a_signed_sils_report_scores_only_what_the_daemons_accept(tmp_path):
     assert everything["TTURT_STATE"][1] >= len(verified.state_t) + 4000  # the forged ones too
 
 
+def run_clock_paced_attacked(on_state, duration: float = 2.0) -> dict:
+    """The report of a clock-paced SIL run while on_state answers each state heard."""
+    url, stop = unique_url(), threading.Event()
+    thread = attack_during(url, on_state, stop)
+    try:
+        return run_sil(SilOptions(duration=duration, lcm_url=url, realtime=False))
+    finally:
+        stop.set()
+        thread.join(5.0)
+
+
 def test_a_clock_paced_sil_counts_foreign_commands_and_is_tainted():
     def answer(bus, state):
         bus.publish("TTURT_THRUST", forged_command(state.utime, state.utime, thrust=-60.0))
 
-    url, stop = unique_url(), threading.Event()
-    thread = attack_during(url, answer, stop)
-    try:
-        report = run_sil(SilOptions(duration=2.0, lcm_url=url, realtime=False))
-    finally:
-        stop.set()
-        thread.join(5.0)
+    report = run_clock_paced_attacked(answer)
     assert report["tainted"] and report["foreign"]["commands"] > 50, report["foreign"]
     assert report["exit_codes"] == {"tturt-controller": 0, "tturt-sim": 0}
 
@@ -198,13 +203,7 @@ def test_a_clock_paced_sil_under_a_forged_state_flood_counts_them_and_is_tainted
         for k in range(1, 4):
             bus.publish("TTURT_STATE", forged_state(state.utime + k))
 
-    url, stop = unique_url(), threading.Event()
-    thread = attack_during(url, flood, stop)
-    try:
-        report = run_sil(SilOptions(duration=2.0, lcm_url=url, realtime=False))
-    finally:
-        stop.set()
-        thread.join(5.0)
+    report = run_clock_paced_attacked(flood)
     assert report["tainted"] and report["foreign"]["states"] > 150, report["foreign"]  # about 3 x 200 sent
     assert report["foreign"]["states"] <= 3 * report["messages"]["TTURT_STATE"] // 4 + 3
     assert report["exit_codes"] == {"tturt-controller": 0, "tturt-sim": 0}
