@@ -84,6 +84,15 @@ def test_the_live_view_records_what_a_running_sil_sends(tmp_path):
     f1 = {v[0] for v in got["/thrust/f1"]["Scalars:scalars"]}
     assert f1 <= {float(v) for v in log.thrust[:, 0]} and len(f1) > 10
     assert f"{len(x)} states" in err and "0 refused, 0 undecodable" in err
+    # Its layout shows every series it recorded (the pose and the status too).
+    from fnmatch import fnmatch
+
+    from tturt.viewer import recording
+
+    plotted = [c for _, cs in recording.SERIES_VIEWS + recording.LIVE_SERIES_VIEWS for c in cs]
+    series = [e for e in got if e.split("/")[1] in ("errors", "thrust", "tilt", "pose", "status")]
+    assert {"/pose/x", "/status/mode", "/status/faults", "/errors/yaw"} <= set(series)
+    assert all(any(fnmatch(e.lstrip("/"), c.replace("**", "*")) for c in plotted) for e in series), series
 
 
 @pytest.mark.lcm

@@ -198,7 +198,7 @@ def _view_live(rr, args) -> int:
     else:
         stream.spawn()
     with stream:
-        stream.send_blueprint(recording.blueprint())
+        stream.send_blueprint(recording.blueprint(live=True))
         url = args.lcm_url or DEFAULT_LCM_URL
         view = LiveView(rr, url, link, rate_3d=args.rate_3d)
         print(f"tturt view --live: listening on {url}", file=sys.stderr, flush=True)

@@ -188,14 +188,17 @@ def log_setpoint(rr: Any, eta_d: np.ndarray, position_reference: float) -> None:
 SERIES_VIEWS = (("errors / reference", ("errors/**",)), ("thrust, N", ("thrust/**",)),
                 ("tilt angle, deg", ("tilt/alpha_deg",)), ("configuration, tilting", ("tilt/configuration",
                                                                                        "tilt/tilting")))
+#: And the live view's (viewer/live.py): the pose heard, the controller's mode and faults.
+LIVE_SERIES_VIEWS = (("pose, m and deg", ("pose/**",)), ("mode, faults", ("status/**",)))
 
 
-def blueprint(replay: bool = False, rollouts: bool = False):
+def blueprint(replay: bool = False, rollouts: bool = False, live: bool = False):
     """The viewer's layout: the 3D world large on the left, one time-series view per group on
     the right (rerun's own layout showed only some of the series)."""
     import rerun.blueprint as rrb
 
-    series = [rrb.TimeSeriesView(name=name, origin="/", contents=list(contents)) for name, contents in SERIES_VIEWS]
+    views = SERIES_VIEWS + (LIVE_SERIES_VIEWS if live else ())
+    series = [rrb.TimeSeriesView(name=name, origin="/", contents=list(contents)) for name, contents in views]
     if replay:
         series.append(rrb.TimeSeriesView(name="replayed against logged", origin="replay"))
     if rollouts:
