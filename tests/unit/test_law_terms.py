@@ -478,6 +478,9 @@ def test_continuous_tilt_holds_the_paper_scenario_in_still_water():
     ("real-water-tilt-control", 1.5, ("\n  tilt_control: true\n", "\n    observer_bandwidth: 1\n")),
     # a preset file: the thrust-off preset on tilt-control hardware, unharmful through the tilts
     ("unharmful.yaml", 3.0, ("\n  tilt_control: true\n", "\n  tilt_allocation: unharmful\n")),
+    # the same from the command line, over the thrust-off preset
+    ("real-water --tilt-control --tilt-allocation unharmful", 3.0,
+     ("\n  tilt_control: true\n", "\n  tilt_allocation: unharmful\n")),
 ])
 def test_tturt_sil_runs_a_preset_in_realistic_water_as_simulate_does(tmp_path, preset, duration, expected):
     """The daemon runs the preset: a lockstep SIL of the paper's start with --preset and
@@ -495,7 +498,7 @@ def test_tturt_sil_runs_a_preset_in_realistic_water_as_simulate_does(tmp_path, p
         preset.write_text(text.replace("tilt_control: false", "tilt_control: true\ntilt_allocation: unharmful"))
     report = tmp_path / "r.json"
     argv = [sys.executable, "-m", "tturt.cli", "sil", "--lockstep", "--no-realtime", "--no-setpoint-rate-limit",
-            "--duration", "20", "--preset", str(preset), "--water", "realistic", "--seed", "9",
+            "--duration", "20", "--preset", *str(preset).split(), "--water", "realistic", "--seed", "9",
             "--eta-noise", "0", "0", "--tilt-duration", str(duration), "--lcm-url", unique_url(), "--json",
             str(report), "--quiet"]
     done = subprocess.run(argv, capture_output=True, text=True, timeout=120)

@@ -6,7 +6,7 @@ import sys
 
 
 from ..model.library import PRESETS
-from ..model.names import NAMES, CONTROLLERS, SWITCHING_POLICIES
+from ..model.names import NAMES, CONTROLLERS, SWITCHING_POLICIES, TILT_ALLOCATIONS
 from ..run.runs import to_json
 from .args import (check_output_file, check_tilt_duration, default, given, simulate_default)
 from .common import (add_plant_options, add_scenario_options, add_water_option, plant_options_from_args,
@@ -31,7 +31,9 @@ def cmd_sil(args) -> int:
                          lockstep=args.lockstep, key_file=args.key_file,
                          setpoint_rate_limit=not args.no_setpoint_rate_limit,
                          **{name: getattr(args, name) for name in ("tilt_duration", "rate", "controller")
-                            if given(getattr(args, name))})
+                            if given(getattr(args, name))},
+                         **{name: getattr(args, name) for name in ("tilt_control", "tilt_allocation")
+                            if getattr(args, name) is not None})
     options.validate()  # bad values: ValueError (exit 2), before any process
     viewer = _start_viewer(args, options)
     try:
@@ -142,6 +144,10 @@ def _add_sil_parser(sub) -> None:
     p.add_argument("--switching-policy", choices=list(SWITCHING_POLICIES), default=None, metavar="NAME",
                    help=f"tturt-controller's switching policy: {', '.join(SWITCHING_POLICIES)} "
                         f"(default: a scenario file's, else the controller's own, {default_switching_policy()})")
+    p.add_argument("--tilt-control", action="store_true", default=None,
+                   help="control while tilting (thrusters that may thrust while rotating)")
+    p.add_argument("--tilt-allocation", choices=list(TILT_ALLOCATIONS), default=None, metavar="NAME",
+                   help=f"with --tilt-control, the allocation while the servo moves: {', '.join(TILT_ALLOCATIONS)}")
     add_scenario_options(p, "the run, passed whole to both daemons")
     p.add_argument("--preset", metavar="NAME|FILE",
                    help=f"a controller preset ({', '.join(PRESETS)}, or a YAML file) for tturt-controller; "

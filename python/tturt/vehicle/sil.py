@@ -102,6 +102,10 @@ class SilOptions:
     switching_policy: str | None = None
     #: a controller preset (tturt.run.simulation.PRESETS, or a file) over the scenario's controller
     preset: str | None = None
+    #: control while tilting, and its allocation while the servo moves (simulate's
+    #: tilt_control, tilt_allocation); None: the scenario's (or the preset's)
+    tilt_control: bool | None = None
+    tilt_allocation: str | None = None
     #: one of the paper's scenarios, or a scenario file: the whole scenario goes to both
     #: daemons (tturt-sim --config, tturt-controller --config)
     scenario: str = "simulation"
@@ -170,6 +174,9 @@ class SilOptions:
             options["switching_policy"] = self.switching_policy
         if self.preset is not None:
             options["preset"] = self.preset
+        for name in ("tilt_control", "tilt_allocation"):
+            if getattr(self, name) is not None:
+                options[name] = getattr(self, name)
         if self.scenario in SCENARIOS:
             paper = SCENARIOS[self.scenario]
             return RunSpec(eta0=paper.eta0, eta_d=paper.eta_d, **{**paper.options, **options})
@@ -213,6 +220,9 @@ class SilOptions:
                     setattr(controller, name, getattr(scenario.controller, name))
             if self.switching_policy is not None:
                 controller.policy = scenario.controller.policy
+            for name in ("tilt_control", "tilt_allocation"):
+                if getattr(self, name) is not None:
+                    setattr(controller, name, getattr(scenario.controller, name))
             if "max_thrust" in self.plant:
                 controller.max_thrust = scenario.controller.max_thrust
             config.controller = controller
