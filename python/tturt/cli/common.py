@@ -263,12 +263,17 @@ def add_policy_options(parser: argparse.ArgumentParser) -> None:
                         for name, entry in SWITCHING_POLICIES.items())
     parser.add_argument("--policy-option", action="append", metavar="KEY=VALUE",
                         help=f"an option of the chosen policy, repeatable ({options})")
-    parser.add_argument("--tilt-control", action="store_true",
+    add_tilt_options(parser)
+    parser.add_argument("--gains", default=None, help="'table1' (default), 'tuned', or a gains JSON file")
+
+
+def add_tilt_options(parser: argparse.ArgumentParser) -> None:
+    """--tilt-control and --tilt-allocation (None where not given: the scenario's or preset's)."""
+    parser.add_argument("--tilt-control", action="store_true", default=None,
                         help="control through B(alpha)^+ while tilting (thrusters that may thrust while rotating)")
     parser.add_argument("--tilt-allocation", choices=list(TILT_ALLOCATIONS), default=None, metavar="NAME",
                         help="with --tilt-control, the allocation while the servo moves: "
                              f"{', '.join(TILT_ALLOCATIONS)} (default: least-squares)")
-    parser.add_argument("--gains", default=None, help="'table1' (default), 'tuned', or a gains JSON file")
 
 
 def _positive_int(text: str) -> int:

@@ -6,10 +6,10 @@ import sys
 
 
 from ..model.library import PRESETS
-from ..model.names import NAMES, CONTROLLERS, SWITCHING_POLICIES, TILT_ALLOCATIONS
+from ..model.names import NAMES, CONTROLLERS, SWITCHING_POLICIES
 from ..run.runs import to_json
 from .args import (check_output_file, check_tilt_duration, default, given, simulate_default)
-from .common import (add_plant_options, add_scenario_options, add_water_option, plant_options_from_args,
+from .common import (add_plant_options, add_scenario_options, add_tilt_options, add_water_option, plant_options_from_args,
                      sensor_options_from_args, EXIT_OK, EXIT_NOT_CONVERGED)
 from .log import _plot_log
 
@@ -144,10 +144,7 @@ def _add_sil_parser(sub) -> None:
     p.add_argument("--switching-policy", choices=list(SWITCHING_POLICIES), default=None, metavar="NAME",
                    help=f"tturt-controller's switching policy: {', '.join(SWITCHING_POLICIES)} "
                         f"(default: a scenario file's, else the controller's own, {default_switching_policy()})")
-    p.add_argument("--tilt-control", action="store_true", default=None,
-                   help="control while tilting (thrusters that may thrust while rotating)")
-    p.add_argument("--tilt-allocation", choices=list(TILT_ALLOCATIONS), default=None, metavar="NAME",
-                   help=f"with --tilt-control, the allocation while the servo moves: {', '.join(TILT_ALLOCATIONS)}")
+    add_tilt_options(p)
     add_scenario_options(p, "the run, passed whole to both daemons")
     p.add_argument("--preset", metavar="NAME|FILE",
                    help=f"a controller preset ({', '.join(PRESETS)}, or a YAML file) for tturt-controller; "
