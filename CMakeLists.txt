@@ -77,7 +77,8 @@ set(TTURT_LCM_TYPES
   lcmtypes/vehicle_state_t.lcm
   lcmtypes/setpoint_t.lcm
   lcmtypes/thrust_command_t.lcm
-  lcmtypes/controller_status_t.lcm)
+  lcmtypes/controller_status_t.lcm
+  lcmtypes/rollouts_t.lcm)
 set(TTURT_LCM_OUT ${CMAKE_CURRENT_BINARY_DIR}/lcmtypes)
 if(TTURT_PYTHON)
   lcm_wrap_types(

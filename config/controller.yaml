@@ -128,6 +128,8 @@ channels:
   thrust: TTURT_THRUST
   # controller status out (controller_status_t)
   status: TTURT_STATUS
+  # the predictive policy's rollouts out (rollouts_t), with debug.publish_rollouts
+  rollouts: TTURT_ROLLOUTS
 
 # what the controller accepts
 limits:
@@ -172,3 +174,8 @@ signing:
   link_id: 0
   # s: a signed message whose timestamp is further than this from this host's wall clock is refused (the hosts' clocks must agree well within it)
   max_age: 0.5
+
+# what the controller publishes for a viewer (tturt view --live)
+debug:
+  # publish each predictive evaluation's two rollouts and their costs on channels.rollouts (the predictive policy only); off, none are recorded
+  publish_rollouts: false

@@ -116,6 +116,58 @@ def test_tturt_sil_view_save_records_the_run_beside_it(tmp_path):
     assert len(x) == len(log.state_t) and x == [float(v) for v in log.eta[:, 0]]  # every state, in order
 
 
+@pytest.mark.lcm
+def test_the_controllers_own_rollouts_reach_the_live_view_the_log_and_its_view(tmp_path):
+    """tturt sil --view with the predictive policy: the controller publishes each
+    evaluation (debug.publish_rollouts). They are the evaluations tturt.simulate's
+    recording re-rolls (times, costs, the verdict, the paths' points) for the same run;
+    the live recording and a view of the log show them, and the log's mode and faults."""
+    import json
+
+    import tturt
+    from tturt.vehicle.lcmlog import export_csv, read_log
+    from tturt.viewer import recording
+
+    env = {k: v for k, v in __import__("os").environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    proc = subprocess.run([sys.executable, "-m", "tturt.cli", "sil", "--lockstep", "--duration", "20",
+                           "--tilt-duration", "2.5", "--no-setpoint-rate-limit", "--log", str(tmp_path / "s.lcmlog"),
+                           "--json", str(tmp_path / "r.json"), "--view-save", str(tmp_path / "v.rrd"), "--quiet"],
+                          capture_output=True, text=True, timeout=60, env=env)
+    assert proc.returncode in (0, 3), proc.stderr
+    log = read_log(tmp_path / "s.lcmlog")
+    published = log.evaluations()
+    spec = json.loads((tmp_path / "r.json").read_text())["spec"]
+    rerolled = recording.predictive_evaluations(tturt.RunSpec(scenario=spec).run())
+    assert len(published) == len(rerolled) >= 2
+    for p, r in zip(published, rerolled):
+        assert abs(p["t"] - r["t"]) < 1e-9 and p["switched"] == r["switched"]
+        assert abs(p["switch_now_cost"] - r["switch_now_cost"]) < 1e-9 * r["switch_now_cost"]
+        for branch in ("switch_now", "stay"):
+            every = log.rollouts[0].every
+            rows = list(range(0, len(r[branch]) - 1, every)) + [len(r[branch]) - 1]
+            assert np.allclose(p[branch], r[branch][rows, :3], rtol=0, atol=1e-9), branch
+    live = _read(tmp_path / "v.rrd")
+    assert len(live["/world/rollouts"]["LineStrips3D:strips"]) == len(published)
+    assert [v[0] for v in live["/rollouts/cost_stay"]["Scalars:scalars"]] == [e["stay_cost"] for e in published]
+    # The log in tturt view: the same rollouts, and the controller's mode and faults.
+    view = _tturt("view", tmp_path / "s.lcmlog", "--save", tmp_path / "l.rrd")
+    assert view.returncode == 0, view.stderr
+    got = _read(tmp_path / "l.rrd")
+    assert len(got["/world/rollouts"]["LineStrips3D:strips"]) == len(published)
+    mode = [v[0] for v in got["/status/mode"]["Scalars:scalars"]]
+    assert len(mode) == len(got["/status/faults"]["Scalars:scalars"]) > 100
+    status = tturt.msgs.controller_status_t
+    assert status.MODE_ACTIVE in mode and mode[-1] == status.MODE_STOPPED  # its last word, on exit
+    # And as CSV: one row per evaluation, each path a column of space-separated numbers.
+    (tmp_path / "csv").mkdir()
+    files = export_csv(tmp_path / "s.lcmlog", tmp_path / "csv")["files"]
+    rows = (tmp_path / "csv" / "TTURT_ROLLOUTS.csv").read_text().splitlines()
+    assert files["TTURT_ROLLOUTS"][1] == len(rows) - 1 == len(published)
+    header, first = rows[0].split(","), rows[1].split(",")
+    values = [float(v) for v in first[header.index("stay_path")].split()]
+    assert np.allclose(np.reshape(values, (-1, 3)), published[0]["stay"], rtol=0, atol=0)
+
+
 @pytest.fixture(scope="module")
 def sil_log(tmp_path_factory):
     folder = tmp_path_factory.mktemp("mcap")

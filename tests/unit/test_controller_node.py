@@ -406,3 +406,47 @@ def test_the_output_stages_limit_is_the_vehicles_rating_unless_the_file_sets_one
     assert _node.parse_controller_config(rated).controller.max_thrust == 30.0
     assert _node.parse_controller_config(rated + "controller:\n  max_thrust: 40\n").controller.max_thrust == 40.0
     assert _node.parse_controller_config("").controller.max_thrust == 60.0  # TTURT's rating
+
+
+def test_published_rollouts_are_each_finished_evaluation_from_its_measured_state_and_change_nothing():
+    """debug.publish_rollouts: one rollouts_t per finished predictive evaluation, numbered,
+    each path starting at the pose of the state it rolled forward from, the verdict its
+    costs'; a node without it publishes none and commands the same thrust, tick for tick."""
+    text = "controller:\n  tilt_duration: 2.5\nlimits:\n  setpoint_speed: .inf\n  setpoint_turn_rate: .inf\n"
+    publishing = make_node(text + "debug:\n  publish_rollouts: true\n", legacy=False)
+    quiet = make_node(text, legacy=False)
+    plant = tturt.PlantParams()
+    plant.servo.tilt_duration = 2.5
+    sim = _node.SimNode(_node.make_sim_config(plant, np.array(SIM.eta0)))
+    for node in (publishing, quiet):
+        node.on_setpoint_packet(setpoint_packet(), 0)
+    poses, published = {}, []
+    for step in range(20_000):  # 20 s of physics at 1 kHz, states at 100 Hz
+        now = step * MS
+        for packet in sim.sample(now):
+            state = msgs.vehicle_state_t.decode(packet)
+            poses[state.utime] = np.array(state.eta)
+            commands = []
+            for node in (publishing, quiet):
+                node.on_state_packet(packet, now)
+                commands.append(node.tick(now))
+            assert commands[0] == commands[1], now
+            assert quiet.finished_rollouts() is None
+            if (data := publishing.finished_rollouts()) is not None:
+                published.append(msgs.rollouts_t.decode(data))
+            sim.on_thrust_packet(commands[0])
+        sim.advance()
+    assert len(published) >= 2, len(published)
+    assert [r.evaluation for r in published] == list(range(1, len(published) + 1))
+    for r in published:
+        for path, n in ((r.switch_now_path, r.n_switch_now), (r.stay_path, r.n_stay)):
+            assert n == len(path) and n % 3 == 0 and 3 <= n <= 3 * 101
+            assert np.array_equal(np.array(path[:3]), poses[r.state_utime][:3])  # from the measured pose
+        assert r.switch_now == (r.switch_now_cost < r.stay_cost) and r.every >= 1
+        assert r.utime >= r.state_utime
+
+
+def test_publishing_rollouts_needs_the_predictive_policy():
+    with pytest.raises(ValueError, match=r"debug\.publish_rollouts: only the predictive policy has rollouts; "
+                                         r"this controller's policy is rate-gate"):
+        _node.parse_controller_config("controller:\n  policy:\n    name: rate-gate\ndebug:\n  publish_rollouts: true\n")

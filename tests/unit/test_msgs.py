@@ -13,7 +13,7 @@ RNG = np.random.default_rng(7)
 ROOT = Path(__file__).resolve().parents[2]
 
 
-MESSAGE_TYPES = ("vehicle_state_t", "setpoint_t", "thrust_command_t", "controller_status_t")
+MESSAGE_TYPES = ("vehicle_state_t", "setpoint_t", "thrust_command_t", "controller_status_t", "rollouts_t")
 #: LCM type -> a random value of it at its extremes' scale (every bit of the field used).
 DRAW = {"double": lambda: float(RNG.normal() * 1e3), "boolean": lambda: bool(RNG.integers(2)),
         "int8_t": lambda: int(RNG.integers(-128, 128)), "int32_t": lambda: int(RNG.integers(-2**31, 2**31)),
@@ -26,8 +26,13 @@ def test_every_field_of_every_type_survives_a_python_round_trip(name):
     kind = getattr(msgs, name)
     message = kind()
     for field, typename, dims in zip(kind.__slots__, kind.__typenames__, kind.__dimensions__):
-        value = [DRAW[typename]() for _ in range(dims[0])] if dims else DRAW[typename]()
+        value = [DRAW[typename]() for _ in range(dims[0])] if dims and isinstance(dims[0], int) else DRAW[typename]()
         setattr(message, field, value)
+    for field, typename, dims in zip(kind.__slots__, kind.__typenames__, kind.__dimensions__):
+        if dims and isinstance(dims[0], str):  # a variable length: its count field says how many
+            length = int(RNG.integers(1, 20))
+            setattr(message, dims[0], length)
+            setattr(message, field, [DRAW[typename]() for _ in range(length)])
     back = kind.decode(message.encode())
     for field in kind.__slots__:
         got, sent = getattr(back, field), getattr(message, field)
@@ -128,3 +133,18 @@ def test_lcm_spy_gets_the_java_types_when_a_jdk_built_them():
         fingerprint = ((base << 1) | (base >> 63)) & (2**64 - 1)
         python_type = getattr(msgs, name)
         assert fingerprint.to_bytes(8, "big") == python_type._get_packed_fingerprint()
+
+
+@pytest.mark.parametrize("count", [2**31 - 1, -1, 4])
+def test_a_rollouts_message_whose_count_lies_is_refused_not_allocated(count):
+    """rollouts_t carries its paths' lengths: a forged count (huge, negative, or more than
+    the bytes hold) is a ValueError from the readers' decode, never a huge allocation."""
+    from tturt.vehicle.lcmlog import decode
+
+    m = msgs.rollouts_t()
+    m.n_switch_now, m.switch_now_path = 3, [1.0, 2.0, 3.0]
+    data = bytearray(m.encode())
+    offset = data.index((3).to_bytes(4, "big", signed=True), 8 + 8 * 3 + 8 + 4 + 16 + 1)
+    data[offset:offset + 4] = count.to_bytes(4, "big", signed=True)
+    with pytest.raises(ValueError, match="not a rollouts_t"):
+        decode(msgs.rollouts_t, bytes(data))

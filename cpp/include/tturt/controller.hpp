@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <vector>
 
 #include "tturt/allocator.hpp"
 #include "tturt/law.hpp"
@@ -82,6 +83,9 @@ struct RolloutBranch {
   LawState law;
   std::int64_t tick = 0;  ///< rollout ticks done
   double cost = 0.0;      ///< summed 2-norm of the dimensionless error (inf: left the model's domain)
+  /// With PredictionState::record_paths: the position (NED, m) at rollout ticks 0, every,
+  /// 2 every, ... and at the last one (SwitchingController::PathEvery). Empty otherwise.
+  std::vector<Vector3> path;
 };
 
 /// The predictive policy's evaluation, resumable across control ticks.
@@ -92,6 +96,9 @@ struct PredictionState {
   std::int64_t evaluations = 0;
   std::array<RolloutBranch, 2> branch;  ///< [0]: switch now, [1]: stay, then the rate gate
   Vector6 wrench = Vector6::Zero();     ///< the disturbance estimate the rollouts carry (body frame)
+  /// Record each branch's path as it is rolled (a viewer's debug channel); off, the
+  /// evaluation allocates nothing.
+  bool record_paths = false;
 };
 
 /// The controller's mutable state (Pinocchio-style Data), owned by the caller.
@@ -164,6 +171,11 @@ class SwitchingController {
   };
   RolloutPaths Rollouts(const ControllerState& before, std::int64_t tick, const Vector6& eta, const Vector6& nu,
                         const Vector6& eta_d) const;
+  /// At most this many points per recorded path (PredictionState::record_paths).
+  static constexpr std::int64_t kMaxPathPoints = 100;
+  /// Rollout ticks between two recorded path points: ceil(horizon ticks / kMaxPathPoints)
+  /// (0 unless the policy is predictive).
+  std::int64_t PathEvery() const;
 
  private:
   struct Rollout;  // the predictive policy's model of the closed loop

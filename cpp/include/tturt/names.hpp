@@ -33,6 +33,8 @@ constexpr const char* kStateChannel = "TTURT_STATE";
 constexpr const char* kSetpointChannel = "TTURT_SETPOINT";
 constexpr const char* kThrustChannel = "TTURT_THRUST";
 constexpr const char* kStatusChannel = "TTURT_STATUS";
+/// The predictive policy's rollouts (a debug channel: published only when asked for).
+constexpr const char* kRolloutsChannel = "TTURT_ROLLOUTS";
 
 /// LCM's longest channel name (LCM_MAX_CHANNEL_NAME_LENGTH): a longer one is not sent.
 constexpr std::size_t kMaxChannelLength = 63;

@@ -35,7 +35,7 @@ std::string Usage() {
   return std::string("usage: tturt-controller [--config FILE] [--vehicle FILE] [--lcm-url URL] [--rate HZ]\n"
          "                        [--controller pd|pdsmc] [--tilt-duration S] [--switching-policy NAME]\n"
          "                        [--key-file FILE] [--no-realtime] [--print-config] [--quiet]\n"
-         "                        [--stop-with-parent] [--lockstep]\n"
+         "                        [--stop-with-parent] [--lockstep] [--publish-rollouts]\n"
          "  --config FILE      YAML configuration (template: config/controller.yaml; every key in\n"
          "                     docs/parameters.md); built-in defaults otherwise\n"
          "  --vehicle FILE     the controller's vehicle model: a YAML file or a shipped name (tturt,\n"
@@ -51,6 +51,8 @@ std::string Usage() {
          "                     with this key (64 hex digits, mode 600: tturt key new FILE, or\n"
          "                     (umask 077; openssl rand -hex 32 > FILE))\n"
          "  --no-realtime      do not ask for SCHED_FIFO and locked memory\n"
+         "  --publish-rollouts sets debug.publish_rollouts: each predictive evaluation's rollouts on\n"
+         "                     channels.rollouts (for tturt view --live)\n"
          "  --print-config     print the effective configuration as YAML and exit\n"
          "  --quiet            report problems only (no start, stop and success notices)\n"
          "  --stop-with-parent stop (zero thrust, exit) when the starting process dies\n"
@@ -73,10 +75,11 @@ void Publish(tturt::node::ControllerNode& node, lcm::LCM& lc, const std::string&
   }
 }
 
-void PublishStatusIfDue(tturt::node::ControllerNode& node, lcm::LCM& lc, const std::string& channel,
-                        std::int64_t now_us) {
-  if (!node.StatusDue()) return;
-  Publish(node, lc, channel, node.Status(now_us));
+// After each tick: the status when one is due, the rollouts of an evaluation it finished.
+void PublishAfterTick(tturt::node::ControllerNode& node, lcm::LCM& lc, const tturt::node::Channels& channels,
+                      std::int64_t now_us) {
+  if (const tturt::msgs::rollouts_t* rollouts = node.FinishedRollouts()) Publish(node, lc, channels.rollouts, *rollouts);
+  if (node.StatusDue()) Publish(node, lc, channels.status, node.Status(now_us));
 }
 
 struct Handlers {
@@ -101,7 +104,7 @@ struct Handlers {
     Publish(*node, *bus, config->channels.thrust, command);
     // The period error is the tick interval's; a clock tick is a state that came late.
     node->RecordTiming(std::abs(interval - period_ns) / 1e3, compute_us, from_clock ? 1 : 0);
-    PublishStatusIfDue(*node, *bus, config->channels.status, now_ns / 1000);
+    PublishAfterTick(*node, *bus, config->channels, now_ns / 1000);
   }
 
   std::int64_t Now() const { return lockstep ? std::max<std::int64_t>(lockstep_now, 0) : tturt::apps::MonotonicMicros(); }
@@ -133,7 +136,7 @@ struct Handlers {
     }
     if (lockstep) {
       Publish(*node, *bus, config->channels.thrust, node->Tick(lockstep_now));
-      PublishStatusIfDue(*node, *bus, config->channels.status, lockstep_now);
+      PublishAfterTick(*node, *bus, config->channels, lockstep_now);
     }
   }
   void OnSetpoint(const lcm::ReceiveBuffer* buffer, const std::string& channel) {
@@ -183,6 +186,7 @@ tturt::node::ControllerNodeConfig ReadConfig(const tturt::apps::Args& args) {
     if (!known) throw std::invalid_argument("--controller: expected pd or pdsmc, got '" + law + "'");
   }
   if (args.has("no-realtime")) config.realtime = false;
+  if (args.has("publish-rollouts")) config.publish_rollouts = true;
   // Absolute: --print-config then writes a file that finds its key wherever it is kept.
   if (args.has("key-file"))
     config.signing.key_file = std::filesystem::absolute(args.str("key-file")).lexically_normal().string();
@@ -201,7 +205,7 @@ int main(int argc, char** argv) {
     const apps::Args args(argc, argv,
                           {{"config", 1}, {"vehicle", 1}, {"lcm-url", 1}, {"rate", 1}, {"controller", 1}, {"tilt-duration", 1},
                            {"switching-policy", 1}, {"no-realtime", 0}, {"print-config", 0}, {"quiet", 0},
-                           {"stop-with-parent", 0}, {"lockstep", 0}, {"key-file", 1}, {"source", 1}, {"help", 0}, {"version", 0}});
+                           {"stop-with-parent", 0}, {"lockstep", 0}, {"publish-rollouts", 0}, {"key-file", 1}, {"source", 1}, {"help", 0}, {"version", 0}});
     if (args.has("help")) {
       std::fputs(Usage().c_str(), stdout);
       return 0;
@@ -284,7 +288,7 @@ int main(int argc, char** argv) {
     const double compute_us = static_cast<double>(apps::MonotonicNanos() - start) / 1e3;
     Publish(controller, lc, config.channels.thrust, command);
     controller.RecordTiming(timing.period_error_us, compute_us, timing.missed_deadlines);
-    PublishStatusIfDue(controller, lc, config.channels.status, timing.now_us);
+    PublishAfterTick(controller, lc, config.channels, timing.now_us);
   }, config.spin_us);
 
   // Stopped by a signal: leave the thrusters off.

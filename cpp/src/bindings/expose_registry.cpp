@@ -25,6 +25,7 @@ void ExposeRegistry(py::module_& m) {
   channels["setpoint"] = names::kSetpointChannel;
   channels["thrust"] = names::kThrustChannel;
   channels["status"] = names::kStatusChannel;
+  channels["rollouts"] = names::kRolloutsChannel;
   registry["channels"] = channels;
   m.attr("NAMES") = registry;
   m.def("check_channel", &names::CheckChannel, py::arg("field"), py::arg("name"),

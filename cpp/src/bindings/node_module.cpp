@@ -117,8 +117,11 @@ PYBIND11_MODULE(_node, m) {
       }, "indices 0..3 the allocator leaves out")
       .def_property_readonly("channels", [](const ControllerNodeConfig& c) {
         return py::dict(py::arg("state") = c.channels.state, py::arg("setpoint") = c.channels.setpoint,
-                        py::arg("thrust") = c.channels.thrust, py::arg("status") = c.channels.status);
-      }, "{state, setpoint, thrust, status}: the LCM channel names")
+                        py::arg("thrust") = c.channels.thrust, py::arg("status") = c.channels.status,
+                        py::arg("rollouts") = c.channels.rollouts);
+      }, "{state, setpoint, thrust, status, rollouts}: the LCM channel names")
+      .def_property_readonly("publish_rollouts", [](const ControllerNodeConfig& c) { return c.publish_rollouts; },
+                             "debug.publish_rollouts: the predictive evaluations' rollouts on channels.rollouts")
       .def_property_readonly("tick_on_state", [](const ControllerNodeConfig& c) { return c.tick_on_state; },
                              "loop.tick_on_state: a tick per new state")
       .def_property_readonly("signing", [](const ControllerNodeConfig& c) {
@@ -225,6 +228,10 @@ PYBIND11_MODULE(_node, m) {
       .def("status_due", &ControllerNode::StatusDue, "True when a status message should follow the tick just run.")
       .def("status", [](ControllerNode& n, std::int64_t now_us) { return ToBytes(n.Status(now_us)); },
            py::arg("now_us"), "Encoded controller_status_t.")
+      .def("finished_rollouts", [](const ControllerNode& n) -> py::object {
+        const msgs::rollouts_t* r = n.FinishedRollouts();
+        return r == nullptr ? py::object(py::none()) : py::object(ToBytes(*r));
+      }, "The encoded rollouts_t of the evaluation the tick just run finished (debug.publish_rollouts), or None.")
       .def("stop_command", [](ControllerNode& n, std::int64_t now_us) { return ToBytes(n.StopCommand(now_us)); },
            py::arg("now_us"), "The all-zero thrust_command_t sent before exiting (encoded); the node stops.");
 

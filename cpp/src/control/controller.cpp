@@ -93,6 +93,7 @@ struct SwitchingController::Rollout {
   std::int64_t horizon_ticks;  // per branch
   std::int64_t stay_ticks;
   std::int64_t steps_per_tick;  // rollout ticks per control tick, both branches together
+  std::int64_t path_every;      // rollout ticks between recorded path points
 
   static ControllerParams InnerParams(const ControllerParams& p) {
     ControllerParams inner = p;
@@ -114,15 +115,19 @@ struct SwitchingController::Rollout {
         horizon_ticks(RolloutTicksPerEvaluation(p) / 2),
         stay_ticks(std::llround(p.policy.stay / p.policy.rollout_step)),
         steps_per_tick((2 * horizon_ticks + static_cast<std::int64_t>(p.policy.spread_ticks) - 1) /
-                       static_cast<std::int64_t>(p.policy.spread_ticks)) {}
+                       static_cast<std::int64_t>(p.policy.spread_ticks)),
+        path_every(std::max<std::int64_t>(1, (horizon_ticks + kMaxPathPoints - 1) / kMaxPathPoints)) {}
 
-  // Up to `budget` rollout ticks of branch b; returns the ticks done.
-  std::int64_t Advance(RolloutBranch& b, std::int64_t budget, const Vector6& eta_d, const Vector6& wrench) const {
+  // Up to `budget` rollout ticks of branch b; returns the ticks done. `record`: append
+  // the pose at every path_every-th rollout tick, and the last one, to b.path.
+  std::int64_t Advance(RolloutBranch& b, std::int64_t budget, const Vector6& eta_d, const Vector6& wrench,
+                       bool record = false) const {
     const double h = controller.params().control_period;
     std::int64_t done = 0;
     for (; done < budget && b.tick < horizon_ticks && std::isfinite(b.cost); ++done, ++b.tick) {
       const double t = static_cast<double>(b.tick) * h;
       PlantState& s = b.plant;
+      if (record && b.tick % path_every == 0) b.path.push_back(s.eta.head<3>());
       const ControllerOutput out =
           controller.StepSwitching(b.control, b.law, nullptr, b.tick, s.eta, s.nu, eta_d, plant.TiltAngle(s, t));
       plant.CommandTilt(s, out.alpha_command, t);
@@ -130,6 +135,10 @@ struct SwitchingController::Rollout {
       plant.Step(s, out.thrust, t, h, wrench);
       if (!Plant::Healthy(s)) b.cost = std::numeric_limits<double>::infinity();
     }
+    // The end pose, once: the loop recorded ticks 0, every, ... below horizon_ticks.
+    const auto before_end = static_cast<std::size_t>((horizon_ticks + path_every - 1) / path_every);
+    if (record && b.tick == horizon_ticks && std::isfinite(b.cost) && b.path.size() == before_end)
+      b.path.push_back(b.plant.eta.head<3>());
     return done;
   }
 };
@@ -174,7 +183,10 @@ void SwitchingController::StartEvaluation(PredictionState& p, const SwitchingSta
   // Both branches start from the measured state, servo at rest in the configuration.
   const double alpha = ConfigurationAngle(state.configuration);
   for (RolloutBranch& b : p.branch) {
+    std::vector<Vector3> path = std::move(b.path);  // its capacity kept: one allocation per run
+    path.clear();
     b = RolloutBranch{};
+    if (p.record_paths) b.path = std::move(path);
     b.plant.eta = eta;
     b.plant.nu = nu;
     b.plant.servo.alpha_start = b.plant.servo.alpha_end = alpha;
@@ -215,6 +227,8 @@ SwitchingController::RolloutPaths SwitchingController::Rollouts(const Controller
   return out;
 }
 
+std::int64_t SwitchingController::PathEvery() const { return rollout_ ? rollout_->path_every : 0; }
+
 bool SwitchingController::Predict(PredictionState& p, const SwitchingState& state, const LawState& law, bool due,
                                   std::int64_t tick, const Vector6& eta, const Vector6& nu,
                                   const Vector6& eta_d) const {
@@ -224,7 +238,7 @@ bool SwitchingController::Predict(PredictionState& p, const SwitchingState& stat
     StartEvaluation(p, state, law, tick, eta, nu);
   }
   std::int64_t budget = r.steps_per_tick;
-  for (RolloutBranch& b : p.branch) budget -= r.Advance(b, budget, eta_d, p.wrench);
+  for (RolloutBranch& b : p.branch) budget -= r.Advance(b, budget, eta_d, p.wrench, p.record_paths);
   const auto finished = [&](const RolloutBranch& b) { return b.tick >= r.horizon_ticks || !std::isfinite(b.cost); };
   if (!finished(p.branch[0]) || !finished(p.branch[1])) return false;
   p.running = false;

@@ -40,6 +40,8 @@ void Channels::Serialize(Archive* a) {
   a->Visit({"setpoint", "", "set point in (setpoint_t)"}, &setpoint);
   a->Visit({"thrust", "", "thrust commands out (thrust_command_t)"}, &thrust);
   a->Visit({"status", "", "controller status out (controller_status_t)"}, &status);
+  a->Visit({"rollouts", "", "the predictive policy's rollouts out (rollouts_t), with debug.publish_rollouts"},
+           &rollouts);
 }
 
 void Limits::Serialize(Archive* a) {
@@ -106,6 +108,12 @@ void ControllerNodeConfig::Serialize(Archive* a) {
   a->Visit({"channels", "", "LCM channel names (non-empty, no whitespace)"}, &channels);
   a->Visit({"limits", "", "what the controller accepts"}, &limits);
   a->Visit({"signing", "", "signed messages (HMAC-SHA256, after MAVLink 2): off without a key file"}, &signing);
+  a->Group({"debug", "", "what the controller publishes for a viewer (tturt view --live)"}, [&] {
+    a->Visit({"publish_rollouts", "",
+              "publish each predictive evaluation's two rollouts and their costs on channels.rollouts (the "
+              "predictive policy only); off, none are recorded"},
+             &publish_rollouts);
+  });
 }
 
 ControllerParams DefaultNodeControllerParams() {
@@ -140,10 +148,14 @@ void ControllerNodeConfig::Validate() {
     using Channel = std::pair<const char*, const std::string&>;
     for (const auto& [name, value] :
          {Channel{"channels.state", channels.state}, {"channels.setpoint", channels.setpoint},
-          {"channels.thrust", channels.thrust}, {"channels.status", channels.status}}) {
+          {"channels.thrust", channels.thrust}, {"channels.status", channels.status},
+          {"channels.rollouts", channels.rollouts}}) {
       names::CheckChannel(name, value);
     }
     signing.Validate();
+    if (publish_rollouts && controller.policy.kind != SwitchingPolicy::kPredictive)
+      Fail("debug.publish_rollouts", "only the predictive policy has rollouts; this controller's policy is " +
+                                         std::string(PolicyInfoOf(controller.policy.kind).name));
     // Plausible ranges, for the units a file gets wrong (ms for s, deg for rad, mN for N):
     // a value beyond one would be dangerous on a vehicle, so it is refused with a hint.
     if (!(limits.state_timeout > 0.0 && limits.state_timeout <= kMaxStateTimeout))

@@ -26,6 +26,7 @@ ControllerNode::ControllerNode(ControllerNodeConfig config, std::int64_t source_
       source_id_(source_id),
       link_(config_.signing) {
   command_.configuration = msgs::thrust_command_t::CONFIGURATION_HORIZONTAL;
+  controller_state_.prediction.record_paths = config_.publish_rollouts;
 }
 
 namespace {
@@ -205,7 +206,9 @@ const msgs::thrust_command_t& ControllerNode::Tick(std::int64_t now_us) {
   const double pitch = std::abs(state_.eta(kPitch));
   if (pitch > config_.limits.max_state_tilt) recovering_ = true;
   else if (pitch < config_.limits.max_state_tilt - kRecoveryHysteresis) recovering_ = false;
+  rollouts_ready_ = false;
   if (active_) {
+    const std::int64_t evaluations = controller_state_.prediction.evaluations;
     // The controller's output stage applies controller.max_thrust and the tilt gate.
     if (!recovering_) MoveReference();
     const ControllerOutput out =
@@ -215,6 +218,7 @@ const msgs::thrust_command_t& ControllerNode::Tick(std::int64_t now_us) {
     command.thrust = out.thrust;
     command.state_utime = state_.utime;
     dimless_ = out.dimless;
+    if (config_.publish_rollouts) TakeRollouts(tick, evaluations, now_us);
   }
   // Inactive: thrust stays zero; a tilt under way completes on its tick count.
   command.configuration = controller_state_.configuration;
@@ -226,6 +230,29 @@ const msgs::thrust_command_t& ControllerNode::Tick(std::int64_t now_us) {
   command.source = source_id_;
   command_ = ToMessage(command);
   return command_;
+}
+
+void ControllerNode::TakeRollouts(std::int64_t tick, std::int64_t evaluations_before, std::int64_t now_us) {
+  const PredictionState& p = controller_state_.prediction;
+  if (p.start_tick == tick) evaluation_state_utime_ = state_.utime;
+  if (p.evaluations == evaluations_before) return;
+  rollouts_.utime = now_us;
+  rollouts_.state_utime = evaluation_state_utime_;
+  rollouts_.evaluation = p.evaluations;
+  rollouts_.rollout_step = controller_.params().policy.rollout_step;
+  rollouts_.every = static_cast<std::int32_t>(controller_.PathEvery());
+  rollouts_.switch_now_cost = p.branch[0].cost;
+  rollouts_.stay_cost = p.branch[1].cost;
+  rollouts_.switch_now = p.branch[0].cost < p.branch[1].cost;  // Predict's verdict
+  const auto copy = [](const std::vector<Vector3>& path, std::int32_t& n, std::vector<double>& out) {
+    out.resize(3 * path.size());  // its capacity kept from the last evaluation
+    for (std::size_t i = 0; i < path.size(); ++i)
+      for (std::size_t k = 0; k < 3; ++k) out[3 * i + k] = path[i](static_cast<Eigen::Index>(k));
+    n = static_cast<std::int32_t>(out.size());
+  };
+  copy(p.branch[0].path, rollouts_.n_switch_now, rollouts_.switch_now_path);
+  copy(p.branch[1].path, rollouts_.n_stay, rollouts_.stay_path);
+  rollouts_ready_ = true;
 }
 
 void ControllerNode::MoveReference() {

@@ -2275,6 +2275,6 @@ MAX_RECORD_BYTES: int = 2147483648
 MAX_TILT_DURATION: float = 60.0
 MAX_TYPED_ANGLE_DEG: float = 360.0
 MAX_TYPED_POSITION: float = 1000.0
-NAMES: dict = {'control_laws': {'pd': 0, 'pdsmc': 1}, 'switching_functions': {'sigmoid': 0, 'sign': 1, 'saturation': 2}, 'tilt_allocations': {'least-squares': 0, 'unharmful': 1}, 'switching_policies': {'paper': 0, 'hysteresis': 1, 'dwell': 2, 'rate-gate': 3, 'predictive': 4}, 'vehicle_url': 'udpm://239.255.76.67:7667?ttl=0', 'simulator_url': 'udpm://239.255.76.67:7668?ttl=0', 'sil_ports': (7700, 8699), 'channels': {'state': 'TTURT_STATE', 'setpoint': 'TTURT_SETPOINT', 'thrust': 'TTURT_THRUST', 'status': 'TTURT_STATUS'}}
+NAMES: dict = {'control_laws': {'pd': 0, 'pdsmc': 1}, 'switching_functions': {'sigmoid': 0, 'sign': 1, 'saturation': 2}, 'tilt_allocations': {'least-squares': 0, 'unharmful': 1}, 'switching_policies': {'paper': 0, 'hysteresis': 1, 'dwell': 2, 'rate-gate': 3, 'predictive': 4}, 'vehicle_url': 'udpm://239.255.76.67:7667?ttl=0', 'simulator_url': 'udpm://239.255.76.67:7668?ttl=0', 'sil_ports': (7700, 8699), 'channels': {'state': 'TTURT_STATE', 'setpoint': 'TTURT_SETPOINT', 'thrust': 'TTURT_THRUST', 'status': 'TTURT_STATUS', 'rollouts': 'TTURT_ROLLOUTS'}}
 PROGRESS_TICKS: int = 100000
 RECORD_BYTES_PER_TICK: int = 194

@@ -32,7 +32,7 @@ class ControllerNodeConfig:
     @property
     def channels(self) -> dict:
         """
-        {state, setpoint, thrust, status}: the LCM channel names
+        {state, setpoint, thrust, status, rollouts}: the LCM channel names
         """
     @property
     def controller(self) -> tturt._ext._core.ControllerParams:
@@ -91,6 +91,11 @@ class ControllerNodeConfig:
     @priority.setter
     def priority(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
+    @property
+    def publish_rollouts(self) -> bool:
+        """
+        debug.publish_rollouts: the predictive evaluations' rollouts on channels.rollouts
+        """
     @property
     def rate(self) -> float:
         """
@@ -170,6 +175,10 @@ class ControllerNode:
     def authenticate(self, channel: str, data: bytes, wall_us: typing.SupportsInt | typing.SupportsIndex) -> bytes | None:
         """
         With signing configured: the message without its signature, or None when refused (counted). Without: the packet unchanged.
+        """
+    def finished_rollouts(self) -> typing.Any:
+        """
+        The encoded rollouts_t of the evaluation the tick just run finished (debug.publish_rollouts), or None.
         """
     def on_setpoint_packet(self, data: bytes, now_us: typing.SupportsInt | typing.SupportsIndex) -> None:
         """

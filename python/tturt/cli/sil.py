@@ -28,13 +28,15 @@ def cmd_sil(args) -> int:
     options = SilOptions(duration=args.duration, scenario=args.scenario, lcm_url=args.lcm_url, log=args.log,
                          realtime=not args.no_realtime, switching_policy=args.switching_policy, preset=args.preset,
                          plant=plant, sensors=sensor_options_from_args(args),
-                         lockstep=args.lockstep, key_file=args.key_file,
+                         lockstep=args.lockstep, key_file=args.key_file, publish_rollouts=args.publish_rollouts,
                          setpoint_rate_limit=not args.no_setpoint_rate_limit,
                          **{name: getattr(args, name) for name in ("tilt_duration", "rate", "controller")
                             if given(getattr(args, name))},
                          **{name: getattr(args, name) for name in ("tilt_control", "tilt_allocation")
                             if getattr(args, name) is not None})
     options.validate()  # bad values: ValueError (exit 2), before any process
+    if (args.view or args.view_save) and options.scenario_files()[2]["switching_policy"] == "predictive":
+        options.publish_rollouts = True  # the viewer shows why the controller switched
     viewer = _start_viewer(args, options)
     try:
         return _run_sil(args, options)
@@ -180,7 +182,11 @@ def _add_sil_parser(sub) -> None:
                         "(make one with tturt key new FILE)")
     p.add_argument("--no-realtime", action="store_true", help="controller at normal priority")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("--view", action="store_true", help="watch the run in tturt view --live (the viewer extra)")
+    p.add_argument("--publish-rollouts", action="store_true",
+                   help="the controller publishes each predictive evaluation's two rollouts (debug.publish_rollouts, "
+                        "on TTURT_ROLLOUTS), for the log and the viewer; the predictive policy only")
+    p.add_argument("--view", action="store_true", help="watch the run in tturt view --live (the viewer extra; with "
+                                                       "the predictive policy, its rollouts too)")
     p.add_argument("--view-save", metavar="FILE.rrd", help="record what tturt view --live sees to this file")
     add_plant_options(p)  # the simulated plant's (tturt-sim's), by simulate's names and units
     p.set_defaults(func=cmd_sil)

@@ -80,9 +80,11 @@ def _map_run(folder: Path, key: str | None):
 
 
 def load_source(text: str, key: str | None = None):
-    """(result, name, eta_d) of what `tturt view` was given: a `tturt simulate --out` folder
+    """(result, name, extras) of what `tturt view` was given: a `tturt simulate --out` folder
     (its scenario.yaml, rerun), one run of a `tturt sweep --out` or `tturt map --out` folder
-    by its key (rerun), an LCM log, or a scenario or report file (rerun)."""
+    by its key (rerun), an LCM log, or a scenario or report file (rerun). extras: what
+    recording.log_run takes beyond the run; a log's set point, the controller's mode and
+    faults and the evaluations it published."""
     from ..run.runs import RunSpec
 
     path = Path(text)
@@ -91,15 +93,15 @@ def load_source(text: str, key: str | None = None):
     if path.is_dir():
         if (path / "results.json").is_file():
             result, name = _sweep_run(path, key)
-            return result, name, None
+            return result, name, {}
         if (path / "runs.jsonl").is_file():
             result, name = _map_run(path, key)
-            return result, name, None
+            return result, name, {}
         scenario = path / "scenario.yaml"
         if not scenario.is_file():
             raise ValueError(f"{text}: a folder without scenario.yaml, results.json or runs.jsonl (what `tturt "
                              "simulate --out`, `tturt sweep --out` and `tturt map --out` write)")
-        return RunSpec.load(scenario).run(), path.name or "run", None
+        return RunSpec.load(scenario).run(), path.name or "run", {}
     if not path.is_file():
         raise ValueError(f"{text}: no such file")
     from ..vehicle.lcmlog import is_lcm_log
@@ -110,8 +112,10 @@ def load_source(text: str, key: str | None = None):
         log = read_log(path)
         if len(log.state_t) == 0:
             raise ValueError(f"{text}: an LCM log without TTURT_STATE messages: nothing to show")
-        return log.as_result(), path.stem, log.eta_d[-1] if len(log.eta_d) else None
-    return RunSpec.load(path).run(), path.stem, None
+        extras = {"eta_d": log.eta_d[-1] if len(log.eta_d) else None, "status": log.status_series(),
+                  "evaluations": log.evaluations()}
+        return log.as_result(), path.stem, extras
+    return RunSpec.load(path).run(), path.stem, {}
 
 
 def cmd_view(args) -> int:
@@ -127,9 +131,9 @@ def cmd_view(args) -> int:
     if args.source is None:
         raise ValueError("give a SOURCE (a run folder, a scenario or a log), or --live")
     replayed = _replay(args)  # first: --replay of a file that is no log is refused before any work
-    result, name, eta_d = load_source(args.source, args.key)
+    result, name, extras = load_source(args.source, args.key)
     if args.save:
-        counts = recording.save(result, args.save, name=name, eta_d=eta_d, rate_3d=args.rate_3d, replayed=replayed)
+        counts = recording.save(result, args.save, name=name, rate_3d=args.rate_3d, replayed=replayed, **extras)
         print(f"wrote {args.save}: {counts['ticks']} ticks, {counts['frames_3d']} 3D frames"
               + (f", {counts['replayed_ticks']} replayed ticks" if "replayed_ticks" in counts else ""), file=sys.stderr)
         return 0
@@ -138,10 +142,11 @@ def cmd_view(args) -> int:
         _serve_web(rr, args.web_port, "tturt view")
     else:
         rr.spawn()
-    counts = recording.log_run(rr, result, eta_d=eta_d, rate_3d=args.rate_3d)
+    counts = recording.log_run(rr, result, rate_3d=args.rate_3d, **extras)
     if replayed is not None:
         recording.log_replay(rr, replayed)
-    rr.send_blueprint(recording.blueprint(replay=replayed is not None, rollouts=counts["evaluations"] > 0))
+    rr.send_blueprint(recording.blueprint(replay=replayed is not None, rollouts=counts["evaluations"] > 0,
+                                          status="status" in extras))
     if args.web:
         try:
             import time

@@ -10,6 +10,7 @@ the states the controller answered while active.
 """
 from __future__ import annotations
 
+import functools
 import json
 import os
 import re
@@ -42,7 +43,7 @@ def _message_types() -> dict:
     from .. import msgs
 
     return {name: getattr(msgs, name) for name in ("vehicle_state_t", "setpoint_t", "thrust_command_t",
-                                                   "controller_status_t")}
+                                                   "controller_status_t", "rollouts_t")}
 
 
 def decode(kind, data: bytes):
@@ -167,6 +168,10 @@ class RunLog:
     setpoint_t: np.ndarray
     eta_d: np.ndarray  #: (K, 6) every set point received
     status: list = field(default_factory=list)  #: decoded controller_status_t
+    #: s from the first state, by the log's receive times: when each status was heard
+    status_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    #: decoded rollouts_t: the predictive evaluations a controller published (debug.publish_rollouts)
+    rollouts: list = field(default_factory=list)
     counts: dict = field(default_factory=dict)  #: messages per channel
     undecodable: int = 0
     #: messages refused when read with the key (read_log's key_file): forged, replayed, old
@@ -253,6 +258,32 @@ class RunLog:
         return {**run_metrics.run_metrics(t, dimless, self.switches(), self.diverged_at(), errors),
                 "states": int(np.count_nonzero(mask))}
 
+    def status_series(self) -> dict:
+        """The controller's mode and faults on as_result()'s timeline: each status of the run
+        at the time of the last state heard before it. {t, mode, faults} arrays."""
+        mask = self.window()
+        b = self.run_bounds()
+        last = np.searchsorted(self.state_t, self.status_t, side="right") - 1
+        keep = (last >= 0) & mask[np.clip(last, 0, None)]
+        t = (self.state_utime[last[keep]] - b["start_utime"]) * 1e-6
+        mode = np.array([m.mode for m in self.status], dtype=float).reshape(-1)[keep]
+        faults = np.array([m.faults for m in self.status], dtype=float).reshape(-1)[keep]
+        return {"t": t, "mode": mode, "faults": faults}
+
+    def evaluations(self) -> list[dict]:
+        """The predictive evaluations the controller published (rollouts_t), within the run,
+        on as_result()'s timeline (at the state each rolled forward from), as
+        tturt.viewer.recording takes them: [{t, switch_now (K, 3), stay (K, 3),
+        switch_now_cost, stay_cost, switched}]. [] for a log without them."""
+        if not self.rollouts:
+            return []
+        b = self.run_bounds()
+        mask = self.window()
+        first, last = self.state_utime[mask][[0, -1]]
+        evaluations = (rollouts_evaluation(m, (m.state_utime - b["start_utime"]) * 1e-6)
+                       for m in self.rollouts if first <= m.state_utime <= last)
+        return [e for e in evaluations if e is not None]
+
     def as_result(self) -> SimulationResult:
         """The run (window()) as a SimulationResult: one row per state, t in s from the
         run's start by the states' utimes, the thrust held from the last command before
@@ -282,6 +313,18 @@ class RunLog:
                                 rk4_steps=0, options={"source": "lcm log", "path": self.path},
                                 core_metrics=run_metrics.core_metrics(t, dimless, switches, diverged_at is not None,
                                                                       errors))
+
+
+def rollouts_evaluation(m, t: float) -> dict | None:
+    """A rollouts_t as the viewer shows an evaluation, at time `t` (s): {t, switch_now (K, 3),
+    stay (K, 3), switch_now_cost, stay_cost, switched (the verdict)}; None for paths that are
+    not whole points or not finite (not the controller's)."""
+    paths = [np.asarray(p, dtype=float) for p in (m.switch_now_path, m.stay_path)]
+    if any(len(p) % 3 or not np.all(np.isfinite(p)) for p in paths):
+        return None
+    return {"t": float(t), "switch_now": paths[0].reshape(-1, 3), "stay": paths[1].reshape(-1, 3),
+            "switch_now_cost": float(m.switch_now_cost), "stay_cost": float(m.stay_cost),
+            "switched": bool(m.switch_now)}
 
 
 def _run_document(data: bytes) -> dict | None:
@@ -345,7 +388,8 @@ def read_log(path: str | Path, channels: dict | None = None, key_file: str | Non
     names = {**CHANNELS, **(channels or {})}
     types = _message_types()
     decoders = {names["state"]: types["vehicle_state_t"], names["setpoint"]: types["setpoint_t"],
-                names["thrust"]: types["thrust_command_t"], names["status"]: types["controller_status_t"]}
+                names["thrust"]: types["thrust_command_t"], names["status"]: types["controller_status_t"],
+                names["rollouts"]: types["rollouts_t"]}
     rows: dict[str, list] = {name: [] for name in decoders}
     undecodable = 0
     run_info = None
@@ -384,6 +428,8 @@ def read_log(path: str | Path, channels: dict | None = None, key_file: str | Non
         setpoint_t=times(setpoints),
         eta_d=field_of(setpoints, "eta_d", 6),
         status=[m for _, m in statuses],
+        status_t=times(statuses),
+        rollouts=[m for _, m in rows[names["rollouts"]]],
         counts=events.counts,
         undecodable=undecodable,
         refused_by_signature=events.refused,
@@ -402,13 +448,22 @@ def read_log(path: str | Path, channels: dict | None = None, key_file: str | Non
 
 # --- CSV export ------------------------------------------------------------------------
 
+@functools.lru_cache(maxsize=None)
+def _variable_arrays(kind) -> frozenset[str]:
+    """The fields of LCM type `kind` whose length its message gives (empty in a new one)."""
+    sample = kind()
+    return frozenset(name for name in kind.__slots__ if isinstance(getattr(sample, name), (list, tuple))
+                     and len(getattr(sample, name)) == 0)
+
+
 def message_columns(kind) -> list[str]:
-    """The CSV columns of LCM type `kind`: its fields in order, arrays as name_0..name_n."""
+    """The CSV columns of LCM type `kind`: its fields in order, fixed arrays as
+    name_0..name_n, a variable-length array as one column (its values space-separated)."""
     sample = kind()
     columns = []
     for name in kind.__slots__:
         value = getattr(sample, name)
-        if isinstance(value, (list, tuple)):
+        if isinstance(value, (list, tuple)) and len(value):
             columns += [f"{name}_{i}" for i in range(len(value))]
         else:
             columns.append(name)
@@ -417,8 +472,12 @@ def message_columns(kind) -> list[str]:
 
 def message_row(message) -> list:
     row = []
+    variable = _variable_arrays(type(message))
     for name in type(message).__slots__:
         value = getattr(message, name)
+        if name in variable:
+            row.append(" ".join(repr(float(v)) for v in value))
+            continue
         for item in (value if isinstance(value, (list, tuple)) else (value,)):
             row.append(int(item) if isinstance(item, bool) else item)
     return row

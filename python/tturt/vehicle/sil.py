@@ -132,6 +132,10 @@ class SilOptions:
     #: signed messages (docs/signing.md): both daemons get this key file (--key-file) and
     #: the SIL signs its set points with it (link id SIL_LINK_IDS["sil"]); None: unsigned
     key_file: str | None = None
+    #: the controller publishes each predictive evaluation's rollouts (tturt-controller
+    #: --publish-rollouts, on CHANNELS["rollouts"]): a viewer shows them, a log keeps them.
+    #: The predictive policy only.
+    publish_rollouts: bool = False
 
     def validate(self) -> None:
         as_duration("duration", self.duration, positive=True)
@@ -241,6 +245,9 @@ class SilOptions:
         run = _core.Scenario(scenario)
         run.controller = config.controller
         run.simulation.t_end = float(self.duration)
+        if self.publish_rollouts and config.switching_policy != "predictive":
+            raise ValueError("publish_rollouts: only the predictive policy has rollouts; this run's policy is "
+                             f"{config.switching_policy}")
         summary = {"controller": _name(config.controller.law, CONTROLLERS),
                    "switching_policy": config.switching_policy, "tilt_duration": config.controller.tilt_duration,
                    "rate": config.rate, "eta_d": list(scenario.eta_d), "vehicle": scenario.vehicle.to_dict(),
@@ -579,6 +586,8 @@ class SilSession:
         controller += ["--source", str(self.controller_source)]
         if not options.realtime:
             controller.append("--no-realtime")
+        if options.publish_rollouts:
+            controller.append("--publish-rollouts")
         if options.key_file is not None:
             key = str(Path(options.key_file).resolve())
             sim += ["--key-file", key, "--link-id", str(SIL_LINK_IDS["tturt-sim"])]

@@ -1,7 +1,8 @@
 """A running daemon's channels into rerun, as they arrive: `tturt view --live`.
 
 It listens through the crash-proof listener `tturt sil` uses (tturt._bus, LCM's C++ API)
-on the TTURT channels; with a key file, only messages whose signature checks (SignedLink,
+on the TTURT channels (the controller's rollouts too, when it publishes them:
+debug.publish_rollouts); with a key file, only messages whose signature checks (SignedLink,
 the daemons' own) are shown, the others counted. The entities are the recording's
 (tturt.viewer.recording): the vehicle's pose and thrust arrows at most `rate_3d` a second,
 every state's pose and every command's thrusts and the status's errors as time series, on
@@ -28,36 +29,40 @@ class LiveView:
         """`link`: a tturt._node.SignedLink whose key the messages must be signed with, or None."""
         from .. import msgs
         from ..vehicle.daemons import LcmBus
-        from ..vehicle.lcmlog import CHANNELS, decode
+        from ..vehicle.lcmlog import CHANNELS, decode, rollouts_evaluation
         from ..vehicle.sil import with_receive_buffer
 
-        self.rr, self.decode = rr, decode
+        self.rr, self.decode, self.evaluation = rr, decode, rollouts_evaluation
         self.link = link
         # A burst (a lockstep SIL runs many times real time) waits in the socket's buffer
         # while each message is logged, instead of overflowing the kernel's default.
         self.bus = LcmBus(with_receive_buffer(url))
-        for name in ("state", "thrust", "status", "setpoint"):
+        for name in ("state", "thrust", "status", "setpoint", "rollouts"):
             self.bus.subscribe(CHANNELS[name], self.on_message)
         vehicle = vehicle or _core.VehicleParams()
         self.places, self.direction = recording.thruster_geometry(vehicle.width, vehicle.length)
         self.scale = recording.ARROW_AT_LIMIT / max_thrust
         self.period_3d = 1.0 / rate_3d
         self.t0: int | None = None
+        self.now = 0.0  # s: the time last set
         self.last_3d = -math.inf
         self.alpha = 0.0
-        self.counts = {"states": 0, "commands": 0, "status": 0, "setpoints": 0, "refused": 0, "undecodable": 0}
+        self.counts = {"states": 0, "commands": 0, "status": 0, "setpoints": 0, "evaluations": 0, "refused": 0,
+                       "undecodable": 0}
         # The LCM type and handler of each channel, formed once: on_message runs per message.
         self.kinds = {CHANNELS["state"]: (msgs.vehicle_state_t, self.on_state),
                       CHANNELS["thrust"]: (msgs.thrust_command_t, self.on_thrust),
                       CHANNELS["status"]: (msgs.controller_status_t, self.on_status),
-                      CHANNELS["setpoint"]: (msgs.setpoint_t, self.on_setpoint)}
+                      CHANNELS["setpoint"]: (msgs.setpoint_t, self.on_setpoint),
+                      CHANNELS["rollouts"]: (msgs.rollouts_t, self.on_rollouts)}
         self.position_reference = _core.ControllerParams().position_reference
         recording.log_vehicle(rr, vehicle, self.places)
 
     def _time(self, utime: int) -> None:
         if self.t0 is None:
             self.t0 = utime
-        self.rr.set_time("time", duration=(utime - self.t0) * 1e-6)
+        self.now = (utime - self.t0) * 1e-6
+        self.rr.set_time("time", duration=self.now)
 
     def on_message(self, channel: str, data: bytes) -> None:
         if self.link is not None:
@@ -118,6 +123,19 @@ class LiveView:
         if not np.all(np.isfinite(eta_d)):
             return
         recording.log_setpoint(self.rr, eta_d, self.position_reference)
+
+    def on_rollouts(self, m) -> None:
+        """An evaluation the controller published (debug.publish_rollouts), at the time of
+        the state it rolled forward from."""
+        if self.t0 is None:
+            return
+        evaluation = self.evaluation(m, (m.state_utime - self.t0) * 1e-6)
+        if evaluation is None:
+            self.counts["undecodable"] += 1
+            return
+        self.counts["evaluations"] += 1
+        recording.log_rollouts(self.rr, [evaluation])
+        self.rr.set_time("time", duration=self.now)  # back to the last state's: status and thrust follow
 
     def run(self, seconds: float | None) -> dict:
         """Listens for `seconds` (None: until Ctrl-C or SIGTERM, each ending it cleanly, the

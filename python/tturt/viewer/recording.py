@@ -15,7 +15,9 @@ Entities (world/ is the NED frame: x north, y east, z down):
   horizontal, 1 vertical), `tilt/tilting`;
 - the predictive policy's evaluations: `world/rollouts`, its two rollouts as line strips
   at each evaluation ("switch now" orange, "stay" blue, the branch taken wider), and
-  `rollouts/cost_switch_now`, `rollouts/cost_stay`.
+  `rollouts/cost_switch_now`, `rollouts/cost_stay`; for a log or a live daemon, those the
+  controller published (debug.publish_rollouts);
+- a log's or a live daemon's `status/mode` and `status/faults` (controller_status_t).
 
 The 3D is decimated to at most `rate_3d` frames a second (50 Hz by default); the time
 series keep every recorded tick.
@@ -189,15 +191,18 @@ SERIES_VIEWS = (("errors / reference", ("errors/**",)), ("thrust, N", ("thrust/*
                 ("tilt angle, deg", ("tilt/alpha_deg",)), ("configuration, tilting", ("tilt/configuration",
                                                                                        "tilt/tilting")))
 #: And the live view's (viewer/live.py): the pose heard, the controller's mode and faults.
-LIVE_SERIES_VIEWS = (("pose, m and deg", ("pose/**",)), ("mode, faults", ("status/**",)))
+STATUS_VIEWS = (("mode, faults", ("status/**",)),)
+LIVE_SERIES_VIEWS = (("pose, m and deg", ("pose/**",)),) + STATUS_VIEWS
 
 
-def blueprint(replay: bool = False, rollouts: bool = False, live: bool = False):
+def blueprint(replay: bool = False, rollouts: bool = False, live: bool = False, status: bool = False):
     """The viewer's layout: the 3D world large on the left, one time-series view per group on
-    the right (rerun's own layout showed only some of the series)."""
+    the right (rerun's own layout showed only some of the series). live: also the pose heard,
+    the mode and faults, and the rollout costs; status: the mode and faults (a log's)."""
     import rerun.blueprint as rrb
 
-    views = SERIES_VIEWS + (LIVE_SERIES_VIEWS if live else ())
+    views = SERIES_VIEWS + (LIVE_SERIES_VIEWS if live else STATUS_VIEWS if status else ())
+    rollouts = rollouts or live
     series = [rrb.TimeSeriesView(name=name, origin="/", contents=list(contents)) for name, contents in views]
     if replay:
         series.append(rrb.TimeSeriesView(name="replayed against logged", origin="replay"))
@@ -207,8 +212,21 @@ def blueprint(replay: bool = False, rollouts: bool = False, live: bool = False):
                                         column_shares=[3, 2]))
 
 
-def log_run(rr: Any, result, *, eta_d=None, rate_3d: float = RATE_3D, static_context: bool = True) -> dict:
-    """Logs `result` to the current rerun recording; returns what was logged (counts)."""
+def log_status(rr: Any, status: dict) -> int:
+    """The controller's mode and faults ({t, mode, faults}: a log's, RunLog.status_series)
+    as `status/mode` and `status/faults`, the live view's entities. Returns the samples."""
+    time = rr.TimeColumn("time", duration=np.asarray(status["t"], dtype=float))
+    for name in ("mode", "faults"):
+        rr.send_columns(f"status/{name}", indexes=[time],
+                        columns=rr.Scalars.columns(scalars=np.asarray(status[name], dtype=float)))
+    return len(status["t"])
+
+
+def log_run(rr: Any, result, *, eta_d=None, rate_3d: float = RATE_3D, static_context: bool = True,
+            evaluations: list[dict] | None = None, status: dict | None = None) -> dict:
+    """Logs `result` to the current rerun recording; returns what was logged (counts).
+    evaluations: the predictive evaluations to show (default: predictive_evaluations(result));
+    status: the controller's mode and faults (log_status), a log's."""
     s = _settings(result)
     eta_d = s["eta_d"] if eta_d is None else np.asarray(eta_d, dtype=float)
     t = np.asarray(result.t, dtype=float)
@@ -259,25 +277,29 @@ def log_run(rr: Any, result, *, eta_d=None, rate_3d: float = RATE_3D, static_con
                     columns=rr.Scalars.columns(scalars=np.asarray(result.configuration, dtype=float)))
     rr.send_columns("tilt/tilting", indexes=[full],
                     columns=rr.Scalars.columns(scalars=np.asarray(result.tilting, dtype=float)))
-    evaluations = predictive_evaluations(result)
+    evaluations = predictive_evaluations(result) if evaluations is None else evaluations
     log_rollouts(rr, evaluations)
-    return {"frames_3d": int(len(every)), "ticks": int(len(t)), "evaluations": len(evaluations)}
+    counts = {"frames_3d": int(len(every)), "ticks": int(len(t)), "evaluations": len(evaluations)}
+    if status is not None:
+        counts["status"] = log_status(rr, status)
+    return counts
 
 
 def save(result, path: str | Path, *, name: str = "tturt", eta_d=None, rate_3d: float = RATE_3D,
-         replayed=None) -> dict:
+         replayed=None, evaluations: list[dict] | None = None, status: dict | None = None) -> dict:
     """Writes `result` (and a replay of it, if given) as a rerun recording to `path` (.rrd),
-    without a viewer."""
+    without a viewer. evaluations, status: as log_run takes them."""
     import rerun as rr
 
     stream = rr.RecordingStream("tturt", recording_id=None)
     stream.send_recording_name(name) if hasattr(stream, "send_recording_name") else None
     stream.save(str(path))
     with stream:
-        counts = log_run(rr, result, eta_d=eta_d, rate_3d=rate_3d)
+        counts = log_run(rr, result, eta_d=eta_d, rate_3d=rate_3d, evaluations=evaluations, status=status)
         if replayed is not None:
             counts["replayed_ticks"] = log_replay(rr, replayed)
-        stream.send_blueprint(blueprint(replay=replayed is not None, rollouts=counts["evaluations"] > 0))
+        stream.send_blueprint(blueprint(replay=replayed is not None, rollouts=counts["evaluations"] > 0,
+                                        status=status is not None))
     stream.flush()
     stream.disconnect()
     return counts

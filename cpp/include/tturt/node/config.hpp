@@ -27,6 +27,7 @@ struct Channels {
   std::string setpoint = names::kSetpointChannel;
   std::string thrust = names::kThrustChannel;
   std::string status = names::kStatusChannel;
+  std::string rollouts = names::kRolloutsChannel;
 
   void Serialize(Archive* a);
 };
@@ -131,13 +132,16 @@ struct ControllerNodeConfig {
   Channels channels;            ///< channels
   Limits limits;                ///< limits
   SigningConfig signing;        ///< signing: signed messages (off without a key file)
+  /// Publish each predictive evaluation's rollouts on channels.rollouts (rollouts_t), for
+  /// a viewer (debug.publish_rollouts). Off, the controller records none of them.
+  bool publish_rollouts = false;
 
   /// Checks every field and the controller's params (Q condition included); sets
   /// controller.control_period = 1 / rate (so calling it again after changing the rate
   /// is right). Throws ConfigError naming the field.
   void Validate();
 
-  /// The one description of the file: vehicle, controller, loop, lcm, channels, limits, signing.
+  /// The one description of the file: vehicle, controller, loop, lcm, channels, limits, signing, debug.
   void Serialize(Archive* a);
 
   /// The status rate in force: status_rate, or min(10 Hz, rate) when it is 0.

@@ -73,6 +73,10 @@ class ControllerNode {
   /// The status now; clears the "since the last status" fault flags.
   msgs::controller_status_t Status(std::int64_t now_us);
 
+  /// With publish_rollouts: the predictive evaluation the tick just run finished (its
+  /// paths, costs and verdict), to publish on channels.rollouts; nullptr when none did.
+  const msgs::rollouts_t* FinishedRollouts() const { return rollouts_ready_ ? &rollouts_ : nullptr; }
+
   /// The all-zero command sent before exiting, and the matching last status.
   msgs::thrust_command_t StopCommand(std::int64_t now_us);
 
@@ -116,6 +120,10 @@ class ControllerNode {
   SignedLink link_;
   bool unauthenticated_since_status_ = false;
   bool recovering_ = false;  // pitch recovery (SwitchingController::StepPitchRecovery) in force
+  std::int64_t evaluation_state_utime_ = 0;  // the state the running evaluation started from
+  bool rollouts_ready_ = false;
+  msgs::rollouts_t rollouts_{};
+  void TakeRollouts(std::int64_t tick, std::int64_t evaluations_before, std::int64_t now_us);
   LoopStats stats_;
 };
 

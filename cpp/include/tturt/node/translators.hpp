@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "tturt/msgs/controller_status_t.hpp"
+#include "tturt/msgs/rollouts_t.hpp"
 #include "tturt/msgs/setpoint_t.hpp"
 #include "tturt/msgs/thrust_command_t.hpp"
 #include "tturt/msgs/vehicle_state_t.hpp"
