@@ -265,9 +265,12 @@ def test_tturt_view_live_refuses_a_bad_key_file_before_recording(tmp_path):
     assert len(proc.stderr.strip().splitlines()) == 1 and not (tmp_path / "x.rrd").exists()
 
 
-def test_tturt_view_web_serves_the_viewer_where_it_says_and_stops_on_ctrl_c(tmp_path):
+@pytest.mark.lcm
+@pytest.mark.parametrize("source", ["run", "live"])
+def test_tturt_view_web_serves_the_viewer_where_it_says_and_stops_on_ctrl_c(tmp_path, source):
     """--web, with no display: the URL it prints serves rerun's web viewer page, connected to
-    the run's gRPC server; Ctrl-C ends it in one line."""
+    the run's gRPC server; Ctrl-C ends it in one line. (--live --web had failed at once: an
+    AttributeError, the web viewer asked of the recording stream.)"""
     import os
     import re
     import select
@@ -281,7 +284,8 @@ def test_tturt_view_web_serves_the_viewer_where_it_says_and_stops_on_ctrl_c(tmp_
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
-    proc = subprocess.Popen([sys.executable, "-m", "tturt.cli", "view", str(tmp_path / "run"), "--web",
+    what = [str(tmp_path / "run")] if source == "run" else ["--live", "--lcm-url", unique_url()]
+    proc = subprocess.Popen([sys.executable, "-m", "tturt.cli", "view", *what, "--web",
                              "--web-port", str(port)], stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True,
                             env=env)
     try:
@@ -298,3 +302,100 @@ def test_tturt_view_web_serves_the_viewer_where_it_says_and_stops_on_ctrl_c(tmp_
         proc.send_signal(signal.SIGINT)
         _, rest = proc.communicate(timeout=20)
     assert proc.returncode == 130 and rest.strip().splitlines()[-1].endswith("interrupted"), rest
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _relay(port: int, env) -> subprocess.Popen:
+    """A rerun relay on `port`: what a viewer is to the SDK, without a window."""
+    return subprocess.Popen([sys.executable, "-m", "rerun", "--serve-relay", "--port", str(port)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env={**env, "RUST_LOG": "off"},
+                            start_new_session=True)
+
+
+def _stop(process: subprocess.Popen) -> None:
+    """Ends `process` and its children (rerun's launcher runs the viewer binary as one)."""
+    import os
+    import signal
+
+    if process.poll() is None:
+        os.killpg(process.pid, signal.SIGTERM)
+    process.wait(timeout=10)
+
+
+@pytest.mark.parametrize("args", [("view", "--live", "--duration", "1"), ("view", "RUN")])
+def test_without_a_display_the_viewer_is_refused_in_one_line_naming_web_and_save(tmp_path, args):
+    """No DISPLAY, no WAYLAND_DISPLAY and no viewer on the port: it used to spawn a viewer
+    that could not open, wait, and end in a 10 s gRPC timeout and a RuntimeError."""
+    assert _tturt("simulate", "--t-end", "1", "--out", tmp_path / "run", "--plot", "").returncode in (0, 3)
+    args = [tmp_path / "run" if a == "RUN" else a for a in args]
+    proc = _tturt(*args, "--viewer-port", _free_port())
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.strip().splitlines() == ["tturt: error: no display to open the viewer on (DISPLAY and "
+                                                "WAYLAND_DISPLAY are unset): --web serves it to a browser, --save "
+                                                "FILE.rrd writes the recording"]
+
+
+@pytest.mark.lcm
+def test_a_closed_viewer_ends_the_live_view_cleanly(tmp_path):
+    """A rerun relay stands for the viewer on its port (no display needed): the live view
+    streams to it; once it is gone the view ends within a second or two, exit 0, one
+    line saying so, and none of rerun's connection errors."""
+    import os
+    import select
+    import time
+
+    port = _free_port()
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    relay = _relay(port, env)
+    view = None
+    try:
+        from tturt.cli.view import _listening
+
+        deadline = time.monotonic() + 30
+        while not _listening(port) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        view = subprocess.Popen([sys.executable, "-m", "tturt.cli", "view", "--live", "--viewer-port", str(port),
+                                 "--lcm-url", unique_url(), "--duration", "60"], stderr=subprocess.PIPE,
+                                stdout=subprocess.DEVNULL, text=True, env=env)
+        assert select.select([view.stderr], [], [], 30)[0] and "listening on" in view.stderr.readline()
+        assert view.poll() is None  # streaming to the relay
+        _stop(relay)
+        closed = time.monotonic()
+        _, rest = view.communicate(timeout=20)
+        assert time.monotonic() - closed < 3.0
+    finally:
+        _stop(relay)
+        if view is not None and view.poll() is None:
+            view.kill()
+            view.communicate()
+    assert view.returncode == 0, rest
+    lines = rest.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("tturt view --live: the viewer was closed; 0 states"), rest
+
+
+def test_a_run_goes_to_the_viewer_already_listening_on_the_port(tmp_path):
+    """No display needed when a viewer (here a rerun relay) already listens: the run is sent
+    and handed over, exit 0, nothing said."""
+    import os
+    import time
+
+    from tturt.cli.view import _listening
+
+    assert _tturt("simulate", "--t-end", "1", "--out", tmp_path / "run", "--plot", "").returncode in (0, 3)
+    port = _free_port()
+    relay = _relay(port, os.environ)
+    try:
+        deadline = time.monotonic() + 30
+        while not _listening(port) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        proc = _tturt("view", tmp_path / "run", "--viewer-port", port)
+    finally:
+        _stop(relay)
+    assert proc.returncode == 0 and proc.stderr == "", proc.stderr

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -27,17 +28,67 @@ def _serve_web(stream, port: int, tool: str) -> None:
     """Serves the web viewer on this host, connected to the stream's gRPC server, and says where."""
     from urllib.parse import quote
 
+    import rerun
+
     grpc = stream.serve_grpc()
-    stream.serve_web_viewer(open_browser=False, web_port=port, connect_to=grpc)
+    rerun.serve_web_viewer(open_browser=False, web_port=port, connect_to=grpc)  # the module's, not the stream's
     print(f"{tool}: the web viewer is at http://localhost:{port}/?url={quote(grpc, safe='')} ; Ctrl-C ends it",
           file=sys.stderr, flush=True)
 
+#: The native viewer's gRPC port (rerun's): a viewer already listening there is reused.
+VIEWER_PORT = 9876
+#: rerun's own log lines, unless RUST_LOG says otherwise: errors only, and none from the
+#: SDK's connection to the viewer, whose loss (a closed viewer) tturt says in one line.
+RUST_LOG = "error,re_sdk=off,re_relay_client=off,re_grpc_client=off"
+
+
 def _rerun():
+    os.environ.setdefault("RUST_LOG", RUST_LOG)  # before rerun's logger starts; the viewer inherits it
     try:
         import rerun
     except ImportError:
         raise ValueError("tturt view needs the viewer extra: pip install 'tturt[viewer]' (rerun-sdk)") from None
     return rerun
+
+
+def _listening(port: int) -> bool:
+    """A server (a viewer, or a rerun relay) accepts connections on this host's `port`."""
+    import socket
+
+    try:
+        with socket.create_connection(("127.0.0.1", port), timeout=0.5):
+            return True
+    except OSError:
+        return False
+
+
+def _open_viewer(stream, port: int) -> None:
+    """Connects `stream` to the native viewer on `port`: the one listening there, or a new
+    one. ValueError (one line) where no viewer can open: no display, or it did not start."""
+    if not _listening(port):
+        if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+            raise ValueError("no display to open the viewer on (DISPLAY and WAYLAND_DISPLAY are unset): --web serves "
+                             "it to a browser, --save FILE.rrd writes the recording")
+        stream.spawn(port=port)
+        if not _listening(port):
+            raise ValueError(f"the viewer did not start (nothing listens on port {port}): --web serves it to a "
+                             "browser, --save FILE.rrd writes the recording")
+        return
+    stream.connect_grpc(f"rerun+http://127.0.0.1:{port}/proxy")
+
+
+def _hand_over(stream, port: int | None) -> bool:
+    """Sends what `stream` holds to its viewer and lets it go; False if the viewer on `port`
+    was closed first (the rest is dropped: nobody is there to see it)."""
+    if port is not None and not _listening(port):
+        return False
+    try:
+        stream.flush(timeout_sec=10.0)
+    except RuntimeError:  # the connection was cut: the viewer closed meanwhile
+        return False
+    finally:
+        stream.disconnect()
+    return True
 
 
 def _sweep_run(folder: Path, key: str | None):
@@ -137,16 +188,17 @@ def cmd_view(args) -> int:
         print(f"wrote {args.save}: {counts['ticks']} ticks, {counts['frames_3d']} 3D frames"
               + (f", {counts['replayed_ticks']} replayed ticks" if "replayed_ticks" in counts else ""), file=sys.stderr)
         return 0
-    rr.init(f"tturt_{name}")
+    stream = rr.RecordingStream(f"tturt_{name}")
     if args.web:
-        _serve_web(rr, args.web_port, "tturt view")
+        _serve_web(stream, args.web_port, "tturt view")
     else:
-        rr.spawn()
+        _open_viewer(stream, args.viewer_port)
+    rr.set_thread_local_data_recording(stream)
     counts = recording.log_run(rr, result, rate_3d=args.rate_3d, **extras)
     if replayed is not None:
         recording.log_replay(rr, replayed)
-    rr.send_blueprint(recording.blueprint(replay=replayed is not None, rollouts=counts["evaluations"] > 0,
-                                          status="status" in extras))
+    stream.send_blueprint(recording.blueprint(replay=replayed is not None, rollouts=counts["evaluations"] > 0,
+                                              status="status" in extras))
     if args.web:
         try:
             import time
@@ -155,6 +207,9 @@ def cmd_view(args) -> int:
                 time.sleep(1.0)
         except KeyboardInterrupt:
             pass
+        return 0
+    if not _hand_over(stream, args.viewer_port):
+        print("tturt view: the viewer was closed before it had the whole run", file=sys.stderr)
     return 0
 
 
@@ -196,21 +251,23 @@ def _view_live(rr, args) -> int:
         except ValueError as exc:
             raise ValueError(f"--key-file: {exc}") from None
     stream = rr.RecordingStream("tturt")
+    viewer_port = None  # the native viewer's, watched: closing it ends the view
     if args.save:
         stream.save(args.save)
     elif args.web:
         _serve_web(stream, args.web_port, "tturt view --live")
     else:
-        stream.spawn()
-    with stream:
-        stream.send_blueprint(recording.blueprint(live=True))
-        url = args.lcm_url or DEFAULT_LCM_URL
-        view = LiveView(rr, url, link, rate_3d=args.rate_3d)
-        print(f"tturt view --live: listening on {url}", file=sys.stderr, flush=True)
-        counts = view.run(args.duration)
-    stream.flush()
-    stream.disconnect()
-    print("tturt view --live: " + ", ".join(f"{v} {k}" for k, v in counts.items()), file=sys.stderr)
+        _open_viewer(stream, args.viewer_port)
+        viewer_port = args.viewer_port
+    rr.set_thread_local_data_recording(stream)
+    stream.send_blueprint(recording.blueprint(live=True))
+    url = args.lcm_url or DEFAULT_LCM_URL
+    view = LiveView(rr, url, link, rate_3d=args.rate_3d)
+    print(f"tturt view --live: listening on {url}", file=sys.stderr, flush=True)
+    counts = view.run(args.duration, alive=None if viewer_port is None else lambda: _listening(viewer_port))
+    closed = view.viewer_closed or not _hand_over(stream, viewer_port)
+    print("tturt view --live: " + ("the viewer was closed; " if closed else "")
+          + ", ".join(f"{v} {k}" for k, v in counts.items()), file=sys.stderr)
     return 0
 
 
@@ -235,6 +292,9 @@ def _add_view_parser(sub) -> None:
     p.add_argument("--duration", type=float, help="--live: s to listen (default: until Ctrl-C)")
     p.add_argument("--save", metavar="FILE.rrd", help="write the recording to this file, no viewer")
     p.add_argument("--web", action="store_true", help="serve the web viewer (no display needed)")
+    p.add_argument("--viewer-port", type=_port, default=VIEWER_PORT, metavar="PORT",
+                   help="the native viewer's gRPC port on this host: a viewer (or `rerun --serve-relay`) already "
+                        "listening there is used, else one is started (default: %(default)s)")
     p.add_argument("--web-port", type=_port, default=WEB_PORT, metavar="PORT",
                    help="--web: the viewer's HTTP port on this host (the data go over rerun's gRPC port, 9876) "
                         "(default: %(default)s)")

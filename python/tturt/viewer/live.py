@@ -45,6 +45,7 @@ class LiveView:
         self.period_3d = 1.0 / rate_3d
         self.t0: int | None = None
         self.now = 0.0  # s: the time last set
+        self.viewer_closed = False
         self.last_3d = -math.inf
         self.alpha = 0.0
         self.counts = {"states": 0, "commands": 0, "status": 0, "setpoints": 0, "evaluations": 0, "refused": 0,
@@ -137,18 +138,28 @@ class LiveView:
         recording.log_rollouts(self.rr, [evaluation])
         self.rr.set_time("time", duration=self.now)  # back to the last state's: status and thrust follow
 
-    def run(self, seconds: float | None) -> dict:
+    #: s between two looks at whether the viewer is still there (run's `alive`)
+    ALIVE_EVERY = 0.5
+
+    def run(self, seconds: float | None, alive=None) -> dict:
         """Listens for `seconds` (None: until Ctrl-C or SIGTERM, each ending it cleanly, the
-        recording written); returns the counts."""
+        recording written), or until `alive()` (asked every ALIVE_EVERY s) says the viewer
+        is gone (viewer_closed then True); returns the counts."""
         import signal
 
         stop = []
         previous = signal.signal(signal.SIGTERM, lambda *_: stop.append(True))  # tturt sil --view ends it so
         end = math.inf if seconds is None else time.monotonic() + seconds
+        looked = time.monotonic()
         try:
             while not stop and (remaining := end - time.monotonic()) > 0:
                 if select.select([self.bus.fileno()], [], [], min(remaining, 0.2))[0]:
                     self.bus.handle_timeout(0)
+                if alive is not None and time.monotonic() - looked >= self.ALIVE_EVERY:
+                    looked = time.monotonic()
+                    if not alive():
+                        self.viewer_closed = True
+                        break
         except KeyboardInterrupt:
             pass
         finally:
