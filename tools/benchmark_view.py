@@ -77,7 +77,8 @@ def live_rows(seconds: float) -> list[str]:
                   f"{out[label]['deadline_misses']} deadline misses in {out[label]['controller_ticks']} ticks"
                   + (f"; {done.stderr.strip().splitlines()[-1]}" if label == "with" and done.stderr.strip() else ""))
     w, v = out["without"], out["with"]
-    return [f"| a 1 kHz SIL ({seconds:g} s), controller period error p99, without / with `tturt view --live` | "
+    return [f"| a 1 kHz SIL ({seconds:g} s), controller period error p99, without / with `tturt view --live` "
+            "(`--view-save`: the controller then publishes its rollouts too) | "
             f"{w['period_error_p99_us']:.0f} / {v['period_error_p99_us']:.0f} us | not slowed |",
             f"| its deadline misses, without / with | {w['deadline_misses']} / {v['deadline_misses']} | |"]
 
