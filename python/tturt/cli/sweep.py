@@ -115,7 +115,7 @@ def _sweep(args) -> int:
     else:
         gains = "table1" if args.preset is None else PRESET_GAINS  # a variant naming none
         variants = ([(c, "paper", gains) for c in args.controllers] if args.controllers
-                    else [parse_variant(v, gains) for v in args.variants])
+                    else [parse_variant(v, args.preset) for v in args.variants])
     if args.gains:  # one gain set (a name or a file, e.g. tturt tune's) for every variant
         variants = list(dict.fromkeys((c, p, args.gains) for c, p, _ in variants))
         for variant in variants:

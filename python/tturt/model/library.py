@@ -77,6 +77,14 @@ PRESET_FIELDS = ("law", "switching_function", "gains", "law_terms", "policy", "t
 
 #: Where bare names in parameter files are looked up (`vehicle: tturt-long`, `controller: real-water`).
 SEARCH_DIRS = [str(VEHICLES_DIR), str(PRESETS_DIR)]
+#: A study's gain set that means "the preset's own gains" (a sweep's variant, a map's gains).
+PRESET_GAINS = "preset"
+
+
+def check_preset_gains(gains: str, preset: Any) -> None:
+    """ValueError unless gains PRESET_GAINS come with a preset to take them from."""
+    if gains == PRESET_GAINS and preset is None:
+        raise ValueError(f"gains {PRESET_GAINS!r} takes the preset's: give a preset too")
 
 
 def load_preset(source: Any) -> _core.ControllerParams:

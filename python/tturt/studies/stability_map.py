@@ -44,7 +44,7 @@ import numpy as np
 from ..run import simulation
 from ..files.text import read_json
 from ..model.checks import as_duration, as_seed, as_vector, choice
-from ..model.library import load_gains, load_preset, load_vehicle, make_gains
+from ..model.library import PRESET_GAINS, check_preset_gains, load_gains, load_preset, load_vehicle, make_gains
 from ..files.export import csv_writer
 from ..run.runs import RunSpec, check_output_folder, from_json, load_scenario_file, run_many, to_json
 from ..model.scenarios import SCENARIOS
@@ -170,8 +170,7 @@ class MapSettings:
             if self.scenario is None:
                 raise ValueError(f"gains {SCENARIO_GAINS!r} takes the scenario's: give a scenario too")
         elif gains == PRESET_GAINS:
-            if self.preset is None:
-                raise ValueError(f"gains {PRESET_GAINS!r} takes the preset's: give a preset too")
+            check_preset_gains(gains, self.preset)
         else:
             make_gains(_gains_value(gains))  # a file that cannot be read, a bad key
         if self.scenario is not None:
@@ -207,10 +206,9 @@ def _eta_d(settings: MapSettings) -> tuple:
     return tuple(float(v) for v in load_scenario_file(settings.scenario).eta_d)
 
 
-#: MapSettings.gains of a map whose runs keep their scenario file's gains ...
+#: MapSettings.gains of a map whose runs keep their scenario file's gains (PRESET_GAINS:
+#: their preset's, the default with a preset).
 SCENARIO_GAINS = "scenario"
-#: ... or their preset's (the default with a preset).
-PRESET_GAINS = "preset"
 
 
 def _gains_value(gains: str):

@@ -14,7 +14,7 @@ from typing import Any, Callable, Iterable, Sequence
 from ..model.scenarios import PAPER_TILT_DURATIONS, SCENARIOS, paper_expects_convergence
 from ..run.runs import RunSpec, run_many
 from ..model.checks import as_duration, choice
-from ..model.library import GAIN_SETS, load_gains, load_preset
+from ..model.library import GAIN_SETS, PRESET_GAINS, check_preset_gains, load_gains, load_preset
 from ..model.names import CONTROLLERS, LAW_DISPLAY, SWITCHING_POLICIES, policy_name
 from ..run.simulation import SimulationResult
 
@@ -27,8 +27,6 @@ DEFAULT_VARIANTS = (("pd", "paper", "table1"), ("pdsmc", "paper", "table1"),
                     ("pdsmc", "predictive", "tuned"), ("pdsmc", "rate-gate", "tuned"))
 #: Kept for callers that name controllers only: each with the paper's rule.
 DEFAULT_CONTROLLERS = ("pd", "pdsmc")
-#: A variant's gain set under a preset (sweep(preset=...)): the preset's own gains.
-PRESET_GAINS = "preset"
 
 
 def variant_label(controller: str, policy: str, gains: str = "table1") -> str:
@@ -82,24 +80,23 @@ def trajectory_arrays(results: Sequence["CaseResult"]) -> dict:
     return arrays
 
 
-def parse_variant(text: str, gains: str = "table1") -> tuple[str, str, str]:
-    """'pdsmc/predictive/tuned' ('pd' alone: the paper's rule; gains default to `gains`,
-    Table 1's, or PRESET_GAINS under a preset) -> (controller, policy, gains)."""
+def parse_variant(text: str, preset: Any = None) -> tuple[str, str, str]:
+    """'pdsmc/predictive/tuned' -> (controller, policy, gains), checked. 'pd' alone: the
+    paper's rule; gains left out: Table 1's, or the preset's (PRESET_GAINS) under `preset`."""
     parts = text.split("/")
     if len(parts) > 3 or not parts[0]:
         raise ValueError(f"a variant is LAW[/POLICY[/GAINS]], e.g. pdsmc/predictive/tuned, got {text!r}")
+    gains = "table1" if preset is None else PRESET_GAINS
     controller, policy, gains = (parts + ["paper", gains][len(parts) - 1:])[:3]
-    check_variant(controller, policy, gains, preset=True if gains == PRESET_GAINS else None)
+    check_variant(controller, policy, gains, preset)
     return controller, policy, gains
 
 
 def check_variant(controller: str, policy: str, gains: str, preset: Any = None) -> None:
     choice("controller", controller, CONTROLLERS)
     choice("switching_policy", policy, SWITCHING_POLICIES)
-    if gains == PRESET_GAINS:
-        if preset is None:
-            raise ValueError(f"gains {PRESET_GAINS!r} takes the preset's: give a preset too")
-    elif gains not in GAIN_SETS:
+    check_preset_gains(gains, preset)
+    if gains != PRESET_GAINS and gains not in GAIN_SETS:
         if not Path(gains).is_file():
             raise ValueError(f"unknown gains {gains!r}; choose one of {list(GAIN_SETS)} or a gains JSON file")
         load_gains(gains)  # a readable gains file, or a ValueError naming it
