@@ -160,8 +160,19 @@ class LiveView:
                     if not alive():
                         self.viewer_closed = True
                         break
+            if not self.viewer_closed:
+                self.drain()  # what arrived before the stop is still shown: a SIL's last evaluation
         except KeyboardInterrupt:
             pass
         finally:
             signal.signal(signal.SIGTERM, previous)
         return dict(self.counts)
+
+    #: s at most to log what waits in the bus when the view is told to stop
+    DRAIN_SECONDS = 2.0
+
+    def drain(self) -> None:
+        """Logs the messages already received, for at most DRAIN_SECONDS."""
+        end = time.monotonic() + self.DRAIN_SECONDS
+        while time.monotonic() < end and select.select([self.bus.fileno()], [], [], 0.05)[0]:
+            self.bus.handle_timeout(0)
