@@ -18,9 +18,33 @@ def _multicast_problem():
 
 def pytest_collection_modifyitems(items):
     # Every test over real LCM starts processes: out of the fast lane (-m "not slow").
+    # With pytest-xdist (-n 2 --dist loadgroup) they run one after another on one worker
+    # (they share the host's multicast ports and its real time); the rest spread.
     for item in items:
         if item.get_closest_marker("lcm") is not None:
             item.add_marker(pytest.mark.slow)
+            item.add_marker(pytest.mark.xdist_group("lcm"))
+
+
+def pytest_collection_finish(session):
+    """The background work the selected tests need (tests/background.py) starts now."""
+    import background
+
+    # Under pytest-xdist each worker collects every test and starts the work they need: a
+    # wall-clock run costs the worker that does not use it little, and is done in time
+    # for the one that does.
+    wanted = {name for item in session.items for name in getattr(item, "fixturenames", ())}
+    for name in wanted & background.RUNS.keys():
+        run = background.RUNS[name]
+        if not run.lcm or _multicast_problem() is None:
+            run.start()
+
+
+def pytest_sessionfinish(session):
+    import background
+
+    for run in background.RUNS.values():
+        run.stop()
 
 
 def pytest_runtest_setup(item):

@@ -10,7 +10,12 @@ import time
 
 from tturt.vehicle.daemons import LcmBus, executable
 
-_ports = itertools.count(20000 + (os.getpid() % 2000) * 8)
+import background
+
+#: Each pytest-xdist worker draws from a range of its own (consecutive workers' pids would
+#: give overlapping ranges), offset by the pid so that two suites on one host rarely meet.
+_WORKER = int(os.environ.get("PYTEST_XDIST_WORKER", "gw0").removeprefix("gw") or 0)
+_ports = itertools.count(20000 + 6000 * (_WORKER % 7) + (os.getpid() % 600) * 8)
 
 
 def unique_url() -> str:
@@ -98,3 +103,22 @@ def wait_gone(url: str, timeout: float = 15.0) -> bool:
             return True
         time.sleep(0.1)
     return not processes_on(url)
+
+
+
+#: s of the fixed-rate SIL run test_sil.py's tests share (the predictive policy is inside
+#: the band from about 12 s on; converged takes the last 10 s).
+SIL_DURATION = 25.0
+
+
+def _sil_600ms(run, folder):
+    """The one wall-clock SIL of the suite (25 s at 0.6 s tilts): (CompletedProcess, folder)."""
+    import sys
+
+    return run.process([sys.executable, "-m", "tturt.cli", "sil", "--duration", repr(SIL_DURATION), "--tilt-duration",
+                        "0.6", "--lcm-url", unique_url(), "--json", str(folder / "s.json"), "--log",
+                        str(folder / "s.lcmlog"), "--plot", str(folder / "s.png"), "--quiet"], timeout=180), folder
+
+
+#: Fixture `sil_run` (test_sil.py) waits for it; the suite starts it at collection.
+SIL_RUN = background.register("sil_run", _sil_600ms, lcm=True)

@@ -9,27 +9,20 @@ import time
 import numpy as np
 import pytest
 
-from lcm_helpers import processes_on, unique_url, wait_gone
+from lcm_helpers import SIL_DURATION, SIL_RUN, processes_on, unique_url, wait_gone
 from tturt import msgs
 from tturt.vehicle.lcmlog import read_log
 
 pytestmark = pytest.mark.lcm
 
 
-#: s of the fixed-rate SIL run the module's tests share (the predictive policy is inside
-#: the band from about 12 s on; converged takes the last 10 s).
-SIL_DURATION = 25.0
 
 
 @pytest.fixture(scope="module")
-def sil_run(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("sil")
-    report, log, plot = folder / "s.json", folder / "s.lcmlog", folder / "s.png"
-    proc = subprocess.run([sys.executable, "-m", "tturt.cli", "sil", "--duration", repr(SIL_DURATION), "--tilt-duration", "0.6",
-                           "--lcm-url", unique_url(), "--json", str(report), "--log", str(log),
-                           "--plot", str(plot), "--quiet"],
-                          capture_output=True, text=True, timeout=180, stdin=subprocess.DEVNULL)
-    return proc, report, log, plot
+def sil_run():
+    """The suite's wall-clock SIL (lcm_helpers.SIL_RUN), started at collection: waited for here."""
+    proc, folder = SIL_RUN.result()
+    return proc, folder / "s.json", folder / "s.lcmlog", folder / "s.png"
 
 
 def test_sil_converges_with_600_ms_tilting(sil_run):

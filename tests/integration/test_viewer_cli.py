@@ -399,3 +399,31 @@ def test_a_run_goes_to_the_viewer_already_listening_on_the_port(tmp_path):
     finally:
         _stop(relay)
     assert proc.returncode == 0 and proc.stderr == "", proc.stderr
+
+
+@pytest.mark.lcm
+def test_the_live_view_shows_what_arrived_before_it_was_told_to_stop(tmp_path):
+    """What waits in the bus when the view stops (tturt sil --view's SIGTERM, the end of
+    --duration) is still logged. It was dropped: a loaded machine lost a SIL's last
+    evaluation that way."""
+    import time
+
+    import rerun as rr
+
+    from tturt import _node
+    from tturt.vehicle.daemons import LcmBus
+    from tturt.viewer.live import LiveView
+
+    url = unique_url()
+    stream = rr.RecordingStream("tturt")
+    stream.save(str(tmp_path / "v.rrd"))
+    rr.set_thread_local_data_recording(stream)
+    view = LiveView(rr, url)
+    sender = LcmBus(url)
+    for k in range(50):
+        sender.publish("TTURT_STATE", _node.encode_vehicle_state(1000 * (k + 1), np.zeros(6), np.zeros(6), 0.0))
+    time.sleep(0.5)  # all in the listener's queue, none handled yet
+    counts = view.run(0.0)  # told to stop at once
+    rr.set_thread_local_data_recording(None)
+    stream.flush()
+    assert counts["states"] == 50

@@ -370,11 +370,11 @@ def test_from_pitch_89_the_closed_loop_recovers_and_then_holds_the_set_point():
     eta = np.array([0.0, 0.0, 1.0, 0.0, math.radians(89), 0.0])
     nu, alpha, command = np.zeros(6), 0.0, None
     node.on_setpoint_packet(setpoint_packet(np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])), 0)
-    dt, rate = 0.001, math.pi / 2 / 0.6  # the servo: T_tilt for 90 deg
+    dt, rate = 0.002, math.pi / 2 / 0.6  # the servo: T_tilt for 90 deg
     recovered_at, pitch = None, []
-    for step in range(30_000):  # 30 s
-        t_us = 1_000_000 + step * 1000
-        if step % 10 == 0:
+    for step in range(15_000):  # 30 s of RK4 at 2 ms, the node at 100 Hz
+        t_us = 1_000_000 + step * 2000
+        if step % 5 == 0:
             node.on_state_packet(_node.encode_vehicle_state(t_us, eta, nu, alpha), t_us)
             command = msgs.thrust_command_t.decode(node.tick(t_us))
             if recovered_at is None and not status(node, t_us).faults & Status.FAULT_PITCH_RECOVERY:
@@ -396,7 +396,7 @@ def test_from_pitch_89_the_closed_loop_recovers_and_then_holds_the_set_point():
     s = status(node, 31_000_000)
     assert recovered_at is not None and recovered_at < 10.0, recovered_at  # under 80 deg within 10 s
     assert s.rejected_states == 0 and s.active
-    assert max(abs(p) for p in pitch[-5000:]) < 2.0  # then the switching controller holds level
+    assert max(abs(p) for p in pitch[-2500:]) < 2.0  # then the switching controller holds level
     assert abs(eta[2] - 1.0) < 0.1
 
 

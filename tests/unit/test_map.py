@@ -249,8 +249,8 @@ def test_an_output_path_that_is_a_file_is_refused(tmp_path):
 @pytest.mark.slow
 def test_a_scheduler_that_does_not_answer_is_a_clear_error(tmp_path):
     pytest.importorskip("distributed")
-    with pytest.raises(ValueError, match="no Dask scheduler answered at tcp://127.0.0.1:9 within 1 s"):
-        map_cli(*SMALL, "--scheduler", "tcp://127.0.0.1:9", "--scheduler-timeout", "1", "--out", tmp_path / "m")
+    with pytest.raises(ValueError, match="no Dask scheduler answered at tcp://127.0.0.1:9 within 0.5 s"):
+        map_cli(*SMALL, "--scheduler", "tcp://127.0.0.1:9", "--scheduler-timeout", "0.5", "--out", tmp_path / "m")
     with pytest.raises(ValueError, match="scheduler must be an address"):
         map_cli(*SMALL, "--scheduler", "localhost", "--out", tmp_path / "m")
 

@@ -244,8 +244,8 @@ def test_a_scheduler_that_does_not_answer_is_a_clear_error_within_the_timeout():
 
     start = time.monotonic()
     with pytest.raises(ValueError, match="no Dask scheduler answered at tcp://127.0.0.1:9"):
-        tturt.run.runs.connect("tcp://127.0.0.1:9", timeout=2.0)
-    assert time.monotonic() - start < 10.0
+        tturt.run.runs.connect("tcp://127.0.0.1:9", timeout=0.5)
+    assert time.monotonic() - start < 5.0
     with pytest.raises(ValueError, match="scheduler must be an address"):
         tturt.run.runs.connect("localhost")
 
