@@ -45,7 +45,10 @@ def attack_during(url: str, on_state, stop: threading.Event) -> threading.Thread
     return thread
 
 
-def run_attacked(on_state, duration=8.0):
+def run_attacked(on_state, duration=40.0):
+    """The attack must land before the run ends: a lockstep run of 40 s simulated takes a
+    few seconds of wall time, time for the attacker's thread to answer even on a loaded
+    host (at 8 s it had ended first there; a foreign message ends it at once anyway)."""
     url, stop = unique_url(), threading.Event()
     thread = attack_during(url, on_state, stop)
     try:
