@@ -32,6 +32,8 @@ def main(argv=None) -> int:
     p.add_argument("--cpu", type=int, default=-1, help="the controller's loop.cpu (default: -1, none)")
     p.add_argument("--key-file", help="signed messages with this key (both daemons and the set point)")
     p.add_argument("--json", help="write the samples and the summary here")
+    p.add_argument("--write-docs", action="store_true",
+                   help="write the summary's table to docs/measured/soak.md (soak-signed.md with --key-file)")
     args = p.parse_args(argv)
     import tempfile
 
@@ -79,7 +81,29 @@ def main(argv=None) -> int:
     if args.json:
         Path(args.json).write_text(json.dumps({"summary": summary, "samples": samples}, indent=2))
     flat = max(growth.values()) < 1.0
-    return 0 if flat and final["rejected_states"] == 0 and not bad_faults else 1
+    passed = flat and final["rejected_states"] == 0 and not bad_faults
+    if args.write_docs:
+        import measured
+
+        measured.write("soak-signed" if args.key_file else "soak", table(summary, passed), argv)
+    return 0 if passed else 1
+
+
+def table(s: dict, passed: bool) -> str:
+    """The summary as the docs show it."""
+    rows = [("closed loop", f"{s['duration_s']:g} s at {s['rate_hz']:g} Hz, {s['ticks']} ticks"
+             + (", every message signed" if s["signed"] else "")),
+            ("controller resident memory, least / most", "{:.1f} / {:.1f} MB".format(*s["controller_rss_mb"])),
+            ("growth after the first minute, controller / simulator",
+             f"{s['rss_growth_after_60s_mb']['controller_rss_kb']:.2f} / "
+             f"{s['rss_growth_after_60s_mb']['sim_rss_kb']:.2f} MB"),
+            ("rejected states / packets", f"{s['rejected_states']} / {s['rejected_packets']}"),
+            ("refused signatures", f"{s['refused_signatures']}"),
+            ("samples not active (faults other than deadline misses)", f"{s['samples_not_active']}"),
+            ("deadline misses (host stalls)", f"{s['deadline_misses']}"),
+            ("period error p99, compute p99", f"{s['period_error_p99_us']:.0f} us, {s['compute_p99_us']:.1f} us"),
+            ("verdict (memory flat, nothing rejected, no fault)", "pass" if passed else "FAIL")]
+    return "\n".join(["| measure | result |", "|---|---|"] + [f"| {a} | {b} |" for a, b in rows])
 
 
 if __name__ == "__main__":

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import sys
 
-from tturt.studies.tuning import main
+from tturt.cli import main
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    sys.exit(main(["tune", *sys.argv[1:]]))

@@ -22,7 +22,7 @@ def test_a_fragment_header_flood_neither_grows_memory_nor_starves_the_loop(tmp_p
     proc = subprocess.run([sys.executable, str(ROOT / "tools" / "flood.py"), "--count", "20000", "--json", str(out)],
                           capture_output=True, text=True, timeout=120)
     report = json.loads(out.read_text())
-    assert report["peak_rss_mb"] < 64.0, report
+    assert report["peak_rss_mb"] <= 32.0, report  # the target (docs/daemon.md: 22.4 MB measured)
     assert report["peak_rss_mb"] - report["rss_before_mb"] < 8.0, report  # the flood costs no memory
     # The target is no gap longer than the state timeout (100 ms; tools/flood.py measures
     # 30-60 ms here); the bound is loose for a loaded machine, and still far from the

@@ -35,7 +35,7 @@ std::string Usage() {
   return std::string("usage: tturt-controller [--config FILE] [--vehicle FILE] [--lcm-url URL] [--rate HZ]\n"
          "                        [--controller pd|pdsmc] [--tilt-duration S] [--switching-policy NAME]\n"
          "                        [--key-file FILE] [--no-realtime] [--print-config] [--quiet]\n"
-         "                        [--stop-with-parent] [--lockstep] [--publish-rollouts]\n"
+         "                        [--stop-with-parent] [--lockstep] [--publish-rollouts] [--source ID]\n"
          "  --config FILE      YAML configuration (template: config/controller.yaml; every key in\n"
          "                     docs/parameters.md); built-in defaults otherwise\n"
          "  --vehicle FILE     the controller's vehicle model: a YAML file or a shipped name (tturt,\n"
@@ -56,6 +56,8 @@ std::string Usage() {
          "  --print-config     print the effective configuration as YAML and exit\n"
          "  --quiet            report problems only (no start, stop and success notices)\n"
          "  --stop-with-parent stop (zero thrust, exit) when the starting process dies\n"
+         "  --source ID        this controller's id on its thrust commands, 1 to 2^53 (default: a random\n"
+         "                     one; tturt sil pairs it with tturt-sim --controller-source)\n"
          "  --version          print the version and whether this build signs messages\n"
          "  --lockstep         triggered mode for a lockstep SIL: one tick per state, at the state's utime\n"
          "                     (the simulator's clock), no clock of its own; never on a vehicle\n";
