@@ -24,6 +24,21 @@ def pytest_collection_modifyitems(items):
         if item.get_closest_marker("lcm") is not None:
             item.add_marker(pytest.mark.slow)
             item.add_marker(pytest.mark.xdist_group("lcm"))
+        elif (shared := _shared_parameters(item)):
+            # The tests of one value of a module's parametrized fixture (a reference run)
+            # go to one worker: spread, each worker would compute it again.
+            item.add_marker(pytest.mark.xdist_group(f"{item.module.__name__}:{shared}"))
+
+
+def _shared_parameters(item) -> str:
+    """The values of the parametrized fixtures wider than a test that `item` uses, as text."""
+    callspec = getattr(item, "callspec", None)
+    if callspec is None:
+        return ""
+    definitions = item._fixtureinfo.name2fixturedefs
+    shared = [f"{name}#{callspec.indices[name]}" for name in callspec.params
+              if name in definitions and definitions[name][-1].scope != "function"]
+    return ",".join(shared)
 
 
 def pytest_collection_finish(session):
