@@ -275,14 +275,11 @@ def test_tturt_view_web_serves_the_viewer_where_it_says_and_stops_on_ctrl_c(tmp_
     import re
     import select
     import signal
-    import socket
     import time
     import urllib.request
 
     assert _tturt("simulate", "--t-end", "2", "--out", tmp_path / "run", "--plot", "").returncode in (0, 3)
-    with socket.socket() as s:  # a free port for the page
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
+    port = _free_port()  # for the page
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     what = [str(tmp_path / "run")] if source == "run" else ["--live", "--lcm-url", unique_url()]
     proc = subprocess.Popen([sys.executable, "-m", "tturt.cli", "view", *what, "--web",

@@ -51,6 +51,10 @@ def _rerun():
     return rerun
 
 
+#: What to do instead where no native viewer can open.
+NO_VIEWER = "--web serves it to a browser, --save FILE.rrd writes the recording"
+
+
 def _listening(port: int) -> bool:
     """A server (a viewer, or a rerun relay) accepts connections on this host's `port`."""
     import socket
@@ -67,12 +71,10 @@ def _open_viewer(stream, port: int) -> None:
     one. ValueError (one line) where no viewer can open: no display, or it did not start."""
     if not _listening(port):
         if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-            raise ValueError("no display to open the viewer on (DISPLAY and WAYLAND_DISPLAY are unset): --web serves "
-                             "it to a browser, --save FILE.rrd writes the recording")
+            raise ValueError(f"no display to open the viewer on (DISPLAY and WAYLAND_DISPLAY are unset): {NO_VIEWER}")
         stream.spawn(port=port)
         if not _listening(port):
-            raise ValueError(f"the viewer did not start (nothing listens on port {port}): --web serves it to a "
-                             "browser, --save FILE.rrd writes the recording")
+            raise ValueError(f"the viewer did not start (nothing listens on port {port}): {NO_VIEWER}")
         return
     stream.connect_grpc(f"rerun+http://127.0.0.1:{port}/proxy")
 

@@ -37,8 +37,6 @@ class LiveView:
         # A burst (a lockstep SIL runs many times real time) waits in the socket's buffer
         # while each message is logged, instead of overflowing the kernel's default.
         self.bus = LcmBus(with_receive_buffer(url))
-        for name in ("state", "thrust", "status", "setpoint", "rollouts"):
-            self.bus.subscribe(CHANNELS[name], self.on_message)
         vehicle = vehicle or _core.VehicleParams()
         self.places, self.direction = recording.thruster_geometry(vehicle.width, vehicle.length)
         self.scale = recording.ARROW_AT_LIMIT / max_thrust
@@ -56,6 +54,8 @@ class LiveView:
                       CHANNELS["status"]: (msgs.controller_status_t, self.on_status),
                       CHANNELS["setpoint"]: (msgs.setpoint_t, self.on_setpoint),
                       CHANNELS["rollouts"]: (msgs.rollouts_t, self.on_rollouts)}
+        for channel in self.kinds:
+            self.bus.subscribe(channel, self.on_message)
         self.position_reference = _core.ControllerParams().position_reference
         recording.log_vehicle(rr, vehicle, self.places)
 
