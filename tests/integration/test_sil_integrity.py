@@ -121,7 +121,9 @@ def test_a_signed_sils_report_scores_only_what_the_daemons_accept(tmp_path):
     from tturt.vehicle.keys import new_key_file
 
     key = str(new_key_file(tmp_path / "sil.key"))
-    options = dict(duration=6.0, lockstep=True, realtime=False, key_file=key)
+    # 20 s simulated: the flood lands well inside the run even when a loaded host delays the
+    # attacker's thread (at 6 s, CI23's run had ended before the forged set point mattered).
+    options = dict(duration=20.0, lockstep=True, realtime=False, key_file=key)
     quiet = run_sil(SilOptions(lcm_url=unique_url(), **options))
     url, stop, sent = unique_url(), threading.Event(), []
 
