@@ -1,5 +1,6 @@
 """The figures (tturt.studies.plots) and the sweep's trajectory file keys (tturt.studies.sweep): what each
-axis says it shows, that it shows it, and that nothing computed is lost or overwritten."""
+panel's model says it shows, that it shows it, that the drawing renders the model, and that nothing computed
+is lost or overwritten."""
 from __future__ import annotations
 
 import dataclasses
@@ -20,12 +21,6 @@ def render(fig) -> bytes:
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=40)
     return buffer.getvalue()
-
-
-def axis_by_ylabel(fig, text: str):
-    matching = [ax for ax in fig.axes if ax.get_ylabel() == text]
-    assert len(matching) == 1, (text, [ax.get_ylabel() for ax in fig.axes])
-    return matching[0]
 
 
 @pytest.fixture(scope="module")
@@ -64,23 +59,85 @@ def test_close_durations_get_a_figure_each(close_durations):
     assert figures["timeseries_300.4ms.png"].get_suptitle().startswith("Tilting duration 300.4 ms")
 
 
+# --- the drawing of a panel ---------------------------------------------------------------
+
+def test_draw_renders_what_the_panel_says():
+    """The one test that reads matplotlib: every other test checks the models."""
+    from matplotlib.figure import Figure
+
+    x = np.linspace(0.0, 2.0, 5)
+    panel = plots.Panel("y [m]", "t [s]", lines=(plots.Line(x, x ** 2, "a"), plots.Line(x[:1], x[:1], marker="o",
+                                                                                        style="")),
+                        rules=(plots.Rule(0.5, "set point"),), band=(0.25, 0.75), spans=(plots.Spans(((0.5, 1.0),),
+                                                                                                        "0.9", label="tilt"),),
+                        ylim=(-1.0, 5.0), yscale="linear", legend={"fontsize": 7})
+    ax = Figure().subplots()
+    plots.draw(ax, panel)
+    assert (ax.get_ylabel(), ax.get_xlabel(), ax.get_ylim()) == ("y [m]", "t [s]", (-1.0, 5.0))
+    assert len(ax.lines) == 3  # the rule and both series
+    np.testing.assert_array_equal(ax.lines[1].get_ydata(), x ** 2)
+    assert ax.lines[2].get_marker() == "o" and ax.lines[2].get_linestyle() == "None"
+    band, span = ax.patches
+    assert (band.get_y(), band.get_height()) == pytest.approx((0.25, 0.5))
+    assert (span.get_x(), span.get_width()) == pytest.approx((0.5, 0.5))
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["set point", "a", "tilt"]
+    log = plots.Panel("n", yscale="log", plain_log=True, lines=(plots.Line(x + 1, x + 1),))
+    ax = Figure().subplots()
+    plots.draw(ax, log)
+    assert ax.get_yscale() == "log" and ax.yaxis.get_major_formatter()(20.0, 0) == "20"
+
+
+def test_intervals_hold_the_masked_samples():
+    t = np.arange(10) * 0.1
+    mask = np.array([0, 1, 1, 0, 0, 1, 0, 0, 1, 1], dtype=bool)
+    np.testing.assert_allclose(plots.intervals(t, mask), [(0.1, 0.3), (0.5, 0.6), (0.8, 1.0)])
+    assert plots.intervals(t, np.zeros(10, dtype=bool)) == () and plots.intervals([], []) == ()
+
+
 # --- Fig 5 --------------------------------------------------------------------------------
 
 def test_phase_plot_small_multiples_say_what_they_plot():
     runs = {d: tturt.simulate(SIM.eta0, SIM.eta_d, tilt_duration=d, t_end=60.0) for d in (0.3, 1.5)}
-    fig = plots.phase_plot(runs, "PD-SMC")
-    blocks = [sub for sub in fig.subfigs if sub.get_visible()]
-    assert len(blocks) == 2  # one pair of panels per tilting duration
-    labels = [(ax.get_xlabel(), ax.get_ylabel()) for sub in blocks for ax in sub.axes]
+    model = plots.phase_model(runs, "PD-SMC")
+    assert len(model.blocks) == 2  # one pair of panels per tilting duration
+    labels = [(p.xlabel, p.ylabel) for block in model.blocks for p in block.panels]
     assert labels == [("|e_x| / ref_x", "|e_z| / ref_z"), ("|e_yaw| / ref_yaw", "|e_pitch| / ref_pitch")] * 2
-    assert "converged" in blocks[0].get_suptitle() and "not converged" in blocks[1].get_suptitle()
+    assert "converged" in model.blocks[0].title and "not converged" in model.blocks[1].title
     # Each panel is scaled to its own run: the converged one is not squashed by the limit cycle.
-    converged, cycling = blocks[0].axes[1], blocks[1].axes[1]
-    assert converged.get_xlim()[1] < 0.8 * cycling.get_ylim()[1]
-    for sub, r in zip(blocks, runs.values()):
-        for ax, (i, j) in zip(sub.axes, ((0, 2), (5, 4))):
-            assert ax.get_xlim()[1] >= np.max(r.dimless[:, i]) and ax.get_ylim()[1] >= np.max(r.dimless[:, j])
-    assert render(fig)[:4] == b"\x89PNG"
+    converged, cycling = model.blocks[0].panels[1], model.blocks[1].panels[1]
+    assert converged.xlim[1] < 0.8 * cycling.ylim[1]
+    for block, r in zip(model.blocks, runs.values()):
+        late = r.t >= r.t[-1] - plots.CONVERGENCE_WINDOW - 1e-9
+        for panel, (i, j) in zip(block.panels, plots.PHASE_PAIRS):
+            assert panel.xlim[1] >= np.max(r.dimless[:, i]) and panel.ylim[1] >= np.max(r.dimless[:, j])
+            run, window, start, end = panel.lines
+            # every sample drawn once: the run before the window, the window in red
+            np.testing.assert_array_equal(np.concatenate([run.x, window.x]), r.dimless[:, i])
+            assert len(window.x) == late.sum() and window.colour == "tab:red"
+            assert (start.x[0], end.y[0]) == (r.dimless[0, i], r.dimless[-1, j])
+            assert panel.disc == plots.ALLOWABLE_DIMLESS
+    assert render(plots.phase_plot(runs, "PD-SMC"))[:4] == b"\x89PNG"
+
+
+# --- Fig 9 --------------------------------------------------------------------------------
+
+def test_error_norm_draws_diverged_runs_at_a_ceiling_and_crosses_the_unconverged():
+    def record(duration, norm, converged, policy="paper"):
+        return {"controller": "pdsmc", "switching_policy": policy, "tilt_duration": duration,
+                "mean_error_norm": norm, "converged": converged}
+
+    records = [record(0.3, 0.2, True), record(1.5, 4.0, False), record(0.3, 0.3, True, "predictive"),
+               record(1.5, float("inf"), False, "predictive")]
+    panel = plots.error_norm_model(records, "t").panels[plots.MEAN_NORM_LABEL]
+    paper, predictive, crosses = panel.lines
+    assert (paper.label, predictive.label, crosses.label) == ("PD-SMC", "PD-SMC + predictive", "not converged")
+    np.testing.assert_array_equal(paper.x, [300.0, 1500.0])
+    assert predictive.y[1] == pytest.approx(1.5 * 4.0) == panel.rules[0].y  # diverged: at the ceiling
+    np.testing.assert_allclose(crosses.x, [1500.0, 1500.0])
+    assert panel.yscale == "log" and panel.plain_log  # 0.2 to 6: a wide range
+    calm = plots.error_norm_model(records[:1] + records[2:3], "t").panels[plots.MEAN_NORM_LABEL]
+    assert calm.yscale == "linear" and calm.ylim == (0, None) and not calm.rules and len(calm.lines[-1].x) == 0
+    assert render(plots.error_norm_plot(records, "t"))[:4] == b"\x89PNG"
 
 
 # --- Figs 6-8 -----------------------------------------------------------------------------
@@ -94,71 +151,88 @@ def experiment_runs():
 
 def test_time_series_never_autoscale_numerical_noise(experiment_runs):
     assert max(np.max(np.abs(r.eta[:, [1, 3, 5]])) for r in experiment_runs.values()) < 1e-6
-    fig = plots.time_series_plot(experiment_runs, "experiment", EXP.eta_d)
+    model = plots.time_series_model(experiment_runs, "experiment", EXP.eta_d)
     half = plots.MIN_HALF_SPAN_REFS
     for index, reference in ((1, 0.1), (3, 10.0), (5, 10.0)):
-        ax = axis_by_ylabel(fig, plots.COORDINATES[index])
-        lo, hi = ax.get_ylim()
+        lo, hi = model.panels[plots.COORDINATES[index]].ylim
         centre = EXP.eta_d[index] * (1.0 if index < 3 else 180.0 / np.pi)
         assert lo <= centre - half * reference and hi >= centre + half * reference, (index, lo, hi)
-    assert render(fig)[:4] == b"\x89PNG"
+    assert render(plots.time_series_plot(experiment_runs, "experiment", EXP.eta_d))[:4] == b"\x89PNG"
 
 
 def test_time_series_shade_the_allowable_band_and_show_configuration_and_thrust(experiment_runs):
-    fig = plots.time_series_plot(experiment_runs, "experiment", EXP.eta_d)
+    model = plots.time_series_model(experiment_runs, "experiment", EXP.eta_d)
     for index, name in enumerate(plots.COORDINATES):
-        ax = axis_by_ylabel(fig, name)
+        panel = model.panels[name]
         scale = 1.0 if index < 3 else 180.0 / np.pi
         reference = (0.1 if index < 3 else np.radians(10.0)) * scale
-        bands = [p for p in ax.patches if np.isclose(p.get_height(), 2 * reference, rtol=1e-9)]
-        assert len(bands) == 1, name
-        assert bands[0].get_y() == pytest.approx(EXP.eta_d[index] * scale - reference)
-        lo, hi = ax.get_ylim()
-        for r in experiment_runs.values():  # the data fit
-            assert lo <= np.min(r.eta[:, index] * scale) and np.max(r.eta[:, index] * scale) <= hi
-    strip = axis_by_ylabel(fig, "configuration")
-    assert [t.get_text() for t in strip.texts] == ["PD", "PD-SMC"]
-    assert len(strip.collections) == 2 * 2  # per run: vertical spans and tilting spans
-    thrust = axis_by_ylabel(fig, "largest thrust\nmax_i |f_i| [N]")
-    assert thrust.get_yscale() == "log"
+        centre = EXP.eta_d[index] * scale
+        assert panel.band == pytest.approx((centre - reference, centre + reference))
+        assert [rule.y for rule in panel.rules] == [pytest.approx(centre)]  # the set point
+        lo, hi = panel.ylim
+        for line, r in zip(panel.lines, experiment_runs.values()):  # each run, and the data fit
+            np.testing.assert_array_equal(line.y, r.eta[:, index] * scale)
+            assert lo <= np.min(line.y) and np.max(line.y) <= hi
+    rows = model.strip.rows
+    assert [row.name for row in rows] == ["PD", "PD-SMC"]
+    for row, r in zip(rows, experiment_runs.values()):
+        dt = r.t[1] - r.t[0]
+        vertical = (r.configuration == 1) & ~r.tilting
+        assert sum(b - a for a, b in row.vertical) == pytest.approx(vertical.sum() * dt)
+        assert sum(b - a for a, b in row.tilting) == pytest.approx(r.tilting.sum() * dt) and r.tilting.any()
+    thrust = model.panels[plots.LARGEST_THRUST_LABEL]
+    assert thrust.yscale == "log"
     for line, r in zip(thrust.lines, experiment_runs.values()):
         largest = np.max(np.abs(r.thrust), axis=1)
-        drawn = np.asarray(line.get_ydata())
-        np.testing.assert_array_equal(drawn[~r.tilting], largest[~r.tilting])
-        assert np.all(np.isnan(drawn[r.tilting])) and r.tilting.any()  # thrust off: a gap
+        np.testing.assert_array_equal(line.y[~r.tilting], largest[~r.tilting])
+        assert np.all(np.isnan(line.y[r.tilting]))  # thrust off: a gap
 
 
 def test_time_series_without_a_set_point_still_have_a_minimum_span(experiment_runs):
-    fig = plots.time_series_plot(experiment_runs, "no set point")
-    lo, hi = axis_by_ylabel(fig, "y [m]").get_ylim()
+    model = plots.time_series_model(experiment_runs, "no set point")
+    panel = model.panels["y [m]"]
+    assert panel.band is None and panel.rules == ()
+    lo, hi = panel.ylim
     assert hi - lo >= 2 * plots.MIN_HALF_SPAN_REFS * 0.1
-    render(fig)
+
+
+def test_a_diverged_run_flies_nothing_after_its_divergence():
+    r = tturt.simulate(SIM.eta0, SIM.eta_d, tilt_duration=0.3, t_end=8.0)
+    cut = dataclasses.replace(r, diverged_at=2.0)
+    row = plots.strip_row("PD-SMC", cut, "C0")
+    assert row.diverged_at == 2.0
+    assert all(b <= 2.0 + 1e-9 for _, b in row.vertical + row.tilting)
+    assert plots.strip_row("PD-SMC", r, "C0").tilting[-1][1] > 2.0  # the whole run has tilts after it
 
 
 # --- tturt simulate's figure --------------------------------------------------------------
 
-def test_run_plot_holds_one_quantity_per_axis():
+def test_run_plot_holds_one_quantity_per_panel():
     r = tturt.simulate(SIM.eta0, SIM.eta_d, tilt_duration=0.6, t_end=20.0, max_thrust=30.0)
-    fig = plots.run_plot(r, "one run", SIM.eta_d)
-    labels = [ax.get_ylabel() for ax in fig.axes]
-    assert sorted(labels) == sorted(list(plots.COORDINATES) + [
-        "thrust f_i [N]", "tilt angle alpha [deg]", "|e_i| / ref_i", "||(|e_i| / ref_i)_i||_2"])
-    alpha = axis_by_ylabel(fig, "tilt angle alpha [deg]")
-    [line] = alpha.lines  # the tilt angle alone: no second quantity on its axis
-    np.testing.assert_allclose(line.get_ydata(), np.degrees(r.alpha))
-    norm = axis_by_ylabel(fig, "||(|e_i| / ref_i)_i||_2")
-    np.testing.assert_allclose(norm.lines[0].get_ydata(), r.error_norm)
-    thrust = axis_by_ylabel(fig, "thrust f_i [N]")
-    assert [ln.get_ydata()[0] for ln in thrust.lines[4:]] == [30.0, -30.0]  # the run's thrust limit
-    errors = axis_by_ylabel(fig, "|e_i| / ref_i")
-    assert errors.get_yscale() == "log" and len(errors.lines) == 6
-    assert render(fig)[:4] == b"\x89PNG"
+    model = plots.run_model(r, "one run", SIM.eta_d)
+    assert list(model.panels) == list(plots.COORDINATES) + [
+        plots.THRUST_LABEL, plots.ALPHA_LABEL, plots.DIMLESS_LABEL, plots.NORM_LABEL]
+    assert set(model.panels) == set(plots.RUN_LAYOUT)
+    [line] = model.panels[plots.ALPHA_LABEL].lines  # the tilt angle alone: no second quantity on its panel
+    np.testing.assert_allclose(line.y, np.degrees(r.alpha))
+    norm = model.panels[plots.NORM_LABEL]
+    np.testing.assert_allclose(norm.lines[0].y, r.error_norm)
+    assert norm.rules[0].y == pytest.approx(np.mean(r.error_norm))
+    assert norm.spans[0].intervals[0] == pytest.approx((r.t[-1] - plots.CONVERGENCE_WINDOW, r.t[-1]))
+    thrust = model.panels[plots.THRUST_LABEL]
+    assert [rule.y for rule in thrust.rules] == [30.0, -30.0]  # the run's thrust limit
+    assert [ln.label for ln in thrust.lines] == ["f1", "f2", "f3", "f4"]
+    assert thrust.spans[0].intervals == plots.intervals(r.t, r.tilting) != ()
+    errors = model.panels[plots.DIMLESS_LABEL]
+    assert errors.yscale == "log" and len(errors.lines) == 6
+    assert min(ln.y.min() for ln in errors.lines) >= plots.DIMLESS_FLOOR
+    assert render(plots.run_plot(r, "one run", SIM.eta_d))[:4] == b"\x89PNG"
 
 
 @pytest.mark.slow
 def test_run_plot_of_a_run_without_a_spec():
     """tturt log plot: a run read back from an LCM log has no spec; the defaults apply."""
     r = dataclasses.replace(tturt.simulate(SIM.eta0, SIM.eta_d, tilt_duration=0.3, t_end=3.0), spec=None)
-    fig = plots.run_plot(r, "a log", SIM.eta_d)
-    assert len(axis_by_ylabel(fig, "thrust f_i [N]").lines) == 4  # no limit known: none drawn
-    render(fig)
+    model = plots.run_model(r, "a log", SIM.eta_d)
+    assert model.panels[plots.THRUST_LABEL].rules == ()  # no limit known: none drawn
+    assert render(plots.run_plot(r, "a log", SIM.eta_d))[:4] == b"\x89PNG"

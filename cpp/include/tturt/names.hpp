@@ -10,7 +10,7 @@
 
 namespace tturt::names {
 
-/// "pd", "pdsmc".
+/// The registry's law names, in its order (law.cpp's Laws()).
 const std::vector<EnumName>& ControlLaws();
 /// "sigmoid", "sign", "saturation".
 const std::vector<EnumName>& SwitchingFunctions();

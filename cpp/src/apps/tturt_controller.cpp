@@ -273,7 +273,7 @@ int main(int argc, char** argv) {
   if (!quiet)
     std::fprintf(stderr,
                  "%s: %s, %s switching, at %g Hz%s, tilt %g s, on %s (state %s, set point %s -> thrust %s, status %s)%s\n",
-                 kName, config.controller.law == ControlLaw::kPD ? "PD" : "PD-SMC",
+                 kName, LawInfoOf(config.controller.law).display,
                  PolicyInfoOf(config.controller.policy.kind).name, config.rate,
                  config.tick_on_state && !lockstep ? " (ticking on each state)" : "", config.controller.tilt_duration, config.lcm_url.c_str(), config.channels.state.c_str(),
                  config.channels.setpoint.c_str(), config.channels.thrust.c_str(), config.channels.status.c_str(),

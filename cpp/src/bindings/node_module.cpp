@@ -135,7 +135,7 @@ PYBIND11_MODULE(_node, m) {
       }, py::arg("other"), py::is_operator())
       .def("__repr__", [](const ControllerNodeConfig& c) {
         return "ControllerNodeConfig(rate=" + detail::Num(c.rate) + ", law=" +
-               (c.controller.law == ControlLaw::kPD ? "pd" : "pdsmc") + ", switching_policy=" +
+               LawInfoOf(c.controller.law).name + ", switching_policy=" +
                PolicyInfoOf(c.controller.policy.kind).name + ", tilt_duration=" +
                detail::Num(c.controller.tilt_duration) + ", lcm_url='" + c.lcm_url + "', signed=" +
                (c.signing.enabled() ? "True" : "False") + ")";

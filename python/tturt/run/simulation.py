@@ -187,8 +187,8 @@ def simulate(
 
     eta0, eta_d: [x, y, z, phi, theta, psi] in m and rad (earth frame, NED); required
     unless a scenario gives them.
-    controller: "pd" or "pdsmc". tilt_duration: T_tilt, s, the time of a full tilt
-    (thrust off meanwhile). t_end: s, a whole number of control periods.
+    controller: the law, a name of CONTROLLERS (the core's registry). tilt_duration: T_tilt,
+    s, the time of a full tilt (thrust off meanwhile). t_end: s, a whole number of control periods.
     control_period: s. step: RK4 step, s, dividing control_period.
     switching_function: "sigmoid" (paper), "sign" or "saturation".
     gains: "table1" (default), "tuned" (retuned on the closed loop, tools/tune_gains.py;
@@ -208,8 +208,8 @@ def simulate(
     eta_noise_std, nu_noise_std: Gaussian sensor noise seen by the controller.
     restrict_xy_in_vertical: the paper's simplification, x and y frozen (u = v = 0)
     while the thrusters are commanded vertical; off by default (full 6-DOF model).
-    switching_policy: "paper" (default), "hysteresis", "dwell", "rate-gate" or
-    "predictive" (see SWITCHING_POLICIES); policy_options: a dict of that policy's
+    switching_policy: a name of SWITCHING_POLICIES (the core's registry), "paper" by
+    default; policy_options: a dict of that policy's
     documented options. law_terms: the law's disturbance rejection, a dict of
     integral_rate (1/s), integral_force_limit (N), integral_moment_limit (N m), restoring
     (bool) and observer_bandwidth (rad/s) (LAW_TERMS; all off by default).
@@ -226,7 +226,7 @@ def simulate(
     max_tilt_error: rad, the output stage's tilt gate. max_thrust also limits the output
     stage, exactly as in the daemon.
     vehicle: the vehicle, controller's model and plant alike: "tturt" (the paper's, the
-    default), another shipped one ("tturt-long", see VEHICLES), a YAML file, a mapping of
+    default), another shipped one (a name of VEHICLES), a YAML file, a mapping of
     its fields, or a _core.VehicleParams.
     scenario: a scenario file (YAML, or JSON: what RunSpec.save writes), its mapping, or a
     _core.Scenario: the run's base. The arguments given besides it override its values;
