@@ -453,7 +453,7 @@ def closed_loop(config_text, tilt, t_end, rate, sensor_rate):
     sim = _node.SimNode(_node.make_sim_config(plant, np.array(SIM.eta0), sensor_rate=sensor_rate))
     controller.on_setpoint_packet(_node.encode_setpoint(0, np.array(SIM.eta_d)), 0)
     steps = int(round(1000.0 / rate))
-    etas, thrusts, switched = [], [], 0
+    etas, thrusts = [], []
     for k in range(int(round(t_end * rate))):
         now = k * steps * MS
         for state in sim.sample(now):

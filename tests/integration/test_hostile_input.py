@@ -226,7 +226,7 @@ def test_a_forged_set_point_far_away_moves_the_tracked_one_at_the_limited_speed(
     import numpy as np
 
     import tturt
-    from tturt import _node, msgs
+    from tturt import _node
 
     paper = tturt.SCENARIOS["simulation"]
     controller = _node.ControllerNode(_node.parse_controller_config("controller:\n  policy: paper\n"))

@@ -198,7 +198,6 @@ def test_the_danger_override_leaves_horizontal_when_pitch_runs_away_over_one_til
 
 def test_the_danger_override_ignores_what_does_not_run_away():
     deg = np.pi / 180
-    nu = [0.5, 0, 0, 0, 0, 0]  # the rate gate holds horizontal
     eta_d = [0.4, 0, 0, 0, 0, 0]
     # pitch 50 deg off, at rest or coming back: a far set point, not a capsize
     for pitch_rate in (0.0, -20 * deg):
