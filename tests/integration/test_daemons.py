@@ -421,3 +421,29 @@ def test_the_loop_can_spin_before_its_deadlines_and_be_pinned_to_a_core(tmp_path
         proc = subprocess.run([str(executable("tturt-controller")), "--config", str(config)], capture_output=True,
                               text=True, timeout=30)
         assert proc.returncode == 2 and message in proc.stderr, proc.stderr
+
+
+def test_hand_started_daemons_of_different_servos_refuse_to_run_each_other():
+    """A 0.6 s controller against a 1.5 s servo: the controller says what differs, once,
+    raises FAULT_PARAMS_MISMATCH and commands no thrust (it had controlled the wrong servo)."""
+    url = unique_url()
+    bus = Bus(url)
+    bus.listen("TTURT_STATUS", msgs.controller_status_t)
+    bus.listen("TTURT_THRUST", msgs.thrust_command_t)
+    sim = start("tturt-sim", "--lcm-url", url, "--tilt-duration", "1.5", "--quiet")
+    controller = start("tturt-controller", "--lcm-url", url, "--tilt-duration", "0.6", "--no-realtime", "--quiet")
+    try:
+        setpoint = msgs.setpoint_t()
+        setpoint.eta_d = [0.3, 0.0, 0.3, 0.0, 0.0, 0.0]
+        bus.publish("TTURT_SETPOINT", setpoint)
+        assert bus.wait_for(lambda: any(s.mismatched_states > 20 for _, s in bus.received["TTURT_STATUS"]), 15.0)
+        last = bus.received["TTURT_STATUS"][-1][1]
+        assert last.faults & msgs.controller_status_t.FAULT_PARAMS_MISMATCH and not last.active
+        assert last.states_received == 0 and last.servo_digest != 0
+        assert not any(any(c.thrust) for _, c in bus.received["TTURT_THRUST"])
+    finally:
+        code, output = stop(controller)
+        stop(sim)
+    lines = [ln for ln in output.splitlines() if "is not this controller's" in ln]
+    assert code == 0 and len(lines) == 1, output
+    assert "the plant's tilt duration" in lines[0] and "same vehicle and tilt duration" in lines[0]

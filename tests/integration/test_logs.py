@@ -248,8 +248,13 @@ def test_export_writes_one_csv_per_channel_that_reads_back_exactly(logs, tmp_pat
         header = next(reader)
         rows = [[float(x) for x in row] for row in reader]
     assert header == ["log_utime", "log_t", "utime", *[f"eta_{i}" for i in range(6)], *[f"nu_{i}" for i in range(6)],
-                      "alpha"]
+                      "alpha", "source", "vehicle_digest", "servo_digest"]
     table = np.array(rows)
+    # the plant's id and digests, as tturt-sim's logic states them (the 63-bit digests exact in the text)
+    with open(tmp_path / "TTURT_STATE.csv") as f:
+        last = next(csv.reader(f.readlines()[1:2]))
+    plant = tturt.PlantParams()
+    assert [int(x) for x in last[-3:]] == [1, _node.vehicle_digest(plant.vehicle), _node.servo_digest(0.6)]
     assert len(table) == len(log.state_t) == written["files"]["TTURT_STATE"][1]
     np.testing.assert_array_equal(table[:, 3:9], log.eta)  # shortest exact form: bit for bit
     np.testing.assert_array_equal(table[:, 2].astype(np.int64), log.state_utime)
@@ -374,3 +379,33 @@ def test_damage_between_events_is_skipped_to_the_next_event(logs, tmp_path):
         read = list(read_events(path))
     # LCM's reader skips to the next event; the one before the damage goes with it.
     assert read[-(len(events) - 2):] == events[2:] and len(events) - 2 <= len(read) <= len(events)
+
+
+def test_a_log_of_tturt_0_3_is_refused_naming_its_format(tmp_path):
+    """0.4 gave states a source and digests: a 0.3 state (its fingerprint, utime, eta, nu,
+    alpha) is no longer decodable, and the tools say why instead of 'no states'."""
+    import struct
+
+    from tturt.model.checks import InputWarning
+    from tturt.vehicle.lcmlog import OLDER_FORMATS
+
+    [old] = [f for f, kind in OLDER_FORMATS.items() if kind == "vehicle_state_t"]
+    assert old != msgs.vehicle_state_t._get_packed_fingerprint()
+    path = tmp_path / "old.lcm"
+    log = lcm.EventLog(str(path), "w", overwrite=True)
+    for k in range(5):
+        log.write_event(REALTIME0 + k * 10_000, "TTURT_STATE", old + struct.pack(">q13d", k * 10_000, *[0.0] * 13))
+    log.close()
+    with pytest.raises(ValueError, match=r"old.lcm: 5 vehicle_state_t of tturt 0.3's format .* read the log with tturt 0.3"):
+        read_log(path)
+    proc = tturt_cli("log", "metrics", path, timeout=60)
+    assert proc.returncode == 2 and "tturt 0.3's format" in proc.stderr and "Traceback" not in proc.stderr
+    # among states of this tturt: read, with a warning
+    record(tmp_path / "new.lcm", duration=1.0)
+    mixed = lcm.EventLog(str(tmp_path / "mixed.lcm"), "w", overwrite=True)
+    for event in lcm.EventLog(str(tmp_path / "new.lcm"), "r"):
+        mixed.write_event(event.timestamp, event.channel, event.data)
+    mixed.write_event(REALTIME0 + 5 * 10**6, "TTURT_STATE", old + struct.pack(">q13d", 0, *[0.0] * 13))
+    mixed.close()
+    with pytest.warns(InputWarning, match="1 vehicle_state_t of tturt 0.3's format"):
+        assert len(read_log(tmp_path / "mixed.lcm").state_t) == len(read_log(tmp_path / "new.lcm").state_t) > 50

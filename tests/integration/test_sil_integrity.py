@@ -93,6 +93,22 @@ def test_forged_states_stamped_ahead_end_a_lockstep_run_naming_them():
     assert sent and "foreign traffic on TTURT_" in message, message
 
 
+def test_a_state_of_another_source_ends_a_lockstep_run_naming_it():
+    """A copy of the plant's state, 1 us later, from another sender: nothing about its
+    time or pose gives it away, only its source (before, the controller ticked on it)."""
+    sent = []
+
+    def copy(bus, state):
+        if not sent and state.utime >= 1_000_000:
+            state.utime += 1
+            state.source += 1
+            bus.publish("TTURT_STATE", state.encode())
+            sent.append(state.utime)
+
+    message = run_attacked(copy)
+    assert sent and "foreign traffic on TTURT_STATE: 1 state(s)" in message and "paired plant" in message, message
+
+
 def test_two_lockstep_sils_on_one_url_fail_instead_of_spoiling_each_other():
     url = unique_url()
     outcomes = {}
@@ -199,9 +215,9 @@ def test_a_clock_paced_sil_counts_foreign_commands_and_is_tainted():
 
 
 def test_a_clock_paced_sil_under_a_forged_state_flood_counts_them_and_is_tainted():
-    """Three forged states after each of the plant's: the harness cannot tell them apart
-    once heard, so it counts the states beyond those tturt-sim says it published (it said
-    nothing of them before: the report was clean)."""
+    """Three forged states after each of the plant's: the harness tells them by their source
+    (not the paired plant's), counts them and scores only the plant's (it said nothing of
+    them before, and scored them: the report was clean)."""
     def flood(bus, state):
         if list(state.eta) == [1.0, 0, 0.5, 0, 0, 0]:
             return  # one of ours, heard back
@@ -211,6 +227,8 @@ def test_a_clock_paced_sil_under_a_forged_state_flood_counts_them_and_is_tainted
     report = run_clock_paced_attacked(flood)
     assert report["tainted"] and report["foreign"]["states"] > 150, report["foreign"]  # about 3 x 200 sent
     assert report["foreign"]["states"] <= 3 * report["messages"]["TTURT_STATE"] // 4 + 3
+    plant = report["messages"]["TTURT_STATE"] - report["foreign"]["states"]
+    assert report["states_in_run"] <= plant < report["foreign"]["states"]  # the forged ones are not scored
     assert report["exit_codes"] == {"tturt-controller": 0, "tturt-sim": 0}
 
 

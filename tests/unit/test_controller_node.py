@@ -450,3 +450,87 @@ def test_publishing_rollouts_needs_the_predictive_policy():
     with pytest.raises(ValueError, match=r"debug\.publish_rollouts: only the predictive policy has rollouts; "
                                          r"this controller's policy is rate-gate"):
         _node.parse_controller_config("controller:\n  policy:\n    name: rate-gate\ndebug:\n  publish_rollouts: true\n")
+
+
+# --- the plant's id and parameters ------------------------------------------------------
+
+def stated_state(source=0, vehicle_digest=0, servo_digest=0, utime=None):
+    utime = next(_utimes) if utime is None else utime
+    return _node.encode_vehicle_state(utime, np.asarray(SIM.eta0, float), np.zeros(6), 0.0, source, vehicle_digest,
+                                      servo_digest)
+
+
+def test_the_digests_name_the_parameters_and_nothing_else():
+    vehicle = tturt.VehicleParams()
+    digest = _node.vehicle_digest(vehicle)
+    assert 0 < digest < 2**63 and digest == _node.vehicle_digest(tturt.VehicleParams())
+    vehicle.mass = vehicle.mass * 1.0000001  # any field, by any amount
+    assert _node.vehicle_digest(vehicle) != digest
+    assert len({_node.servo_digest(t) for t in (0.6, 0.6000001, 1.5, 0.0)}) == 4
+    assert _node.servo_digest(0.6) == _node.servo_digest(0.6)
+    params = tturt.ControllerParams()
+    before = _node.controller_digest(params)
+    params.tilt_duration = 1.5
+    assert _node.controller_digest(params) != before
+
+
+def test_the_status_publishes_the_controllers_digests():
+    node = make_node("controller:\n  tilt_duration: 0.9\n")
+    config = _node.parse_controller_config("controller:\n  tilt_duration: 0.9\n")
+    s = status(node, 0)
+    assert (s.vehicle_digest, s.servo_digest, s.controller_digest) == (
+        _node.vehicle_digest(config.model), _node.servo_digest(0.9), _node.controller_digest(config.controller))
+    assert (node.vehicle_digest, node.servo_digest) == (s.vehicle_digest, s.servo_digest)
+
+
+@pytest.mark.parametrize("which", ["vehicle", "servo"])
+def test_a_state_of_another_vehicle_or_servo_is_refused_with_a_fault(which):
+    node = make_node()
+    node.on_setpoint_packet(setpoint_packet(), 0)
+    ours = {"vehicle_digest": node.vehicle_digest, "servo_digest": node.servo_digest}
+    theirs = dict(ours, **{f"{which}_digest": _node.servo_digest(1.5) if which == "servo" else 12345})
+    node.on_state_packet(stated_state(**theirs), 10 * MS)
+    command, s = tick(node, 10 * MS), status(node, 10 * MS)
+    assert s.mismatched_states == 1 and s.states_received == 0 and not s.active and not any(command.thrust)
+    assert s.faults & Status.FAULT_PARAMS_MISMATCH and s.faults & Status.FAULT_NO_STATE
+    assert ("the plant's vehicle" if which == "vehicle" else "the plant's tilt duration") in node.mismatch
+    assert f"({ours[which + '_digest']:016x})" in node.mismatch  # this controller's, to compare
+    # the fault says "since the last status"; the plant's own parameters are taken at once
+    node.on_state_packet(stated_state(**ours), 20 * MS)
+    command, s = tick(node, 20 * MS), status(node, 20 * MS)
+    assert s.states_received == 1 and s.active and any(command.thrust)
+    assert not s.faults & Status.FAULT_PARAMS_MISMATCH and s.mismatched_states == 1
+
+
+def test_a_state_that_states_no_digest_is_taken():
+    """A navigation filter knows no digests: 0 is 'not stated', never a mismatch."""
+    node = make_node()
+    node.on_state_packet(stated_state(), 0)
+    assert status(node, 0).states_received == 1 and node.mismatched_states == 0
+
+
+def test_paired_with_a_plant_the_controller_takes_only_its_states():
+    node = make_node()
+    node.on_state_packet(stated_state(source=5), 0)  # unpaired: any source
+    node.pair_with_plant(7)
+    node.on_state_packet(stated_state(source=5), 10 * MS)
+    node.on_state_packet(stated_state(source=0), 10 * MS)
+    s = status(node, 10 * MS)
+    assert (s.foreign_states, s.states_received, s.rejected_states) == (2, 1, 0)
+    node.on_state_packet(stated_state(source=7), 20 * MS)
+    assert status(node, 20 * MS).states_received == 2 and node.foreign_states == 2
+
+
+def test_tturt_sims_states_state_its_id_and_parameters():
+    plant = tturt.PlantParams()
+    plant.servo.tilt_duration = 1.5
+    sim = _node.SimNode(_node.make_sim_config(plant, np.array(SIM.eta0)), 42)
+    [packet] = sim.sample(0)
+    state = msgs.vehicle_state_t.decode(packet)
+    assert (state.source, state.vehicle_digest, state.servo_digest) == (
+        42, _node.vehicle_digest(plant.vehicle), _node.servo_digest(1.5))
+    # a 0.6 s controller refuses them; a 1.5 s one takes them
+    for tilt, taken in ((0.6, 0), (1.5, 1)):
+        node = make_node(f"controller:\n  tilt_duration: {tilt}\n")
+        node.on_state_packet(packet, 0)
+        assert status(node, 0).states_received == taken

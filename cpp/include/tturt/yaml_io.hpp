@@ -65,8 +65,9 @@ std::string ReadText(const std::string& path);
 /// Reads the file at `path` (at most kMaxFileBytes). Throws ParamError.
 ReadReport ReadFile(const std::string& path, const Visitor& visit, const ReadOptions& options = {});
 /// The fields as YAML, every one written, each with its unit and meaning as a comment;
-/// `header` (lines without '#') opens the text. Reads back to equal values.
-std::string Write(const Visitor& visit, const std::string& header = "");
+/// `header` (lines without '#') opens the text. Reads back to equal values. Without
+/// `comments`, the values alone: a canonical text of the values (what digests hash).
+std::string Write(const Visitor& visit, const std::string& header = "", bool comments = true);
 /// The reference of every field, in visiting order.
 std::vector<FieldDoc> Describe(const Visitor& visit);
 /// `error` from a Validate() ("gains.kd[2]: ...") with the file and line of that field

@@ -36,6 +36,7 @@ std::string Usage() {
          "                        [--controller pd|pdsmc] [--tilt-duration S] [--switching-policy NAME]\n"
          "                        [--key-file FILE] [--no-realtime] [--print-config] [--quiet]\n"
          "                        [--stop-with-parent] [--lockstep] [--publish-rollouts] [--source ID]\n"
+         "                        [--plant-source ID]\n"
          "  --config FILE      YAML configuration (template: config/controller.yaml; every key in\n"
          "                     docs/parameters.md); built-in defaults otherwise\n"
          "  --vehicle FILE     the controller's vehicle model: a YAML file or a shipped name (tturt,\n"
@@ -58,6 +59,9 @@ std::string Usage() {
          "  --stop-with-parent stop (zero thrust, exit) when the starting process dies\n"
          "  --source ID        this controller's id on its thrust commands, 1 to 2^53 (default: a random\n"
          "                     one; tturt sil pairs it with tturt-sim --controller-source)\n"
+         "  --plant-source ID  take states only from the plant of this id (tturt-sim --source); others are\n"
+         "                     counted as foreign (controller_status_t.foreign_states), and in lockstep\n"
+         "                     end the run with exit 1\n"
          "  --version          print the version and whether this build signs messages\n"
          "  --lockstep         triggered mode for a lockstep SIL: one tick per state, at the state's utime\n"
          "                     (the simulator's clock), no clock of its own; never on a vehicle\n";
@@ -91,7 +95,9 @@ struct Handlers {
   // Lockstep: each state is a tick at its own utime (the simulator's clock).
   bool lockstep = false;
   std::int64_t lockstep_now = -1;  // before the first state (utime 0)
-  std::int64_t out_of_step_states = 0;  // lockstep: states not later than the last (foreign)
+  std::int64_t out_of_step_states = 0;  // lockstep: states not later than the last, or another plant's
+  std::int64_t plant_source = 0;         // --plant-source (0: any)
+  bool mismatch_said = false;            // the parameter mismatch's one line is out
   // loop.tick_on_state: a tick per new state (at most one per half period), else the clock's.
   bool tick_on_state = false;
   std::int64_t last_tick_ns = 0;
@@ -119,7 +125,8 @@ struct Handlers {
     if (!Admit(buffer, channel, &size)) return;
     if (lockstep) {
       tturt::msgs::vehicle_state_t msg;
-      if (!tturt::node::Decode(buffer->data, size, msg) || msg.utime <= lockstep_now) {
+      if (!tturt::node::Decode(buffer->data, size, msg) || msg.utime <= lockstep_now ||
+          (plant_source != 0 && msg.source != plant_source)) {
         // In lockstep the plant sends one state per answer, each later than the last:
         // anything else is another sender's, and the run is no longer the plant's.
         ++out_of_step_states;
@@ -131,6 +138,16 @@ struct Handlers {
     }
     const std::int64_t accepted = node->states_received();
     node->OnStatePacket(buffer->data, size, Now());
+    if (node->mismatched_states() > 0 && !mismatch_said) {
+      mismatch_said = true;
+      std::fprintf(stderr, "tturt-controller: error: %s: its states are refused and no thrust is commanded "
+                   "(FAULT_PARAMS_MISMATCH); start both daemons from the same vehicle and tilt duration%s\n",
+                   node->mismatch().c_str(), lockstep ? ": lockstep run stopped" : "");
+      if (lockstep) {
+        tturt::apps::g_stop = 1;
+        return;
+      }
+    }
     if (tick_on_state && node->states_received() > accepted) {
       const std::int64_t now = tturt::apps::MonotonicNanos();
       if (static_cast<double>(now - last_tick_ns) >= 0.5e9 / config->rate) TickNow(now, false);
@@ -185,7 +202,11 @@ tturt::node::ControllerNodeConfig ReadConfig(const tturt::apps::Args& args) {
         config.controller.law = static_cast<tturt::ControlLaw>(n.value);
         known = true;
       }
-    if (!known) throw std::invalid_argument("--controller: expected pd or pdsmc, got '" + law + "'");
+    if (!known) {
+      std::string names;
+      for (const tturt::EnumName& n : tturt::names::ControlLaws()) names += (names.empty() ? "" : ", ") + std::string(n.name);
+      throw std::invalid_argument("--controller: expected one of " + names + ", got '" + law + "'");
+    }
   }
   if (args.has("no-realtime")) config.realtime = false;
   if (args.has("publish-rollouts")) config.publish_rollouts = true;
@@ -203,11 +224,12 @@ int main(int argc, char** argv) {
   node::ControllerNodeConfig config;
   bool quiet = false, stop_with_parent = false, lockstep = false;
   std::int64_t source = 0;  // --source: this controller's id on its commands (0: a random one)
+  std::int64_t plant_source = 0;  // --plant-source: the only plant whose states it takes (0: any)
   try {
     const apps::Args args(argc, argv,
                           {{"config", 1}, {"vehicle", 1}, {"lcm-url", 1}, {"rate", 1}, {"controller", 1}, {"tilt-duration", 1},
                            {"switching-policy", 1}, {"no-realtime", 0}, {"print-config", 0}, {"quiet", 0},
-                           {"stop-with-parent", 0}, {"lockstep", 0}, {"publish-rollouts", 0}, {"key-file", 1}, {"source", 1}, {"help", 0}, {"version", 0}});
+                           {"stop-with-parent", 0}, {"lockstep", 0}, {"publish-rollouts", 0}, {"key-file", 1}, {"source", 1}, {"plant-source", 1}, {"help", 0}, {"version", 0}});
     if (args.has("help")) {
       std::fputs(Usage().c_str(), stdout);
       return 0;
@@ -220,15 +242,18 @@ int main(int argc, char** argv) {
     quiet = args.has("quiet");
     stop_with_parent = args.has("stop-with-parent");
     lockstep = args.has("lockstep");
-    if (args.has("source")) {
-      const std::string text = args.str("source");
+    const auto id_option = [&](const char* name) -> std::int64_t {
+      if (!args.has(name)) return 0;
+      const std::string text = args.str(name);
       char* end = nullptr;
       errno = 0;
       const long long id = std::strtoll(text.c_str(), &end, 10);
       if (errno != 0 || end == text.c_str() || *end != '\0' || id < 1 || id > (1LL << 53))
-        throw node::ConfigError("--source: must be an integer 1 to 2^53, got " + text);
-      source = id;
-    }
+        throw node::ConfigError(std::string("--") + name + ": must be an integer 1 to 2^53, got " + text);
+      return id;
+    };
+    source = id_option("source");
+    plant_source = id_option("plant-source");
     if (args.has("print-config")) {
       std::fputs(node::FormatControllerConfig(config).c_str(), stdout);
       return 0;
@@ -262,6 +287,8 @@ int main(int argc, char** argv) {
   node::ControllerNode& controller = *node;
   Handlers handlers{&controller, &lc, &config};
   handlers.lockstep = lockstep;
+  handlers.plant_source = plant_source;
+  if (plant_source > 0) controller.PairWithPlant(plant_source);
   handlers.tick_on_state = !lockstep && config.tick_on_state;
   const int capacity = lockstep ? apps::kLockstepQueueCapacity : kQueueCapacity;
   lc.subscribe(config.channels.state, &Handlers::OnState, &handlers)->setQueueCapacity(capacity);
@@ -298,10 +325,11 @@ int main(int argc, char** argv) {
   Publish(controller, lc, config.channels.thrust, controller.StopCommand(now));
   const msgs::controller_status_t status = controller.Status(now);
   Publish(controller, lc, config.channels.status, status);
+  if (lockstep && handlers.mismatch_said) return 1;  // said above
   if (handlers.out_of_step_states > 0) {
     std::fprintf(stderr,
                  "%s: error: foreign traffic on %s: %lld state(s) out of step in lockstep (not later than the "
-                 "last); a lockstep run takes no other sender: stopped after %lld ticks\n",
+                 "last, or not the paired plant's); a lockstep run takes no other sender: stopped after %lld ticks\n",
                  kName, config.channels.state.c_str(), static_cast<long long>(handlers.out_of_step_states),
                  static_cast<long long>(status.ticks));
     return 1;

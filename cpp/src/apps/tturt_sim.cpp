@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <exception>
 #include <map>
+#include <random>
 #include <string>
 #include <stdexcept>
 #include <vector>
@@ -67,6 +68,8 @@ constexpr const char* kUsage =
     "  --controller-source ID    take thrust commands only from the controller of this source id\n"
     "                            (tturt-controller --source); others are counted as foreign. In lockstep\n"
     "                            the first answer pairs without it, and any foreign command is exit 1\n"
+    "  --source ID               this plant's id on its states, 1 to 2^53 (default: a random one;\n"
+    "                            tturt sil pairs it with tturt-controller --plant-source)\n"
     "  --quiet\n"
     "  --version                 print the version and whether this build signs messages\n"
     "Angles on every command line are in degrees. Exit codes: 0 stopped, 1 failed, 2 bad input.\n";
@@ -138,6 +141,7 @@ int main(int argc, char** argv) {
               thrust_channel = names::kThrustChannel;
   double duration = -1.0;
   std::int64_t controller_source = 0;  // 0: not paired (lockstep pairs with the first answer)
+  std::int64_t source = 0;  // --source: the id on its states (0: a random one)
   node::SigningConfig signing;
   node::SignedLink link;
   bool quiet = false, realtime = false, stop_with_parent = false, lockstep = false;
@@ -149,7 +153,7 @@ int main(int argc, char** argv) {
                            {"cg-offset", 3}, {"current", 3}, {"body-wrench", 6}, {"failed-thrusters", -1},
                            {"restrict-xy-in-vertical", 0},
                            {"command-timeout", 1}, {"loss", 1}, {"burst", 2}, {"duplicate", 1}, {"reorder", 1},
-                           {"fault-seed", 1}, {"lockstep", 0}, {"duration", 1}, {"realtime", 0}, {"quiet", 0}, {"stop-with-parent", 0}, {"key-file", 1}, {"link-id", 1}, {"controller-source", 1}, {"help", 0}, {"version", 0}});
+                           {"fault-seed", 1}, {"lockstep", 0}, {"duration", 1}, {"realtime", 0}, {"quiet", 0}, {"stop-with-parent", 0}, {"key-file", 1}, {"link-id", 1}, {"controller-source", 1}, {"source", 1}, {"help", 0}, {"version", 0}});
     if (args.has("help")) {
       std::fputs(kUsage, stdout);
       return 0;
@@ -258,13 +262,15 @@ int main(int argc, char** argv) {
         throw std::invalid_argument("--link-id: must be an integer 0 to 255, got " + args.str("link-id"));
       signing.link_id = static_cast<int>(id);
     }
-    if (args.has("controller-source")) {
-      const double id = args.number("controller-source");  // a double is exact to 2^53: ids are drawn below
+    const auto id_option = [&](const char* name) -> std::int64_t {
+      if (!args.has(name)) return 0;
+      const double id = args.number(name);  // a double is exact to 2^53: ids are drawn below
       if (!(id >= 1.0 && id <= 9007199254740992.0 && id == std::floor(id)))
-        throw std::invalid_argument("--controller-source: must be an integer 1 to 2^53, got " +
-                                    args.str("controller-source"));
-      controller_source = static_cast<std::int64_t>(id);
-    }
+        throw std::invalid_argument(std::string("--") + name + ": must be an integer 1 to 2^53, got " + args.str(name));
+      return static_cast<std::int64_t>(id);
+    };
+    controller_source = id_option("controller-source");
+    source = id_option("source");
     config.Validate();
     link = node::SignedLink(signing);  // reads and checks the key file now: a bad one is bad input
   } catch (const std::exception& e) {
@@ -288,7 +294,10 @@ int main(int argc, char** argv) {
   if (stop_with_parent && !apps::StopWithParent()) return 0;
   lcm::LCM lc(url);  // before SCHED_FIFO: LCM's receive thread stays at normal priority
   if (!apps::OpenLcm(lc, kName, url)) return 2;
-  node::SimNode sim(config);
+  std::random_device entropy;  // a random id unless given: a second plant's states show as foreign
+  node::SimNode sim(config, source > 0 ? source
+                                       : static_cast<std::int64_t>(
+                                             (static_cast<std::uint64_t>(entropy()) << 32 | entropy()) >> 12) + 1);
   if (controller_source > 0) sim.PairWith(controller_source);
   Handlers handlers{&sim, &link};
   lc.subscribe(thrust_channel, &Handlers::OnThrust, &handlers)->setQueueCapacity(lockstep ? apps::kLockstepQueueCapacity

@@ -13,6 +13,7 @@
 #include "validate.hpp"
 #include "tturt/node/config.hpp"
 #include "tturt/node/controller_node.hpp"
+#include "tturt/node/digest.hpp"
 #include "tturt/node/signing.hpp"
 #include "tturt/node/sim_node.hpp"
 #include "tturt/node/translators.hpp"
@@ -170,9 +171,17 @@ PYBIND11_MODULE(_node, m) {
     return c;
   }, "The built-in defaults (what config/controller.yaml writes out), validated.");
   // --- translators (bytes <-> plain values), for round-trip tests ------------
-  m.def("encode_vehicle_state", [](std::int64_t utime, const Vector6& eta, const Vector6& nu, double alpha) {
-    return ToBytes(ToMessage(VehicleState{utime, eta, nu, alpha}));
-  }, py::arg("utime"), py::arg("eta"), py::arg("nu"), py::arg("alpha"), "An encoded vehicle_state_t.");
+  m.def("encode_vehicle_state", [](std::int64_t utime, const Vector6& eta, const Vector6& nu, double alpha,
+                                   std::int64_t source, std::int64_t vehicle_digest, std::int64_t servo_digest) {
+    return ToBytes(ToMessage(VehicleState{utime, eta, nu, alpha, source, vehicle_digest, servo_digest}));
+  }, py::arg("utime"), py::arg("eta"), py::arg("nu"), py::arg("alpha"), py::arg("source") = 0,
+        py::arg("vehicle_digest") = 0, py::arg("servo_digest") = 0,
+        "An encoded vehicle_state_t (source and digests 0: not stated).");
+  // --- parameter digests (digest.hpp) ------------------------------------------
+  m.def("vehicle_digest", &VehicleDigest, py::arg("vehicle"),
+        "The digest of a vehicle that vehicle_state_t.vehicle_digest states (63 bits, never 0).");
+  m.def("servo_digest", &ServoDigest, py::arg("tilt_duration"), "The digest of a tilt duration, s.");
+  m.def("controller_digest", &ControllerDigest, py::arg("params"), "The digest of a ControllerParams.");
   m.def("decode_vehicle_state", [](const py::bytes& data) {
     const VehicleState s = FromMessage(FromBytes<msgs::vehicle_state_t>(data, "vehicle_state_t"));
     return py::make_tuple(s.utime, s.eta, s.nu, s.alpha);
@@ -221,6 +230,15 @@ PYBIND11_MODULE(_node, m) {
       }, py::arg("channel"), py::arg("data"), py::arg("wall_us"),
            "With signing configured: the message without its signature, or None when refused (counted). "
            "Without: the packet unchanged.")
+      .def("pair_with_plant", &ControllerNode::PairWithPlant, py::arg("source"),
+           "Take states only from the plant of this vehicle_state_t.source (0: any).")
+      .def_property_readonly("foreign_states", &ControllerNode::foreign_states, "states of another plant, refused")
+      .def_property_readonly("mismatched_states", &ControllerNode::mismatched_states,
+                             "states refused: their vehicle or servo digest is not this controller's")
+      .def_property_readonly("mismatch", &ControllerNode::mismatch, "the last mismatch in words ('' before any)")
+      .def_property_readonly("vehicle_digest", &ControllerNode::vehicle_digest, "of its vehicle model")
+      .def_property_readonly("servo_digest", &ControllerNode::servo_digest, "of its tilt duration")
+      .def_property_readonly("controller_digest", &ControllerNode::controller_digest, "of its controller section")
       .def("tick", [](ControllerNode& n, std::int64_t now_us) { return ToBytes(n.Tick(now_us)); }, py::arg("now_us"),
            "One control tick; returns the encoded thrust_command_t.")
       .def("record_timing", &ControllerNode::RecordTiming, py::arg("period_error_us"), py::arg("compute_us"),
@@ -301,7 +319,7 @@ PYBIND11_MODULE(_node, m) {
         py::arg("fault_seed") = 0,
         "tturt-sim's configuration (its command-line options), validated: ValueError naming the field.");
   py::class_<SimNode>(m, "SimNode", "tturt-sim's logic: thrust packets in, state packets out.")
-      .def(py::init<const SimNodeConfig&>(), py::arg("config"))
+      .def(py::init<const SimNodeConfig&, std::int64_t>(), py::arg("config"), py::arg("source_id") = 1)
       .def("on_thrust_packet", [](SimNode& n, const py::bytes& data) {
         const std::string s = data;
         n.OnThrustPacket(s.data(), s.size());

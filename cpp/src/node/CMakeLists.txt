@@ -2,6 +2,7 @@
 add_library(tturt_node ${_tturt_library_type}
   signing.cpp
   config.cpp
+  digest.cpp
   translators.cpp
   loop_stats.cpp
   controller_node.cpp

@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+
+#include "tturt/node/digest.hpp"
 
 
 namespace tturt::node {
@@ -24,6 +27,9 @@ ControllerNode::ControllerNode(ControllerNodeConfig config, std::int64_t source_
       controller_(config_.controller, config_.model),
       status_every_(std::max<std::int64_t>(1, std::llround(config_.rate / config_.EffectiveStatusRate()))),
       source_id_(source_id),
+      vehicle_digest_(VehicleDigest(config_.model)),
+      servo_digest_(ServoDigest(config_.controller.tilt_duration)),
+      controller_digest_(ControllerDigest(config_.controller)),
       link_(config_.signing) {
   command_.configuration = msgs::thrust_command_t::CONFIGURATION_HORIZONTAL;
   controller_state_.prediction.record_paths = config_.publish_rollouts;
@@ -89,6 +95,22 @@ ControllerNode::Verdict ControllerNode::JudgeState(const VehicleState& s, std::i
   return Verdict::kAccept;
 }
 
+std::string ControllerNode::Mismatch(const VehicleState& s) const {
+  const auto hex = [](std::int64_t d) {
+    char text[20];
+    std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(d));
+    return std::string(text);
+  };
+  const auto one = [&](const char* what, std::int64_t theirs, std::int64_t ours) {
+    return theirs == 0 || theirs == ours ? std::string()
+                                         : std::string("the plant's ") + what + " (digest " + hex(theirs) +
+                                               ") is not this controller's (" + hex(ours) + ")";
+  };
+  std::string text = one("vehicle", s.vehicle_digest, vehicle_digest_);
+  const std::string servo = one("tilt duration", s.servo_digest, servo_digest_);
+  return text.empty() ? servo : servo.empty() ? text : text + "; " + servo.substr(std::string("the plant's ").size());
+}
+
 bool ControllerNode::SetpointAcceptable(const Setpoint& s) const {
   const Limits& l = config_.limits;
   if (!AllFinite(s.eta_d)) return false;
@@ -128,6 +150,16 @@ void ControllerNode::OnStatePacket(const void* data, std::size_t size, std::int6
     return;
   }
   const VehicleState state = FromMessage(msg);
+  if (plant_source_ != 0 && state.source != plant_source_) {
+    ++foreign_states_;
+    return;
+  }
+  if (std::string differs = Mismatch(state); !differs.empty()) {  // another vehicle or servo: not ours to control
+    ++mismatched_states_;
+    mismatch_since_status_ = true;
+    mismatch_ = std::move(differs);
+    return;
+  }
   switch (JudgeState(state, now_us)) {
     case Verdict::kDuplicate:  // harmless (a repeated datagram): counted apart, not bad input
       ++duplicate_states_;
@@ -189,6 +221,7 @@ std::int32_t ControllerNode::Faults(std::int64_t now_us) const {
   if (tilt_mismatch_since_status_) faults |= StatusMsg::FAULT_TILT_MISMATCH;
   if (unauthenticated_since_status_) faults |= StatusMsg::FAULT_UNAUTHENTICATED;
   if (recovering_) faults |= StatusMsg::FAULT_PITCH_RECOVERY;
+  if (mismatch_since_status_) faults |= StatusMsg::FAULT_PARAMS_MISMATCH;
   if (foreign_heard_us_ >= 0 &&
       MicrosBetween(now_us, foreign_heard_us_) <= config_.limits.second_controller_hold * 1e6)
     faults |= StatusMsg::FAULT_SECOND_CONTROLLER;
@@ -319,6 +352,11 @@ msgs::controller_status_t ControllerNode::Status(std::int64_t now_us) {
   s.reordered_states = reordered_states_;
   s.state_delay = state_delay_;
   s.foreign_commands = foreign_commands_;
+  s.foreign_states = foreign_states_;
+  s.mismatched_states = mismatched_states_;
+  s.vehicle_digest = vehicle_digest_;
+  s.servo_digest = servo_digest_;
+  s.controller_digest = controller_digest_;
   const SignatureCounts& signatures = link_.counts();
   s.unsigned_messages = signatures.unsigned_messages;
   s.bad_signatures = signatures.bad_signature;
@@ -327,6 +365,7 @@ msgs::controller_status_t ControllerNode::Status(std::int64_t now_us) {
   bad_input_since_status_ = false;
   unauthenticated_since_status_ = false;
   tilt_mismatch_since_status_ = false;
+  mismatch_since_status_ = false;
   stats_.missed_since_status = false;
   return s;
 }

@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "tturt/node/digest.hpp"
 #include "validate.hpp"
 
 namespace tturt::node {
@@ -39,6 +40,7 @@ SimNodeConfig SimNodeConfig::FromScenario(const Scenario& scenario) {
   config.sensor_delay = scenario.sensors.delay;
   config.command_timeout = scenario.sensors.command_timeout;
   config.faults = scenario.sensors.faults;
+  config.vehicle_digest = VehicleDigest(scenario.vehicle);
   return config;
 }
 
@@ -51,7 +53,7 @@ const SimNodeConfig& Validated(const SimNodeConfig& config) {
 
 }  // namespace
 
-SimNode::SimNode(const SimNodeConfig& config)
+SimNode::SimNode(const SimNodeConfig& config, std::int64_t source_id)
     : config_(Validated(config)),
       plant_(config_.plant),
       fault_rng_(config_.faults.seed),
@@ -60,6 +62,9 @@ SimNode::SimNode(const SimNodeConfig& config)
       current_(config_.plant.disturbance),
       current_now_(config_.plant.disturbance.current_ned) {
   state_.eta = config_.eta0;
+  source_id_ = source_id;
+  vehicle_digest_ = config_.vehicle_digest != 0 ? config_.vehicle_digest : VehicleDigest(config_.plant.vehicle);
+  servo_digest_ = ServoDigest(config_.plant.servo.tilt_duration);
 }
 
 bool SimNode::OnThrustPacket(const void* data, std::size_t size, std::int64_t answering) {
@@ -107,6 +112,9 @@ std::vector<msgs::vehicle_state_t> SimNode::Sample(std::int64_t now_us) {
     sample.eta = state_.eta;
     sample.nu = state_.nu;
     sample.alpha = plant_.TiltAngle(state_, t);
+    sample.source = source_id_;
+    sample.vehicle_digest = vehicle_digest_;
+    sample.servo_digest = servo_digest_;
     noise_.Apply(sample.eta, sample.nu);  // the noise Simulate adds, draw for draw
     if (current_.varying()) current_now_ = current_.Next(1.0 / config_.sensor_rate);  // until the next sample
     Release(t + config_.sensor_delay, ToMessage(sample));

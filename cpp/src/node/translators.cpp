@@ -24,6 +24,9 @@ msgs::vehicle_state_t ToMessage(const VehicleState& state) {
   CopyOut<6>(state.eta, msg.eta);
   CopyOut<6>(state.nu, msg.nu);
   msg.alpha = state.alpha;
+  msg.source = state.source;
+  msg.vehicle_digest = state.vehicle_digest;
+  msg.servo_digest = state.servo_digest;
   return msg;
 }
 
@@ -33,6 +36,9 @@ VehicleState FromMessage(const msgs::vehicle_state_t& msg) {
   state.eta = CopyIn<6>(msg.eta);
   state.nu = CopyIn<6>(msg.nu);
   state.alpha = msg.alpha;
+  state.source = msg.source;
+  state.vehicle_digest = msg.vehicle_digest;
+  state.servo_digest = msg.servo_digest;
   return state;
 }
 

@@ -12,6 +12,7 @@ namespace {
 
 class Writer final : public Archive {
  public:
+  explicit Writer(bool comments) : comments_(comments) {}
   std::string text;
 
   void Visit(const FieldInfo& f, double* v) override {
@@ -61,7 +62,7 @@ class Writer final : public Archive {
   void Key(const FieldInfo& f, double angle = std::numeric_limits<double>::quiet_NaN()) {
     const std::string indent(2 * depth_, ' ');
     const std::string comment = Comment(f, angle);
-    if (!comment.empty()) text += indent + "# " + comment + "\n";
+    if (comments_ && !comment.empty()) text += indent + "# " + comment + "\n";
     text += indent + f.name + ":";
   }
   void Line(const FieldInfo& f, const std::string& value) {
@@ -74,6 +75,7 @@ class Writer final : public Archive {
     return "[" + Join(items) + "]";
   }
   int depth_ = 0;
+  bool comments_;
 };
 
 // ---------------------------------------------------------------------------------
@@ -82,8 +84,8 @@ class Writer final : public Archive {
 
 namespace yaml_io {
 
-std::string Write(const Visitor& visit, const std::string& header) {
-  Writer writer;
+std::string Write(const Visitor& visit, const std::string& header, bool comments) {
+  Writer writer(comments);
   visit(&writer);
   std::string out;
   std::istringstream lines(header);

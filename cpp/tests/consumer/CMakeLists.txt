@@ -5,7 +5,7 @@ project(tturt_consumer LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
-find_package(tturt 0.3 REQUIRED)
+find_package(tturt 0.4 REQUIRED)
 message(STATUS "tturt ${tturt_VERSION}: data in ${tturt_DATA_DIR}, signing ${tturt_SIGNING}, shared ${tturt_SHARED}")
 
 add_executable(consumer consumer.cpp)

@@ -192,6 +192,10 @@ class ControllerNode:
         """
         A packet heard on the thrust channel: another controller's is a fault.
         """
+    def pair_with_plant(self, source: typing.SupportsInt | typing.SupportsIndex) -> None:
+        """
+        Take states only from the plant of this vehicle_state_t.source (0: any).
+        """
     def record_timing(self, period_error_us: typing.SupportsFloat | typing.SupportsIndex, compute_us: typing.SupportsFloat | typing.SupportsIndex, missed_deadlines: typing.SupportsInt | typing.SupportsIndex) -> None:
         """
         The shell's timing of the tick just run (for the status statistics).
@@ -211,6 +215,36 @@ class ControllerNode:
     def tick(self, now_us: typing.SupportsInt | typing.SupportsIndex) -> bytes:
         """
         One control tick; returns the encoded thrust_command_t.
+        """
+    @property
+    def controller_digest(self) -> int:
+        """
+        of its controller section
+        """
+    @property
+    def foreign_states(self) -> int:
+        """
+        states of another plant, refused
+        """
+    @property
+    def mismatch(self) -> str:
+        """
+        the last mismatch in words ('' before any)
+        """
+    @property
+    def mismatched_states(self) -> int:
+        """
+        states refused: their vehicle or servo digest is not this controller's
+        """
+    @property
+    def servo_digest(self) -> int:
+        """
+        of its tilt duration
+        """
+    @property
+    def vehicle_digest(self) -> int:
+        """
+        of its vehicle model
         """
 class SignedLink:
     """
@@ -246,7 +280,7 @@ class SimNode:
     """
     tturt-sim's logic: thrust packets in, state packets out.
     """
-    def __init__(self, config: SimNodeConfig) -> None:
+    def __init__(self, config: SimNodeConfig, source_id: typing.SupportsInt | typing.SupportsIndex = 1) -> None:
         ...
     def advance(self) -> None:
         """
@@ -305,6 +339,10 @@ class SimNode:
         """
         simulated time, s
         """
+def controller_digest(params: tturt._ext._core.ControllerParams) -> int:
+    """
+    The digest of a ControllerParams.
+    """
 def decode_setpoint(data: bytes) -> tuple[int, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]]:
     """
     (utime, eta_d) of an encoded setpoint_t; ValueError if it is not one.
@@ -333,9 +371,9 @@ def encode_thrust_command(utime: typing.SupportsInt | typing.SupportsIndex, stat
     """
     An encoded thrust_command_t.
     """
-def encode_vehicle_state(utime: typing.SupportsInt | typing.SupportsIndex, eta: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], nu: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], alpha: typing.SupportsFloat | typing.SupportsIndex) -> bytes:
+def encode_vehicle_state(utime: typing.SupportsInt | typing.SupportsIndex, eta: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], nu: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], alpha: typing.SupportsFloat | typing.SupportsIndex, source: typing.SupportsInt | typing.SupportsIndex = 0, vehicle_digest: typing.SupportsInt | typing.SupportsIndex = 0, servo_digest: typing.SupportsInt | typing.SupportsIndex = 0) -> bytes:
     """
-    An encoded vehicle_state_t.
+    An encoded vehicle_state_t (source and digests 0: not stated).
     """
 def format_controller_config(config: ControllerNodeConfig) -> str:
     """
@@ -352,6 +390,14 @@ def make_sim_config(plant: tturt._ext._core.PlantParams, eta0: typing.Annotated[
 def parse_controller_config(text: str, source: str = '<config>', switching_policy: str | None = None, base_dir: str = '.') -> ControllerNodeConfig:
     """
     Parses YAML text over the defaults and validates it; raises ConfigError (a ValueError). switching_policy: a registry name overriding controller.policy.name, as tturt-controller --switching-policy does; base_dir: where relative file names in it are.
+    """
+def servo_digest(tilt_duration: typing.SupportsFloat | typing.SupportsIndex) -> int:
+    """
+    The digest of a tilt duration, s.
+    """
+def vehicle_digest(vehicle: tturt._ext._core.VehicleParams) -> int:
+    """
+    The digest of a vehicle that vehicle_state_t.vehicle_digest states (63 bits, never 0).
     """
 SIGNATURE_BYTES: int = 45
 SIGNATURE_MAGIC: bytes

@@ -16,6 +16,7 @@ import os
 import re
 import stat
 import struct
+import warnings
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -132,7 +133,6 @@ def read_events(path: str | Path) -> Iterator[tuple[int, str, bytes]]:
     the next sync word. What could not be read (garbage appended, an event cut short, a
     damaged stretch) is told once, by an InputWarning naming the file and the bytes."""
     import mmap
-    import warnings
 
     from ..model.checks import InputWarning
 
@@ -183,6 +183,8 @@ class RunLog:
     alpha_command: np.ndarray = field(default_factory=lambda: np.zeros(0))
     thrust_valid_us: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  #: 0: a stop command
     thrust_source: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    #: each state's vehicle_state_t.source (0: not stated)
+    state_source: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     setpoint_utime: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     #: the run as tturt sil described it on RUN_CHANNEL (its last document), or None
     run_info: dict | None = None
@@ -200,6 +202,21 @@ class RunLog:
     def own_commands(self) -> np.ndarray:
         """The mask of the thrust commands of controller_source()."""
         return self.thrust_source == self.controller_source()
+
+    def plant_source(self) -> int | None:
+        """The id of the run's plant: as tturt sil recorded it, else the source of most
+        states (a flood of forged states of one id could outnumber the plant's: a tturt sil
+        log says which is the plant)."""
+        recorded = (self.run_info or {}).get("plant_source")
+        if recorded is not None:
+            return int(recorded)
+        if len(self.state_source) == 0:
+            return None
+        return int(Counter(self.state_source.tolist()).most_common(1)[0][0])
+
+    def own_states(self) -> np.ndarray:
+        """The mask of the states of plant_source(): the ones the paired controller took."""
+        return self.state_source == self.plant_source()
 
     def run_bounds(self) -> dict:
         """Where the run is: {start_utime, duration, end_utime, how}. A tturt sil log says
@@ -229,6 +246,7 @@ class RunLog:
             raise ValueError("the log holds no states or no set point")
         b = self.run_bounds()
         mask = run_metrics.run_window(self.state_utime, b["start_utime"], b["duration"], b["end_utime"])
+        mask &= self.own_states()
         if not mask.any():
             raise ValueError("the log holds no state of its run")
         return mask
@@ -367,8 +385,6 @@ class VerifiedEvents:
                     self.refused += 1
                     continue
             elif self.link is None and not warned and channel in self.channels and _signed(data):
-                import warnings
-
                 from ..model.checks import InputWarning
 
                 warned = True
@@ -378,13 +394,29 @@ class VerifiedEvents:
             yield stamp, channel, data
 
 
+#: The fingerprints of tturt 0.3's message types that 0.4 changed (states gained their
+#: source and parameter digests, the status its digests): a log of 0.3 is told apart from
+#: damage, and named.
+OLDER_FORMATS = {bytes.fromhex("057f72dbbb9be7c9"): "vehicle_state_t", bytes.fromhex("04aa8cf8531c7fd8"): "controller_status_t"}
+
+
+def _older_format_notice(path, older: dict) -> str:
+    kinds = ", ".join(f"{n} {kind}" for kind, n in sorted(older.items()))
+    return (f"{path}: {kinds} of tturt 0.3's format (before states carried their source and parameter digests): "
+            "this tturt cannot decode them; read the log with tturt 0.3")
+
+
 def read_log(path: str | Path, channels: dict | None = None, key_file: str | None = None) -> RunLog:
     """Decodes a log with tturt.msgs; raises ValueError (naming the file) if it is
     missing, not an LCM log, or empty. key_file: a signed log's key; every message on the
     TTURT channels is then verified as the daemons verify them (signature, link, replay,
     age against the logger's clock), and only what they could accept is taken (the
     others counted in `refused_by_signature`). A signed log read without it gives an
-    InputWarning: its messages are taken unverified."""
+    InputWarning: its messages are taken unverified. A log of tturt 0.3 (its states in the
+    older format) is a ValueError saying so; some such messages among new ones, an
+    InputWarning."""
+    from ..model.checks import InputWarning
+
     names = {**CHANNELS, **(channels or {})}
     types = _message_types()
     decoders = {names["state"]: types["vehicle_state_t"], names["setpoint"]: types["setpoint_t"],
@@ -392,6 +424,7 @@ def read_log(path: str | Path, channels: dict | None = None, key_file: str | Non
                 names["rollouts"]: types["rollouts_t"]}
     rows: dict[str, list] = {name: [] for name in decoders}
     undecodable = 0
+    older: dict[str, int] = {}
     run_info = None
     events = VerifiedEvents(path, key_file, decoders)
     for stamp, channel, data in events:
@@ -405,6 +438,13 @@ def read_log(path: str | Path, channels: dict | None = None, key_file: str | Non
             rows[channel].append((stamp, decode(decoder, data)[0]))
         except ValueError:
             undecodable += 1
+            kind = OLDER_FORMATS.get(bytes(data[:8]))
+            if kind is not None:
+                older[kind] = older.get(kind, 0) + 1
+    if older and not rows[names["state"]]:
+        raise ValueError(_older_format_notice(path, older))
+    if older:
+        warnings.warn(_older_format_notice(path, older) + " (counted as undecodable)", InputWarning, stacklevel=2)
     states, setpoints = rows[names["state"]], rows[names["setpoint"]]
     thrusts, statuses = rows[names["thrust"]], rows[names["status"]]
     t0 = states[0][0] if states else 0
@@ -438,6 +478,7 @@ def read_log(path: str | Path, channels: dict | None = None, key_file: str | Non
         thrust_state_utime=field_of(thrusts, "state_utime", 1, np.int64),
         alpha_command=field_of(thrusts, "alpha_command"),
         thrust_valid_us=field_of(thrusts, "valid_us", 1, np.int64),
+        state_source=field_of(states, "source", 1, np.int64),
         thrust_source=field_of(thrusts, "source", 1, np.int64),
         setpoint_utime=field_of(setpoints, "utime", 1, np.int64),
         run_info=run_info,

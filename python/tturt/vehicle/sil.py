@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import contextlib
 import math
-import re
 import dataclasses
 import ctypes
 import select
@@ -423,8 +422,9 @@ class SilSession:
         self.last = {"status": None, "thrust": None, "undecodable": 0}
         #: what the daemons could not have taken: commands of another controller, messages
         #: whose signature the link refuses (signed); a run with any is `tainted`
-        self.foreign = {"commands": 0, "refused_by_signature": 0}
+        self.foreign = {"commands": 0, "states": 0, "refused_by_signature": 0}
         self.controller_source: int | None = None  # drawn with the daemons' command lines
+        self.plant_source: int | None = None
         self.processes: dict[str, _Process] = {}
         self.start_utime: int | None = None  # the first set point's utime, once sent
         self.subscriptions = [self.lc.subscribe(channel, self.on_message) for channel in CHANNELS.values()]
@@ -472,7 +472,8 @@ class SilSession:
     def describe_run(self, **run) -> None:
         """The run's description, for its log: written into a lockstep log, published for
         lcm-logger otherwise (nobody else listens to RUN_CHANNEL)."""
-        document = run_document(self.options, self.scenario_text, self.config_text, **run)
+        document = run_document(self.options, self.scenario_text, self.config_text,
+                                plant_source=self.plant_source, controller_source=self.controller_source, **run)
         if self.recorder is not None:
             self.record(RUN_CHANNEL, document)
         elif self.options.log:
@@ -492,6 +493,9 @@ class SilSession:
         try:
             if channel == CHANNELS["state"]:
                 msg = msgs.vehicle_state_t.decode(data)
+                if self.plant_source is not None and msg.source != self.plant_source:
+                    self.foreign["states"] += 1  # tturt-controller refuses it too
+                    return
                 self.states.append((time.monotonic(), np.array(msg.eta), np.array(msg.nu), msg.utime))
             elif channel == CHANNELS["status"]:
                 self.last["status"] = msgs.controller_status_t.decode(data)
@@ -574,16 +578,17 @@ class SilSession:
         options = self.options
         (folder / "scenario.yaml").write_text(self.scenario_text)
         (folder / "controller.yaml").write_text(self.config_text)
-        # tturt-sim not quiet: its last line says how many states it published (foreign_states)
         sim = [self.programs["tturt-sim"], "--config", str(folder / "scenario.yaml"), "--lcm-url", options.lcm_url,
                "--stop-with-parent"]
         controller = [self.programs["tturt-controller"], "--config", str(folder / "controller.yaml"), "--lcm-url",
                       options.lcm_url, "--quiet", "--stop-with-parent"]
-        # The pair: tturt-sim takes commands only from this controller's id (any other is
-        # foreign: a lockstep run then ends with exit 1, a clock-paced one counts them).
+        # The pair: tturt-sim takes commands only from this controller's id, the controller
+        # states only from this plant's (any other is foreign: a lockstep run then ends with
+        # exit 1, a clock-paced one counts them and the harness scores none of them).
         self.controller_source = secrets.randbelow(1 << 52) + 1
-        sim += ["--controller-source", str(self.controller_source)]
-        controller += ["--source", str(self.controller_source)]
+        self.plant_source = secrets.randbelow(1 << 52) + 1
+        sim += ["--controller-source", str(self.controller_source), "--source", str(self.plant_source)]
+        controller += ["--source", str(self.controller_source), "--plant-source", str(self.plant_source)]
         if not options.realtime:
             controller.append("--no-realtime")
         if options.publish_rollouts:
@@ -708,13 +713,6 @@ class SilSession:
         self.describe_run(start_utime=0, diverged_at=diverged_at)
         return diverged_at
 
-    def foreign_states(self) -> int:
-        """States heard beyond those tturt-sim says it published: another sender's (which
-        this side cannot tell apart from the plant's once heard). 0 when tturt-sim did not say."""
-        sim = self.processes.get("tturt-sim")
-        said = re.findall(r"(\d+) states published", sim.output()) if sim is not None else []
-        return max(0, self.counts.get(CHANNELS["state"], 0) - int(said[-1])) if said else 0
-
     def report(self, codes: dict, diverged_at: float | None) -> dict:
         """The run's report. Its metrics are tturt.run.metrics.state_metrics of the states heard:
         those whose utime lies in [start_utime, start_utime + duration), timed by their utime
@@ -726,7 +724,7 @@ class SilSession:
         run = metrics.state_metrics(utimes, eta, self.eta_d, start_utime, duration=options.duration,
                                     diverged_at=diverged_at)
         status, thrust = self.last["status"], self.last["thrust"]
-        foreign = {**self.foreign, "states": self.foreign_states(), "undecodable": self.last["undecodable"]}
+        foreign = {**self.foreign, "undecodable": self.last["undecodable"]}
         return {
             "scenario": options.scenario,
             "kind": SIL_REPORT_KIND,

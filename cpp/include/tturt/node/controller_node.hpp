@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <string>
 
 #include "tturt/controller.hpp"
 #include "tturt/node/config.hpp"
@@ -68,6 +69,20 @@ class ControllerNode {
   /// States accepted so far (a shell ticking on each new state watches it).
   std::int64_t states_received() const { return states_received_; }
 
+  /// Takes states only from the plant whose vehicle_state_t.source is `source` (> 0);
+  /// others are foreign: counted, never used. Unpaired (0), any source is taken.
+  void PairWithPlant(std::int64_t source) { plant_source_ = source; }
+  /// States refused as foreign (another source than the paired plant's).
+  std::int64_t foreign_states() const { return foreign_states_; }
+  /// States refused because their vehicle or servo digest is not this controller's; the
+  /// last such refusal in words ("" before any), for the shell's one line.
+  std::int64_t mismatched_states() const { return mismatched_states_; }
+  const std::string& mismatch() const { return mismatch_; }
+  /// This controller's digests (digest.hpp): vehicle model, tilt duration, controller.
+  std::int64_t vehicle_digest() const { return vehicle_digest_; }
+  std::int64_t servo_digest() const { return servo_digest_; }
+  std::int64_t controller_digest() const { return controller_digest_; }
+
   /// True when the tick just run should be followed by a status message.
   bool StatusDue() const;
   /// The status now; clears the "since the last status" fault flags.
@@ -114,6 +129,13 @@ class ControllerNode {
   bool reference_set_ = false;
   void MoveReference();
   std::int64_t foreign_commands_ = 0;
+  std::int64_t plant_source_ = 0;  // 0: any source
+  std::int64_t foreign_states_ = 0, mismatched_states_ = 0;
+  bool mismatch_since_status_ = false;
+  std::string mismatch_;
+  std::int64_t vehicle_digest_, servo_digest_, controller_digest_;
+  /// "" when the state's stated digests are this controller's, else what differs.
+  std::string Mismatch(const VehicleState& s) const;
   std::int64_t foreign_heard_us_ = -1;  // the last command of another controller
   double state_delay_ = -1.0;  // s, the state in force's age on arrival (shared clock)
   bool bad_input_since_status_ = false;

@@ -26,6 +26,9 @@ struct SimNodeConfig {
   SensorNoise noise;                  ///< Gaussian noise on the published eta and nu (the core's NoiseSource)
   double command_timeout = 0.5;       ///< s without a thrust command -> zero thrust
   LinkFaults faults;                  ///< loss, bursts, duplicates, reordering of the states
+  /// The digest its states state of the vehicle (digest.hpp): the nominal one, before
+  /// model error, which is what the controller's model is. 0: plant.vehicle's.
+  std::int64_t vehicle_digest = 0;
 
   /// Throws std::invalid_argument naming the field.
   void Validate() const;
@@ -36,7 +39,8 @@ struct SimNodeConfig {
 
 class SimNode {
  public:
-  explicit SimNode(const SimNodeConfig& config);
+  /// `source_id` goes on every state it publishes (vehicle_state_t.source).
+  explicit SimNode(const SimNodeConfig& config, std::int64_t source_id = 1);
 
   /// A thrust_command_t packet; undecodable or non-finite ones are counted and ignored.
   /// The tilt command goes to the servo at once, the thrust from the next step on.
@@ -92,6 +96,7 @@ class SimNode {
   Vector4 thrust_ = Vector4::Zero();
   double command_time_ = -1.0;  // sim time of the last accepted command
   std::int64_t paired_source_ = 0;  // 0: not paired
+  std::int64_t source_id_, vehicle_digest_, servo_digest_;  // stated on every state
   std::int64_t foreign_commands_ = 0;
   std::int64_t answered_state_utime_ = -1;
   double command_validity_ = 0.0;  // s that command is applied (its valid_us, at most command_timeout)

@@ -20,6 +20,9 @@ struct VehicleState {
   Vector6 eta = Vector6::Zero();  ///< m, rad (earth frame)
   Vector6 nu = Vector6::Zero();   ///< m/s, rad/s (body frame)
   double alpha = 0.0;             ///< measured tilt angle, rad
+  std::int64_t source = 0;          ///< the sender's id (0: not stated)
+  std::int64_t vehicle_digest = 0;  ///< digest.hpp's of the sender's vehicle (0: not stated)
+  std::int64_t servo_digest = 0;    ///< and of its servo's tilt duration
 };
 
 struct Setpoint {
