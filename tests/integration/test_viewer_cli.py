@@ -171,7 +171,8 @@ def test_the_controllers_own_rollouts_reach_the_live_view_the_log_and_its_view(t
 @pytest.fixture(scope="module")
 def sil_log(tmp_path_factory):
     folder = tmp_path_factory.mktemp("mcap")
-    proc = _tturt("sil", "--lockstep", "--duration", "4", "--log", folder / "s.lcmlog", "--quiet")
+    proc = _tturt("sil", "--lockstep", "--duration", "4", "--switching-policy", "predictive", "--publish-rollouts",
+                  "--log", folder / "s.lcmlog", "--quiet")
     assert proc.returncode in (0, 3), proc.stderr
     return folder / "s.lcmlog"
 
@@ -207,6 +208,20 @@ def test_a_log_exports_as_mcap_with_foxgloves_schemas(sil_log, tmp_path):
     with open(out, "rb") as f:
         first = next(m for _, c, m in make_reader(f).iter_messages(topics=["/tturt/thrust"]))
     assert json.loads(first.data)["thrust"] == [float(v) for v in log.thrust[0]]
+    with open(out, "rb") as f:
+        state = json.loads(next(m for _, c, m in make_reader(f).iter_messages(topics=["/tturt/state"])).data)
+    assert state["source"] == log.plant_source() and state["vehicle_digest"] != 0
+    # the controller's rollouts: one scene update per evaluation, its two paths as line strips
+    assert counts["/tturt/rollouts"] == counts["/tturt/rollouts_t"] == log.counts["TTURT_ROLLOUTS"] > 0
+    with open(out, "rb") as f:
+        scene = next(d for _, _, _, d in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(
+            topics=["/tturt/rollouts"]))
+    [entity] = scene.entities
+    evaluation = log.rollouts[0]
+    for line, path in zip(entity.lines, (evaluation.switch_now_path, evaluation.stay_path)):
+        np.testing.assert_array_equal([[p.x, p.y, p.z] for p in line.points], np.reshape(path, (-1, 3)))
+    thick = [line.thickness for line in entity.lines]
+    assert (thick[0] > thick[1]) == bool(evaluation.switch_now)  # the branch taken is drawn wider
 
 
 def test_mcap_export_refuses_a_log_of_other_channels_and_asks_for_an_output(tmp_path):

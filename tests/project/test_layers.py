@@ -105,3 +105,37 @@ def test_the_old_flat_module_paths_still_import_and_say_where_they_went():
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stderr
     assert "tturt.lcmlog moved to tturt.vehicle.lcmlog" in done.stdout
+
+
+#: A function that needs a map to read is too long (issue 16: about 80 lines, about 8
+#: positional arguments). Its docstring does not count.
+MAX_BODY_LINES = 80
+MAX_POSITIONAL = 8
+
+
+def _functions(source: str):
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            body = node.body
+            if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant) \
+                    and isinstance(body[0].value.value, str):
+                body = body[1:]
+            lines = body[-1].end_lineno - body[0].lineno + 1 if body else 0
+            bound = bool(node.args.args) and node.args.args[0].arg in ("self", "cls")
+            positional = len(node.args.posonlyargs) + len(node.args.args) - int(bound)
+            yield node.name, node.lineno, lines, positional
+
+
+def test_no_function_of_the_package_needs_a_map():
+    found = [f"{path.relative_to(PACKAGE)}:{line} {name}: {lines} lines, {positional} positional"
+             for path in sorted(PACKAGE.rglob("*.py")) if path.relative_to(PACKAGE).parts[0] != "msgs"  # lcm-gen's
+             for name, line, lines, positional in _functions(path.read_text())
+             if lines > MAX_BODY_LINES or positional > MAX_POSITIONAL]
+    assert found == []
+
+
+def test_the_size_check_sees_long_bodies_and_many_arguments():
+    long = "def f(a, b):\n    '''doc\n    doc'''\n" + "    x = 1\n" * (MAX_BODY_LINES + 1)
+    wide = "class C:\n    def g(self, " + ", ".join(f"a{i}" for i in range(MAX_POSITIONAL)) + "):\n        pass\n"
+    assert [(n, lines, pos) for n, _, lines, pos in _functions(long)] == [("f", MAX_BODY_LINES + 1, 2)]
+    assert [(n, pos) for n, _, _, pos in _functions(wide)] == [("g", MAX_POSITIONAL)]  # self is not counted
