@@ -102,6 +102,51 @@ def bench_cpp(repeats: int) -> dict:
             "ratio_vs_bare": steps_per_s / bare_steps_per_s}
 
 
+#: The real-water run of the benchmark: the paper's scenario in the conditions that this
+#: seed draws (tturt.model.water: 60 N thrusters with a 0.15 s lag, a current, a CG
+#: offset, sensor noise, model error).
+REAL_WATER_SEED = 3
+
+
+def bench_real_water(repeats: int) -> dict:
+    """tturt.simulate in realistic water (the paper's rule and the predictive policy)
+    against the bare RK4 with the same terms (_core.bare_rk4_real: the lag, the current,
+    the CG offset, twelve normal draws a control tick), timed in turns."""
+    from tturt.model.water import WATERS
+
+    scenario = tturt.SCENARIOS["simulation"]
+    drawn = WATERS["realistic"].conditions(REAL_WATER_SEED)
+    vehicle = tturt._core.VehicleParams()
+    out = {"seed": REAL_WATER_SEED, "conditions": {k: np.asarray(v).tolist() for k, v in drawn.items()}}
+
+    def run(policy):
+        return tturt.simulate(scenario.eta0, scenario.eta_d, controller=CONTROLLER, tilt_duration=TILT_DURATION,
+                              t_end=T_END, switching_policy=policy, record_every=0, **drawn)
+
+    steps = run("paper").rk4_steps
+    segments = max(1, round(steps / BARE_SEGMENT_STEPS))
+    terms = dict(eta0=np.asarray(scenario.eta0, dtype=float), nu0=np.zeros(6), thrust0=np.zeros(4),
+                 b=tturt._core.thrust_matrix(0.0), f_cmd=np.asarray(BARE_THRUST),
+                 time_constant=drawn["thrust_time_constant"], current=np.asarray(drawn["current"], dtype=float),
+                 cg_offset=np.asarray(drawn["cg_offset"], dtype=float), weight=vehicle.dry_mass * vehicle.gravity,
+                 noise_every=10, seed=1, repeats=segments)
+
+    def bare():
+        return tturt._core.bare_rk4_real(BARE_SEGMENT_STEPS, **terms)
+
+    bare()
+    bare_wall, walls = float("inf"), {"paper": float("inf"), "predictive": float("inf")}
+    for _ in range(repeats):
+        for policy in walls:
+            walls[policy] = min(walls[policy], best_of(1, lambda: run(policy))[0])
+        bare_wall = min(bare_wall, best_of(1, bare)[0])
+    bare_rate = segments * BARE_SEGMENT_STEPS / bare_wall
+    for policy, wall in walls.items():
+        out[policy] = {"best_wall_s": wall, "steps_per_s": steps / wall, "ratio_vs_bare": steps / wall / bare_rate}
+    out["bare_rk4_real"] = {"steps_per_s": bare_rate, "best_wall_s": bare_wall}
+    return out
+
+
 def bench_plant_via_python(steps: int, repeats: int) -> dict:
     """The plant alone, one Python call per RK4 step: measures the bindings more than
     the plant. Servo at rest (horizontal), a constant thrust command."""
@@ -230,6 +275,15 @@ def main(argv=None) -> int:
           f"{bare['steps_per_s']:,.0f} steps/s")
     print(f"   tturt.simulate / bare RK4 = {cpp['ratio_vs_bare']:.2f}   target >= {TARGET_RATIO_VS_BARE:g}  "
           f"[{verdict(ok)}]")
+    real = bench_real_water(repeats)
+    report["real_water"] = real
+    print(f"   realistic water (seed {real['seed']}: lag, current, CG, noise, model error), against the bare RK4 "
+          f"with the same terms ({real['bare_rk4_real']['steps_per_s']:,.0f} steps/s):")
+    for policy in ("paper", "predictive"):
+        r = real[policy]
+        ok = r["ratio_vs_bare"] >= TARGET_RATIO_VS_BARE
+        print(f"   {policy}: {r['steps_per_s']:,.0f} steps/s ({r['best_wall_s'] * 1e3:.1f} ms a run) = "
+              f"{r['ratio_vs_bare']:.2f}   target >= {TARGET_RATIO_VS_BARE:g}  [{verdict(ok)}]")
     if args.plant_steps > 0:
         plant = bench_plant_via_python(args.plant_steps, repeats)
         report["plant_via_python"] = plant
@@ -296,6 +350,12 @@ def markdown_table(report: dict, repeats: int) -> str:
          "held force, no servo, controller or record), timed in turns",
          f"{cpp['ratio_vs_bare']:.2f} (the bare loop at {cpp['bare_rk4']['steps_per_s'] / 1e6:.1f} M steps/s)",
          f">= {TARGET_RATIO_VS_BARE:g}"),
+        *[(f"realistic water ({policy}; seed {report['real_water']['seed']}: 0.15 s lag, current, CG offset, noise, "
+           "model error) against the bare RK4 with the same terms (`_core.bare_rk4_real`), timed in turns",
+           f"{report['real_water'][policy]['ratio_vs_bare']:.2f} ({report['real_water'][policy]['steps_per_s'] / 1e6:.2f}"
+           f" M steps/s, {report['real_water'][policy]['best_wall_s'] * 1e3:.0f} ms a run; the bare loop at "
+           f"{report['real_water']['bare_rk4_real']['steps_per_s'] / 1e6:.1f} M)", f">= {TARGET_RATIO_VS_BARE:g}")
+          for policy in ("paper", "predictive")],
         (f"`run_many`, 2 workers, {batch['runs']} metrics-only runs, against the bare single-core rate",
          f"{batch['ratio_vs_bare_single_core']:.2f} x", f">= {TARGET_BATCH_VS_BARE:g} x"),
         ("pure-NumPy reference model", f"{ref['steps_per_s']:,.0f} steps/s", ""),

@@ -241,6 +241,33 @@ def test_bare_rk4_is_the_plant_under_a_held_force():
         _core.bare_rk4(-1)
 
 
+def test_the_real_water_bare_rk4_is_the_plant_with_a_lag_a_current_and_a_cg_offset():
+    """The benchmark's real-water limit integrates the same model as the plant: its ratio is honest."""
+    params = _core.PlantParams()
+    params.thrusters.time_constant = 0.15
+    params.disturbance.current_ned = np.array([0.2, -0.1, 0.0])
+    vehicle = params.vehicle
+    vehicle.cg_offset = np.array([0.001, -0.0005, 0.01])
+    params.vehicle = vehicle
+    plant, state = _core.Plant(params), _core.PlantState()
+    eta0 = np.asarray(SIM.eta0, dtype=float)
+    nu0 = np.array([0.1, -0.05, 0.02, 0.03, -0.02, 0.05])
+    state.eta, state.nu = eta0, nu0
+    f = np.array([10.0, -5.0, 8.0, -3.0])
+    plant.advance(state, f, 0, 1000, 0.001)
+    terms = dict(eta0=eta0, nu0=nu0, thrust0=np.zeros(4), b=_core.thrust_matrix(0.0), f_cmd=f, time_constant=0.15,
+                 current=params.disturbance.current_ned, cg_offset=vehicle.cg_offset,
+                 weight=vehicle.dry_mass * vehicle.gravity)
+    eta, nu, thrust = _core.bare_rk4_real(1000, noise_every=10, seed=3, **terms)
+    for got, want in ((eta, state.eta), (nu, state.nu), (thrust, state.thrust)):
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+    assert np.abs(thrust - f).max() < 0.01 * np.abs(f).max()  # the lag has settled after 1 s (0.15 s)
+    without = dict(terms, current=np.zeros(3), cg_offset=np.zeros(3))  # each term matters
+    assert np.abs(_core.bare_rk4_real(1000, **without)[0] - eta).max() > 1e-3
+    with pytest.raises(ValueError, match="time_constant"):
+        _core.bare_rk4_real(10, **dict(terms, time_constant=0.0))
+
+
 @pytest.mark.parametrize("options", [
     dict(),
     dict(time_constant=0.05),

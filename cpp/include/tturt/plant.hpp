@@ -97,9 +97,11 @@ class Plant {
   template <class Time>
   void Run(PlantState& state, const Vector4& f_cmd, std::int64_t steps, double h, const Time& time,
            const Vector6& wrench, bool zero_thrust_is_wrench, const Vector3& current) const;
-  /// One step with the thrust lag: the thrust is a state integrated with eta and nu.
-  void StepLagged(PlantState& state, const Vector4& f_cmd, double t, double h, const Vector6& wrench,
-                  const Vector3& current) const;
+  /// `steps` steps with the thrust lag: the thrust is a state integrated with eta and nu,
+  /// the model's terms (kCg, kCurrent) fixed at compile time as in the unlagged steps.
+  template <bool kCg, bool kCurrent, class Time>
+  void RunLagged(PlantState& state, const Vector4& f_cmd, std::int64_t steps, double h, const Time& time,
+                 const Vector6& wrench, const Vector3& current) const;
   /// B(alpha) of a servo at rest at alpha: the cached one of a configuration, else
   /// computed into scratch.
   const Matrix64& RestingThrustMatrix(double alpha, Matrix64& scratch) const;

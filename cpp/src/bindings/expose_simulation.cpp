@@ -112,6 +112,37 @@ void ExposeSimulation(py::module_& m) {
         "The benchmark's scalar limit: `steps` bare RK4 steps of the default vehicle from (eta0, nu0) under the\n"
         "constant body force/moment tau (no servo, thrusters, controller or record), `repeats` times over from\n"
         "the same start; returns the final (eta, nu).");
+  m.def("bare_rk4_real", [](std::int64_t steps, const Vector6& eta0, const Vector6& nu0, const Vector4& thrust0,
+                            const Matrix64& b, const Vector4& f_cmd, double time_constant, const Vector3& current,
+                            const Vector3& cg_offset, double weight, std::int64_t noise_every, std::uint64_t seed,
+                            double h, std::int64_t repeats) {
+    if (steps < 0) throw std::invalid_argument("steps: must be >= 0, got " + std::to_string(steps));
+    if (repeats < 1) throw std::invalid_argument("repeats: must be >= 1, got " + std::to_string(repeats));
+    if (!(time_constant > 0.0)) throw std::invalid_argument("time_constant: must be > 0 s");
+    if (noise_every < 0) throw std::invalid_argument("noise_every: must be >= 0");
+    BareTerms terms;
+    terms.b = b;
+    terms.f_cmd = f_cmd;
+    terms.time_constant = time_constant;
+    terms.current_ned = current;
+    terms.cg_offset = cg_offset;
+    terms.weight = weight;
+    terms.noise_every = noise_every;
+    terms.seed = seed;
+    BareState end;
+    Vector4 thrust = thrust0;
+    for (std::int64_t r = 0; r < repeats; ++r) {
+      thrust = thrust0;
+      end = BareRk4Real(BareState{eta0, nu0}, thrust, terms, h, steps);
+    }
+    return std::make_tuple(end.eta, end.nu, thrust);
+  }, py::arg("steps"), py::kw_only(), py::arg("eta0"), py::arg("nu0"), py::arg("thrust0"), py::arg("b"),
+        py::arg("f_cmd"), py::arg("time_constant"), py::arg("current"), py::arg("cg_offset"), py::arg("weight"),
+        py::arg("noise_every") = 0, py::arg("seed") = 0, py::arg("h") = 0.001, py::arg("repeats") = 1,
+        py::call_guard<py::gil_scoped_release>(),
+        "The benchmark's scalar limit of a real-water run: bare_rk4 with the thrust lag (the thrust a state), a\n"
+        "constant current, the CG offset's restoring moments and twelve normal draws every noise_every steps;\n"
+        "returns the final (eta, nu, thrust).");
   m.def("dimensionless_errors",
         [](const Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>& eta,
            const Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>& eta_d, const SwitchingController& c) {

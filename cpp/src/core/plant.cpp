@@ -1,6 +1,7 @@
 #include "tturt/plant.hpp"
 
 #include <cmath>
+#include <limits>
 
 #include "vehicle_model.hpp"
 
@@ -160,7 +161,9 @@ void Plant::Run(PlantState& s, const Vector4& f_cmd_raw, std::int64_t steps, dou
   const Vector4 f_cmd = ApplyDeadband(SaturateThrust(f_cmd_raw, params_.thrusters.max_thrust),
                                       params_.thrusters.deadband);
   if (lag_) {
-    for (std::int64_t j = 0; j < steps; ++j) StepLagged(s, f_cmd, time(j), h, wrench, current);
+    detail::DispatchModel(cg_, current_, [&](auto cg, auto cur) {
+      RunLagged<decltype(cg)::value, decltype(cur)::value>(s, f_cmd, steps, h, time, wrench, current);
+    });
     return;
   }
   // Without a lag the thrust is f_cmd at once and the held wrench B f + body wrench
@@ -203,53 +206,79 @@ void Plant::Run(PlantState& s, const Vector4& f_cmd_raw, std::int64_t steps, dou
   s.thrust = f_cmd;
 }
 
-void Plant::StepLagged(PlantState& s, const Vector4& f_cmd, double t, double h, const Vector6& wrench,
-                       const Vector3& current) const {
+namespace {
+
+// One RK4 step of x = [eta; nu] (12) and the lagged thrust (4) on plain doubles: the
+// wrench B f + body wrench at each stage from the stage's thrust, through B at t, t + h/2
+// and t + h (b0, bm, b1). The arithmetic of every stage is the unlagged step's.
+template <bool kCg, bool kCurrent>
+TTURT_ALWAYS_INLINE void Rk4StepLagged(const VehicleParams& v, const ThrusterParams& thr, const Vector3& current,
+                                       const Matrix64& b0, const Matrix64& bm, const Matrix64& b1,
+                                       const Vector4& f_cmd, const Vector6& wrench, double h, double* x,
+                                       Vector4& thrust) {
+  double k1[12], k2[12], k3[12], k4[12], y[12];
+  Vector4 t1, t2, t3, t4;
+  const auto stage = [&](const double* xs, const Vector4& ts, const Matrix64& b, double* k, Vector4& kt) {
+    const Vector6 tau_ext = b * ApplyFailures(thr, ts) + wrench;
+    detail::StateRates<kCg, kCurrent>(v, current, xs, tau_ext.data(), k);
+    kt = ThrustRate(thr, f_cmd, ts);
+  };
+  stage(x, thrust, b0, k1, t1);
+  for (int i = 0; i < 12; ++i) y[i] = x[i] + 0.5 * h * k1[i];
+  stage(y, thrust + 0.5 * h * t1, bm, k2, t2);
+  for (int i = 0; i < 12; ++i) y[i] = x[i] + 0.5 * h * k2[i];
+  stage(y, thrust + 0.5 * h * t2, bm, k3, t3);
+  for (int i = 0; i < 12; ++i) y[i] = x[i] + h * k3[i];
+  stage(y, thrust + h * t3, b1, k4, t4);
+  const double w = h / 6.0;
+  for (int i = 0; i < 12; ++i) x[i] += w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+  thrust += w * (t1 + 2.0 * t2 + 2.0 * t3 + t4);
+}
+
+}  // namespace
+
+template <bool kCg, bool kCurrent, class Time>
+void Plant::RunLagged(PlantState& s, const Vector4& f_cmd, std::int64_t steps, double h, const Time& time,
+                      const Vector6& wrench, const Vector3& current) const {
   const VehicleParams& v = params_.vehicle;
-  const ThrusterParams& thr = params_.thrusters;
   const bool restricted =
       params_.restrict_xy_in_vertical && s.servo.alpha_end == ConfigurationAngle(Configuration::kVertical);
-  const double x_held = s.eta(kX), y_held = s.eta(kY);
-  if (restricted) s.nu(0) = s.nu(1) = 0.0;
-  // B(alpha) at the stage times t, t + h/2, t + h.
-  const bool moving = servo_.Moving(s.servo, t);
+  double x[12];
+  for (int i = 0; i < 6; ++i) {
+    x[i] = s.eta(i);
+    x[6 + i] = s.nu(i);
+  }
+  Vector4 thrust = s.thrust;
   Matrix64 b_moving[3];
-  if (moving) {
-    b_moving[0] = ThrustMatrix(servo_.Angle(s.servo, t), v.width, v.length);
-    b_moving[1] = ThrustMatrix(servo_.Angle(s.servo, t + 0.5 * h), v.width, v.length);
-    b_moving[2] = ThrustMatrix(servo_.Angle(s.servo, t + h), v.width, v.length);
+  double b_end_time = std::numeric_limits<double>::quiet_NaN();  // the time b_moving[2] is B at
+  for (std::int64_t j = 0; j < steps; ++j) {
+    const double t = time(j);
+    const double x_held = x[kX], y_held = x[kY];
+    if (restricted) x[6] = x[7] = 0.0;
+    // B(alpha) at the stage times t, t + h/2, t + h; B at t is the last step's B at its
+    // t + h whenever the two times are the same double (B is a function of the time).
+    const bool moving = servo_.Moving(s.servo, t);
+    if (moving) {
+      b_moving[0] = t == b_end_time ? b_moving[2] : ThrustMatrix(servo_.Angle(s.servo, t), v.width, v.length);
+      b_moving[1] = ThrustMatrix(servo_.Angle(s.servo, t + 0.5 * h), v.width, v.length);
+      b_end_time = t + h;
+      b_moving[2] = ThrustMatrix(servo_.Angle(s.servo, b_end_time), v.width, v.length);
+    }
+    const Matrix64& b0 = moving ? b_moving[0] : RestingThrustMatrix(s.servo.alpha_end, b_moving[0]);
+    const Matrix64& bm = moving ? b_moving[1] : b0;
+    const Matrix64& b1 = moving ? b_moving[2] : b0;
+    Rk4StepLagged<kCg, kCurrent>(v, params_.thrusters, current, b0, bm, b1, f_cmd, wrench, h, x, thrust);
+    if (restricted) {
+      x[kX] = x_held;
+      x[kY] = y_held;
+      x[6] = x[7] = 0.0;
+    }
   }
-  const Matrix64& b0 = moving ? b_moving[0] : RestingThrustMatrix(s.servo.alpha_end, b_moving[0]);
-  const Matrix64& bm = moving ? b_moving[1] : b0;
-  const Matrix64& b1 = moving ? b_moving[2] : b0;
-
-  // The thrust changes within the step: the wrench follows it through B at each stage.
-  struct Stage {
-    Vector6 eta_dot, nu_dot;
-    Vector4 thrust_dot;
-  };
-  const auto evaluate = [&](const Vector6& eta, const Vector6& nu, const Vector4& thrust, const Matrix64& b) {
-    Stage d;
-    const Vector6 tau_ext = b * ApplyFailures(thr, thrust) + wrench;
-    detail::VehicleRates(v, current, eta, nu, tau_ext, d.eta_dot, d.nu_dot);
-    d.thrust_dot = ThrustRate(thr, f_cmd, thrust);
-    return d;
-  };
-  const Stage k1 = evaluate(s.eta, s.nu, s.thrust, b0);
-  const Stage k2 = evaluate(s.eta + 0.5 * h * k1.eta_dot, s.nu + 0.5 * h * k1.nu_dot,
-                            s.thrust + 0.5 * h * k1.thrust_dot, bm);
-  const Stage k3 = evaluate(s.eta + 0.5 * h * k2.eta_dot, s.nu + 0.5 * h * k2.nu_dot,
-                            s.thrust + 0.5 * h * k2.thrust_dot, bm);
-  const Stage k4 = evaluate(s.eta + h * k3.eta_dot, s.nu + h * k3.nu_dot, s.thrust + h * k3.thrust_dot, b1);
-  const double w = h / 6.0;
-  s.eta += w * (k1.eta_dot + 2.0 * k2.eta_dot + 2.0 * k3.eta_dot + k4.eta_dot);
-  s.nu += w * (k1.nu_dot + 2.0 * k2.nu_dot + 2.0 * k3.nu_dot + k4.nu_dot);
-  s.thrust += w * (k1.thrust_dot + 2.0 * k2.thrust_dot + 2.0 * k3.thrust_dot + k4.thrust_dot);
-  if (restricted) {
-    s.eta(kX) = x_held;
-    s.eta(kY) = y_held;
-    s.nu(0) = s.nu(1) = 0.0;
+  for (int i = 0; i < 6; ++i) {
+    s.eta(i) = x[i];
+    s.nu(i) = x[6 + i];
   }
+  s.thrust = thrust;
 }
 
 bool Plant::Healthy(const PlantState& s) {

@@ -2153,6 +2153,12 @@ def bare_rk4(steps: typing.SupportsInt | typing.SupportsIndex, eta0: typing.Anno
     constant body force/moment tau (no servo, thrusters, controller or record), `repeats` times over from
     the same start; returns the final (eta, nu).
     """
+def bare_rk4_real(steps: typing.SupportsInt | typing.SupportsIndex, *, eta0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], nu0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], thrust0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"], b: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 4]"], f_cmd: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"], time_constant: typing.SupportsFloat | typing.SupportsIndex, current: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], cg_offset: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], weight: typing.SupportsFloat | typing.SupportsIndex, noise_every: typing.SupportsInt | typing.SupportsIndex = 0, seed: typing.SupportsInt | typing.SupportsIndex = 0, h: typing.SupportsFloat | typing.SupportsIndex = 0.001, repeats: typing.SupportsInt | typing.SupportsIndex = 1) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"]]:
+    """
+    The benchmark's scalar limit of a real-water run: bare_rk4 with the thrust lag (the thrust a state), a
+    constant current, the CG offset's restoring moments and twelve normal draws every noise_every steps;
+    returns the final (eta, nu, thrust).
+    """
 def check_channel(field: str, name: str) -> None:
     """
     ValueError naming `field` unless `name` is an LCM channel name tturt takes: 1 to 63 characters of A-Z a-z 0-9 _ - / (no regular-expression metacharacter).
