@@ -109,9 +109,9 @@ REAL_WATER_SEED = 3
 
 
 def bench_real_water(repeats: int) -> dict:
-    """tturt.simulate in realistic water (the paper's rule and the predictive policy)
-    against the bare RK4 with the same terms (_core.bare_rk4_real: the lag, the current,
-    the CG offset, twelve normal draws a control tick), timed in turns."""
+    """tturt.simulate in realistic water (the paper's rule and the predictive policy, its
+    rollouts' steps counted) against the bare RK4 with the same terms (_core.bare_rk4_real:
+    the lag, the current, the CG offset, twelve normal draws a control tick), timed in turns."""
     from tturt.model.water import WATERS
 
     scenario = tturt.SCENARIOS["simulation"]
@@ -123,8 +123,10 @@ def bench_real_water(repeats: int) -> dict:
         return tturt.simulate(scenario.eta0, scenario.eta_d, controller=CONTROLLER, tilt_duration=TILT_DURATION,
                               t_end=T_END, switching_policy=policy, record_every=0, **drawn)
 
-    steps = run("paper").rk4_steps
-    segments = max(1, round(steps / BARE_SEGMENT_STEPS))
+    # The predictive policy's rollouts are RK4 steps too (of the controller's model, each
+    # with a step of the rollout's own controller): counted with the plant's.
+    steps = {policy: (lambda r: r.rk4_steps + r.rollout_steps)(run(policy)) for policy in ("paper", "predictive")}
+    segments = max(1, round(steps["paper"] / BARE_SEGMENT_STEPS))
     terms = dict(eta0=np.asarray(scenario.eta0, dtype=float), nu0=np.zeros(6), thrust0=np.zeros(4),
                  b=tturt._core.thrust_matrix(0.0), f_cmd=np.asarray(BARE_THRUST),
                  time_constant=drawn["thrust_time_constant"], current=np.asarray(drawn["current"], dtype=float),
@@ -142,7 +144,9 @@ def bench_real_water(repeats: int) -> dict:
         bare_wall = min(bare_wall, best_of(1, bare)[0])
     bare_rate = segments * BARE_SEGMENT_STEPS / bare_wall
     for policy, wall in walls.items():
-        out[policy] = {"best_wall_s": wall, "steps_per_s": steps / wall, "ratio_vs_bare": steps / wall / bare_rate}
+        rate = steps[policy] / wall
+        out[policy] = {"best_wall_s": wall, "rk4_steps": steps[policy], "steps_per_s": rate,
+                       "ratio_vs_bare": rate / bare_rate}
     out["bare_rk4_real"] = {"steps_per_s": bare_rate, "best_wall_s": bare_wall}
     return out
 

@@ -455,3 +455,16 @@ def test_the_steady_offset_survives_a_pickle():
     m = tturt.simulate(SIM.eta0, SIM.eta_d, t_end=12.0, record_every=0).core_metrics
     again = pickle.loads(pickle.dumps(m))
     assert np.array_equal(again.steady_offset, m.steady_offset) and np.all(np.isfinite(m.steady_offset))
+
+
+def test_a_run_counts_its_rollouts_steps():
+    """rollout_steps: the RK4 steps of the predictive policy's rollouts, one per rollout tick
+    of each branch (the benchmark counts them with the plant's); none for another policy."""
+    from tturt.viewer.recording import predictive_evaluations
+
+    r = tturt.simulate(SIM.eta0, SIM.eta_d, tilt_duration=1.5, t_end=30.0, switching_policy="predictive")
+    evaluations = predictive_evaluations(r)
+    assert len(evaluations) >= 2
+    # each re-rolled path holds its start and one pose per rollout tick
+    assert r.rollout_steps == sum(len(e["switch_now"]) - 1 + len(e["stay"]) - 1 for e in evaluations)
+    assert tturt.simulate(SIM.eta0, SIM.eta_d, tilt_duration=1.5, t_end=30.0).rollout_steps == 0

@@ -94,6 +94,7 @@ struct PredictionState {
   std::int64_t start_tick = 0;  ///< control tick whose state the evaluation rolls forward
   std::int64_t next_tick = 0;   ///< earliest control tick of the next evaluation
   std::int64_t evaluations = 0;
+  std::int64_t rollout_ticks = 0;  ///< rollout ticks run so far, both branches (one RK4 step each)
   std::array<RolloutBranch, 2> branch;  ///< [0]: switch now, [1]: stay, then the rate gate
   Vector6 wrench = Vector6::Zero();     ///< the disturbance estimate the rollouts carry (body frame)
   /// Record each branch's path as it is rolled (a viewer's debug channel); off, the

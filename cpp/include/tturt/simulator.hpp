@@ -99,6 +99,7 @@ struct SimulationLog {
   std::int64_t switches = 0;               ///< tilts started
   std::int64_t diverged_tick = -1;         ///< first tick not simulated, or -1
   std::int64_t rk4_steps = 0;
+  std::int64_t rollout_steps = 0;          ///< the predictive policy's rollouts' RK4 steps (its model's)
   SimulationMetrics metrics;               ///< of every tick, recorded or not
 };
 

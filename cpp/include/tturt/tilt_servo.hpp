@@ -1,6 +1,8 @@
 // Tilt servo: all four thrusters turn together along a trapezoidal velocity profile.
 #pragma once
 
+#include <cmath>
+
 #include "tturt/serialize.hpp"
 
 namespace tturt {
@@ -23,6 +25,22 @@ struct TiltServoState {
   double alpha_end = 0.0;    ///< rad, the commanded angle
   double t_start = 0.0;      ///< s
 };
+
+namespace detail {
+
+/// Normalised trapezoid: position in [0, 1] for tau = t / T in [0, 1], accel fraction f.
+/// Peak rate (in 1/T units) is 1 / (1 - f).
+inline double UnitProfile(double tau, double f) {
+  const double vmax = 1.0 / (1.0 - f);
+  if (tau <= 0.0) return 0.0;
+  if (tau >= 1.0) return 1.0;
+  if (tau < f) return 0.5 * vmax / f * tau * tau;
+  if (tau <= 1.0 - f) return 0.5 * vmax * f + vmax * (tau - f);
+  const double rem = 1.0 - tau;
+  return 1.0 - 0.5 * vmax / f * rem * rem;
+}
+
+}  // namespace detail
 
 /// The servo's motion as a pure function of time. A move over |delta| rad takes
 /// T_tilt |delta| / (pi/2) with the same profile shape, so a full 90 deg move takes
@@ -51,5 +69,23 @@ class TiltServo {
  private:
   TiltServoParams params_;
 };
+
+// Inline: the plant asks them up to three times an RK4 step while the servo moves.
+inline double TiltServo::MoveDuration(double delta) const {
+  return params_.tilt_duration * std::abs(delta) / (kPi / 2.0);
+}
+
+inline bool TiltServo::Moving(const TiltServoState& state, double t) const {
+  return t - state.t_start < MoveDuration(state.alpha_end - state.alpha_start);
+}
+
+inline double TiltServo::Angle(const TiltServoState& state, double t) const {
+  const double delta = state.alpha_end - state.alpha_start;
+  const double duration = MoveDuration(delta);
+  if (duration <= 0.0) return state.alpha_end;
+  const double tau = (t - state.t_start) / duration;
+  if (tau >= 1.0) return state.alpha_end;  // exact end point, no rounding drift
+  return state.alpha_start + delta * detail::UnitProfile(tau, params_.accel_fraction);
+}
 
 }  // namespace tturt

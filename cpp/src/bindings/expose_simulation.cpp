@@ -96,6 +96,8 @@ void ExposeSimulation(py::module_& m) {
       .def_readonly("switches", &SimulationLog::switches, "tilts started in the run")
       .def_readonly("diverged_tick", &SimulationLog::diverged_tick, "first tick not simulated (the model's domain left), or -1")
       .def_readonly("rk4_steps", &SimulationLog::rk4_steps, "RK4 steps integrated")
+      .def_readonly("rollout_steps", &SimulationLog::rollout_steps,
+                    "the predictive policy's rollouts' RK4 steps (of the controller's model)")
       // A copy: a reference would keep the whole log (its arrays) alive as long as the metrics.
       .def_property_readonly("metrics", [](const SimulationLog& log) { return log.metrics; },
                              "SimulationMetrics of every tick, recorded or not");

@@ -239,6 +239,7 @@ bool SwitchingController::Predict(PredictionState& p, const SwitchingState& stat
   }
   std::int64_t budget = r.steps_per_tick;
   for (RolloutBranch& b : p.branch) budget -= r.Advance(b, budget, eta_d, p.wrench, p.record_paths);
+  p.rollout_ticks += r.steps_per_tick - budget;
   const auto finished = [&](const RolloutBranch& b) { return b.tick >= r.horizon_ticks || !std::isfinite(b.cost); };
   if (!finished(p.branch[0]) || !finished(p.branch[1])) return false;
   p.running = false;

@@ -210,29 +210,43 @@ namespace {
 
 // One RK4 step of x = [eta; nu] (12) and the lagged thrust (4) on plain doubles: the
 // wrench B f + body wrench at each stage from the stage's thrust, through B at t, t + h/2
-// and t + h (b0, bm, b1). The arithmetic of every stage is the unlagged step's.
+// and t + h (b0, bm, b1). Every operation is the one Eigen's `b * f + wrench` and the
+// Vector4 arithmetic made before (the product sums k = 0..3 in order, then the wrench), so
+// the results are the same to the bit, without a call per stage.
 template <bool kCg, bool kCurrent>
 TTURT_ALWAYS_INLINE void Rk4StepLagged(const VehicleParams& v, const ThrusterParams& thr, const Vector3& current,
                                        const Matrix64& b0, const Matrix64& bm, const Matrix64& b1,
                                        const Vector4& f_cmd, const Vector6& wrench, double h, double* x,
-                                       Vector4& thrust) {
+                                       double* thrust) {
   double k1[12], k2[12], k3[12], k4[12], y[12];
-  Vector4 t1, t2, t3, t4;
-  const auto stage = [&](const double* xs, const Vector4& ts, const Matrix64& b, double* k, Vector4& kt) {
-    const Vector6 tau_ext = b * ApplyFailures(thr, ts) + wrench;
-    detail::StateRates<kCg, kCurrent>(v, current, xs, tau_ext.data(), k);
-    kt = ThrustRate(thr, f_cmd, ts);
+  double t1[4], t2[4], t3[4], t4[4], ty[4];
+  const double lag = thr.time_constant;  // s: divided by, as ThrustRate does
+  const auto stage = [&](const double* xs, const double* ts, const Matrix64& b, double* k, double* kt) {
+    double f[4], tau[6];
+    for (int j = 0; j < 4; ++j) f[j] = thr.failed[static_cast<std::size_t>(j)] ? 0.0 : ts[j];
+    for (int i = 0; i < 6; ++i) {
+      double sum = b(i, 0) * f[0];
+      sum += b(i, 1) * f[1];
+      sum += b(i, 2) * f[2];
+      sum += b(i, 3) * f[3];
+      tau[i] = sum + wrench(i);
+    }
+    detail::StateRates<kCg, kCurrent>(v, current, xs, tau, k);
+    for (int j = 0; j < 4; ++j) kt[j] = (f_cmd(j) - ts[j]) / lag;
   };
   stage(x, thrust, b0, k1, t1);
   for (int i = 0; i < 12; ++i) y[i] = x[i] + 0.5 * h * k1[i];
-  stage(y, thrust + 0.5 * h * t1, bm, k2, t2);
+  for (int j = 0; j < 4; ++j) ty[j] = thrust[j] + 0.5 * h * t1[j];
+  stage(y, ty, bm, k2, t2);
   for (int i = 0; i < 12; ++i) y[i] = x[i] + 0.5 * h * k2[i];
-  stage(y, thrust + 0.5 * h * t2, bm, k3, t3);
+  for (int j = 0; j < 4; ++j) ty[j] = thrust[j] + 0.5 * h * t2[j];
+  stage(y, ty, bm, k3, t3);
   for (int i = 0; i < 12; ++i) y[i] = x[i] + h * k3[i];
-  stage(y, thrust + h * t3, b1, k4, t4);
+  for (int j = 0; j < 4; ++j) ty[j] = thrust[j] + h * t3[j];
+  stage(y, ty, b1, k4, t4);
   const double w = h / 6.0;
   for (int i = 0; i < 12; ++i) x[i] += w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-  thrust += w * (t1 + 2.0 * t2 + 2.0 * t3 + t4);
+  for (int j = 0; j < 4; ++j) thrust[j] += w * (t1[j] + 2.0 * t2[j] + 2.0 * t3[j] + t4[j]);
 }
 
 }  // namespace
@@ -248,7 +262,7 @@ void Plant::RunLagged(PlantState& s, const Vector4& f_cmd, std::int64_t steps, d
     x[i] = s.eta(i);
     x[6 + i] = s.nu(i);
   }
-  Vector4 thrust = s.thrust;
+  double thrust[4] = {s.thrust(0), s.thrust(1), s.thrust(2), s.thrust(3)};
   Matrix64 b_moving[3];
   double b_end_time = std::numeric_limits<double>::quiet_NaN();  // the time b_moving[2] is B at
   for (std::int64_t j = 0; j < steps; ++j) {
@@ -259,10 +273,11 @@ void Plant::RunLagged(PlantState& s, const Vector4& f_cmd, std::int64_t steps, d
     // t + h whenever the two times are the same double (B is a function of the time).
     const bool moving = servo_.Moving(s.servo, t);
     if (moving) {
-      b_moving[0] = t == b_end_time ? b_moving[2] : ThrustMatrix(servo_.Angle(s.servo, t), v.width, v.length);
-      b_moving[1] = ThrustMatrix(servo_.Angle(s.servo, t + 0.5 * h), v.width, v.length);
+      if (t == b_end_time) b_moving[0] = b_moving[2];
+      else detail::ThrustMatrixInto(servo_.Angle(s.servo, t), v.width, v.length, b_moving[0]);
+      detail::ThrustMatrixInto(servo_.Angle(s.servo, t + 0.5 * h), v.width, v.length, b_moving[1]);
       b_end_time = t + h;
-      b_moving[2] = ThrustMatrix(servo_.Angle(s.servo, b_end_time), v.width, v.length);
+      detail::ThrustMatrixInto(servo_.Angle(s.servo, b_end_time), v.width, v.length, b_moving[2]);
     }
     const Matrix64& b0 = moving ? b_moving[0] : RestingThrustMatrix(s.servo.alpha_end, b_moving[0]);
     const Matrix64& bm = moving ? b_moving[1] : b0;
@@ -278,7 +293,7 @@ void Plant::RunLagged(PlantState& s, const Vector4& f_cmd, std::int64_t steps, d
     s.eta(i) = x[i];
     s.nu(i) = x[6 + i];
   }
-  s.thrust = thrust;
+  s.thrust << thrust[0], thrust[1], thrust[2], thrust[3];
 }
 
 bool Plant::Healthy(const PlantState& s) {

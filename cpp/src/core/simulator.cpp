@@ -227,6 +227,7 @@ SimulationLog Simulate(const PlantParams& plant_params, const SwitchingControlle
     }
   }
   log.switches = cstate.switches;
+  log.rollout_steps = cstate.prediction.rollout_ticks;
 
   log.metrics = metrics.Finish(log.switches, log.diverged_tick);
 

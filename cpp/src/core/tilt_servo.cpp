@@ -19,10 +19,6 @@ void TiltServoParams::Validate() const {
 
 TiltServo::TiltServo(const TiltServoParams& params) : params_(params) { params_.Validate(); }
 
-double TiltServo::MoveDuration(double delta) const {
-  return params_.tilt_duration * std::abs(delta) / (kPi / 2.0);
-}
-
 double TiltServo::PeakRate() const {
   if (params_.tilt_duration == 0.0) return INFINITY;
   return (kPi / 2.0) / ((1.0 - params_.accel_fraction) * params_.tilt_duration);
@@ -35,23 +31,7 @@ void TiltServo::Command(TiltServoState& state, double alpha_target, double t) co
   state.t_start = t;
 }
 
-bool TiltServo::Moving(const TiltServoState& state, double t) const {
-  return t - state.t_start < MoveDuration(state.alpha_end - state.alpha_start);
-}
-
 namespace {
-
-// Normalised trapezoid: position in [0, 1] for tau = t / T in [0, 1], accel fraction f.
-// Peak rate (in 1/T units) is 1 / (1 - f).
-double UnitProfile(double tau, double f) {
-  const double vmax = 1.0 / (1.0 - f);
-  if (tau <= 0.0) return 0.0;
-  if (tau >= 1.0) return 1.0;
-  if (tau < f) return 0.5 * vmax / f * tau * tau;
-  if (tau <= 1.0 - f) return 0.5 * vmax * f + vmax * (tau - f);
-  const double rem = 1.0 - tau;
-  return 1.0 - 0.5 * vmax / f * rem * rem;
-}
 
 double UnitRate(double tau, double f) {
   const double vmax = 1.0 / (1.0 - f);
@@ -63,19 +43,10 @@ double UnitRate(double tau, double f) {
 
 }  // namespace
 
-double TiltServo::Angle(const TiltServoState& state, double t) const {
-  const double delta = state.alpha_end - state.alpha_start;
-  const double duration = MoveDuration(delta);
-  if (duration <= 0.0) return state.alpha_end;
-  const double tau = (t - state.t_start) / duration;
-  if (tau >= 1.0) return state.alpha_end;  // exact end point, no rounding drift
-  return state.alpha_start + delta * UnitProfile(tau, params_.accel_fraction);
-}
-
 double TiltServo::Progress(const TiltServoState& state, double t) const {
   const double duration = MoveDuration(state.alpha_end - state.alpha_start);
   if (duration <= 0.0) return 1.0;
-  return UnitProfile((t - state.t_start) / duration, params_.accel_fraction);
+  return detail::UnitProfile((t - state.t_start) / duration, params_.accel_fraction);
 }
 
 double TiltServo::Rate(const TiltServoState& state, double t) const {

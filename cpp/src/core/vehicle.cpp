@@ -104,17 +104,8 @@ Matrix6 Jacobian(const Vector6& eta) {
 Vector6 EtaDot(const Vector6& eta, const Vector6& nu) { return EtaDotOf(TrigOf(eta), nu); }
 
 Matrix64 ThrustMatrix(double alpha, double width, double length) {
-  const double c = std::cos(alpha), s = std::sin(alpha);
-  const double ch = c / std::sqrt(2.0);
-  const double sw = width * s / 2.0, sl = length * s / 2.0;
-  const double cy = (width + length) * c / (2.0 * std::sqrt(2.0));
   Matrix64 b;
-  b << ch, ch, ch, ch,      //
-      ch, -ch, ch, -ch,     //
-      -s, -s, -s, -s,       //
-      sw, -sw, -sw, sw,     //
-      sl, sl, -sl, -sl,     //
-      cy, -cy, -cy, cy;
+  detail::ThrustMatrixInto(alpha, width, length, b);
   return b;
 }
 

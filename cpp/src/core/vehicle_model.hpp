@@ -73,6 +73,21 @@ inline Vector6 EtaDotOf(const EulerTrig& c, const Vector6& nu) {
   return d;
 }
 
+// B(alpha) written into b: on the plant's hot path three times a step of a move with the
+// thrust on (ThrustMatrix returns it).
+TTURT_ALWAYS_INLINE void ThrustMatrixInto(double alpha, double width, double length, Matrix64& b) {
+  const double c = std::cos(alpha), s = std::sin(alpha);
+  const double ch = c / std::sqrt(2.0);
+  const double sw = width * s / 2.0, sl = length * s / 2.0;
+  const double cy = (width + length) * c / (2.0 * std::sqrt(2.0));
+  b << ch, ch, ch, ch,      //
+      ch, -ch, ch, -ch,     //
+      -s, -s, -s, -s,       //
+      sw, -sw, -sw, sw,     //
+      sl, sl, -sl, -sl,     //
+      cy, -cy, -cy, cy;
+}
+
 // The moment part of g(eta) (its force part is zero: weight = buoyancy). Uses phi, theta.
 inline Vector3 RestoringMomentOf(const VehicleParams& params, const EulerTrig& c) {
   const double weight = params.dry_mass * params.gravity;

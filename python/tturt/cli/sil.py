@@ -34,8 +34,8 @@ def cmd_sil(args) -> int:
                             if given(getattr(args, name))},
                          **{name: getattr(args, name) for name in ("tilt_control", "tilt_allocation")
                             if getattr(args, name) is not None})
-    options.validate()  # bad values: ValueError (exit 2), before any process
-    if (args.view or args.view_save) and options.scenario_files()[2]["switching_policy"] == "predictive":
+    summary = options.validate()  # bad values: ValueError (exit 2), before any process
+    if (args.view or args.view_save) and summary["switching_policy"] == "predictive":
         options.publish_rollouts = True  # the viewer shows why the controller switched
     viewer = _start_viewer(args, options)
     try:

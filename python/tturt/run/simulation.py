@@ -68,6 +68,8 @@ class SimulationResult:
     options: dict = field(default_factory=dict)  #: the arguments of the run, as a dict
     spec: Any = None  #: the run's tturt.RunSpec: spec.run() reruns it exactly
     core_metrics: Any = field(default=None, repr=False, compare=False)  #: the core's SimulationMetrics (every tick)
+    #: RK4 steps of the predictive policy's rollouts (the controller's model), besides rk4_steps
+    rollout_steps: int = 0
 
     @property
     def diverged(self) -> bool:
@@ -581,6 +583,7 @@ def _result(log, prepared: Prepared) -> "SimulationResult":
         switches=int(log.switches),
         diverged_at=None if log.diverged_tick < 0 else float(log.diverged_tick * control_period),
         rk4_steps=int(log.rk4_steps),
+        rollout_steps=int(log.rollout_steps),
         options=options,
         spec=spec,
         core_metrics=log.metrics,

@@ -136,7 +136,9 @@ class SilOptions:
     #: The predictive policy only.
     publish_rollouts: bool = False
 
-    def validate(self) -> None:
+    def validate(self) -> dict:
+        """Checks every value before any process starts (ValueError naming it); returns
+        what the run's report will say of the daemons' files (scenario_files()[2])."""
         as_duration("duration", self.duration, positive=True)
         if float(self.duration) > MAX_DURATION:
             raise ValueError(f"duration: at most {MAX_DURATION:g} s (a SIL run keeps its states in memory), "
@@ -156,7 +158,7 @@ class SilOptions:
             as_duration("sensor_rate", self.sensor_rate, positive=True)
         if self.key_file is not None:
             self.link()  # a missing, open or malformed key file: ValueError now, not a daemon's exit 2
-        self.scenario_files()  # every value checked, before any process starts
+        return self.scenario_files()[2]  # every value checked, before any process starts
 
     def link(self):
         """The SIL's own end of the signed links (off without a key file)."""
