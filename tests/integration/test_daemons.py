@@ -447,3 +447,34 @@ def test_hand_started_daemons_of_different_servos_refuse_to_run_each_other():
     lines = [ln for ln in output.splitlines() if "is not this controller's" in ln]
     assert code == 0 and len(lines) == 1, output
     assert "the plant's tilt duration" in lines[0] and "same vehicle and tilt duration" in lines[0]
+
+
+@pytest.mark.parametrize("options, vehicle", [
+    (["--vehicle", "tturt-long"], "tturt-long"),
+    (["--cg-offset", "0", "0", "0.01"], "tturt+cg"),
+])
+def test_tturt_sims_states_name_the_vehicle_it_simulates(tmp_path, options, vehicle):
+    """After --vehicle or --cg-offset over a scenario file, the states' digest is of the
+    vehicle simulated (it had named the file's: a tturt controller took tturt-long's states)."""
+    import tturt
+    from tturt import _node
+    from tturt.model.library import load_vehicle
+
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text(tturt.RunSpec(eta0=[0, 0, 0, 0, 0, 0], eta_d=[0, 0, 0, 0, 0, 0]).scenario_of().to_yaml())
+    if vehicle == "tturt+cg":
+        expected = tturt.VehicleParams()
+        expected.cg_offset = np.array([0.0, 0.0, 0.01])
+    else:
+        expected = load_vehicle(vehicle)
+    url = unique_url()
+    bus = Bus(url)
+    bus.listen("TTURT_STATE", msgs.vehicle_state_t)
+    sim = start("tturt-sim", "--config", str(scenario), "--lcm-url", url, "--quiet", *options)
+    try:
+        assert bus.wait_for(lambda: len(bus.received["TTURT_STATE"]) >= 3, timeout=15.0)
+    finally:
+        code, output = stop(sim)
+    assert code == 0, output
+    assert bus.received["TTURT_STATE"][-1][1].vehicle_digest == _node.vehicle_digest(expected)
+    assert _node.vehicle_digest(expected) != _node.vehicle_digest(tturt.VehicleParams())

@@ -25,7 +25,8 @@ CONFIG = ("controller:\n  max_thrust: 60\n  tilt_duration: 0.6\n  policy: paper\
           "limits:\n  setpoint_speed: .inf\n  setpoint_turn_rate: .inf\n")
 
 
-def record(path, *, lockstep=True, duration=10.0, after=0.3, config=CONFIG, run_info=False, sign=False, source=77):
+def record(path, *, lockstep=True, duration=10.0, after=0.3, config=CONFIG, run_info=False, sign=False, source=77,
+           forged=False):
     """A run of the daemons' logic in a loop, logged as lcm-logger would (every message,
     stamped on the logger's own clock 150-300 us after it was sent).
 
@@ -37,6 +38,8 @@ def record(path, *, lockstep=True, duration=10.0, after=0.3, config=CONFIG, run_
     tick early. The controller stops `duration` s after the set point; the simulator runs
     on for `after` s (no thrust). Returns what the loop saw."""
     node = _node.ControllerNode(_node.parse_controller_config(config), source)
+    if forged:  # another sender's state after each of the plant's, which the paired controller refuses
+        node.pair_with_plant(1)
     plant = tturt.PlantParams()
     plant.servo.tilt_duration = 0.6
     plant.thrusters.max_thrust = 60.0
@@ -56,7 +59,8 @@ def record(path, *, lockstep=True, duration=10.0, after=0.3, config=CONFIG, run_
         write(0, "TTURT_STATUS", node.status(0))
     if run_info:
         write(0, RUN_CHANNEL, json.dumps({"kind": RUN_KIND, "lockstep": lockstep, "duration": duration,
-                                          "start_utime": setpoint_utime, "controller_config": config}).encode())
+                                          "start_utime": setpoint_utime, "controller_config": config,
+                                          **({"plant_source": 1} if forged else {})}).encode())
     seen = {"utime": [], "eta": [], "start": setpoint_utime, "ticks": 0, "active": []}
     total = duration if lockstep else 0.2 + duration + after
     stopped = False
@@ -71,6 +75,12 @@ def record(path, *, lockstep=True, duration=10.0, after=0.3, config=CONFIG, run_
             node.on_state_packet(state, now)
             command = node.tick(now)
             write(now, "TTURT_THRUST", command, delay=300)
+            if forged:  # the plant's state, 2 cm aside and 1 ms later: plausible in every way but its source
+                real = msgs.vehicle_state_t.decode(state)
+                fake = _node.encode_vehicle_state(now + 1000, np.array(real.eta) + [0.02, 0, 0, 0, 0, 0],
+                                                  np.array(real.nu), real.alpha, 99)
+                write(now + 1000, "TTURT_STATE", fake, delay=400)
+                node.on_state_packet(fake, now)  # the paired controller refuses it: no tick
         else:
             node.on_state_packet(state, now + 200)
             tick = now + 3 * MS
@@ -409,3 +419,15 @@ def test_a_log_of_tturt_0_3_is_refused_naming_its_format(tmp_path):
     mixed.close()
     with pytest.warns(InputWarning, match="1 vehicle_state_t of tturt 0.3's format"):
         assert len(read_log(tmp_path / "mixed.lcm").state_t) == len(read_log(tmp_path / "new.lcm").state_t) > 50
+
+
+def test_replay_takes_only_the_recorded_plants_states(tmp_path):
+    """A lockstep log with another sender's states between the plant's: the recording
+    controller was paired and refused them without a tick, and so does the replay (it had
+    ticked on each)."""
+    path = tmp_path / "forged.lcm"
+    record(path, lockstep=True, run_info=True, forged=True, duration=3.0)
+    summary = replay(path).summary()
+    assert summary["same"] and summary["largest_difference"] == 0.0, summary
+    log = read_log(path)
+    assert log.plant_source() == 1 and (~log.own_states()).sum() > 100  # the forged ones, told apart

@@ -236,3 +236,26 @@ def test_link_faults_in_lockstep_are_refused_before_any_process_starts():
     options = SilOptions(duration=2.0, lockstep=True, sensors={"faults": {"duplicate": 0.1}})
     with pytest.raises(ValueError, match=r"sensors.faults: a lockstep run has no link faults .*duplicate 0.1"):
         options.validate()
+
+
+def test_a_sil_of_a_controller_that_misjudges_its_servo_runs_as_one():
+    """plant.servo_tilt_duration: the states name a 1 s servo, the controller models 0.6 s.
+    tturt sil says so to the controller (--no-digest-check); it had refused every state."""
+    report = run_sil(SilOptions(duration=20.0, lockstep=True, realtime=False,
+                                plant={"servo_tilt_duration": 1.0}))
+    assert report["exit_codes"] == {"tturt-controller": 0, "tturt-sim": 0}
+    assert report["converged"] and report["switches"] > 0 and not report["tainted"]
+
+
+def test_daemons_that_disagree_end_the_sil_naming_it(monkeypatch):
+    """Files that disagree (here: the mismatch not declared) fail the run, never score it."""
+    real = SilOptions.scenario_files
+
+    def undeclared(self):
+        scenario, config, summary = real(self)
+        return scenario, config, {**summary, "servo_mismatch": False}
+
+    monkeypatch.setattr(SilOptions, "scenario_files", undeclared)
+    with pytest.raises(SilError, match="tturt-controller"):
+        run_sil(SilOptions(duration=5.0, lockstep=True, realtime=False, lcm_url=unique_url(),
+                           plant={"servo_tilt_duration": 1.0}))

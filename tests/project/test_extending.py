@@ -58,13 +58,22 @@ def _enumerators(header: str, enum: str) -> list[str]:
     return [f"{enum}::{m}" for m in re.findall(r"\b(k\w+)", body)]
 
 
-def _enumerating(literals: list[str], tokens: list[str]) -> set[str]:
-    """Code files that quote every literal, or use every C++ enumerator."""
+def _word(name: str) -> str:
+    """The name as a word of a sentence or a usage text, not part of a path or file name."""
+    return r"(?<![\w/.-])%s(?![\w/.-])" % re.escape(name)
+
+
+def _enumerating(literals: list[str], tokens: list[str], display: list[str] = ()) -> set[str]:
+    """Code files that quote every literal (or every display name), use every C++
+    enumerator, or list every name on one line (a usage text: `pd|pdsmc`, `(tturt,
+    tturt-long)`)."""
     found = set()
     for name, text in _code_files():
         quoted = all(re.search(r"""["']%s["']""" % re.escape(n), text) for n in literals)
+        shown = bool(display) and all(re.search(r"""["']%s["']""" % re.escape(n), text) for n in display)
         spelled = bool(tokens) and all(re.search(r"%s\b" % re.escape(t), text) for t in tokens)
-        if quoted or spelled:
+        listed = any(all(re.search(_word(n), line) for n in literals) for line in text.splitlines())
+        if quoted or shown or spelled or listed:
             found.add(name)
     return found
 
@@ -82,11 +91,15 @@ REGISTRIES = {
 }
 
 
+#: Display names that are a registry's too: a file quoting them all enumerates it.
+DISPLAY = {"laws": lambda: [law["display"] for law in _core.laws()]}
+
+
 @pytest.mark.parametrize("section", list(REGISTRIES))
 def test_only_the_files_the_page_lists_enumerate_a_registry(section):
     key, literals, tokens = REGISTRIES[section]
     allowed = _listed(section) | set(NOT_AN_ENUMERATION.get(key, {}))
-    found = _enumerating(literals(), tokens())
+    found = _enumerating(literals(), tokens(), DISPLAY.get(key, lambda: [])())
     assert found - allowed == set(), (
         f"these files name every entry of the {key} registry, so adding one means editing them, but "
         f"docs/extending.md's '{section}' does not list them: use the registry, or list them there")
@@ -105,6 +118,8 @@ def test_every_registry_has_entries():
     """Not vacuous: each registry's names are read from the code, not typed here."""
     for section, (key, literals, tokens) in REGISTRIES.items():
         assert len(literals()) >= 2, key
+        if key != "vehicles":  # a glob of their folder: no file names them all
+            assert _enumerating(literals(), tokens(), DISPLAY.get(key, lambda: [])()), key  # its registry's own
     assert _enumerators("law.hpp", "ControlLaw") == ["ControlLaw::kPD", "ControlLaw::kPDSMC"]
 
 
@@ -114,6 +129,11 @@ def test_the_check_finds_an_enumeration(monkeypatch):
     names = [p["name"] for p in _core.switching_policies()]
     tokens = _enumerators("policy.hpp", "SwitchingPolicy")
     files = [("listing.py", repr(names)), ("switch.cpp", " ".join(f"case {t}:" for t in tokens)),
-             ("one.py", repr(names[:1])), ("prefix.cpp", tokens[0] + "X")]
+             ("usage.cpp", "[--switching-policy " + "|".join(names) + "]"),
+             ("one.py", repr(names[:1])), ("prefix.cpp", tokens[0] + "X"),
+             ("paths.txt", " ".join(f"data/{n}.yaml" for n in names))]
     monkeypatch.setattr(sys.modules[__name__], "_code_files", lambda: iter(files))
-    assert _enumerating(names, tokens) == {"listing.py", "switch.cpp"}
+    assert _enumerating(names, tokens) == {"listing.py", "switch.cpp", "usage.cpp"}
+    displays = [law["display"] for law in _core.laws()]
+    files[:] = [("banner.cpp", " ? ".join(f'"{d}"' for d in displays))]
+    assert _enumerating(["no-such-law"], [], displays) == {"banner.cpp"}

@@ -127,8 +127,9 @@ def _functions(source: str):
 
 
 def test_no_function_of_the_package_needs_a_map():
-    found = [f"{path.relative_to(PACKAGE)}:{line} {name}: {lines} lines, {positional} positional"
-             for path in sorted(PACKAGE.rglob("*.py")) if path.relative_to(PACKAGE).parts[0] != "msgs"  # lcm-gen's
+    source = ROOT / "python" / "tturt"  # the tree being edited, not the installed copy
+    found = [f"{path.relative_to(source)}:{line} {name}: {lines} lines, {positional} positional"
+             for path in sorted(source.rglob("*.py")) if path.relative_to(source).parts[0] != "msgs"  # lcm-gen's
              for name, line, lines, positional in _functions(path.read_text())
              if lines > MAX_BODY_LINES or positional > MAX_POSITIONAL]
     assert found == []

@@ -468,3 +468,23 @@ def test_a_run_counts_its_rollouts_steps():
     # each re-rolled path holds its start and one pose per rollout tick
     assert r.rollout_steps == sum(len(e["switch_now"]) - 1 + len(e["stay"]) - 1 for e in evaluations)
     assert tturt.simulate(SIM.eta0, SIM.eta_d, tilt_duration=1.5, t_end=30.0).rollout_steps == 0
+
+
+@pytest.mark.parametrize("lag", [0.0, 0.15])
+def test_a_current_given_to_a_plant_without_one_is_the_current_it_meets(lag):
+    """AdvanceInCurrent on a plant built in still water: the current given counts (the model
+    had been chosen by the plant's own, zero, current and ignored it)."""
+    current = np.array([0.2, -0.1, 0.0])
+    still, wet = _core.PlantParams(), _core.PlantParams()
+    for p in (still, wet):
+        p.thrusters.time_constant = lag
+    wet.disturbance.current_ned = current
+    f = np.array([10.0, -5.0, 8.0, -3.0])
+    states = []
+    for params in (still, wet):
+        state = _core.PlantState()
+        state.eta = np.asarray(SIM.eta0, dtype=float)
+        _core.Plant(params).advance_in_current(state, f, 0, 100, 0.001, current)
+        states.append(state)
+    np.testing.assert_array_equal(states[0].eta, states[1].eta)
+    np.testing.assert_array_equal(states[0].nu, states[1].nu)

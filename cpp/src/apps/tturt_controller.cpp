@@ -31,19 +31,25 @@ std::string PolicyNames() {
   return names;
 }
 
+std::string LawNames() {
+  std::string names;
+  for (const tturt::EnumName& n : tturt::names::ControlLaws()) names += (names.empty() ? "" : ", ") + std::string(n.name);
+  return names;
+}
+
 std::string Usage() {
   return std::string("usage: tturt-controller [--config FILE] [--vehicle FILE] [--lcm-url URL] [--rate HZ]\n"
-         "                        [--controller pd|pdsmc] [--tilt-duration S] [--switching-policy NAME]\n"
+         "                        [--controller LAW] [--tilt-duration S] [--switching-policy NAME]\n"
          "                        [--key-file FILE] [--no-realtime] [--print-config] [--quiet]\n"
          "                        [--stop-with-parent] [--lockstep] [--publish-rollouts] [--source ID]\n"
-         "                        [--plant-source ID]\n"
+         "                        [--plant-source ID] [--no-digest-check]\n"
          "  --config FILE      YAML configuration (template: config/controller.yaml; every key in\n"
          "                     docs/parameters.md); built-in defaults otherwise\n"
-         "  --vehicle FILE     the controller's vehicle model: a YAML file or a shipped name (tturt,\n"
-         "                     tturt-long); overrides the file's vehicle\n"
+         "  --vehicle FILE     the controller's vehicle model: a YAML file or a shipped name (a file of the\n"
+         "                     shipped vehicles folder, such as tturt); overrides the file's vehicle\n"
          "  --lcm-url URL      overrides lcm.url (default ") + tturt::names::kVehicleUrl + ")\n"
          "  --rate HZ          overrides loop.rate (1..2000 Hz; default 100)\n"
-         "  --controller LAW   overrides controller.law\n"
+         "  --controller LAW   overrides controller.law: " + LawNames() + "\n"
          "  --tilt-duration S  overrides controller.tilt_duration (s)\n"
          "  --switching-policy NAME\n"
          "                     overrides controller.policy.name (the file's policy options must then be\n"
@@ -62,6 +68,8 @@ std::string Usage() {
          "  --plant-source ID  take states only from the plant of this id (tturt-sim --source); others are\n"
          "                     counted as foreign (controller_status_t.foreign_states), and in lockstep\n"
          "                     end the run with exit 1\n"
+         "  --no-digest-check  take states whatever vehicle and tilt duration their digests name (a study of\n"
+         "                     a controller that misjudges its servo; tturt sil sets it for one)\n"
          "  --version          print the version and whether this build signs messages\n"
          "  --lockstep         triggered mode for a lockstep SIL: one tick per state, at the state's utime\n"
          "                     (the simulator's clock), no clock of its own; never on a vehicle\n";
@@ -202,11 +210,7 @@ tturt::node::ControllerNodeConfig ReadConfig(const tturt::apps::Args& args) {
         config.controller.law = static_cast<tturt::ControlLaw>(n.value);
         known = true;
       }
-    if (!known) {
-      std::string names;
-      for (const tturt::EnumName& n : tturt::names::ControlLaws()) names += (names.empty() ? "" : ", ") + std::string(n.name);
-      throw std::invalid_argument("--controller: expected one of " + names + ", got '" + law + "'");
-    }
+    if (!known) throw std::invalid_argument("--controller: expected one of " + LawNames() + ", got '" + law + "'");
   }
   if (args.has("no-realtime")) config.realtime = false;
   if (args.has("publish-rollouts")) config.publish_rollouts = true;
@@ -225,11 +229,12 @@ int main(int argc, char** argv) {
   bool quiet = false, stop_with_parent = false, lockstep = false;
   std::int64_t source = 0;  // --source: this controller's id on its commands (0: a random one)
   std::int64_t plant_source = 0;  // --plant-source: the only plant whose states it takes (0: any)
+  bool digest_check = true;
   try {
     const apps::Args args(argc, argv,
                           {{"config", 1}, {"vehicle", 1}, {"lcm-url", 1}, {"rate", 1}, {"controller", 1}, {"tilt-duration", 1},
                            {"switching-policy", 1}, {"no-realtime", 0}, {"print-config", 0}, {"quiet", 0},
-                           {"stop-with-parent", 0}, {"lockstep", 0}, {"publish-rollouts", 0}, {"key-file", 1}, {"source", 1}, {"plant-source", 1}, {"help", 0}, {"version", 0}});
+                           {"stop-with-parent", 0}, {"lockstep", 0}, {"publish-rollouts", 0}, {"key-file", 1}, {"source", 1}, {"plant-source", 1}, {"no-digest-check", 0}, {"help", 0}, {"version", 0}});
     if (args.has("help")) {
       std::fputs(Usage().c_str(), stdout);
       return 0;
@@ -254,6 +259,7 @@ int main(int argc, char** argv) {
     };
     source = id_option("source");
     plant_source = id_option("plant-source");
+    digest_check = !args.has("no-digest-check");
     if (args.has("print-config")) {
       std::fputs(node::FormatControllerConfig(config).c_str(), stdout);
       return 0;
@@ -289,6 +295,7 @@ int main(int argc, char** argv) {
   handlers.lockstep = lockstep;
   handlers.plant_source = plant_source;
   if (plant_source > 0) controller.PairWithPlant(plant_source);
+  controller.CheckDigests(digest_check);
   handlers.tick_on_state = !lockstep && config.tick_on_state;
   const int capacity = lockstep ? apps::kLockstepQueueCapacity : kQueueCapacity;
   lc.subscribe(config.channels.state, &Handlers::OnState, &handlers)->setQueueCapacity(capacity);

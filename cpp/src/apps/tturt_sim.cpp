@@ -13,6 +13,7 @@
 #include "args.hpp"
 #include "realtime_loop.hpp"
 #include "tturt/node/config.hpp"
+#include "tturt/node/digest.hpp"
 #include "tturt/node/signing.hpp"
 #include "tturt/node/sim_node.hpp"
 #include "tturt/names.hpp"
@@ -28,7 +29,8 @@ constexpr const char* kUsage =
     "  --config FILE             a scenario (YAML, the file of tturt simulate --scenario): vehicle,\n"
     "                            model_error, plant, eta0, simulation.step and .noise, sensors; the\n"
     "                            options below override it\n"
-    "  --vehicle NAME|FILE       the vehicle: a shipped name (tturt, tturt-long) or a YAML file\n"
+    "  --vehicle NAME|FILE       the vehicle: a shipped name (a file of the shipped vehicles folder, such as\n"
+    "                            tturt, the default) or a YAML file\n"
     "  --lcm-url URL             default udpm://239.255.76.67:7668?ttl=0, the SIL's port; the vehicle's\n"
     "                            bus (port 7667) only when given here explicitly\n"
     "  --state-channel NAME      default TTURT_STATE\n"
@@ -137,6 +139,7 @@ void RunLockstep(lcm::LCM& lc, tturt::node::SimNode& sim, Handlers& handlers, co
 int main(int argc, char** argv) {
   using namespace tturt;
   node::SimNodeConfig config;
+  VehicleParams nominal;  // the vehicle its states name by digest (the plant's before model error)
   std::string url = names::kSimulatorUrl, state_channel = names::kStateChannel,
               thrust_channel = names::kThrustChannel;
   double duration = -1.0;
@@ -173,10 +176,13 @@ int main(int argc, char** argv) {
         throw yaml_io::Located(e, report, path);
       }
       config = node::SimNodeConfig::FromScenario(scenario);
+      nominal = scenario.vehicle;
     }
-    if (args.has("vehicle"))
+    if (args.has("vehicle")) {
       yaml_io::ReadFile(apps::ShippedOrPath(args.str("vehicle")),
                         [&](Archive* a) { config.plant.vehicle.Serialize(a); });
+      nominal = config.plant.vehicle;
+    }
     if (args.has("lcm-url")) url = args.str("lcm-url");
     if (args.has("state-channel")) state_channel = args.str("state-channel");
     if (args.has("thrust-channel")) thrust_channel = args.str("thrust-channel");
@@ -215,6 +221,7 @@ int main(int argc, char** argv) {
         throw std::invalid_argument("--cg-offset: each component must be at most 1 m, got " + args.str("cg-offset", 0) +
                                     " " + args.str("cg-offset", 1) + " " + args.str("cg-offset", 2) +
                                     "; offsets are in metres");
+      nominal.cg_offset = config.plant.vehicle.cg_offset;  // the vehicle's, as the controller's model has it
     }
     if (args.has("current")) config.plant.disturbance.current_ned = args.vector<Vector3>("current");
     if (args.has("body-wrench")) config.plant.disturbance.body_wrench = args.vector<Vector6>("body-wrench");
@@ -233,6 +240,8 @@ int main(int argc, char** argv) {
       }
     }
     if (args.has("restrict-xy-in-vertical")) config.plant.restrict_xy_in_vertical = true;
+    // What its states state: the vehicle as given, after every override (not model error).
+    config.vehicle_digest = node::VehicleDigest(nominal);
     // Real thrusters have a limit: the sim applies no command beyond the vehicle's, whoever sent it.
     if (!std::isfinite(config.plant.thrusters.max_thrust))
       config.plant.thrusters.max_thrust = config.plant.vehicle.thrusters.max_thrust;

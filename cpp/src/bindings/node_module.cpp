@@ -232,6 +232,8 @@ PYBIND11_MODULE(_node, m) {
            "Without: the packet unchanged.")
       .def("pair_with_plant", &ControllerNode::PairWithPlant, py::arg("source"),
            "Take states only from the plant of this vehicle_state_t.source (0: any).")
+      .def("check_digests", &ControllerNode::CheckDigests, py::arg("on"),
+           "Off: states of other vehicle or servo digests are taken (a controller that misjudges its servo).")
       .def_property_readonly("foreign_states", &ControllerNode::foreign_states, "states of another plant, refused")
       .def_property_readonly("mismatched_states", &ControllerNode::mismatched_states,
                              "states refused: their vehicle or servo digest is not this controller's")

@@ -158,10 +158,12 @@ template <class Time>
 void Plant::Run(PlantState& s, const Vector4& f_cmd_raw, std::int64_t steps, double h, const Time& time,
                const Vector6& wrench, bool zero_thrust_is_wrench, const Vector3& current) const {
   if (steps <= 0) return;
+  // A current given to a plant built without one (StepInCurrent, AdvanceInCurrent) counts too.
+  const bool in_current = current_ || detail::HasCurrent(current);
   const Vector4 f_cmd = ApplyDeadband(SaturateThrust(f_cmd_raw, params_.thrusters.max_thrust),
                                       params_.thrusters.deadband);
   if (lag_) {
-    detail::DispatchModel(cg_, current_, [&](auto cg, auto cur) {
+    detail::DispatchModel(cg_, in_current, [&](auto cg, auto cur) {
       RunLagged<decltype(cg)::value, decltype(cur)::value>(s, f_cmd, steps, h, time, wrench, current);
     });
     return;
@@ -175,7 +177,7 @@ void Plant::Run(PlantState& s, const Vector4& f_cmd_raw, std::int64_t steps, dou
   // With zero thrust (the controller's while tilting) the wrench is the body wrench
   // whatever B, at rest or during a move alike.
   if (zero_thrust_is_wrench && (f.array() == 0.0).all()) {
-    detail::DispatchModel(cg_, current_, [&](auto cg, auto cur) {
+    detail::DispatchModel(cg_, in_current, [&](auto cg, auto cur) {
       Rk4Steps<decltype(cg)::value, decltype(cur)::value>(v, current, wrench, wrench, wrench, h, steps, restricted,
                                                           s);
     });
@@ -190,7 +192,7 @@ void Plant::Run(PlantState& s, const Vector4& f_cmd_raw, std::int64_t steps, dou
     const Vector6 tau0 = ThrustMatrix(servo_.Angle(s.servo, t), v.width, v.length) * f + wrench;
     const Vector6 taum = ThrustMatrix(servo_.Angle(s.servo, t + 0.5 * h), v.width, v.length) * f + wrench;
     const Vector6 tau1 = ThrustMatrix(servo_.Angle(s.servo, t + h), v.width, v.length) * f + wrench;
-    detail::DispatchModel(cg_, current_, [&](auto cg, auto cur) {
+    detail::DispatchModel(cg_, in_current, [&](auto cg, auto cur) {
       Rk4Steps<decltype(cg)::value, decltype(cur)::value>(v, current, tau0, taum, tau1, h, 1, restricted, s);
     });
   }
@@ -199,7 +201,7 @@ void Plant::Run(PlantState& s, const Vector4& f_cmd_raw, std::int64_t steps, dou
     // B is cached for both configurations.
     Matrix64 scratch;
     const Vector6 tau = RestingThrustMatrix(s.servo.alpha_end, scratch) * f + wrench;
-    detail::DispatchModel(cg_, current_, [&](auto cg, auto cur) {
+    detail::DispatchModel(cg_, in_current, [&](auto cg, auto cur) {
       Rk4Steps<decltype(cg)::value, decltype(cur)::value>(v, current, tau, tau, tau, h, steps - j, restricted, s);
     });
   }

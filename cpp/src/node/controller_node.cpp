@@ -154,7 +154,7 @@ void ControllerNode::OnStatePacket(const void* data, std::size_t size, std::int6
     ++foreign_states_;
     return;
   }
-  if (std::string differs = Mismatch(state); !differs.empty()) {  // another vehicle or servo: not ours to control
+  if (std::string differs = check_digests_ ? Mismatch(state) : std::string(); !differs.empty()) {  // another vehicle or servo: not ours to control
     ++mismatched_states_;
     mismatch_since_status_ = true;
     mismatch_ = std::move(differs);

@@ -1858,6 +1858,11 @@ class SimulationLog:
         RK4 steps integrated
         """
     @property
+    def rollout_steps(self) -> int:
+        """
+        the predictive policy's rollouts' RK4 steps (of the controller's model)
+        """
+    @property
     def switches(self) -> int:
         """
         tilts started in the run

@@ -176,6 +176,10 @@ class ControllerNode:
         """
         With signing configured: the message without its signature, or None when refused (counted). Without: the packet unchanged.
         """
+    def check_digests(self, on: bool) -> None:
+        """
+        Off: states of other vehicle or servo digests are taken (a controller that misjudges its servo).
+        """
     def finished_rollouts(self) -> typing.Any:
         """
         The encoded rollouts_t of the evaluation the tick just run finished (debug.publish_rollouts), or None.

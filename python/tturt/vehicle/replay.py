@@ -159,6 +159,10 @@ def replay(path, controller_config=None, tolerance: float = DEFAULT_TOLERANCE, k
                          f"on {channels['thrust'] if source is None else channels['state']}: nothing to replay")
     mode = _mode_of(log, log.own_commands())
     node = _node.ControllerNode(config, source)  # its own commands, heard back, are ignored as the daemon's are
+    info = log.run_info or {}
+    if info.get("plant_source"):  # the recording controller took only its plant's states
+        node.pair_with_plant(int(info["plant_source"]))
+    node.check_digests(bool(info.get("digest_check", True)))
     states, others, sequence, logged = _logged_events(path, channels, source, key_file)
     if controller_config is not None:
         # A what-if: the states name the recorded plant's vehicle and servo, which another
@@ -286,8 +290,11 @@ def _replay_lockstep(node, states, others, sequence, deliver, replayed) -> None:
         if utime is None or utime <= now:
             node.on_state_packet(data, max(now, 0))  # counted, no tick
             continue
+        foreign = node.foreign_states
+        node.on_state_packet(data, utime)
+        if node.foreign_states > foreign:  # not the paired plant's: the daemon ticks on none of them
+            continue
         now = utime
-        node.on_state_packet(data, now)
         replayed.setdefault(now, []).append(_command(node.tick(now)))
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import re
 import dataclasses
 import ctypes
 import select
@@ -250,6 +251,8 @@ class SilOptions:
             raise ValueError("publish_rollouts: only the predictive policy has rollouts; this run's policy is "
                              f"{config.switching_policy}")
         summary = {"controller": _name(config.controller.law, CONTROLLERS),
+                   # a controller that misjudges its servo, on purpose (plant.servo_tilt_duration)
+                   "servo_mismatch": scenario.plant.servo.tilt_duration != config.controller.tilt_duration,
                    "switching_policy": config.switching_policy, "tilt_duration": config.controller.tilt_duration,
                    "rate": config.rate, "eta_d": list(scenario.eta_d), "vehicle": scenario.vehicle.to_dict(),
                    "max_thrust": config.controller.max_thrust, "setpoint_rate_limit": config.setpoint_rate_limit,
@@ -475,7 +478,8 @@ class SilSession:
         """The run's description, for its log: written into a lockstep log, published for
         lcm-logger otherwise (nobody else listens to RUN_CHANNEL)."""
         document = run_document(self.options, self.scenario_text, self.config_text,
-                                plant_source=self.plant_source, controller_source=self.controller_source, **run)
+                                plant_source=self.plant_source, controller_source=self.controller_source,
+                                digest_check=not self.summary["servo_mismatch"], **run)
         if self.recorder is not None:
             self.record(RUN_CHANNEL, document)
         elif self.options.log:
@@ -591,6 +595,8 @@ class SilSession:
         self.plant_source = secrets.randbelow(1 << 52) + 1
         sim += ["--controller-source", str(self.controller_source), "--source", str(self.plant_source)]
         controller += ["--source", str(self.controller_source), "--plant-source", str(self.plant_source)]
+        if self.summary["servo_mismatch"]:  # its states name the other servo: take them all the same
+            controller.append("--no-digest-check")
         if not options.realtime:
             controller.append("--no-realtime")
         if options.publish_rollouts:
@@ -715,6 +721,13 @@ class SilSession:
         self.describe_run(start_utime=0, diverged_at=diverged_at)
         return diverged_at
 
+    def states_beyond_published(self) -> int:
+        """States heard beyond those tturt-sim says it published when it stops (0 when it
+        did not say)."""
+        sim = self.processes.get("tturt-sim")
+        said = re.findall(r"(\d+) states published", sim.output()) if sim is not None else []
+        return max(0, self.counts.get(CHANNELS["state"], 0) - int(said[-1])) if said else 0
+
     def report(self, codes: dict, diverged_at: float | None) -> dict:
         """The run's report. Its metrics are tturt.run.metrics.state_metrics of the states heard:
         those whose utime lies in [start_utime, start_utime + duration), timed by their utime
@@ -726,7 +739,13 @@ class SilSession:
         run = metrics.state_metrics(utimes, eta, self.eta_d, start_utime, duration=options.duration,
                                     diverged_at=diverged_at)
         status, thrust = self.last["status"], self.last["thrust"]
-        foreign = {**self.foreign, "undecodable": self.last["undecodable"]}
+        # By source, and beyond what tturt-sim published: a forger who copies the plant's id
+        # passes the first count, never the second.
+        foreign = {**self.foreign, "states": max(self.foreign["states"], self.states_beyond_published()),
+                   "undecodable": self.last["undecodable"]}
+        if status is not None and status.mismatched_states > 0:
+            raise self.fail(f"the daemons disagree on the run: tturt-controller refused {status.mismatched_states} "
+                            "state(s) whose vehicle or tilt duration is not its own")
         return {
             "scenario": options.scenario,
             "kind": SIL_REPORT_KIND,

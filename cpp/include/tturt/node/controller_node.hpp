@@ -72,6 +72,9 @@ class ControllerNode {
   /// Takes states only from the plant whose vehicle_state_t.source is `source` (> 0);
   /// others are foreign: counted, never used. Unpaired (0), any source is taken.
   void PairWithPlant(std::int64_t source) { plant_source_ = source; }
+  /// Off: a state's digests are not compared with this controller's (a study of a
+  /// controller that misjudges its servo, as tturt sil runs one). On by default.
+  void CheckDigests(bool on) { check_digests_ = on; }
   /// States refused as foreign (another source than the paired plant's).
   std::int64_t foreign_states() const { return foreign_states_; }
   /// States refused because their vehicle or servo digest is not this controller's; the
@@ -132,6 +135,7 @@ class ControllerNode {
   std::int64_t plant_source_ = 0;  // 0: any source
   std::int64_t foreign_states_ = 0, mismatched_states_ = 0;
   bool mismatch_since_status_ = false;
+  bool check_digests_ = true;
   std::string mismatch_;
   std::int64_t vehicle_digest_, servo_digest_, controller_digest_;
   /// "" when the state's stated digests are this controller's, else what differs.
