@@ -124,6 +124,14 @@ def test_missing_config_file_and_bad_options():
     assert proc.returncode == 2 and "--sensor-rate" in proc.stderr
 
 
+@pytest.mark.parametrize("name, option", [("tturt-controller", "--plant-source"), ("tturt-controller", "--source"),
+                                          ("tturt-sim", "--source"), ("tturt-sim", "--controller-source")])
+@pytest.mark.parametrize("value", ["0", "-3", "1.5", "abc", str(2**53 + 2)])
+def test_an_id_out_of_range_is_refused_naming_the_option(name, option, value):
+    proc = run(name, option, value, *(["--no-realtime"] if name == "tturt-controller" else []))
+    assert proc.returncode == 2 and option in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+
+
 @pytest.mark.parametrize("url", ["bogus://x", "udpm://notanaddress:7667", "udpm://239.255.76.67:notaport",
                                  "udpm://127.0.0.1:7667"])
 def test_bad_lcm_url_exits_non_zero(url):
