@@ -153,3 +153,27 @@ TEST(Allocator, TheUnharmfulAllocationPushesNoDofAgainstItsDemandNorPastIt) {
 
 }  // namespace
 }  // namespace tturt
+
+// A control tick takes J(eta) from the sin and cos of its eta_dot: the same values, to the
+// bit, as Jacobian and EtaDot apart, and the same allocation.
+TEST(Kinematics, TheTicksSharedJacobianIsJacobiansToTheBit) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> angle(-1.4, 1.4), any(-2.0, 2.0);
+  const tturt::Allocator allocator(0.326, 0.755);
+  for (int n = 0; n < 1000; ++n) {
+    tturt::Vector6 eta, nu, tau;
+    for (int i = 0; i < 6; ++i) {
+      eta(i) = i < 3 ? any(rng) : angle(rng);
+      nu(i) = any(rng);
+      tau(i) = 50.0 * any(rng);
+    }
+    tturt::Matrix6 j;
+    const tturt::Vector6 eta_dot = tturt::EtaDot(eta, nu, j);
+    ASSERT_TRUE((eta_dot.array() == tturt::EtaDot(eta, nu).array()).all());
+    ASSERT_TRUE((j.array() == tturt::Jacobian(eta).array()).all());
+    for (double alpha : {0.0, tturt::kPi / 2, 0.4}) {
+      const tturt::Vector4 shared = allocator.AllocateWithJacobian(alpha, j, tau), apart = allocator.Allocate(alpha, eta, tau);
+      ASSERT_TRUE((shared.array() == apart.array()).all());
+    }
+  }
+}

@@ -34,6 +34,8 @@ class Allocator {
   /// f for tau_eta (earth frame) at the tilt angle alpha (rad). The two configurations'
   /// pseudo-inverses are cached (exact rank); other angles drop weak singular values.
   Vector4 Allocate(double alpha, const Vector6& eta, const Vector6& tau_eta) const;
+  /// Allocate, given J(eta) (a control tick has it already).
+  Vector4 AllocateWithJacobian(double alpha, const Matrix6& jacobian, const Vector6& tau_eta) const;
 
   /// f for tau_eta at alpha that harms no DOF. B(alpha)'s four thrust patterns (all
   /// four thrusters alike; 1 and 3 against 2 and 4; 1 and 4 against 2 and 3; 1 and 2

@@ -184,9 +184,10 @@ class SwitchingController {
   ControllerOutput StepSwitching(SwitchingState& state, LawState& law, PredictionState* prediction,
                                  std::int64_t tick, const Vector6& eta, const Vector6& nu, const Vector6& eta_d,
                                  double alpha) const;
-  /// What every tick starts with: the errors into `out` and the observer's update; returns e_dot.
+  /// What every tick starts with: the errors into `out` and the observer's update; returns
+  /// e_dot, and J(eta) into `jacobian` when given (for the allocation: the same sin and cos).
   Vector6 BeginTick(ControllerOutput& out, LawState& law, const Vector6& eta, const Vector6& nu,
-                    const Vector6& eta_d) const;
+                    const Vector6& eta_d, Matrix6* jacobian = nullptr) const;
   /// tau_eta of the law and its terms on `active` (the integral takes this tick's error on
   /// the DOFs of `integrating`).
   Vector6 LawForce(LawState& law, const DofMask& active, const DofMask& integrating, const Vector6& e,

@@ -88,6 +88,9 @@ Matrix6 Jacobian(const Vector6& eta);
 
 /// eta_dot = J(eta) nu, without forming J.
 Vector6 EtaDot(const Vector6& eta, const Vector6& nu);
+/// EtaDot, and J(eta) into `jacobian` from the same sin and cos (a control tick needs
+/// both): each the very value EtaDot and Jacobian give.
+Vector6 EtaDot(const Vector6& eta, const Vector6& nu, Matrix6& jacobian);
 
 /// Thrust vectoring matrix B(alpha), 6x4 (paper eq. 5). Rows x, y, z, roll, pitch,
 /// yaw; columns thrusters 1..4; alpha in rad; width, length in m.

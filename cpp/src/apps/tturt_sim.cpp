@@ -121,7 +121,7 @@ void RunLockstep(lcm::LCM& lc, tturt::node::SimNode& sim, Handlers& handlers, co
         CheckNoForeignTraffic(sim, thrust_channel);
         if (apps::MonotonicNanos() > give_up)
           throw std::runtime_error("no thrust command for the state at t = " + std::to_string(sim.time()) +
-                                   " s within 10 s (is tturt-controller running with --lockstep?)");
+                                   " s within 10 s (is tturt-controller running with --lockstep, or did it stop? its own output says why)");
         // ppoll with the wait mask: SIGINT/SIGTERM are blocked everywhere else, so a wait
         // through lc.handleTimeout would never see a stop signal.
         timespec ts{0, 100000000L};

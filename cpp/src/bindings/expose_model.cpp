@@ -45,7 +45,8 @@ void ExposeModel(py::module_& m) {
   m.def("rotation", &Rotation, py::arg("eta"), "R_zyx(phi, theta, psi), body -> earth.");
   m.def("angular_transform", &AngularTransform, py::arg("eta"), "T(phi, theta): body rates -> Euler rates.");
   m.def("jacobian", &Jacobian, py::arg("eta"), "J(eta) = blockdiag(R, T).");
-  m.def("eta_dot", &EtaDot, py::arg("eta"), py::arg("nu"), "J(eta) nu.");
+  m.def("eta_dot", py::overload_cast<const Vector6&, const Vector6&>(&EtaDot), py::arg("eta"), py::arg("nu"),
+        "J(eta) nu.");
   m.def("thrust_matrix", &ThrustMatrix, py::arg("alpha"), py::arg("width") = 0.326, py::arg("length") = 0.755,
         "B(alpha), 6x4 (paper eq. 5).");
   m.def("coriolis_matrix", &CoriolisMatrix, py::arg("params"), py::arg("nu"), "C(nu) (A.3).");

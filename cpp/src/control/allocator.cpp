@@ -48,7 +48,11 @@ Matrix46 Allocator::PseudoInverse(double alpha) const {
 }
 
 Vector4 Allocator::Allocate(double alpha, const Vector6& eta, const Vector6& tau_eta) const {
-  const Vector6 tau_body = Jacobian(eta).transpose() * tau_eta;
+  return AllocateWithJacobian(alpha, Jacobian(eta), tau_eta);
+}
+
+Vector4 Allocator::AllocateWithJacobian(double alpha, const Matrix6& jacobian, const Vector6& tau_eta) const {
+  const Vector6 tau_body = jacobian.transpose() * tau_eta;
   if (alpha == ConfigurationAngle(Configuration::kHorizontal)) return pinv_[0] * tau_body;
   if (alpha == ConfigurationAngle(Configuration::kVertical)) return pinv_[1] * tau_body;
   return PseudoInverse(alpha, kWeakSingularValue) * tau_body;

@@ -249,11 +249,11 @@ bool SwitchingController::Predict(PredictionState& p, const SwitchingState& stat
 }
 
 Vector6 SwitchingController::BeginTick(ControllerOutput& out, LawState& law, const Vector6& eta, const Vector6& nu,
-                                       const Vector6& eta_d) const {
+                                       const Vector6& eta_d, Matrix6* jacobian) const {
   out.error = Error(eta, eta_d);
   out.dimless = Dimensionless(out.error);
   UpdateObserver(law_, model_, law, eta, nu, params_.control_period);
-  return -EtaDot(eta, nu);
+  return jacobian != nullptr ? -EtaDot(eta, nu, *jacobian) : -EtaDot(eta, nu);
 }
 
 Vector6 SwitchingController::LawForce(LawState& law, const DofMask& active, const DofMask& integrating,
@@ -267,7 +267,8 @@ ControllerOutput SwitchingController::StepSwitching(SwitchingState& state, LawSt
                                                     const Vector6& eta, const Vector6& nu, const Vector6& eta_d,
                                                     double alpha) const {
   ControllerOutput out;
-  const Vector6 e_dot = BeginTick(out, law, eta, nu, eta_d);
+  Matrix6 jacobian;
+  const Vector6 e_dot = BeginTick(out, law, eta, nu, eta_d, &jacobian);
   bool switched = false;
   if (state.tilting && tick >= state.tilt_end_tick) {
     state.tilting = false;
@@ -304,7 +305,7 @@ ControllerOutput SwitchingController::StepSwitching(SwitchingState& state, LawSt
   if (!state.tilting) {
     const DofMask active = ConfigurationDofs(state.configuration);
     out.tau_eta = LawForce(law, active, active, out.error, e_dot, eta);
-    f = allocator_.Allocate(out.alpha_command, eta, out.tau_eta);
+    f = allocator_.AllocateWithJacobian(out.alpha_command, jacobian, out.tau_eta);
   } else if (params_.tilt_control) {
     // The integral is frozen through the tilt (its half may change under way).
     out.tau_eta = LawForce(law, AllDofs(), DofMask::Zero(), out.error, e_dot, eta);

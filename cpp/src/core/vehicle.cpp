@@ -84,9 +84,9 @@ void detail::VehicleRates(const VehicleParams& params, const Vector3& current_ne
 
 Matrix3 Rotation(const Vector6& eta) { return RotationOf(TrigOf(eta)); }
 
-Matrix3 AngularTransform(const Vector6& eta) {
-  const double cphi = std::cos(eta(kRoll)), sphi = std::sin(eta(kRoll));
-  const double cth = std::cos(eta(kPitch)), tth = std::tan(eta(kPitch));
+namespace {
+
+Matrix3 AngularTransformOf(double cphi, double sphi, double cth, double tth) {
   Matrix3 t;
   t << 1.0, sphi * tth, cphi * tth,  //
       0.0, cphi, -sphi,              //
@@ -94,14 +94,28 @@ Matrix3 AngularTransform(const Vector6& eta) {
   return t;
 }
 
-Matrix6 Jacobian(const Vector6& eta) {
+Matrix6 JacobianOf(const EulerTrig& c, double tth) {
   Matrix6 j = Matrix6::Zero();
-  j.topLeftCorner<3, 3>() = Rotation(eta);
-  j.bottomRightCorner<3, 3>() = AngularTransform(eta);
+  j.topLeftCorner<3, 3>() = RotationOf(c);
+  j.bottomRightCorner<3, 3>() = AngularTransformOf(c.cphi, c.sphi, c.cth, tth);
   return j;
 }
 
+}  // namespace
+
+Matrix3 AngularTransform(const Vector6& eta) {
+  return AngularTransformOf(std::cos(eta(kRoll)), std::sin(eta(kRoll)), std::cos(eta(kPitch)), std::tan(eta(kPitch)));
+}
+
+Matrix6 Jacobian(const Vector6& eta) { return JacobianOf(TrigOf(eta), std::tan(eta(kPitch))); }
+
 Vector6 EtaDot(const Vector6& eta, const Vector6& nu) { return EtaDotOf(TrigOf(eta), nu); }
+
+Vector6 EtaDot(const Vector6& eta, const Vector6& nu, Matrix6& jacobian) {
+  const EulerTrig c = TrigOf(eta);
+  jacobian = JacobianOf(c, std::tan(eta(kPitch)));
+  return EtaDotOf(c, nu);
+}
 
 Matrix64 ThrustMatrix(double alpha, double width, double length) {
   Matrix64 b;
