@@ -125,7 +125,8 @@ def bench_real_water(repeats: int) -> dict:
 
     # The predictive policy's rollouts are RK4 steps too (of the controller's model, each
     # with a step of the rollout's own controller): counted with the plant's.
-    steps = {policy: (lambda r: r.rk4_steps + r.rollout_steps)(run(policy)) for policy in ("paper", "predictive")}
+    runs = {policy: run(policy) for policy in ("paper", "predictive")}
+    steps = {policy: r.rk4_steps + r.rollout_steps for policy, r in runs.items()}
     segments = max(1, round(steps["paper"] / BARE_SEGMENT_STEPS))
     terms = dict(eta0=np.asarray(scenario.eta0, dtype=float), nu0=np.zeros(6), thrust0=np.zeros(4),
                  b=tturt._core.thrust_matrix(0.0), f_cmd=np.asarray(BARE_THRUST),

@@ -23,19 +23,15 @@ constexpr const char* kName = "tturt-controller";
 // flood beyond it is dropped by LCM, not stored.
 constexpr int kQueueCapacity = 8;
 
-// The policy names come from the registry (policy.hpp).
-std::string PolicyNames() {
+// A registry's names (names.hpp), as the usage and the errors list them.
+std::string Joined(const std::vector<tturt::EnumName>& entries) {
   std::string names;
-  for (const tturt::PolicyInfo& info : tturt::SwitchingPolicies())
-    names += (names.empty() ? "" : ", ") + std::string(info.name);
+  for (const tturt::EnumName& n : entries) names += (names.empty() ? "" : ", ") + std::string(n.name);
   return names;
 }
 
-std::string LawNames() {
-  std::string names;
-  for (const tturt::EnumName& n : tturt::names::ControlLaws()) names += (names.empty() ? "" : ", ") + std::string(n.name);
-  return names;
-}
+std::string PolicyNames() { return Joined(tturt::names::SwitchingPolicyNames()); }
+std::string LawNames() { return Joined(tturt::names::ControlLaws()); }
 
 std::string Usage() {
   return std::string("usage: tturt-controller [--config FILE] [--vehicle FILE] [--lcm-url URL] [--rate HZ]\n"

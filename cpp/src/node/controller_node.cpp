@@ -101,14 +101,15 @@ std::string ControllerNode::Mismatch(const VehicleState& s) const {
     std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(d));
     return std::string(text);
   };
-  const auto one = [&](const char* what, std::int64_t theirs, std::int64_t ours) {
-    return theirs == 0 || theirs == ours ? std::string()
-                                         : std::string("the plant's ") + what + " (digest " + hex(theirs) +
-                                               ") is not this controller's (" + hex(ours) + ")";
+  std::string differs;  // "vehicle (digest ...) is not this controller's (...); tilt duration ..."
+  const auto add = [&](const char* what, std::int64_t theirs, std::int64_t ours) {
+    if (theirs == 0 || theirs == ours) return;  // 0: not stated
+    differs += std::string(differs.empty() ? "" : "; ") + what + " (digest " + hex(theirs) +
+               ") is not this controller's (" + hex(ours) + ")";
   };
-  std::string text = one("vehicle", s.vehicle_digest, vehicle_digest_);
-  const std::string servo = one("tilt duration", s.servo_digest, servo_digest_);
-  return text.empty() ? servo : servo.empty() ? text : text + "; " + servo.substr(std::string("the plant's ").size());
+  add("vehicle", s.vehicle_digest, vehicle_digest_);
+  add("tilt duration", s.servo_digest, servo_digest_);
+  return differs.empty() ? differs : "the plant's " + differs;
 }
 
 bool ControllerNode::SetpointAcceptable(const Setpoint& s) const {

@@ -101,10 +101,6 @@ class Panel:
     fontsize: Optional[float] = None
     legend: Optional[dict] = None
 
-    def line(self, label: str) -> Line:
-        [found] = [ln for ln in self.lines if ln.label == label]
-        return found
-
 
 @dataclasses.dataclass(frozen=True)
 class StripRow:

@@ -162,12 +162,11 @@ def replay(path, controller_config=None, tolerance: float = DEFAULT_TOLERANCE, k
     info = log.run_info or {}
     if info.get("plant_source"):  # the recording controller took only its plant's states
         node.pair_with_plant(int(info["plant_source"]))
-    node.check_digests(bool(info.get("digest_check", True)))
+    # As the recording controller checked the states' digests; a what-if never does: the
+    # states name the recorded plant's vehicle and servo, which another configuration may
+    # differ from on purpose (a slower servo).
+    node.check_digests(controller_config is None and bool(info.get("digest_check", True)))
     states, others, sequence, logged = _logged_events(path, channels, source, key_file)
-    if controller_config is not None:
-        # A what-if: the states name the recorded plant's vehicle and servo, which another
-        # configuration may differ from on purpose (a slower servo); it hears them unstated.
-        states = [(stamp, utime, _without_digests(data)) for stamp, utime, data in states]
     if not logged:
         raise ValueError(f"{path}: no thrust command of the recording controller: nothing to compare")
 
@@ -192,17 +191,6 @@ def replay(path, controller_config=None, tolerance: float = DEFAULT_TOLERANCE, k
     return ReplayResult(path=str(path), mode=mode, config_source=config_source, utime=utime,
                         t=(utime - start) * 1e-6, logged=_side(rows_logged), replayed=_side(rows_replayed),
                         stop=np.array(stops, bool), tolerance=float(tolerance), notes=notes)
-
-
-def _without_digests(data: bytes) -> bytes:
-    from .. import msgs
-
-    try:
-        m = msgs.vehicle_state_t.decode(data)
-    except Exception:
-        return data  # not a state: the replayed controller counts it as the daemon would
-    m.vehicle_digest = m.servo_digest = 0
-    return m.encode()
 
 
 def _logged_events(path, channels: dict, source: int, key_file=None) -> tuple[list, list, list, list]:
