@@ -452,6 +452,13 @@ def test_publishing_rollouts_needs_the_predictive_policy():
         _node.parse_controller_config("controller:\n  policy:\n    name: rate-gate\ndebug:\n  publish_rollouts: true\n")
 
 
+def test_publishing_rollouts_is_refused_for_continuous_tilts_servo_planner():
+    text = "controller:\n  continuous_tilt: true\n  policy:\n    name: predictive\n"
+    assert _node.parse_controller_config(text).controller.continuous_tilt  # the planner itself runs in the daemon
+    with pytest.raises(ValueError, match=r"debug\.publish_rollouts: continuous tilt's servo planner has no rollouts"):
+        _node.parse_controller_config(text + "debug:\n  publish_rollouts: true\n")
+
+
 # --- the plant's id and parameters ------------------------------------------------------
 
 def stated_state(source=0, vehicle_digest=0, servo_digest=0, utime=None):

@@ -263,7 +263,8 @@ def test_presets_set_the_law_terms_and_policy_and_keep_the_hardware():
     r = tturt.simulate(LEVEL, LEVEL, t_end=1.0, preset="real-water-tilt-control", tilt_duration=1.5,
                        max_thrust=60.0)
     c = r.spec.scenario_of().controller
-    assert c.tilt_control and c.law_terms.observer_bandwidth > 0 and c.policy.kind == _core.SwitchingPolicy.PAPER
+    assert c.tilt_control and c.law_terms.observer_bandwidth > 0 and c.continuous_tilt
+    assert c.policy.kind == _core.SwitchingPolicy.PREDICTIVE and c.policy.option("rollout_step") == 0.02  # the planner
     assert c.tilt_duration == 1.5 and c.max_thrust == 60.0
     # An option given besides the preset overrides it.
     r = tturt.simulate(LEVEL, LEVEL, t_end=1.0, preset="real-water", switching_policy="rate-gate")
@@ -470,6 +471,100 @@ def test_continuous_tilt_holds_the_paper_scenario_in_still_water():
     # The servo as a slow actuator: many 15 deg steps, and time spent between the configurations.
     between = (r.alpha > 20 * DEG) & (r.alpha < 70 * DEG)
     assert r.switches > 10 and 0.05 < between.mean() < 0.95
+
+
+# --- continuous tilt's servo planner (the predictive policy) --------------------------
+
+def continuous_params(predictive, tilt_duration=4.0):
+    params = _core.ControllerParams()
+    params.continuous_tilt, params.tilt_control, params.tilt_duration = True, True, tilt_duration
+    if predictive:
+        params.policy = tturt.model.names.make_policy("predictive", {"rollout_step": 0.02, "period": 0.2})
+    return params
+
+
+def candidate_cost(params, eta0, eta_d, alpha, target):
+    """The planner's cost of one candidate, rolled out here from the bound parts: the greedy
+    continuous-tilt controller at rollout_step against the nominal plant, the servo at rest
+    at alpha and sent to target, the summed 2-norm of the dimensionless error over
+    ceil((T_tilt + horizon) / rollout_step) ticks."""
+    inner = continuous_params(predictive=False, tilt_duration=params.tilt_duration)
+    h = inner.control_period = params.policy.option("rollout_step")
+    control = _core.SwitchingController(inner, _core.VehicleParams())
+    plant_params = _core.PlantParams()
+    plant_params.servo.tilt_duration = params.tilt_duration
+    plant = _core.Plant(plant_params)
+    s = _core.PlantState()
+    s.eta, s.servo.alpha_start, s.servo.alpha_end = np.asarray(eta0, float), alpha, alpha
+    state = _core.ControllerState()
+    state.alpha_target = target
+    cost = 0.0
+    for tick in range(math.ceil((params.tilt_duration + params.policy.option("horizon")) / h - 1e-9)):
+        out = control.step(state, tick, s.eta, s.nu, np.asarray(eta_d, float), plant.tilt_angle(s, tick * h))
+        plant.command_tilt(s, out.alpha_command, tick * h)
+        cost += np.linalg.norm(out.dimless)
+        plant.step(s, out.thrust, tick * h, h)
+    return cost
+
+
+@pytest.mark.parametrize("case, at", [(1, 30), (8, 45), (11, 0)])
+def test_the_servo_planner_steps_towards_the_candidate_whose_rollout_is_best(case, at):
+    """Out of the band, the planner rolls out one candidate per grid angle and steps one 15
+    deg towards the cheapest when it is 5 % below the greedy rule's own (the candidate of the
+    angle the servo rests at), as rolled out here independently. Cases where the greedy rule
+    goes elsewhere: the decision is the planner's."""
+    params = continuous_params(predictive=True)
+    c = cases(12, 77, "level")[case]
+    alpha = at * DEG
+    costs = [candidate_cost(params, c["eta0"], c["eta_d"], alpha, k * 15 * DEG) for k in range(7)]
+    best, here = int(np.argmin(costs)), at // 15
+    assert costs[best] < 0.95 * costs[here]
+    expected = (here + np.sign(best - here)) * 15 * DEG
+    moves = {}
+    for name, predictive in (("planner", True), ("greedy", False)):
+        state = _core.ControllerState()
+        state.alpha_target = alpha
+        control = _core.SwitchingController(continuous_params(predictive), _core.VehicleParams())
+        moves[name] = control.step(state, 0, np.asarray(c["eta0"], float), np.zeros(6), np.asarray(c["eta_d"], float),
+                                   alpha).alpha_command
+        assert state.planning == predictive and state.evaluations == int(predictive)
+    assert moves["planner"] == pytest.approx(expected, abs=1e-12)
+    assert moves["greedy"] != pytest.approx(expected, abs=1e-6)
+
+
+def test_the_servo_planner_is_latched_outside_the_band_and_released_well_inside_it():
+    control = _core.SwitchingController(continuous_params(predictive=True), _core.VehicleParams())
+    state = _core.ControllerState()
+    step = lambda tick, error: control.step(state, tick, np.zeros(6), np.zeros(6), np.asarray(error, float), 0.0)
+    step(0, [0.06, 0, 0, 0, 0, 0])   # 0.6 references: inside the band, never left: greedy
+    assert not state.planning and state.evaluations == 0
+    step(1, [0.11, 0, 0, 0, 0, 0])   # out of the band: planned
+    assert state.planning and state.evaluations == 1
+    step(2, [0.07, 0, 0, 0, 0, 0])   # back in, above half the band: still planning (next in 0.2 s)
+    assert state.planning and state.evaluations == 1
+    step(21, [0.07, 0, 0, 0, 0, 0])
+    assert state.planning and state.evaluations == 2
+    step(22, [0.04, 0, 0, 0, 0, 0])  # below half: released
+    step(41, [0.04, 0, 0, 0, 0, 0])
+    assert not state.planning and state.evaluations == 2
+
+
+@pytest.mark.slow
+def test_the_servo_planner_converges_still_water_random_starts_at_long_tilts_where_the_greedy_rule_does_not():
+    """docs/real-water.md: at 4 s tilts in still water the planner converges in 56-94 % of
+    random starts (16 cases of each of seeds 41-43), the greedy rule in 19-38 %. Here 16
+    cases, with a margin of 2 runs on the difference."""
+    work = cases(16, 41, "level")
+    rate = lambda **opts: sum(tturt.simulate(**c, tilt_duration=4.0, record_every=0, preset="real-water-tilt-control",
+                                             **opts).converged for c in work)
+    planned, greedy = rate(), rate(switching_policy="paper")
+    assert planned >= greedy + 4, (planned, greedy)
+
+
+def test_the_servo_planner_counts_its_rollout_steps():
+    r = tturt.simulate(**cases(1, 41, "level")[0], tilt_duration=4.0, preset="real-water-tilt-control", record_every=0)
+    # Each evaluation rolls out the 7 grid angles over ceil((4 + 3) / 0.02) = 350 ticks.
+    assert r.rollout_steps > 0 and r.rollout_steps % 350 == 0
 
 
 @pytest.mark.lcm

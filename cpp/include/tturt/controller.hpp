@@ -94,7 +94,10 @@ struct PredictionState {
   std::int64_t start_tick = 0;  ///< control tick whose state the evaluation rolls forward
   std::int64_t next_tick = 0;   ///< earliest control tick of the next evaluation
   std::int64_t evaluations = 0;
-  std::int64_t rollout_ticks = 0;  ///< rollout ticks run so far, both branches (one RK4 step each)
+  std::int64_t rollout_ticks = 0;  ///< rollout ticks run so far, every branch (one RK4 step each)
+  /// Continuous tilt's servo planner is on: latched when an error leaves the band (1
+  /// reference), released when every error is below half of it.
+  bool planning = false;
   std::array<RolloutBranch, 2> branch;  ///< [0]: switch now, [1]: stay, then the rate gate
   Vector6 wrench = Vector6::Zero();     ///< the disturbance estimate the rollouts carry (body frame)
   /// Record each branch's path as it is rolled (a viewer's debug channel); off, the
@@ -172,6 +175,8 @@ class SwitchingController {
   };
   RolloutPaths Rollouts(const ControllerState& before, std::int64_t tick, const Vector6& eta, const Vector6& nu,
                         const Vector6& eta_d) const;
+  /// Continuous tilt's grid of servo targets: 0, 90 / kTiltGridSteps, ..., 90 deg.
+  static constexpr long kTiltGridSteps = 6;
   /// At most this many points per recorded path (PredictionState::record_paths).
   static constexpr std::int64_t kMaxPathPoints = 100;
   /// Rollout ticks between two recorded path points: ceil(horizon ticks / kMaxPathPoints)
@@ -179,7 +184,8 @@ class SwitchingController {
   std::int64_t PathEvery() const;
 
  private:
-  struct Rollout;  // the predictive policy's model of the closed loop
+  struct Rollout;       // the predictive policy's model of the closed loop
+  struct ServoPlanner;  // continuous tilt's, with the predictive policy
 
   ControllerOutput StepSwitching(SwitchingState& state, LawState& law, PredictionState* prediction,
                                  std::int64_t tick, const Vector6& eta, const Vector6& nu, const Vector6& eta_d,
@@ -192,13 +198,24 @@ class SwitchingController {
   /// the DOFs of `integrating`).
   Vector6 LawForce(LawState& law, const DofMask& active, const DofMask& integrating, const Vector6& e,
                    const Vector6& e_dot, const Vector6& eta) const;
+  /// Continuous tilt's f: AllocateMoving while the servo moves, B(alpha)^+ at rest.
+  Vector4 ContinuousAllocation(bool moving, double alpha, const Vector6& eta, const Vector6& tau_eta) const;
   /// f while the servo moves through alpha, by params_.tilt_allocation.
   Vector4 AllocateMoving(double alpha, const Vector6& eta, const Vector6& tau_eta) const;
-  /// Continuous tilt's tick (ControllerParams::continuous_tilt).
-  ControllerOutput StepContinuous(SwitchingState& state, LawState& law, std::int64_t tick, const Vector6& eta,
-                                  const Vector6& nu, const Vector6& eta_d, double alpha) const;
+  /// Continuous tilt's tick (ControllerParams::continuous_tilt); `prediction`: the servo
+  /// planner's state (none inside its own rollouts).
+  ControllerOutput StepContinuous(SwitchingState& state, LawState& law, PredictionState* prediction,
+                                  std::int64_t tick, const Vector6& eta, const Vector6& nu, const Vector6& eta_d,
+                                  double alpha) const;
+  /// Continuous tilt's greedy rule: the grid index one step from `here` towards the angle
+  /// whose B(alpha) best makes body wrench w, or `here`.
+  long GreedyServoStep(long here, const Vector6& w) const;
+  /// The servo planner: the grid index one step from `here` towards the best rolled-out
+  /// candidate, or -1 where the greedy rule is to decide.
+  long PlannedServoStep(PredictionState& p, long here, double alpha, const LawState& law, const Vector6& eta,
+                        const Vector6& nu, const Vector6& eta_d) const;
   /// The weighted least-squares residual of making body wrench w at tilt angle alpha.
-  double TiltResidual(double alpha, const Vector6& w) const;
+  double TiltResidual(long grid_index, const Vector6& w) const;
   /// Both branches of an evaluation set up from the measured state (Predict's start).
   void StartEvaluation(PredictionState& p, const SwitchingState& state, const LawState& law, std::int64_t tick,
                        const Vector6& eta, const Vector6& nu) const;
@@ -213,7 +230,15 @@ class SwitchingController {
   std::int64_t tilt_ticks_;
   std::int64_t period_ticks_ = 1;  // predictive: control ticks between evaluations
   Allocator allocator_;
-  std::shared_ptr<const Rollout> rollout_;  // predictive only; shared: the controller copies cheaply
+  // Predictive only (the planner with continuous tilt, the rollouts without); shared: the
+  // controller copies cheaply.
+  std::shared_ptr<const Rollout> rollout_;
+  std::shared_ptr<const ServoPlanner> planner_;
+  // Continuous tilt's grid angles 0, 15, ..., 90 deg: B(alpha) and the allocator's
+  // B(alpha)^+ (an SVD each), formed once: the greedy rule weighs every angle at every
+  // tick the servo rests, and the planner rolls that rule out.
+  std::array<Matrix64, kTiltGridSteps + 1> grid_b_;
+  std::array<Matrix46, kTiltGridSteps + 1> grid_pinv_;
 };
 
 /// Wraps an angle to (-pi, pi].

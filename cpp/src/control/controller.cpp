@@ -143,6 +143,63 @@ struct SwitchingController::Rollout {
   }
 };
 
+namespace {
+// Continuous tilt's grid of target angles: 0, 15, ..., 90 deg, by index, so that a target
+// never drifts by rounding (and the configurations are exactly 0 and pi/2, where the
+// allocator is exact).
+constexpr long kGridSteps = SwitchingController::kTiltGridSteps;
+constexpr double kGridStep = (kPi / 2) / kGridSteps;
+double GridAngle(long k) { return k == kGridSteps ? kPi / 2 : static_cast<double>(k) * kGridStep; }
+long GridIndex(double alpha) { return std::lround(alpha / kGridStep); }
+long StepTowards(long here, long best) { return best == here ? here : here + (best > here ? 1 : -1); }
+}  // namespace
+
+// Continuous tilt's servo planner (the predictive policy with continuous tilt). Each
+// candidate sends the servo, at rest, to one grid angle, after which the greedy rule takes
+// over; the candidate of the angle it rests at is the greedy rule itself. The model is the
+// predictive policy's: the controller's nominal plant pushed by the observer's estimate.
+struct SwitchingController::ServoPlanner {
+  SwitchingController controller;  // continuous tilt's greedy rule, ticking at rollout_step
+  Plant plant;
+  std::int64_t horizon_ticks;
+
+  static ControllerParams InnerParams(const ControllerParams& p) {
+    ControllerParams inner = p;
+    inner.policy.kind = SwitchingPolicy::kPaper;  // greedy: no planner inside the planner
+    inner.control_period = p.policy.rollout_step;
+    return inner;
+  }
+  ServoPlanner(const ControllerParams& p, const VehicleParams& model)
+      : controller(InnerParams(p), model),
+        plant(Rollout::ModelPlant(p, model)),
+        horizon_ticks(RolloutTicksPerEvaluation(p) / 2) {}
+
+  // The summed 2-norm of the dimensionless error along the candidate that sends the servo
+  // from alpha (at rest) to `target`; infinite if it leaves the model's domain. `ticks`
+  // counts the rollout ticks run.
+  double Cost(double alpha, double target, const LawState& law, const Vector6& eta, const Vector6& nu,
+              const Vector6& eta_d, const Vector6& wrench, std::int64_t& ticks) const {
+    RolloutBranch b;
+    b.plant.eta = eta;
+    b.plant.nu = nu;
+    b.plant.servo.alpha_start = b.plant.servo.alpha_end = alpha;
+    b.control.alpha_target = target;
+    b.law = law;
+    const double h = controller.params().control_period;
+    for (; b.tick < horizon_ticks; ++b.tick, ++ticks) {
+      const double t = static_cast<double>(b.tick) * h;
+      PlantState& s = b.plant;
+      const ControllerOutput out =
+          controller.StepContinuous(b.control, b.law, nullptr, b.tick, s.eta, s.nu, eta_d, plant.TiltAngle(s, t));
+      plant.CommandTilt(s, out.alpha_command, t);
+      b.cost += out.dimless.norm();
+      plant.Step(s, out.thrust, t, h, wrench);
+      if (!Plant::Healthy(s)) return std::numeric_limits<double>::infinity();
+    }
+    return b.cost;
+  }
+};
+
 SwitchingController::SwitchingController(const ControllerParams& params, const VehicleParams& model)
     : params_((params.Validate(model), params)),
       model_(model),
@@ -151,9 +208,16 @@ SwitchingController::SwitchingController(const ControllerParams& params, const V
       allocator_(model.width, model.length, params.failed_thrusters) {
   reference_ << params_.position_reference, params_.position_reference, params_.position_reference,
       params_.angle_reference, params_.angle_reference, params_.angle_reference;
+  for (long k = 0; k <= kGridSteps; ++k) {
+    grid_b_[static_cast<std::size_t>(k)] = ThrustMatrix(GridAngle(k), model_.width, model_.length);
+    grid_pinv_[static_cast<std::size_t>(k)] = allocator_.PseudoInverse(GridAngle(k));
+  }
   if (params_.policy.kind == SwitchingPolicy::kPredictive) {
     period_ticks_ = std::max<std::int64_t>(1, std::llround(params_.policy.period / params_.control_period));
-    rollout_ = std::make_shared<const Rollout>(params_, model_);
+    if (params_.continuous_tilt)
+      planner_ = std::make_shared<const ServoPlanner>(params_, model_);
+    else
+      rollout_ = std::make_shared<const Rollout>(params_, model_);
   }
 }
 
@@ -323,13 +387,13 @@ ControllerOutput SwitchingController::StepSwitching(SwitchingState& state, LawSt
   return out;
 }
 
-double SwitchingController::TiltResidual(double alpha, const Vector6& w) const {
+double SwitchingController::TiltResidual(long grid_index, const Vector6& w) const {
   // Roll and pitch count five times: wherever the servo leaves them idle the hull's
   // attitude is passive (neutral in still water) and capsizes first (measured: 1x loses
   // roll in 16 % of real-water runs at 0.6 s tilts, 5x in none).
   constexpr double kAttitudeWeight = 5.0;
-  const Matrix64 b = ThrustMatrix(alpha, model_.width, model_.length);
-  const Vector6 miss = w - b * (allocator_.PseudoInverse(alpha) * w);
+  const auto k = static_cast<std::size_t>(grid_index);
+  const Vector6 miss = w - grid_b_[k] * (grid_pinv_[k] * w);
   // Per reference: the force or moment that one reference of error asks of the law.
   Vector6 weighted = miss.cwiseQuotient(params_.gains.kp.cwiseProduct(reference_));
   weighted(kRoll) *= kAttitudeWeight;
@@ -337,13 +401,43 @@ double SwitchingController::TiltResidual(double alpha, const Vector6& w) const {
   return weighted.norm();
 }
 
-ControllerOutput SwitchingController::StepContinuous(SwitchingState& state, LawState& law, std::int64_t /*tick*/,
+
+long SwitchingController::GreedyServoStep(long here, const Vector6& w) const {
+  constexpr double kBetter = 0.8;  // move only for a 20 % smaller residual
+  const double at_here = TiltResidual(here, w);
+  long best_k = here;
+  double best = at_here;
+  for (long k = 0; k <= kGridSteps; ++k) {
+    const double r = TiltResidual(k, w);
+    if (r < best) best = r, best_k = k;
+  }
+  return best < kBetter * at_here ? StepTowards(here, best_k) : here;
+}
+
+long SwitchingController::PlannedServoStep(PredictionState& p, long here, double alpha, const LawState& law,
+                                           const Vector6& eta, const Vector6& nu, const Vector6& eta_d) const {
+  // Move only for a 5 % lower cost. Measured on 30 still-water cases at 4 s tilts (seed
+  // 1000): the greedy rule alone converges in 6, the planner in 24.
+  constexpr double kBetter = 0.95;
+  const Vector6 wrench = params_.law_terms.observer() ? law.disturbance : Vector6::Zero();
+  std::int64_t ticks = 0;
+  double at_here = std::numeric_limits<double>::infinity(), best = at_here;
+  long best_k = here;
+  for (long k = 0; k <= kGridSteps; ++k) {
+    const double cost = planner_->Cost(alpha, GridAngle(k), law, eta, nu, eta_d, wrench, ticks);
+    if (k == here) at_here = cost;
+    if (cost < best) best = cost, best_k = k;
+  }
+  p.rollout_ticks += ticks;
+  ++p.evaluations;
+  return best_k != here && best < kBetter * at_here ? StepTowards(here, best_k) : -1;
+}
+
+ControllerOutput SwitchingController::StepContinuous(SwitchingState& state, LawState& law,
+                                                     PredictionState* prediction, std::int64_t tick,
                                                      const Vector6& eta, const Vector6& nu, const Vector6& eta_d,
                                                      double alpha) const {
-  constexpr long kSteps = 6;                // the grid of target angles: 0, 15, ..., 90 deg
-  constexpr double kStep = (kPi / 2) / kSteps;
   constexpr double kArrived = 0.5 * kDegree;
-  constexpr double kBetter = 0.8;           // move only for a 20 % smaller residual
   ControllerOutput out;
   const Vector6 e_dot = BeginTick(out, law, eta, nu, eta_d);
   const bool resting = std::abs(alpha - state.alpha_target) <= kArrived;
@@ -354,42 +448,51 @@ ControllerOutput SwitchingController::StepContinuous(SwitchingState& state, LawS
   // and 0.3 deg.
   const DofMask integrating = resting ? AllDofs() : DofMask::Zero();
   out.tau_eta = LawForce(law, AllDofs(), integrating, out.error, e_dot, eta);
+  if (planner_ && prediction != nullptr) {
+    // Planned outside the band, greedy once every error is well inside it.
+    const double worst = out.dimless.maxCoeff();
+    if (worst > 1.0) prediction->planning = true;
+    else if (worst < 0.5) prediction->planning = false;
+  }
   if (resting) {
-    // Grid angles by index, so that the target never drifts by rounding (and the two
-    // configurations are exactly 0 and pi/2, where the allocator is exact).
-    const auto angle_of = [](long k) { return k == kSteps ? kPi / 2 : static_cast<double>(k) * kStep; };
-    const long here_k = std::lround(state.alpha_target / kStep);
-    const Vector6 w = Jacobian(eta).transpose() * out.tau_eta;  // the body wrench asked for
-    const double here = TiltResidual(angle_of(here_k), w);
-    long best_k = here_k;
-    double best = here;
-    for (long k = 0; k <= kSteps; ++k) {
-      const double r = TiltResidual(angle_of(k), w);
-      if (r < best) best = r, best_k = k;
+    const long here = GridIndex(state.alpha_target);
+    long to = -1;
+    if (planner_ && prediction != nullptr && prediction->planning && tick >= prediction->next_tick) {
+      prediction->next_tick = tick + period_ticks_;
+      to = PlannedServoStep(*prediction, here, alpha, law, eta, nu, eta_d);
     }
-    if (best_k != here_k && best < kBetter * here) {
-      // One grid step towards the best angle: the servo moves as a slow actuator, and the
-      // choice is made again from where it arrives.
-      state.alpha_target = angle_of(here_k + (best_k > here_k ? 1 : -1));
+    // The greedy rule: one grid step towards the angle whose B(alpha) best makes the body
+    // wrench asked for; the choice is made again from where the servo arrives.
+    if (to < 0) to = GreedyServoStep(here, Jacobian(eta).transpose() * out.tau_eta);
+    if (to != here) {
+      state.alpha_target = GridAngle(to);
       ++state.switches;
     }
   }
   // Reported as the nearer configuration (45 deg and up: vertical).
-  state.configuration =
-      std::lround(state.alpha_target / kStep) * 2 >= kSteps ? Configuration::kVertical : Configuration::kHorizontal;
+  state.configuration = GridIndex(state.alpha_target) * 2 >= kGridSteps ? Configuration::kVertical
+                                                                          : Configuration::kHorizontal;
   state.tilting = std::abs(alpha - state.alpha_target) > kArrived;
   out.configuration = state.configuration;
   out.tilting = state.tilting;
   out.alpha_command = state.alpha_target;
   // Thrusters that may not thrust while they rotate are off for each (short) move.
-  out.thrust = state.tilting && !params_.tilt_control
-                   ? Vector4::Zero()
-                   : SaturateThrust(state.tilting ? AllocateMoving(alpha, eta, out.tau_eta)
-                                                  : allocator_.Allocate(alpha, eta, out.tau_eta),
-                                    params_.max_thrust);
+  out.thrust = state.tilting && !params_.tilt_control ? Vector4::Zero()
+                                                       : SaturateThrust(ContinuousAllocation(state.tilting, alpha, eta,
+                                                                                             out.tau_eta),
+                                                                        params_.max_thrust);
   law.thrust = out.thrust;
   law.alpha = alpha;
   return out;
+}
+
+Vector4 SwitchingController::ContinuousAllocation(bool moving, double alpha, const Vector6& eta,
+                                                  const Vector6& tau_eta) const {
+  if (moving) return AllocateMoving(alpha, eta, tau_eta);
+  const long k = GridIndex(alpha);
+  if (alpha == GridAngle(k))  // at rest on the grid: its B^+, formed once (the allocator's, to the bit)
+    return grid_pinv_[static_cast<std::size_t>(k)] * (Jacobian(eta).transpose() * tau_eta);
+  return allocator_.Allocate(alpha, eta, tau_eta);
 }
 
 Vector4 SwitchingController::AllocateMoving(double alpha, const Vector6& eta, const Vector6& tau_eta) const {
@@ -437,7 +540,7 @@ ControllerOutput SwitchingController::StepPitchRecovery(ControllerState& state, 
 
 ControllerOutput SwitchingController::Step(ControllerState& state, std::int64_t tick, const Vector6& eta,
                                            const Vector6& nu, const Vector6& eta_d, double alpha) const {
-  if (params_.continuous_tilt) return StepContinuous(state, state.law, tick, eta, nu, eta_d, alpha);
+  if (params_.continuous_tilt) return StepContinuous(state, state.law, &state.prediction, tick, eta, nu, eta_d, alpha);
   return StepSwitching(state, state.law, &state.prediction, tick, eta, nu, eta_d, alpha);
 }
 

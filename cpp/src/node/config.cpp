@@ -156,6 +156,9 @@ void ControllerNodeConfig::Validate() {
     if (publish_rollouts && controller.policy.kind != SwitchingPolicy::kPredictive)
       Fail("debug.publish_rollouts", "only the predictive policy has rollouts; this controller's policy is " +
                                          std::string(PolicyInfoOf(controller.policy.kind).name));
+    if (publish_rollouts && controller.continuous_tilt)
+      Fail("debug.publish_rollouts", "continuous tilt's servo planner has no rollouts to publish (its seven "
+                                     "candidates are not the rollouts_t message's two branches)");
     // Plausible ranges, for the units a file gets wrong (ms for s, deg for rad, mN for N):
     // a value beyond one would be dangerous on a vehicle, so it is refused with a hint.
     if (!(limits.state_timeout > 0.0 && limits.state_timeout <= kMaxStateTimeout))

@@ -1337,6 +1337,11 @@ class ControllerState:
     def law(self, arg0: LawState) -> None:
         ...
     @property
+    def planning(self) -> bool:
+        """
+        continuous tilt's servo planner is on (an error left the band; off below half of it)
+        """
+    @property
     def switches(self) -> int:
         """
         tilts started
