@@ -6,10 +6,11 @@
 law: pdsmc
 switching_function: sigmoid
 policy:
-  # with continuous tilt: the servo planner. Outside the band (any error over 1 reference,
-  # until every one is below 0.5) the servo's grid angles are rolled out over T_tilt + 3 s
-  # every 0.2 s and the best is stepped to; inside it the greedy rule alone (measured: 6 ->
-  # 24 of 30 still-water random starts converge at 4 s tilts, real water unchanged)
+  # with continuous tilt: the servo planner, on tilts of 2.5 s and longer. Outside the band
+  # (any error over 1 reference, until every one is below 0.5) the servo's grid angles are
+  # rolled out over T_tilt + 3 s every 0.2 s and the best is stepped to; inside it, and on
+  # faster servos, the greedy rule alone (measured: 6 -> 24 of 30 still-water random starts
+  # converge at 4 s tilts, docs/real-water.md)
   name: predictive
   rollout_step: 0.02
   period: 0.2

@@ -549,6 +549,15 @@ def test_the_servo_planner_is_latched_outside_the_band_and_released_well_inside_
     assert not state.planning and state.evaluations == 2
 
 
+@pytest.mark.parametrize("tilt_duration, planned", [(2.4, False), (2.5, True)])
+def test_the_servo_planner_runs_on_slow_servos_only(tilt_duration, planned):
+    """On faster servos the greedy rule alone did better in real water (docs/real-water.md)."""
+    control = _core.SwitchingController(continuous_params(True, tilt_duration), _core.VehicleParams())
+    state = _core.ControllerState()
+    control.step(state, 0, np.zeros(6), np.zeros(6), np.array([0.5, 0, 0.5, 0, 0, 0]), 0.0)
+    assert state.evaluations == int(planned)
+
+
 @pytest.mark.slow
 def test_the_servo_planner_converges_still_water_random_starts_at_long_tilts_where_the_greedy_rule_does_not():
     """docs/real-water.md: at 4 s tilts in still water the planner converges in 56-94 % of

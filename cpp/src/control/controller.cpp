@@ -214,10 +214,15 @@ SwitchingController::SwitchingController(const ControllerParams& params, const V
   }
   if (params_.policy.kind == SwitchingPolicy::kPredictive) {
     period_ticks_ = std::max<std::int64_t>(1, std::llround(params_.policy.period / params_.control_period));
-    if (params_.continuous_tilt)
-      planner_ = std::make_shared<const ServoPlanner>(params_, model_);
-    else
+    // The servo planner on slow servos only: on faster ones the greedy rule did better in
+    // real water (30 training cases, seed 1000, level and pitched converged, planner against
+    // greedy: 30/27 against 30/29 at 1.5 s, 25/23 against 29/26 at 2 s, 19/23 against 16/20
+    // at 2.5 s).
+    constexpr double kPlannedFromTilt = 2.5;  // s
+    if (!params_.continuous_tilt)
       rollout_ = std::make_shared<const Rollout>(params_, model_);
+    else if (params_.tilt_duration >= kPlannedFromTilt)
+      planner_ = std::make_shared<const ServoPlanner>(params_, model_);
   }
 }
 
