@@ -265,5 +265,25 @@ TEST_F(ControllerTick, RecordedRolloutPathsAreTheEvaluationsOwnAndChangeNothing)
   EXPECT_GE(checked, 2);  // the second reuses the first's path buffers
 }
 
+TEST(ContinuousTilt, AServoTargetOrAngleOffTheGridsRangeReadsNoMatrixBeyondIt) {
+  // The grid's B and B^+ are arrays of 7: a caller's target or a measured angle past
+  // either end is clamped to the grid, not read beyond it (ASan catches the read).
+  for (const bool planned : {false, true}) {
+    ControllerParams p;
+    p.continuous_tilt = p.tilt_control = true;
+    p.tilt_duration = 3.0;
+    if (planned) p.policy.kind = SwitchingPolicy::kPredictive;
+    const SwitchingController c(p, VehicleParams{});
+    for (const double angle : {-0.3, 2.2, 100.0, 7.0 * (kPi / 12)}) {
+      ControllerState state;
+      state.alpha_target = angle;
+      const ControllerOutput out = c.Step(state, 0, Vector6::Zero(), Vector6::Zero(), test::V6(0.3, 0, 0.3, 0, 0, 0), angle);
+      EXPECT_TRUE(out.thrust.allFinite()) << angle;
+      EXPECT_GE(out.alpha_command, -0.3) << angle;
+      EXPECT_LE(out.alpha_command, 100.0) << angle;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace tturt

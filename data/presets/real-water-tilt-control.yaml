@@ -1,8 +1,9 @@
 # Controller preset for real water on thrusters that may thrust while they rotate:
 # `preset: real-water-tilt-control`. Continuous tilt: no configurations, the servo angle is
-# a slow actuator stepped towards the angle whose B(alpha) best makes the six-DOF wrench,
-# the law acting on all six DOFs through B(alpha)^+; the observer holds the current and
-# the restoring moments. docs/real-water.md has what it achieves.
+# a slow actuator stepped towards the angle whose B(alpha) best makes the six-DOF wrench
+# (on slow servos, out of the band, towards the best of the angles rolled out), the law
+# acting on all six DOFs through B(alpha)^+; the observer holds the current and the
+# restoring moments. docs/real-water.md has what it achieves.
 law: pdsmc
 switching_function: sigmoid
 policy:

@@ -532,6 +532,27 @@ def test_the_servo_planner_steps_towards_the_candidate_whose_rollout_is_best(cas
     assert moves["greedy"] != pytest.approx(expected, abs=1e-6)
 
 
+@pytest.mark.parametrize("case, at", [(8, 30), (3, 60), (0, 60)])
+def test_the_servo_planner_leaves_the_move_to_the_greedy_rule_for_less_than_5_percent(case, at):
+    """Where the best candidate is less than 5 % cheaper than the greedy rule's own, the
+    greedy rule moves, not towards the best."""
+    params = continuous_params(predictive=True)
+    c = cases(12, 77, "level")[case]
+    alpha = at * DEG
+    costs = [candidate_cost(params, c["eta0"], c["eta_d"], alpha, k * 15 * DEG) for k in range(7)]
+    best, here = int(np.argmin(costs)), at // 15
+    assert best != here and 0.95 * costs[here] <= costs[best] < costs[here]
+    towards_best = (here + np.sign(best - here)) * 15 * DEG
+    moves = []
+    for predictive in (True, False):
+        state = _core.ControllerState()
+        state.alpha_target = alpha
+        control = _core.SwitchingController(continuous_params(predictive), _core.VehicleParams())
+        moves.append(control.step(state, 0, np.asarray(c["eta0"], float), np.zeros(6), np.asarray(c["eta_d"], float),
+                                  alpha).alpha_command)
+    assert moves[0] == moves[1] and moves[0] != pytest.approx(towards_best, abs=1e-6)
+
+
 def test_the_servo_planner_is_latched_outside_the_band_and_released_well_inside_it():
     control = _core.SwitchingController(continuous_params(predictive=True), _core.VehicleParams())
     state = _core.ControllerState()
@@ -555,7 +576,23 @@ def test_the_servo_planner_runs_on_slow_servos_only(tilt_duration, planned):
     control = _core.SwitchingController(continuous_params(True, tilt_duration), _core.VehicleParams())
     state = _core.ControllerState()
     control.step(state, 0, np.zeros(6), np.zeros(6), np.array([0.5, 0, 0.5, 0, 0, 0]), 0.0)
-    assert state.evaluations == int(planned)
+    assert state.evaluations == int(planned) and state.planning == planned
+
+
+@pytest.mark.parametrize("continuous, message", [(True, "continuous tilt's servo planner has no two-branch rollouts"),
+                                                  (False, "the switching policy is not predictive")])
+def test_rollouts_say_why_there_are_none(continuous, message):
+    params = continuous_params(predictive=continuous) if continuous else _core.ControllerParams()
+    control = _core.SwitchingController(params, _core.VehicleParams())
+    with pytest.raises(ValueError, match=f"rollouts: {message}"):
+        control.rollouts(_core.ControllerState(), 0, np.zeros(6), np.zeros(6), np.zeros(6))
+
+
+def test_a_servo_planner_too_large_for_one_tick_is_refused():
+    with pytest.raises(ValueError, match=r"policy_options\.horizon: continuous tilt's servo planner would roll out "
+                                         r"702100 ticks in one control tick .* at most 100000"):
+        tturt.simulate(LEVEL, LEVEL, t_end=1.0, tilt_duration=3.0, continuous_tilt=True, switching_policy="predictive",
+                       policy_options={"horizon": 1000.0})
 
 
 @pytest.mark.slow
@@ -571,9 +608,16 @@ def test_the_servo_planner_converges_still_water_random_starts_at_long_tilts_whe
 
 
 def test_the_servo_planner_counts_its_rollout_steps():
-    r = tturt.simulate(**cases(1, 41, "level")[0], tilt_duration=4.0, preset="real-water-tilt-control", record_every=0)
     # Each evaluation rolls out the 7 grid angles over ceil((4 + 3) / 0.02) = 350 ticks.
-    assert r.rollout_steps > 0 and r.rollout_steps % 350 == 0
+    c = cases(1, 41, "level")[0]
+    control = _core.SwitchingController(continuous_params(predictive=True), _core.VehicleParams())
+    state = _core.ControllerState()
+    for tick in (0, 20, 40):  # due every 0.2 s, the servo kept at rest at 0 deg
+        state.alpha_target = 0.0
+        control.step(state, tick, np.asarray(c["eta0"], float), np.zeros(6), np.asarray(c["eta_d"], float), 0.0)
+    assert state.evaluations == 3 and state.rollout_ticks == 3 * 7 * 350
+    r = tturt.simulate(**c, tilt_duration=4.0, preset="real-water-tilt-control", record_every=0)
+    assert r.rollout_steps > 0 and r.rollout_steps % (7 * 350) == 0
 
 
 @pytest.mark.lcm

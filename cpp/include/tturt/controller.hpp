@@ -37,7 +37,8 @@ struct ControllerParams {
   /// With tilt_control: the allocation while the servo moves (least squares, or one that
   /// pushes no DOF against the law's demand: the half being left is not kicked on the way).
   TiltAllocation tilt_allocation = TiltAllocation::kLeastSquares;
-  /// Continuous tilt: no configurations and no policy. The servo is a slow actuator:
+  /// Continuous tilt: no configurations, and no policy but the predictive one (the servo
+  /// planner, on tilts of kPlannedFromTilt and longer). The servo is a slow actuator:
   /// whenever it rests, the controller finds the angle of a 15 deg grid whose B(alpha)
   /// best makes the law's six-DOF wrench (least squares per reference, roll and pitch
   /// weighted 5x) and, if that is 20 % better than where it is, moves one grid step
@@ -88,7 +89,9 @@ struct RolloutBranch {
   std::vector<Vector3> path;
 };
 
-/// The predictive policy's evaluation, resumable across control ticks.
+/// The predictive policy's evaluation, resumable across control ticks. Continuous tilt's
+/// servo planner evaluates within one tick and uses only planning, next_tick, evaluations
+/// and rollout_ticks.
 struct PredictionState {
   bool running = false;
   std::int64_t start_tick = 0;  ///< control tick whose state the evaluation rolls forward
@@ -177,6 +180,12 @@ class SwitchingController {
                         const Vector6& eta_d) const;
   /// Continuous tilt's grid of servo targets: 0, 90 / kTiltGridSteps, ..., 90 deg.
   static constexpr long kTiltGridSteps = 6;
+  /// Continuous tilt's servo planner runs on tilts this long or longer (s): on faster
+  /// servos the greedy rule did better in real water (docs/real-water.md).
+  static constexpr double kPlannedFromTilt = 2.5;
+  /// At most this many rollout ticks in one planning tick (7 candidates x ceil((T_tilt +
+  /// horizon) / rollout_step)); more is refused (ValueError naming policy_options.horizon).
+  static constexpr std::int64_t kMaxPlanTicks = 100000;
   /// At most this many points per recorded path (PredictionState::record_paths).
   static constexpr std::int64_t kMaxPathPoints = 100;
   /// Rollout ticks between two recorded path points: ceil(horizon ticks / kMaxPathPoints)
@@ -214,7 +223,7 @@ class SwitchingController {
   /// candidate, or -1 where the greedy rule is to decide.
   long PlannedServoStep(PredictionState& p, long here, double alpha, const LawState& law, const Vector6& eta,
                         const Vector6& nu, const Vector6& eta_d) const;
-  /// The weighted least-squares residual of making body wrench w at tilt angle alpha.
+  /// The weighted least-squares residual of making body wrench w at grid angle grid_index.
   double TiltResidual(long grid_index, const Vector6& w) const;
   /// Both branches of an evaluation set up from the measured state (Predict's start).
   void StartEvaluation(PredictionState& p, const SwitchingState& state, const LawState& law, std::int64_t tick,
@@ -236,7 +245,8 @@ class SwitchingController {
   std::shared_ptr<const ServoPlanner> planner_;
   // Continuous tilt's grid angles 0, 15, ..., 90 deg: B(alpha) and the allocator's
   // B(alpha)^+ (an SVD each), formed once: the greedy rule weighs every angle at every
-  // tick the servo rests, and the planner rolls that rule out.
+  // tick the servo rests, and the planner rolls that rule out. B keeps a failed thruster's
+  // column: B^+ has a zero row for it, so B B^+ is what the working thrusters make.
   std::array<Matrix64, kTiltGridSteps + 1> grid_b_;
   std::array<Matrix46, kTiltGridSteps + 1> grid_pinv_;
 };

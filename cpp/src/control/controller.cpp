@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "tturt/thrusters.hpp"
 #include "validate.hpp"
@@ -68,6 +69,14 @@ void ControllerParams::Validate(const VehicleParams& model) const {
   policy.Validate();
   if (policy.kind == SwitchingPolicy::kPredictive && policy.rollout_step > control_period * 1e6)
     detail::Fail("policy_options.rollout_step", "must be <= 1e6 control periods");
+  // The servo planner rolls its seven candidates out within one control tick.
+  const std::int64_t plan_ticks = (SwitchingController::kTiltGridSteps + 1) * (RolloutTicksPerEvaluation(*this) / 2);
+  if (continuous_tilt && policy.kind == SwitchingPolicy::kPredictive &&
+      tilt_duration >= SwitchingController::kPlannedFromTilt && plan_ticks > SwitchingController::kMaxPlanTicks)
+    detail::Fail("policy_options.horizon",
+                 "continuous tilt's servo planner would roll out " + std::to_string(plan_ticks) +
+                     " ticks in one control tick (7 x ceil((tilt_duration + horizon) / rollout_step)); at most " +
+                     std::to_string(SwitchingController::kMaxPlanTicks));
 }
 
 std::int64_t RolloutTicksPerEvaluation(const ControllerParams& params) {
@@ -150,7 +159,9 @@ namespace {
 constexpr long kGridSteps = SwitchingController::kTiltGridSteps;
 constexpr double kGridStep = (kPi / 2) / kGridSteps;
 double GridAngle(long k) { return k == kGridSteps ? kPi / 2 : static_cast<double>(k) * kGridStep; }
-long GridIndex(double alpha) { return std::lround(alpha / kGridStep); }
+// Clamped: a target or a measured angle off the grid's range (a caller's state, a servo
+// past its stop) reads no matrix beyond it.
+long GridIndex(double alpha) { return std::clamp(std::lround(alpha / kGridStep), 0L, kGridSteps); }
 long StepTowards(long here, long best) { return best == here ? here : here + (best > here ? 1 : -1); }
 }  // namespace
 
@@ -158,6 +169,8 @@ long StepTowards(long here, long best) { return best == here ? here : here + (be
 // candidate sends the servo, at rest, to one grid angle, after which the greedy rule takes
 // over; the candidate of the angle it rests at is the greedy rule itself. The model is the
 // predictive policy's: the controller's nominal plant pushed by the observer's estimate.
+// A candidate goes straight to its angle; the controller moves one grid step towards the
+// best and plans again when it arrives (a step takes T_tilt / 6 >= 0.42 s, the period 0.2 s).
 struct SwitchingController::ServoPlanner {
   SwitchingController controller;  // continuous tilt's greedy rule, ticking at rollout_step
   Plant plant;
@@ -194,7 +207,10 @@ struct SwitchingController::ServoPlanner {
       plant.CommandTilt(s, out.alpha_command, t);
       b.cost += out.dimless.norm();
       plant.Step(s, out.thrust, t, h, wrench);
-      if (!Plant::Healthy(s)) return std::numeric_limits<double>::infinity();
+      if (!Plant::Healthy(s)) {
+        ++ticks;  // the tick that left the domain ran too
+        return std::numeric_limits<double>::infinity();
+      }
     }
     return b.cost;
   }
@@ -214,11 +230,9 @@ SwitchingController::SwitchingController(const ControllerParams& params, const V
   }
   if (params_.policy.kind == SwitchingPolicy::kPredictive) {
     period_ticks_ = std::max<std::int64_t>(1, std::llround(params_.policy.period / params_.control_period));
-    // The servo planner on slow servos only: on faster ones the greedy rule did better in
-    // real water (30 training cases, seed 1000, level and pitched converged, planner against
-    // greedy: 30/27 against 30/29 at 1.5 s, 25/23 against 29/26 at 2 s, 19/23 against 16/20
-    // at 2.5 s).
-    constexpr double kPlannedFromTilt = 2.5;  // s
+    // The servo planner on slow servos only (kPlannedFromTilt): 30 level and 30 pitched
+    // real-water training cases (seed 1000) converged, planner against greedy, in 30/27
+    // against 30/29 at 1.5 s, 25/23 against 29/26 at 2 s, 19/23 against 16/20 at 2.5 s.
     if (!params_.continuous_tilt)
       rollout_ = std::make_shared<const Rollout>(params_, model_);
     else if (params_.tilt_duration >= kPlannedFromTilt)
@@ -276,7 +290,10 @@ void SwitchingController::StartEvaluation(PredictionState& p, const SwitchingSta
 SwitchingController::RolloutPaths SwitchingController::Rollouts(const ControllerState& before, std::int64_t tick,
                                                                 const Vector6& eta, const Vector6& nu,
                                                                 const Vector6& eta_d) const {
-  if (!rollout_) throw std::invalid_argument("rollouts: the switching policy is not predictive");
+  if (!rollout_)
+    throw std::invalid_argument(params_.continuous_tilt
+                                    ? "rollouts: continuous tilt's servo planner has no two-branch rollouts"
+                                    : "rollouts: the switching policy is not predictive");
   LawState law = before.law;
   ControllerOutput scratch;
   BeginTick(scratch, law, eta, nu, eta_d);  // the tick's observer update, as Step makes it first
@@ -452,19 +469,24 @@ ControllerOutput SwitchingController::StepContinuous(SwitchingState& state, LawS
   // left 1.6-1.8 cm and 0.5-0.9 deg of offset at 0.6 s tilts in real water, all six 0.6 cm
   // and 0.3 deg.
   const DofMask integrating = resting ? AllDofs() : DofMask::Zero();
-  out.tau_eta = LawForce(law, AllDofs(), integrating, out.error, e_dot, eta);
+  // The planner rolls out from the law state of this tick before its force (as the
+  // switching policy's rollouts do): their tick 0 takes this tick's error.
+  std::optional<LawState> plan_from;
   if (planner_ && prediction != nullptr) {
     // Planned outside the band, greedy once every error is well inside it.
+    constexpr double kPlanAbove = 1.0, kPlanBelow = 0.5;  // references
     const double worst = out.dimless.maxCoeff();
-    if (worst > 1.0) prediction->planning = true;
-    else if (worst < 0.5) prediction->planning = false;
+    if (worst > kPlanAbove) prediction->planning = true;
+    else if (worst < kPlanBelow) prediction->planning = false;
+    if (resting && prediction->planning && tick >= prediction->next_tick) plan_from = law;
   }
+  out.tau_eta = LawForce(law, AllDofs(), integrating, out.error, e_dot, eta);
   if (resting) {
     const long here = GridIndex(state.alpha_target);
     long to = -1;
-    if (planner_ && prediction != nullptr && prediction->planning && tick >= prediction->next_tick) {
+    if (plan_from) {
       prediction->next_tick = tick + period_ticks_;
-      to = PlannedServoStep(*prediction, here, alpha, law, eta, nu, eta_d);
+      to = PlannedServoStep(*prediction, here, alpha, *plan_from, eta, nu, eta_d);
     }
     // The greedy rule: one grid step towards the angle whose B(alpha) best makes the body
     // wrench asked for; the choice is made again from where the servo arrives.

@@ -1342,6 +1342,11 @@ class ControllerState:
         continuous tilt's servo planner is on (an error left the band; off below half of it)
         """
     @property
+    def rollout_ticks(self) -> int:
+        """
+        rollout ticks run so far (one RK4 step each), every evaluation
+        """
+    @property
     def switches(self) -> int:
         """
         tilts started
