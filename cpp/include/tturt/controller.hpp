@@ -10,6 +10,7 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <cstdint>
 #include <limits>
 #include <memory>
@@ -183,6 +184,12 @@ class SwitchingController {
   /// Continuous tilt's servo planner runs on tilts this long or longer (s): on faster
   /// servos the greedy rule did better in real water (docs/real-water.md).
   static constexpr double kPlannedFromTilt = 2.5;
+  /// Whether `params` plan the servo: continuous tilt, the predictive policy, a tilt of
+  /// kPlannedFromTilt or longer.
+  static bool PlansServo(const ControllerParams& params) {
+    return params.continuous_tilt && params.policy.kind == SwitchingPolicy::kPredictive &&
+           params.tilt_duration >= kPlannedFromTilt;
+  }
   /// At most this many rollout ticks in one planning tick (7 candidates x ceil((T_tilt +
   /// horizon) / rollout_step)); more is refused (ValueError naming policy_options.horizon).
   static constexpr std::int64_t kMaxPlanTicks = 100000;
@@ -207,8 +214,10 @@ class SwitchingController {
   /// the DOFs of `integrating`).
   Vector6 LawForce(LawState& law, const DofMask& active, const DofMask& integrating, const Vector6& e,
                    const Vector6& e_dot, const Vector6& eta) const;
-  /// Continuous tilt's f: AllocateMoving while the servo moves, B(alpha)^+ at rest.
-  Vector4 ContinuousAllocation(bool moving, double alpha, const Vector6& eta, const Vector6& tau_eta) const;
+  /// Continuous tilt's f for body wrench `wrench` (J^T tau_eta): params_.tilt_allocation
+  /// while the servo moves, B(alpha)^+ at rest.
+  Vector4 ContinuousAllocation(bool moving, double alpha, const Vector6& eta, const Vector6& tau_eta,
+                               const Vector6& wrench) const;
   /// f while the servo moves through alpha, by params_.tilt_allocation.
   Vector4 AllocateMoving(double alpha, const Vector6& eta, const Vector6& tau_eta) const;
   /// Continuous tilt's tick (ControllerParams::continuous_tilt); `prediction`: the servo
@@ -220,9 +229,9 @@ class SwitchingController {
   /// whose B(alpha) best makes body wrench w, or `here`.
   long GreedyServoStep(long here, const Vector6& w) const;
   /// The servo planner: the grid index one step from `here` towards the best rolled-out
-  /// candidate, or -1 where the greedy rule is to decide.
-  long PlannedServoStep(PredictionState& p, long here, double alpha, const LawState& law, const Vector6& eta,
-                        const Vector6& nu, const Vector6& eta_d) const;
+  /// candidate, or none where the greedy rule is to decide.
+  std::optional<long> PlannedServoStep(PredictionState& p, long here, double alpha, const LawState& law, const Vector6& eta,
+                                       const Vector6& nu, const Vector6& eta_d) const;
   /// The weighted least-squares residual of making body wrench w at grid angle grid_index.
   double TiltResidual(long grid_index, const Vector6& w) const;
   /// Both branches of an evaluation set up from the measured state (Predict's start).

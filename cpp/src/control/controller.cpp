@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <optional>
 
 #include "tturt/thrusters.hpp"
 #include "validate.hpp"
@@ -71,8 +70,7 @@ void ControllerParams::Validate(const VehicleParams& model) const {
     detail::Fail("policy_options.rollout_step", "must be <= 1e6 control periods");
   // The servo planner rolls its seven candidates out within one control tick.
   const std::int64_t plan_ticks = (SwitchingController::kTiltGridSteps + 1) * (RolloutTicksPerEvaluation(*this) / 2);
-  if (continuous_tilt && policy.kind == SwitchingPolicy::kPredictive &&
-      tilt_duration >= SwitchingController::kPlannedFromTilt && plan_ticks > SwitchingController::kMaxPlanTicks)
+  if (SwitchingController::PlansServo(*this) && plan_ticks > SwitchingController::kMaxPlanTicks)
     detail::Fail("policy_options.horizon",
                  "continuous tilt's servo planner would roll out " + std::to_string(plan_ticks) +
                      " ticks in one control tick (7 x ceil((tilt_duration + horizon) / rollout_step)); at most " +
@@ -90,6 +88,20 @@ double WrapAngle(double angle) {
   double w = std::remainder(angle, 2.0 * kPi);  // [-pi, pi]
   if (w <= -kPi) w += 2.0 * kPi;
   return w;
+}
+
+// One rollout tick of branch b at rollout time step h: `step` is the controller's tick
+// (StepSwitching or StepContinuous) on the branch's state; its cost is the summed 2-norm
+// of the dimensionless error, infinite once the plant leaves the model's domain.
+template <class ControlStep>
+void RolloutTick(const Plant& plant, RolloutBranch& b, double h, const Vector6& wrench, ControlStep step) {
+  const double t = static_cast<double>(b.tick) * h;
+  PlantState& s = b.plant;
+  const ControllerOutput out = step(s, plant.TiltAngle(s, t));
+  plant.CommandTilt(s, out.alpha_command, t);
+  b.cost += out.dimless.norm();
+  plant.Step(s, out.thrust, t, h, wrench);
+  if (!Plant::Healthy(s)) b.cost = std::numeric_limits<double>::infinity();
 }
 
 // The predictive policy's model of the closed loop: the same law (its state copied),
@@ -134,15 +146,10 @@ struct SwitchingController::Rollout {
     const double h = controller.params().control_period;
     std::int64_t done = 0;
     for (; done < budget && b.tick < horizon_ticks && std::isfinite(b.cost); ++done, ++b.tick) {
-      const double t = static_cast<double>(b.tick) * h;
-      PlantState& s = b.plant;
-      if (record && b.tick % path_every == 0) b.path.push_back(s.eta.head<3>());
-      const ControllerOutput out =
-          controller.StepSwitching(b.control, b.law, nullptr, b.tick, s.eta, s.nu, eta_d, plant.TiltAngle(s, t));
-      plant.CommandTilt(s, out.alpha_command, t);
-      b.cost += out.dimless.norm();
-      plant.Step(s, out.thrust, t, h, wrench);
-      if (!Plant::Healthy(s)) b.cost = std::numeric_limits<double>::infinity();
+      if (record && b.tick % path_every == 0) b.path.push_back(b.plant.eta.head<3>());
+      RolloutTick(plant, b, h, wrench, [&](const PlantState& s, double alpha) {
+        return controller.StepSwitching(b.control, b.law, nullptr, b.tick, s.eta, s.nu, eta_d, alpha);
+      });
     }
     // The end pose, once: the loop recorded ticks 0, every, ... below horizon_ticks.
     const auto before_end = static_cast<std::size_t>((horizon_ticks + path_every - 1) / path_every);
@@ -199,19 +206,10 @@ struct SwitchingController::ServoPlanner {
     b.control.alpha_target = target;
     b.law = law;
     const double h = controller.params().control_period;
-    for (; b.tick < horizon_ticks; ++b.tick, ++ticks) {
-      const double t = static_cast<double>(b.tick) * h;
-      PlantState& s = b.plant;
-      const ControllerOutput out =
-          controller.StepContinuous(b.control, b.law, nullptr, b.tick, s.eta, s.nu, eta_d, plant.TiltAngle(s, t));
-      plant.CommandTilt(s, out.alpha_command, t);
-      b.cost += out.dimless.norm();
-      plant.Step(s, out.thrust, t, h, wrench);
-      if (!Plant::Healthy(s)) {
-        ++ticks;  // the tick that left the domain ran too
-        return std::numeric_limits<double>::infinity();
-      }
-    }
+    for (; b.tick < horizon_ticks && std::isfinite(b.cost); ++b.tick, ++ticks)
+      RolloutTick(plant, b, h, wrench, [&](const PlantState& s, double alpha) {
+        return controller.StepContinuous(b.control, b.law, nullptr, b.tick, s.eta, s.nu, eta_d, alpha);
+      });
     return b.cost;
   }
 };
@@ -235,7 +233,7 @@ SwitchingController::SwitchingController(const ControllerParams& params, const V
     // against 30/29 at 1.5 s, 25/23 against 29/26 at 2 s, 19/23 against 16/20 at 2.5 s.
     if (!params_.continuous_tilt)
       rollout_ = std::make_shared<const Rollout>(params_, model_);
-    else if (params_.tilt_duration >= kPlannedFromTilt)
+    else if (PlansServo(params_))
       planner_ = std::make_shared<const ServoPlanner>(params_, model_);
   }
 }
@@ -436,7 +434,8 @@ long SwitchingController::GreedyServoStep(long here, const Vector6& w) const {
   return best < kBetter * at_here ? StepTowards(here, best_k) : here;
 }
 
-long SwitchingController::PlannedServoStep(PredictionState& p, long here, double alpha, const LawState& law,
+std::optional<long> SwitchingController::PlannedServoStep(PredictionState& p, long here, double alpha,
+                                                          const LawState& law,
                                            const Vector6& eta, const Vector6& nu, const Vector6& eta_d) const {
   // Move only for a 5 % lower cost. Measured on 30 still-water cases at 4 s tilts (seed
   // 1000): the greedy rule alone converges in 6, the planner in 24.
@@ -452,7 +451,8 @@ long SwitchingController::PlannedServoStep(PredictionState& p, long here, double
   }
   p.rollout_ticks += ticks;
   ++p.evaluations;
-  return best_k != here && best < kBetter * at_here ? StepTowards(here, best_k) : -1;
+  if (best_k != here && best < kBetter * at_here) return StepTowards(here, best_k);
+  return std::nullopt;
 }
 
 ControllerOutput SwitchingController::StepContinuous(SwitchingState& state, LawState& law,
@@ -461,7 +461,8 @@ ControllerOutput SwitchingController::StepContinuous(SwitchingState& state, LawS
                                                      double alpha) const {
   constexpr double kArrived = 0.5 * kDegree;
   ControllerOutput out;
-  const Vector6 e_dot = BeginTick(out, law, eta, nu, eta_d);
+  Matrix6 jacobian;
+  const Vector6 e_dot = BeginTick(out, law, eta, nu, eta_d, &jacobian);
   const bool resting = std::abs(alpha - state.alpha_target) <= kArrived;
   // The integral runs on all six DOFs while the servo rests, and is frozen while it moves.
   // B(alpha) reaches only four: the others' integrals (clamped) enter the wrench whose best
@@ -481,16 +482,17 @@ ControllerOutput SwitchingController::StepContinuous(SwitchingState& state, LawS
     if (resting && prediction->planning && tick >= prediction->next_tick) plan_from = law;
   }
   out.tau_eta = LawForce(law, AllDofs(), integrating, out.error, e_dot, eta);
+  const Vector6 wrench = jacobian.transpose() * out.tau_eta;  // the body wrench asked for
   if (resting) {
     const long here = GridIndex(state.alpha_target);
-    long to = -1;
+    std::optional<long> planned;
     if (plan_from) {
       prediction->next_tick = tick + period_ticks_;
-      to = PlannedServoStep(*prediction, here, alpha, *plan_from, eta, nu, eta_d);
+      planned = PlannedServoStep(*prediction, here, alpha, *plan_from, eta, nu, eta_d);
     }
-    // The greedy rule: one grid step towards the angle whose B(alpha) best makes the body
-    // wrench asked for; the choice is made again from where the servo arrives.
-    if (to < 0) to = GreedyServoStep(here, Jacobian(eta).transpose() * out.tau_eta);
+    // The greedy rule: one grid step towards the angle whose B(alpha) best makes the
+    // wrench; the choice is made again from where the servo arrives.
+    const long to = planned ? *planned : GreedyServoStep(here, wrench);
     if (to != here) {
       state.alpha_target = GridAngle(to);
       ++state.switches;
@@ -506,7 +508,7 @@ ControllerOutput SwitchingController::StepContinuous(SwitchingState& state, LawS
   // Thrusters that may not thrust while they rotate are off for each (short) move.
   out.thrust = state.tilting && !params_.tilt_control ? Vector4::Zero()
                                                        : SaturateThrust(ContinuousAllocation(state.tilting, alpha, eta,
-                                                                                             out.tau_eta),
+                                                                                             out.tau_eta, wrench),
                                                                         params_.max_thrust);
   law.thrust = out.thrust;
   law.alpha = alpha;
@@ -514,12 +516,14 @@ ControllerOutput SwitchingController::StepContinuous(SwitchingState& state, LawS
 }
 
 Vector4 SwitchingController::ContinuousAllocation(bool moving, double alpha, const Vector6& eta,
-                                                  const Vector6& tau_eta) const {
-  if (moving) return AllocateMoving(alpha, eta, tau_eta);
+                                                  const Vector6& tau_eta, const Vector6& wrench) const {
+  if (moving && params_.tilt_allocation == TiltAllocation::kUnharmful)
+    return allocator_.AllocateUnharmful(alpha, eta, tau_eta);
+  // Least squares, B(alpha)^+ w, as Allocator::Allocate makes it; on the grid its B^+
+  // formed once (the allocator's, to the bit).
   const long k = GridIndex(alpha);
-  if (alpha == GridAngle(k))  // at rest on the grid: its B^+, formed once (the allocator's, to the bit)
-    return grid_pinv_[static_cast<std::size_t>(k)] * (Jacobian(eta).transpose() * tau_eta);
-  return allocator_.Allocate(alpha, eta, tau_eta);
+  if (alpha == GridAngle(k)) return grid_pinv_[static_cast<std::size_t>(k)] * wrench;
+  return allocator_.PseudoInverse(alpha) * wrench;
 }
 
 Vector4 SwitchingController::AllocateMoving(double alpha, const Vector6& eta, const Vector6& tau_eta) const {

@@ -26,6 +26,20 @@ TTURT_ALWAYS_INLINE void Rk4Step(const VehicleParams& v, const Vector3& current_
   for (int i = 0; i < 12; ++i) x[i] += w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
 }
 
+// The integrators' flat state: eta then nu.
+inline void LoadState(const PlantState& s, double* x) {
+  for (int i = 0; i < 6; ++i) {
+    x[i] = s.eta(i);
+    x[6 + i] = s.nu(i);
+  }
+}
+inline void StoreState(const double* x, PlantState& s) {
+  for (int i = 0; i < 6; ++i) {
+    s.eta(i) = x[i];
+    s.nu(i) = x[6 + i];
+  }
+}
+
 // `steps` RK4 steps under the wrench tau0, taum, tau1 (one step unless all three are
 // the same); with `restricted`, x, y held and u = v = 0 around each step (the paper's
 // simplification in the vertical mode).
@@ -33,10 +47,7 @@ template <bool kCg, bool kCurrent>
 void Rk4Steps(const VehicleParams& v, const Vector3& current_ned, const Vector6& tau0, const Vector6& taum,
               const Vector6& tau1, double h, std::int64_t steps, bool restricted, PlantState& s) {
   double x[12];
-  for (int i = 0; i < 6; ++i) {
-    x[i] = s.eta(i);
-    x[6 + i] = s.nu(i);
-  }
+  LoadState(s, x);
   const double* t0 = tau0.data();
   const double* tm = taum.data();
   const double* t1 = tau1.data();
@@ -54,10 +65,7 @@ void Rk4Steps(const VehicleParams& v, const Vector3& current_ned, const Vector6&
       x[6] = x[7] = 0.0;
     }
   }
-  for (int i = 0; i < 6; ++i) {
-    s.eta(i) = x[i];
-    s.nu(i) = x[6 + i];
-  }
+  StoreState(x, s);
 }
 
 // No entry is -0.0: then B f + wrench = wrench exactly for f = 0, whatever B (a sum of
@@ -260,10 +268,7 @@ void Plant::RunLagged(PlantState& s, const Vector4& f_cmd, std::int64_t steps, d
   const bool restricted =
       params_.restrict_xy_in_vertical && s.servo.alpha_end == ConfigurationAngle(Configuration::kVertical);
   double x[12];
-  for (int i = 0; i < 6; ++i) {
-    x[i] = s.eta(i);
-    x[6 + i] = s.nu(i);
-  }
+  LoadState(s, x);
   double thrust[4] = {s.thrust(0), s.thrust(1), s.thrust(2), s.thrust(3)};
   Matrix64 b_moving[3];
   double b_end_time = std::numeric_limits<double>::quiet_NaN();  // the time b_moving[2] is B at
@@ -291,10 +296,7 @@ void Plant::RunLagged(PlantState& s, const Vector4& f_cmd, std::int64_t steps, d
       x[6] = x[7] = 0.0;
     }
   }
-  for (int i = 0; i < 6; ++i) {
-    s.eta(i) = x[i];
-    s.nu(i) = x[6 + i];
-  }
+  StoreState(x, s);
   s.thrust << thrust[0], thrust[1], thrust[2], thrust[3];
 }
 
