@@ -150,6 +150,32 @@ TEST(ControllerParams, RefuseGainsThatBreakTheStabilityCondition) {
   EXPECT_THROW(SwitchingController(bad, v), std::invalid_argument);
 }
 
+// The registry is where a law says which terms it carries; every shipped law carries all
+// three, so the refusal is tested against a law made here that carries only the integral.
+TEST(LawRegistry, ATermALawDoesNotCarryIsRefusedNamingIt) {
+  LawInfo integral_only = LawInfoOf(ControlLaw::kPD);
+  integral_only.name = "integral-only";
+  integral_only.terms = {"integral_rate"};
+  LawTerms terms;
+  terms.integral_rate = 0.5;
+  EXPECT_NO_THROW(RequireCarries(integral_only, terms));
+  terms.observer_bandwidth = 1.0;
+  try {
+    RequireCarries(integral_only, terms);
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("law_terms.observer_bandwidth"), std::string::npos) << what;
+    EXPECT_NE(what.find("'integral-only' cannot carry"), std::string::npos) << what;
+  }
+  terms.observer_bandwidth = 0.0;
+  terms.restoring = true;
+  EXPECT_THROW(RequireCarries(integral_only, terms), std::invalid_argument);
+  // The shipped laws carry every term.
+  terms.observer_bandwidth = 1.0;
+  for (const LawInfo& law : Laws()) EXPECT_NO_THROW(RequireCarries(law, terms)) << law.name;
+}
+
 class ControllerTick : public ::testing::Test {
  protected:
   ControllerParams params;

@@ -81,6 +81,8 @@ const std::vector<LawInfo>& Laws();
 const LawInfo& LawInfoOf(ControlLaw kind);
 /// The law of `name`; throws std::invalid_argument listing the names.
 ControlLaw LawByName(const std::string& name);
+/// Throws std::invalid_argument (law_terms.KEY) if `terms` turns on a term `law` does not carry.
+void RequireCarries(const LawInfo& law, const LawTerms& terms);
 
 struct LawParams {
   ControlLaw law = ControlLaw::kPDSMC;

@@ -55,16 +55,7 @@ void ControllerParams::Validate(const VehicleParams& model) const {
   if (tilt_allocation != TiltAllocation::kLeastSquares && !tilt_control)
     detail::Fail("tilt_allocation", "has no effect without tilt_control: the thrust is off while the servo moves");
   law_terms.Validate();
-  const LawInfo& info = LawInfoOf(law);
-  const auto carries = [&](const char* key) {
-    return std::any_of(info.terms.begin(), info.terms.end(), [&](const char* t) { return std::string(t) == key; });
-  };
-  const std::pair<const char*, bool> used[] = {{"integral_rate", law_terms.integral()},
-                                               {"restoring", law_terms.restoring},
-                                               {"observer_bandwidth", law_terms.observer()}};
-  for (const auto& [key, on] : used)
-    if (on && !carries(key))
-      detail::Fail(std::string("law_terms.") + key, std::string("law '") + info.name + "' cannot carry this term");
+  RequireCarries(LawInfoOf(law), law_terms);
   policy.Validate();
   if (policy.kind == SwitchingPolicy::kPredictive && policy.rollout_step > control_period * 1e6)
     detail::Fail("policy_options.rollout_step", "must be <= 1e6 control periods");

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
+#include <utility>
 
 #include "tturt/vehicle.hpp"
 #include "validate.hpp"
@@ -50,6 +52,18 @@ const std::vector<LawInfo>& Laws() {
        {kIntegral, kRestoring, kObserver}},
   };
   return kLaws;
+}
+
+void RequireCarries(const LawInfo& law, const LawTerms& terms) {
+  const std::pair<const char*, bool> used[] = {
+      {kIntegral, terms.integral()}, {kRestoring, terms.restoring}, {kObserver, terms.observer()}};
+  for (const auto& [key, on] : used) {
+    const std::string name = key;  // a structured binding is not captured by a C++17 lambda
+    const bool carries =
+        std::any_of(law.terms.begin(), law.terms.end(), [&](const char* t) { return name == t; });
+    if (on && !carries)
+      detail::Fail("law_terms." + name, std::string("law '") + law.name + "' cannot carry this term");
+  }
 }
 
 const LawInfo& LawInfoOf(ControlLaw kind) {
