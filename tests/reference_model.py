@@ -662,8 +662,10 @@ def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
             grid_step = (np.pi / 2) / 6
             target = servo_a1
             resting = abs(alpha_meas - target) <= np.deg2rad(0.5)
-            # the integral on all six DOFs while the servo rests
-            tau_eta = tau_eta + _terms_force(eta, e, all_dofs, all_dofs & resting, dt_c, g, law_state, **terms)
+            # the integral on all six DOFs while the servo rests, or (servos faster than
+            # 2.5 s) while every error is below 0.3
+            integrating = resting or (T_tilt < 2.5 and d.max() < 0.3)
+            tau_eta = tau_eta + _terms_force(eta, e, all_dofs, all_dofs & integrating, dt_c, g, law_state, **terms)
             if resting:
                 angle = lambda i: np.pi / 2 if i == 6 else i * grid_step  # noqa: E731
                 here = int(round(target / grid_step))

@@ -12,6 +12,7 @@ import tturt
 
 DEG = math.pi / 180
 PAPER = dict(eta0=[0.3, -0.3, 0.0, 30 * DEG, -30 * DEG, 30 * DEG], eta_d=[0.0, 0.0, 0.3, 0.0, 0.0, 0.0])
+NEAR = dict(eta0=[0.02, -0.01, 0.28, 2 * DEG, -1 * DEG, 1 * DEG], eta_d=[0.0, 0.0, 0.3, 0.0, 0.0, 0.0])
 EXPERIMENT = dict(eta0=[0.0] * 6, eta_d=[0.3, 0.0, 0.7, 0.0, -30 * DEG, 0.0])
 
 CASES = {
@@ -50,6 +51,11 @@ CASES = {
         max_thrust=40.0, cg_offset=[0.001, 0.0, 0.01], current=[0.15, 0.05, 0.0],
         law_terms={"observer_bandwidth": 1.0, "integral_rate": 0.5, "integral_force_limit": 2.0,
                    "integral_moment_limit": 0.3})),
+    # near the set point in a current: the servo sweeps, and the integral runs while it moves
+    "continuous-tilt-integral-near": (NEAR, dict(
+        controller="pdsmc", tilt_duration=0.6, t_end=4.0, tilt_control=True, continuous_tilt=True,
+        cg_offset=[0.001, 0.0, 0.01], current=[0.25, 0.1, 0.0],
+        law_terms={"observer_bandwidth": 1.0, "integral_rate": 0.5})),
     "continuous-tilt-thrust-off": (PAPER, dict(
         controller="pdsmc", tilt_duration=0.6, t_end=4.0, continuous_tilt=True, max_thrust=60.0)),
 }

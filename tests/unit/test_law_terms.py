@@ -446,7 +446,7 @@ def test_continuous_tilt_without_tilt_control_keeps_the_thrust_off_while_the_ser
     assert out.alpha_command == pytest.approx(30 * DEG) and np.all(out.thrust == 0)
 
 
-def test_continuous_tilt_integrates_on_all_six_dofs_while_the_servo_rests_and_freezes_while_it_moves():
+def test_continuous_tilt_integrates_while_the_servo_rests_or_near_the_set_point_and_freezes_otherwise():
     params = _core.ControllerParams()
     params.continuous_tilt, params.tilt_control, params.tilt_duration = True, True, 1.5
     params.law_terms.integral_rate = 1.0
@@ -457,11 +457,30 @@ def test_continuous_tilt_integrates_on_all_six_dofs_while_the_servo_rests_and_fr
     assert state.alpha_target == 0.0
     # Resting at 0 deg: every DOF took this tick's error, z, roll and pitch (not reached at
     # 0 deg) too: Ki e dt with Ki = Kp.
-    expected = params.control_period * params.gains.kp * eta_d
-    np.testing.assert_allclose(state.law.integral, expected, rtol=1e-12)
-    # Under way (measured 7 deg, target 0): frozen.
+    step = params.control_period * params.gains.kp * eta_d
+    np.testing.assert_allclose(state.law.integral, step, rtol=1e-12)
+    # Under way (measured 7 deg, target 0) with every error below 0.3 references (x at 0.1):
+    # it integrates on.
     control.step(state, 1, np.zeros(6), np.zeros(6), eta_d, 7 * DEG)
-    np.testing.assert_allclose(state.law.integral, expected, rtol=1e-12)
+    np.testing.assert_allclose(state.law.integral, 2 * step, rtol=1e-12)
+    # Under way with x at 0.31 references: frozen.
+    far = eta_d.copy()
+    far[0] = 0.031
+    control.step(state, 2, np.zeros(6), np.zeros(6), far, 7 * DEG)
+    np.testing.assert_allclose(state.law.integral, 2 * step, rtol=1e-12)
+    # At 0.29 references: on again.
+    near = eta_d.copy()
+    near[0] = 0.029
+    control.step(state, 3, np.zeros(6), np.zeros(6), near, 7 * DEG)
+    np.testing.assert_allclose(state.law.integral, 2 * step + params.control_period * params.gains.kp * near,
+                               rtol=1e-12)
+    # On the planner's slow servos (2.5 s and up) it stays frozen while the servo moves.
+    params.tilt_duration = 2.5
+    control = _core.SwitchingController(params, _core.VehicleParams())
+    state = _core.ControllerState()
+    control.step(state, 0, np.zeros(6), np.zeros(6), eta_d, 0.0)
+    control.step(state, 1, np.zeros(6), np.zeros(6), eta_d, 7 * DEG)
+    np.testing.assert_allclose(state.law.integral, step, rtol=1e-12)
 
 
 def test_continuous_tilt_holds_the_paper_scenario_in_still_water():

@@ -460,7 +460,17 @@ ControllerOutput SwitchingController::StepContinuous(SwitchingState& state, LawS
   // angle the servo seeks. Measured: integrating only the DOFs where diag(B B^+) >= 1/2
   // left 1.6-1.8 cm and 0.5-0.9 deg of offset at 0.6 s tilts in real water, all six 0.6 cm
   // and 0.3 deg.
-  const DofMask integrating = resting ? AllDofs() : DofMask::Zero();
+  // Near the set point it runs while the servo moves too, on servos faster than the
+  // planner's (the planner's rollouts then integrate as the controller does): there
+  // the servo sweeps 77-100 % of the time in a current (the common pattern cannot push x
+  // without z, point 7 of docs/real-water.md), and a frozen integral left 1.2-1.5 cm of
+  // offset at 1.5 s tilts. Measured on 50 real-water cases (seed 1000): below 0.3
+  // references 0.6-0.8 cm, no convergence lost; only the DOFs the angle reaches, 1.1 cm;
+  // at any error, the long tilts lost. On the planner's slow servos it cost still water at
+  // 4 s tilts (24 to 21 of 30 cases, seed 1000).
+  constexpr double kIntegrateMovingBelow = 0.3;  // references
+  const bool near = params_.tilt_duration < kPlannedFromTilt && out.dimless.maxCoeff() < kIntegrateMovingBelow;
+  const DofMask integrating = resting || near ? AllDofs() : DofMask::Zero();
   // The planner rolls out from the law state of this tick before its force (as the
   // switching policy's rollouts do): their tick 0 takes this tick's error.
   std::optional<LawState> plan_from;
