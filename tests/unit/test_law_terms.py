@@ -546,7 +546,7 @@ def test_the_servo_planner_steps_towards_the_candidate_whose_rollout_is_best(cas
         control = _core.SwitchingController(continuous_params(predictive), _core.VehicleParams())
         moves[name] = control.step(state, 0, np.asarray(c["eta0"], float), np.zeros(6), np.asarray(c["eta_d"], float),
                                    alpha).alpha_command
-        assert state.planning == predictive and state.evaluations == int(predictive)
+        assert state.evaluations == int(predictive)
     assert moves["planner"] == pytest.approx(expected, abs=1e-12)
     assert moves["greedy"] != pytest.approx(expected, abs=1e-6)
 
@@ -572,21 +572,22 @@ def test_the_servo_planner_leaves_the_move_to_the_greedy_rule_for_less_than_5_pe
     assert moves[0] == moves[1] and moves[0] != pytest.approx(towards_best, abs=1e-6)
 
 
-def test_the_servo_planner_is_latched_outside_the_band_and_released_well_inside_it():
+def test_the_servo_planner_evaluates_every_period_while_the_servo_rests_near_the_set_point_too():
     control = _core.SwitchingController(continuous_params(predictive=True), _core.VehicleParams())
     state = _core.ControllerState()
-    step = lambda tick, error: control.step(state, tick, np.zeros(6), np.zeros(6), np.asarray(error, float), 0.0)
-    step(0, [0.06, 0, 0, 0, 0, 0])   # 0.6 references: inside the band, never left: greedy
-    assert not state.planning and state.evaluations == 0
-    step(1, [0.11, 0, 0, 0, 0, 0])   # out of the band: planned
-    assert state.planning and state.evaluations == 1
-    step(2, [0.07, 0, 0, 0, 0, 0])   # back in, above half the band: still planning (next in 0.2 s)
-    assert state.planning and state.evaluations == 1
-    step(21, [0.07, 0, 0, 0, 0, 0])
-    assert state.planning and state.evaluations == 2
-    step(22, [0.04, 0, 0, 0, 0, 0])  # below half: released
-    step(41, [0.04, 0, 0, 0, 0, 0])
-    assert not state.planning and state.evaluations == 2
+    step = lambda tick, error, alpha=0.0: control.step(state, tick, np.zeros(6), np.zeros(6),  # noqa: E731
+                                                       np.asarray(error, float), alpha)
+    step(0, [0.01, 0, 0, 0, 0, 0])   # 0.1 references: planned all the same
+    assert state.evaluations == 1
+    step(1, [0.11, 0, 0, 0, 0, 0])   # the next evaluation is due a period (0.2 s) later
+    assert state.evaluations == 1
+    step(20, [0.01, 0, 0, 0, 0, 0])
+    assert state.evaluations == 2
+    state.alpha_target = 15 * DEG    # the servo under way (measured 7 deg): none
+    step(40, [0.01, 0, 0, 0, 0, 0], 7 * DEG)
+    assert state.evaluations == 2
+    step(41, [0.01, 0, 0, 0, 0, 0], 15 * DEG)  # arrived: at once
+    assert state.evaluations == 3
 
 
 @pytest.mark.parametrize("tilt_duration, planned", [(2.4, False), (2.5, True)])
@@ -595,7 +596,7 @@ def test_the_servo_planner_runs_on_slow_servos_only(tilt_duration, planned):
     control = _core.SwitchingController(continuous_params(True, tilt_duration), _core.VehicleParams())
     state = _core.ControllerState()
     control.step(state, 0, np.zeros(6), np.zeros(6), np.array([0.5, 0, 0.5, 0, 0, 0]), 0.0)
-    assert state.evaluations == int(planned) and state.planning == planned
+    assert state.evaluations == int(planned)
 
 
 @pytest.mark.parametrize("continuous, message", [(True, "continuous tilt's servo planner has no two-branch rollouts"),

@@ -91,17 +91,14 @@ struct RolloutBranch {
 };
 
 /// The predictive policy's evaluation, resumable across control ticks. Continuous tilt's
-/// servo planner evaluates within one tick and uses only planning, next_tick, evaluations
-/// and rollout_ticks.
+/// servo planner evaluates within one tick and uses only next_tick, evaluations and
+/// rollout_ticks.
 struct PredictionState {
   bool running = false;
   std::int64_t start_tick = 0;  ///< control tick whose state the evaluation rolls forward
   std::int64_t next_tick = 0;   ///< earliest control tick of the next evaluation
   std::int64_t evaluations = 0;
   std::int64_t rollout_ticks = 0;  ///< rollout ticks run so far, every branch (one RK4 step each)
-  /// Continuous tilt's servo planner is on: latched when an error leaves the band (1
-  /// reference), released when every error is below half of it.
-  bool planning = false;
   std::array<RolloutBranch, 2> branch;  ///< [0]: switch now, [1]: stay, then the rate gate
   Vector6 wrench = Vector6::Zero();     ///< the disturbance estimate the rollouts carry (body frame)
   /// Record each branch's path as it is rolled (a viewer's debug channel); off, the

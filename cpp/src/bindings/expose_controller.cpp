@@ -144,9 +144,7 @@ void ExposeController(py::module_& m) {
       .def_property_readonly("evaluating", [](const ControllerState& s) { return s.prediction.running; },
                              "a predictive evaluation is under way")
       .def_property_readonly("rollout_ticks", [](const ControllerState& s) { return s.prediction.rollout_ticks; },
-                             "rollout ticks run so far (one RK4 step each), every evaluation")
-      .def_property_readonly("planning", [](const ControllerState& s) { return s.prediction.planning; },
-                             "continuous tilt's servo planner is on (an error left the band; off below half of it)");
+                             "rollout ticks run so far (one RK4 step each), every evaluation");
   py::class_<ControllerOutput>(m, "ControllerOutput", "What one control tick computed.")
       .def_readonly("thrust", &ControllerOutput::thrust, "f, N, thrusters 1..4, after the output stage")
       .def_readonly("configuration", &ControllerOutput::configuration, "the configuration in force, or being tilted to")

@@ -474,14 +474,11 @@ ControllerOutput SwitchingController::StepContinuous(SwitchingState& state, LawS
   // The planner rolls out from the law state of this tick before its force (as the
   // switching policy's rollouts do): their tick 0 takes this tick's error.
   std::optional<LawState> plan_from;
-  if (planner_ && prediction != nullptr) {
-    // Planned outside the band, greedy once every error is well inside it.
-    constexpr double kPlanAbove = 1.0, kPlanBelow = 0.5;  // references
-    const double worst = out.dimless.maxCoeff();
-    if (worst > kPlanAbove) prediction->planning = true;
-    else if (worst < kPlanBelow) prediction->planning = false;
-    if (resting && prediction->planning && tick >= prediction->next_tick) plan_from = law;
-  }
+  // Every period while the servo rests, near the set point too: planning only outside the
+  // band (latched above 1 reference until below 0.5) left the servo's limit cycles about
+  // the set point to the greedy rule (still water at 4 s tilts: 24 of 30 training cases,
+  // seed 1000, and 36 of 50, seed 2000; planning always, 28 and 46).
+  if (planner_ && prediction != nullptr && resting && tick >= prediction->next_tick) plan_from = law;
   out.tau_eta = LawForce(law, AllDofs(), integrating, out.error, e_dot, eta);
   const Vector6 wrench = jacobian.transpose() * out.tau_eta;  // the body wrench asked for
   if (resting) {

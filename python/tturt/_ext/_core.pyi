@@ -1337,11 +1337,6 @@ class ControllerState:
     def law(self, arg0: LawState) -> None:
         ...
     @property
-    def planning(self) -> bool:
-        """
-        continuous tilt's servo planner is on (an error left the band; off below half of it)
-        """
-    @property
     def rollout_ticks(self) -> int:
         """
         rollout ticks run so far (one RK4 step each), every evaluation

@@ -222,7 +222,7 @@ def simulate(
     it; TILT_ALLOCATIONS). continuous_tilt: no configurations; the servo
     is a slow actuator stepped towards the angle that best makes the law's wrench (thrust
     off during each move unless tilt_control); with the predictive policy on tilts of
-    2.5 s and longer, outside the band, towards the grid angle whose rollout is best
+    2.5 s and longer, every period while it rests, towards the grid angle whose rollout is best
     (the servo planner; its horizon, period and rollout_step); other policies are not
     used. model_error:
     {"mass": [6 factors], "damping": [6 factors]} scaling the plant's M and D diagonals
