@@ -378,7 +378,10 @@ def test_the_sim_stops_the_thrusters_within_a_commands_validity_after_a_kill_9_o
     # States come every 10 ms of simulated time (100 Hz); their stamps carry the host's jitter.
     force = vehicle.mass[0] * np.diff(u) / 0.01 + vehicle.quadratic_damping[0] * np.abs(mid) * mid - push
     before = t[1:] < last.utime * 1e-6
-    assert np.abs(force[before][-20:]).min() > 10.0  # the thrusters pushed back until the end
+    # The thrusters pushed back until the end: in most of the last 20 intervals (on a loaded
+    # machine a controller late past its command's 30 ms validity has the sim stop them for
+    # an interval, as designed; a CI run saw one such zero).
+    assert np.count_nonzero(np.abs(force[before][-20:]) > 10.0) >= 15, force[before][-20:]
     deadline = last.utime * 1e-6 + last.valid_us * 1e-6 + 0.01 + 0.01  # + one tick, + one state interval
     late = t[:-1] >= deadline  # intervals that start after it
     assert late.sum() >= 20 and np.abs(force[late]).max() < 0.5, force[~before][:8]
