@@ -41,7 +41,7 @@ controller:
   angle_reference: 0.17453292519943295
   # when to change configuration: `name` and that policy's options
   policy:
-    # one of paper, hysteresis, dwell, rate-gate, predictive: when the rate gate would leave, roll the controller's model forward along 'switch now' and 'stay, then the rate gate', and leave only if switching now is better (with continuous tilt on tilts of 2.5 s and longer: the servo planner, of these options horizon, period and rollout_step)
+    # one of paper, hysteresis, dwell, rate-gate, predictive: when the rate gate would leave, roll the controller's model forward along 'switch now' and 'stay, then the rate gate', and leave only if switching now is better (with continuous tilt on tilts of 2.5 s and longer: the servo planner, which uses horizon, period and rollout_step, not deadband, gate, stay, spread_ticks or danger)
     name: predictive
     # references: stay while the other half's largest dimensionless error is below this
     deadband: 0.4

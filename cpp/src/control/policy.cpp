@@ -34,7 +34,8 @@ const std::vector<PolicyInfo>& SwitchingPolicies() {
       {"predictive", SwitchingPolicy::kPredictive,
        "when the rate gate would leave, roll the controller's model forward along 'switch now' and 'stay, then "
        "the rate gate', and leave only if switching now is better (with continuous tilt on tilts of 2.5 s and "
-       "longer: the servo planner, of these options horizon, period and rollout_step)",
+       "longer: the servo planner, which uses horizon, period and rollout_step, not deadband, gate, stay, "
+       "spread_ticks or danger)",
        {kDeadband, kGate,
         {"horizon", &PolicyParams::horizon, Bound::kPositive, "s", "rollout length after one tilt (T_tilt + horizon)"},
         {"period", &PolicyParams::period, Bound::kPositive, "s", "time between evaluations"},
