@@ -10,10 +10,10 @@
 #pragma once
 
 #include <array>
-#include <optional>
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "tturt/allocator.hpp"
@@ -184,9 +184,11 @@ class SwitchingController {
   /// Whether `params` plan the servo: continuous tilt, the predictive policy, a tilt of
   /// kPlannedFromTilt or longer.
   static bool PlansServo(const ControllerParams& params) {
-    return params.continuous_tilt && params.policy.kind == SwitchingPolicy::kPredictive &&
-           params.tilt_duration >= kPlannedFromTilt;
+    return params.continuous_tilt && params.policy.kind == SwitchingPolicy::kPredictive && SlowServo(params);
   }
+  /// A servo of kPlannedFromTilt or slower: where the planner runs, and where continuous
+  /// tilt's integral stays frozen while the servo moves.
+  static bool SlowServo(const ControllerParams& params) { return params.tilt_duration >= kPlannedFromTilt; }
   /// At most this many rollout ticks in one planning tick (7 candidates x ceil((T_tilt +
   /// horizon) / rollout_step)); more is refused (ValueError naming policy_options.horizon).
   static constexpr std::int64_t kMaxPlanTicks = 100000;

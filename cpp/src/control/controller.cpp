@@ -469,15 +469,15 @@ ControllerOutput SwitchingController::StepContinuous(SwitchingState& state, LawS
   // at any error, the long tilts lost. On the planner's slow servos it cost still water at
   // 4 s tilts (24 to 21 of 30 cases, seed 1000).
   constexpr double kIntegrateMovingBelow = 0.3;  // references
-  const bool near = params_.tilt_duration < kPlannedFromTilt && out.dimless.maxCoeff() < kIntegrateMovingBelow;
+  const bool near = !SlowServo(params_) && out.dimless.maxCoeff() < kIntegrateMovingBelow;
   const DofMask integrating = resting || near ? AllDofs() : DofMask::Zero();
-  // The planner rolls out from the law state of this tick before its force (as the
-  // switching policy's rollouts do): their tick 0 takes this tick's error.
+  // The planner plans every period while the servo rests, near the set point too: planning
+  // only outside the band (latched above 1 reference until below 0.5) left the servo's
+  // limit cycles about the set point to the greedy rule (still water at 4 s tilts: 24 of 30
+  // training cases, seed 1000, and 36 of 50, seed 2000; planning always, 28 and 46). It
+  // rolls out from the law state of this tick before its force (as the switching policy's
+  // rollouts do): their tick 0 takes this tick's error.
   std::optional<LawState> plan_from;
-  // Every period while the servo rests, near the set point too: planning only outside the
-  // band (latched above 1 reference until below 0.5) left the servo's limit cycles about
-  // the set point to the greedy rule (still water at 4 s tilts: 24 of 30 training cases,
-  // seed 1000, and 36 of 50, seed 2000; planning always, 28 and 46).
   if (planner_ && prediction != nullptr && resting && tick >= prediction->next_tick) plan_from = law;
   out.tau_eta = LawForce(law, AllDofs(), integrating, out.error, e_dot, eta);
   const Vector6 wrench = jacobian.transpose() * out.tau_eta;  // the body wrench asked for
