@@ -584,7 +584,7 @@ def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
       all six DOFs through B_w(alpha)^+ at the measured angle; whenever the servo is
       within 0.5 deg of its target, the grid angles k * 15 deg (k = 0..6) are scored by
       the residual |S (w - B_w P w)|, w = J^T tau_eta, S = 1 / (Kp ref) with roll and
-      pitch x 5; if the best scores below 0.8 x the target's, the target moves one step
+      pitch x 5, each DOF x (1 + 2 max(0, d_i - 0.3)) (d: its dimensionless error); if the best scores below 0.8 x the target's, the target moves one step
       towards it (a partial move of T x 15 / 90). Thrust off while the servo is away
       from its target unless tilt_control; configuration reported: target >= 45 deg.
 
@@ -670,7 +670,8 @@ def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
                 angle = lambda i: np.pi / 2 if i == 6 else i * grid_step  # noqa: E731
                 here = int(round(target / grid_step))
                 w = jacobian(eta).T @ tau_eta
-                scale = g["Kp"] * DIMLESS_REF / np.array([1, 1, 1, 5.0, 5.0, 1])
+                urgency = 1.0 + 2.0 * np.maximum(d - 0.3, 0.0)  # the further off, the heavier
+                scale = g["Kp"] * DIMLESS_REF / (np.array([1, 1, 1, 5.0, 5.0, 1]) * urgency)
                 score = [np.linalg.norm((w - working_thrust_matrix(angle(i), controller_failed)
                                          @ (allocation_pinv(angle(i), controller_failed) @ w)) / scale)
                          for i in range(7)]

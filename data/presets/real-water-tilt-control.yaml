@@ -1,17 +1,16 @@
 # Controller preset for real water on thrusters that may thrust while they rotate:
 # `preset: real-water-tilt-control`. Continuous tilt: no configurations, the servo angle is
 # a slow actuator stepped towards the angle whose B(alpha) best makes the six-DOF wrench
-# (on slow servos, out of the band, towards the best of the angles rolled out), the law
-# acting on all six DOFs through B(alpha)^+; the observer holds the current and the
-# restoring moments. docs/real-water.md has what it achieves.
+# (on slow servos towards the best of the angles rolled out), the law acting on all six
+# DOFs through B(alpha)^+; the observer holds the current and the restoring moments.
+# docs/real-water.md has what it achieves.
 law: pdsmc
 switching_function: sigmoid
 policy:
-  # with continuous tilt: the servo planner, on tilts of 2.5 s and longer. Outside the band
-  # (any error over 1 reference, until every one is below 0.5) the servo's grid angles are
-  # rolled out over T_tilt + 3 s every 0.2 s and the best is stepped to; inside it, and on
-  # faster servos, the greedy rule alone (measured: 6 -> 24 of 30 still-water random starts
-  # converge at 4 s tilts, docs/real-water.md)
+  # with continuous tilt: the servo planner, on tilts of 2.5 s and longer. While the servo
+  # rests its grid angles are rolled out over T_tilt + 3 s every 0.2 s and the best is
+  # stepped to; on faster servos the greedy rule alone (measured: 6 -> 28 of 30
+  # still-water random starts converge at 4 s tilts, docs/real-water.md)
   name: predictive
   rollout_step: 0.02
   period: 0.2
@@ -19,7 +18,8 @@ tilt_control: true
 continuous_tilt: true
 law_terms:
   observer_bandwidth: 1
-  # 1/s, Ki = 0.5 Kp on all six DOFs while the servo rests: the observer's first-order
+  # 1/s, Ki = 0.5 Kp on all six DOFs while the servo rests (and, on servos faster than
+  # 2.5 s, while it moves with every error below 0.3 references): the observer's first-order
   # estimate lags a varying trim, and leaves 1.3-1.8 cm and 1.5-1.6 deg of steady offset
   # alone; with the integral 0.5-0.6 cm and 0.2-0.3 deg (0.6 s tilts, docs/real-water.md)
   integral_rate: 0.5

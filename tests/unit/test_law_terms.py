@@ -434,6 +434,22 @@ def test_continuous_tilt_steps_towards_the_angle_that_makes_the_wrench():
     assert out.alpha_command == pytest.approx(30 * DEG) and state.switches == 2
 
 
+@pytest.mark.parametrize("rest_deg, small_to_deg, large_to_deg", [(45, 60, 30), (0, 15, 0)])
+def test_continuous_tilt_serves_a_dof_far_off_before_one_the_hull_holds(rest_deg, small_to_deg, large_to_deg):
+    # Pitch and yaw off in the ratio 1:2. Small (0.05 and 0.1 references at 45 deg) the
+    # weights are per reference, roll and pitch 5x: the servo steps towards the vertical,
+    # which makes pitch. Ten times larger, yaw (1 reference) outweighs pitch (0.5): the
+    # servo steps towards the horizontal, which makes yaw, or stays there.
+    control = continuous()
+    rest = rest_deg * DEG
+    scale = 0.05 if rest_deg == 45 else 0.025
+    for size, to in ((scale, small_to_deg), (10 * scale, large_to_deg)):
+        state = _core.ControllerState()
+        state.alpha_target = rest
+        out = control.step(state, 0, np.zeros(6), np.zeros(6), np.array([0, 0, 0, 0, size, 2 * size]) * 10 * DEG, rest)
+        assert out.alpha_command == pytest.approx(to * DEG), (size, out.alpha_command / DEG)
+
+
 def test_continuous_tilt_without_tilt_control_keeps_the_thrust_off_while_the_servo_moves():
     control = continuous(tilt_control=False)
     state = _core.ControllerState()
@@ -526,10 +542,10 @@ def candidate_cost(params, eta0, eta_d, alpha, target):
     return cost
 
 
-@pytest.mark.parametrize("case, at", [(1, 30), (8, 45), (11, 0)])
+@pytest.mark.parametrize("case, at", [(1, 30), (8, 30), (11, 75)])
 def test_the_servo_planner_steps_towards_the_candidate_whose_rollout_is_best(case, at):
-    """Out of the band, the planner rolls out one candidate per grid angle and steps one 15
-    deg towards the cheapest when it is 5 % below the greedy rule's own (the candidate of the
+    """While the servo rests, the planner rolls out one candidate per grid angle and steps one
+    15 deg towards the cheapest when it is 5 % below the greedy rule's own (the candidate of the
     angle the servo rests at), as rolled out here independently. Cases where the greedy rule
     goes elsewhere: the decision is the planner's."""
     params = continuous_params(predictive=True)
@@ -551,7 +567,7 @@ def test_the_servo_planner_steps_towards_the_candidate_whose_rollout_is_best(cas
     assert moves["greedy"] != pytest.approx(expected, abs=1e-6)
 
 
-@pytest.mark.parametrize("case, at", [(8, 30), (3, 60), (0, 60)])
+@pytest.mark.parametrize("case, at", [(9, 30), (3, 60), (0, 60)])
 def test_the_servo_planner_leaves_the_move_to_the_greedy_rule_for_less_than_5_percent(case, at):
     """Where the best candidate is less than 5 % cheaper than the greedy rule's own, the
     greedy rule moves, not towards the best."""

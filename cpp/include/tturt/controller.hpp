@@ -225,14 +225,17 @@ class SwitchingController {
                                   std::int64_t tick, const Vector6& eta, const Vector6& nu, const Vector6& eta_d,
                                   double alpha) const;
   /// Continuous tilt's greedy rule: the grid index one step from `here` towards the angle
-  /// whose B(alpha) best makes body wrench w, or `here`.
-  long GreedyServoStep(long here, const Vector6& w) const;
+  /// whose B(alpha) best makes body wrench w, or `here`; `dimless`: the tick's errors in
+  /// references, which weigh the DOFs (TiltResidual).
+  long GreedyServoStep(long here, const Vector6& w, const Vector6& dimless) const;
   /// The servo planner: the grid index one step from `here` towards the best rolled-out
   /// candidate, or none where the greedy rule is to decide.
   std::optional<long> PlannedServoStep(PredictionState& p, long here, double alpha, const LawState& law, const Vector6& eta,
                                        const Vector6& nu, const Vector6& eta_d) const;
-  /// The weighted least-squares residual of making body wrench w at grid angle grid_index.
-  double TiltResidual(long grid_index, const Vector6& w) const;
+  /// The weighted least-squares residual of making body wrench w at grid angle grid_index,
+  /// each DOF weighted per reference of error, roll and pitch 5x, and more as `dimless`
+  /// (its error in references) passes 0.3.
+  double TiltResidual(long grid_index, const Vector6& w, const Vector6& dimless) const;
   /// Both branches of an evaluation set up from the measured state (Predict's start).
   void StartEvaluation(PredictionState& p, const SwitchingState& state, const LawState& law, std::int64_t tick,
                        const Vector6& eta, const Vector6& nu) const;

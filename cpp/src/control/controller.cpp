@@ -398,7 +398,7 @@ ControllerOutput SwitchingController::StepSwitching(SwitchingState& state, LawSt
   return out;
 }
 
-double SwitchingController::TiltResidual(long grid_index, const Vector6& w) const {
+double SwitchingController::TiltResidual(long grid_index, const Vector6& w, const Vector6& dimless) const {
   // Roll and pitch count five times: wherever the servo leaves them idle the hull's
   // attitude is passive (neutral in still water) and capsizes first (measured: 1x loses
   // roll in 16 % of real-water runs at 0.6 s tilts, 5x in none).
@@ -409,17 +409,26 @@ double SwitchingController::TiltResidual(long grid_index, const Vector6& w) cons
   Vector6 weighted = miss.cwiseQuotient(params_.gains.kp.cwiseProduct(reference_));
   weighted(kRoll) *= kAttitudeWeight;
   weighted(kPitch) *= kAttitudeWeight;
+  // A DOF weighs more the further it is off (1 + 2 (e - 0.3) past 0.3 references), so
+  // that a DOF the servo's angle starves is served before it leaves the band. Measured on
+  // 300 real-water cases each of seeds 1000 and 2000: pitched set points at 0.6 s tilts,
+  // whose failures were yaw swinging past 10 deg while the servo held roll and pitch,
+  // converge in 300 and 295 instead of 287 and 288; every other cell within 3 runs. Still
+  // water at 4 s tilts, seeds 1000-4000: 292 of 300 against 280.
+  constexpr double kUrgentFrom = 0.3, kUrgency = 2.0;
+  weighted = weighted.cwiseProduct(
+      (Vector6::Ones() + kUrgency * (dimless.array() - kUrgentFrom).max(0.0).matrix()));
   return weighted.norm();
 }
 
 
-long SwitchingController::GreedyServoStep(long here, const Vector6& w) const {
+long SwitchingController::GreedyServoStep(long here, const Vector6& w, const Vector6& dimless) const {
   constexpr double kBetter = 0.8;  // move only for a 20 % smaller residual
-  const double at_here = TiltResidual(here, w);
+  const double at_here = TiltResidual(here, w, dimless);
   long best_k = here;
   double best = at_here;
   for (long k = 0; k <= kGridSteps; ++k) {
-    const double r = TiltResidual(k, w);
+    const double r = TiltResidual(k, w, dimless);
     if (r < best) best = r, best_k = k;
   }
   return best < kBetter * at_here ? StepTowards(here, best_k) : here;
@@ -490,7 +499,7 @@ ControllerOutput SwitchingController::StepContinuous(SwitchingState& state, LawS
     }
     // The greedy rule: one grid step towards the angle whose B(alpha) best makes the
     // wrench; the choice is made again from where the servo arrives.
-    const long to = planned ? *planned : GreedyServoStep(here, wrench);
+    const long to = planned ? *planned : GreedyServoStep(here, wrench, out.dimless);
     if (to != here) {
       state.alpha_target = GridAngle(to);
       ++state.switches;
