@@ -3,6 +3,7 @@
 #   tturt.install     cmake --install into <build>/cpp/tests/install
 #   tturt.installed_* the installed daemons run (RPATH) and find the shipped vehicles
 #   tturt.consumer    a C++ project built with find_package(tturt) against that install
+#   tturt.profile_run_* the native profiling loop (cpp/src/bench) runs a scenario file, refuses bad ones
 find_package(GTest 1.10 CONFIG QUIET)
 if(NOT GTest_FOUND)
   find_package(GTest 1.10 MODULE)
@@ -62,3 +63,16 @@ add_test(NAME tturt.consumer
                  ${CMAKE_CURRENT_BINARY_DIR}/consumer --build-generator ${CMAKE_GENERATOR}
                  --build-options ${_consumer_options} --test-command ${CMAKE_CTEST_COMMAND} --output-on-failure)
 set_tests_properties(tturt.consumer PROPERTIES FIXTURES_REQUIRED tturt_installed TIMEOUT 300)
+
+# The native profiling loop: a 2 s scenario is 2000 RK4 steps of 1 ms; bad input is one line.
+if(TARGET tturt-profile-run)
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/profile_2s.yaml "simulation:\n  t_end: 2\n")
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/profile_bad.yaml "simulation:\n  t_end: -2\n")
+  add_test(NAME tturt.profile_run_steps COMMAND tturt-profile-run ${CMAKE_CURRENT_BINARY_DIR}/profile_2s.yaml 3)
+  set_tests_properties(tturt.profile_run_steps PROPERTIES PASS_REGULAR_EXPRESSION "a run, 2000 RK4 steps")
+  add_test(NAME tturt.profile_run_refuses_a_bad_file COMMAND tturt-profile-run ${CMAKE_CURRENT_BINARY_DIR}/profile_bad.yaml)
+  set_tests_properties(tturt.profile_run_refuses_a_bad_file PROPERTIES
+                       PASS_REGULAR_EXPRESSION "^tturt-profile-run: simulation.t_end: must be > 0")
+  add_test(NAME tturt.profile_run_refuses_bad_runs COMMAND tturt-profile-run ${CMAKE_CURRENT_BINARY_DIR}/profile_2s.yaml 12x)
+  set_tests_properties(tturt.profile_run_refuses_bad_runs PROPERTIES PASS_REGULAR_EXPRESSION "RUNS: must be a whole number")
+endif()

@@ -2,7 +2,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <map>
+#include <random>
 #include <vector>
 
 #include "test_util.hpp"
@@ -84,6 +86,26 @@ TEST(Error, AnglesWrapTheShortWayRound) {
   EXPECT_DOUBLE_EQ(WrapAngle(kPi), kPi);  // (-pi, pi]
   EXPECT_DOUBLE_EQ(WrapAngle(-kPi), kPi);
   EXPECT_NEAR(WrapAngle(7 * kPi / 2), -kPi / 2, 1e-12);
+}
+
+TEST(Controller, AngleWrapIsTheRemainderToTheBit) {
+  // WrapAngle returns an angle within (-pi, pi] as it is, without std::remainder: the same
+  // value to the bit (remainder is exact), at the ends of the range and around them too.
+  const auto by_remainder = [](double a) {
+    double w = std::remainder(a, 2.0 * kPi);
+    return w <= -kPi ? w + 2.0 * kPi : w;
+  };
+  std::vector<double> angles = {0.0, -0.0, kPi, -kPi, 2 * kPi, -2 * kPi, 3 * kPi, 1e-300, -1e-300, 1e6, -1e6};
+  for (double a : {kPi, -kPi, 2 * kPi, 3 * kPi})
+    for (double toward : {-1e9, 1e9}) angles.push_back(std::nextafter(a, toward));
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> any(-20.0, 20.0);
+  for (int i = 0; i < 10000; ++i) angles.push_back(any(rng));
+  for (double a : angles) {
+    const double w = WrapAngle(a), r = by_remainder(a);
+    EXPECT_EQ(std::memcmp(&w, &r, sizeof w), 0) << a;  // the sign of zero too
+  }
+  EXPECT_TRUE(std::isnan(WrapAngle(std::nan(""))));
 }
 
 TEST(Law, SwitchingFunctions) {

@@ -5,3 +5,10 @@ target_link_libraries(tturt_bench PUBLIC tturt_core)
 target_include_directories(tturt_bench PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
 set_target_properties(tturt_bench PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_options(tturt_bench PRIVATE -Wall -Wextra -Wpedantic $<$<CXX_COMPILER_ID:GNU>:-fno-semantic-interposition>)
+
+# A native closed loop for perf (the wheel's _core is stripped): vehicle build only.
+if(NOT TTURT_PYTHON)
+  add_executable(tturt-profile-run profile_run.cpp)
+  target_link_libraries(tturt-profile-run PRIVATE tturt_params)
+  target_compile_options(tturt-profile-run PRIVATE -Wall -Wextra -Wpedantic)
+endif()

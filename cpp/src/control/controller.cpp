@@ -76,6 +76,9 @@ std::int64_t RolloutTicksPerEvaluation(const ControllerParams& params) {
 }
 
 double WrapAngle(double angle) {
+  // Within (-pi, pi] remainder returns the angle itself (it is exact): skip its call, which
+  // cost 2-3 % of a predictive run (three angles every rollout tick).
+  if (angle > -kPi && angle <= kPi) return angle;
   double w = std::remainder(angle, 2.0 * kPi);  // [-pi, pi]
   if (w <= -kPi) w += 2.0 * kPi;
   return w;
