@@ -64,15 +64,22 @@ add_test(NAME tturt.consumer
                  --build-options ${_consumer_options} --test-command ${CMAKE_CTEST_COMMAND} --output-on-failure)
 set_tests_properties(tturt.consumer PROPERTIES FIXTURES_REQUIRED tturt_installed TIMEOUT 300)
 
-# The native profiling loop: a 2 s scenario is 2000 RK4 steps of 1 ms; bad input is one line.
+# The native profiling loop: a 2 s scenario is 2000 RK4 steps of 1 ms; bad input is one
+# line and exit 2 (expect_refusal.cmake).
 if(TARGET tturt-profile-run)
   file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/profile_2s.yaml "simulation:\n  t_end: 2\n")
   file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/profile_bad.yaml "simulation:\n  t_end: -2\n")
   add_test(NAME tturt.profile_run_steps COMMAND tturt-profile-run ${CMAKE_CURRENT_BINARY_DIR}/profile_2s.yaml 3)
   set_tests_properties(tturt.profile_run_steps PROPERTIES PASS_REGULAR_EXPRESSION "a run, 2000 RK4 steps")
-  add_test(NAME tturt.profile_run_refuses_a_bad_file COMMAND tturt-profile-run ${CMAKE_CURRENT_BINARY_DIR}/profile_bad.yaml)
-  set_tests_properties(tturt.profile_run_refuses_a_bad_file PROPERTIES
-                       PASS_REGULAR_EXPRESSION "^tturt-profile-run: simulation.t_end: must be > 0")
-  add_test(NAME tturt.profile_run_refuses_bad_runs COMMAND tturt-profile-run ${CMAKE_CURRENT_BINARY_DIR}/profile_2s.yaml 12x)
-  set_tests_properties(tturt.profile_run_refuses_bad_runs PROPERTIES PASS_REGULAR_EXPRESSION "RUNS: must be a whole number")
+  set(_refuse ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:tturt-profile-run>)
+  set(_script -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_refusal.cmake)
+  add_test(NAME tturt.profile_run_refuses_a_bad_file
+           COMMAND ${_refuse} -DFILE=${CMAKE_CURRENT_BINARY_DIR}/profile_bad.yaml
+                   "-DMESSAGE=^tturt-profile-run: simulation.t_end: must be > 0" ${_script})
+  add_test(NAME tturt.profile_run_refuses_a_missing_file
+           COMMAND ${_refuse} -DFILE=${CMAKE_CURRENT_BINARY_DIR}/no_such.yaml
+                   "-DMESSAGE=^tturt-profile-run: .*no_such.yaml: cannot read" ${_script})
+  add_test(NAME tturt.profile_run_refuses_bad_runs
+           COMMAND ${_refuse} -DFILE=${CMAKE_CURRENT_BINARY_DIR}/profile_2s.yaml -DRUNS=12x
+                   "-DMESSAGE=^tturt-profile-run: RUNS: must be a whole number" ${_script})
 endif()

@@ -88,7 +88,7 @@ TEST(Error, AnglesWrapTheShortWayRound) {
   EXPECT_NEAR(WrapAngle(7 * kPi / 2), -kPi / 2, 1e-12);
 }
 
-TEST(Controller, AngleWrapIsTheRemainderToTheBit) {
+TEST(Error, AngleWrapIsTheRemainderToTheBit) {
   // WrapAngle returns an angle within (-pi, pi] as it is, without std::remainder: the same
   // value to the bit (remainder is exact), at the ends of the range and around them too.
   const auto by_remainder = [](double a) {

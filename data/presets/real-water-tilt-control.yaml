@@ -21,7 +21,7 @@ law_terms:
   # 1/s, Ki = 0.5 Kp on all six DOFs while the servo rests (and, on servos faster than
   # 2.5 s, while it moves with every error below 0.3 references): the observer's first-order
   # estimate lags a varying trim, and leaves 1.3-1.8 cm and 1.5-1.6 deg of steady offset
-  # alone; with the integral 0.5-0.6 cm and 0.2-0.3 deg (0.6 s tilts, docs/real-water.md)
+  # alone; with the integral 0.3-0.4 cm and 0.1-0.2 deg (0.6 s tilts, docs/real-water.md)
   integral_rate: 0.5
 # Bandwidth gains for 60 N thrusters with a 0.15 s lag: Kp = M w^2 and Kd = 2 zeta M w per
 # DOF (M the model's diagonal), w = 1 rad/s on x, y, z and 2 rad/s on roll, pitch, yaw,

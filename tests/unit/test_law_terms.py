@@ -439,7 +439,9 @@ def test_continuous_tilt_serves_a_dof_far_off_before_one_the_hull_holds(rest_deg
     # Pitch and yaw off in the ratio 1:2. Small (0.05 and 0.1 references at 45 deg) the
     # weights are per reference, roll and pitch 5x: the servo steps towards the vertical,
     # which makes pitch. Ten times larger, yaw (1 reference) outweighs pitch (0.5): the
-    # servo steps towards the horizontal, which makes yaw, or stays there.
+    # servo steps towards the horizontal, which makes yaw, or stays there. Without the
+    # error-grown weight the choice would not change with the size (the wrench keeps its
+    # direction within 0.3 %). The margin (about 8 %) is Table 1's, the default gains.
     control = continuous()
     rest = rest_deg * DEG
     scale = 0.05 if rest_deg == 45 else 0.025

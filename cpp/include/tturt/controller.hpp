@@ -42,8 +42,8 @@ struct ControllerParams {
   /// planner, on tilts of kPlannedFromTilt and longer). The servo is a slow actuator:
   /// whenever it rests, the controller finds the angle of a 15 deg grid whose B(alpha)
   /// best makes the law's six-DOF wrench (least squares per reference, roll and pitch
-  /// weighted 5x) and, if that is 20 % better than where it is, moves one grid step
-  /// towards it. The law acts on all six DOFs through B(alpha)^+ at the measured angle;
+  /// weighted 5x, each DOF more as its error passes 0.3 references) and, if that is 20 %
+  /// better than where it is, moves one grid step towards it. The law acts on all six DOFs through B(alpha)^+ at the measured angle;
   /// without tilt_control the thrust is off during each (short) move.
   bool continuous_tilt = false;
   ThrusterSet failed_thrusters{};  ///< thrusters the allocator must not use
@@ -233,9 +233,11 @@ class SwitchingController {
   std::optional<long> PlannedServoStep(PredictionState& p, long here, double alpha, const LawState& law, const Vector6& eta,
                                        const Vector6& nu, const Vector6& eta_d) const;
   /// The weighted least-squares residual of making body wrench w at grid angle grid_index,
-  /// each DOF weighted per reference of error, roll and pitch 5x, and more as `dimless`
-  /// (its error in references) passes 0.3.
-  double TiltResidual(long grid_index, const Vector6& w, const Vector6& dimless) const;
+  /// each DOF weighted per reference of error, roll and pitch 5x, times `urgency`.
+  double TiltResidual(long grid_index, const Vector6& w, const Vector6& urgency) const;
+  /// TiltResidual's extra weight per DOF, from its error in references: 1 up to 0.3, then
+  /// growing 2 per reference.
+  static Vector6 ResidualUrgency(const Vector6& dimless);
   /// Both branches of an evaluation set up from the measured state (Predict's start).
   void StartEvaluation(PredictionState& p, const SwitchingState& state, const LawState& law, std::int64_t tick,
                        const Vector6& eta, const Vector6& nu) const;

@@ -5,7 +5,7 @@
 // installed.
 //
 //   tturt.RunSpec(..., water="realistic").save("run.yaml")   (docs/speed.md), then
-//   perf record -g build/veh/cpp/src/bench/tturt-profile-run run.yaml 50
+//   perf record -F 4000 build-vehicle/cpp/src/bench/tturt-profile-run run.yaml 30
 #include <algorithm>
 #include <chrono>
 #include <cstdint>

@@ -401,7 +401,18 @@ ControllerOutput SwitchingController::StepSwitching(SwitchingState& state, LawSt
   return out;
 }
 
-double SwitchingController::TiltResidual(long grid_index, const Vector6& w, const Vector6& dimless) const {
+Vector6 SwitchingController::ResidualUrgency(const Vector6& dimless) {
+  // A DOF weighs more the further it is off (1 + 2 (e - 0.3) past 0.3 references), so
+  // that a DOF the servo's angle starves is served before it leaves the band. Measured on
+  // 300 real-water cases each of seeds 1000 and 2000: pitched set points at 0.6 s tilts,
+  // whose failures were yaw swinging past 10 deg while the servo held roll and pitch,
+  // converge in 300 and 295 instead of 287 and 288; the other cells moved by -1 to +5
+  // runs. Still water at 4 s tilts, seeds 1000-4000: 292 of 300 against 280.
+  constexpr double kUrgentFrom = 0.3, kUrgency = 2.0;
+  return Vector6::Ones() + kUrgency * (dimless.array() - kUrgentFrom).max(0.0).matrix();
+}
+
+double SwitchingController::TiltResidual(long grid_index, const Vector6& w, const Vector6& urgency) const {
   // Roll and pitch count five times: wherever the servo leaves them idle the hull's
   // attitude is passive (neutral in still water) and capsizes first (measured: 1x loses
   // roll in 16 % of real-water runs at 0.6 s tilts, 5x in none).
@@ -412,26 +423,17 @@ double SwitchingController::TiltResidual(long grid_index, const Vector6& w, cons
   Vector6 weighted = miss.cwiseQuotient(params_.gains.kp.cwiseProduct(reference_));
   weighted(kRoll) *= kAttitudeWeight;
   weighted(kPitch) *= kAttitudeWeight;
-  // A DOF weighs more the further it is off (1 + 2 (e - 0.3) past 0.3 references), so
-  // that a DOF the servo's angle starves is served before it leaves the band. Measured on
-  // 300 real-water cases each of seeds 1000 and 2000: pitched set points at 0.6 s tilts,
-  // whose failures were yaw swinging past 10 deg while the servo held roll and pitch,
-  // converge in 300 and 295 instead of 287 and 288; every other cell within 3 runs. Still
-  // water at 4 s tilts, seeds 1000-4000: 292 of 300 against 280.
-  constexpr double kUrgentFrom = 0.3, kUrgency = 2.0;
-  weighted = weighted.cwiseProduct(
-      (Vector6::Ones() + kUrgency * (dimless.array() - kUrgentFrom).max(0.0).matrix()));
-  return weighted.norm();
+  return weighted.cwiseProduct(urgency).norm();
 }
-
 
 long SwitchingController::GreedyServoStep(long here, const Vector6& w, const Vector6& dimless) const {
   constexpr double kBetter = 0.8;  // move only for a 20 % smaller residual
-  const double at_here = TiltResidual(here, w, dimless);
+  const Vector6 urgency = ResidualUrgency(dimless);
+  const double at_here = TiltResidual(here, w, urgency);
   long best_k = here;
   double best = at_here;
   for (long k = 0; k <= kGridSteps; ++k) {
-    const double r = TiltResidual(k, w, dimless);
+    const double r = TiltResidual(k, w, urgency);
     if (r < best) best = r, best_k = k;
   }
   return best < kBetter * at_here ? StepTowards(here, best_k) : here;
@@ -441,7 +443,8 @@ std::optional<long> SwitchingController::PlannedServoStep(PredictionState& p, lo
                                                           const LawState& law,
                                            const Vector6& eta, const Vector6& nu, const Vector6& eta_d) const {
   // Move only for a 5 % lower cost. Measured on 30 still-water cases at 4 s tilts (seed
-  // 1000): the greedy rule alone converges in 6, the planner in 24.
+  // 1000), when the planner ran only outside the band: the greedy rule alone converged in
+  // 6, the planner in 24.
   constexpr double kBetter = 0.95;
   const Vector6 wrench = params_.law_terms.observer() ? law.disturbance : Vector6::Zero();
   std::int64_t ticks = 0;
