@@ -584,9 +584,10 @@ def simulate_reference(eta0, eta_d, *, controller="pdsmc", tilt_duration=0.6,
       all six DOFs through B_w(alpha)^+ at the measured angle; whenever the servo is
       within 0.5 deg of its target, the grid angles k * 15 deg (k = 0..6) are scored by
       the residual |S (w - B_w P w)|, w = J^T tau_eta, S = 1 / (Kp ref) with roll and
-      pitch x 5, each DOF x (1 + 2 max(0, d_i - 0.3)) (d: its dimensionless error); if the best scores below 0.8 x the target's, the target moves one step
-      towards it (a partial move of T x 15 / 90). Thrust off while the servo is away
-      from its target unless tilt_control; configuration reported: target >= 45 deg.
+      pitch x 5, each DOF x (1 + 2 max(0, d_i - 0.3)) (d: its dimensionless error); if
+      the best scores below 0.8 x the target's, the target moves one step towards it
+      (a partial move of T x 15 / 90). Thrust off while the servo is away from its
+      target unless tilt_control; configuration reported: target >= 45 deg.
 
     Returns a dict of arrays, one row per control tick
     k = 0..N-1, N = round(t_end / dt_c):

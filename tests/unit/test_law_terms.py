@@ -635,9 +635,9 @@ def test_a_servo_planner_too_large_for_one_tick_is_refused():
 
 @pytest.mark.slow
 def test_the_servo_planner_converges_still_water_random_starts_at_long_tilts_where_the_greedy_rule_does_not():
-    """docs/real-water.md: at 4 s tilts in still water the planner converges in 15-16 of 16
-    random starts (each of seeds 41-43), the greedy rule in 3-6. Here 10 cases (measured 10
-    against 2), with margins of 2 and 3 runs."""
+    """docs/real-water.md: at 4 s tilts in still water the planner converges in 14-16 of 16
+    random starts (each of seeds 41-43), the greedy rule in 5-8. Here 10 cases (measured 10
+    against 4), with margins of 2 and 1 runs."""
     work = cases(10, 41, "level")
     rate = lambda **opts: sum(tturt.simulate(**c, tilt_duration=4.0, record_every=0, preset="real-water-tilt-control",
                                              **opts).converged for c in work)

@@ -43,8 +43,9 @@ struct ControllerParams {
   /// whenever it rests, the controller finds the angle of a 15 deg grid whose B(alpha)
   /// best makes the law's six-DOF wrench (least squares per reference, roll and pitch
   /// weighted 5x, each DOF more as its error passes 0.3 references) and, if that is 20 %
-  /// better than where it is, moves one grid step towards it. The law acts on all six DOFs through B(alpha)^+ at the measured angle;
-  /// without tilt_control the thrust is off during each (short) move.
+  /// better than where it is, moves one grid step towards it. The law acts on all six
+  /// DOFs through B(alpha)^+ at the measured angle; without tilt_control the thrust is off
+  /// during each (short) move.
   bool continuous_tilt = false;
   ThrusterSet failed_thrusters{};  ///< thrusters the allocator must not use
   double tilt_duration = 0.6;    ///< T_tilt, s (>= 0)
@@ -249,6 +250,7 @@ class SwitchingController {
   VehicleParams model_;
   LawParams law_;  // params_.Law(), formed once: not copied every tick
   Vector6 reference_;
+  Vector6 kp_per_reference_;  // Kp ref: what one reference of error asks of the law (TiltResidual)
   std::int64_t tilt_ticks_;
   std::int64_t period_ticks_ = 1;  // predictive: control ticks between evaluations
   Allocator allocator_;

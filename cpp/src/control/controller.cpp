@@ -216,6 +216,7 @@ SwitchingController::SwitchingController(const ControllerParams& params, const V
       allocator_(model.width, model.length, params.failed_thrusters) {
   reference_ << params_.position_reference, params_.position_reference, params_.position_reference,
       params_.angle_reference, params_.angle_reference, params_.angle_reference;
+  kp_per_reference_ = params_.gains.kp.cwiseProduct(reference_);
   for (long k = 0; k <= kGridSteps; ++k) {
     grid_b_[static_cast<std::size_t>(k)] = ThrustMatrix(GridAngle(k), model_.width, model_.length);
     grid_pinv_[static_cast<std::size_t>(k)] = allocator_.PseudoInverse(GridAngle(k));
@@ -420,7 +421,7 @@ double SwitchingController::TiltResidual(long grid_index, const Vector6& w, cons
   const auto k = static_cast<std::size_t>(grid_index);
   const Vector6 miss = w - grid_b_[k] * (grid_pinv_[k] * w);
   // Per reference: the force or moment that one reference of error asks of the law.
-  Vector6 weighted = miss.cwiseQuotient(params_.gains.kp.cwiseProduct(reference_));
+  Vector6 weighted = miss.cwiseQuotient(kp_per_reference_);
   weighted(kRoll) *= kAttitudeWeight;
   weighted(kPitch) *= kAttitudeWeight;
   return weighted.cwiseProduct(urgency).norm();
@@ -433,6 +434,7 @@ long SwitchingController::GreedyServoStep(long here, const Vector6& w, const Vec
   long best_k = here;
   double best = at_here;
   for (long k = 0; k <= kGridSteps; ++k) {
+    if (k == here) continue;  // at_here
     const double r = TiltResidual(k, w, urgency);
     if (r < best) best = r, best_k = k;
   }
