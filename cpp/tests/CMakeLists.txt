@@ -19,6 +19,7 @@ add_executable(tturt_tests
   test_actuators.cpp
   test_controller.cpp
   test_simulate.cpp
+  test_batch.cpp
   test_params.cpp
   test_node.cpp)
 target_link_libraries(tturt_tests PRIVATE tturt_node tturt_bench GTest::gtest_main)

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <random>
 
 #include "tturt/thrusters.hpp"
@@ -92,6 +93,43 @@ class Plant {
 
   const PlantParams& params() const { return params_; }
 
+  // --- The pieces of an advance, for the batched engine (batch.cpp) ------------------
+  // Advance is Prepare once, then per step the stage wrenches (no lag) or matrices
+  // (lag), then the RK4 arithmetic: a lane of the batched engine runs these same pieces.
+
+  /// The per-command part of an advance.
+  struct Command {
+    Vector4 f_cmd = Vector4::Zero();  ///< saturated and deadbanded, N: the lag's input, an unlagged plant's thrust state
+    Vector4 f = Vector4::Zero();      ///< f_cmd with the failures: an unlagged plant's thrust, N (unlagged only)
+    bool restricted = false;          ///< the paper's simplification applies: x, y held, u = v = 0 around each step
+    bool wrench_only = false;         ///< unlagged with no thrust: every stage's wrench is the body wrench
+  };
+  Command Prepare(const PlantState& state, const Vector4& f_cmd, bool zero_thrust_is_wrench) const;
+  Command Prepare(const PlantState& state, const Vector4& f_cmd) const {
+    return Prepare(state, f_cmd, zero_thrust_is_wrench_);
+  }
+  /// While the servo moves at t: B(alpha) f + wrench at t, t + h/2 and t + h into tau[0..2],
+  /// and true; at rest false (it stays at rest until the next command).
+  bool MovingStageWrenches(const PlantState& state, const Vector4& f, const Vector6& wrench, double t, double h,
+                           Vector6* tau) const;
+  /// B(alpha_end) f + wrench of the servo at rest.
+  Vector6 RestingWrench(const PlantState& state, const Vector4& f, const Vector6& wrench) const;
+  /// B(alpha) of a move at a lagged step's stage times, kept across the steps of an advance.
+  struct StageMatrices {
+    Matrix64 moving[3];
+    double end_time = std::numeric_limits<double>::quiet_NaN();  ///< the time moving[2] is B at
+  };
+  /// B at the three stage times of a step (one matrix three times at rest).
+  struct StageB {
+    const Matrix64 *b0, *bm, *b1;
+  };
+  /// B at t, t + h/2, t + h of the step at t: the resting B (cached for a configuration)
+  /// or the move's, computed into stage.
+  StageB StageThrustMatrices(const PlantState& state, double t, double h, StageMatrices& stage) const;
+  bool lagged() const { return lag_; }
+  bool has_cg_offset() const { return cg_; }
+  bool has_current() const { return current_; }
+
  private:
   /// Step j of `steps` from time time(j): the common part of Step and Advance.
   template <class Time>
@@ -100,8 +138,10 @@ class Plant {
   /// `steps` steps with the thrust lag: the thrust is a state integrated with eta and nu,
   /// the model's terms (kCg, kCurrent) fixed at compile time as in the unlagged steps.
   template <bool kCg, bool kCurrent, class Time>
-  void RunLagged(PlantState& state, const Vector4& f_cmd, std::int64_t steps, double h, const Time& time,
+  void RunLagged(PlantState& state, const Command& command, std::int64_t steps, double h, const Time& time,
                  const Vector6& wrench, const Vector3& current) const;
+  /// While the servo moves at t: B at the step's stage times into stage.moving, and true.
+  bool MoveThrustMatrices(const PlantState& state, double t, double h, StageMatrices& stage) const;
   /// B(alpha) of a servo at rest at alpha: the cached one of a configuration, else
   /// computed into scratch.
   const Matrix64& RestingThrustMatrix(double alpha, Matrix64& scratch) const;

@@ -11,6 +11,7 @@
 #include <pybind11/stl.h>
 
 #include "tturt/allocator.hpp"
+#include "tturt/batch.hpp"
 #include "tturt/names.hpp"
 #include "tturt/scenario.hpp"
 #include "tturt/yaml_io.hpp"

@@ -5,6 +5,27 @@ namespace py = pybind11;
 using namespace tturt;
 using namespace tturt::bind;
 
+namespace {
+
+// A Python progress(done, total) as the core's callback, called with the GIL for the call
+// only; False or an exception stops the run (the exception restored, to be re-raised once
+// the run has stopped). None: no callback.
+SimulationProgress ProgressOf(const py::object& progress) {
+  if (progress.is_none()) return {};
+  return [&progress](std::int64_t done, std::int64_t total) {
+    py::gil_scoped_acquire gil;
+    try {
+      const py::object go_on = progress(done, total);
+      return go_on.is_none() || go_on.cast<bool>();
+    } catch (py::error_already_set& e) {
+      e.restore();
+      return false;
+    }
+  };
+}
+
+}  // namespace
+
 void ExposeSimulation(py::module_& m) {
   // --- plant and simulator --------------------------------------------------
   py::class_<PlantParams>(m, "PlantParams", "The simulated vehicle: dynamics, thrusters, tilt servo, disturbance.")
@@ -184,18 +205,7 @@ void ExposeSimulation(py::module_& m) {
   m.def("simulate",
         [](const PlantParams& plant, const SwitchingController& controller, const Vector6& eta0, const Vector6& eta_d,
            const SimulationParams& sim, py::object progress) {
-          SimulationProgress callback;
-          if (!progress.is_none())  // with the GIL for the call only; False or an exception stops the run
-            callback = [&progress](std::int64_t done, std::int64_t total) {
-              py::gil_scoped_acquire gil;
-              try {
-                const py::object go_on = progress(done, total);
-                return go_on.is_none() || go_on.cast<bool>();
-              } catch (py::error_already_set& e) {
-                e.restore();  // re-raised below, once the run has stopped
-                return false;
-              }
-            };
+          const SimulationProgress callback = ProgressOf(progress);
           SimulationLog log;
           {
             py::gil_scoped_release release;
@@ -214,6 +224,42 @@ void ExposeSimulation(py::module_& m) {
         "Closed loop from rest at eta0 to eta_d; the whole run in one call, GIL released. progress(done,\n"
         "total) is called every PROGRESS_TICKS ticks (with the GIL) and stops the run by returning False\n"
         "(RuntimeError) or raising (that exception, e.g. KeyboardInterrupt).");
+  m.def("simulate_batch",
+        [](const py::list& runs, int lanes, py::object progress) {
+          // The runs' structs stay referenced by `runs` (the caller's list) while the batch runs.
+          std::vector<BatchRun> batch;
+          batch.reserve(runs.size());
+          for (std::size_t i = 0; i < runs.size(); ++i) {
+            const py::tuple run = py::cast<py::tuple>(runs[i]);
+            if (run.size() != 5)
+              throw std::invalid_argument("runs[" + std::to_string(i) +
+                                          "]: must be (plant, controller, eta0, eta_d, sim), got " +
+                                          std::to_string(run.size()) + " items");
+            batch.push_back(BatchRun{run[0].cast<const PlantParams*>(), run[1].cast<const SwitchingController*>(),
+                                     run[2].cast<Vector6>(), run[3].cast<Vector6>(),
+                                     run[4].cast<const SimulationParams*>()});
+          }
+          const SimulationProgress callback = ProgressOf(progress);
+          std::vector<SimulationLog> logs;
+          {
+            py::gil_scoped_release release;
+            try {
+              logs = SimulateBatch(batch, lanes, callback);
+            } catch (const SimulationCancelled&) {
+              py::gil_scoped_acquire gil;
+              if (PyErr_Occurred()) throw py::error_already_set();
+              throw std::runtime_error("batch stopped by its progress callback");
+            }
+          }
+          return logs;
+        },
+        py::arg("runs"), py::arg("lanes") = 0, py::arg("progress") = py::none(),
+        "The batched engine: runs, a list of (plant, controller, eta0, eta_d, sim) as simulate takes them,\n"
+        "advanced `lanes` at a time (1, 2, 4 or 8; 0: batch_lanes(), the widest this CPU has); returns their\n"
+        "logs in order, each identical to simulate's. progress(done, total) is told the runs finished.");
+  m.def("batch_lanes", &WidestBatchLanes, "The lanes of the widest pack this CPU has: 8 (AVX-512F), 4 (AVX2) or 2.");
+  m.def("batch_instruction_set", &BatchInstructionSet,
+        "The instruction set the batched engine uses on this CPU, chosen at run time: avx512f, avx2 or sse2.");
   m.attr("PROGRESS_TICKS") = kProgressTicks;
   m.attr("MAX_TILT_DURATION") = kMaxTiltDuration;  // s, the longest T_tilt any part takes
   m.attr("MAX_TYPED_POSITION") = kMaxTypedPosition;  // m, on a command line

@@ -5,6 +5,7 @@ add_library(tturt_core ${_tturt_library_type}
   thrusters.cpp
   plant.cpp
   simulator.cpp
+  batch.cpp
   scenario.cpp
   serialize.cpp)
 target_include_directories(tturt_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/cpp/include>
@@ -16,4 +17,8 @@ target_compile_options(tturt_core PRIVATE -Wall -Wextra -Wpedantic
   # as interposable and so never inline it within its own file, e.g. the RK4 stage
   # evaluation into Plant::Step. The core is never interposed: let GCC inline. No
   # -march=native, no -ffast-math: the build stays portable with IEEE semantics.
-  $<$<CXX_COMPILER_ID:GNU>:-fno-semantic-interposition>)
+  $<$<CXX_COMPILER_ID:GNU>:-fno-semantic-interposition>
+  # No fused multiply-add, whatever -march: it rounds once where the written arithmetic
+  # rounds twice, and the batched engine's lanes equal the scalar plant only if both
+  # round alike (batch.cpp).
+  -ffp-contract=off)

@@ -3,28 +3,11 @@
 #include <cmath>
 #include <limits>
 
-#include "vehicle_model.hpp"
+#include "plant_step.hpp"
 
 namespace tturt {
 
 namespace {
-
-// The RK4 step on plain doubles, x = [eta; nu] (12): the wrench tau0 (6) at t, taum at
-// t + h/2 and tau1 at t + h, held over each stage (detail::StateRates).
-template <bool kCg, bool kCurrent>
-TTURT_ALWAYS_INLINE void Rk4Step(const VehicleParams& v, const Vector3& current_ned, const double* tau0,
-                                 const double* taum, const double* tau1, double h, double* x) {
-  double k1[12], k2[12], k3[12], k4[12], y[12];
-  detail::StateRates<kCg, kCurrent>(v, current_ned, x, tau0, k1);
-  for (int i = 0; i < 12; ++i) y[i] = x[i] + 0.5 * h * k1[i];
-  detail::StateRates<kCg, kCurrent>(v, current_ned, y, taum, k2);
-  for (int i = 0; i < 12; ++i) y[i] = x[i] + 0.5 * h * k2[i];
-  detail::StateRates<kCg, kCurrent>(v, current_ned, y, taum, k3);
-  for (int i = 0; i < 12; ++i) y[i] = x[i] + h * k3[i];
-  detail::StateRates<kCg, kCurrent>(v, current_ned, y, tau1, k4);
-  const double w = h / 6.0;
-  for (int i = 0; i < 12; ++i) x[i] += w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-}
 
 // The integrators' flat state: eta then nu.
 inline void LoadState(const PlantState& s, double* x) {
@@ -48,18 +31,20 @@ void Rk4Steps(const VehicleParams& v, const Vector3& current_ned, const Vector6&
               const Vector6& tau1, double h, std::int64_t steps, bool restricted, PlantState& s) {
   double x[12];
   LoadState(s, x);
+  double weight_cg[3];
+  const detail::RateTerms<double> k = detail::RateTermsOf(v, current_ned, weight_cg);
   const double* t0 = tau0.data();
   const double* tm = taum.data();
   const double* t1 = tau1.data();
   // Two loops, not one with a branch inside: the restriction's held x, y would stay
   // live across the step (10 % slower in the common, unrestricted case).
   if (!restricted) {
-    for (std::int64_t j = 0; j < steps; ++j) Rk4Step<kCg, kCurrent>(v, current_ned, t0, tm, t1, h, x);
+    for (std::int64_t j = 0; j < steps; ++j) detail::Rk4Step<kCg, kCurrent>(k, t0, tm, t1, h, x);
   } else {
     for (std::int64_t j = 0; j < steps; ++j) {
       const double x_held = x[kX], y_held = x[kY];
       x[6] = x[7] = 0.0;
-      Rk4Step<kCg, kCurrent>(v, current_ned, t0, tm, t1, h, x);
+      detail::Rk4Step<kCg, kCurrent>(k, t0, tm, t1, h, x);
       x[kX] = x_held;
       x[kY] = y_held;
       x[6] = x[7] = 0.0;
@@ -162,29 +147,81 @@ void Plant::Advance(PlantState& s, const Vector4& f_cmd, std::int64_t first_step
       params_.disturbance.body_wrench, zero_thrust_is_wrench_, params_.disturbance.current_ned);
 }
 
+Plant::Command Plant::Prepare(const PlantState& s, const Vector4& f_cmd_raw, bool zero_thrust_is_wrench) const {
+  Command c;
+  c.f_cmd = ApplyDeadband(SaturateThrust(f_cmd_raw, params_.thrusters.max_thrust), params_.thrusters.deadband);
+  c.restricted =
+      params_.restrict_xy_in_vertical && s.servo.alpha_end == ConfigurationAngle(Configuration::kVertical);
+  if (lag_) return c;  // the failures act on the lagged thrust, stage by stage
+  c.f = ApplyFailures(params_.thrusters, c.f_cmd);
+  // With zero thrust (the controller's while tilting) the wrench is the body wrench
+  // whatever B, at rest or during a move alike.
+  c.wrench_only = zero_thrust_is_wrench && (c.f.array() == 0.0).all();
+  return c;
+}
+
+bool Plant::MovingStageWrenches(const PlantState& s, const Vector4& f, const Vector6& wrench, double t, double h,
+                                Vector6* tau) const {
+  if (!servo_.Moving(s.servo, t)) return false;
+  const VehicleParams& v = params_.vehicle;
+  tau[0] = ThrustMatrix(servo_.Angle(s.servo, t), v.width, v.length) * f + wrench;
+  tau[1] = ThrustMatrix(servo_.Angle(s.servo, t + 0.5 * h), v.width, v.length) * f + wrench;
+  tau[2] = ThrustMatrix(servo_.Angle(s.servo, t + h), v.width, v.length) * f + wrench;
+  return true;
+}
+
+Vector6 Plant::RestingWrench(const PlantState& s, const Vector4& f, const Vector6& wrench) const {
+  // At rest the servo sits exactly at its commanded angle (TiltServo::Angle), whose B is
+  // cached for both configurations.
+  Matrix64 scratch;
+  return RestingThrustMatrix(s.servo.alpha_end, scratch) * f + wrench;
+}
+
+TTURT_ALWAYS_INLINE bool Plant::MoveThrustMatrices(const PlantState& s, double t, double h,
+                                                   StageMatrices& stage) const {
+  // An if around the work, not an early return: GCC 12 compiled that into 4 % more
+  // instructions of the lagged steps.
+  const bool moving = servo_.Moving(s.servo, t);
+  if (moving) {
+    // B at t is the last step's B at its t + h whenever the two times are the same double
+    // (B is a function of the time).
+    const VehicleParams& v = params_.vehicle;
+    Matrix64* b = stage.moving;
+    if (t == stage.end_time) b[0] = b[2];
+    else detail::ThrustMatrixInto(servo_.Angle(s.servo, t), v.width, v.length, b[0]);
+    detail::ThrustMatrixInto(servo_.Angle(s.servo, t + 0.5 * h), v.width, v.length, b[1]);
+    stage.end_time = t + h;
+    detail::ThrustMatrixInto(servo_.Angle(s.servo, stage.end_time), v.width, v.length, b[2]);
+  }
+  return moving;
+}
+
+Plant::StageB Plant::StageThrustMatrices(const PlantState& s, double t, double h, StageMatrices& stage) const {
+  if (MoveThrustMatrices(s, t, h, stage)) return StageB{&stage.moving[0], &stage.moving[1], &stage.moving[2]};
+  const Matrix64* rest = &RestingThrustMatrix(s.servo.alpha_end, stage.moving[0]);
+  return StageB{rest, rest, rest};
+}
+
 template <class Time>
 void Plant::Run(PlantState& s, const Vector4& f_cmd_raw, std::int64_t steps, double h, const Time& time,
                const Vector6& wrench, bool zero_thrust_is_wrench, const Vector3& current) const {
   if (steps <= 0) return;
   // A current given to a plant built without one (StepInCurrent, AdvanceInCurrent) counts too.
   const bool in_current = current_ || detail::HasCurrent(current);
-  const Vector4 f_cmd = ApplyDeadband(SaturateThrust(f_cmd_raw, params_.thrusters.max_thrust),
-                                      params_.thrusters.deadband);
+  const Command command = Prepare(s, f_cmd_raw, zero_thrust_is_wrench);
+  const Vector4& f_cmd = command.f_cmd;
   if (lag_) {
     detail::DispatchModel(cg_, in_current, [&](auto cg, auto cur) {
-      RunLagged<decltype(cg)::value, decltype(cur)::value>(s, f_cmd, steps, h, time, wrench, current);
+      RunLagged<decltype(cg)::value, decltype(cur)::value>(s, command, steps, h, time, wrench, current);
     });
     return;
   }
   // Without a lag the thrust is f_cmd at once and the held wrench B f + body wrench
   // changes only with B.
   const VehicleParams& v = params_.vehicle;
-  const Vector4 f = ApplyFailures(params_.thrusters, f_cmd);
-  const bool restricted =
-      params_.restrict_xy_in_vertical && s.servo.alpha_end == ConfigurationAngle(Configuration::kVertical);
-  // With zero thrust (the controller's while tilting) the wrench is the body wrench
-  // whatever B, at rest or during a move alike.
-  if (zero_thrust_is_wrench && (f.array() == 0.0).all()) {
+  const Vector4& f = command.f;
+  const bool restricted = command.restricted;
+  if (command.wrench_only) {
     detail::DispatchModel(cg_, in_current, [&](auto cg, auto cur) {
       Rk4Steps<decltype(cg)::value, decltype(cur)::value>(v, current, wrench, wrench, wrench, h, steps, restricted,
                                                           s);
@@ -192,23 +229,16 @@ void Plant::Run(PlantState& s, const Vector4& f_cmd_raw, std::int64_t steps, dou
     s.thrust = f_cmd;
     return;
   }
-  // During a move, B(alpha) at the stage times t, t + h/2, t + h.
   std::int64_t j = 0;
   for (; j < steps; ++j) {
-    const double t = time(j);
-    if (!servo_.Moving(s.servo, t)) break;  // and stays at rest: t only grows
-    const Vector6 tau0 = ThrustMatrix(servo_.Angle(s.servo, t), v.width, v.length) * f + wrench;
-    const Vector6 taum = ThrustMatrix(servo_.Angle(s.servo, t + 0.5 * h), v.width, v.length) * f + wrench;
-    const Vector6 tau1 = ThrustMatrix(servo_.Angle(s.servo, t + h), v.width, v.length) * f + wrench;
+    Vector6 tau[3];
+    if (!MovingStageWrenches(s, f, wrench, time(j), h, tau)) break;  // and stays at rest: t only grows
     detail::DispatchModel(cg_, in_current, [&](auto cg, auto cur) {
-      Rk4Steps<decltype(cg)::value, decltype(cur)::value>(v, current, tau0, taum, tau1, h, 1, restricted, s);
+      Rk4Steps<decltype(cg)::value, decltype(cur)::value>(v, current, tau[0], tau[1], tau[2], h, 1, restricted, s);
     });
   }
   if (j < steps) {
-    // At rest the servo sits exactly at its commanded angle (TiltServo::Angle), whose
-    // B is cached for both configurations.
-    Matrix64 scratch;
-    const Vector6 tau = RestingThrustMatrix(s.servo.alpha_end, scratch) * f + wrench;
+    const Vector6 tau = RestingWrench(s, f, wrench);
     detail::DispatchModel(cg_, in_current, [&](auto cg, auto cur) {
       Rk4Steps<decltype(cg)::value, decltype(cur)::value>(v, current, tau, tau, tau, h, steps - j, restricted, s);
     });
@@ -216,80 +246,36 @@ void Plant::Run(PlantState& s, const Vector4& f_cmd_raw, std::int64_t steps, dou
   s.thrust = f_cmd;
 }
 
-namespace {
-
-// One RK4 step of x = [eta; nu] (12) and the lagged thrust (4) on plain doubles: the
-// wrench B f + body wrench at each stage from the stage's thrust, through B at t, t + h/2
-// and t + h (b0, bm, b1). Every operation is the one Eigen's `b * f + wrench` and the
-// Vector4 arithmetic made before (the product sums k = 0..3 in order, then the wrench), so
-// the results are the same to the bit, without a call per stage.
-template <bool kCg, bool kCurrent>
-TTURT_ALWAYS_INLINE void Rk4StepLagged(const VehicleParams& v, const ThrusterParams& thr, const Vector3& current,
-                                       const Matrix64& b0, const Matrix64& bm, const Matrix64& b1,
-                                       const Vector4& f_cmd, const Vector6& wrench, double h, double* x,
-                                       double* thrust) {
-  double k1[12], k2[12], k3[12], k4[12], y[12];
-  double t1[4], t2[4], t3[4], t4[4], ty[4];
-  const double lag = thr.time_constant;  // s: divided by, as ThrustRate does
-  const auto stage = [&](const double* xs, const double* ts, const Matrix64& b, double* k, double* kt) {
-    double f[4], tau[6];
-    for (int j = 0; j < 4; ++j) f[j] = thr.failed[static_cast<std::size_t>(j)] ? 0.0 : ts[j];
-    for (int i = 0; i < 6; ++i) {
-      double sum = b(i, 0) * f[0];
-      sum += b(i, 1) * f[1];
-      sum += b(i, 2) * f[2];
-      sum += b(i, 3) * f[3];
-      tau[i] = sum + wrench(i);
-    }
-    detail::StateRates<kCg, kCurrent>(v, current, xs, tau, k);
-    for (int j = 0; j < 4; ++j) kt[j] = (f_cmd(j) - ts[j]) / lag;
-  };
-  stage(x, thrust, b0, k1, t1);
-  for (int i = 0; i < 12; ++i) y[i] = x[i] + 0.5 * h * k1[i];
-  for (int j = 0; j < 4; ++j) ty[j] = thrust[j] + 0.5 * h * t1[j];
-  stage(y, ty, bm, k2, t2);
-  for (int i = 0; i < 12; ++i) y[i] = x[i] + 0.5 * h * k2[i];
-  for (int j = 0; j < 4; ++j) ty[j] = thrust[j] + 0.5 * h * t2[j];
-  stage(y, ty, bm, k3, t3);
-  for (int i = 0; i < 12; ++i) y[i] = x[i] + h * k3[i];
-  for (int j = 0; j < 4; ++j) ty[j] = thrust[j] + h * t3[j];
-  stage(y, ty, b1, k4, t4);
-  const double w = h / 6.0;
-  for (int i = 0; i < 12; ++i) x[i] += w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-  for (int j = 0; j < 4; ++j) thrust[j] += w * (t1[j] + 2.0 * t2[j] + 2.0 * t3[j] + t4[j]);
-}
-
-}  // namespace
-
 template <bool kCg, bool kCurrent, class Time>
-void Plant::RunLagged(PlantState& s, const Vector4& f_cmd, std::int64_t steps, double h, const Time& time,
+void Plant::RunLagged(PlantState& s, const Command& command, std::int64_t steps, double h, const Time& time,
                       const Vector6& wrench, const Vector3& current) const {
   const VehicleParams& v = params_.vehicle;
-  const bool restricted =
-      params_.restrict_xy_in_vertical && s.servo.alpha_end == ConfigurationAngle(Configuration::kVertical);
+  const Vector4& f_cmd = command.f_cmd;
+  const bool restricted = command.restricted;
   double x[12];
   LoadState(s, x);
   double thrust[4] = {s.thrust(0), s.thrust(1), s.thrust(2), s.thrust(3)};
-  Matrix64 b_moving[3];
-  double b_end_time = std::numeric_limits<double>::quiet_NaN();  // the time b_moving[2] is B at
+  double weight_cg[3];
+  const detail::RateTerms<double> k = detail::RateTermsOf(v, current, weight_cg);
+  detail::LagTerms<double> lag;
+  for (int j = 0; j < 4; ++j) {
+    lag.f_cmd[j] = f_cmd(j);
+    lag.works[j] = !params_.thrusters.failed[static_cast<std::size_t>(j)];
+  }
+  for (int i = 0; i < 6; ++i) lag.wrench[i] = wrench(i);
+  lag.time_constant = params_.thrusters.time_constant;
+  StageMatrices stage;
   for (std::int64_t j = 0; j < steps; ++j) {
-    const double t = time(j);
     const double x_held = x[kX], y_held = x[kY];
     if (restricted) x[6] = x[7] = 0.0;
-    // B(alpha) at the stage times t, t + h/2, t + h; B at t is the last step's B at its
-    // t + h whenever the two times are the same double (B is a function of the time).
-    const bool moving = servo_.Moving(s.servo, t);
-    if (moving) {
-      if (t == b_end_time) b_moving[0] = b_moving[2];
-      else detail::ThrustMatrixInto(servo_.Angle(s.servo, t), v.width, v.length, b_moving[0]);
-      detail::ThrustMatrixInto(servo_.Angle(s.servo, t + 0.5 * h), v.width, v.length, b_moving[1]);
-      b_end_time = t + h;
-      detail::ThrustMatrixInto(servo_.Angle(s.servo, b_end_time), v.width, v.length, b_moving[2]);
-    }
-    const Matrix64& b0 = moving ? b_moving[0] : RestingThrustMatrix(s.servo.alpha_end, b_moving[0]);
-    const Matrix64& bm = moving ? b_moving[1] : b0;
-    const Matrix64& b1 = moving ? b_moving[2] : b0;
-    Rk4StepLagged<kCg, kCurrent>(v, params_.thrusters, current, b0, bm, b1, f_cmd, wrench, h, x, thrust);
+    // B(alpha) at the stage times t, t + h/2, t + h: StageThrustMatrices inlined (a call
+    // per step costs 6 %).
+    const bool moving = MoveThrustMatrices(s, time(j), h, stage);
+    const Matrix64* b = stage.moving;
+    const Matrix64& b0 = moving ? b[0] : RestingThrustMatrix(s.servo.alpha_end, stage.moving[0]);
+    const Matrix64& bm = moving ? b[1] : b0;
+    const Matrix64& b1 = moving ? b[2] : b0;
+    detail::Rk4StepLagged<kCg, kCurrent>(k, lag, b0.data(), bm.data(), b1.data(), h, x, thrust);
     if (restricted) {
       x[kX] = x_held;
       x[kY] = y_held;

@@ -5,6 +5,7 @@
 #include <limits>
 #include <string>
 
+#include "run_lane.hpp"
 #include "validate.hpp"
 
 namespace tturt {
@@ -143,107 +144,135 @@ std::int64_t CheckSimulationTiming(double control_period, const SimulationParams
   return n;
 }
 
-SimulationLog Simulate(const PlantParams& plant_params, const SwitchingController& controller,
-                       const Vector6& eta0, const Vector6& eta_d, const SimulationParams& sim,
-                       const SimulationProgress& progress) {
+namespace detail {
+
+namespace {
+
+// The checks of Simulate's inputs, before anything is built.
+std::int64_t CheckedTicks(const SwitchingController& controller, const Vector6& eta0, const Vector6& eta_d,
+                          const SimulationParams& sim) {
   detail::RequireFinite("eta0", eta0);
   detail::RequireFinite("eta_d", eta_d);
   if (std::abs(eta0(kPitch)) >= kMaxPitch) detail::Fail("eta0", "|theta| must be < 85 deg");
-  const double dt = controller.params().control_period;
-  const std::int64_t n = CheckSimulationTiming(dt, sim);
-  const std::int64_t substeps = WholeTicks("step (control_period / step)", dt, sim.step);
-  const std::int64_t every = sim.record_every;
-  const std::int64_t rows = every == 0 || n == 0 ? 0 : 1 + (n - 1) / every;  // ticks 0, N, 2N, ... < n
+  return CheckSimulationTiming(controller.params().control_period, sim);
+}
 
-  // The plant's servo and the controller each have their own tilt duration, so a
-  // controller that misjudges its servo can be studied; tturt.simulate sets both.
-  const PlantParams& pp = plant_params;
-  const Plant plant(pp);
+}  // namespace
 
-  SimulationLog log;
-  log.t.resize(rows);
-  log.eta.resize(rows, 6);
-  log.nu.resize(rows, 6);
-  log.alpha.resize(rows);
-  log.thrust.resize(rows, 4);
-  log.configuration.resize(rows);
-  log.tilting.resize(rows);
-  log.dimless.resize(rows, 6);
+// The plant's servo and the controller each have their own tilt duration, so a
+// controller that misjudges its servo can be studied; tturt.simulate sets both.
+RunLane::RunLane(const PlantParams& plant_params, const SwitchingController& controller, const Vector6& eta0,
+                 const Vector6& eta_d, const SimulationParams& sim)
+    : plant_((CheckedTicks(controller, eta0, eta_d, sim), plant_params)),
+      controller_(controller),
+      eta_d_(eta_d),
+      n_(CheckSimulationTiming(controller.params().control_period, sim)),
+      substeps_(WholeTicks("step (control_period / step)", controller.params().control_period, sim.step)),
+      every_(sim.record_every),
+      rows_(every_ == 0 || n_ == 0 ? 0 : 1 + (n_ - 1) / every_),  // ticks 0, N, 2N, ... < n
+      dt_(controller.params().control_period),
+      h_(dt_ / static_cast<double>(substeps_)),
+      noise_(sim.noise),                          // the sensors' noise, as tturt-sim draws it
+      current_process_(plant_params.disturbance),  // a varying current, as tturt-sim draws it
+      // Metrics of every tick; the window is known before the run: the ticks with t >=
+      // t_last - window + 1e-12, t_last the last tick's time (computed as the record's t).
+      metrics_(n_ > 0 ? static_cast<double>(n_ - 1) * dt_ : 0.0, sim.convergence_window, sim.allowable_dimless),
+      last_configuration_(static_cast<std::int8_t>(Configuration::kHorizontal)),
+      current_ned_(plant_params.disturbance.current_ned) {
+  state_.eta = eta0;
+  log_.t.resize(rows_);
+  log_.eta.resize(rows_, 6);
+  log_.nu.resize(rows_, 6);
+  log_.alpha.resize(rows_);
+  log_.thrust.resize(rows_, 4);
+  log_.configuration.resize(rows_);
+  log_.tilting.resize(rows_);
+  log_.dimless.resize(rows_, 6);
+}
 
-  PlantState state;
-  state.eta = eta0;
-  ControllerState cstate;
-  NoiseSource noise(sim.noise);  // the sensors' noise, as tturt-sim draws it
-  CurrentProcess current(pp.disturbance);  // a varying current, as tturt-sim draws it
-  const bool noisy = noise.enabled();
-  const double h = dt / static_cast<double>(substeps);
+void RunLane::Check(const PlantParams& plant_params, const SwitchingController& controller, const Vector6& eta0,
+                    const Vector6& eta_d, const SimulationParams& sim) {
+  (void)CheckedTicks(controller, eta0, eta_d, sim);
+  plant_params.Validate();
+  (void)WholeTicks("step (control_period / step)", controller.params().control_period, sim.step);
+}
 
-  // Metrics of every tick; the window is known before the run: the ticks with t >=
-  // t_last - window + 1e-12, t_last the last tick's time (computed as the record's t).
-  MetricsAccumulator metrics(n > 0 ? static_cast<double>(n - 1) * dt : 0.0, sim.convergence_window,
-                             sim.allowable_dimless);
-  std::int8_t last_configuration = static_cast<std::int8_t>(Configuration::kHorizontal);
+void RunLane::Tick() {
+  const double t = static_cast<double>(k_) * dt_;
+  Vector6 eta_m = state_.eta, nu_m = state_.nu;
+  noise_.Apply(eta_m, nu_m);
+  // The servo angle is measured exactly (only eta and nu are noisy).
+  const double alpha = plant_.TiltAngle(state_, t);
+  const ControllerOutput out = controller_.Step(cstate_, k_, eta_m, nu_m, eta_d_, alpha);
+  plant_.CommandTilt(state_, out.alpha_command, t);
+  f_cmd_ = SaturateThrust(out.thrust, plant_.params().thrusters.max_thrust);
+  last_configuration_ = static_cast<std::int8_t>(out.configuration);
 
-  std::int64_t row = 0;  // next row of the record, that of tick row * every
-  for (std::int64_t k = 0; k < n; ++k) {
-    const double t = static_cast<double>(k) * dt;
-    Vector6 eta_m = state.eta, nu_m = state.nu;
-    noise.Apply(eta_m, nu_m);
-    // The servo angle is measured exactly (only eta and nu are noisy).
-    const double alpha = plant.TiltAngle(state, t);
-    const ControllerOutput out = controller.Step(cstate, k, eta_m, nu_m, eta_d, alpha);
-    plant.CommandTilt(state, out.alpha_command, t);
-    const Vector4 f_cmd = SaturateThrust(out.thrust, pp.thrusters.max_thrust);
-    last_configuration = static_cast<std::int8_t>(out.configuration);
+  // The true state's dimensionless error: without noise the controller saw the true
+  // state, and its out.dimless is that very value (same functions, same input).
+  const bool noisy = noise_.enabled();
+  const Vector6 error = noisy ? SwitchingController::Error(state_.eta, eta_d_) : out.error;
+  const Vector6 dimless = noisy ? controller_.Dimensionless(error) : out.dimless;
+  metrics_.Add(t, dimless, error);
 
-    // The true state's dimensionless error: without noise the controller saw the true
-    // state, and its out.dimless is that very value (same functions, same input).
-    const Vector6 error = noisy ? SwitchingController::Error(state.eta, eta_d) : out.error;
-    const Vector6 dimless = noisy ? controller.Dimensionless(error) : out.dimless;
-    metrics.Add(t, dimless, error);
-
-    if (row < rows && k == row * every) {
-      log.t(row) = t;
-      log.eta.row(row) = state.eta.transpose();
-      log.nu.row(row) = state.nu.transpose();
-      log.alpha(row) = plant.TiltAngle(state, t);  // after the command: an instant tilt is there at once
-      log.thrust.row(row) = f_cmd.transpose();
-      log.configuration(row) = last_configuration;
-      log.tilting(row) = out.tilting;
-      log.dimless.row(row) = dimless.transpose();
-      ++row;
-    }
-
-    if (current.varying()) plant.AdvanceInCurrent(state, f_cmd, k * substeps, substeps, h, current.Next(dt));
-    else plant.Advance(state, f_cmd, k * substeps, substeps, h);
-    log.rk4_steps += substeps;
-    if (progress && (k + 1) % kProgressTicks == 0 && !progress(k + 1, n)) {
-      log.diverged_tick = -1;
-      throw SimulationCancelled();
-    }
-    if (!Plant::Healthy(state)) {
-      log.diverged_tick = k + 1;
-      break;
-    }
+  if (row_ < rows_ && k_ == row_ * every_) {
+    log_.t(row_) = t;
+    log_.eta.row(row_) = state_.eta.transpose();
+    log_.nu.row(row_) = state_.nu.transpose();
+    log_.alpha(row_) = plant_.TiltAngle(state_, t);  // after the command: an instant tilt is there at once
+    log_.thrust.row(row_) = f_cmd_.transpose();
+    log_.configuration(row_) = last_configuration_;
+    log_.tilting(row_) = out.tilting;
+    log_.dimless.row(row_) = dimless.transpose();
+    ++row_;
   }
-  log.switches = cstate.switches;
-  log.rollout_steps = cstate.prediction.rollout_ticks;
+  if (current_process_.varying()) current_ned_ = current_process_.Next(dt_);
+}
 
-  log.metrics = metrics.Finish(log.switches, log.diverged_tick);
+void RunLane::Advance() {
+  if (current_process_.varying()) plant_.AdvanceInCurrent(state_, f_cmd_, first_step(), substeps_, h_, current_ned_);
+  else plant_.Advance(state_, f_cmd_, first_step(), substeps_, h_);
+}
 
+void RunLane::EndTick() {
+  log_.rk4_steps += substeps_;
+  ++k_;
+  if (!Plant::Healthy(state_)) log_.diverged_tick = k_;
+}
+
+SimulationLog RunLane::Finish() {
+  log_.switches = cstate_.switches;
+  log_.rollout_steps = cstate_.prediction.rollout_ticks;
+  log_.metrics = metrics_.Finish(log_.switches, log_.diverged_tick);
   // The rows of the ticks not simulated.
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  for (; row < rows; ++row) {
-    log.t(row) = static_cast<double>(row * every) * dt;
-    log.eta.row(row).setConstant(nan);
-    log.nu.row(row).setConstant(nan);
-    log.alpha(row) = nan;
-    log.thrust.row(row).setConstant(nan);
-    log.configuration(row) = last_configuration;
-    log.tilting(row) = false;
-    log.dimless.row(row).setConstant(nan);
+  for (; row_ < rows_; ++row_) {
+    log_.t(row_) = static_cast<double>(row_ * every_) * dt_;
+    log_.eta.row(row_).setConstant(nan);
+    log_.nu.row(row_).setConstant(nan);
+    log_.alpha(row_) = nan;
+    log_.thrust.row(row_).setConstant(nan);
+    log_.configuration(row_) = last_configuration_;
+    log_.tilting(row_) = false;
+    log_.dimless.row(row_).setConstant(nan);
   }
-  return log;
+  return std::move(log_);
+}
+
+}  // namespace detail
+
+SimulationLog Simulate(const PlantParams& plant_params, const SwitchingController& controller,
+                       const Vector6& eta0, const Vector6& eta_d, const SimulationParams& sim,
+                       const SimulationProgress& progress) {
+  detail::RunLane run(plant_params, controller, eta0, eta_d, sim);
+  while (!run.done()) {
+    run.Tick();
+    run.Advance();
+    run.EndTick();
+    if (progress && run.tick() % kProgressTicks == 0 && !progress(run.tick(), run.ticks()))
+      throw SimulationCancelled();
+  }
+  return run.Finish();
 }
 
 }  // namespace tturt

@@ -74,7 +74,9 @@ void detail::VehicleRates(const VehicleParams& params, const Vector3& current_ne
     x[6 + i] = nu(i);
   }
   detail::DispatchModel(HasCgOffset(params), HasCurrent(current_ned), [&](auto cg, auto current) {
-    detail::StateRates<decltype(cg)::value, decltype(current)::value>(params, current_ned, x, tau_ext.data(), dx);
+    double weight_cg[3];
+    detail::StateRates<decltype(cg)::value, decltype(current)::value>(detail::RateTermsOf(params, current_ned, weight_cg), x,
+                                                                      tau_ext.data(), dx);
   });
   for (int i = 0; i < 6; ++i) {
     eta_dot(i) = dx[i];

@@ -21,10 +21,13 @@
 
 namespace tturt::detail {
 
-// sin and cos of the three Euler angles of eta.
-struct EulerTrig {
-  double cphi, sphi, cth, sth, cpsi, spsi;
+// sin and cos of the three Euler angles of eta (T: double, or a pack of lanes). Kept
+// together: GCC pairs the products of neighbouring fields into packed multiplies.
+template <class T>
+struct Trig {
+  T cphi, sphi, cth, sth, cpsi, spsi;
 };
+using EulerTrig = Trig<double>;
 
 inline EulerTrig TrigOf(double phi, double theta, double psi) {
   EulerTrig c;
@@ -53,15 +56,15 @@ inline Matrix3 RotationOf(const EulerTrig& c) {
   return r;
 }
 
-// eta_dot = J(eta) nu written out, on plain doubles (nu: 6, d: 6): on the RK4 hot path,
-// four times a step.
-TTURT_ALWAYS_INLINE void EtaDotOf(const EulerTrig& c, const double* nu, double* d) {
-  const double cphi = c.cphi, sphi = c.sphi, cth = c.cth, sth = c.sth, cpsi = c.cpsi, spsi = c.spsi;
-  const double u = nu[0], v = nu[1], w = nu[2], p = nu[3], q = nu[4], r = nu[5];
+// eta_dot = J(eta) nu written out (nu: 6, d: 6): on the RK4 hot path, four times a step.
+template <class T>
+TTURT_ALWAYS_INLINE void EtaDotOf(const Trig<T>& c, const T* nu, T* d) {
+  const T cphi = c.cphi, sphi = c.sphi, cth = c.cth, sth = c.sth, cpsi = c.cpsi, spsi = c.spsi;
+  const T u = nu[0], v = nu[1], w = nu[2], p = nu[3], q = nu[4], r = nu[5];
   d[0] = cpsi * cth * u + (-spsi * cphi + cpsi * sth * sphi) * v + (spsi * sphi + cpsi * cphi * sth) * w;
   d[1] = spsi * cth * u + (cpsi * cphi + sphi * sth * spsi) * v + (-cpsi * sphi + sth * spsi * cphi) * w;
   d[2] = -sth * u + cth * sphi * v + cth * cphi * w;
-  const double qs = sphi * q + cphi * r;  // shared by the roll and yaw rates
+  const T qs = sphi * q + cphi * r;  // shared by the roll and yaw rates
   d[3] = p + qs * sth / cth;
   d[4] = cphi * q - sphi * r;
   d[5] = qs / cth;
@@ -104,47 +107,100 @@ inline Vector3 RestoringMomentOf(const VehicleParams& params, const EulerTrig& c
 inline bool HasCgOffset(const VehicleParams& params) { return !params.cg_offset.isZero(0.0); }
 inline bool HasCurrent(const Vector3& current_ned) { return !current_ned.isZero(0.0); }
 
-// nu_dot = M^-1 (tau_ext - C(nu_r) nu_r - D(nu_r) nu_r - g(eta)) + nu_c_dot on plain
-// doubles (nu, tau_ext, nu_dot: 6), tau_ext = B f + body wrench. kCg: a CG offset
-// (g(eta) != 0); kCurrent: an ocean current (nu_r = nu - [R^T v_c; 0]). The trig c is
+// --- The plant's right-hand side, generic over the number type -----------------------
+// T is double for the scalar plant, or a SIMD pack of lanes for the batched engine
+// (batch.cpp), one run per lane: one implementation of the model's arithmetic, so that
+// every lane computes exactly what the scalar plant does. Math<T> gives sin and cos, abs and a mask;
+// every other operation is +, -, *, / in the order written, which IEEE fixes to the bit
+// without fused multiply-add (the core is built without it).
+
+template <class T>
+struct Math;
+template <>
+struct Math<double> {
+  /// sin x and cos x, which GCC makes one call of libm's sincos.
+  static void SinCos(double x, double& sin, double& cos) {
+    sin = std::sin(x);
+    cos = std::cos(x);
+  }
+  static double Abs(double x) { return std::abs(x); }
+  using Mask = bool;
+  static double Keep(bool keep, double x) { return keep ? x : 0.0; }
+};
+
+// The per-run constants the rates read: per lane for a pack; for the scalar plant the
+// vehicle's own arrays, read where they are needed (copied into the step's frame, GCC
+// keeps them in registers across the twelve sincos calls and spills them: 8 % slower).
+template <class T>
+struct RateTerms {
+  T mass[6], damping[6];
+  T weight_cg[3];  ///< cg_offset * dry_mass * gravity, N m
+  T current[3];    ///< the current, NED, m/s
+};
+template <>
+struct RateTerms<double> {
+  const double* mass;
+  const double* damping;
+  const double* weight_cg;
+  const double* current;
+};
+
+// The scalar plant's terms: weight_cg (3) is the caller's storage, filled here.
+inline RateTerms<double> RateTermsOf(const VehicleParams& v, const Vector3& current_ned, double* weight_cg) {
+  const double weight = v.dry_mass * v.gravity;
+  for (int i = 0; i < 3; ++i) weight_cg[i] = v.cg_offset(i) * weight;
+  return RateTerms<double>{v.mass.data(), v.quadratic_damping.data(), weight_cg, current_ned.data()};
+}
+
+// nu_dot = M^-1 (tau_ext - C(nu_r) nu_r - D(nu_r) nu_r - g(eta)) + nu_c_dot (nu, tau_ext,
+// nu_dot: 6), tau_ext = B f + body wrench, with the Euler angles' sin/cos given. kCg: a CG
+// offset (g(eta) != 0); kCurrent: an ocean current (nu_r = nu - [R^T v_c; 0]); the trig is
 // read only with either. C(nu_r) nu_r and D(nu_r) nu_r without forming the matrices.
-template <bool kCg, bool kCurrent>
-TTURT_ALWAYS_INLINE void AccelerationOf(const VehicleParams& params, const Vector3& current_ned, const EulerTrig& c,
-                           const double* nu, const double* tau_ext, double* nu_dot) {
-  double u = nu[0], v = nu[1], w = nu[2];
-  const double p = nu[3], q = nu[4], r = nu[5];
-  double vc_dot0 = 0.0, vc_dot1 = 0.0, vc_dot2 = 0.0;
+template <bool kCg, bool kCurrent, class T>
+TTURT_ALWAYS_INLINE void AccelerationOf(const RateTerms<T>& k, const Trig<T>& trig, const T* nu, const T* tau_ext,
+                                        T* nu_dot) {
+  const T cphi = trig.cphi, sphi = trig.sphi, cth = trig.cth, sth = trig.sth, cpsi = trig.cpsi, spsi = trig.spsi;
+  T u = nu[0], v = nu[1], w = nu[2];
+  const T p = nu[3], q = nu[4], r = nu[5];
+  T vc_dot0{}, vc_dot1{}, vc_dot2{};
   if constexpr (kCurrent) {
-    const Vector3 vc = RotationOf(c).transpose() * current_ned;  // v_c in the body frame
-    u -= vc(0);
-    v -= vc(1);
-    w -= vc(2);
+    // v_c in the body frame, R^T v_c (R: RotationOf's entries).
+    const T r00 = cpsi * cth, r01 = -spsi * cphi + cpsi * sth * sphi, r02 = spsi * sphi + cpsi * cphi * sth;
+    const T r10 = spsi * cth, r11 = cpsi * cphi + sphi * sth * spsi, r12 = -cpsi * sphi + sth * spsi * cphi;
+    const T r20 = -sth, r21 = cth * sphi, r22 = cth * cphi;
+    const T* c = k.current;
+    const T vc0 = r00 * c[0] + r10 * c[1] + r20 * c[2];
+    const T vc1 = r01 * c[0] + r11 * c[1] + r21 * c[2];
+    const T vc2 = r02 * c[0] + r12 * c[1] + r22 * c[2];
+    u -= vc0;
+    v -= vc1;
+    w -= vc2;
     // d/dt (R^T v_c) = -omega x (R^T v_c) = (R^T v_c) x omega for a constant current.
-    vc_dot0 = vc(1) * r - vc(2) * q;
-    vc_dot1 = vc(2) * p - vc(0) * r;
-    vc_dot2 = vc(0) * q - vc(1) * p;
+    vc_dot0 = vc1 * r - vc2 * q;
+    vc_dot1 = vc2 * p - vc0 * r;
+    vc_dot2 = vc0 * q - vc1 * p;
   }
-  const double* m = params.mass.data();
-  const double* d = params.quadratic_damping.data();
+  const T* m = k.mass;
+  const T* d = k.damping;
   // a = M1 nu_r1, b = M2 nu_r2; C(nu_r) nu_r = [-a x nu_r2; -a x nu_r1 - b x nu_r2].
-  const double a0 = m[0] * u, a1 = m[1] * v, a2 = m[2] * w;
-  const double b0 = m[3] * p, b1 = m[4] * q, b2 = m[5] * r;
-  const double c0 = -(a1 * r - a2 * q), c1 = -(a2 * p - a0 * r), c2 = -(a0 * q - a1 * p);
-  const double c3 = -(a1 * w - a2 * v) - (b1 * r - b2 * q);
-  const double c4 = -(a2 * u - a0 * w) - (b2 * p - b0 * r);
-  const double c5 = -(a0 * v - a1 * u) - (b0 * q - b1 * p);
-  double rhs3 = tau_ext[3] - c3 - d[3] * std::abs(p) * p;
-  double rhs4 = tau_ext[4] - c4 - d[4] * std::abs(q) * q;
-  double rhs5 = tau_ext[5] - c5 - d[5] * std::abs(r) * r;
-  if constexpr (kCg) {  // g(eta) is zero otherwise
-    const Vector3 g = RestoringMomentOf(params, c);
-    rhs3 -= g(0);
-    rhs4 -= g(1);
-    rhs5 -= g(2);
+  const T a0 = m[0] * u, a1 = m[1] * v, a2 = m[2] * w;
+  const T b0 = m[3] * p, b1 = m[4] * q, b2 = m[5] * r;
+  const T c0 = -(a1 * r - a2 * q), c1 = -(a2 * p - a0 * r), c2 = -(a0 * q - a1 * p);
+  const T c3 = -(a1 * w - a2 * v) - (b1 * r - b2 * q);
+  const T c4 = -(a2 * u - a0 * w) - (b2 * p - b0 * r);
+  const T c5 = -(a0 * v - a1 * u) - (b0 * q - b1 * p);
+  T rhs3 = tau_ext[3] - c3 - d[3] * Math<T>::Abs(p) * p;
+  T rhs4 = tau_ext[4] - c4 - d[4] * Math<T>::Abs(q) * q;
+  T rhs5 = tau_ext[5] - c5 - d[5] * Math<T>::Abs(r) * r;
+  if constexpr (kCg) {  // g(eta) is zero otherwise (RestoringMomentOf's arithmetic)
+    const T xg = k.weight_cg[0], yg = k.weight_cg[1], zg = k.weight_cg[2];
+    rhs3 -= -yg * cth * cphi + zg * cth * sphi;
+    rhs4 -= zg * sth + xg * cth * cphi;
+    rhs5 -= -xg * cth * sphi - yg * sth;
   }
-  nu_dot[0] = (tau_ext[0] - c0 - d[0] * std::abs(u) * u) / m[0];
-  nu_dot[1] = (tau_ext[1] - c1 - d[1] * std::abs(v) * v) / m[1];
-  nu_dot[2] = (tau_ext[2] - c2 - d[2] * std::abs(w) * w) / m[2];
+  nu_dot[0] = (tau_ext[0] - c0 - d[0] * Math<T>::Abs(u) * u) / m[0];
+  nu_dot[1] = (tau_ext[1] - c1 - d[1] * Math<T>::Abs(v) * v) / m[1];
+  nu_dot[2] = (tau_ext[2] - c2 - d[2] * Math<T>::Abs(w) * w) / m[2];
   nu_dot[3] = rhs3 / m[3];
   nu_dot[4] = rhs4 / m[4];
   nu_dot[5] = rhs5 / m[5];
@@ -155,14 +211,23 @@ TTURT_ALWAYS_INLINE void AccelerationOf(const VehicleParams& params, const Vecto
   }
 }
 
-// The plant's right-hand side on plain doubles: x = [eta; nu] (12) and the held wrench
-// tau_ext (6) -> dx = [eta_dot; nu_dot] (12). Each sin/cos once per call.
 template <bool kCg, bool kCurrent>
-TTURT_ALWAYS_INLINE void StateRates(const VehicleParams& params, const Vector3& current_ned, const double* x,
-                       const double* tau_ext, double* dx) {
-  const EulerTrig c = TrigOf(x[kRoll], x[kPitch], x[kYaw]);
+TTURT_ALWAYS_INLINE void AccelerationOf(const VehicleParams& params, const Vector3& current_ned, const EulerTrig& c,
+                                        const double* nu, const double* tau_ext, double* nu_dot) {
+  double weight_cg[3];
+  AccelerationOf<kCg, kCurrent>(RateTermsOf(params, current_ned, weight_cg), c, nu, tau_ext, nu_dot);
+}
+
+// The plant's right-hand side: x = [eta; nu] (12) and the held wrench tau_ext (6) -> dx =
+// [eta_dot; nu_dot] (12). Each sin/cos once per call.
+template <bool kCg, bool kCurrent, class T>
+TTURT_ALWAYS_INLINE void StateRates(const RateTerms<T>& k, const T* x, const T* tau_ext, T* dx) {
+  Trig<T> c;
+  Math<T>::SinCos(x[kRoll], c.sphi, c.cphi);
+  Math<T>::SinCos(x[kPitch], c.sth, c.cth);
+  Math<T>::SinCos(x[kYaw], c.spsi, c.cpsi);
   EtaDotOf(c, x + 6, dx);
-  AccelerationOf<kCg, kCurrent>(params, current_ned, c, x + 6, tau_ext, dx + 6);
+  AccelerationOf<kCg, kCurrent>(k, c, x + 6, tau_ext, dx + 6);
 }
 
 // Calls fn(cg, current) with the run-time flags as std::bool_constant, for the

@@ -2169,6 +2169,14 @@ def bare_rk4_real(steps: typing.SupportsInt | typing.SupportsIndex, *, eta0: typ
     constant current, the CG offset's restoring moments and twelve normal draws every noise_every steps;
     returns the final (eta, nu, thrust).
     """
+def batch_instruction_set() -> str:
+    """
+    The instruction set the batched engine uses on this CPU, chosen at run time: avx512f, avx2 or sse2.
+    """
+def batch_lanes() -> int:
+    """
+    The lanes of the widest pack this CPU has: 8 (AVX-512F), 4 (AVX2) or 2.
+    """
 def check_channel(field: str, name: str) -> None:
     """
     ValueError naming `field` unless `name` is an LCM channel name tturt takes: 1 to 63 characters of A-Z a-z 0-9 _ - / (no regular-expression metacharacter).
@@ -2259,6 +2267,12 @@ def simulate(plant: PlantParams, controller: SwitchingController, eta0: typing.A
     Closed loop from rest at eta0 to eta_d; the whole run in one call, GIL released. progress(done,
     total) is called every PROGRESS_TICKS ticks (with the GIL) and stops the run by returning False
     (RuntimeError) or raising (that exception, e.g. KeyboardInterrupt).
+    """
+def simulate_batch(runs: list, lanes: typing.SupportsInt | typing.SupportsIndex = 0, progress: typing.Any = None) -> list[SimulationLog]:
+    """
+    The batched engine: runs, a list of (plant, controller, eta0, eta_d, sim) as simulate takes them,
+    advanced `lanes` at a time (1, 2, 4 or 8; 0: batch_lanes(), the widest this CPU has); returns their
+    logs in order, each identical to simulate's. progress(done, total) is told the runs finished.
     """
 def switching_function_value(kind: SwitchingFunction, s: typing.SupportsFloat | typing.SupportsIndex, a: typing.SupportsFloat | typing.SupportsIndex) -> float:
     """

@@ -11,7 +11,7 @@ from ..model.scenarios import DEG, SCENARIOS
 from ..model.library import PRESETS
 from ..model.names import LAW_TERMS, SWITCHING_POLICIES, TILT_ALLOCATIONS
 from ..model.water import WATERS
-from ..run.runs import RunSpec
+from ..run.runs import ENGINES, RunSpec
 from .args import (MAX_ANGLE_DEG, check_pose, check_tilt_duration, default, given,
                       simulate_default)
 
@@ -45,6 +45,13 @@ def output_session(out, tool: str, force: bool = False, option: str = "--out"):
 def add_force_option(parser: argparse.ArgumentParser, also: str = "") -> None:
     parser.add_argument("--force", action="store_true",
                         help="write into an --out folder that holds files tturt did not write there" + also)
+
+
+def add_engine_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--engine", choices=list(ENGINES), default="auto",
+                        help="batched: runs advance together in the core's SIMD lanes, each identical to its "
+                             "scalar run; scalar: one after another (default: %(default)s, batched for a chunk of "
+                             "two runs or more)")
 
 
 def scenario_argument(text: str) -> str:

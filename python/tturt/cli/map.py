@@ -15,7 +15,7 @@ from ..studies.stability_map import (DEFAULT_CONTROLLERS, DEFAULT_DURATIONS, DEF
                              _subtitle, format_offsets, format_table, run_map, write_outputs)
 from ..model.water import WATERS
 from .args import check_tilt_duration, default, given
-from .common import add_force_option, output_session
+from .common import add_engine_option, add_force_option, output_session
 
 
 def settings_from_args(args) -> MapSettings:
@@ -55,7 +55,7 @@ def _map(args, settings) -> int:
     start = time.perf_counter()
     try:
         result = run_map(settings, out, workers=workers, executor=executor, force=args.force,
-                         progress=not args.quiet)
+                         progress=not args.quiet, engine=args.engine)
     except KeyboardInterrupt:
         print(f"tturt map: interrupted; the finished runs are kept in {out / 'runs.jsonl'}: "
               "the same command resumes", file=sys.stderr)
@@ -141,6 +141,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", default="map",
                    help="output folder; its runs.jsonl makes a rerun resume (default: %(default)s)")
     add_force_option(p, "; start over in one that holds runs of another map (default: refuse both)")
+    add_engine_option(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar (default: a bar on stderr)")
     p.set_defaults(func=cmd_map)
     return p

@@ -20,7 +20,7 @@ from ..run.runs import RunSpec, to_json
 from .args import (check_tilt_duration, default, given, simulate_default)
 from ..studies.sweep import (DEFAULT_VARIANTS, PRESET_GAINS, SWEEP_TILT_DURATIONS, check_variant, parse_variant, preset_variant,
                     sweep, trajectory_arrays)
-from .common import (_positive_int, add_force_option, add_plant_options, add_restrict_option, add_scenario_options,
+from .common import (_positive_int, add_engine_option, add_force_option, add_plant_options, add_restrict_option, add_scenario_options,
                      add_water_option, output_session, plant_options_from_args)
 
 
@@ -134,7 +134,8 @@ def _sweep(args) -> int:
     start = time.perf_counter()
     with tqdm(total=total, desc=f"sweep ({args.scenario})", unit="run", disable=args.quiet, file=sys.stderr) as bar:
         results = sweep(args.scenario, variants=variants, tilt_durations=args.durations, workers=args.workers,
-                        executor=executor, on_done=lambda done: bar.update(done - bar.n), **options)
+                        executor=executor, on_done=lambda done: bar.update(done - bar.n), engine=args.engine,
+                        **options)
     wall = time.perf_counter() - start
     records = [r.record() for r in results]
     steps = sum(r.result.rk4_steps for r in results)
@@ -189,6 +190,7 @@ def _add_sweep_parser(sub) -> None:
     p.add_argument("--out", metavar="DIR", help="write results.json, results.csv, runs.npz, timing.json and "
                    "figures here")
     add_force_option(p)
+    add_engine_option(p)
     p.add_argument("--gains", metavar="NAME|FILE", help="one gain set for every variant: 'table1', 'tuned' or a "
                    "gains JSON file such as tturt tune writes (default: each variant's own)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask scheduler (the distributed extra)")

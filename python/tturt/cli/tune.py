@@ -11,6 +11,7 @@ from ..studies.tuning import (DEFAULTS, MAX_EVALUATIONS, METHODS, TuneSettings, 
                       format_report, tune, write_gains, yaml_gains)
 from ..model.water import SETPOINTS, WATERS
 from .args import check_tilt_duration
+from .common import add_engine_option
 
 
 def _settings_from_args(args) -> TuneSettings:
@@ -22,7 +23,8 @@ def _settings_from_args(args) -> TuneSettings:
                         validation_policies=tuple(args.validation_policies or ()), t_end=args.t_end,
                         max_evaluations=args.max_evaluations, tune=tuple(args.tune) if args.tune else None,
                         log_range=args.log_range, max_thrust=args.max_thrust, step_time=args.step_time,
-                        workers=args.workers, water=args.water, setpoints=args.setpoints, preset=args.preset)
+                        workers=args.workers, water=args.water, setpoints=args.setpoints, preset=args.preset,
+                        engine=args.engine)
 
 
 def cmd_tune(args, *, hook=None) -> int:
@@ -115,6 +117,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="paper: length of the step responses, s (default: %(default)s)")
     p.add_argument("--workers", type=_whole, default=os.cpu_count() or 1,
                    help="parallel runs on this machine (default: the CPU count, %(default)s)")
+    add_engine_option(p)
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask scheduler (the distributed extra)")
     p.add_argument("--scheduler-timeout", type=float, default=10.0, help="s to wait for it (default: %(default)s)")
     p.add_argument("--water", default="still", choices=list(WATERS),

@@ -355,8 +355,20 @@ class RunOutcome:
         return bool(self.metrics["converged"])
 
 
-def _run_chunk(specs: Sequence[RunSpec], keep_results: bool) -> list:
-    """A worker's task (module level, so that it pickles): run each spec."""
+#: run_many's engines: "batched" (the core's SIMD lanes, tturt.run.simulation.simulate_many),
+#: "scalar" (one run after another) and "auto" (batched for a chunk of two runs or more).
+ENGINES = ("auto", "batched", "scalar")
+
+
+def _run_chunk(specs: Sequence[RunSpec], keep_results: bool, engine: str = "scalar") -> list:
+    """A worker's task (module level, so that it pickles): run each spec. Batched, each
+    outcome's wall_time is the batch's shared evenly."""
+    if engine == "batched" or engine == "auto" and len(specs) > 1:
+        start = time.perf_counter()
+        results = simulation.simulate_many([{**spec.kwargs(), "record_every": 1 if keep_results else 0}
+                                            for spec in specs])
+        share = (time.perf_counter() - start) / len(specs)
+        return [RunOutcome(spec, r.metrics(), share, r if keep_results else None) for spec, r in zip(specs, results)]
     out = []
     for spec in specs:
         start = time.perf_counter()
@@ -461,6 +473,7 @@ def run_many(
     keep_results: bool = False,
     progress: bool | Callable[[int, int], None] = False,
     chunk_size: int | None = None,
+    engine: str = "auto",
 ) -> list[RunOutcome]:
     """Runs every spec; returns their outcomes in the order of the specs.
 
@@ -471,7 +484,9 @@ def run_many(
     every finished run as it finishes; a rerun with the same folder resumes. force: start
     over in a folder of another study. keep_results: also keep each SimulationResult (the
     trajectories: memory grows with the batch). progress: True for a tqdm bar on stderr,
-    or a callable(done, total).
+    or a callable(done, total). engine: "auto" (default: the batched engine for every
+    chunk of two runs or more), "batched" (the core's SIMD lanes, each run identical to
+    its scalar run) or "scalar" (one run after another).
     """
     specs = list(specs)
     for i, spec in enumerate(specs):
@@ -479,6 +494,8 @@ def run_many(
             raise ValueError(f"specs[{i}] must be a tturt.RunSpec, got {type(spec).__name__}")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"workers must be a whole number >= 1, got {workers!r}")
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
     workers = workers or os.cpu_count() or 1
     store = ResultStore(out, specs, force) if out is not None else None
     done: dict[str, RunOutcome] = dict(store.done) if store else {}
@@ -506,10 +523,12 @@ def run_many(
     # Chunks keep the per-task overhead small against ~10 ms runs, yet small enough to
     # spread over the workers and to save progress often.
     size = chunk_size or max(1, min(64, len(todo) // (workers * 8) or 1))
+    if engine != "scalar" and not chunk_size:  # lanes to fill: up to 64 runs a chunk, the work split evenly
+        size = max(size, min(64, -(-len(todo) // workers)))
     chunks = [todo[i:i + size] for i in range(0, len(todo), size)]
     try:
         if chunks:
-            _run_chunks(executor, workers, chunks, keep_results, finished)
+            _run_chunks(executor, workers, chunks, keep_results, engine, finished)
     finally:
         if bar is not None:
             bar.close()
@@ -518,7 +537,7 @@ def run_many(
     return [done[key] for key in keys]
 
 
-def _run_chunks(executor: Any, workers: int, chunks: list, keep_results: bool,
+def _run_chunks(executor: Any, workers: int, chunks: list, keep_results: bool, engine: str,
                 finished: Callable[[list], None]) -> None:
     """Each chunk as one task of `executor` (run_many's), `finished(outcomes)` as each
     ends; on any exception (Ctrl-C) the tasks not started are cancelled. A pool made here
@@ -535,11 +554,11 @@ def _run_chunks(executor: Any, workers: int, chunks: list, keep_results: bool,
         if kind == "dask":
             from distributed import as_completed as dask_completed
 
-            futures = [pool.submit(_run_chunk, chunk, keep_results, pure=False) for chunk in chunks]
+            futures = [pool.submit(_run_chunk, chunk, keep_results, engine, pure=False) for chunk in chunks]
             for future in dask_completed(futures):
                 finished(future.result())
             return
-        futures = [pool.submit(_run_chunk, chunk, keep_results) for chunk in chunks]
+        futures = [pool.submit(_run_chunk, chunk, keep_results, engine) for chunk in chunks]
         try:
             for future in cf.as_completed(futures):
                 finished(future.result())

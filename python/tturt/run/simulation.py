@@ -322,6 +322,24 @@ def prepare(**kwargs) -> Prepared:
     return _prepare((dict(bound.arguments), given))
 
 
+def simulate_many(runs: Sequence[Mapping[str, Any]], *, lanes: int = 0) -> list[SimulationResult]:
+    """simulate() of each mapping of keyword arguments in `runs`, through the core's
+    batched engine: `lanes` runs advance together (1, 2, 4 or 8; 0: the widest this CPU
+    has, _core.batch_lanes()), each result identical to simulate's of the same arguments,
+    to the bit. Every run is checked before any runs (ValueError naming its index); no
+    progress callback."""
+    prepared = []
+    for i, kwargs in enumerate(runs):
+        if "progress" in kwargs:
+            raise ValueError(f"runs[{i}]: simulate_many takes no progress callback")
+        try:
+            prepared.append(prepare(**kwargs))
+        except ValueError as exc:
+            raise ValueError(f"runs[{i}]: {exc}") from None
+    logs = _core.simulate_batch([p.core_args for p in prepared], lanes)
+    return [_result(log, p) for log, p in zip(logs, prepared)]
+
+
 def _run(prepared: Prepared) -> SimulationResult:
     progress = prepared.args.get("progress")
     if progress is not None and not callable(progress):

@@ -383,10 +383,11 @@ class MapResult:
 
 
 def run_map(settings: MapSettings, out=None, *, workers: int | None = None, executor: Any = None,
-            force: bool = False, progress: bool | Callable[[int, int], None] = False) -> MapResult:
+            force: bool = False, progress: bool | Callable[[int, int], None] = False,
+            engine: str = "auto") -> MapResult:
     """Runs the map `settings` describes (through tturt.run_many; with `out`, resumable
     from out/runs.jsonl) and computes its cells. Writes nothing but runs.jsonl: see
-    write_outputs."""
+    write_outputs. engine: run_many's."""
     clock = time.perf_counter()
     settings = settings.checked()
     if out is not None:
@@ -398,7 +399,8 @@ def run_map(settings: MapSettings, out=None, *, workers: int | None = None, exec
     built = time.perf_counter()
     before = _stored_keys(out, set(all_keys)) if out is not None else set()
     try:
-        outcomes = run_many(specs, workers=workers, executor=executor, out=out, force=force, progress=progress)
+        outcomes = run_many(specs, workers=workers, executor=executor, out=out, force=force, progress=progress,
+                            engine=engine)
     except ValueError as exc:
         if "another study" in str(exc):
             raise ValueError(f"{str(exc).split(';')[0]}; use another --out folder, or --force to start over "

@@ -166,6 +166,7 @@ def sweep(
     workers: int = 1,
     executor: Any = None,
     on_done: Callable[[int], None] | None = None,
+    engine: str = "auto",
     **options,
 ) -> list[CaseResult]:
     """Runs every (variant, tilt_duration) case of `scenario` (a paper scenario's name or
@@ -173,7 +174,7 @@ def sweep(
     variant-then-duration order. variants: (controller, switching policy[, gain set])
     (default DEFAULT_VARIANTS, or the preset's own with options' preset; a variant naming
     no gains takes the preset's); controllers: shorthand for each with the paper's rule.
-    executor: as tturt.run_many's (a Dask Client, say). on_done(runs done) for progress.
+    executor, engine: as tturt.run_many's (a Dask Client, say). on_done(runs done) for progress.
     `options` go to tturt.simulate (e.g. t_end)."""
     if scenario not in SCENARIOS:
         RunSpec.from_scenario(scenario)  # a readable, valid scenario file, or a ValueError naming it
@@ -202,5 +203,6 @@ def sweep(
     cases = [Case(scenario, c, d, p, g) for c, p, g in variants for d in durations]
     specs = [case_spec(case, **options) for case in cases]
     progress = (lambda done, total: on_done(done)) if on_done is not None else False
-    outcomes = run_many(specs, workers=workers, executor=executor, keep_results=True, progress=progress)
+    outcomes = run_many(specs, workers=workers, executor=executor, keep_results=True, progress=progress,
+                        engine=engine)
     return [CaseResult(case, o.result, o.wall_time) for case, o in zip(cases, outcomes)]

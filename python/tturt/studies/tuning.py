@@ -55,7 +55,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from .._ext import _core
-from ..run.runs import RunSpec, run_many
+from ..run.runs import ENGINES, RunSpec, run_many
 from ..model.scenarios import SCENARIOS
 from ..model.checks import as_vector
 from ..model.library import load_preset
@@ -165,6 +165,7 @@ class TuneSettings:
     water: str = "still"
     setpoints: str = "level"
     preset: str | None = None  #: the controller preset the runs use (its policy unless --policy)
+    engine: str = "auto"  #: run_many's engine (ENGINES)
 
     def check(self) -> "TuneSettings":
         def choose(name, value, options):
@@ -225,6 +226,7 @@ class TuneSettings:
         if self.optimizer == "cma" and self.method == "closed-loop":
             _cma()
         choose("water", self.water, tuple(WATERS))
+        choose("engine", self.engine, ENGINES)
         choose("setpoints", self.setpoints, SETPOINTS)
         if self.preset is not None:
             preset_policy = policy_name(load_preset(self.preset).policy)
@@ -286,7 +288,8 @@ def run_score(metrics: dict) -> float:
     return norm + (0.0 if metrics["converged"] else PENALTY)
 
 
-def score_gains(gains_list: Sequence[dict], specs: Sequence[RunSpec], *, executor=None, workers=None) -> list[dict]:
+def score_gains(gains_list: Sequence[dict], specs: Sequence[RunSpec], *, executor=None, workers=None,
+                engine: str = "auto") -> list[dict]:
     """The closed-loop objective of each gains mapping over `specs`, all runs in one batch:
     [{"objective", "mean_error_norm", "converged", "diverged", "runs"}] (eq. 18 broken:
     objective INFEASIBLE, no runs)."""
@@ -297,7 +300,7 @@ def score_gains(gains_list: Sequence[dict], specs: Sequence[RunSpec], *, executo
             continue
         slots.append((len(batch), len(specs)))
         batch.extend(spec.replace(gains=gains) for spec in specs)
-    outcomes = run_many(batch, workers=workers, executor=executor) if batch else []
+    outcomes = run_many(batch, workers=workers, executor=executor, engine=engine) if batch else []
     scores = []
     for slot in slots:
         if slot is None:
@@ -668,7 +671,8 @@ def _closed_loop_report(gains: dict, settings: TuneSettings, executor, progress:
     train = training_specs(settings)
     if train_scores is None:
         progress.say(f"scoring on the training set ({len(train)} runs each) ...")
-        train_scores = tuple(score_gains([table1(), gains], train, executor=executor, workers=workers))
+        train_scores = tuple(score_gains([table1(), gains], train, executor=executor, workers=workers,
+                                         engine=settings.engine))
     report = {"train": {"table1": train_scores[0], "tuned": train_scores[1], "runs": len(train),
                         "policy": settings.policy},
               "validation": {}}
@@ -676,7 +680,7 @@ def _closed_loop_report(gains: dict, settings: TuneSettings, executor, progress:
         specs = validation_specs(settings, policy)
         progress.say(f"validating on {settings.validation_starts} held-out starts (seed {settings.validation_seed}), "
                      f"{policy}: {len(specs)} runs each ...")
-        t1, tuned = score_gains([table1(), gains], specs, executor=executor, workers=workers)
+        t1, tuned = score_gains([table1(), gains], specs, executor=executor, workers=workers, engine=settings.engine)
         report["validation"][policy] = {"table1": t1, "tuned": tuned, "runs": len(specs)}
     return report
 
@@ -692,7 +696,8 @@ def _tune_closed_loop(settings, executor, quiet, hook, stream) -> TuneResult:
                  "evaluations")
 
     def evaluate(xs):
-        return score_gains([scaled_gains(x, names) for x in xs], specs, executor=executor, workers=settings.workers)
+        return score_gains([scaled_gains(x, names) for x in xs], specs, executor=executor, workers=settings.workers,
+                           engine=settings.engine)
 
     search = Search(evaluate, settings.max_evaluations, progress, hook)
     interrupted = False

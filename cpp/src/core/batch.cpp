@@ -1,0 +1,411 @@
+// The batched engine (tturt/batch.hpp). A lane set holds W runs of one plant kind; each
+// control tick runs every lane's RunLane::Tick (scalar: controller, noise, metrics),
+// then the tick's RK4 steps for all lanes at once on packs of W doubles (GCC/clang
+// vector extensions), then each lane's EndTick. The per-step inputs that branch (the
+// servo moving or at rest, the paper's x-y restriction) are each lane's own, through the
+// Plant's own pieces (Plant::Prepare and the stage wrenches or matrices); the arithmetic
+// is plant_step.hpp's, the scalar plant's, so that a lane is Simulate to the bit.
+//
+// The widest instruction set is chosen at run time: the step kernels are compiled three
+// times, for the portable baseline and with the target attributes "avx2" and "avx512f",
+// never with FMA (a fused multiply-add rounds once where the scalar plant rounds twice).
+// The packs' helpers of this file and of the model are always inlined into the step kernels: no pack crosses a
+// call, so GCC's note that passing one would change the ABI does not apply.
+#if defined(__GNUC__)  // and clang
+#pragma GCC diagnostic ignored "-Wpsabi"
+#endif
+
+#include "tturt/batch.hpp"
+
+#include <map>
+#include <memory>
+#include <optional>
+#include <tuple>
+
+#include "plant_step.hpp"
+#include "run_lane.hpp"
+#include "validate.hpp"
+
+namespace tturt {
+
+namespace {
+
+// Packs of W doubles, and the masks of their comparisons. Plain typedefs (not a
+// template) so that every compiler takes the vector size.
+typedef double V2 __attribute__((vector_size(16)));
+typedef double V4 __attribute__((vector_size(32)));
+typedef double V8 __attribute__((vector_size(64)));
+typedef long long M2 __attribute__((vector_size(16)));
+typedef long long M4 __attribute__((vector_size(32)));
+typedef long long M8 __attribute__((vector_size(64)));
+
+template <int W>
+struct PackOf;
+template <>
+struct PackOf<2> {
+  using V = V2;
+  using M = M2;
+};
+template <>
+struct PackOf<4> {
+  using V = V4;
+  using M = M4;
+};
+template <>
+struct PackOf<8> {
+  using V = V8;
+  using M = M8;
+};
+
+}  // namespace
+
+// sin and cos lane by lane through the same libm as the scalar plant (a vector sincos
+// would differ in the last bit); abs and Keep as bit masks, which is what fabs and the
+// scalar ternary give, signed zeros and NaNs alike.
+template <int W, class V, class M>
+struct PackMath {
+  using Mask = M;
+  static TTURT_ALWAYS_INLINE void SinCos(V x, V& sin, V& cos) {
+    V s = {}, c = {};
+    for (int l = 0; l < W; ++l) {
+      s[l] = std::sin(x[l]);
+      c[l] = std::cos(x[l]);
+    }
+    sin = s;
+    cos = c;
+  }
+  static TTURT_ALWAYS_INLINE V Abs(V x) { return (V)((M)x & 0x7fffffffffffffffLL); }
+  static TTURT_ALWAYS_INLINE V Keep(M keep, V x) { return (V)((M)x & keep); }
+};
+
+template <>
+struct detail::Math<V2> : PackMath<2, V2, M2> {};
+template <>
+struct detail::Math<V4> : PackMath<4, V4, M4> {};
+template <>
+struct detail::Math<V8> : PackMath<8, V8, M8> {};
+
+namespace {
+
+using detail::RunLane;
+
+// What groups runs into one lane set: the plant's kind, fixed at compile time in the step
+// kernels, and the RK4 step.
+using Kind = std::tuple<bool, bool, bool, std::int64_t, double>;  // lag, CG offset, current, substeps, h
+
+// A lane's per-tick and per-step bookkeeping beside the packs.
+struct LaneSlot {
+  std::unique_ptr<RunLane> run;
+  std::size_t index = 0;  // of the run in the batch
+  Plant::Command command{};
+  Plant::StageMatrices stage;  // lagged: B at the stage times
+  const Matrix64* loaded_b = nullptr;  // the resting B in the packs, if any
+  bool moving_phase = true;  // unlagged: the servo may still be moving this tick
+  double x_held = 0.0, y_held = 0.0;
+};
+
+// The W lanes' packs: what the step kernel reads and writes.
+template <int W>
+struct Packs {
+  using V = typename PackOf<W>::V;
+  detail::RateTerms<V> terms;
+  detail::LagTerms<V> lag;
+  V x[12], thrust[4];
+  V b[3][24];   // lagged: B at t, t + h/2, t + h (column-major, as Eigen's)
+  V tau[3][6];  // unlagged: the wrench at t, t + h/2, t + h
+};
+
+// Sets lane l of the packs to an idle lane's values: zero state under zero wrench with
+// unit masses, so that it computes zeros (no NaN, no denormal).
+template <int W>
+void Idle(Packs<W>& p, int l) {
+  for (int i = 0; i < 6; ++i) {
+    p.terms.mass[i][l] = 1.0;
+    p.terms.damping[i][l] = 0.0;
+    p.lag.wrench[i][l] = 0.0;
+    for (int s = 0; s < 3; ++s) p.tau[s][i][l] = 0.0;
+  }
+  for (int i = 0; i < 3; ++i) p.terms.weight_cg[i][l] = p.terms.current[i][l] = 0.0;
+  for (int i = 0; i < 12; ++i) p.x[i][l] = 0.0;
+  for (int j = 0; j < 4; ++j) {
+    p.thrust[j][l] = p.lag.f_cmd[j][l] = 0.0;
+    p.lag.works[j][l] = 0;
+  }
+  for (int s = 0; s < 3; ++s)
+    for (int i = 0; i < 24; ++i) p.b[s][i][l] = 0.0;
+  p.lag.time_constant[l] = 1.0;
+}
+
+// Lane l's constants of its run: the rates' terms, the failures, the wrench, the lag.
+template <int W>
+void LoadRun(Packs<W>& p, int l, const RunLane& run) {
+  const PlantParams& pp = run.plant().params();
+  double weight_cg[3];
+  const detail::RateTerms<double> k = detail::RateTermsOf(pp.vehicle, run.current(), weight_cg);
+  for (int i = 0; i < 6; ++i) {
+    p.terms.mass[i][l] = k.mass[i];
+    p.terms.damping[i][l] = k.damping[i];
+    p.lag.wrench[i][l] = run.wrench()(i);
+  }
+  for (int i = 0; i < 3; ++i) {
+    p.terms.weight_cg[i][l] = k.weight_cg[i];
+    p.terms.current[i][l] = k.current[i];
+  }
+  for (int j = 0; j < 4; ++j) p.lag.works[j][l] = pp.thrusters.failed[static_cast<std::size_t>(j)] ? 0 : -1;
+  p.lag.time_constant[l] = pp.thrusters.time_constant;
+}
+
+template <class V>
+TTURT_ALWAYS_INLINE void LoadColumnMajor(V* dst, const Matrix64& b, int l) {
+  const double* d = b.data();
+  for (int i = 0; i < 24; ++i) dst[i][l] = d[i];
+}
+
+// The per-step inputs of every busy lane for the step at its time: the stage matrices
+// (lagged) or wrenches (unlagged), and the paper's restriction's holds.
+template <int W, bool kLag>
+TTURT_ALWAYS_INLINE void StageInputs(Packs<W>& p, LaneSlot* slots, std::int64_t j) {
+  for (int l = 0; l < W; ++l) {
+    LaneSlot& s = slots[l];
+    if (!s.run) continue;
+    RunLane& run = *s.run;
+    const double h = run.h();
+    const double t = static_cast<double>(run.first_step() + j) * h;
+    if (s.command.restricted) {
+      s.x_held = p.x[kX][l];
+      s.y_held = p.x[kY][l];
+      p.x[6][l] = p.x[7][l] = 0.0;
+    }
+    if constexpr (kLag) {
+      const Plant::StageB b = run.plant().StageThrustMatrices(run.state(), t, h, s.stage);
+      if (b.b0 != s.loaded_b || b.b0 == &s.stage.moving[0]) {  // a move's B (or a scratch one) changes
+        LoadColumnMajor(p.b[0], *b.b0, l);
+        LoadColumnMajor(p.b[1], *b.bm, l);
+        LoadColumnMajor(p.b[2], *b.b1, l);
+        s.loaded_b = b.b0 == &s.stage.moving[0] ? nullptr : b.b0;
+      }
+    } else if (s.moving_phase && !s.command.wrench_only) {
+      Vector6 tau[3];
+      if (!run.plant().MovingStageWrenches(run.state(), s.command.f, run.wrench(), t, h, tau)) {
+        s.moving_phase = false;  // and stays at rest: t only grows
+        tau[0] = tau[1] = tau[2] = run.plant().RestingWrench(run.state(), s.command.f, run.wrench());
+      }
+      for (int stage = 0; stage < 3; ++stage)
+        for (int i = 0; i < 6; ++i) p.tau[stage][i][l] = tau[stage](i);
+    }
+  }
+}
+
+template <int W>
+TTURT_ALWAYS_INLINE void Unrestrict(Packs<W>& p, const LaneSlot* slots) {
+  for (int l = 0; l < W; ++l) {
+    const LaneSlot& s = slots[l];
+    if (!s.run || !s.command.restricted) continue;
+    p.x[kX][l] = s.x_held;
+    p.x[kY][l] = s.y_held;
+    p.x[6][l] = p.x[7][l] = 0.0;
+  }
+}
+
+// The tick's RK4 steps of every lane: the kernel every instruction set compiles.
+template <int W, bool kLag, bool kCg, bool kCurrent>
+TTURT_ALWAYS_INLINE void StepsOf(Packs<W>& p, LaneSlot* slots, std::int64_t substeps, double h) {
+  for (std::int64_t j = 0; j < substeps; ++j) {
+    StageInputs<W, kLag>(p, slots, j);
+    if constexpr (kLag) {
+      detail::Rk4StepLagged<kCg, kCurrent>(p.terms, p.lag, p.b[0], p.b[1], p.b[2], h, p.x, p.thrust);
+    } else {
+      detail::Rk4Step<kCg, kCurrent>(p.terms, p.tau[0], p.tau[1], p.tau[2], h, p.x);
+    }
+    Unrestrict<W>(p, slots);
+  }
+}
+
+template <int W>
+using StepsFn = void (*)(Packs<W>&, LaneSlot*, std::int64_t, double);
+
+// One function per plant kind and instruction set; the kernel is inlined into each, so
+// that it is compiled for that set.
+#define TTURT_BATCH_STEPS(NAME, ATTRIBUTE)                                                    \
+  template <int W, bool kLag, bool kCg, bool kCurrent>                                      \
+  ATTRIBUTE void NAME(Packs<W>& p, LaneSlot* slots, std::int64_t substeps, double h) {      \
+    StepsOf<W, kLag, kCg, kCurrent>(p, slots, substeps, h);                                 \
+  }                                                                                         \
+  template <int W>                                                                          \
+  StepsFn<W> NAME##For(bool lag, bool cg, bool current) {                                   \
+    if (lag) {                                                                              \
+      if (cg) return current ? NAME<W, true, true, true> : NAME<W, true, true, false>;      \
+      return current ? NAME<W, true, false, true> : NAME<W, true, false, false>;            \
+    }                                                                                       \
+    if (cg) return current ? NAME<W, false, true, true> : NAME<W, false, true, false>;      \
+    return current ? NAME<W, false, false, true> : NAME<W, false, false, false>;            \
+  }
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define TTURT_BATCH_X86 1
+TTURT_BATCH_STEPS(StepsAvx512, __attribute__((target("avx512f"))))
+TTURT_BATCH_STEPS(StepsAvx2, __attribute__((target("avx2"))))
+#endif
+TTURT_BATCH_STEPS(StepsBase, )
+
+enum class Isa { kBase, kAvx2, kAvx512 };
+
+Isa DetectIsa() {
+#ifdef TTURT_BATCH_X86
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx512f")) return Isa::kAvx512;
+  if (__builtin_cpu_supports("avx2")) return Isa::kAvx2;
+#endif
+  return Isa::kBase;
+}
+
+template <int W>
+StepsFn<W> KernelFor(Isa isa, bool lag, bool cg, bool current) {
+#ifdef TTURT_BATCH_X86
+  if (isa == Isa::kAvx512) return StepsAvx512For<W>(lag, cg, current);
+  if (isa == Isa::kAvx2) return StepsAvx2For<W>(lag, cg, current);
+#endif
+  (void)isa;
+  return StepsBaseFor<W>(lag, cg, current);
+}
+
+// Runs the runs `order` (indices into runs, all of one kind) W at a time into logs.
+template <int W>
+void RunLaneSet(const std::vector<BatchRun>& runs, const std::vector<std::size_t>& order, const Kind& kind,
+                std::vector<SimulationLog>& logs, const std::function<void()>& finished) {
+  const auto [lag, cg, current, substeps, h] = kind;
+  const StepsFn<W> steps = KernelFor<W>(DetectIsa(), lag, cg, current);
+  Packs<W> p;
+  LaneSlot slots[W];
+  std::size_t next = 0;  // of order
+  const auto fill = [&](int l) {
+    if (next == order.size()) {
+      slots[l].run.reset();
+      Idle(p, l);
+      return;
+    }
+    const std::size_t i = order[next++];
+    const BatchRun& r = runs[i];
+    slots[l] = LaneSlot{};
+    slots[l].run = std::make_unique<RunLane>(*r.plant, *r.controller, r.eta0, r.eta_d, *r.sim);
+    slots[l].index = i;
+    LoadRun(p, l, *slots[l].run);
+  };
+  int busy = 0;
+  for (int l = 0; l < W; ++l) {
+    fill(l);
+    if (slots[l].run) ++busy;
+  }
+  while (busy > 0) {
+    for (int l = 0; l < W; ++l) {
+      LaneSlot& s = slots[l];
+      if (!s.run) continue;
+      RunLane& run = *s.run;
+      run.Tick();
+      s.command = run.plant().Prepare(run.state(), run.thrust_command());
+      s.moving_phase = true;
+      const PlantState& st = run.state();
+      for (int i = 0; i < 6; ++i) {
+        p.x[i][l] = st.eta(i);
+        p.x[6 + i][l] = st.nu(i);
+      }
+      for (int j = 0; j < 4; ++j) {
+        p.thrust[j][l] = st.thrust(j);
+        p.lag.f_cmd[j][l] = s.command.f_cmd(j);
+      }
+      if (current)
+        for (int i = 0; i < 3; ++i) p.terms.current[i][l] = run.current()(i);
+      if (!lag && s.command.wrench_only)
+        for (int stage = 0; stage < 3; ++stage)
+          for (int i = 0; i < 6; ++i) p.tau[stage][i][l] = run.wrench()(i);
+    }
+    steps(p, slots, substeps, h);
+    for (int l = 0; l < W; ++l) {
+      LaneSlot& s = slots[l];
+      if (!s.run) continue;
+      RunLane& run = *s.run;
+      PlantState& st = run.state();
+      for (int i = 0; i < 6; ++i) {
+        st.eta(i) = p.x[i][l];
+        st.nu(i) = p.x[6 + i][l];
+      }
+      if (lag) {
+        for (int j = 0; j < 4; ++j) st.thrust(j) = p.thrust[j][l];
+      } else {
+        st.thrust = s.command.f_cmd;
+      }
+      run.EndTick();
+      if (run.done()) {
+        logs[s.index] = run.Finish();
+        finished();
+        fill(l);
+        if (!slots[l].run) --busy;
+      }
+    }
+  }
+}
+
+}  // namespace
+
+std::string BatchInstructionSet() {
+  switch (DetectIsa()) {
+    case Isa::kAvx512: return "avx512f";
+    case Isa::kAvx2: return "avx2";
+    case Isa::kBase: break;
+  }
+  return "sse2";
+}
+
+int WidestBatchLanes() {
+  switch (DetectIsa()) {
+    case Isa::kAvx512: return 8;
+    case Isa::kAvx2: return 4;
+    case Isa::kBase: break;
+  }
+  return 2;
+}
+
+std::vector<SimulationLog> SimulateBatch(const std::vector<BatchRun>& runs, int lanes,
+                                         const SimulationProgress& progress) {
+  if (lanes == 0) lanes = WidestBatchLanes();
+  if (lanes != 1 && lanes != 2 && lanes != 4 && lanes != 8)
+    detail::Fail("lanes", "must be 1, 2, 4 or 8 (0: the widest this CPU has), got " + std::to_string(lanes));
+  std::map<Kind, std::vector<std::size_t>> kinds;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const BatchRun& r = runs[i];
+    const std::string field = "runs[" + std::to_string(i) + "]";
+    if (!r.plant || !r.controller || !r.sim) detail::Fail(field, "has no plant, controller or simulation");
+    detail::Prefixed(field + ": ", [&] { RunLane::Check(*r.plant, *r.controller, r.eta0, r.eta_d, *r.sim); });
+    const Plant plant(*r.plant);
+    const double dt = r.controller->params().control_period;
+    const std::int64_t substeps = WholeTicks("step (control_period / step)", dt, r.sim->step);
+    kinds[Kind{plant.lagged(), plant.has_cg_offset(), plant.has_current(), substeps,
+               dt / static_cast<double>(substeps)}]
+        .push_back(i);
+  }
+  std::vector<SimulationLog> logs(runs.size());
+  std::int64_t done = 0;
+  const auto total = static_cast<std::int64_t>(runs.size());
+  const std::function<void()> finished = [&] {
+    ++done;
+    if (progress && !progress(done, total)) throw SimulationCancelled();
+  };
+  for (const auto& [kind, order] : kinds) {
+    if (lanes == 1) {  // the scalar engine
+      for (const std::size_t i : order) {
+        const BatchRun& r = runs[i];
+        logs[i] = Simulate(*r.plant, *r.controller, r.eta0, r.eta_d, *r.sim);
+        finished();
+      }
+    } else if (lanes == 2) {
+      RunLaneSet<2>(runs, order, kind, logs, finished);
+    } else if (lanes == 4) {
+      RunLaneSet<4>(runs, order, kind, logs, finished);
+    } else {
+      RunLaneSet<8>(runs, order, kind, logs, finished);
+    }
+  }
+  return logs;
+}
+
+}  // namespace tturt

@@ -1,0 +1,126 @@
+"""The batched engine (tturt.run.simulation.simulate_many, run_many's engine="batched"):
+every lane is tturt.simulate of the same arguments to the bit, whatever the lane width,
+over specs that mix every policy, law term, fault and condition."""
+import math
+
+import numpy as np
+import pytest
+
+import tturt
+from tturt._ext import _core
+from tturt.model.names import SWITCHING_POLICIES
+from tturt.run.simulation import simulate_many
+
+ARRAYS = ("t", "eta", "nu", "alpha", "thrust", "configuration", "tilting", "dimless")
+
+
+def mixed_runs(n, seed, t_end):
+    """n simulate() argument sets drawn from every policy, preset, law term, fault, tilt
+    hardware and water condition (seeded)."""
+    rng = np.random.default_rng(seed)
+    policies = list(SWITCHING_POLICIES)
+    runs = []
+    for i in range(n):
+        kw = dict(eta0=[*rng.uniform(-0.5, 0.5, 3), *np.radians(rng.uniform(-30, 30, 3))],
+                  eta_d=[*rng.uniform(-0.5, 0.5, 3), 0.0, math.radians(rng.choice([0.0, 20.0])),
+                         math.radians(rng.uniform(-45, 45))],
+                  tilt_duration=float(rng.choice([0.6, 1.5, 3.0])), t_end=t_end, seed=int(rng.integers(1 << 30)))
+        kind = rng.integers(10)
+        if kind == 0:
+            kw["preset"] = str(rng.choice(["real-water", "real-water-tilt-control"]))
+        else:
+            kw["switching_policy"] = policies[i % len(policies)]
+        if rng.random() < 0.5:
+            kw["water"] = "realistic"
+        if rng.random() < 0.2:
+            kw["law_terms"] = {"integral_rate": 0.3, "restoring": bool(rng.integers(2)),
+                               "observer_bandwidth": float(rng.choice([0.0, 2.0]))}
+        if rng.random() < 0.15:
+            kw["failed_thrusters"] = [int(rng.integers(4))]
+        if rng.random() < 0.1:
+            kw["controller_failed_thrusters"] = [int(rng.integers(4))]
+        if rng.random() < 0.2:
+            kw["tilt_control"] = True
+            kw["tilt_allocation"] = str(rng.choice(["least-squares", "unharmful"]))
+            kw["continuous_tilt"] = bool(rng.random() < 0.4)
+        if rng.random() < 0.1:
+            kw["restrict_xy_in_vertical"] = True
+        if rng.random() < 0.1:
+            kw["thrust_deadband"] = 1.0
+        if rng.random() < 0.15:
+            kw["current"] = [0.2, -0.1, 0.0]
+            kw["current_variation"] = {"speed_std": 0.05, "direction_std": 0.3}
+        if rng.random() < 0.1:
+            kw["vehicle"] = "tturt-long"
+        runs.append(kw)
+    return runs
+
+
+def assert_same(batched, scalar, what):
+    for name in ARRAYS:
+        np.testing.assert_array_equal(getattr(batched, name), getattr(scalar, name), err_msg=f"{what}: {name}")
+    assert batched.switches == scalar.switches, what
+    assert batched.rk4_steps == scalar.rk4_steps and batched.rollout_steps == scalar.rollout_steps, what
+    assert batched.diverged_at == scalar.diverged_at, what
+    assert str(batched.metrics()) == str(scalar.metrics()), what  # NaN offsets compare as text
+    assert batched.spec == scalar.spec, what
+
+
+@pytest.fixture(scope="module")
+def mix():
+    runs = mixed_runs(40, seed=11, t_end=5.0)
+    return runs, [tturt.simulate(**kw) for kw in runs]
+
+
+@pytest.mark.parametrize("lanes", [2, 4, 8, 0])
+def test_every_lane_is_simulate_to_the_bit(mix, lanes):
+    runs, expected = mix
+    moved = sum(np.abs(r.eta[-1] - r.eta[0]).max() > 0.01 for r in expected)
+    assert moved > 30  # the runs move: the comparison is not of resting vehicles
+    for i, (got, want) in enumerate(zip(simulate_many(runs, lanes=lanes), expected)):
+        assert_same(got, want, f"run {i} ({runs[i]}), {lanes} lanes")
+
+
+def test_the_lanes_are_those_the_cpu_has():
+    assert _core.batch_instruction_set() in ("avx512f", "avx2", "sse2")
+    assert _core.batch_lanes() == {"avx512f": 8, "avx2": 4, "sse2": 2}[_core.batch_instruction_set()]
+
+
+def test_run_many_batched_equals_scalar_and_resumes(tmp_path):
+    specs = [tturt.RunSpec(**kw) for kw in mixed_runs(12, seed=3, t_end=4.0)]
+    scalar = tturt.run_many(specs, engine="scalar", workers=2)
+    batched = tturt.run_many(specs, engine="batched", workers=2, out=tmp_path / "runs")
+    assert [str(o.metrics) for o in batched] == [str(o.metrics) for o in scalar]
+    assert all(o.wall_time > 0 for o in batched)
+    # A rerun takes every run from the folder and runs none.
+    calls = []
+    again = tturt.run_many(specs, engine="batched", out=tmp_path / "runs", progress=lambda d, t: calls.append(d))
+    assert [str(o.metrics) for o in again] == [str(o.metrics) for o in scalar] and calls == []
+    kept = tturt.run_many(specs[:3], engine="batched", keep_results=True)
+    for spec, outcome in zip(specs[:3], kept):
+        assert_same(outcome.result, spec.run(), repr(spec))
+
+
+def test_bad_input_is_refused_with_its_name():
+    runs = mixed_runs(3, seed=5, t_end=2.0)
+    with pytest.raises(ValueError, match="lanes: must be 1, 2, 4 or 8"):
+        simulate_many(runs, lanes=3)
+    with pytest.raises(ValueError, match=r"runs\[1\]: .*t_end"):
+        simulate_many([runs[0], {**runs[1], "t_end": 0.005}])
+    with pytest.raises(ValueError, match=r"runs\[0\]: simulate_many takes no progress"):
+        simulate_many([{**runs[0], "progress": print}])
+    with pytest.raises(ValueError, match="engine must be one of auto, batched, scalar"):
+        tturt.run_many([tturt.RunSpec(**runs[0])], engine="simd")
+    with pytest.raises(ValueError, match=r"runs\[0\]: must be \(plant, controller, eta0, eta_d, sim\)"):
+        _core.simulate_batch([(1, 2)])
+
+
+@pytest.mark.slow
+def test_a_thousand_mixed_specs_are_their_scalar_runs():
+    """The issue's check: 1,000 mixed specs, each lane equal to its scalar run."""
+    runs = mixed_runs(1000, seed=2026, t_end=2.5)
+    for kw in runs:
+        kw["record_every"] = 10
+    batched = simulate_many(runs)
+    for i, (kw, got) in enumerate(zip(runs, batched)):
+        assert_same(got, tturt.simulate(**kw), f"run {i} ({kw})")
