@@ -9,6 +9,7 @@ import pytest
 import tturt
 from tturt._ext import _core
 from tturt.model.names import SWITCHING_POLICIES
+from tturt.run import simulation
 from tturt.run.simulation import simulate_many
 
 ARRAYS = ("t", "eta", "nu", "alpha", "thrust", "configuration", "tilting", "dimless")
@@ -117,10 +118,15 @@ def test_bad_input_is_refused_with_its_name():
 
 @pytest.mark.slow
 def test_a_thousand_mixed_specs_are_their_scalar_runs():
-    """The issue's check: 1,000 mixed specs, each lane equal to its scalar run."""
-    runs = mixed_runs(1000, seed=2026, t_end=2.5)
-    for kw in runs:
-        kw["record_every"] = 10
-    batched = simulate_many(runs)
-    for i, (kw, got) in enumerate(zip(runs, batched)):
-        assert_same(got, tturt.simulate(**kw), f"run {i} ({kw})")
+    """The issue's check: 1,000 mixed specs, each lane equal to its scalar run (the scalar
+    engine: Simulate run by run, as lanes=1 runs them; the tests above hold that to
+    tturt.simulate)."""
+    args = [simulation.prepare(**kw, record_every=10).core_args for kw in mixed_runs(1000, seed=2026, t_end=2.5)]
+    scalar, batched = _core.simulate_batch(args, 1), _core.simulate_batch(args, 0)
+    for i, (got, want) in enumerate(zip(batched, scalar)):
+        for name in ARRAYS:
+            np.testing.assert_array_equal(getattr(got, name), getattr(want, name), err_msg=f"run {i}: {name}")
+        assert (got.switches, got.rk4_steps, got.rollout_steps, got.diverged_tick) == (
+            want.switches, want.rk4_steps, want.rollout_steps, want.diverged_tick), f"run {i}"
+        assert repr(got.metrics) == repr(want.metrics), f"run {i}"
+        np.testing.assert_array_equal(got.metrics.steady_offset, want.metrics.steady_offset, err_msg=f"run {i}")
