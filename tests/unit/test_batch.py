@@ -104,8 +104,13 @@ def test_run_many_batched_equals_scalar_and_resumes(tmp_path):
 
 def test_bad_input_is_refused_with_its_name():
     runs = mixed_runs(3, seed=5, t_end=2.0)
+    for lanes in (3, "4", True, 4.0):
+        with pytest.raises(ValueError, match="lanes: must be 1, 2, 4 or 8"):
+            simulate_many(runs, lanes=lanes)
     with pytest.raises(ValueError, match="lanes: must be 1, 2, 4 or 8"):
-        simulate_many(runs, lanes=3)
+        _core.simulate_batch([], 3)  # the core's own check
+    with pytest.raises(ValueError, match=r"runs\[1\] must be a mapping"):
+        simulate_many([runs[0], ["eta0"]])
     with pytest.raises(ValueError, match=r"runs\[1\]: .*t_end"):
         simulate_many([runs[0], {**runs[1], "t_end": 0.005}])
     with pytest.raises(ValueError, match=r"runs\[0\]: simulate_many takes no progress"):

@@ -328,8 +328,12 @@ def simulate_many(runs: Sequence[Mapping[str, Any]], *, lanes: int = 0) -> list[
     has, _core.batch_lanes()), each result identical to simulate's of the same arguments,
     to the bit. Every run is checked before any runs (ValueError naming its index); no
     progress callback."""
+    if isinstance(lanes, bool) or not isinstance(lanes, int) or lanes not in (0, 1, 2, 4, 8):
+        raise ValueError(f"lanes: must be 1, 2, 4 or 8 (0: the widest this CPU has), got {lanes!r}")
     prepared = []
     for i, kwargs in enumerate(runs):
+        if not isinstance(kwargs, Mapping):
+            raise ValueError(f"runs[{i}] must be a mapping of simulate()'s arguments, got {type(kwargs).__name__}")
         if "progress" in kwargs:
             raise ValueError(f"runs[{i}]: simulate_many takes no progress callback")
         try:
