@@ -19,7 +19,6 @@
 
 #include <map>
 #include <memory>
-#include <optional>
 #include <tuple>
 
 #include "plant_step.hpp"
