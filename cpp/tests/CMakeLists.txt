@@ -20,10 +20,13 @@ add_executable(tturt_tests
   test_controller.cpp
   test_simulate.cpp
   test_batch.cpp
+  test_sincos.cpp
   test_params.cpp
   test_node.cpp)
 target_link_libraries(tturt_tests PRIVATE tturt_node tturt_bench GTest::gtest_main)
 target_compile_definitions(tturt_tests PRIVATE TTURT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# test_sincos.cpp reads the core's private math (sincos.hpp, packs.hpp).
+target_include_directories(tturt_tests PRIVATE ${PROJECT_SOURCE_DIR}/cpp/src/core)
 target_compile_options(tturt_tests PRIVATE -Wall -Wextra -Wpedantic)
 gtest_discover_tests(tturt_tests TEST_PREFIX "tturt." DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 120)
 
@@ -74,6 +77,8 @@ if(TARGET tturt-profile-run)
   set_tests_properties(tturt.profile_run_steps PROPERTIES PASS_REGULAR_EXPRESSION "a run, 2000 RK4 steps")
   set(_refuse ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:tturt-profile-run>)
   set(_script -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_refusal.cmake)
+  add_test(NAME tturt.profile_run_batch_steps COMMAND tturt-profile-run ${CMAKE_CURRENT_BINARY_DIR}/profile_2s.yaml 3 4)
+  set_tests_properties(tturt.profile_run_batch_steps PROPERTIES PASS_REGULAR_EXPRESSION "batch of 3 runs on [a-z0-9]+: .*, 6000 RK4 steps")
   add_test(NAME tturt.profile_run_refuses_a_bad_file
            COMMAND ${_refuse} -DFILE=${CMAKE_CURRENT_BINARY_DIR}/profile_bad.yaml
                    "-DMESSAGE=^tturt-profile-run: simulation.t_end: must be > 0" ${_script})
@@ -83,4 +88,7 @@ if(TARGET tturt-profile-run)
   add_test(NAME tturt.profile_run_refuses_bad_runs
            COMMAND ${_refuse} -DFILE=${CMAKE_CURRENT_BINARY_DIR}/profile_2s.yaml -DRUNS=12x
                    "-DMESSAGE=^tturt-profile-run: RUNS: must be a whole number" ${_script})
+  add_test(NAME tturt.profile_run_refuses_bad_lanes
+           COMMAND ${_refuse} -DFILE=${CMAKE_CURRENT_BINARY_DIR}/profile_2s.yaml -DRUNS=3 -DLANES=3
+                   "-DMESSAGE=^tturt-profile-run: LANES: must be 0, 1, 2, 4 or 8, got '3'" ${_script})
 endif()

@@ -1,7 +1,7 @@
-# ctest helper: runs PROGRAM FILE [RUNS] and passes only if it exits 2 with one line on
+# ctest helper: runs PROGRAM FILE [RUNS [LANES]] and passes only if it exits 2 with one line on
 # stderr matching MESSAGE (a regex) and nothing on stdout.
-#   cmake -DPROGRAM=... -DFILE=... [-DRUNS=...] -DMESSAGE=... -P expect_refusal.cmake
-execute_process(COMMAND ${PROGRAM} ${FILE} ${RUNS} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+#   cmake -DPROGRAM=... -DFILE=... [-DRUNS=... [-DLANES=...]] -DMESSAGE=... -P expect_refusal.cmake
+execute_process(COMMAND ${PROGRAM} ${FILE} ${RUNS} ${LANES} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 2)
   message(FATAL_ERROR "exit ${rc}, expected 2; stderr: ${err}")
 endif()

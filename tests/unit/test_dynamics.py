@@ -141,11 +141,13 @@ def test_rotation_is_rz_ry_rx(seed):
 
 
 def test_rotation_of_single_angles():
+    # The core's sin and cos are its own (the batched lanes' too), within 2 ulp of the
+    # exact values (cpp/tests/test_sincos.cpp); NumPy's are libm's.
     a = 0.7
     for index, elementary in ((3, rx), (4, ry), (5, rz)):
         eta = np.zeros(6)
         eta[index] = a
-        assert_allclose(_core.rotation(eta), elementary(a), rtol=0, atol=1e-16)
+        assert_allclose(_core.rotation(eta), elementary(a), rtol=0, atol=2 * np.spacing(0.5))
 
 
 @pytest.mark.parametrize("seed", SEEDS)

@@ -21,68 +21,12 @@
 #include <memory>
 #include <tuple>
 
+#include "packs.hpp"
 #include "plant_step.hpp"
 #include "run_lane.hpp"
 #include "validate.hpp"
 
 namespace tturt {
-
-namespace {
-
-// Packs of W doubles, and the masks of their comparisons. Plain typedefs (not a
-// template) so that every compiler takes the vector size.
-typedef double V2 __attribute__((vector_size(16)));
-typedef double V4 __attribute__((vector_size(32)));
-typedef double V8 __attribute__((vector_size(64)));
-typedef long long M2 __attribute__((vector_size(16)));
-typedef long long M4 __attribute__((vector_size(32)));
-typedef long long M8 __attribute__((vector_size(64)));
-
-template <int W>
-struct PackOf;
-template <>
-struct PackOf<2> {
-  using V = V2;
-  using M = M2;
-};
-template <>
-struct PackOf<4> {
-  using V = V4;
-  using M = M4;
-};
-template <>
-struct PackOf<8> {
-  using V = V8;
-  using M = M8;
-};
-
-}  // namespace
-
-// sin and cos lane by lane through the same libm as the scalar plant (a vector sincos
-// would differ in the last bit); abs and Keep as bit masks, which is what fabs and the
-// scalar ternary give, signed zeros and NaNs alike.
-template <int W, class V, class M>
-struct PackMath {
-  using Mask = M;
-  static TTURT_ALWAYS_INLINE void SinCos(V x, V& sin, V& cos) {
-    V s = {}, c = {};
-    for (int l = 0; l < W; ++l) {
-      s[l] = std::sin(x[l]);
-      c[l] = std::cos(x[l]);
-    }
-    sin = s;
-    cos = c;
-  }
-  static TTURT_ALWAYS_INLINE V Abs(V x) { return (V)((M)x & 0x7fffffffffffffffLL); }
-  static TTURT_ALWAYS_INLINE V Keep(M keep, V x) { return (V)((M)x & keep); }
-};
-
-template <>
-struct detail::Math<V2> : PackMath<2, V2, M2> {};
-template <>
-struct detail::Math<V4> : PackMath<4, V4, M4> {};
-template <>
-struct detail::Math<V8> : PackMath<8, V8, M8> {};
 
 namespace {
 

@@ -106,7 +106,8 @@ Matrix6 JacobianOf(const EulerTrig& c, double tth) {
 }  // namespace
 
 Matrix3 AngularTransform(const Vector6& eta) {
-  return AngularTransformOf(std::cos(eta(kRoll)), std::sin(eta(kRoll)), std::cos(eta(kPitch)), std::tan(eta(kPitch)));
+  const EulerTrig c = TrigOf(eta);  // the sin and cos of Jacobian's (and the plant's)
+  return AngularTransformOf(c.cphi, c.sphi, c.cth, std::tan(eta(kPitch)));
 }
 
 Matrix6 Jacobian(const Vector6& eta) { return JacobianOf(TrigOf(eta), std::tan(eta(kPitch))); }

@@ -1,23 +1,20 @@
 // The vehicle model's hot pieces, one implementation shared by vehicle.cpp (the public
 // functions) and plant.cpp (the RK4 step), inline so that the plant's step compiles into
-// one loop whose only calls are the twelve sincos. Private to the core: no API.
+// one loop without calls. Private to the core: no API.
 #pragma once
 
 #include <Eigen/Geometry>  // cross
 #include <cmath>
 #include <type_traits>
 
+#include "sincos.hpp"
 #include "tturt/vehicle.hpp"
 
 // The plant's RK4 step must compile into its caller's loop, stages and all: left out of
 // line (GCC 12 -O3 does), with its 12-element loops vectorised, a step took 189 ns
 // against 149 ns inlined (156 ns with -fno-tree-vectorize), most likely packed loads
 // of values just stored one at a time waiting for the stores.
-#if defined(__GNUC__)
-#define TTURT_ALWAYS_INLINE __attribute__((always_inline)) inline
-#else
-#define TTURT_ALWAYS_INLINE inline
-#endif
+// (TTURT_ALWAYS_INLINE: sincos.hpp.)
 
 namespace tturt::detail {
 
@@ -29,14 +26,32 @@ struct Trig {
 };
 using EulerTrig = Trig<double>;
 
-inline EulerTrig TrigOf(double phi, double theta, double psi) {
+template <class T>
+struct Math;
+
+// The three angles' sin and cos: for the scalar plant on one pack (sincos.hpp's SinCos3),
+// for lanes angle by angle; the same values either way.
+template <class T>
+TTURT_ALWAYS_INLINE void EulerTrigOf(T phi, T theta, T psi, Trig<T>& c) {
+  if constexpr (std::is_same_v<T, double>) {
+    double s[3], co[3];
+    SinCos3(phi, theta, psi, s, co);
+    c.sphi = s[0];
+    c.cphi = co[0];
+    c.sth = s[1];
+    c.cth = co[1];
+    c.spsi = s[2];
+    c.cpsi = co[2];
+  } else {
+    Math<T>::SinCos(phi, c.sphi, c.cphi);
+    Math<T>::SinCos(theta, c.sth, c.cth);
+    Math<T>::SinCos(psi, c.spsi, c.cpsi);
+  }
+}
+
+TTURT_ALWAYS_INLINE EulerTrig TrigOf(double phi, double theta, double psi) {
   EulerTrig c;
-  c.cphi = std::cos(phi);
-  c.sphi = std::sin(phi);
-  c.cth = std::cos(theta);
-  c.sth = std::sin(theta);
-  c.cpsi = std::cos(psi);
-  c.spsi = std::sin(psi);
+  EulerTrigOf(phi, theta, psi, c);
   return c;
 }
 
@@ -79,7 +94,8 @@ inline Vector6 EtaDotOf(const EulerTrig& c, const Vector6& nu) {
 // B(alpha) written into b: on the plant's hot path three times a step of a move with the
 // thrust on (ThrustMatrix returns it).
 TTURT_ALWAYS_INLINE void ThrustMatrixInto(double alpha, double width, double length, Matrix64& b) {
-  const double c = std::cos(alpha), s = std::sin(alpha);
+  double c, s;
+  SinCos(alpha, s, c);
   const double ch = c / std::sqrt(2.0);
   const double sw = width * s / 2.0, sl = length * s / 2.0;
   const double cy = (width + length) * c / (2.0 * std::sqrt(2.0));
@@ -114,15 +130,10 @@ inline bool HasCurrent(const Vector3& current_ned) { return !current_ned.isZero(
 // every other operation is +, -, *, / in the order written, which IEEE fixes to the bit
 // without fused multiply-add (the core is built without it).
 
-template <class T>
-struct Math;
 template <>
 struct Math<double> {
-  /// sin x and cos x, which GCC makes one call of libm's sincos.
-  static void SinCos(double x, double& sin, double& cos) {
-    sin = std::sin(x);
-    cos = std::cos(x);
-  }
+  /// sin x and cos x (sincos.hpp, the lanes' arithmetic).
+  static TTURT_ALWAYS_INLINE void SinCos(double x, double& sin, double& cos) { detail::SinCos(x, sin, cos); }
   static double Abs(double x) { return std::abs(x); }
   using Mask = bool;
   static double Keep(bool keep, double x) { return keep ? x : 0.0; }
@@ -223,9 +234,7 @@ TTURT_ALWAYS_INLINE void AccelerationOf(const VehicleParams& params, const Vecto
 template <bool kCg, bool kCurrent, class T>
 TTURT_ALWAYS_INLINE void StateRates(const RateTerms<T>& k, const T* x, const T* tau_ext, T* dx) {
   Trig<T> c;
-  Math<T>::SinCos(x[kRoll], c.sphi, c.cphi);
-  Math<T>::SinCos(x[kPitch], c.sth, c.cth);
-  Math<T>::SinCos(x[kYaw], c.spsi, c.cpsi);
+  EulerTrigOf(x[kRoll], x[kPitch], x[kYaw], c);
   EtaDotOf(c, x + 6, dx);
   AccelerationOf<kCg, kCurrent>(k, c, x + 6, tau_ext, dx + 6);
 }
