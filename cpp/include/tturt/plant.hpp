@@ -114,18 +114,10 @@ class Plant {
                            Vector6* tau) const;
   /// B(alpha_end) f + wrench of the servo at rest.
   Vector6 RestingWrench(const PlantState& state, const Vector4& f, const Vector6& wrench) const;
-  /// B(alpha) of a move at a lagged step's stage times, kept across the steps of an advance.
-  struct StageMatrices {
-    Matrix64 moving[3];
-    double end_time = std::numeric_limits<double>::quiet_NaN();  ///< the time moving[2] is B at
-  };
-  /// B at the three stage times of a step (one matrix three times at rest).
-  struct StageB {
-    const Matrix64 *b0, *bm, *b1;
-  };
-  /// B at t, t + h/2, t + h of the step at t: the resting B (cached for a configuration)
-  /// or the move's, computed into stage.
-  StageB StageThrustMatrices(const PlantState& state, double t, double h, StageMatrices& stage) const;
+  /// The servo's angle at the stage times t, t + h/2, t + h of the step at t (its
+  /// commanded angle three times at rest), from which a lagged step forms B(alpha); true
+  /// while it moves. The batched engine's lanes form B on their packs from these.
+  bool StageAngles(const PlantState& state, double t, double h, double* alpha) const;
   bool lagged() const { return lag_; }
   bool has_cg_offset() const { return cg_; }
   bool has_current() const { return current_; }
@@ -140,6 +132,11 @@ class Plant {
   template <bool kCg, bool kCurrent, class Time>
   void RunLagged(PlantState& state, const Command& command, std::int64_t steps, double h, const Time& time,
                  const Vector6& wrench, const Vector3& current) const;
+  /// B(alpha) of a move at a lagged step's stage times, kept across the steps of an advance.
+  struct StageMatrices {
+    Matrix64 moving[3];
+    double end_time = std::numeric_limits<double>::quiet_NaN();  ///< the time moving[2] is B at
+  };
   /// While the servo moves at t: B at the step's stage times into stage.moving, and true.
   bool MoveThrustMatrices(const PlantState& state, double t, double h, StageMatrices& stage) const;
   /// B(alpha) of a servo at rest at alpha: the cached one of a configuration, else

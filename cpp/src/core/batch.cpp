@@ -41,8 +41,6 @@ struct LaneSlot {
   std::unique_ptr<RunLane> run;
   std::size_t index = 0;  // of the run in the batch
   Plant::Command command{};
-  Plant::StageMatrices stage;  // lagged: B at the stage times
-  const Matrix64* loaded_b = nullptr;  // the resting B in the packs, if any
   bool moving_phase = true;  // unlagged: the servo may still be moving this tick
   double x_held = 0.0, y_held = 0.0;
 };
@@ -54,7 +52,10 @@ struct Packs {
   detail::RateTerms<V> terms;
   detail::LagTerms<V> lag;
   V x[12], thrust[4];
-  V b[3][24];   // lagged: B at t, t + h/2, t + h (column-major, as Eigen's)
+  V alpha[3];   // lagged: the servo's angle at t, t + h/2, t + h
+  V width, length;  // m, B's arms
+  V b[3][24];   // lagged: B at the three angles (column-major, as Eigen's)
+  bool b_stale = true;  // an angle changed since b was formed
   V tau[3][6];  // unlagged: the wrench at t, t + h/2, t + h
 };
 
@@ -74,8 +75,9 @@ void Idle(Packs<W>& p, int l) {
     p.thrust[j][l] = p.lag.f_cmd[j][l] = 0.0;
     p.lag.works[j][l] = 0;
   }
-  for (int s = 0; s < 3; ++s)
-    for (int i = 0; i < 24; ++i) p.b[s][i][l] = 0.0;
+  for (int s = 0; s < 3; ++s) p.alpha[s][l] = 0.0;
+  p.width[l] = p.length[l] = 0.0;
+  p.b_stale = true;
   p.lag.time_constant[l] = 1.0;
 }
 
@@ -96,12 +98,9 @@ void LoadRun(Packs<W>& p, int l, const RunLane& run) {
   }
   for (int j = 0; j < 4; ++j) p.lag.works[j][l] = pp.thrusters.failed[static_cast<std::size_t>(j)] ? 0 : -1;
   p.lag.time_constant[l] = pp.thrusters.time_constant;
-}
-
-template <class V>
-TTURT_ALWAYS_INLINE void LoadColumnMajor(V* dst, const Matrix64& b, int l) {
-  const double* d = b.data();
-  for (int i = 0; i < 24; ++i) dst[i][l] = d[i];
+  p.width[l] = pp.vehicle.width;
+  p.length[l] = pp.vehicle.length;
+  p.b_stale = true;
 }
 
 // The per-step inputs of every busy lane for the step at its time: the stage matrices
@@ -120,12 +119,13 @@ TTURT_ALWAYS_INLINE void StageInputs(Packs<W>& p, LaneSlot* slots, std::int64_t 
       p.x[6][l] = p.x[7][l] = 0.0;
     }
     if constexpr (kLag) {
-      const Plant::StageB b = run.plant().StageThrustMatrices(run.state(), t, h, s.stage);
-      if (b.b0 != s.loaded_b || b.b0 == &s.stage.moving[0]) {  // a move's B (or a scratch one) changes
-        LoadColumnMajor(p.b[0], *b.b0, l);
-        LoadColumnMajor(p.b[1], *b.bm, l);
-        LoadColumnMajor(p.b[2], *b.b1, l);
-        s.loaded_b = b.b0 == &s.stage.moving[0] ? nullptr : b.b0;
+      double alpha[3];
+      run.plant().StageAngles(run.state(), t, h, alpha);
+      for (int stage = 0; stage < 3; ++stage) {
+        if (alpha[stage] != p.alpha[stage][l]) {
+          p.alpha[stage][l] = alpha[stage];
+          p.b_stale = true;
+        }
       }
     } else if (s.moving_phase && !s.command.wrench_only) {
       Vector6 tau[3];
@@ -156,6 +156,10 @@ TTURT_ALWAYS_INLINE void StepsOf(Packs<W>& p, LaneSlot* slots, std::int64_t subs
   for (std::int64_t j = 0; j < substeps; ++j) {
     StageInputs<W, kLag>(p, slots, j);
     if constexpr (kLag) {
+      if (p.b_stale) {  // B as the scalar plant forms it (ThrustEntries), from the angles
+        for (int stage = 0; stage < 3; ++stage) detail::ThrustEntries(p.alpha[stage], p.width, p.length, p.b[stage]);
+        p.b_stale = false;
+      }
       detail::Rk4StepLagged<kCg, kCurrent>(p.terms, p.lag, p.b[0], p.b[1], p.b[2], h, p.x, p.thrust);
     } else {
       detail::Rk4Step<kCg, kCurrent>(p.terms, p.tau[0], p.tau[1], p.tau[2], h, p.x);

@@ -196,10 +196,16 @@ TTURT_ALWAYS_INLINE bool Plant::MoveThrustMatrices(const PlantState& s, double t
   return moving;
 }
 
-Plant::StageB Plant::StageThrustMatrices(const PlantState& s, double t, double h, StageMatrices& stage) const {
-  if (MoveThrustMatrices(s, t, h, stage)) return StageB{&stage.moving[0], &stage.moving[1], &stage.moving[2]};
-  const Matrix64* rest = &RestingThrustMatrix(s.servo.alpha_end, stage.moving[0]);
-  return StageB{rest, rest, rest};
+bool Plant::StageAngles(const PlantState& s, double t, double h, double* alpha) const {
+  // MoveThrustMatrices' angles (the resting B is B at alpha_end, cached or not).
+  if (!servo_.Moving(s.servo, t)) {
+    alpha[0] = alpha[1] = alpha[2] = s.servo.alpha_end;
+    return false;
+  }
+  alpha[0] = servo_.Angle(s.servo, t);
+  alpha[1] = servo_.Angle(s.servo, t + 0.5 * h);
+  alpha[2] = servo_.Angle(s.servo, t + h);
+  return true;
 }
 
 template <class Time>

@@ -18,6 +18,10 @@
 
 namespace tturt::detail {
 
+// sin and cos, abs and masks of the number type (below: double; packs.hpp: the lanes).
+template <class T>
+struct Math;
+
 // sin and cos of the three Euler angles of eta (T: double, or a pack of lanes). Kept
 // together: GCC pairs the products of neighbouring fields into packed multiplies.
 template <class T>
@@ -25,9 +29,6 @@ struct Trig {
   T cphi, sphi, cth, sth, cpsi, spsi;
 };
 using EulerTrig = Trig<double>;
-
-template <class T>
-struct Math;
 
 // The three angles' sin and cos: for the scalar plant on one pack (sincos.hpp's SinCos3),
 // for lanes angle by angle; the same values either way.
@@ -91,20 +92,29 @@ inline Vector6 EtaDotOf(const EulerTrig& c, const Vector6& nu) {
   return d;
 }
 
-// B(alpha) written into b: on the plant's hot path three times a step of a move with the
-// thrust on (ThrustMatrix returns it).
+// B(alpha) (6 x 4, column-major) into b: the scalar plant's three times a step of a move
+// with the thrust on, the lagged lanes' from their angles on the packs.
+template <class T>
+TTURT_ALWAYS_INLINE void ThrustEntries(T alpha, T width, T length, T* b) {
+  T c, s;
+  Math<T>::SinCos(alpha, s, c);
+  const T ch = c / std::sqrt(2.0);
+  const T sw = width * s / 2.0, sl = length * s / 2.0;
+  const T cy = (width + length) * c / (2.0 * std::sqrt(2.0));
+  const T col0[6] = {ch, ch, -s, sw, sl, cy};
+  const T col1[6] = {ch, -ch, -s, -sw, sl, -cy};
+  const T col2[6] = {ch, ch, -s, -sw, -sl, -cy};
+  const T col3[6] = {ch, -ch, -s, sw, -sl, cy};
+  for (int i = 0; i < 6; ++i) {
+    b[i] = col0[i];
+    b[6 + i] = col1[i];
+    b[12 + i] = col2[i];
+    b[18 + i] = col3[i];
+  }
+}
+
 TTURT_ALWAYS_INLINE void ThrustMatrixInto(double alpha, double width, double length, Matrix64& b) {
-  double c, s;
-  SinCos(alpha, s, c);
-  const double ch = c / std::sqrt(2.0);
-  const double sw = width * s / 2.0, sl = length * s / 2.0;
-  const double cy = (width + length) * c / (2.0 * std::sqrt(2.0));
-  b << ch, ch, ch, ch,      //
-      ch, -ch, ch, -ch,     //
-      -s, -s, -s, -s,       //
-      sw, -sw, -sw, sw,     //
-      sl, sl, -sl, -sl,     //
-      cy, -cy, -cy, cy;
+  ThrustEntries(alpha, width, length, b.data());
 }
 
 // The moment part of g(eta) (its force part is zero: weight = buoyancy). Uses phi, theta.
