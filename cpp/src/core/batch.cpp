@@ -3,17 +3,14 @@
 // then the tick's RK4 steps for all lanes at once on packs of W doubles (GCC/clang
 // vector extensions), then each lane's EndTick. The per-step inputs that branch (the
 // servo moving or at rest, the paper's x-y restriction) are each lane's own, through the
-// Plant's own pieces (Plant::Prepare and the stage wrenches or matrices); the arithmetic
+// Plant's own pieces (Plant::Prepare, the stage wrenches or the servo's stage angles); the arithmetic
 // is plant_step.hpp's, the scalar plant's, so that a lane is Simulate to the bit.
 //
 // The widest instruction set is chosen at run time: the step kernels are compiled three
 // times, for the portable baseline and with the target attributes "avx2" and "avx512f",
 // never with FMA (a fused multiply-add rounds once where the scalar plant rounds twice).
-// The packs' helpers of this file and of the model are always inlined into the step kernels: no pack crosses a
-// call, so GCC's note that passing one would change the ABI does not apply.
-#if defined(__GNUC__)  // and clang
-#pragma GCC diagnostic ignored "-Wpsabi"
-#endif
+// The packs' helpers are always inlined into the step kernels (sincos.hpp silences GCC's
+// note on passing a pack).
 
 #include "tturt/batch.hpp"
 
@@ -103,8 +100,9 @@ void LoadRun(Packs<W>& p, int l, const RunLane& run) {
   p.b_stale = true;
 }
 
-// The per-step inputs of every busy lane for the step at its time: the stage matrices
-// (lagged) or wrenches (unlagged), and the paper's restriction's holds.
+// The per-step inputs of every busy lane for the step at its time: the servo's stage
+// angles (lagged; B is formed on the packs when one changed) or the stage wrenches
+// (unlagged), and the paper's restriction's holds.
 template <int W, bool kLag>
 TTURT_ALWAYS_INLINE void StageInputs(Packs<W>& p, LaneSlot* slots, std::int64_t j) {
   for (int l = 0; l < W; ++l) {
