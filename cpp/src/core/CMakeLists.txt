@@ -21,4 +21,7 @@ target_compile_options(tturt_core PRIVATE -Wall -Wextra -Wpedantic
   # No fused multiply-add, whatever -march: it rounds once where the written arithmetic
   # rounds twice, and the batched engine's lanes equal the scalar plant only if both
   # round alike (batch.cpp).
-  -ffp-contract=off)
+  -ffp-contract=off
+  # GCC notes that passing a 32-byte pack changed ABI in GCC 4.6; no pack crosses a call
+  # (sincos.hpp's and the packs' helpers are always inlined), so the note says nothing.
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-psabi>)

@@ -9,8 +9,8 @@
 // The widest instruction set is chosen at run time: the step kernels are compiled three
 // times, for the portable baseline and with the target attributes "avx2" and "avx512f",
 // never with FMA (a fused multiply-add rounds once where the scalar plant rounds twice).
-// The packs' helpers are always inlined into the step kernels (sincos.hpp silences GCC's
-// note on passing a pack).
+// The packs' helpers are always inlined into the step kernels: no pack crosses a call
+// (the core builds with -Wno-psabi for GCC's note on passing one).
 
 #include "tturt/batch.hpp"
 

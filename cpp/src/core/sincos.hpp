@@ -11,9 +11,6 @@
 // has not diverged) and for infinities, libm's values, lane by lane.
 #pragma once
 
-#if defined(__GNUC__)  // and clang: every pack helper is inlined, no pack crosses a call,
-#pragma GCC diagnostic ignored "-Wpsabi"  // so the ABI note on passing one does not apply
-#endif
 
 #include <cmath>
 #include <cstdint>
