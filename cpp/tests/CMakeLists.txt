@@ -27,7 +27,7 @@ target_link_libraries(tturt_tests PRIVATE tturt_node tturt_bench GTest::gtest_ma
 target_compile_definitions(tturt_tests PRIVATE TTURT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # test_sincos.cpp reads the core's private math (sincos.hpp, packs.hpp).
 target_include_directories(tturt_tests PRIVATE ${PROJECT_SOURCE_DIR}/cpp/src/core)
-target_compile_options(tturt_tests PRIVATE -Wall -Wextra -Wpedantic $<$<CXX_COMPILER_ID:GNU>:-Wno-psabi>)
+target_compile_options(tturt_tests PRIVATE -Wall -Wextra -Wpedantic $<$<CXX_COMPILER_ID:GNU,Clang>:-Wno-psabi>)
 gtest_discover_tests(tturt_tests TEST_PREFIX "tturt." DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 120)
 
 # The installed tree, in the build directory (removed first: no stale files), then what

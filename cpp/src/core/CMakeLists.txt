@@ -22,6 +22,6 @@ target_compile_options(tturt_core PRIVATE -Wall -Wextra -Wpedantic
   # rounds twice, and the batched engine's lanes equal the scalar plant only if both
   # round alike (batch.cpp).
   -ffp-contract=off
-  # GCC notes that passing a 32-byte pack changed ABI in GCC 4.6; no pack crosses a call
+  # GCC and clang note that passing a 32-byte pack changes the ABI; no pack crosses a call
   # (sincos.hpp's and the packs' helpers are always inlined), so the note says nothing.
-  $<$<CXX_COMPILER_ID:GNU>:-Wno-psabi>)
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wno-psabi>)

@@ -49,7 +49,12 @@ struct PackMath {
     for (int l = 0; l < W; ++l) any_far |= far[l] != 0;
     if (__builtin_expect(any_far, 0)) {
       V s = {}, c = {};
-      for (int l = 0; l < W; ++l) detail::SinCos(x[l], s[l], c[l]);
+      for (int l = 0; l < W; ++l) {
+        double sl, cl;  // (clang binds no reference to a vector element)
+        detail::SinCos(x[l], sl, cl);
+        s[l] = sl;
+        c[l] = cl;
+      }
       sin = s;
       cos = c;
       return;
