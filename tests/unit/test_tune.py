@@ -313,6 +313,16 @@ def test_real_water_tuning_runs_random_cases_that_draw_their_conditions():
                                                      policy="dwell").check())[0].switching_policy == "dwell"
 
 
+def test_the_banner_counts_the_runs_an_evaluation_has():
+    # In real water there is no paper's start: the banner once said 7 starts for 6 cases.
+    still = tuning.TuneSettings(starts=6, durations=(1.5, 2.0, 3.0)).check()
+    real = tuning.TuneSettings(water="realistic", starts=6, durations=(1.5, 2.0, 3.0)).check()
+    assert tuning._runs_per_evaluation(still, tuning.training_specs(still)).startswith(
+        "21 runs per evaluation (7 starts x 3 durations")
+    assert tuning._runs_per_evaluation(real, tuning.training_specs(real)).startswith(
+        "18 runs per evaluation (6 real-water cases x 3 durations")
+
+
 def test_empty_durations_are_refused():
     with pytest.raises(SystemExit) as info:  # argparse: --durations needs at least one
         parse(["--durations"])

@@ -685,15 +685,23 @@ def _closed_loop_report(gains: dict, settings: TuneSettings, executor, progress:
     return report
 
 
+def _runs_per_evaluation(settings: TuneSettings, specs: list) -> str:
+    """'21 runs per evaluation (7 starts x 3 durations, rate-gate)': in still water the
+    paper's start and the random ones, in real water the random cases alone."""
+    per_duration = len(specs) // len(settings.durations)
+    what = "starts" if settings.water == "still" else "real-water cases"
+    return (f"{len(specs)} runs per evaluation ({per_duration} {what} x {len(settings.durations)} durations, "
+            f"{settings.policy})")
+
+
 def _tune_closed_loop(settings, executor, quiet, hook, stream) -> TuneResult:
     progress = Progress(quiet, stream=stream)
     specs = training_specs(settings)
     names = settings.tune
     n = 6 * len(names)
     progress.say(f"tturt tune: closed loop, {settings.optimizer}, {n} log-multipliers of {', '.join(names)} "
-                 f"within +-{settings.log_range:g}; {len(specs)} runs per evaluation ({settings.starts + 1} starts x "
-                 f"{len(settings.durations)} durations, {settings.policy}); at most {settings.max_evaluations} "
-                 "evaluations")
+                 f"within +-{settings.log_range:g}; {_runs_per_evaluation(settings, specs)}; at most "
+                 f"{settings.max_evaluations} evaluations")
 
     def evaluate(xs):
         return score_gains([scaled_gains(x, names) for x in xs], specs, executor=executor, workers=settings.workers,
