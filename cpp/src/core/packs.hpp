@@ -43,24 +43,7 @@ struct PackOf<8> {
 template <int W, class V, class M>
 struct PackMath {
   using Mask = M;
-  static TTURT_ALWAYS_INLINE void SinCos(V x, V& sin, V& cos) {
-    const M far = Abs(x) > detail::kSinCosReduced;
-    bool any_far = false;
-    for (int l = 0; l < W; ++l) any_far |= far[l] != 0;
-    if (__builtin_expect(any_far, 0)) {
-      V s = {}, c = {};
-      for (int l = 0; l < W; ++l) {
-        double sl, cl;  // (clang binds no reference to a vector element)
-        detail::SinCos(x[l], sl, cl);
-        s[l] = sl;
-        c[l] = cl;
-      }
-      sin = s;
-      cos = c;
-      return;
-    }
-    detail::SinCosReduced(x, sin, cos);
-  }
+  static TTURT_ALWAYS_INLINE void SinCos(V x, V& sin, V& cos) { detail::SinCosPack<W>(x, sin, cos); }
   static TTURT_ALWAYS_INLINE V Abs(V x) { return (V)((M)x & 0x7fffffffffffffffLL); }
   static TTURT_ALWAYS_INLINE V Keep(M keep, V x) { return (V)((M)x & keep); }
 };

@@ -127,17 +127,32 @@ TTURT_ALWAYS_INLINE void SinCos(double x, double& sin, double& cos) {
   SinCosReduced(x, sin, cos);
 }
 
-/// sin and cos of a, b and c, each SinCos's to the bit: on one pack (the scalar plant's
-/// Euler angles; with SSE2 two packed operations do the work of three scalar ones).
-TTURT_ALWAYS_INLINE void SinCos3(double a, double b, double c, double* sin, double* cos) {
-  if (std::abs(a) > kSinCosReduced || std::abs(b) > kSinCosReduced || std::abs(c) > kSinCosReduced) {
-    SinCos(a, sin[0], cos[0]);
-    SinCos(b, sin[1], cos[1]);
-    SinCos(c, sin[2], cos[2]);
+/// sin and cos of every lane of a pack of W, each SinCos's to the bit: the reduced
+/// arithmetic on the pack, or lane by lane where a lane is beyond its range.
+template <int W, class V>
+TTURT_ALWAYS_INLINE void SinCosPack(V x, V& sin, V& cos) {
+  bool any_far = false;
+  for (int l = 0; l < W; ++l) any_far |= std::abs(x[l]) > kSinCosReduced;
+  if (__builtin_expect(any_far, 0)) {
+    V s = {}, c = {};
+    for (int l = 0; l < W; ++l) {
+      double sl, cl;  // (clang binds no reference to a vector element)
+      SinCos(x[l], sl, cl);
+      s[l] = sl;
+      c[l] = cl;
+    }
+    sin = s;
+    cos = c;
     return;
   }
+  SinCosReduced(x, sin, cos);
+}
+
+/// sin and cos of a, b and c on one pack (the scalar plant's Euler angles; with SSE2 two
+/// packed operations do the work of three scalar ones).
+TTURT_ALWAYS_INLINE void SinCos3(double a, double b, double c, double* sin, double* cos) {
   V4 s, co;
-  SinCosReduced(V4{a, b, c, 0.0}, s, co);
+  SinCosPack<4>(V4{a, b, c, 0.0}, s, co);
   for (int i = 0; i < 3; ++i) {
     sin[i] = s[i];
     cos[i] = co[i];

@@ -13,8 +13,7 @@
 // The plant's RK4 step must compile into its caller's loop, stages and all: left out of
 // line (GCC 12 -O3 does), with its 12-element loops vectorised, a step took 189 ns
 // against 149 ns inlined (156 ns with -fno-tree-vectorize), most likely packed loads
-// of values just stored one at a time waiting for the stores.
-// (TTURT_ALWAYS_INLINE: sincos.hpp.)
+// of values just stored one at a time waiting for the stores (TTURT_ALWAYS_INLINE: sincos.hpp).
 
 namespace tturt::detail {
 
