@@ -1,6 +1,10 @@
 // The plant and the closed loop: the paper's simulation scenario.
 #include <gtest/gtest.h>
 
+#include <random>
+#include <stdexcept>
+#include <vector>
+
 #include "test_util.hpp"
 #include "tturt/controller.hpp"
 #include "tturt/plant.hpp"
@@ -14,6 +18,70 @@ using test::AllNear;
 using test::PaperSetpoint;
 using test::PaperStart;
 using test::V6;
+
+// Plants of every kind StepTogether packs or hands on: CG offset, current, both, a
+// failed thruster, a thrust limit; lagged and restricted ones are stepped one by one.
+std::vector<PlantParams> TogetherPlants() {
+  std::vector<PlantParams> plants(7);
+  plants[1].vehicle.cg_offset = Vector3(0.001, -0.001, 0.01);
+  plants[2].disturbance.current_ned = Vector3(0.2, -0.1, 0.05);
+  plants[3].vehicle.cg_offset = Vector3(0.0, 0.0, 0.02);
+  plants[3].disturbance.current_ned = Vector3(-0.1, 0.3, 0.0);
+  plants[3].thrusters.failed[1] = true;
+  plants[3].thrusters.max_thrust = 15.0;
+  plants[4].thrusters.time_constant = 0.15;
+  plants[5].restrict_xy_in_vertical = true;
+  plants[6].servo.tilt_duration = 0.0;
+  for (std::size_t i = 0; i < plants.size(); ++i)
+    if (i != 6) plants[i].servo.tilt_duration = 0.6;
+  return plants;
+}
+
+TEST(Plant, StatesSteppedTogetherAreEachItsOwnStepToTheBit) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const Vector6 body_wrenches[] = {Vector6::Zero(), V6(1.0, -2.0, 0.5, -0.0, 0.1, 0.2)};  // -0.0: no shortcut
+  int moving = 0, zero_thrust = 0;
+  for (const PlantParams& params : TogetherPlants()) {
+    const Plant plant(params);
+    for (int n = 1; n <= Plant::kMaxTogether; ++n) {
+      for (const Vector6& wrench : body_wrenches) {
+        PlantState together[Plant::kMaxTogether], alone[Plant::kMaxTogether];
+        PlantState* states[Plant::kMaxTogether];
+        Vector4 f[Plant::kMaxTogether];
+        double t[Plant::kMaxTogether];
+        for (int l = 0; l < n; ++l) {
+          PlantState& s = together[l];
+          for (int i = 0; i < 6; ++i) s.eta(i) = 0.5 * u(rng), s.nu(i) = 0.3 * u(rng);
+          f[l] = l % 3 == 2 ? Vector4::Zero() : Vector4(20 * u(rng), 20 * u(rng), 20 * u(rng), 20 * u(rng));
+          t[l] = 0.05 * (l + 1);
+          plant.CommandTilt(s, l % 2 ? ConfigurationAngle(Configuration::kVertical) : 0.3 * (l % 4), 0.0);
+          moving += plant.TiltAngle(s, t[l]) != s.servo.alpha_end;
+          zero_thrust += l % 3 == 2;
+          alone[l] = s;
+          states[l] = &together[l];
+        }
+        plant.StepTogether(states, f, t, n, 1e-3, wrench);
+        for (int l = 0; l < n; ++l) {
+          plant.Step(alone[l], f[l], t[l], 1e-3, wrench);
+          ASSERT_EQ(together[l].eta, alone[l].eta) << "lane " << l << " of " << n;
+          ASSERT_EQ(together[l].nu, alone[l].nu) << "lane " << l << " of " << n;
+          ASSERT_EQ(together[l].thrust, alone[l].thrust) << "lane " << l << " of " << n;
+        }
+      }
+    }
+  }
+  EXPECT_GT(moving, 50);  // servos moving and at rest, thrust and none, were both stepped
+  EXPECT_GT(zero_thrust, 50);
+  const Plant plant(PlantParams{});
+  PlantState s;
+  PlantState* states[] = {&s};
+  const Vector4 f = Vector4::Zero();
+  const double t = 0.0;
+  EXPECT_THROW(plant.StepTogether(states, &f, &t, 0, 1e-3, Vector6::Zero()), std::invalid_argument);
+  EXPECT_THROW(plant.StepTogether(states, &f, &t, Plant::kMaxTogether + 1, 1e-3, Vector6::Zero()),
+               std::invalid_argument);
+}
 
 SimulationLog RunPaperScenario(ControlLaw law, double tilt_duration) {
   PlantParams plant;

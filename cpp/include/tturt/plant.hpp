@@ -72,6 +72,14 @@ class Plant {
   /// disturbance's: the predictive rollouts' plant pushed by an estimate.
   void Step(PlantState& state, const Vector4& f_cmd, double t, double h, const Vector6& body_wrench) const;
 
+  /// n states of this plant (1 to kMaxTogether), one Step each with its own command
+  /// f_cmd[i] and time t[i] and the one body_wrench, computed together on a SIMD pack:
+  /// each state exactly, bit for bit, `Step(*states[i], f_cmd[i], t[i], h, body_wrench)`.
+  /// What the predictive rollouts' branches and the servo planner's candidates run.
+  static constexpr int kMaxTogether = 8;
+  void StepTogether(PlantState* const* states, const Vector4* f_cmd, const double* t, int n, double h,
+                    const Vector6& body_wrench) const;
+
   /// `steps` RK4 steps of length h (s) with f_cmd (N) held over them all, step j from
   /// t = (first_step + j) h: exactly `Step(state, f_cmd, (first_step + j) * h, h)` for
   /// j = 0 .. steps-1 (the same arithmetic, bit for bit), with the per-command work
@@ -127,6 +135,10 @@ class Plant {
   template <class Time>
   void Run(PlantState& state, const Vector4& f_cmd, std::int64_t steps, double h, const Time& time,
            const Vector6& wrench, bool zero_thrust_is_wrench, const Vector3& current) const;
+  /// StepTogether of unlagged, unrestricted states on packs of W lanes.
+  template <int W, bool kCg, bool kCurrent>
+  void StepPacks(PlantState* const* states, const Command* command, const double* t, int n, double h,
+                 const Vector6& wrench) const;
   /// `steps` steps with the thrust lag: the thrust is a state integrated with eta and nu,
   /// the model's terms (kCg, kCurrent) fixed at compile time as in the unlagged steps.
   template <bool kCg, bool kCurrent, class Time>

@@ -84,18 +84,63 @@ double WrapAngle(double angle) {
   return w;
 }
 
-// One rollout tick of branch b at rollout time step h: `step` is the controller's tick
-// (StepSwitching or StepContinuous) on the branch's state; its cost is the summed 2-norm
-// of the dimensionless error, infinite once the plant leaves the model's domain.
+// A rollout tick of branch b at time t, in two halves around the plant's step: `step` is
+// the controller's tick (StepSwitching or StepContinuous) on the branch's state; the cost
+// is the summed 2-norm of the dimensionless error, infinite once the plant leaves the
+// model's domain.
 template <class ControlStep>
-void RolloutTick(const Plant& plant, RolloutBranch& b, double h, const Vector6& wrench, ControlStep step) {
-  const double t = static_cast<double>(b.tick) * h;
+Vector4 RolloutControl(const Plant& plant, RolloutBranch& b, double t, ControlStep step) {
   PlantState& s = b.plant;
   const ControllerOutput out = step(s, plant.TiltAngle(s, t));
   plant.CommandTilt(s, out.alpha_command, t);
   b.cost += out.dimless.norm();
-  plant.Step(s, out.thrust, t, h, wrench);
-  if (!Plant::Healthy(s)) b.cost = std::numeric_limits<double>::infinity();
+  return out.thrust;
+}
+void RolloutChecked(RolloutBranch& b) {
+  if (!Plant::Healthy(b.plant)) b.cost = std::numeric_limits<double>::infinity();
+}
+
+// One rollout tick of branch b at rollout time step h.
+template <class ControlStep>
+void RolloutTick(const Plant& plant, RolloutBranch& b, double h, const Vector6& wrench, ControlStep step) {
+  const double t = static_cast<double>(b.tick) * h;
+  plant.Step(b.plant, RolloutControl(plant, b, t, step), t, h, wrench);
+  RolloutChecked(b);
+}
+
+// Rollout ticks of n branches (n <= Plant::kMaxTogether) in lockstep, each until its tick
+// reaches `ticks` or it leaves the domain: the ticks of RolloutTick on each branch in turn,
+// to the bit, their plant steps computed together (Plant::StepTogether). `step(b, s, alpha)`
+// is the controller's tick of branch b, `before(b)` runs at each of its ticks' start.
+// Returns the ticks done.
+template <class ControlStep, class Before>
+std::int64_t RolloutTogether(const Plant& plant, RolloutBranch* const* branches, int n, std::int64_t ticks, double h,
+                             const Vector6& wrench, ControlStep step, Before before) {
+  constexpr int kMax = Plant::kMaxTogether;
+  std::int64_t done = 0;
+  for (;;) {
+    PlantState* states[kMax];
+    RolloutBranch* live[kMax];
+    Vector4 f[kMax];
+    double t[kMax];
+    int m = 0;
+    for (int i = 0; i < n; ++i) {
+      RolloutBranch& b = *branches[i];
+      if (b.tick >= ticks || !std::isfinite(b.cost)) continue;
+      before(b);
+      t[m] = static_cast<double>(b.tick) * h;
+      f[m] = RolloutControl(plant, b, t[m], [&](const PlantState& s, double alpha) { return step(b, s, alpha); });
+      states[m] = &b.plant;
+      live[m++] = &b;
+    }
+    if (m == 0) return done;
+    plant.StepTogether(states, f, t, m, h, wrench);
+    for (int i = 0; i < m; ++i) {
+      RolloutChecked(*live[i]);
+      ++live[i]->tick;
+    }
+    done += m;
+  }
 }
 
 // The predictive policy's model of the closed loop: the same law (its state copied),
@@ -145,11 +190,32 @@ struct SwitchingController::Rollout {
         return controller.StepSwitching(b.control, b.law, nullptr, b.tick, s.eta, s.nu, eta_d, alpha);
       });
     }
-    // The end pose, once: the loop recorded ticks 0, every, ... below horizon_ticks.
+    RecordEnd(b, record);
+    return done;
+  }
+
+  // Both branches to their horizon, in lockstep (RolloutTogether): Advance on each in
+  // turn with a budget that covers both. Returns the ticks done.
+  std::int64_t AdvanceBoth(std::array<RolloutBranch, 2>& branch, const Vector6& eta_d, const Vector6& wrench,
+                           bool record) const {
+    RolloutBranch* both[2] = {&branch[0], &branch[1]};
+    const std::int64_t done = RolloutTogether(
+        plant, both, 2, horizon_ticks, controller.params().control_period, wrench,
+        [&](RolloutBranch& b, const PlantState& s, double alpha) {
+          return controller.StepSwitching(b.control, b.law, nullptr, b.tick, s.eta, s.nu, eta_d, alpha);
+        },
+        [&](RolloutBranch& b) {
+          if (record && b.tick % path_every == 0) b.path.push_back(b.plant.eta.head<3>());
+        });
+    for (RolloutBranch& b : branch) RecordEnd(b, record);
+    return done;
+  }
+
+  // The end pose, once: the loop recorded ticks 0, every, ... below horizon_ticks.
+  void RecordEnd(RolloutBranch& b, bool record) const {
     const auto before_end = static_cast<std::size_t>((horizon_ticks + path_every - 1) / path_every);
     if (record && b.tick == horizon_ticks && std::isfinite(b.cost) && b.path.size() == before_end)
       b.path.push_back(b.plant.eta.head<3>());
-    return done;
   }
 };
 
@@ -188,23 +254,32 @@ struct SwitchingController::ServoPlanner {
         plant(Rollout::ModelPlant(p, model)),
         horizon_ticks(RolloutTicksPerEvaluation(p) / 2) {}
 
-  // The summed 2-norm of the dimensionless error along the candidate that sends the servo
-  // from alpha (at rest) to `target`; infinite if it leaves the model's domain. `ticks`
-  // counts the rollout ticks run.
-  double Cost(double alpha, double target, const LawState& law, const Vector6& eta, const Vector6& nu,
-              const Vector6& eta_d, const Vector6& wrench, std::int64_t& ticks) const {
-    RolloutBranch b;
-    b.plant.eta = eta;
-    b.plant.nu = nu;
-    b.plant.servo.alpha_start = b.plant.servo.alpha_end = alpha;
-    b.control.alpha_target = target;
-    b.law = law;
-    const double h = controller.params().control_period;
-    for (; b.tick < horizon_ticks && std::isfinite(b.cost); ++b.tick, ++ticks)
-      RolloutTick(plant, b, h, wrench, [&](const PlantState& s, double alpha) {
-        return controller.StepContinuous(b.control, b.law, nullptr, b.tick, s.eta, s.nu, eta_d, alpha);
-      });
-    return b.cost;
+  // The summed 2-norm of the dimensionless error along each candidate, the one that sends
+  // the servo from alpha (at rest) to grid angle k in cost[k]; infinite if it leaves the
+  // model's domain. The candidates roll out together (RolloutTogether). `ticks` counts the
+  // rollout ticks run.
+  void Costs(double alpha, const LawState& law, const Vector6& eta, const Vector6& nu, const Vector6& eta_d,
+             const Vector6& wrench, double* cost, std::int64_t& ticks) const {
+    constexpr int kCandidates = kGridSteps + 1;
+    static_assert(kCandidates <= Plant::kMaxTogether, "the candidates roll out on one pack");
+    std::array<RolloutBranch, kCandidates> candidate;
+    RolloutBranch* all[kCandidates];
+    for (int k = 0; k < kCandidates; ++k) {
+      RolloutBranch& b = candidate[static_cast<std::size_t>(k)];
+      b.plant.eta = eta;
+      b.plant.nu = nu;
+      b.plant.servo.alpha_start = b.plant.servo.alpha_end = alpha;
+      b.control.alpha_target = GridAngle(k);
+      b.law = law;
+      all[k] = &b;
+    }
+    ticks += RolloutTogether(
+        plant, all, kCandidates, horizon_ticks, controller.params().control_period, wrench,
+        [&](RolloutBranch& b, const PlantState& s, double a) {
+          return controller.StepContinuous(b.control, b.law, nullptr, b.tick, s.eta, s.nu, eta_d, a);
+        },
+        [](RolloutBranch&) {});
+    for (int k = 0; k < kCandidates; ++k) cost[k] = candidate[static_cast<std::size_t>(k)].cost;
   }
 };
 
@@ -316,9 +391,13 @@ bool SwitchingController::Predict(PredictionState& p, const SwitchingState& stat
     if (!due || tick < p.next_tick) return false;
     StartEvaluation(p, state, law, tick, eta, nu);
   }
-  std::int64_t budget = r.steps_per_tick;
-  for (RolloutBranch& b : p.branch) budget -= r.Advance(b, budget, eta_d, p.wrench, p.record_paths);
-  p.rollout_ticks += r.steps_per_tick - budget;
+  if (r.steps_per_tick >= 2 * r.horizon_ticks) {  // the whole evaluation in this tick
+    p.rollout_ticks += r.AdvanceBoth(p.branch, eta_d, p.wrench, p.record_paths);
+  } else {
+    std::int64_t budget = r.steps_per_tick;
+    for (RolloutBranch& b : p.branch) budget -= r.Advance(b, budget, eta_d, p.wrench, p.record_paths);
+    p.rollout_ticks += r.steps_per_tick - budget;
+  }
   const auto finished = [&](const RolloutBranch& b) { return b.tick >= r.horizon_ticks || !std::isfinite(b.cost); };
   if (!finished(p.branch[0]) || !finished(p.branch[1])) return false;
   p.running = false;
@@ -452,10 +531,11 @@ std::optional<long> SwitchingController::PlannedServoStep(PredictionState& p, lo
   std::int64_t ticks = 0;
   double at_here = std::numeric_limits<double>::infinity(), best = at_here;
   long best_k = here;
+  double cost[kGridSteps + 1];
+  planner_->Costs(alpha, law, eta, nu, eta_d, wrench, cost, ticks);
   for (long k = 0; k <= kGridSteps; ++k) {
-    const double cost = planner_->Cost(alpha, GridAngle(k), law, eta, nu, eta_d, wrench, ticks);
-    if (k == here) at_here = cost;
-    if (cost < best) best = cost, best_k = k;
+    if (k == here) at_here = cost[k];
+    if (cost[k] < best) best = cost[k], best_k = k;
   }
   p.rollout_ticks += ticks;
   ++p.evaluations;

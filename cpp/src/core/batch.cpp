@@ -18,6 +18,7 @@
 #include <memory>
 #include <tuple>
 
+#include "isa.hpp"
 #include "packs.hpp"
 #include "plant_step.hpp"
 #include "run_lane.hpp"
@@ -186,27 +187,18 @@ using StepsFn = void (*)(Packs<W>&, LaneSlot*, std::int64_t, double);
     return current ? NAME<W, false, false, true> : NAME<W, false, false, false>;            \
   }
 
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-#define TTURT_BATCH_X86 1
-TTURT_BATCH_STEPS(StepsAvx512, __attribute__((target("avx512f"))))
-TTURT_BATCH_STEPS(StepsAvx2, __attribute__((target("avx2"))))
+#ifdef TTURT_PACKS_X86
+TTURT_BATCH_STEPS(StepsAvx512, TTURT_TARGET_AVX512)
+TTURT_BATCH_STEPS(StepsAvx2, TTURT_TARGET_AVX2)
 #endif
 TTURT_BATCH_STEPS(StepsBase, )
 
-enum class Isa { kBase, kAvx2, kAvx512 };
-
-Isa DetectIsa() {
-#ifdef TTURT_BATCH_X86
-  __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx512f")) return Isa::kAvx512;
-  if (__builtin_cpu_supports("avx2")) return Isa::kAvx2;
-#endif
-  return Isa::kBase;
-}
+using detail::DetectIsa;
+using detail::Isa;
 
 template <int W>
 StepsFn<W> KernelFor(Isa isa, bool lag, bool cg, bool current) {
-#ifdef TTURT_BATCH_X86
+#ifdef TTURT_PACKS_X86
   if (isa == Isa::kAvx512) return StepsAvx512For<W>(lag, cg, current);
   if (isa == Isa::kAvx2) return StepsAvx2For<W>(lag, cg, current);
 #endif

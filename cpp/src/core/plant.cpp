@@ -2,7 +2,11 @@
 
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
+#include "isa.hpp"
+#include "packs.hpp"
 #include "plant_step.hpp"
 
 namespace tturt {
@@ -59,6 +63,39 @@ bool NoNegativeZero(const Vector6& wrench) {
   for (int i = 0; i < 6; ++i)
     if (wrench(i) == 0.0 && std::signbit(wrench(i))) return false;
   return true;
+}
+
+// StepTogether's packs: the plant's terms in every lane, each state's x and stage wrenches.
+template <int W>
+struct TogetherPacks {
+  using V = typename PackOf<W>::V;
+  detail::RateTerms<V> terms;
+  V x[12];
+  V tau[3][6];
+};
+
+// One kernel per pack width, model and instruction set, as batch.cpp's.
+#define TTURT_TOGETHER_STEP(NAME, ATTRIBUTE)                                           \
+  template <int W, bool kCg, bool kCurrent>                                          \
+  ATTRIBUTE void NAME(TogetherPacks<W>& p, double h) {                               \
+    detail::Rk4Step<kCg, kCurrent>(p.terms, p.tau[0], p.tau[1], p.tau[2], h, p.x);   \
+  }
+#ifdef TTURT_PACKS_X86
+TTURT_TOGETHER_STEP(TogetherAvx512, TTURT_TARGET_AVX512)
+TTURT_TOGETHER_STEP(TogetherAvx2, TTURT_TARGET_AVX2)
+#endif
+TTURT_TOGETHER_STEP(TogetherBase, )
+
+template <int W, bool kCg, bool kCurrent>
+void TogetherKernel(TogetherPacks<W>& p, double h) {
+#ifdef TTURT_PACKS_X86
+  switch (detail::DetectIsa()) {
+    case detail::Isa::kAvx512: return TogetherAvx512<W, kCg, kCurrent>(p, h);
+    case detail::Isa::kAvx2: return TogetherAvx2<W, kCg, kCurrent>(p, h);
+    case detail::Isa::kBase: break;
+  }
+#endif
+  TogetherBase<W, kCg, kCurrent>(p, h);
 }
 
 }  // namespace
@@ -145,6 +182,70 @@ void Plant::Advance(PlantState& s, const Vector4& f_cmd, std::int64_t first_step
                     double h) const {
   Run(s, f_cmd, steps, h, [first_step, h](std::int64_t j) { return static_cast<double>(first_step + j) * h; },
       params_.disturbance.body_wrench, zero_thrust_is_wrench_, params_.disturbance.current_ned);
+}
+
+void Plant::StepTogether(PlantState* const* states, const Vector4* f_cmd, const double* t, int n, double h,
+                         const Vector6& body_wrench) const {
+  if (n < 1 || n > kMaxTogether) throw std::invalid_argument("StepTogether: 1 to 8 states, got " + std::to_string(n));
+  Command command[kMaxTogether];
+  bool restricted = false;
+  const bool zero_thrust_is_wrench = NoNegativeZero(body_wrench);
+  for (int l = 0; l < n; ++l) {
+    command[l] = Prepare(*states[l], f_cmd[l], zero_thrust_is_wrench);
+    restricted = restricted || command[l].restricted;
+  }
+  // A lagged plant's thrust is a state of its own, and the restriction holds x and y
+  // around the step: neither is what the rollouts and the planner step (no pack for them).
+  if (n == 1 || lag_ || restricted) {
+    for (int l = 0; l < n; ++l) Step(*states[l], f_cmd[l], t[l], h, body_wrench);
+    return;
+  }
+  detail::DispatchModel(cg_, current_, [&](auto cg, auto cur) {
+    constexpr bool kCg = decltype(cg)::value, kCurrent = decltype(cur)::value;
+    if (n <= 2) StepPacks<2, kCg, kCurrent>(states, command, t, n, h, body_wrench);
+    else if (n <= 4) StepPacks<4, kCg, kCurrent>(states, command, t, n, h, body_wrench);
+    else StepPacks<8, kCg, kCurrent>(states, command, t, n, h, body_wrench);
+  });
+}
+
+template <int W, bool kCg, bool kCurrent>
+void Plant::StepPacks(PlantState* const* states, const Command* command, const double* t, int n, double h,
+                      const Vector6& wrench) const {
+  // Lanes past n step a zero state under zero wrench with unit masses: zeros, no NaN.
+  TogetherPacks<W> p{};
+  double weight_cg[3];
+  const detail::RateTerms<double> k = detail::RateTermsOf(params_.vehicle, params_.disturbance.current_ned, weight_cg);
+  for (int l = 0; l < W; ++l) {
+    for (int i = 0; i < 6; ++i) {
+      p.terms.mass[i][l] = l < n ? k.mass[i] : 1.0;
+      p.terms.damping[i][l] = l < n ? k.damping[i] : 0.0;
+    }
+    for (int i = 0; i < 3; ++i) {
+      p.terms.weight_cg[i][l] = l < n ? k.weight_cg[i] : 0.0;
+      p.terms.current[i][l] = l < n ? k.current[i] : 0.0;
+    }
+  }
+  for (int l = 0; l < n; ++l) {  // Run's stage wrenches, lane by lane
+    const PlantState& s = *states[l];
+    const Command& c = command[l];
+    Vector6 tau[3];
+    if (c.wrench_only) tau[0] = tau[1] = tau[2] = wrench;
+    else if (!MovingStageWrenches(s, c.f, wrench, t[l], h, tau)) tau[0] = tau[1] = tau[2] = RestingWrench(s, c.f, wrench);
+    for (int i = 0; i < 6; ++i) {
+      p.x[i][l] = s.eta(i);
+      p.x[6 + i][l] = s.nu(i);
+      for (int stage = 0; stage < 3; ++stage) p.tau[stage][i][l] = tau[stage](i);
+    }
+  }
+  TogetherKernel<W, kCg, kCurrent>(p, h);
+  for (int l = 0; l < n; ++l) {
+    PlantState& s = *states[l];
+    for (int i = 0; i < 6; ++i) {
+      s.eta(i) = p.x[i][l];
+      s.nu(i) = p.x[6 + i][l];
+    }
+    s.thrust = command[l].f_cmd;
+  }
 }
 
 Plant::Command Plant::Prepare(const PlantState& s, const Vector4& f_cmd_raw, bool zero_thrust_is_wrench) const {
