@@ -137,6 +137,41 @@ TEST_F(ThrustMatrixTest, PseudoInverseInvertsItOnTheControlledDofs) {
   }
 }
 
+// Between the configurations the allocator inverts B by its thrust patterns in closed
+// form: the SVD's pseudo-inverse with the weak singular values dropped, and with a failed
+// thruster (no patterns) the SVD itself.
+TEST_F(ThrustMatrixTest, BetweenTheConfigurationsThePseudoInverseIsTheTruncatedSvds) {
+  const auto truncated = [](const Matrix64& b) {
+    Eigen::JacobiSVD<Matrix64> svd(b, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const Vector4 sigma = svd.singularValues();
+    Vector4 inv = Vector4::Zero();
+    for (int i = 0; i < 4; ++i)
+      if (sigma(i) > Allocator::kWeakSingularValue * sigma(0)) inv(i) = 1.0 / sigma(i);
+    // How near a singular value is to the cut: there the kept rank is round-off's choice.
+    double margin = 1.0;
+    for (int i = 0; i < 4; ++i) margin = std::min(margin, std::abs(sigma(i) / sigma(0) - Allocator::kWeakSingularValue));
+    return std::make_pair(Matrix46(svd.matrixV() * inv.asDiagonal() * svd.matrixU().leftCols<4>().transpose()), margin);
+  };
+  const Allocator allocator(v.width, v.length);
+  const Allocator failed(v.width, v.length, {{false, false, true, false}});
+  int compared = 0, ranks[5] = {};
+  for (int i = 1; i < 900; ++i) {  // every 0.1 deg strictly between 0 and 90
+    const double alpha = i * 0.1 * kDegree;
+    const auto [expected, margin] = truncated(B(alpha));
+    if (margin < 1e-9) continue;
+    const Matrix46 pinv = allocator.PseudoInverse(alpha);
+    ASSERT_TRUE(AllNear(pinv, expected, 1e-13 * expected.cwiseAbs().maxCoeff())) << "alpha " << alpha;
+    ++ranks[Rank(B(alpha) * pinv * B(alpha))];
+    Matrix64 b_failed = B(alpha);
+    b_failed.col(2).setZero();
+    EXPECT_TRUE(AllNear(failed.PseudoInverse(alpha), truncated(b_failed).first, 1e-12)) << "alpha " << alpha;
+    ++compared;
+  }
+  EXPECT_GT(compared, 890);
+  EXPECT_GT(ranks[3], 100);  // both sides of the cut were compared
+  EXPECT_GT(ranks[4], 100);
+}
+
 TEST_F(ThrustMatrixTest, AllocationProducesTheWrenchAskedFor) {
   // A horizontal wrench at level: f = B^+ tau gives back B f = tau.
   const Allocator allocator(v.width, v.length);

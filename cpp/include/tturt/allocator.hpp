@@ -46,16 +46,24 @@ class Allocator {
   /// configurations, or with a failed thruster (the patterns no longer apply), Allocate.
   Vector4 AllocateUnharmful(double alpha, const Vector6& eta, const Vector6& tau_eta) const;
 
-  /// B_w(alpha)^+ of the working thrusters (a failed thruster's row is zero).
+  /// B_w(alpha)^+ of the working thrusters (a failed thruster's row is zero): cached in
+  /// the configurations, else in closed form from the patterns (by the SVD with a failed
+  /// thruster), weak singular values dropped.
   Matrix46 PseudoInverse(double alpha) const;
 
   const ThrusterSet& failed() const { return failed_; }
 
  private:
+  /// B_w^+ by the SVD, singular values below relative_tolerance of the largest dropped.
   Matrix46 PseudoInverse(double alpha, double relative_tolerance) const;
+  /// B^+ of all four thrusters in closed form from the thrust patterns (see the .cpp).
+  Matrix46 PatternPseudoInverse(double alpha) const;
+  /// B(alpha) times the patterns: column j is pattern j's wrench (orthogonal columns).
+  Matrix64 PatternWrenches(double alpha) const;
 
   double width_, length_;
   ThrusterSet failed_;
+  bool any_failed_;
   Matrix46 pinv_[2];  // of each configuration, computed once
 };
 

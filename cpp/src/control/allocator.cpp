@@ -14,10 +14,26 @@ namespace tturt {
 namespace {
 // Exact rank of B in a configuration: only round-off is dropped.
 constexpr double kRoundOff = 1e-10;
+
+// B(alpha)'s four thrust patterns, orthonormal columns: all four thrusters alike; 1 and 3
+// against 2 and 4; 1 and 4 against 2 and 3; 1 and 2 against 3 and 4.
+const Eigen::Matrix4d& Patterns() {
+  static const Eigen::Matrix4d kPatterns = (Eigen::Matrix4d() << 1, 1, 1, 1,  //
+                                            1, -1, 1, -1,                      //
+                                            1, -1, -1, 1,                      //
+                                            1, 1, -1, -1)
+                                               .finished()
+                                               .transpose() *
+                                           0.5;
+  return kPatterns;
+}
 }  // namespace
 
 Allocator::Allocator(double width, double length, const ThrusterSet& failed)
-    : width_(width), length_(length), failed_(failed) {
+    : width_(width),
+      length_(length),
+      failed_(failed),
+      any_failed_(std::find(failed.begin(), failed.end(), true) != failed.end()) {
   detail::RequirePositive("width", width);
   detail::RequirePositive("length", length);
   int working = 0;
@@ -25,8 +41,28 @@ Allocator::Allocator(double width, double length, const ThrusterSet& failed)
   if (working < 2)
     detail::Fail("failed_thrusters", "leaves " + std::to_string(working) +
                                          " working thruster(s): at least two are needed to control any DOF");
+  // The configurations' by the SVD, computed once: the paper's tables were measured with
+  // these, and stay to the bit.
   for (Configuration c : {Configuration::kHorizontal, Configuration::kVertical})
     pinv_[static_cast<int>(c)] = PseudoInverse(ConfigurationAngle(c), kRoundOff);
+}
+
+Matrix64 Allocator::PatternWrenches(double alpha) const {
+  return ThrustMatrix(alpha, width_, length_) * Patterns();
+}
+
+Matrix46 Allocator::PatternPseudoInverse(double alpha) const {
+  // B = W P^T with P the orthonormal patterns and W's columns orthogonal, so B^+ = P W^+
+  // and W^+'s rows are w_k^T / |w_k|^2: the |w_k| are B's singular values, dropped as
+  // the SVD drops them. Agrees with the SVD's to 1e-14 relative; a 3 s continuous-tilt
+  // run spent 70 % of its time in the SVD (JacobiSVD and its QR), every tick of a move.
+  const Matrix64 w = PatternWrenches(alpha);
+  const Vector4 norm = w.colwise().norm().transpose();
+  const double cut = kWeakSingularValue * norm.maxCoeff();
+  Matrix46 rows = Matrix46::Zero();
+  for (int k = 0; k < 4; ++k)
+    if (norm(k) > cut) rows.row(k) = w.col(k).transpose() / (norm(k) * norm(k));
+  return Patterns() * rows;
 }
 
 Matrix46 Allocator::PseudoInverse(double alpha, double relative_tolerance) const {
@@ -44,7 +80,8 @@ Matrix46 Allocator::PseudoInverse(double alpha, double relative_tolerance) const
 Matrix46 Allocator::PseudoInverse(double alpha) const {
   if (alpha == ConfigurationAngle(Configuration::kHorizontal)) return pinv_[0];
   if (alpha == ConfigurationAngle(Configuration::kVertical)) return pinv_[1];
-  return PseudoInverse(alpha, kWeakSingularValue);
+  // With a failed thruster B's columns are no longer the patterns': the SVD.
+  return any_failed_ ? PseudoInverse(alpha, kWeakSingularValue) : PatternPseudoInverse(alpha);
 }
 
 Vector4 Allocator::Allocate(double alpha, const Vector6& eta, const Vector6& tau_eta) const {
@@ -55,23 +92,16 @@ Vector4 Allocator::AllocateWithJacobian(double alpha, const Matrix6& jacobian, c
   const Vector6 tau_body = jacobian.transpose() * tau_eta;
   if (alpha == ConfigurationAngle(Configuration::kHorizontal)) return pinv_[0] * tau_body;
   if (alpha == ConfigurationAngle(Configuration::kVertical)) return pinv_[1] * tau_body;
-  return PseudoInverse(alpha, kWeakSingularValue) * tau_body;
+  return PseudoInverse(alpha) * tau_body;
 }
 
 Vector4 Allocator::AllocateUnharmful(double alpha, const Vector6& eta, const Vector6& tau_eta) const {
   const bool configuration = alpha == ConfigurationAngle(Configuration::kHorizontal) ||
                              alpha == ConfigurationAngle(Configuration::kVertical);
-  if (configuration || std::find(failed_.begin(), failed_.end(), true) != failed_.end())
-    return Allocate(alpha, eta, tau_eta);
-  static const Eigen::Matrix4d kPatterns = (Eigen::Matrix4d() << 1, 1, 1, 1,  //
-                                            1, -1, 1, -1,                      //
-                                            1, -1, -1, 1,                      //
-                                            1, 1, -1, -1)
-                                               .finished()
-                                               .transpose() *
-                                           0.5;  // orthonormal columns
+  if (configuration || any_failed_) return Allocate(alpha, eta, tau_eta);
+  const Eigen::Matrix4d& patterns = Patterns();
   const Vector6 w = Jacobian(eta).transpose() * tau_eta;
-  const Matrix64 effects = ThrustMatrix(alpha, width_, length_) * kPatterns;  // column j: pattern j's wrench
+  const Matrix64 effects = PatternWrenches(alpha);  // column j: pattern j's wrench
   const double largest = effects.colwise().norm().maxCoeff();
   Vector4 f = Vector4::Zero();
   for (int j = 0; j < 4; ++j) {
@@ -87,7 +117,7 @@ Vector4 Allocator::AllocateUnharmful(double alpha, const Vector6& eta, const Vec
       hi = std::min(hi, std::max(a, b));
     }
     // 0 is always allowed (doing nothing harms nothing), so lo <= 0 <= hi.
-    f += std::clamp(g.dot(w) / (norm * norm), lo, hi) * kPatterns.col(j);
+    f += std::clamp(g.dot(w) / (norm * norm), lo, hi) * patterns.col(j);
   }
   return f;
 }
