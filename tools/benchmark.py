@@ -15,7 +15,9 @@ Measures, in one run:
      durations: 10 runs of 60 s simulated), with workers=2 and workers=1, best of
      --sweep-repeats, and of the default sweep (four variants, nine durations);
   4. the switching policies' cost: one 60 s run per policy, and one predictive
-     evaluation (both rollouts) as run inside a control tick, per tilt duration.
+     evaluation (both rollouts) as run inside a control tick, per tilt duration; and one
+     planning tick of the real-water-tilt-control preset's servo planner (seven
+     candidates), within the daemon's 10 ms period at 100 Hz.
 
 Each figure is printed against its target. This is a report, not a test: the exit
 status is 0 whatever the figures are. --json FILE also writes them as JSON.
@@ -212,6 +214,29 @@ def bench_policies(repeats: int) -> list:
     return rows
 
 
+PLANNER_TILT_DURATIONS = (2.5, 3.0, 4.0)  # the servo planner plans from 2.5 s tilts on
+
+
+def bench_planner(repeats: int) -> list:
+    """The median over 10 x repeats ticks of one planning tick of the tilt-control preset:
+    the servo at rest, the vehicle off its set point, the plan due at tick 0."""
+    eta, eta_d, zero = np.array([0.3, -0.3, 0.0, 0.2, -0.2, 0.4]), np.array([0.0, 0.0, 0.3, 0.0, 0.0, 0.0]), np.zeros(6)
+    rows = []
+    for tilt in PLANNER_TILT_DURATIONS:
+        controller = tturt.run.simulation.prepare(eta0=list(eta), eta_d=list(eta_d), preset="real-water-tilt-control",
+                                                  tilt_duration=tilt, record_every=0).core_args[1]
+        walls = []
+        for _ in range(10 * repeats):
+            state = tturt.ControllerState()
+            start = time.perf_counter()
+            controller.step(state, 0, eta, zero, eta_d, 0.0)
+            walls.append(time.perf_counter() - start)
+            assert state.evaluations == 1
+        rows.append({"tilt_duration": tilt, "planning_ms": float(np.median(walls)) * 1e3,
+                     "rollout_ticks": state.rollout_ticks})
+    return rows
+
+
 def bench_batch(bare_steps_per_s: float, runs: int = 60) -> dict:
     """tturt.run_many with 2 workers over `runs` random starts (metrics only; best of 3),
     against the bare loop's single-core rate measured in the same run. Steps: the RK4
@@ -334,6 +359,10 @@ def main(argv=None) -> int:
         print(f"   T_tilt {row['tilt_duration']:g} s: " + ", ".join(
             f"{name} {ms:.0f} ms" for name, ms in row["run_ms"].items())
               + f"; one evaluation {row['evaluation_ms']:.2f} ms")
+    report["planner"] = bench_planner(repeats)
+    print("   one servo planning tick (real-water-tilt-control, median): " + ", ".join(
+        f"T_tilt {row['tilt_duration']:g} s {row['planning_ms']:.2f} ms ({row['rollout_ticks']} rollout ticks)"
+        for row in report["planner"]))
 
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
@@ -377,6 +406,10 @@ def markdown_table(report: dict, repeats: int) -> str:
     rows.append(("one predictive evaluation (both rollouts), T_tilt " +
                  " / ".join(f"{row['tilt_duration']:g}" for row in report["policies"]) + " s",
                  " / ".join(f"{row['evaluation_ms']:.2f}" for row in report["policies"]) + " ms", ""))
+    rows.append(("one servo planning tick of the `real-water-tilt-control` preset (seven candidates), median, T_tilt " +
+                 " / ".join(f"{row['tilt_duration']:g}" for row in report["planner"]) + " s",
+                 " / ".join(f"{row['planning_ms']:.2f}" for row in report["planner"]) + " ms",
+                 "< 10 ms (the daemon's period at 100 Hz)"))
     lines = ["| measure | result | target |", "|---|---|---|"] + [f"| {m} | {r} | {t} |" for m, r, t in rows]
     return "\n".join(lines)
 
