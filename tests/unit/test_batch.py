@@ -119,6 +119,19 @@ def test_bad_input_is_refused_with_its_name():
         tturt.run_many([tturt.RunSpec(**runs[0])], engine="simd")
     with pytest.raises(ValueError, match=r"runs\[0\]: must be \(plant, controller, eta0, eta_d, sim\)"):
         _core.simulate_batch([(1, 2)])
+    # A careless caller's items: each named, with what it must be and what it was.
+    plant, controller, eta0, eta_d, sim = simulation.prepare(**runs[0]).core_args
+    with pytest.raises(TypeError, match=r"runs\[0\]: must be a tuple .* got int"):
+        _core.simulate_batch([5])
+    for index, bad, what in ((0, controller, "a PlantParams, got SwitchingController"),
+                             (1, plant, "a SwitchingController, got PlantParams"),
+                             (2, [0.0, 1.0], r"6 numbers \(eta0\), got list"),
+                             (3, "level", r"6 numbers \(eta_d\), got str"),
+                             (4, 7, "a SimulationParams, got int")):
+        items = [plant, controller, eta0, eta_d, sim]
+        items[index] = bad
+        with pytest.raises(TypeError, match=rf"runs\[1\]\[{index}\]: must be {what}"):
+            _core.simulate_batch([(plant, controller, eta0, eta_d, sim), tuple(items)])
 
 
 @pytest.mark.slow

@@ -10,6 +10,20 @@ namespace {
 // A Python progress(done, total) as the core's callback, called with the GIL for the call
 // only; False or an exception stops the run (the exception restored, to be re-raised once
 // the run has stopped). None: no callback.
+std::string TypeName(const py::handle& value) { return py::str(py::type::handle_of(value).attr("__name__")); }
+
+// Item `index` of a batch run's tuple as T, or a TypeError naming it (pybind's own cast
+// error names no item and, in a release build, no type).
+template <class T>
+T ItemOf(const py::tuple& run, std::size_t index, const std::string& field, const char* what) {
+  try {
+    return run[index].cast<T>();
+  } catch (const py::cast_error&) {
+    throw py::type_error(field + "[" + std::to_string(index) + "]: must be " + what + ", got " +
+                         TypeName(run[index]));
+  }
+}
+
 SimulationProgress ProgressOf(const py::object& progress) {
   if (progress.is_none()) return {};
   return [&progress](std::int64_t done, std::int64_t total) {
@@ -230,14 +244,19 @@ void ExposeSimulation(py::module_& m) {
           std::vector<BatchRun> batch;
           batch.reserve(runs.size());
           for (std::size_t i = 0; i < runs.size(); ++i) {
-            const py::tuple run = py::cast<py::tuple>(runs[i]);
+            const std::string field = "runs[" + std::to_string(i) + "]";
+            if (!py::isinstance<py::tuple>(runs[i]))
+              throw py::type_error(field + ": must be a tuple (plant, controller, eta0, eta_d, sim), got " +
+                                   TypeName(runs[i]));
+            const py::tuple run = runs[i].cast<py::tuple>();
             if (run.size() != 5)
-              throw std::invalid_argument("runs[" + std::to_string(i) +
-                                          "]: must be (plant, controller, eta0, eta_d, sim), got " +
+              throw std::invalid_argument(field + ": must be (plant, controller, eta0, eta_d, sim), got " +
                                           std::to_string(run.size()) + " items");
-            batch.push_back(BatchRun{run[0].cast<const PlantParams*>(), run[1].cast<const SwitchingController*>(),
-                                     run[2].cast<Vector6>(), run[3].cast<Vector6>(),
-                                     run[4].cast<const SimulationParams*>()});
+            batch.push_back(BatchRun{ItemOf<const PlantParams*>(run, 0, field, "a PlantParams"),
+                                     ItemOf<const SwitchingController*>(run, 1, field, "a SwitchingController"),
+                                     ItemOf<Vector6>(run, 2, field, "6 numbers (eta0)"),
+                                     ItemOf<Vector6>(run, 3, field, "6 numbers (eta_d)"),
+                                     ItemOf<const SimulationParams*>(run, 4, field, "a SimulationParams")});
           }
           const SimulationProgress callback = ProgressOf(progress);
           std::vector<SimulationLog> logs;
