@@ -81,7 +81,7 @@ if(TARGET tturt-profile-run)
   set_tests_properties(tturt.profile_run_batch_steps PROPERTIES PASS_REGULAR_EXPRESSION "batch of 3 runs on [a-z0-9]+: .*, 6000 RK4 steps")
   add_test(NAME tturt.profile_run_refuses_a_bad_file
            COMMAND ${_refuse} -DFILE=${CMAKE_CURRENT_BINARY_DIR}/profile_bad.yaml
-                   "-DMESSAGE=^tturt-profile-run: simulation.t_end: must be > 0" ${_script})
+                   "-DMESSAGE=^tturt-profile-run: .*profile_bad.yaml:2: simulation.t_end: must be > 0" ${_script})
   add_test(NAME tturt.profile_run_refuses_a_missing_file
            COMMAND ${_refuse} -DFILE=${CMAKE_CURRENT_BINARY_DIR}/no_such.yaml
                    "-DMESSAGE=^tturt-profile-run: .*no_such.yaml: cannot read" ${_script})

@@ -86,6 +86,20 @@ T LoadYaml(const std::string& text, const std::string& source = "<yaml>", T valu
   return value;
 }
 
+/// Reads the file at `path` over a default T and validates it: an error of Validate() is
+/// located at the file and line of its field (yaml_io::Located). Throws ParamError.
+template <class T>
+T LoadValidatedFile(const std::string& path, const ReadOptions& options = {}) {
+  T value{};
+  const ReadReport report = yaml_io::ReadFile(path, [&](Archive* a) { value.Serialize(a); }, options);
+  try {
+    value.Validate();
+  } catch (const std::invalid_argument& e) {
+    throw yaml_io::Located(e, report, path);
+  }
+  return value;
+}
+
 /// A T as YAML text with comments.
 template <class T>
 std::string DumpYaml(T value, const std::string& header = "") {

@@ -166,15 +166,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (args.has("config")) {
-      const std::string path = args.str("config");
-      Scenario scenario;
-      const ReadReport report =
-          yaml_io::ReadFile(path, [&](Archive* a) { scenario.Serialize(a); }, {apps::SearchDirs()});
-      try {
-        scenario.Validate();
-      } catch (const std::invalid_argument& e) {
-        throw yaml_io::Located(e, report, path);
-      }
+      const Scenario scenario = LoadValidatedFile<Scenario>(args.str("config"), {apps::SearchDirs()});
       config = node::SimNodeConfig::FromScenario(scenario);
       nominal = scenario.vehicle;
     }

@@ -44,8 +44,7 @@ int main(int argc, char** argv) {
       if (end == argv[3] || *end != '\0' || !(lanes == 0 || lanes == 1 || lanes == 2 || lanes == 4 || lanes == 8))
         throw std::invalid_argument(std::string("LANES: must be 0, 1, 2, 4 or 8, got '") + argv[3] + "'");
     }
-    auto sc = tturt::LoadYaml<tturt::Scenario>(tturt::yaml_io::ReadText(path), path);
-    sc.Validate();
+    auto sc = tturt::LoadValidatedFile<tturt::Scenario>(path);
     sc.simulation.record_every = 0;  // metrics only, as studies and the benchmark run
     const tturt::SwitchingController controller(sc.controller, sc.vehicle);
     const tturt::PlantParams plant = sc.Plant();
