@@ -231,7 +231,8 @@ def bench_planner(repeats: int) -> list:
             start = time.perf_counter()
             controller.step(state, 0, eta, zero, eta_d, 0.0)
             walls.append(time.perf_counter() - start)
-            assert state.evaluations == 1
+            if state.evaluations != 1:
+                raise RuntimeError(f"T_tilt {tilt:g} s: the tick planned {state.evaluations} times, not once")
         rows.append({"tilt_duration": tilt, "planning_ms": float(np.median(walls)) * 1e3,
                      "rollout_ticks": state.rollout_ticks})
     return rows

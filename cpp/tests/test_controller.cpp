@@ -5,6 +5,7 @@
 #include <cstring>
 #include <map>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "test_util.hpp"
@@ -259,58 +260,66 @@ TEST_F(ControllerTick, TheTiltGateAndTheThrustLimit) {
 
 // The predictive policy's paths, recorded as it rolls them (the daemon's debug channel),
 // are Rollouts()'s, which re-rolls each evaluation from the state before its tick; and
-// recording changes nothing of the control.
+// recording changes nothing of the control. Spread over ticks the branches roll one after
+// the other; in one tick (the default) in lockstep, their plants stepped together: both
+// are Rollouts()'s sequential roll to the bit, thrust off or on through the tilt.
 TEST_F(ControllerTick, RecordedRolloutPathsAreTheEvaluationsOwnAndChangeNothing) {
   params.policy.kind = SwitchingPolicy::kPredictive;
   params.tilt_duration = 1.5;
-  params.policy.spread_ticks = 4;  // each evaluation resumed over 4 ticks
-  params.policy.horizon = 3.07;    // 457 rollout ticks: the end is off the every-5 grid
-  const SwitchingController c(params, model);
-  const std::int64_t every = c.PathEvery();
-  ASSERT_GT(every, 1);  // (1.5 s + horizon) / rollout_step ticks over at most kMaxPathPoints
-  const Plant plant{PlantParams{}};
-  PlantState s, quiet_plant;
-  s.eta = V6(1.0, -1.0, 0.0, 30.0 * kDegree, -30.0 * kDegree, 60.0 * kDegree);
-  quiet_plant = s;
-  ControllerState quiet;  // the same run, not recording
-  state.prediction.record_paths = true;
-  const Vector6 eta_d = test::PaperSetpoint();
-  const double h = params.control_period;
-  struct Start { ControllerState before; Vector6 eta, nu; };
-  std::map<std::int64_t, Start> starts;
-  int checked = 0;
-  for (std::int64_t k = 0; k < 3000; ++k) {
-    const double t = static_cast<double>(k) * h;
-    starts[k] = {state, s.eta, s.nu};
-    const std::int64_t evaluations = state.prediction.evaluations;
-    const ControllerOutput out = c.Step(state, k, s.eta, s.nu, eta_d, plant.TiltAngle(s, t));
-    const ControllerOutput same = c.Step(quiet, k, quiet_plant.eta, quiet_plant.nu, eta_d, plant.TiltAngle(quiet_plant, t));
-    ASSERT_EQ(out.thrust, same.thrust) << k;
-    ASSERT_TRUE(quiet.prediction.branch[0].path.empty());
-    if (state.prediction.evaluations > evaluations) {
-      const Start& at = starts.at(state.prediction.start_tick);
-      const auto paths = c.Rollouts(at.before, state.prediction.start_tick, at.eta, at.nu, eta_d);
-      for (int b = 0; b < 2; ++b) {
-        const auto& full = b == 0 ? paths.switch_now : paths.stay;
-        const std::vector<Vector3>& path = state.prediction.branch[static_cast<std::size_t>(b)].path;
-        const auto last = full.rows() - 1;
-        const auto points = static_cast<std::size_t>((last + every - 1) / every + 1);
-        ASSERT_EQ(path.size(), points) << "evaluation at tick " << state.prediction.start_tick << ", branch " << b;
-        for (std::size_t i = 0; i < path.size(); ++i) {
-          const auto row = std::min<Eigen::Index>(static_cast<Eigen::Index>(i) * every, last);
-          ASSERT_TRUE(AllNear(path[i], full.row(row).head<3>().transpose(), 0.0)) << i;
+  params.policy.horizon = 3.07;  // 457 rollout ticks: the end is off the every-5 grid
+  struct Variant { int spread_ticks; bool tilt_control; };
+  for (const Variant v : {Variant{4, false}, Variant{1, false}, Variant{1, true}}) {
+    SCOPED_TRACE("spread_ticks " + std::to_string(v.spread_ticks) + ", tilt_control " + std::to_string(v.tilt_control));
+    params.policy.spread_ticks = v.spread_ticks;
+    params.tilt_control = v.tilt_control;
+    ControllerState state;
+    const SwitchingController c(params, model);
+    const std::int64_t every = c.PathEvery();
+    ASSERT_GT(every, 1);  // (1.5 s + horizon) / rollout_step ticks over at most kMaxPathPoints
+    const Plant plant{PlantParams{}};
+    PlantState s, quiet_plant;
+    s.eta = V6(1.0, -1.0, 0.0, 30.0 * kDegree, -30.0 * kDegree, 60.0 * kDegree);
+    quiet_plant = s;
+    ControllerState quiet;  // the same run, not recording
+    state.prediction.record_paths = true;
+    const Vector6 eta_d = test::PaperSetpoint();
+    const double h = params.control_period;
+    struct Start { ControllerState before; Vector6 eta, nu; };
+    std::map<std::int64_t, Start> starts;
+    int checked = 0;
+    for (std::int64_t k = 0; k < 3000; ++k) {
+      const double t = static_cast<double>(k) * h;
+      starts[k] = {state, s.eta, s.nu};
+      const std::int64_t evaluations = state.prediction.evaluations;
+      const ControllerOutput out = c.Step(state, k, s.eta, s.nu, eta_d, plant.TiltAngle(s, t));
+      const ControllerOutput same = c.Step(quiet, k, quiet_plant.eta, quiet_plant.nu, eta_d, plant.TiltAngle(quiet_plant, t));
+      ASSERT_EQ(out.thrust, same.thrust) << k;
+      ASSERT_TRUE(quiet.prediction.branch[0].path.empty());
+      if (state.prediction.evaluations > evaluations) {
+        const Start& at = starts.at(state.prediction.start_tick);
+        const auto paths = c.Rollouts(at.before, state.prediction.start_tick, at.eta, at.nu, eta_d);
+        for (int b = 0; b < 2; ++b) {
+          const auto& full = b == 0 ? paths.switch_now : paths.stay;
+          const std::vector<Vector3>& path = state.prediction.branch[static_cast<std::size_t>(b)].path;
+          const auto last = full.rows() - 1;
+          const auto points = static_cast<std::size_t>((last + every - 1) / every + 1);
+          ASSERT_EQ(path.size(), points) << "evaluation at tick " << state.prediction.start_tick << ", branch " << b;
+          for (std::size_t i = 0; i < path.size(); ++i) {
+            const auto row = std::min<Eigen::Index>(static_cast<Eigen::Index>(i) * every, last);
+            ASSERT_TRUE(AllNear(path[i], full.row(row).head<3>().transpose(), 0.0)) << i;
+          }
         }
+        EXPECT_EQ(state.prediction.branch[0].cost, paths.switch_now_cost);
+        EXPECT_EQ(state.prediction.branch[1].cost, paths.stay_cost);
+        ++checked;
       }
-      EXPECT_EQ(state.prediction.branch[0].cost, paths.switch_now_cost);
-      EXPECT_EQ(state.prediction.branch[1].cost, paths.stay_cost);
-      ++checked;
+      plant.CommandTilt(s, out.alpha_command, t);
+      plant.Step(s, out.thrust, t, h);
+      plant.CommandTilt(quiet_plant, same.alpha_command, t);
+      plant.Step(quiet_plant, same.thrust, t, h);
     }
-    plant.CommandTilt(s, out.alpha_command, t);
-    plant.Step(s, out.thrust, t, h);
-    plant.CommandTilt(quiet_plant, same.alpha_command, t);
-    plant.Step(quiet_plant, same.thrust, t, h);
+    EXPECT_GE(checked, 2);  // the second reuses the first's path buffers
   }
-  EXPECT_GE(checked, 2);  // the second reuses the first's path buffers
 }
 
 TEST(ContinuousTilt, AServoTargetOrAngleOffTheGridsRangeReadsNoMatrixBeyondIt) {

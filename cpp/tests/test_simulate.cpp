@@ -55,7 +55,9 @@ TEST(Plant, StatesSteppedTogetherAreEachItsOwnStepToTheBit) {
           for (int i = 0; i < 6; ++i) s.eta(i) = 0.5 * u(rng), s.nu(i) = 0.3 * u(rng);
           f[l] = l % 3 == 2 ? Vector4::Zero() : Vector4(20 * u(rng), 20 * u(rng), 20 * u(rng), 20 * u(rng));
           t[l] = 0.05 * (l + 1);
-          plant.CommandTilt(s, l % 2 ? ConfigurationAngle(Configuration::kVertical) : 0.3 * (l % 4), 0.0);
+          // Odd n: no lane goes vertical, so the restriction's plant packs them too.
+          const bool vertical = l % 2 == 1 && n % 2 == 0;
+          plant.CommandTilt(s, vertical ? ConfigurationAngle(Configuration::kVertical) : 0.3 * (l % 4), 0.0);
           moving += plant.TiltAngle(s, t[l]) != s.servo.alpha_end;
           zero_thrust += l % 3 == 2;
           alone[l] = s;

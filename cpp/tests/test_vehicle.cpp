@@ -3,6 +3,7 @@
 
 #include <Eigen/Dense>
 #include <random>
+#include <utility>
 
 #include "test_util.hpp"
 #include "tturt/allocator.hpp"
@@ -152,24 +153,28 @@ TEST_F(ThrustMatrixTest, BetweenTheConfigurationsThePseudoInverseIsTheTruncatedS
     for (int i = 0; i < 4; ++i) margin = std::min(margin, std::abs(sigma(i) / sigma(0) - Allocator::kWeakSingularValue));
     return std::make_pair(Matrix46(svd.matrixV() * inv.asDiagonal() * svd.matrixU().leftCols<4>().transpose()), margin);
   };
-  const Allocator allocator(v.width, v.length);
-  const Allocator failed(v.width, v.length, {{false, false, true, false}});
-  int compared = 0, ranks[5] = {};
-  for (int i = 1; i < 900; ++i) {  // every 0.1 deg strictly between 0 and 90
-    const double alpha = i * 0.1 * kDegree;
-    const auto [expected, margin] = truncated(B(alpha));
-    if (margin < 1e-9) continue;
-    const Matrix46 pinv = allocator.PseudoInverse(alpha);
-    ASSERT_TRUE(AllNear(pinv, expected, 1e-13 * expected.cwiseAbs().maxCoeff())) << "alpha " << alpha;
-    ++ranks[Rank(B(alpha) * pinv * B(alpha))];
-    Matrix64 b_failed = B(alpha);
-    b_failed.col(2).setZero();
-    EXPECT_TRUE(AllNear(failed.PseudoInverse(alpha), truncated(b_failed).first, 1e-12)) << "alpha " << alpha;
-    ++compared;
+  // TTURT's arms, and arms the other way round (which pattern the cut drops first moves).
+  for (const auto& [width, length] : {std::pair{v.width, v.length}, std::pair{0.6, 0.5}}) {
+    const auto b_of = [&](double alpha) { return ThrustMatrix(alpha, width, length); };
+    const Allocator allocator(width, length);
+    const Allocator failed(width, length, {{false, false, true, false}});
+    int compared = 0, ranks[5] = {};
+    for (int i = 1; i < 900; ++i) {  // every 0.1 deg strictly between 0 and 90
+      const double alpha = i * 0.1 * kDegree;
+      const auto [expected, margin] = truncated(b_of(alpha));
+      if (margin < 1e-9) continue;
+      const Matrix46 pinv = allocator.PseudoInverse(alpha);
+      ASSERT_TRUE(AllNear(pinv, expected, 1e-13 * expected.cwiseAbs().maxCoeff())) << "alpha " << alpha;
+      ++ranks[Rank(b_of(alpha) * pinv * b_of(alpha))];
+      Matrix64 b_failed = b_of(alpha);
+      b_failed.col(2).setZero();
+      EXPECT_TRUE(AllNear(failed.PseudoInverse(alpha), truncated(b_failed).first, 1e-12)) << "alpha " << alpha;
+      ++compared;
+    }
+    EXPECT_GT(compared, 890) << "width " << width;
+    EXPECT_GT(ranks[3], 100) << "width " << width;  // both sides of the cut were compared
+    EXPECT_GT(ranks[4], 100) << "width " << width;
   }
-  EXPECT_GT(compared, 890);
-  EXPECT_GT(ranks[3], 100);  // both sides of the cut were compared
-  EXPECT_GT(ranks[4], 100);
 }
 
 TEST_F(ThrustMatrixTest, AllocationProducesTheWrenchAskedFor) {

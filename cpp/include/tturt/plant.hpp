@@ -72,9 +72,9 @@ class Plant {
   /// disturbance's: the predictive rollouts' plant pushed by an estimate.
   void Step(PlantState& state, const Vector4& f_cmd, double t, double h, const Vector6& body_wrench) const;
 
-  /// n states of this plant (1 to kMaxTogether), one Step each with its own command
-  /// f_cmd[i] and time t[i] and the one body_wrench, computed together on a SIMD pack:
-  /// each state exactly, bit for bit, `Step(*states[i], f_cmd[i], t[i], h, body_wrench)`.
+  /// n distinct states of this plant (1 to kMaxTogether), one Step each with its own
+  /// command f_cmd[i] and time t[i] and the one body_wrench, computed together on a SIMD
+  /// pack: each state exactly, bit for bit, `Step(*states[i], f_cmd[i], t[i], h, body_wrench)`.
   /// What the predictive rollouts' branches and the servo planner's candidates run.
   static constexpr int kMaxTogether = 8;
   void StepTogether(PlantState* const* states, const Vector4* f_cmd, const double* t, int n, double h,

@@ -53,9 +53,10 @@ Matrix64 Allocator::PatternWrenches(double alpha) const {
 
 Matrix46 Allocator::PatternPseudoInverse(double alpha) const {
   // B = W P^T with P the orthonormal patterns and W's columns orthogonal, so B^+ = P W^+
-  // and W^+'s rows are w_k^T / |w_k|^2: the |w_k| are B's singular values, dropped as
-  // the SVD drops them. Agrees with the SVD's to 1e-14 relative; a 3 s continuous-tilt
-  // run spent 70 % of its time in the SVD (JacobiSVD and its QR), every tick of a move.
+  // and W^+'s rows are w_k^T / |w_k|^2: the |w_k| are B's singular values, those at or
+  // below the cut dropped as the SVD drops them. Agrees with the SVD's to 1e-13 relative
+  // (tested); a 3 s continuous-tilt run spent 70 % of its time in the SVD (JacobiSVD and
+  // its QR), every tick of a move.
   const Matrix64 w = PatternWrenches(alpha);
   const Vector4 norm = w.colwise().norm().transpose();
   const double cut = kWeakSingularValue * norm.maxCoeff();

@@ -1,6 +1,7 @@
 #include "tturt/controller.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "tturt/thrusters.hpp"
@@ -108,24 +109,24 @@ void RolloutTick(const Plant& plant, RolloutBranch& b, double h, const Vector6& 
   RolloutChecked(b);
 }
 
-// Rollout ticks of n branches (n <= Plant::kMaxTogether) in lockstep, each until its tick
-// reaches `ticks` or it leaves the domain: the ticks of RolloutTick on each branch in turn,
-// to the bit, their plant steps computed together (Plant::StepTogether). `step(b, s, alpha)`
-// is the controller's tick of branch b, `before(b)` runs at each of its ticks' start.
-// Returns the ticks done.
-template <class ControlStep, class Before>
-std::int64_t RolloutTogether(const Plant& plant, RolloutBranch* const* branches, int n, std::int64_t ticks, double h,
-                             const Vector6& wrench, ControlStep step, Before before) {
-  constexpr int kMax = Plant::kMaxTogether;
+// Rollout ticks of N distinct branches in lockstep, each until its tick reaches `ticks` or
+// it leaves the domain: the ticks of RolloutTick on each branch in turn, to the bit, their
+// plant steps computed together (Plant::StepTogether). `step(b, s, alpha)` is the
+// controller's tick of branch b, `before(b)` runs at each of its ticks' start. Returns the
+// ticks done.
+template <std::size_t N, class ControlStep, class Before>
+std::int64_t RolloutTogether(const Plant& plant, const std::array<RolloutBranch*, N>& branches, std::int64_t ticks,
+                             double h, const Vector6& wrench, ControlStep step, Before before) {
+  static_assert(N <= static_cast<std::size_t>(Plant::kMaxTogether), "the branches step on one pack");
   std::int64_t done = 0;
   for (;;) {
-    PlantState* states[kMax];
-    RolloutBranch* live[kMax];
-    Vector4 f[kMax];
-    double t[kMax];
+    PlantState* states[N];
+    RolloutBranch* live[N];
+    Vector4 f[N];
+    double t[N];
     int m = 0;
-    for (int i = 0; i < n; ++i) {
-      RolloutBranch& b = *branches[i];
+    for (RolloutBranch* branch : branches) {
+      RolloutBranch& b = *branch;
       if (b.tick >= ticks || !std::isfinite(b.cost)) continue;
       before(b);
       t[m] = static_cast<double>(b.tick) * h;
@@ -178,17 +179,23 @@ struct SwitchingController::Rollout {
                        static_cast<std::int64_t>(p.policy.spread_ticks)),
         path_every(std::max<std::int64_t>(1, (horizon_ticks + kMaxPathPoints - 1) / kMaxPathPoints)) {}
 
-  // Up to `budget` rollout ticks of branch b; returns the ticks done. `record`: append
-  // the pose at every path_every-th rollout tick, and the last one, to b.path.
+  // Branch b's controller tick at its rollout tick, against the set point eta_d.
+  ControllerOutput Control(RolloutBranch& b, const PlantState& s, double alpha, const Vector6& eta_d) const {
+    return controller.StepSwitching(b.control, b.law, nullptr, b.tick, s.eta, s.nu, eta_d, alpha);
+  }
+  // `record`: the pose at every path_every-th rollout tick, then the last one, into b.path.
+  void Record(RolloutBranch& b, bool record) const {
+    if (record && b.tick % path_every == 0) b.path.push_back(b.plant.eta.head<3>());
+  }
+
+  // Up to `budget` rollout ticks of branch b; returns the ticks done.
   std::int64_t Advance(RolloutBranch& b, std::int64_t budget, const Vector6& eta_d, const Vector6& wrench,
                        bool record = false) const {
     const double h = controller.params().control_period;
     std::int64_t done = 0;
     for (; done < budget && b.tick < horizon_ticks && std::isfinite(b.cost); ++done, ++b.tick) {
-      if (record && b.tick % path_every == 0) b.path.push_back(b.plant.eta.head<3>());
-      RolloutTick(plant, b, h, wrench, [&](const PlantState& s, double alpha) {
-        return controller.StepSwitching(b.control, b.law, nullptr, b.tick, s.eta, s.nu, eta_d, alpha);
-      });
+      Record(b, record);
+      RolloutTick(plant, b, h, wrench, [&](const PlantState& s, double alpha) { return Control(b, s, alpha, eta_d); });
     }
     RecordEnd(b, record);
     return done;
@@ -198,15 +205,11 @@ struct SwitchingController::Rollout {
   // turn with a budget that covers both. Returns the ticks done.
   std::int64_t AdvanceBoth(std::array<RolloutBranch, 2>& branch, const Vector6& eta_d, const Vector6& wrench,
                            bool record) const {
-    RolloutBranch* both[2] = {&branch[0], &branch[1]};
     const std::int64_t done = RolloutTogether(
-        plant, both, 2, horizon_ticks, controller.params().control_period, wrench,
-        [&](RolloutBranch& b, const PlantState& s, double alpha) {
-          return controller.StepSwitching(b.control, b.law, nullptr, b.tick, s.eta, s.nu, eta_d, alpha);
-        },
-        [&](RolloutBranch& b) {
-          if (record && b.tick % path_every == 0) b.path.push_back(b.plant.eta.head<3>());
-        });
+        plant, std::array<RolloutBranch*, 2>{&branch[0], &branch[1]}, horizon_ticks,
+        controller.params().control_period, wrench,
+        [&](RolloutBranch& b, const PlantState& s, double alpha) { return Control(b, s, alpha, eta_d); },
+        [&](RolloutBranch& b) { Record(b, record); });
     for (RolloutBranch& b : branch) RecordEnd(b, record);
     return done;
   }
@@ -260,26 +263,25 @@ struct SwitchingController::ServoPlanner {
   // rollout ticks run.
   void Costs(double alpha, const LawState& law, const Vector6& eta, const Vector6& nu, const Vector6& eta_d,
              const Vector6& wrench, double* cost, std::int64_t& ticks) const {
-    constexpr int kCandidates = kGridSteps + 1;
-    static_assert(kCandidates <= Plant::kMaxTogether, "the candidates roll out on one pack");
+    constexpr std::size_t kCandidates = kGridSteps + 1;
     std::array<RolloutBranch, kCandidates> candidate;
-    RolloutBranch* all[kCandidates];
-    for (int k = 0; k < kCandidates; ++k) {
-      RolloutBranch& b = candidate[static_cast<std::size_t>(k)];
+    std::array<RolloutBranch*, kCandidates> all;
+    for (std::size_t k = 0; k < kCandidates; ++k) {
+      RolloutBranch& b = candidate[k];
       b.plant.eta = eta;
       b.plant.nu = nu;
       b.plant.servo.alpha_start = b.plant.servo.alpha_end = alpha;
-      b.control.alpha_target = GridAngle(k);
+      b.control.alpha_target = GridAngle(static_cast<long>(k));
       b.law = law;
       all[k] = &b;
     }
     ticks += RolloutTogether(
-        plant, all, kCandidates, horizon_ticks, controller.params().control_period, wrench,
+        plant, all, horizon_ticks, controller.params().control_period, wrench,
         [&](RolloutBranch& b, const PlantState& s, double a) {
           return controller.StepContinuous(b.control, b.law, nullptr, b.tick, s.eta, s.nu, eta_d, a);
         },
         [](RolloutBranch&) {});
-    for (int k = 0; k < kCandidates; ++k) cost[k] = candidate[static_cast<std::size_t>(k)].cost;
+    for (std::size_t k = 0; k < kCandidates; ++k) cost[k] = candidate[k].cost;
   }
 };
 

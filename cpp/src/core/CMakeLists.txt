@@ -25,8 +25,8 @@ target_compile_options(tturt_core PRIVATE -Wall -Wextra -Wpedantic
   # GCC and clang note that passing a 32-byte pack changes the ABI; no pack crosses a call
   # (sincos.hpp's and the packs' helpers are always inlined), so the note says nothing.
   $<$<CXX_COMPILER_ID:GNU,Clang>:-Wno-psabi>
-  # Every function starts on a 64-byte line, so that a hot loop's place in the front
-  # end's fetch windows does not move with unrelated code before it: at GCC 12's default
-  # 16 bytes, an unchanged scalar RK4 step with a CG offset ran at 1.9 or 3.5 M steps/s
-  # depending on where the linker put it (the same instructions; AMD EPYC, Zen).
+  # Every function of the core starts on a 64-byte line, so that a hot loop's place in
+  # the front end's fetch windows does not move with unrelated code before it: at GCC
+  # 12's default 16 bytes, an unchanged scalar RK4 step with a CG offset ran at 1.9 or
+  # 3.5 M steps/s depending on where the linker put it (the same instructions; AMD EPYC).
   $<$<CXX_COMPILER_ID:GNU,Clang>:-falign-functions=64>)

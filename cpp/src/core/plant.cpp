@@ -186,19 +186,20 @@ void Plant::Advance(PlantState& s, const Vector4& f_cmd, std::int64_t first_step
 
 void Plant::StepTogether(PlantState* const* states, const Vector4* f_cmd, const double* t, int n, double h,
                          const Vector6& body_wrench) const {
-  if (n < 1 || n > kMaxTogether) throw std::invalid_argument("StepTogether: 1 to 8 states, got " + std::to_string(n));
+  if (n < 1 || n > kMaxTogether)
+    throw std::invalid_argument("StepTogether: 1 to " + std::to_string(kMaxTogether) + " states, got " +
+                                std::to_string(n));
+  // A lagged plant's thrust is a state of its own, and the restriction holds x and y
+  // around the step: neither is what the rollouts and the planner step (no pack for them).
+  const auto one_by_one = [&] {
+    for (int l = 0; l < n; ++l) Step(*states[l], f_cmd[l], t[l], h, body_wrench);
+  };
+  if (n == 1 || lag_) return one_by_one();
   Command command[kMaxTogether];
-  bool restricted = false;
   const bool zero_thrust_is_wrench = NoNegativeZero(body_wrench);
   for (int l = 0; l < n; ++l) {
     command[l] = Prepare(*states[l], f_cmd[l], zero_thrust_is_wrench);
-    restricted = restricted || command[l].restricted;
-  }
-  // A lagged plant's thrust is a state of its own, and the restriction holds x and y
-  // around the step: neither is what the rollouts and the planner step (no pack for them).
-  if (n == 1 || lag_ || restricted) {
-    for (int l = 0; l < n; ++l) Step(*states[l], f_cmd[l], t[l], h, body_wrench);
-    return;
+    if (command[l].restricted) return one_by_one();
   }
   detail::DispatchModel(cg_, current_, [&](auto cg, auto cur) {
     constexpr bool kCg = decltype(cg)::value, kCurrent = decltype(cur)::value;
