@@ -58,8 +58,15 @@ class Allocator {
   Matrix46 PseudoInverse(double alpha, double relative_tolerance) const;
   /// B^+ of all four thrusters in closed form from the thrust patterns (see the .cpp).
   Matrix46 PatternPseudoInverse(double alpha) const;
-  /// B(alpha) times the patterns: column j is pattern j's wrench (orthogonal columns).
-  Matrix64 PatternWrenches(double alpha) const;
+  /// B(alpha)'s split into its thrust patterns: column k of `wrench` is pattern k's wrench
+  /// (B times the pattern; the columns are orthogonal), `norm` their norms (B's singular
+  /// values), `kept` those above kWeakSingularValue of the largest.
+  struct PatternSplit {
+    Matrix64 wrench;
+    Vector4 norm;
+    std::array<bool, 4> kept;
+  };
+  PatternSplit SplitPatterns(double alpha) const;
 
   double width_, length_;
   ThrusterSet failed_;

@@ -116,12 +116,13 @@ class Plant {
   Command Prepare(const PlantState& state, const Vector4& f_cmd) const {
     return Prepare(state, f_cmd, zero_thrust_is_wrench_);
   }
-  /// While the servo moves at t: B(alpha) f + wrench at t, t + h/2 and t + h into tau[0..2],
-  /// and true; at rest false (it stays at rest until the next command).
-  bool MovingStageWrenches(const PlantState& state, const Vector4& f, const Vector6& wrench, double t, double h,
-                           Vector6* tau) const;
-  /// B(alpha_end) f + wrench of the servo at rest.
-  Vector6 RestingWrench(const PlantState& state, const Vector4& f, const Vector6& wrench) const;
+  /// An unlagged step's wrench B(alpha) f + wrench at its stage times t, t + h/2 and
+  /// t + h into tau[0..2], for the command c (prepared): the body wrench alone without
+  /// thrust, B at the servo's three angles while it moves, B(alpha_end) three times at
+  /// rest. True while it moves: at rest it stays at rest until the next command, and the
+  /// wrenches stay the same.
+  bool StageWrenches(const PlantState& state, const Command& c, const Vector6& wrench, double t, double h,
+                     Vector6* tau) const;
   /// The servo's angle at the stage times t, t + h/2, t + h of the step at t (its
   /// commanded angle three times at rest), from which a lagged step forms B(alpha); true
   /// while it moves. The batched engine's lanes form B on their packs from these.

@@ -47,8 +47,13 @@ Allocator::Allocator(double width, double length, const ThrusterSet& failed)
     pinv_[static_cast<int>(c)] = PseudoInverse(ConfigurationAngle(c), kRoundOff);
 }
 
-Matrix64 Allocator::PatternWrenches(double alpha) const {
-  return ThrustMatrix(alpha, width_, length_) * Patterns();
+Allocator::PatternSplit Allocator::SplitPatterns(double alpha) const {
+  PatternSplit split;
+  split.wrench = ThrustMatrix(alpha, width_, length_) * Patterns();
+  split.norm = split.wrench.colwise().norm().transpose();
+  const double cut = kWeakSingularValue * split.norm.maxCoeff();
+  for (int k = 0; k < 4; ++k) split.kept[static_cast<std::size_t>(k)] = split.norm(k) > cut;
+  return split;
 }
 
 Matrix46 Allocator::PatternPseudoInverse(double alpha) const {
@@ -57,12 +62,11 @@ Matrix46 Allocator::PatternPseudoInverse(double alpha) const {
   // below the cut dropped as the SVD drops them. Agrees with the SVD's to 1e-13 relative
   // (tested); a 3 s continuous-tilt run spent 70 % of its time in the SVD (JacobiSVD and
   // its QR), every tick of a move.
-  const Matrix64 w = PatternWrenches(alpha);
-  const Vector4 norm = w.colwise().norm().transpose();
-  const double cut = kWeakSingularValue * norm.maxCoeff();
+  const PatternSplit split = SplitPatterns(alpha);
   Matrix46 rows = Matrix46::Zero();
   for (int k = 0; k < 4; ++k)
-    if (norm(k) > cut) rows.row(k) = w.col(k).transpose() / (norm(k) * norm(k));
+    if (split.kept[static_cast<std::size_t>(k)])
+      rows.row(k) = split.wrench.col(k).transpose() / (split.norm(k) * split.norm(k));
   return Patterns() * rows;
 }
 
@@ -102,13 +106,12 @@ Vector4 Allocator::AllocateUnharmful(double alpha, const Vector6& eta, const Vec
   if (configuration || any_failed_) return Allocate(alpha, eta, tau_eta);
   const Eigen::Matrix4d& patterns = Patterns();
   const Vector6 w = Jacobian(eta).transpose() * tau_eta;
-  const Matrix64 effects = PatternWrenches(alpha);  // column j: pattern j's wrench
-  const double largest = effects.colwise().norm().maxCoeff();
+  const PatternSplit split = SplitPatterns(alpha);  // weak patterns dropped as B^+ drops them
   Vector4 f = Vector4::Zero();
   for (int j = 0; j < 4; ++j) {
-    const Vector6 g = effects.col(j);
-    const double norm = g.norm();  // pattern j's singular value (the wrenches are orthogonal)
-    if (!(norm > kWeakSingularValue * largest)) continue;
+    if (!split.kept[static_cast<std::size_t>(j)]) continue;
+    const Vector6 g = split.wrench.col(j);
+    const double norm = split.norm(j);
     double lo = -std::numeric_limits<double>::infinity(), hi = std::numeric_limits<double>::infinity();
     for (int i = 0; i < 6; ++i) {
       if (std::abs(g(i)) <= kRoundOff * norm) continue;  // the pattern does not reach DOF i

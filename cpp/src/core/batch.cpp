@@ -61,13 +61,11 @@ struct Packs {
 // unit masses, so that it computes zeros (no NaN, no denormal).
 template <int W>
 void Idle(Packs<W>& p, int l) {
+  SetIdleTerms(p.terms, l);
   for (int i = 0; i < 6; ++i) {
-    p.terms.mass[i][l] = 1.0;
-    p.terms.damping[i][l] = 0.0;
     p.lag.wrench[i][l] = 0.0;
     for (int s = 0; s < 3; ++s) p.tau[s][i][l] = 0.0;
   }
-  for (int i = 0; i < 3; ++i) p.terms.weight_cg[i][l] = p.terms.current[i][l] = 0.0;
   for (int i = 0; i < 12; ++i) p.x[i][l] = 0.0;
   for (int j = 0; j < 4; ++j) {
     p.thrust[j][l] = p.lag.f_cmd[j][l] = 0.0;
@@ -84,16 +82,8 @@ template <int W>
 void LoadRun(Packs<W>& p, int l, const RunLane& run) {
   const PlantParams& pp = run.plant().params();
   double weight_cg[3];
-  const detail::RateTerms<double> k = detail::RateTermsOf(pp.vehicle, run.current(), weight_cg);
-  for (int i = 0; i < 6; ++i) {
-    p.terms.mass[i][l] = k.mass[i];
-    p.terms.damping[i][l] = k.damping[i];
-    p.lag.wrench[i][l] = run.wrench()(i);
-  }
-  for (int i = 0; i < 3; ++i) {
-    p.terms.weight_cg[i][l] = k.weight_cg[i];
-    p.terms.current[i][l] = k.current[i];
-  }
+  SetLaneTerms(p.terms, l, detail::RateTermsOf(pp.vehicle, run.current(), weight_cg));
+  for (int i = 0; i < 6; ++i) p.lag.wrench[i][l] = run.wrench()(i);
   for (int j = 0; j < 4; ++j) p.lag.works[j][l] = pp.thrusters.failed[static_cast<std::size_t>(j)] ? 0 : -1;
   p.lag.time_constant[l] = pp.thrusters.time_constant;
   p.width[l] = pp.vehicle.width;
@@ -126,12 +116,9 @@ TTURT_ALWAYS_INLINE void StageInputs(Packs<W>& p, LaneSlot* slots, std::int64_t 
           p.b_stale = true;
         }
       }
-    } else if (s.moving_phase && !s.command.wrench_only) {
+    } else if (s.moving_phase) {  // at rest the wrenches stay: t only grows
       Vector6 tau[3];
-      if (!run.plant().MovingStageWrenches(run.state(), s.command.f, run.wrench(), t, h, tau)) {
-        s.moving_phase = false;  // and stays at rest: t only grows
-        tau[0] = tau[1] = tau[2] = run.plant().RestingWrench(run.state(), s.command.f, run.wrench());
-      }
+      s.moving_phase = run.plant().StageWrenches(run.state(), s.command, run.wrench(), t, h, tau);
       for (int stage = 0; stage < 3; ++stage)
         for (int i = 0; i < 6; ++i) p.tau[stage][i][l] = tau[stage](i);
     }
@@ -252,9 +239,6 @@ void RunLaneSet(const std::vector<BatchRun>& runs, const std::vector<std::size_t
       }
       if (current)
         for (int i = 0; i < 3; ++i) p.terms.current[i][l] = run.current()(i);
-      if (!lag && s.command.wrench_only)
-        for (int stage = 0; stage < 3; ++stage)
-          for (int i = 0; i < 6; ++i) p.tau[stage][i][l] = run.wrench()(i);
     }
     steps(p, slots, substeps, h);
     for (int l = 0; l < W; ++l) {

@@ -1,6 +1,6 @@
 // The batched engine's packs of lanes (sincos.hpp's V2, V4, V8) and their Math, through
 // which vehicle_model.hpp computes on lanes what the scalar plant computes on doubles.
-// Private to the core (batch.cpp, and the tests).
+// Private to the core (batch.cpp, plant.cpp, and the tests).
 #pragma once
 
 #include "vehicle_model.hpp"
@@ -47,6 +47,30 @@ struct PackMath {
   static TTURT_ALWAYS_INLINE V Abs(V x) { return (V)((M)x & 0x7fffffffffffffffLL); }
   static TTURT_ALWAYS_INLINE V Keep(M keep, V x) { return (V)((M)x & keep); }
 };
+
+// Lane l of a pack's rate terms: a plant's (k), as RateTermsOf gives them.
+template <class V>
+void SetLaneTerms(detail::RateTerms<V>& p, int l, const detail::RateTerms<double>& k) {
+  for (int i = 0; i < 6; ++i) {
+    p.mass[i][l] = k.mass[i];
+    p.damping[i][l] = k.damping[i];
+  }
+  for (int i = 0; i < 3; ++i) {
+    p.weight_cg[i][l] = k.weight_cg[i];
+    p.current[i][l] = k.current[i];
+  }
+}
+
+// Lane l of a pack's rate terms for an idle lane: unit masses, no damping, weight or
+// current, so that a zero state under a zero wrench steps to zeros (no NaN, no denormal).
+template <class V>
+void SetIdleTerms(detail::RateTerms<V>& p, int l) {
+  for (int i = 0; i < 6; ++i) {
+    p.mass[i][l] = 1.0;
+    p.damping[i][l] = 0.0;
+  }
+  for (int i = 0; i < 3; ++i) p.weight_cg[i][l] = p.current[i][l] = 0.0;
+}
 
 template <>
 struct detail::Math<V2> : PackMath<2, V2, M2> {};

@@ -212,26 +212,15 @@ void Plant::StepTogether(PlantState* const* states, const Vector4* f_cmd, const 
 template <int W, bool kCg, bool kCurrent>
 void Plant::StepPacks(PlantState* const* states, const Command* command, const double* t, int n, double h,
                       const Vector6& wrench) const {
-  // Lanes past n step a zero state under zero wrench with unit masses: zeros, no NaN.
+  // Lanes past n are idle lanes (packs.hpp): a zero state under zero wrench.
   TogetherPacks<W> p{};
   double weight_cg[3];
   const detail::RateTerms<double> k = detail::RateTermsOf(params_.vehicle, params_.disturbance.current_ned, weight_cg);
-  for (int l = 0; l < W; ++l) {
-    for (int i = 0; i < 6; ++i) {
-      p.terms.mass[i][l] = l < n ? k.mass[i] : 1.0;
-      p.terms.damping[i][l] = l < n ? k.damping[i] : 0.0;
-    }
-    for (int i = 0; i < 3; ++i) {
-      p.terms.weight_cg[i][l] = l < n ? k.weight_cg[i] : 0.0;
-      p.terms.current[i][l] = l < n ? k.current[i] : 0.0;
-    }
-  }
-  for (int l = 0; l < n; ++l) {  // Run's stage wrenches, lane by lane
+  for (int l = 0; l < W; ++l) l < n ? SetLaneTerms(p.terms, l, k) : SetIdleTerms(p.terms, l);
+  for (int l = 0; l < n; ++l) {
     const PlantState& s = *states[l];
-    const Command& c = command[l];
     Vector6 tau[3];
-    if (c.wrench_only) tau[0] = tau[1] = tau[2] = wrench;
-    else if (!MovingStageWrenches(s, c.f, wrench, t[l], h, tau)) tau[0] = tau[1] = tau[2] = RestingWrench(s, c.f, wrench);
+    StageWrenches(s, command[l], wrench, t[l], h, tau);
     for (int i = 0; i < 6; ++i) {
       p.x[i][l] = s.eta(i);
       p.x[6 + i][l] = s.nu(i);
@@ -262,21 +251,24 @@ Plant::Command Plant::Prepare(const PlantState& s, const Vector4& f_cmd_raw, boo
   return c;
 }
 
-bool Plant::MovingStageWrenches(const PlantState& s, const Vector4& f, const Vector6& wrench, double t, double h,
-                                Vector6* tau) const {
-  if (!servo_.Moving(s.servo, t)) return false;
+bool Plant::StageWrenches(const PlantState& s, const Command& c, const Vector6& wrench, double t, double h,
+                          Vector6* tau) const {
+  if (c.wrench_only) {
+    tau[0] = tau[1] = tau[2] = wrench;
+    return false;
+  }
   const VehicleParams& v = params_.vehicle;
-  tau[0] = ThrustMatrix(servo_.Angle(s.servo, t), v.width, v.length) * f + wrench;
-  tau[1] = ThrustMatrix(servo_.Angle(s.servo, t + 0.5 * h), v.width, v.length) * f + wrench;
-  tau[2] = ThrustMatrix(servo_.Angle(s.servo, t + h), v.width, v.length) * f + wrench;
+  if (!servo_.Moving(s.servo, t)) {
+    // At rest the servo sits exactly at its commanded angle (TiltServo::Angle), whose B is
+    // cached for both configurations.
+    Matrix64 scratch;
+    tau[0] = tau[1] = tau[2] = RestingThrustMatrix(s.servo.alpha_end, scratch) * c.f + wrench;
+    return false;
+  }
+  tau[0] = ThrustMatrix(servo_.Angle(s.servo, t), v.width, v.length) * c.f + wrench;
+  tau[1] = ThrustMatrix(servo_.Angle(s.servo, t + 0.5 * h), v.width, v.length) * c.f + wrench;
+  tau[2] = ThrustMatrix(servo_.Angle(s.servo, t + h), v.width, v.length) * c.f + wrench;
   return true;
-}
-
-Vector6 Plant::RestingWrench(const PlantState& s, const Vector4& f, const Vector6& wrench) const {
-  // At rest the servo sits exactly at its commanded angle (TiltServo::Angle), whose B is
-  // cached for both configurations.
-  Matrix64 scratch;
-  return RestingThrustMatrix(s.servo.alpha_end, scratch) * f + wrench;
 }
 
 TTURT_ALWAYS_INLINE bool Plant::MoveThrustMatrices(const PlantState& s, double t, double h,
@@ -325,31 +317,16 @@ void Plant::Run(PlantState& s, const Vector4& f_cmd_raw, std::int64_t steps, dou
     return;
   }
   // Without a lag the thrust is f_cmd at once and the held wrench B f + body wrench
-  // changes only with B.
-  const VehicleParams& v = params_.vehicle;
-  const Vector4& f = command.f;
-  const bool restricted = command.restricted;
-  if (command.wrench_only) {
-    detail::DispatchModel(cg_, in_current, [&](auto cg, auto cur) {
-      Rk4Steps<decltype(cg)::value, decltype(cur)::value>(v, current, wrench, wrench, wrench, h, steps, restricted,
-                                                          s);
-    });
-    s.thrust = f_cmd;
-    return;
-  }
-  std::int64_t j = 0;
-  for (; j < steps; ++j) {
+  // changes only with B: step by step while the servo moves, then every step left at once.
+  for (std::int64_t j = 0; j < steps;) {
     Vector6 tau[3];
-    if (!MovingStageWrenches(s, f, wrench, time(j), h, tau)) break;  // and stays at rest: t only grows
+    const bool moving = StageWrenches(s, command, wrench, time(j), h, tau);
+    const std::int64_t n = moving ? 1 : steps - j;
     detail::DispatchModel(cg_, in_current, [&](auto cg, auto cur) {
-      Rk4Steps<decltype(cg)::value, decltype(cur)::value>(v, current, tau[0], tau[1], tau[2], h, 1, restricted, s);
+      Rk4Steps<decltype(cg)::value, decltype(cur)::value>(params_.vehicle, current, tau[0], tau[1], tau[2], h, n,
+                                                          command.restricted, s);
     });
-  }
-  if (j < steps) {
-    const Vector6 tau = RestingWrench(s, f, wrench);
-    detail::DispatchModel(cg_, in_current, [&](auto cg, auto cur) {
-      Rk4Steps<decltype(cg)::value, decltype(cur)::value>(v, current, tau, tau, tau, h, steps - j, restricted, s);
-    });
+    j += n;
   }
   s.thrust = f_cmd;
 }
