@@ -212,11 +212,18 @@ void Plant::StepTogether(PlantState* const* states, const Vector4* f_cmd, const 
 template <int W, bool kCg, bool kCurrent>
 void Plant::StepPacks(PlantState* const* states, const Command* command, const double* t, int n, double h,
                       const Vector6& wrench) const {
-  // Lanes past n are idle lanes (packs.hpp): a zero state under zero wrench.
-  TogetherPacks<W> p{};
+  // Lanes past n are idle lanes (packs.hpp): a zero state under zero wrench. Set lane by
+  // lane, not value-initialised: zeroing the whole packs (a rep stos) took half of this
+  // function's time (perf, the predictive policy's rollouts).
+  TogetherPacks<W> p;
   double weight_cg[3];
   const detail::RateTerms<double> k = detail::RateTermsOf(params_.vehicle, params_.disturbance.current_ned, weight_cg);
   for (int l = 0; l < W; ++l) l < n ? SetLaneTerms(p.terms, l, k) : SetIdleTerms(p.terms, l);
+  for (int l = n; l < W; ++l) {
+    for (int i = 0; i < 12; ++i) p.x[i][l] = 0.0;
+    for (int stage = 0; stage < 3; ++stage)
+      for (int i = 0; i < 6; ++i) p.tau[stage][i][l] = 0.0;
+  }
   for (int l = 0; l < n; ++l) {
     const PlantState& s = *states[l];
     Vector6 tau[3];

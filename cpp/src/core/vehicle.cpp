@@ -96,11 +96,13 @@ Matrix3 AngularTransformOf(double cphi, double sphi, double cth, double tth) {
   return t;
 }
 
-Matrix6 JacobianOf(const EulerTrig& c, double tth) {
-  Matrix6 j = Matrix6::Zero();
+// Into j, block by block: a zeroed Matrix6 returned by value cost a rep stos and a rep
+// movs of 288 bytes, each slower than the arithmetic on this host (perf, a control tick).
+void JacobianInto(const EulerTrig& c, double tth, Matrix6& j) {
   j.topLeftCorner<3, 3>() = RotationOf(c);
+  j.topRightCorner<3, 3>().setZero();
+  j.bottomLeftCorner<3, 3>().setZero();
   j.bottomRightCorner<3, 3>() = AngularTransformOf(c.cphi, c.sphi, c.cth, tth);
-  return j;
 }
 
 }  // namespace
@@ -110,13 +112,17 @@ Matrix3 AngularTransform(const Vector6& eta) {
   return AngularTransformOf(c.cphi, c.sphi, c.cth, std::tan(eta(kPitch)));
 }
 
-Matrix6 Jacobian(const Vector6& eta) { return JacobianOf(TrigOf(eta), std::tan(eta(kPitch))); }
+Matrix6 Jacobian(const Vector6& eta) {
+  Matrix6 j;
+  JacobianInto(TrigOf(eta), std::tan(eta(kPitch)), j);
+  return j;
+}
 
 Vector6 EtaDot(const Vector6& eta, const Vector6& nu) { return EtaDotOf(TrigOf(eta), nu); }
 
 Vector6 EtaDot(const Vector6& eta, const Vector6& nu, Matrix6& jacobian) {
   const EulerTrig c = TrigOf(eta);
-  jacobian = JacobianOf(c, std::tan(eta(kPitch)));
+  JacobianInto(c, std::tan(eta(kPitch)), jacobian);
   return EtaDotOf(c, nu);
 }
 
