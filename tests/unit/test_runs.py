@@ -266,3 +266,38 @@ def test_runspec_declares_simulates_arguments_in_its_order_with_its_defaults():
     assert fields.pop("eta0") == tuple(paper.eta0) and fields.pop("eta_d") == tuple(paper.eta_d)
     assert arguments.pop("eta0") is None and arguments.pop("eta_d") is None
     assert fields == arguments
+
+
+def test_prepare_fills_simulates_defaults_and_refuses_an_unknown_argument():
+    """prepare() reads simulate's signature once: the arguments it prepares are simulate's
+    defaults, in its order, with the given ones in their place; an argument simulate does not
+    take is bind's TypeError naming it."""
+    import inspect
+
+    from tturt.run import simulation
+
+    given = dict(eta0=[0.1, 0, 0, 0, 0, 0], eta_d=[0.0] * 6, tilt_duration=1.2, seed=4)
+    prepared = simulation.prepare(**given)
+    bound = inspect.signature(tturt.simulate).bind(**given)
+    bound.apply_defaults()
+    assert list(prepared.args) == list(bound.arguments)
+    assert prepared.args == dict(bound.arguments)
+    assert prepared.given == set(given)
+    with pytest.raises(TypeError, match="'tilt_durations'"):
+        simulation.prepare(**given, tilt_durations=1.2)
+
+
+def test_a_specs_key_is_computed_once_and_travels_with_it():
+    """key() is the digest of the canonical JSON, kept on the (frozen) spec: a changed copy
+    has its own, a pickled one the same."""
+    import hashlib
+
+    spec = tturt.RunSpec(tilt_duration=0.9, seed=3)
+    text = json.dumps(spec.to_dict(), sort_keys=True, separators=(",", ":"))
+    assert spec.key() == hashlib.sha256(text.encode()).hexdigest()[:20]
+    assert spec.key() is spec.key()
+    other = spec.replace(tilt_duration=1.0)
+    assert other.key() != spec.key()
+    assert other.key() == tturt.RunSpec(tilt_duration=1.0, seed=3).key()
+    copy = pickle.loads(pickle.dumps(spec))
+    assert copy == spec and copy.key() == spec.key()

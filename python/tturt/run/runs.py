@@ -211,9 +211,14 @@ class RunSpec:
             raise ValueError(f"{source}: {exc}") from None
 
     def key(self) -> str:
-        """A short digest of the canonical JSON: equal specs, equal keys."""
-        text = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
-        return hashlib.sha256(text.encode()).hexdigest()[:20]
+        """A short digest of the canonical JSON: equal specs, equal keys. Computed once (a
+        spec is frozen): a study reads it several times a run."""
+        key = self.__dict__.get("_key")
+        if key is None:
+            text = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
+            key = hashlib.sha256(text.encode()).hexdigest()[:20]
+            object.__setattr__(self, "_key", key)
+        return key
 
     def scenario_of(self) -> Any:
         """The whole run as a tturt._core.Scenario (what save writes)."""

@@ -311,15 +311,23 @@ class Prepared:
     scenario: Any = None  #: the whole run as a _core.Scenario
 
 
+@functools.lru_cache(maxsize=None)
+def _simulate_defaults() -> tuple:
+    """simulate()'s signature and its defaults in its order, computed once: it is read
+    for every run of a study (inspect.signature and bind were a third of prepare's time)."""
+    import inspect
+
+    signature = inspect.signature(simulate)
+    return signature, {name: p.default for name, p in signature.parameters.items()}
+
+
 def prepare(**kwargs) -> Prepared:
     """Checks simulate()'s keyword arguments (eta0 and eta_d included) and builds the
     core's structs without running anything: ValueError naming a bad argument."""
-    import inspect
-
-    bound = inspect.signature(simulate).bind(**kwargs)
-    given = frozenset(bound.arguments)
-    bound.apply_defaults()
-    return _prepare((dict(bound.arguments), given))
+    signature, defaults = _simulate_defaults()
+    if not kwargs.keys() <= defaults.keys():
+        signature.bind(**kwargs)  # raises bind's TypeError naming the unexpected argument
+    return _prepare(({**defaults, **kwargs}, frozenset(kwargs)))
 
 
 def simulate_many(runs: Sequence[Mapping[str, Any]], *, lanes: int = 0) -> list[SimulationResult]:
