@@ -78,7 +78,14 @@ def reference_options(options):
     return out
 
 
-@pytest.fixture(scope="module", params=sorted(CASES))
+#: Cases only in the slow lane (the fast one stays under a minute): each has a sibling in the
+#: fast lane (the paper's law, thrusters and disturbances, the law terms, continuous tilt).
+SLOW = {"pd-0.9-cg", "pdsmc-0.6-sign", "pdsmc-thrusters-deadband", "tilt-0.305", "period-0.02-step-0.002",
+        "continuous-tilt-integral", "continuous-tilt-integral-near"}
+
+
+@pytest.fixture(scope="module", params=[pytest.param(case, marks=pytest.mark.slow) if case in SLOW else case
+                                        for case in sorted(CASES)])
 def runs(request):
     scenario, options = CASES[request.param]
     ours = tturt.simulate(scenario["eta0"], scenario["eta_d"], **options)

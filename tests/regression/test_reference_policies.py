@@ -82,8 +82,11 @@ def reference_options(options):
     return out
 
 
-#: Cases only in the slow lane (the fast one stays under a minute).
-SLOW = {"tilt-control-unharmful-paper-1.5", "tilt-control-unharmful-rate-gate-1.5"}
+#: Cases only in the slow lane (the fast one stays under a minute): each has a sibling in the
+#: fast lane (the rate gate with options, near the set point with a gate, tilt control, the
+#: unharmful allocation's own tests below).
+SLOW = {"tilt-control-unharmful-paper-1.5", "tilt-control-unharmful-rate-gate-1.5", "rate-gate-1.5",
+        "rate-gate-near-deadband-0.1", "tilt-control-rate-gate-1.5"}
 
 
 @pytest.fixture(scope="module", params=[pytest.param(case, marks=pytest.mark.slow) if case in SLOW else case
