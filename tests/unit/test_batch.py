@@ -87,6 +87,71 @@ def test_the_lanes_are_those_the_cpu_has():
     assert _core.batch_lanes() == {"avx512f": 8, "avx2": 4, "sse2": 2}[_core.batch_instruction_set()]
 
 
+CAPPED_SCRIPT = """
+import json, sys
+import numpy as np
+sys.path.insert(0, sys.argv[1])
+from test_batch import ARRAYS, mixed_runs
+from tturt._ext import _core
+from tturt.run.simulation import simulate_many
+runs = mixed_runs(40, seed=11, t_end=5.0)
+out = {}
+for lanes in (1, 2, 4, 8):
+    for i, r in enumerate(simulate_many(runs, lanes=lanes)):
+        for name in ARRAYS:
+            out[f"{lanes}-{i}-{name}"] = getattr(r, name)
+np.savez(sys.argv[2], **out)
+print(json.dumps([_core.batch_instruction_set(), _core.batch_lanes()]))
+"""
+
+
+def run_capped(max_isa, tmp_path, script=CAPPED_SCRIPT):
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    env = {**os.environ, "TTURT_MAX_ISA": max_isa}
+    done = subprocess.run([sys.executable, "-c", script, str(Path(__file__).parent), str(tmp_path / "runs.npz")],
+                          env=env, capture_output=True, text=True, timeout=120)
+    return done
+
+
+def last_json(done):
+    import json
+
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout.splitlines()[-1])
+
+
+@pytest.mark.slow
+def test_the_baseline_kernels_are_the_widest_ones_to_the_bit(mix, tmp_path):
+    """TTURT_MAX_ISA=sse2 runs the portable kernels (the lanes' and the rollouts' packs) on
+    a CPU that has wider ones: every lane at every width, and every scalar run, is the run
+    of the widest set to the bit."""
+    runs, expected = mix
+    assert last_json(run_capped("sse2", tmp_path)) == ["sse2", 2]
+    got = np.load(tmp_path / "runs.npz")
+    for width in (1, 2, 4, 8):
+        for i, want in enumerate(expected):
+            for name in ARRAYS:
+                np.testing.assert_array_equal(got[f"{width}-{i}-{name}"], getattr(want, name),
+                                              err_msg=f"run {i}, {width} lanes on sse2: {name}")
+
+
+@pytest.mark.slow
+def test_max_isa_caps_at_the_cpus_set_and_refuses_other_names(tmp_path):
+    script = ("import json, tturt; from tturt._ext import _core\n"
+              "print(json.dumps([_core.batch_instruction_set(), _core.batch_lanes()]))")
+    # No wider than the CPU's (this one's, whichever it is).
+    assert last_json(run_capped("avx512f", tmp_path, script)) == [_core.batch_instruction_set(), _core.batch_lanes()]
+    refused = ("import tturt\ntry:\n    tturt.simulate([0.1, 0, 0, 0, 0, 0], [0.0] * 6, t_end=0.1)\n"
+               "except ValueError as exc:\n    print(exc)\n")
+    done = run_capped("avx3", tmp_path, refused)
+    assert done.returncode == 0 and "Traceback" not in done.stderr, done.stderr
+    assert "TTURT_MAX_ISA: must be sse2, avx2 or avx512f (or unset), got 'avx3'" in done.stdout
+
+
 def test_run_many_batched_equals_scalar_and_resumes(tmp_path):
     specs = [tturt.RunSpec(**kw) for kw in mixed_runs(12, seed=3, t_end=4.0)]
     scalar = tturt.run_many(specs, engine="scalar", workers=2)

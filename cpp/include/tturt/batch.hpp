@@ -21,7 +21,9 @@ struct BatchRun {
 };
 
 /// The instruction set the batched engine uses on this CPU: "avx512f", "avx2" or "sse2"
-/// (the portable build's baseline), chosen at run time.
+/// (the portable build's baseline), chosen at run time; the environment variable
+/// TTURT_MAX_ISA (one of those names) caps it, so that a narrower kernel can be checked on
+/// a wider CPU (std::invalid_argument for any other value).
 std::string BatchInstructionSet();
 /// The lanes of the widest pack of that instruction set: 8, 4 or 2.
 int WidestBatchLanes();

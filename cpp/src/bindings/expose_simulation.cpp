@@ -278,7 +278,8 @@ void ExposeSimulation(py::module_& m) {
         "logs in order, each identical to simulate's. progress(done, total) is told the runs finished.");
   m.def("batch_lanes", &WidestBatchLanes, "The lanes of the widest pack this CPU has: 8 (AVX-512F), 4 (AVX2) or 2.");
   m.def("batch_instruction_set", &BatchInstructionSet,
-        "The instruction set the batched engine uses on this CPU, chosen at run time: avx512f, avx2 or sse2.");
+        "The instruction set the batched engine uses on this CPU, chosen at run time: avx512f, avx2 or sse2;\n"
+        "the environment variable TTURT_MAX_ISA (one of those names) caps it.");
   m.attr("PROGRESS_TICKS") = kProgressTicks;
   m.attr("MAX_TILT_DURATION") = kMaxTiltDuration;  // s, the longest T_tilt any part takes
   m.attr("MAX_TYPED_POSITION") = kMaxTypedPosition;  // m, on a command line

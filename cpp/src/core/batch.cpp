@@ -268,14 +268,7 @@ void RunLaneSet(const std::vector<BatchRun>& runs, const std::vector<std::size_t
 
 }  // namespace
 
-std::string BatchInstructionSet() {
-  switch (DetectIsa()) {
-    case Isa::kAvx512: return "avx512f";
-    case Isa::kAvx2: return "avx2";
-    case Isa::kBase: break;
-  }
-  return "sse2";
-}
+std::string BatchInstructionSet() { return detail::IsaName(DetectIsa()); }
 
 int WidestBatchLanes() {
   switch (DetectIsa()) {

@@ -144,7 +144,11 @@ Plant::Plant(const PlantParams& params)
       b_horizontal_(ThrustMatrix(ConfigurationAngle(Configuration::kHorizontal), params.vehicle.width,
                                  params.vehicle.length)),
       b_vertical_(ThrustMatrix(ConfigurationAngle(Configuration::kVertical), params.vehicle.width,
-                               params.vehicle.length)) {}
+                               params.vehicle.length)) {
+  // The packs' instruction set, chosen now: a bad TTURT_MAX_ISA is refused when a plant (or
+  // a controller's rollout model) is made, not at its first step.
+  detail::DetectIsa();
+}
 
 void Plant::CommandTilt(PlantState& state, double alpha, double t) const {
   servo_.Command(state.servo, alpha, t);

@@ -2171,7 +2171,8 @@ def bare_rk4_real(steps: typing.SupportsInt | typing.SupportsIndex, *, eta0: typ
     """
 def batch_instruction_set() -> str:
     """
-    The instruction set the batched engine uses on this CPU, chosen at run time: avx512f, avx2 or sse2.
+    The instruction set the batched engine uses on this CPU, chosen at run time: avx512f, avx2 or sse2;
+    the environment variable TTURT_MAX_ISA (one of those names) caps it.
     """
 def batch_lanes() -> int:
     """
